@@ -1,0 +1,1 @@
+//! Bevy integration (see `MrdPlugin`).

@@ -1,0 +1,261 @@
+//! Semi-active controllers behind one trait.
+//!
+//! Every physics step a controller reads [`Sensors`] (per corner, FL FR RL RR) and the four damper
+//! laws, and writes a [`Command`]: per corner the wanted force, the force the damper can give
+//! (the wanted force projected onto the allowed set Omega(v)) and the coil current (from the
+//! inverse characteristic).
+//!
+//! A controller only says what it wants ([`Controller::demand`]); the provided
+//! [`Controller::step`] does the rest the same way for all of them: a corner whose sensors are
+//! not all finite goes to its damper's fail-safe current (0 A) and counts a fault, the demand is
+//! projected onto Omega, and the current is found by the inverse law, holding the last current
+//! where the velocity is too small to tell. A step allocates nothing and never panics.
+//!
+//! Shipped: [`WheelLoad`] (the paper's), [`Passive`], [`ConstantCurrent`] (`soft` 0 A, `firm` 2 A),
+//! [`Skyhook`], [`Groundhook`], [`Hybrid`]. Build one by name with [`controller_by_name`].
+
+mod baselines;
+mod wheel_load;
+
+pub use baselines::{ConstantCurrent, Groundhook, Hybrid, Passive, Skyhook, SkyhookMode};
+pub use wheel_load::{SeatMass, WheelLoad, WheelLoadConfig};
+
+use crate::damper::DamperLaw;
+
+/// Number of suspension corners: FL, FR, RL, RR.
+pub const CORNERS: usize = 4;
+/// Corner names in order.
+pub const CORNER_NAMES: [&str; CORNERS] = ["FL", "FR", "RL", "RR"];
+
+/// What the controller sees of one corner.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct CornerSensors {
+    /// Damper velocity, m/s, extension (rebound) positive.
+    pub damper_velocity_mps: f64,
+    /// Spring deflection from the static position, m, extension positive.
+    pub spring_deflection_m: f64,
+    /// Spring force change from static, N, tension positive (`S_i = k_i U_i`).
+    pub spring_force_n: f64,
+    /// Vertical acceleration of the spring seat on the axle, m/s², up positive (one step old on a
+    /// real vehicle: it is measured, not predicted).
+    pub seat_accel_mps2: f64,
+    /// Vertical velocity of the body at the corner, m/s, up positive.
+    pub body_velocity_mps: f64,
+    /// Vertical velocity of the axle at the corner (spring seat), m/s, up positive.
+    pub axle_velocity_mps: f64,
+}
+
+impl CornerSensors {
+    /// Whether every field is a finite number.
+    #[inline]
+    pub fn is_finite(&self) -> bool {
+        self.damper_velocity_mps.is_finite()
+            && self.spring_deflection_m.is_finite()
+            && self.spring_force_n.is_finite()
+            && self.seat_accel_mps2.is_finite()
+            && self.body_velocity_mps.is_finite()
+            && self.axle_velocity_mps.is_finite()
+    }
+
+    /// Relative velocity body minus axle at the corner, m/s (extension positive).
+    #[inline]
+    pub fn relative_velocity_mps(&self) -> f64 {
+        self.body_velocity_mps - self.axle_velocity_mps
+    }
+}
+
+/// The sensors of all four corners at one step.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Sensors {
+    /// Controller step, s.
+    pub dt_s: f64,
+    /// Per corner, FL FR RL RR.
+    pub corners: [CornerSensors; CORNERS],
+}
+
+/// What a controller wants of one corner.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Demand {
+    /// A damper force, N (tension positive); projected onto Omega(v).
+    Force(f64),
+    /// A coil current, A; clipped to the damper's range.
+    Current(f64),
+    /// The largest current.
+    Max,
+    /// The smallest current.
+    Min,
+}
+
+/// One corner's output.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct CornerCommand {
+    /// The force the controller wanted, N (tension positive); for current demands, the force that
+    /// current gives.
+    pub wanted_n: f64,
+    /// The force the damper can give nearest to it, inside Omega(v), N.
+    pub force_n: f64,
+    /// Commanded coil current, A.
+    pub current_a: f64,
+    /// True when a sensor of this corner was not finite at this step (fail-safe current applied).
+    pub fault: bool,
+}
+
+/// The four corners' output of one step.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Command {
+    /// Per corner, FL FR RL RR.
+    pub corners: [CornerCommand; CORNERS],
+    /// Corners that faulted at this step.
+    pub faults: u32,
+}
+
+/// A semi-active suspension controller for four corners.
+pub trait Controller: Send + Sync {
+    /// The controller's name, as the command line spells it.
+    fn name(&self) -> &str;
+
+    /// What the controller wants of each corner. `healthy[i]` is false where a sensor of corner
+    /// `i` is not finite; the demand for such a corner is ignored (fail-safe current).
+    fn demand(&mut self, sensors: &Sensors, healthy: &[bool; CORNERS], out: &mut [Demand; CORNERS]);
+
+    /// For the stock passive damper: the linear coefficient (N s/m) that replaces the MR dampers.
+    /// `None` for controllers that drive MR dampers.
+    fn passive_coefficient_nspm(&self) -> Option<f64> {
+        None
+    }
+
+    /// Clear any internal state (filters).
+    fn reset(&mut self) {}
+
+    /// One control step: demand, fault handling, projection onto Omega, inverse characteristic.
+    /// `out` holds the previous step's command on entry (its currents are the ones held at low
+    /// velocity) and this step's on return.
+    fn step(&mut self, sensors: &Sensors, dampers: [&dyn DamperLaw; CORNERS], out: &mut Command) {
+        let mut healthy = [true; CORNERS];
+        for (h, c) in healthy.iter_mut().zip(sensors.corners.iter()) {
+            *h = c.is_finite();
+        }
+        let mut demands = [Demand::Min; CORNERS];
+        self.demand(sensors, &healthy, &mut demands);
+        out.faults = 0;
+        for i in 0..CORNERS {
+            let law = dampers[i];
+            let v = sensors.corners[i].damper_velocity_mps;
+            let cmd = &mut out.corners[i];
+            if !healthy[i] {
+                let safe = law.fail_safe_current();
+                let f = if v.is_finite() {
+                    law.force(v, safe)
+                } else {
+                    0.0
+                };
+                *cmd = CornerCommand {
+                    wanted_n: 0.0,
+                    force_n: f,
+                    current_a: safe,
+                    fault: true,
+                };
+                out.faults += 1;
+                continue;
+            }
+            let [lo, hi] = law.current_range();
+            let hold = cmd.current_a;
+            let (wanted, current) = match demands[i] {
+                Demand::Force(f) if f.is_finite() => {
+                    let omega = law.allowed(v);
+                    let target = omega.project(f);
+                    (f, law.current_for(v, target, hold))
+                }
+                Demand::Force(_) => {
+                    // A controller produced a non-finite force from finite sensors: fail safe.
+                    let safe = law.fail_safe_current();
+                    *cmd = CornerCommand {
+                        wanted_n: 0.0,
+                        force_n: law.force(v, safe),
+                        current_a: safe,
+                        fault: true,
+                    };
+                    out.faults += 1;
+                    continue;
+                }
+                Demand::Current(c) => {
+                    let c = if c.is_finite() {
+                        c.clamp(lo, hi)
+                    } else {
+                        law.fail_safe_current()
+                    };
+                    (law.force(v, c), c)
+                }
+                Demand::Max => (law.force(v, hi), hi),
+                Demand::Min => (law.force(v, lo), lo),
+            };
+            *cmd = CornerCommand {
+                wanted_n: wanted,
+                force_n: law.force(v, current),
+                current_a: current,
+                fault: false,
+            };
+        }
+    }
+}
+
+/// Gains and options of every shipped controller, with the defaults used by the command line.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ControllerConfig {
+    /// Options of the paper's wheel-load controller.
+    pub wheel_load: WheelLoadConfig,
+    /// Stock damper coefficient for `passive`, N s/m.
+    pub passive_c_nspm: f64,
+    /// Skyhook gain, N s/m.
+    pub skyhook_c_nspm: f64,
+    /// Skyhook law: on-off or continuous clipped.
+    pub skyhook_mode: SkyhookMode,
+    /// Groundhook gain, N s/m.
+    pub groundhook_c_nspm: f64,
+    /// Hybrid gain, N s/m.
+    pub hybrid_c_nspm: f64,
+    /// Hybrid weight of the skyhook part (0..1); the groundhook part has `1 - alpha`.
+    pub hybrid_alpha: f64,
+}
+
+impl Default for ControllerConfig {
+    fn default() -> Self {
+        Self {
+            wheel_load: WheelLoadConfig::default(),
+            passive_c_nspm: 6645.0,
+            // Critical damping of a quarter of the sprung mass on a leaf spring:
+            // 2 sqrt(52000 * 2350 / 4) = 11 054 N s/m.
+            skyhook_c_nspm: 11_000.0,
+            skyhook_mode: SkyhookMode::OnOff,
+            // Critical damping of a wheel on its tyre: 2 sqrt(284000 * 50) = 7536 N s/m.
+            groundhook_c_nspm: 7_500.0,
+            hybrid_c_nspm: 11_000.0,
+            hybrid_alpha: 0.5,
+        }
+    }
+}
+
+/// Names [`controller_by_name`] knows.
+pub const CONTROLLER_NAMES: [&str; 7] = [
+    "passive",
+    "wheel-load",
+    "soft",
+    "firm",
+    "skyhook",
+    "groundhook",
+    "hybrid",
+];
+
+/// Build a shipped controller by its command-line name.
+pub fn controller_by_name(name: &str, cfg: &ControllerConfig) -> Option<Box<dyn Controller>> {
+    Some(match name {
+        "passive" => Box::new(Passive::new(cfg.passive_c_nspm)),
+        "wheel-load" => Box::new(WheelLoad::new(cfg.wheel_load)),
+        "soft" => Box::new(ConstantCurrent::soft()),
+        "firm" => Box::new(ConstantCurrent::firm()),
+        "skyhook" => Box::new(Skyhook::new(cfg.skyhook_c_nspm, cfg.skyhook_mode)),
+        "groundhook" => Box::new(Groundhook::new(cfg.groundhook_c_nspm)),
+        "hybrid" => Box::new(Hybrid::new(cfg.hybrid_c_nspm, cfg.hybrid_alpha)),
+        _ => return None,
+    })
+}

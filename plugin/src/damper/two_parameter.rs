@@ -1,0 +1,207 @@
+use super::{AllowedSet, DamperLaw, HOLD_VELOCITY_MPS};
+
+/// Most tabulated currents a [`CurrentTable`] holds (fixed so that a law never allocates).
+pub const MAX_TABLE_POINTS: usize = 16;
+
+/// The paper's two-parameter parameters tabulated against coil current, interpolated linearly
+/// between the tabulated currents (monotone data stays monotone).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CurrentTable {
+    /// Number of tabulated currents in use.
+    pub len: usize,
+    /// Tabulated coil currents, A, strictly increasing in [0, 2].
+    pub current_a: [f64; MAX_TABLE_POINTS],
+    /// Rebound (extension) friction force T0+, N (>= 0).
+    pub t0_rebound_n: [f64; MAX_TABLE_POINTS],
+    /// Rebound (extension) viscous coefficient C+, N s/m.
+    pub c_rebound_nspm: [f64; MAX_TABLE_POINTS],
+    /// Compression friction force T0-, N (<= 0).
+    pub t0_compression_n: [f64; MAX_TABLE_POINTS],
+    /// Compression viscous coefficient C-, N s/m.
+    pub c_compression_nspm: [f64; MAX_TABLE_POINTS],
+}
+
+impl CurrentTable {
+    /// Build a table from equal-length columns (currents A, forces N, coefficients N s/m).
+    /// Lengths are not checked here beyond truncation to [`MAX_TABLE_POINTS`]; files are checked
+    /// by [`DamperFile`](super::DamperFile).
+    pub fn from_columns(
+        current_a: &[f64],
+        t0_rebound_n: &[f64],
+        c_rebound_nspm: &[f64],
+        t0_compression_n: &[f64],
+        c_compression_nspm: &[f64],
+    ) -> Self {
+        let len = current_a.len().min(MAX_TABLE_POINTS);
+        let mut t = CurrentTable {
+            len,
+            current_a: [0.0; MAX_TABLE_POINTS],
+            t0_rebound_n: [0.0; MAX_TABLE_POINTS],
+            c_rebound_nspm: [0.0; MAX_TABLE_POINTS],
+            t0_compression_n: [0.0; MAX_TABLE_POINTS],
+            c_compression_nspm: [0.0; MAX_TABLE_POINTS],
+        };
+        t.current_a[..len].copy_from_slice(&current_a[..len]);
+        t.t0_rebound_n[..len].copy_from_slice(&t0_rebound_n[..len]);
+        t.c_rebound_nspm[..len].copy_from_slice(&c_rebound_nspm[..len]);
+        t.t0_compression_n[..len].copy_from_slice(&t0_compression_n[..len]);
+        t.c_compression_nspm[..len].copy_from_slice(&c_compression_nspm[..len]);
+        t
+    }
+
+    /// Segment index `k` and fraction `s` in [0, 1] with `I = I_k + s (I_{k+1} - I_k)`, clipped.
+    #[inline]
+    fn locate(&self, current_a: f64) -> (usize, f64) {
+        let n = self.len;
+        if n < 2 || current_a <= self.current_a[0] {
+            return (0, 0.0);
+        }
+        if current_a >= self.current_a[n - 1] {
+            return (n - 2, 1.0);
+        }
+        let mut k = 0;
+        while k + 2 < n && current_a > self.current_a[k + 1] {
+            k += 1;
+        }
+        let s = (current_a - self.current_a[k]) / (self.current_a[k + 1] - self.current_a[k]);
+        (k, s)
+    }
+
+    /// (T0, C) of the branch for the sign of `v_mps` at `current_a` (A): N and N s/m.
+    #[inline]
+    fn branch(&self, v_mps: f64, current_a: f64) -> (f64, f64) {
+        let (t0, c) = if v_mps >= 0.0 {
+            (&self.t0_rebound_n, &self.c_rebound_nspm)
+        } else {
+            (&self.t0_compression_n, &self.c_compression_nspm)
+        };
+        if self.len < 2 {
+            return (t0[0], c[0]);
+        }
+        let (k, s) = self.locate(current_a);
+        (
+            t0[k] + s * (t0[k + 1] - t0[k]),
+            c[k] + s * (c[k + 1] - c[k]),
+        )
+    }
+}
+
+/// The paper's two-parameter MR damper law (MODEL.md §2):
+///
+/// ```text
+/// F = T0+(I) + C+(I) v   for v >  Vgr+ (rebound)
+/// F = C0 v               for Vgr- <= v <= Vgr+
+/// F = T0-(I) + C-(I) v   for v <  Vgr- (compression, T0- <= 0)
+/// Vgr± = T0± / (C0 - C±)   (continuity)
+/// ```
+///
+/// Because the branches meet continuously, `F = min(C0 v, T0+ + C+ v)` for `v >= 0` and
+/// `F = max(C0 v, T0- + C- v)` for `v < 0`, which is how it is evaluated.
+///
+/// ```
+/// use mrd::damper::{DamperLaw, DamperFile};
+/// let law = DamperFile::load("../assets/dampers/hardware-like.toml").unwrap().law;
+/// let omega = law.allowed(0.3);
+/// assert!(omega.min_n > 0.0 && omega.max_n > omega.min_n);
+/// let i = law.current_for(0.3, 0.5 * (omega.min_n + omega.max_n), 0.0);
+/// assert!(i > 0.0 && i < 2.0);
+/// ```
+#[derive(Clone, Debug, PartialEq)]
+pub struct TwoParameterLaw {
+    /// Coefficients against current.
+    pub table: CurrentTable,
+    /// Steep-branch coefficient C0 around zero velocity, N s/m (above every C).
+    pub c0_nspm: f64,
+    /// Current the damper sits at on power loss, A.
+    pub fail_safe_current_a: f64,
+}
+
+impl TwoParameterLaw {
+    /// Boundary velocity Vgr (m/s) of the branch for the sign of `v_mps` at `current_a` (A).
+    pub fn boundary_velocity(&self, v_mps: f64, current_a: f64) -> f64 {
+        let (t0, c) = self.table.branch(v_mps, current_a);
+        t0 / (self.c0_nspm - c)
+    }
+}
+
+impl DamperLaw for TwoParameterLaw {
+    #[inline]
+    fn force(&self, v_mps: f64, current_a: f64) -> f64 {
+        let (t0, c) = self.table.branch(v_mps, current_a);
+        let steep = self.c0_nspm * v_mps;
+        let outer = t0 + c * v_mps;
+        if v_mps >= 0.0 {
+            steep.min(outer)
+        } else {
+            steep.max(outer)
+        }
+    }
+
+    fn current_range(&self) -> [f64; 2] {
+        let t = &self.table;
+        [t.current_a[0], t.current_a[t.len.max(1) - 1]]
+    }
+
+    fn fail_safe_current(&self) -> f64 {
+        self.fail_safe_current_a
+    }
+
+    #[inline]
+    fn allowed(&self, v_mps: f64) -> AllowedSet {
+        let [lo, hi] = self.current_range();
+        let a = self.force(v_mps, lo);
+        let b = self.force(v_mps, hi);
+        AllowedSet {
+            min_n: a.min(b),
+            max_n: a.max(b),
+        }
+    }
+
+    /// Exact inverse: within a current segment the outer branch is linear in current, so the
+    /// current is found by one division once the segment is located.
+    #[inline]
+    fn current_for(&self, v_mps: f64, wanted_n: f64, hold_a: f64) -> f64 {
+        let [lo, hi] = self.current_range();
+        let hold = hold_a.clamp(lo, hi);
+        let t = &self.table;
+        if v_mps.abs() < HOLD_VELOCITY_MPS || !wanted_n.is_finite() || t.len < 2 {
+            return hold;
+        }
+        // Work with magnitudes: |F| increases with current on both branches.
+        let s = v_mps.signum();
+        let target = s * wanted_n;
+        let f_lo = s * self.force(v_mps, lo);
+        let f_hi = s * self.force(v_mps, hi);
+        if f_hi - f_lo < 1e-9 {
+            return hold;
+        }
+        if target <= f_lo {
+            return lo;
+        }
+        if target >= f_hi {
+            return hi;
+        }
+        let (t0, c) = if v_mps >= 0.0 {
+            (&t.t0_rebound_n, &t.c_rebound_nspm)
+        } else {
+            (&t.t0_compression_n, &t.c_compression_nspm)
+        };
+        let mut prev = f_lo;
+        for k in 0..t.len - 1 {
+            let next = s * self.force(v_mps, t.current_a[k + 1]);
+            if target <= next {
+                // On this segment |F| = min(C0 |v|, g(I)) with g linear in I; target < C0|v| here.
+                let g0 = s * (t0[k] + c[k] * v_mps);
+                let g1 = s * (t0[k + 1] + c[k + 1] * v_mps);
+                let (i0, i1) = (t.current_a[k], t.current_a[k + 1]);
+                if g1 - g0 <= 1e-12 {
+                    return if next - prev <= 1e-12 { hold } else { i0 };
+                }
+                let frac = ((target - g0) / (g1 - g0)).clamp(0.0, 1.0);
+                return i0 + frac * (i1 - i0);
+            }
+            prev = next;
+        }
+        hi
+    }
+}

@@ -1,0 +1,27 @@
+//! # mrd: magnetorheological dampers for semi-active suspensions
+//!
+//! The pure core (no bevy) of the Honker project, after Makowski & Knap, "Investigation of an
+//! off-road vehicle equipped with magnetorheological dampers", Advances in Mechanical Engineering
+//! (2018):
+//!
+//! - [`damper`]: damper laws (the paper's two-parameter law, Bingham, modified Bouc-Wen, linear),
+//!   the allowed set Omega(v), the inverse characteristic, the coil field lag, data files;
+//! - [`control`]: controllers behind one trait: the paper's wheel-load controller and the
+//!   baselines (passive, soft, firm, skyhook, groundhook, hybrid);
+//! - [`metrics`]: W and W_hat, DLC, ISO 2631-1 Wk and a_w, suspension travel.
+//!
+//! With the default `bevy` feature, `bevy` adds `MrdPlugin` for any bevy_rapier3d vehicle.
+//!
+//! Sign conventions: z up, x forward, y left; deflections and damper velocities positive in
+//! extension; damper and spring forces positive in tension; tyre-load changes positive in
+//! compression. Corners in the order FL, FR, RL, RR.
+#![warn(missing_docs)]
+// Corner loops index several per-corner arrays at once; `for i in 0..CORNERS` reads best.
+#![allow(clippy::needless_range_loop)]
+
+pub mod control;
+pub mod damper;
+pub mod metrics;
+
+#[cfg(feature = "bevy")]
+pub mod bevy;

@@ -1,0 +1,68 @@
+//! Ride metrics, streaming: nothing here stores a time series.
+//!
+//! - [`wheel_load_variation`]: W(t) = sqrt(sum dN_i²) / Q_st (the paper's eq. 15), for the true
+//!   tyre loads (W) and the controller's estimate (W_hat);
+//! - [`RunningStats`]: mean, RMS and peak after a settling time;
+//! - [`WkFilter`]: the ISO 2631-1 Wk frequency weighting for vertical whole-body vibration, from
+//!   the standard's transfer functions, and [`wk_magnitude`] for its analogue gain;
+//! - [`RideMetrics`]: all of them for one run (W, W_hat, DLC per corner, a_w, travel per corner,
+//!   lift-off time per wheel).
+
+mod ride;
+mod wk;
+
+pub use ride::{RideMetrics, RideSample, RideSummary};
+pub use wk::{wk_magnitude, WkFilter};
+
+/// Standard gravity, m/s².
+pub const G_MPS2: f64 = 9.81;
+
+/// W = sqrt(sum dN_i²) / Q_st: tyre-load changes in N, Q_st in N; dimensionless.
+#[inline]
+pub fn wheel_load_variation(dn_n: &[f64; 4], q_st_n: f64) -> f64 {
+    (dn_n.iter().map(|d| d * d).sum::<f64>()).sqrt() / q_st_n
+}
+
+/// Streaming mean, RMS and peak (of the absolute value) of a signal.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct RunningStats {
+    /// Samples taken.
+    pub n: u64,
+    sum: f64,
+    sum_sq: f64,
+    /// Largest absolute value seen.
+    pub peak_abs: f64,
+    /// Largest value seen.
+    pub max: f64,
+}
+
+impl RunningStats {
+    /// Take one sample.
+    #[inline]
+    pub fn push(&mut self, x: f64) {
+        if self.n == 0 {
+            self.max = x;
+        }
+        self.n += 1;
+        self.sum += x;
+        self.sum_sq += x * x;
+        self.peak_abs = self.peak_abs.max(x.abs());
+        self.max = self.max.max(x);
+    }
+    /// Mean (0 when empty).
+    pub fn mean(&self) -> f64 {
+        if self.n == 0 {
+            0.0
+        } else {
+            self.sum / self.n as f64
+        }
+    }
+    /// Root mean square (0 when empty).
+    pub fn rms(&self) -> f64 {
+        if self.n == 0 {
+            0.0
+        } else {
+            (self.sum_sq / self.n as f64).sqrt()
+        }
+    }
+}

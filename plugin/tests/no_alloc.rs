@@ -1,0 +1,69 @@
+//! A controller step allocates nothing: counted with a global allocator.
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use mrd::control::{
+    controller_by_name, Command, ControllerConfig, CornerSensors, Sensors, CONTROLLER_NAMES,
+};
+use mrd::damper::{DamperFile, DamperLaw};
+
+struct Counting;
+static ALLOCS: AtomicUsize = AtomicUsize::new(0);
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
+        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        unsafe { System.alloc(l) }
+    }
+    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
+        unsafe { System.dealloc(p, l) }
+    }
+}
+
+#[global_allocator]
+static A: Counting = Counting;
+
+#[test]
+fn a_controller_step_does_not_allocate() {
+    let dir = format!("{}/../assets/dampers", env!("CARGO_MANIFEST_DIR"));
+    let laws: Vec<_> = ["paper-sim", "hardware-like", "bingham", "spencer-bouc-wen"]
+        .iter()
+        .map(|n| DamperFile::load(format!("{dir}/{n}.toml")).unwrap().law)
+        .collect();
+    let cfg = ControllerConfig::default();
+    for law in &laws {
+        for name in CONTROLLER_NAMES {
+            let mut ctrl = controller_by_name(name, &cfg).unwrap();
+            let mut out = Command::default();
+            let d: &dyn DamperLaw = law;
+            let before = ALLOCS.load(Ordering::SeqCst);
+            for k in 0..1000 {
+                let x = k as f64 * 0.001;
+                let c = CornerSensors {
+                    damper_velocity_mps: (x * 7.0).sin(),
+                    spring_deflection_m: 0.01 * x.cos(),
+                    spring_force_n: 520.0 * x.cos(),
+                    seat_accel_mps2: 3.0 * (x * 11.0).sin(),
+                    body_velocity_mps: 0.2 * x.sin(),
+                    axle_velocity_mps: -0.3 * x.cos(),
+                };
+                let mut s = Sensors {
+                    dt_s: 0.0005,
+                    corners: [c; 4],
+                };
+                if k % 100 == 0 {
+                    s.corners[2].seat_accel_mps2 = f64::NAN;
+                }
+                ctrl.step(&s, [d, d, d, d], &mut out);
+            }
+            let after = ALLOCS.load(Ordering::SeqCst);
+            assert_eq!(
+                after - before,
+                0,
+                "{name} allocated {} times in 1000 steps",
+                after - before
+            );
+        }
+    }
+}
