@@ -1,1 +1,108 @@
-fn main() {}
+//! `honker`: the command line. With no arguments it runs the paper's case.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+use honker::jobs;
+use honker::scenario::Scenario;
+
+#[derive(Parser)]
+#[command(
+    name = "honker",
+    version,
+    about = "Honker 2000 with magnetorheological dampers: simulate, compare, generate terrain"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// The paper's case: passive vs wheel-load, figures to --out (the default job).
+    Paper {
+        /// Output folder.
+        #[arg(long, default_value = "out")]
+        out: PathBuf,
+    },
+    /// Run one scenario with one controller.
+    Run {
+        /// Scenario file (TOML).
+        #[arg(long)]
+        scenario: PathBuf,
+        /// Controller: passive, wheel-load, soft, firm, skyhook, groundhook, hybrid.
+        #[arg(long, default_value = "wheel-load")]
+        controller: String,
+        /// Vehicle model: reference (7-DOF) or rapier.
+        #[arg(long, default_value = "reference")]
+        model: String,
+        /// Output folder for summary.json and timeseries.csv.
+        #[arg(long, default_value = "out/run")]
+        out: PathBuf,
+    },
+    /// Run several controllers on one scenario and draw them side by side.
+    Compare {
+        /// Scenario file (TOML).
+        #[arg(long)]
+        scenario: PathBuf,
+        /// Controllers, comma-separated.
+        #[arg(
+            long,
+            value_delimiter = ',',
+            default_value = "passive,soft,firm,skyhook,groundhook,hybrid,wheel-load"
+        )]
+        controllers: Vec<String>,
+        /// Vehicle model.
+        #[arg(long, default_value = "reference")]
+        model: String,
+        /// Output folder.
+        #[arg(long, default_value = "out/compare")]
+        out: PathBuf,
+    },
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command.unwrap_or(Command::Paper {
+        out: PathBuf::from("out"),
+    }) {
+        Command::Paper { out } => jobs::paper_case(&out).map(|_| ()),
+        Command::Run {
+            scenario,
+            controller,
+            model,
+            out,
+        } => Scenario::load(&scenario)
+            .map_err(honker::Error::from)
+            .and_then(|s| jobs::run(&s, &controller, &model, Some(&out), None))
+            .map(|summary| {
+                jobs::print_table(std::slice::from_ref(&summary));
+                println!(
+                    "wrote {0}/summary.json and {0}/timeseries.csv",
+                    out.display()
+                );
+            }),
+        Command::Compare {
+            scenario,
+            controllers,
+            model,
+            out,
+        } => Scenario::load(&scenario)
+            .map_err(honker::Error::from)
+            .and_then(|s| jobs::compare(&s, &controllers, &model, &out))
+            .map(|_| {
+                println!(
+                    "wrote {0}/w.png, {0}/currents.png and per-controller runs",
+                    out.display()
+                )
+            }),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}

@@ -1,0 +1,300 @@
+//! The command line's jobs: run, compare, the paper's case.
+
+use std::path::Path;
+
+use mrd::control::{controller_by_name, Controller, CONTROLLER_NAMES, CORNER_NAMES};
+
+use crate::params::VehicleParams;
+use crate::plots::{self, Series};
+use crate::reference::ReferenceModel;
+use crate::scenario::Scenario;
+use crate::sim::{self, CsvRecorder, MemoryRecorder, Recorder, RunSummary, Tee};
+use crate::Error;
+
+/// The paper's reported figures for its simulation case (Makowski & Knap 2018).
+pub mod paper {
+    /// Mean W with the stock dampers.
+    pub const W_MEAN_STOCK: f64 = 0.139;
+    /// Peak W with the stock dampers.
+    pub const W_PEAK_STOCK: f64 = 0.158;
+    /// Mean W with the controlled MR dampers.
+    pub const W_MEAN_CONTROLLED: f64 = 0.0845;
+    /// Peak W with the controlled MR dampers.
+    pub const W_PEAK_CONTROLLED: f64 = 0.102;
+}
+
+/// Vehicle models a run can use.
+pub const MODELS: [&str; 2] = ["reference", "rapier"];
+
+/// A controller by name, or a one-line error listing the known names.
+pub fn make_controller(name: &str, s: &Scenario) -> Result<Box<dyn Controller>, Error> {
+    controller_by_name(name, &s.controller).ok_or_else(|| {
+        Error::Other(format!(
+            "--controller: unknown controller `{name}` (known: {})",
+            CONTROLLER_NAMES.join(", ")
+        ))
+    })
+}
+
+/// Vehicle parameters for a scenario (its URDF, or the shipped `assets/honker.urdf`).
+pub fn vehicle_params(_s: &Scenario) -> Result<VehicleParams, Error> {
+    Ok(VehicleParams::default())
+}
+
+/// Run one scenario with one controller on one model. With `out`, writes `summary.json` and
+/// `timeseries.csv` there; `memory` keeps rows for plotting.
+pub fn run(
+    s: &Scenario,
+    controller: &str,
+    model: &str,
+    out: Option<&Path>,
+    memory: Option<&mut MemoryRecorder>,
+) -> Result<RunSummary, Error> {
+    let mut ctrl = make_controller(controller, s)?;
+    let params = vehicle_params(s)?;
+    params
+        .check()
+        .map_err(|e| Error::Other(format!("vehicle: {e}")))?;
+    let mut csv = match out {
+        Some(dir) => {
+            std::fs::create_dir_all(dir)
+                .map_err(|e| Error::Other(format!("{}: {e}", dir.display())))?;
+            Some(CsvRecorder::create(&dir.join("timeseries.csv"))?)
+        }
+        None => None,
+    };
+    let mut sinks: Vec<&mut dyn Recorder> = Vec::new();
+    if let Some(c) = csv.as_mut() {
+        sinks.push(c);
+    }
+    if let Some(m) = memory {
+        sinks.push(m);
+    }
+    let mut tee = Tee(sinks);
+    let rec: Option<&mut dyn Recorder> = if tee.0.is_empty() {
+        None
+    } else {
+        Some(&mut tee)
+    };
+    let summary = match model {
+        "reference" => {
+            let road = crate::road_for(s, &params)?;
+            let mut plant = ReferenceModel::new(params, road, [s.seat_x_m, s.seat_y_m]);
+            sim::run(&mut plant, &params, s, ctrl.as_mut(), "reference", rec)?
+        }
+        "rapier" => {
+            return Err(Error::Other(
+                "--model rapier: the rapier Honker is not part of this build yet; use --model reference".into(),
+            ))
+        }
+        other => {
+            return Err(Error::Other(format!("--model: unknown model `{other}` (known: {})", MODELS.join(", "))))
+        }
+    };
+    drop(tee);
+    if let Some(dir) = out {
+        let json =
+            serde_json::to_string_pretty(&summary).map_err(|e| Error::Other(e.to_string()))?;
+        std::fs::write(dir.join("summary.json"), json + "\n")?;
+    }
+    Ok(summary)
+}
+
+/// Print a table of summaries.
+pub fn print_table(rows: &[RunSummary]) {
+    println!(
+        "{:<12} {:>8} {:>8} {:>8} {:>8} {:>9} {:>10} {:>7}",
+        "controller",
+        "W mean",
+        "W peak",
+        "W^ mean",
+        "a_w m/s2",
+        "lift-off s",
+        "real-time",
+        "faults"
+    );
+    for r in rows {
+        println!(
+            "{:<12} {:>8.4} {:>8.4} {:>8.4} {:>8.3} {:>10.3} {:>9.0}x {:>7}",
+            r.controller,
+            r.w_mean,
+            r.w_peak,
+            r.w_hat_mean,
+            r.a_w_mps2,
+            r.lift_off_s.iter().sum::<f64>(),
+            r.real_time_factor,
+            r.faults
+        );
+    }
+}
+
+/// Run several controllers on one scenario; write each run under `out/<controller>/`, print a
+/// table and draw W(t) and the coil currents of each, side by side.
+pub fn compare(
+    s: &Scenario,
+    controllers: &[String],
+    model: &str,
+    out: &Path,
+) -> Result<Vec<RunSummary>, Error> {
+    let mut summaries = Vec::new();
+    let mut kept = Vec::new();
+    let every = ((0.005 / s.dt_s).round() as usize).max(1);
+    for c in controllers {
+        let mut mem = MemoryRecorder::new(every);
+        summaries.push(run(s, c, model, Some(&out.join(c)), Some(&mut mem))?);
+        kept.push(mem.rows);
+    }
+    print_table(&summaries);
+    let w: Vec<Vec<(f64, f64)>> = kept
+        .iter()
+        .map(|r| plots::w_points(r, s.settle_s))
+        .collect();
+    let series: Vec<Series> = controllers
+        .iter()
+        .zip(&w)
+        .map(|(c, p)| Series {
+            label: c.clone(),
+            points: p,
+        })
+        .collect();
+    plots::line_chart(
+        &out.join("w"),
+        &format!("W(t): {}", s.name),
+        "t [s]",
+        "W [-]",
+        &series,
+        false,
+    )
+    .map_err(Error::Other)?;
+    let currents: Vec<Vec<Vec<(f64, f64)>>> = kept
+        .iter()
+        .map(|r| {
+            (0..4)
+                .map(|i| plots::current_points(r, i, s.settle_s))
+                .collect()
+        })
+        .collect();
+    let groups: Vec<Vec<Series>> = currents
+        .iter()
+        .map(|per| {
+            per.iter()
+                .enumerate()
+                .map(|(i, p)| Series {
+                    label: CORNER_NAMES[i].to_string(),
+                    points: p,
+                })
+                .collect()
+        })
+        .collect();
+    let titles: Vec<String> = controllers
+        .iter()
+        .map(|c| format!("coil currents: {c}"))
+        .collect();
+    plots::panels(&out.join("currents"), &titles, "t [s]", "I [A]", &groups)
+        .map_err(Error::Other)?;
+    let json = serde_json::to_string_pretty(&summaries).map_err(|e| Error::Other(e.to_string()))?;
+    std::fs::write(out.join("compare.json"), json + "\n")?;
+    Ok(summaries)
+}
+
+/// The main job: the paper's case with `passive` and `wheel-load`, printed beside the paper's
+/// figures, with the paper's Fig. 6 (W(t)) and Fig. 7 (currents) drawn to `out/`.
+pub fn paper_case(out: &Path) -> Result<(RunSummary, RunSummary), Error> {
+    let s = Scenario::paper();
+    std::fs::create_dir_all(out)?;
+    let every = ((0.002 / s.dt_s).round() as usize).max(1);
+    let mut m_p = MemoryRecorder::new(every);
+    let mut m_c = MemoryRecorder::new(every);
+    let passive = run(
+        &s,
+        "passive",
+        "reference",
+        Some(&out.join("passive")),
+        Some(&mut m_p),
+    )?;
+    let control = run(
+        &s,
+        "wheel-load",
+        "reference",
+        Some(&out.join("wheel-load")),
+        Some(&mut m_c),
+    )?;
+    println!(
+        "Honker 2000, paper case: sine {} (reference 7-DOF model)",
+        s.description
+    );
+    println!(
+        "{:<28} {:>10} {:>10} {:>10} {:>10}",
+        "", "W mean", "paper", "W peak", "paper"
+    );
+    println!(
+        "{:<28} {:>10.4} {:>10.4} {:>10.4} {:>10.4}",
+        "stock dampers (passive)",
+        passive.w_mean,
+        paper::W_MEAN_STOCK,
+        passive.w_peak,
+        paper::W_PEAK_STOCK
+    );
+    println!(
+        "{:<28} {:>10.4} {:>10.4} {:>10.4} {:>10.4}",
+        "controlled MRD (wheel-load)",
+        control.w_mean,
+        paper::W_MEAN_CONTROLLED,
+        control.w_peak,
+        paper::W_PEAK_CONTROLLED
+    );
+    let ours = 100.0 * (1.0 - control.w_mean / passive.w_mean);
+    let theirs = 100.0 * (1.0 - paper::W_MEAN_CONTROLLED / paper::W_MEAN_STOCK);
+    println!("mean W reduction: {ours:.1} % (paper {theirs:.1} %)");
+    println!(
+        "real-time factor: {:.0}x passive, {:.0}x wheel-load",
+        passive.real_time_factor, control.real_time_factor
+    );
+    let wp = plots::w_points(&m_p.rows, s.settle_s);
+    let wc = plots::w_points(&m_c.rows, s.settle_s);
+    plots::line_chart(
+        &out.join("fig6_w"),
+        "Fig. 6: ratio of wheel-load variation W(t)",
+        "t [s]",
+        "W [-]",
+        &[
+            Series {
+                label: "stock dampers".into(),
+                points: &wp,
+            },
+            Series {
+                label: "controlled MRD (wheel-load)".into(),
+                points: &wc,
+            },
+        ],
+        false,
+    )
+    .map_err(Error::Other)?;
+    // The last two seconds, so that the four currents can be told apart.
+    let from = (s.duration_s - 2.0).max(s.settle_s);
+    let cur: Vec<Vec<(f64, f64)>> = (0..4)
+        .map(|i| plots::current_points(&m_c.rows, i, from))
+        .collect();
+    let series: Vec<Series> = cur
+        .iter()
+        .enumerate()
+        .map(|(i, p)| Series {
+            label: CORNER_NAMES[i].into(),
+            points: p,
+        })
+        .collect();
+    plots::line_chart(
+        &out.join("fig7_currents"),
+        "Fig. 7: MR damper coil currents",
+        "t [s]",
+        "I [A]",
+        &series,
+        false,
+    )
+    .map_err(Error::Other)?;
+    println!(
+        "figures: {0}/fig6_w.png, {0}/fig7_currents.png (and .svg)",
+        out.display()
+    );
+    Ok((passive, control))
+}

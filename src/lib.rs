@@ -1,0 +1,74 @@
+//! # honker: the Honker 2000 with magnetorheological dampers
+//!
+//! The project's vehicle side, after Makowski & Knap (2018): the 7-DOF reference model
+//! ([`reference`]), scenario files ([`scenario`]), the run loop shared by every plant ([`sim`]),
+//! figures ([`plots`]) and the command line's jobs ([`jobs`]). The damper laws, controllers and
+//! metrics live in the `mrd` crate (`plugin/`), roads in the `terrain` crate.
+#![warn(missing_docs)]
+#![allow(clippy::needless_range_loop)]
+
+pub mod jobs;
+pub mod params;
+pub mod plant;
+pub mod plots;
+pub mod reference;
+pub mod scenario;
+pub mod sim;
+
+use std::sync::Arc;
+
+use params::VehicleParams;
+use plant::Road;
+use scenario::{Excitation, Scenario};
+
+/// Errors of a run: one line each, naming the file and field where there is one.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// A scenario file.
+    #[error(transparent)]
+    Scenario(#[from] scenario::ScenarioError),
+    /// A terrain.
+    #[error("{0}")]
+    Terrain(String),
+    /// Anything else, already one line.
+    #[error("{0}")]
+    Other(String),
+    /// Writing outputs.
+    #[error("{0}")]
+    Io(#[from] std::io::Error),
+}
+
+/// The road a scenario drives on, for the vehicle `p`.
+pub fn road_for(s: &Scenario, p: &VehicleParams) -> Result<Road, Error> {
+    Ok(match &s.excitation {
+        Excitation::Sine {
+            amplitude_m,
+            frequency_hz,
+            phase_rad,
+            ramp_s,
+        } => Road::Sine {
+            amplitude_m: *amplitude_m,
+            omega_rps: 2.0 * std::f64::consts::PI * frequency_hz,
+            phase_rad: *phase_rad,
+            ramp_s: *ramp_s,
+        },
+        Excitation::Road { speed_mps, terrain } => {
+            let profile = terrain
+                .profile()
+                .map_err(|e| Error::Terrain(format!("{}: excitation.terrain.{e}", s.source)))?;
+            let driven = speed_mps * s.duration_s + p.wheelbase_m();
+            let end = profile.x0_m + profile.length_m();
+            if driven > end {
+                return Err(Error::Terrain(format!(
+                    "{}: `excitation.terrain`: the route ends at {end:.1} m but the run drives {driven:.1} m (shorten duration_s or lengthen the route)",
+                    s.source
+                )));
+            }
+            Road::Profile {
+                profile: Arc::new(profile),
+                speed_mps: *speed_mps,
+                start_m: 0.0,
+            }
+        }
+    })
+}

@@ -1,0 +1,127 @@
+//! What every vehicle model (the 7-DOF reference, the rapier Honker) offers the run loop: its
+//! true state as sensors would see it, and a step under given damper forces.
+
+use std::sync::Arc;
+
+use crate::params::VehicleParams;
+
+/// The true state of a plant at the start of a step. Units in each field; corners FL FR RL RR.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PlantTruth {
+    /// Damper velocity, m/s, extension positive.
+    pub damper_velocity_mps: [f64; 4],
+    /// Spring deflection from static, m, extension positive.
+    pub spring_deflection_m: [f64; 4],
+    /// Spring force change from static, N, tension positive.
+    pub spring_force_n: [f64; 4],
+    /// Spring-seat vertical acceleration, mean over the last step, m/s².
+    pub seat_accel_mps2: [f64; 4],
+    /// Body vertical velocity at each corner, m/s.
+    pub body_velocity_mps: [f64; 4],
+    /// Axle vertical velocity at each spring seat, m/s.
+    pub axle_velocity_mps: [f64; 4],
+    /// Tyre-load change from static, N, compression positive.
+    pub dn_n: [f64; 4],
+    /// Whether each wheel is off the ground.
+    pub airborne: [bool; 4],
+    /// Vertical body acceleration at the seat point, m/s².
+    pub seat_point_accel_mps2: f64,
+}
+
+/// A vehicle model the run loop can drive.
+pub trait Plant {
+    /// Simulated time, s.
+    fn time_s(&self) -> f64;
+    /// The true state now.
+    fn truth(&self) -> PlantTruth;
+    /// Advance by `dt` (s) with the damper forces `damper_n` (N, tension positive) held.
+    fn step(&mut self, damper_n: &[f64; 4], dt: f64);
+}
+
+/// A road profile sampled by distance along two tracks.
+pub trait TrackProfile: Send + Sync + std::fmt::Debug {
+    /// Height (m) and slope (m/m) of track `track` (0 left, 1 right) at distance `x_m` (m).
+    fn sample(&self, track: usize, x_m: f64) -> (f64, f64);
+}
+
+impl TrackProfile for terrain::Profile {
+    fn sample(&self, track: usize, x_m: f64) -> (f64, f64) {
+        terrain::Profile::sample(self, track, x_m)
+    }
+}
+
+/// The road under the four wheels as a function of time.
+#[derive(Clone, Debug)]
+pub enum Road {
+    /// Flat and still.
+    Rest,
+    /// Four-poster rig: `zeta_i = r(t) A sin(omega t + phase_i)`, r a raised-cosine fade-in.
+    Sine {
+        /// Amplitude, m.
+        amplitude_m: f64,
+        /// Angular frequency, rad/s.
+        omega_rps: f64,
+        /// Phase per wheel, rad.
+        phase_rad: [f64; 4],
+        /// Fade-in time, s.
+        ramp_s: f64,
+    },
+    /// A profile driven at constant speed: the front wheels start at `start_m` + wheelbase, the rear
+    /// wheels at `start_m`, and meet the same profile a wheelbase later.
+    Profile {
+        /// The two tracks.
+        profile: Arc<dyn TrackProfile>,
+        /// Speed, m/s.
+        speed_mps: f64,
+        /// Rear axle position at t = 0, m.
+        start_m: f64,
+    },
+}
+
+impl Road {
+    /// Road heights (m) and their rates (m/s) under FL FR RL RR at time `t` (s).
+    #[inline]
+    pub fn at(&self, t: f64, p: &VehicleParams) -> ([f64; 4], [f64; 4]) {
+        match self {
+            Road::Rest => ([0.0; 4], [0.0; 4]),
+            Road::Sine {
+                amplitude_m,
+                omega_rps,
+                phase_rad,
+                ramp_s,
+            } => {
+                let (r, rd) = if *ramp_s > 0.0 && t < *ramp_s {
+                    let a = std::f64::consts::PI / ramp_s;
+                    (0.5 * (1.0 - (a * t).cos()), 0.5 * a * (a * t).sin())
+                } else {
+                    (1.0, 0.0)
+                };
+                let mut z = [0.0; 4];
+                let mut zd = [0.0; 4];
+                for i in 0..4 {
+                    let (s, c) = (omega_rps * t + phase_rad[i]).sin_cos();
+                    z[i] = r * amplitude_m * s;
+                    zd[i] = amplitude_m * (rd * s + r * omega_rps * c);
+                }
+                (z, zd)
+            }
+            Road::Profile {
+                profile,
+                speed_mps,
+                start_m,
+            } => {
+                let xr = start_m + speed_mps * t;
+                let xf = xr + p.wheelbase_m();
+                let mut z = [0.0; 4];
+                let mut zd = [0.0; 4];
+                for (i, (track, x)) in [(0, xf), (1, xf), (0, xr), (1, xr)].into_iter().enumerate()
+                {
+                    let (h, slope) = profile.sample(track, x);
+                    z[i] = h;
+                    zd[i] = slope * speed_mps;
+                }
+                (z, zd)
+            }
+        }
+    }
+}

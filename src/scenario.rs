@@ -1,0 +1,551 @@
+//! Scenario files: what a run simulates (TOML, units in every key, unknown keys rejected).
+//!
+//! ```toml
+//! duration_s = 12.0      # simulated time
+//! settle_s = 4.0         # metrics start here
+//! dt_s = 0.0005          # integration / physics step
+//! [excitation]
+//! kind = "sine"          # four-poster rig: road height under each wheel
+//! amplitude_m = 0.05
+//! frequency_hz = 2.25
+//! phase_rad = [0.0, 3.14159265, -1.5707963, 1.5707963]   # FL, FR, RL, RR
+//! ramp_s = 1.0           # amplitude fades in over this time (raised cosine); 0 = step start
+//! [dampers]
+//! front = "paper-sim"    # a shipped damper by name, or a file relative to the scenario
+//! rear = "paper-sim"     # "stock" puts the passive stock damper on that axle
+//! lag = true             # coil field lag on or off
+//! lag_tau_s = 0.0075     # its time constant (default: the damper file's)
+//! [controller]           # options of the controllers (all optional)
+//! seat_mass = "diagonal" # or "exact": M_s of the wheel-load estimate
+//! accel_filter_hz = 0.0  # low-pass on seat accelerations, 0 = off
+//! [sensors]              # measurement noise and fault injection (all optional)
+//! noise_accel_mps2 = 0.0
+//! seed = 1
+//! [metrics]
+//! seat_x_m = 0.3         # seat point for a_w, ahead of the body's centre of mass
+//! seat_y_m = 0.35        # and to the left
+//! ```
+//!
+//! A road run has `kind = "road"`, `speed_mps` and an `[excitation.terrain]` table (see
+//! [`terrain::TerrainSpec`]).
+
+use std::path::{Path, PathBuf};
+
+use mrd::control::{ControllerConfig, SeatMass, SkyhookMode};
+use mrd::damper::{AnyDamper, DamperFile};
+use serde::Deserialize;
+
+/// A scenario that could not be read or did not pass its checks: one line naming file and key.
+#[derive(Debug, thiserror::Error)]
+#[error("{file}: {key}{message}")]
+pub struct ScenarioError {
+    /// The file.
+    pub file: String,
+    /// The key, formatted as "`key`: " (empty when the message names it).
+    pub key: String,
+    /// What is wrong.
+    pub message: String,
+}
+
+impl ScenarioError {
+    fn new(file: &str, key: &str, message: impl Into<String>) -> Self {
+        Self {
+            file: file.to_string(),
+            key: if key.is_empty() {
+                String::new()
+            } else {
+                format!("`{key}`: ")
+            },
+            message: message.into(),
+        }
+    }
+}
+
+#[derive(Deserialize, Debug, Clone)]
+#[serde(deny_unknown_fields)]
+struct ScenarioToml {
+    name: Option<String>,
+    description: Option<String>,
+    duration_s: f64,
+    settle_s: f64,
+    dt_s: f64,
+    excitation: ExcitationToml,
+    #[serde(default)]
+    vehicle: VehicleToml,
+    #[serde(default)]
+    dampers: DampersToml,
+    #[serde(default)]
+    controller: ControllerToml,
+    #[serde(default)]
+    sensors: SensorsToml,
+    #[serde(default)]
+    metrics: MetricsToml,
+}
+
+#[derive(Deserialize, Debug, Clone)]
+#[serde(deny_unknown_fields)]
+struct ExcitationToml {
+    kind: String,
+    amplitude_m: Option<f64>,
+    frequency_hz: Option<f64>,
+    phase_rad: Option<Vec<f64>>,
+    ramp_s: Option<f64>,
+    speed_mps: Option<f64>,
+    terrain: Option<toml::Table>,
+}
+
+#[derive(Deserialize, Debug, Clone, Default)]
+#[serde(deny_unknown_fields)]
+struct VehicleToml {
+    urdf: Option<String>,
+}
+
+#[derive(Deserialize, Debug, Clone)]
+#[serde(deny_unknown_fields)]
+struct DampersToml {
+    #[serde(default = "paper_sim")]
+    front: String,
+    #[serde(default = "paper_sim")]
+    rear: String,
+    #[serde(default = "yes")]
+    lag: bool,
+    lag_tau_s: Option<f64>,
+}
+
+fn paper_sim() -> String {
+    "paper-sim".into()
+}
+fn yes() -> bool {
+    true
+}
+
+impl Default for DampersToml {
+    fn default() -> Self {
+        Self {
+            front: paper_sim(),
+            rear: paper_sim(),
+            lag: true,
+            lag_tau_s: None,
+        }
+    }
+}
+
+#[derive(Deserialize, Debug, Clone, Default)]
+#[serde(deny_unknown_fields)]
+struct ControllerToml {
+    seat_mass: Option<String>,
+    accel_filter_hz: Option<f64>,
+    passive_c_nspm: Option<f64>,
+    skyhook_c_nspm: Option<f64>,
+    skyhook_mode: Option<String>,
+    groundhook_c_nspm: Option<f64>,
+    hybrid_c_nspm: Option<f64>,
+    hybrid_alpha: Option<f64>,
+}
+
+#[derive(Deserialize, Debug, Clone, Default)]
+#[serde(deny_unknown_fields)]
+struct SensorsToml {
+    noise_velocity_mps: Option<f64>,
+    noise_accel_mps2: Option<f64>,
+    noise_force_n: Option<f64>,
+    noise_deflection_m: Option<f64>,
+    seed: Option<u64>,
+    fault_corner: Option<String>,
+    fault_from_s: Option<f64>,
+}
+
+#[derive(Deserialize, Debug, Clone, Default)]
+#[serde(deny_unknown_fields)]
+struct MetricsToml {
+    seat_x_m: Option<f64>,
+    seat_y_m: Option<f64>,
+}
+
+/// How the road moves under the wheels.
+#[derive(Clone, Debug)]
+pub enum Excitation {
+    /// Four-poster rig: `zeta_i = A sin(2 pi f t + phase_i)`, faded in over `ramp_s`.
+    Sine {
+        /// Amplitude, m.
+        amplitude_m: f64,
+        /// Frequency, Hz.
+        frequency_hz: f64,
+        /// Phase per wheel FL FR RL RR, rad.
+        phase_rad: [f64; 4],
+        /// Fade-in time, s.
+        ramp_s: f64,
+    },
+    /// A road profile driven at a constant speed.
+    Road {
+        /// Forward speed, m/s.
+        speed_mps: f64,
+        /// The terrain's description.
+        terrain: terrain::TerrainSpec,
+    },
+}
+
+/// Measurement noise (standard deviations) and fault injection.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct SensorNoise {
+    /// Damper and corner velocity noise, m/s.
+    pub velocity_mps: f64,
+    /// Seat acceleration noise, m/s².
+    pub accel_mps2: f64,
+    /// Spring force noise, N.
+    pub force_n: f64,
+    /// Spring deflection noise, m.
+    pub deflection_m: f64,
+    /// Seed of the noise generator.
+    pub seed: u64,
+    /// A corner (0..4) whose seat accelerometer reads NaN from `fault_from_s` on.
+    pub fault_corner: Option<usize>,
+    /// When the injected fault starts, s.
+    pub fault_from_s: f64,
+}
+
+/// A checked scenario.
+#[derive(Clone, Debug)]
+pub struct Scenario {
+    /// Where it came from (for messages and the summary).
+    pub source: String,
+    /// Name.
+    pub name: String,
+    /// Description.
+    pub description: String,
+    /// Simulated time, s.
+    pub duration_s: f64,
+    /// Metrics start here, s.
+    pub settle_s: f64,
+    /// Integration / physics step, s.
+    pub dt_s: f64,
+    /// The road.
+    pub excitation: Excitation,
+    /// URDF of the vehicle, if the scenario names one (else the built-in `assets/honker.urdf`).
+    pub urdf: Option<PathBuf>,
+    /// Front and rear damper laws (MR or stock).
+    pub dampers: [AnyDamper; 2],
+    /// Names of the front and rear dampers.
+    pub damper_names: [String; 2],
+    /// Coil lag on.
+    pub lag: bool,
+    /// Coil lag time constant, s.
+    pub lag_tau_s: f64,
+    /// Controller options.
+    pub controller: ControllerConfig,
+    /// Sensor noise and faults.
+    pub noise: SensorNoise,
+    /// Seat point for a_w: ahead of the centre of mass, m.
+    pub seat_x_m: f64,
+    /// Seat point: left of the centre plane, m.
+    pub seat_y_m: f64,
+}
+
+/// The paper's case, embedded so that the main job needs no file.
+pub const PAPER_SCENARIO: &str = include_str!("../assets/scenarios/paper.toml");
+
+/// Damper files shipped with the project, embedded by name.
+pub const SHIPPED_DAMPERS: [(&str, &str); 5] = [
+    (
+        "paper-sim",
+        include_str!("../assets/dampers/paper-sim.toml"),
+    ),
+    (
+        "hardware-like",
+        include_str!("../assets/dampers/hardware-like.toml"),
+    ),
+    ("stock", include_str!("../assets/dampers/stock.toml")),
+    ("bingham", include_str!("../assets/dampers/bingham.toml")),
+    (
+        "spencer-bouc-wen",
+        include_str!("../assets/dampers/spencer-bouc-wen.toml"),
+    ),
+];
+
+/// Load a damper by shipped name or by path (relative to `base`).
+pub fn load_damper(spec: &str, base: &Path) -> Result<DamperFile, String> {
+    if let Some((name, text)) = SHIPPED_DAMPERS.iter().find(|(n, _)| *n == spec) {
+        return DamperFile::parse(Path::new(&format!("assets/dampers/{name}.toml")), text)
+            .map_err(|e| e.to_string());
+    }
+    DamperFile::load(base.join(spec)).map_err(|e| e.to_string())
+}
+
+fn one_line_toml(text: &str, e: &toml::de::Error) -> String {
+    let msg = e.message().split_whitespace().collect::<Vec<_>>().join(" ");
+    match e.span() {
+        Some(span) => {
+            let line = text[..span.start.min(text.len())].matches('\n').count() + 1;
+            format!("line {line}: {msg}")
+        }
+        None => msg,
+    }
+}
+
+impl Scenario {
+    /// Read and check a scenario file.
+    pub fn load(path: impl AsRef<Path>) -> Result<Self, ScenarioError> {
+        let path = path.as_ref();
+        let shown = path.display().to_string();
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| ScenarioError::new(&shown, "", format!("cannot read: {e}")))?;
+        let base = path.parent().unwrap_or(Path::new(".")).to_path_buf();
+        Self::parse(&shown, &text, &base)
+    }
+
+    /// The paper's case (embedded `assets/scenarios/paper.toml`).
+    pub fn paper() -> Self {
+        let base = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenarios");
+        Self::parse("assets/scenarios/paper.toml", PAPER_SCENARIO, &base)
+            .expect("the embedded paper scenario is valid")
+    }
+
+    /// Check a scenario's text; `file` names it in errors, `base` resolves relative paths.
+    pub fn parse(file: &str, text: &str, base: &Path) -> Result<Self, ScenarioError> {
+        let err = |key: &str, msg: String| ScenarioError::new(file, key, msg);
+        let raw: ScenarioToml = toml::from_str(text)
+            .map_err(|e| ScenarioError::new(file, "", one_line_toml(text, &e)))?;
+        let positive = |key: &str, v: f64| -> Result<f64, ScenarioError> {
+            if v.is_finite() && v > 0.0 {
+                Ok(v)
+            } else {
+                Err(err(key, format!("must be a positive number, found {v}")))
+            }
+        };
+        let non_negative = |key: &str, v: f64| -> Result<f64, ScenarioError> {
+            if v.is_finite() && v >= 0.0 {
+                Ok(v)
+            } else {
+                Err(err(key, format!("must be a number >= 0, found {v}")))
+            }
+        };
+        let duration_s = positive("duration_s", raw.duration_s)?;
+        let dt_s = positive("dt_s", raw.dt_s)?;
+        if dt_s > 0.01 {
+            return Err(err(
+                "dt_s",
+                format!("{dt_s} s is too coarse for the tyre mode (at most 0.01 s)"),
+            ));
+        }
+        if dt_s >= duration_s {
+            return Err(err(
+                "dt_s",
+                format!("{dt_s} s is not below duration_s = {duration_s} s"),
+            ));
+        }
+        let settle_s = non_negative("settle_s", raw.settle_s)?;
+        if settle_s >= duration_s {
+            return Err(err(
+                "settle_s",
+                format!("{settle_s} s is not before duration_s = {duration_s} s"),
+            ));
+        }
+        let ex = &raw.excitation;
+        let excitation = match ex.kind.as_str() {
+            "sine" => {
+                if ex.speed_mps.is_some() || ex.terrain.is_some() {
+                    let key = if ex.speed_mps.is_some() {
+                        "excitation.speed_mps"
+                    } else {
+                        "excitation.terrain"
+                    };
+                    return Err(err(key, "belongs to kind = \"road\", not \"sine\"".into()));
+                }
+                let amplitude_m = non_negative(
+                    "excitation.amplitude_m",
+                    ex.amplitude_m
+                        .ok_or_else(|| err("excitation.amplitude_m", "missing".into()))?,
+                )?;
+                let frequency_hz = positive(
+                    "excitation.frequency_hz",
+                    ex.frequency_hz
+                        .ok_or_else(|| err("excitation.frequency_hz", "missing".into()))?,
+                )?;
+                if frequency_hz > 0.25 / dt_s {
+                    return Err(err(
+                        "excitation.frequency_hz",
+                        format!(
+                            "{frequency_hz} Hz needs a step below {} s",
+                            0.25 / frequency_hz
+                        ),
+                    ));
+                }
+                let phase = ex.phase_rad.clone().unwrap_or(vec![0.0; 4]);
+                if phase.len() != 4 {
+                    return Err(err(
+                        "excitation.phase_rad",
+                        format!("needs 4 phases (FL, FR, RL, RR), found {}", phase.len()),
+                    ));
+                }
+                if let Some(p) = phase.iter().find(|p| !p.is_finite()) {
+                    return Err(err(
+                        "excitation.phase_rad",
+                        format!("not a finite phase: {p}"),
+                    ));
+                }
+                let ramp_s = non_negative("excitation.ramp_s", ex.ramp_s.unwrap_or(1.0))?;
+                Excitation::Sine {
+                    amplitude_m,
+                    frequency_hz,
+                    phase_rad: [phase[0], phase[1], phase[2], phase[3]],
+                    ramp_s,
+                }
+            }
+            "road" => {
+                for (key, present) in [
+                    ("excitation.amplitude_m", ex.amplitude_m.is_some()),
+                    ("excitation.frequency_hz", ex.frequency_hz.is_some()),
+                    ("excitation.phase_rad", ex.phase_rad.is_some()),
+                ] {
+                    if present {
+                        return Err(err(key, "belongs to kind = \"sine\", not \"road\"".into()));
+                    }
+                }
+                let speed_mps = positive(
+                    "excitation.speed_mps",
+                    ex.speed_mps
+                        .ok_or_else(|| err("excitation.speed_mps", "missing".into()))?,
+                )?;
+                let table = ex.terrain.clone().ok_or_else(|| {
+                    err(
+                        "excitation.terrain",
+                        "missing (a [excitation.terrain] table)".into(),
+                    )
+                })?;
+                let terrain = terrain::TerrainSpec::from_table(&table, base)
+                    .map_err(|(key, msg)| err(&format!("excitation.terrain.{key}"), msg))?;
+                Excitation::Road { speed_mps, terrain }
+            }
+            other => {
+                return Err(err(
+                    "excitation.kind",
+                    format!("unknown kind `{other}` (known: sine, road)"),
+                ))
+            }
+        };
+        let d = &raw.dampers;
+        let front = load_damper(&d.front, base).map_err(|e| err("dampers.front", e))?;
+        let rear = load_damper(&d.rear, base).map_err(|e| err("dampers.rear", e))?;
+        let lag_tau_s = match d.lag_tau_s {
+            Some(t) => non_negative("dampers.lag_tau_s", t)?,
+            None => front.lag_tau_s,
+        };
+        let c = &raw.controller;
+        let mut controller = ControllerConfig::default();
+        if let Some(m) = &c.seat_mass {
+            controller.wheel_load.seat_mass = match m.as_str() {
+                "diagonal" => SeatMass::Diagonal,
+                "exact" => SeatMass::Exact,
+                other => {
+                    return Err(err(
+                        "controller.seat_mass",
+                        format!("unknown `{other}` (known: diagonal, exact)"),
+                    ))
+                }
+            };
+        }
+        if let Some(v) = c.accel_filter_hz {
+            controller.wheel_load.accel_filter_hz = non_negative("controller.accel_filter_hz", v)?;
+        }
+        for (key, val, slot) in [
+            (
+                "controller.passive_c_nspm",
+                c.passive_c_nspm,
+                &mut controller.passive_c_nspm,
+            ),
+            (
+                "controller.skyhook_c_nspm",
+                c.skyhook_c_nspm,
+                &mut controller.skyhook_c_nspm,
+            ),
+            (
+                "controller.groundhook_c_nspm",
+                c.groundhook_c_nspm,
+                &mut controller.groundhook_c_nspm,
+            ),
+            (
+                "controller.hybrid_c_nspm",
+                c.hybrid_c_nspm,
+                &mut controller.hybrid_c_nspm,
+            ),
+        ] {
+            if let Some(v) = val {
+                *slot = non_negative(key, v)?;
+            }
+        }
+        if let Some(a) = c.hybrid_alpha {
+            if !(0.0..=1.0).contains(&a) {
+                return Err(err(
+                    "controller.hybrid_alpha",
+                    format!("must be inside [0, 1], found {a}"),
+                ));
+            }
+            controller.hybrid_alpha = a;
+        }
+        if let Some(m) = &c.skyhook_mode {
+            controller.skyhook_mode = match m.as_str() {
+                "on-off" => SkyhookMode::OnOff,
+                "continuous" => SkyhookMode::Continuous,
+                other => {
+                    return Err(err(
+                        "controller.skyhook_mode",
+                        format!("unknown `{other}` (known: on-off, continuous)"),
+                    ))
+                }
+            };
+        }
+        let s = &raw.sensors;
+        let nn = |key: &str, v: Option<f64>| non_negative(key, v.unwrap_or(0.0));
+        let fault_corner = match &s.fault_corner {
+            None => None,
+            Some(n) => Some(
+                mrd::control::CORNER_NAMES
+                    .iter()
+                    .position(|c| c == n)
+                    .ok_or_else(|| {
+                        err(
+                            "sensors.fault_corner",
+                            format!("unknown corner `{n}` (FL, FR, RL, RR)"),
+                        )
+                    })?,
+            ),
+        };
+        let noise = SensorNoise {
+            velocity_mps: nn("sensors.noise_velocity_mps", s.noise_velocity_mps)?,
+            accel_mps2: nn("sensors.noise_accel_mps2", s.noise_accel_mps2)?,
+            force_n: nn("sensors.noise_force_n", s.noise_force_n)?,
+            deflection_m: nn("sensors.noise_deflection_m", s.noise_deflection_m)?,
+            seed: s.seed.unwrap_or(1),
+            fault_corner,
+            fault_from_s: nn("sensors.fault_from_s", s.fault_from_s)?,
+        };
+        let seat_x_m = raw.metrics.seat_x_m.unwrap_or(0.3);
+        let seat_y_m = raw.metrics.seat_y_m.unwrap_or(0.35);
+        if !seat_x_m.is_finite() || !seat_y_m.is_finite() {
+            return Err(err("metrics.seat_x_m", "not a finite number".into()));
+        }
+        Ok(Scenario {
+            source: file.to_string(),
+            name: raw.name.unwrap_or_else(|| {
+                Path::new(file)
+                    .file_stem()
+                    .map(|s| s.to_string_lossy().into_owned())
+                    .unwrap_or_default()
+            }),
+            description: raw.description.unwrap_or_default(),
+            duration_s,
+            settle_s,
+            dt_s,
+            excitation,
+            urdf: raw.vehicle.urdf.map(|u| base.join(u)),
+            damper_names: [front.name.clone(), rear.name.clone()],
+            dampers: [front.law, rear.law],
+            lag: d.lag,
+            lag_tau_s,
+            controller,
+            noise,
+            seat_x_m,
+            seat_y_m,
+        })
+    }
+}

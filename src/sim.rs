@@ -1,0 +1,348 @@
+//! The run loop shared by every plant: sense, control, lag, damper force, step, metrics, record.
+
+use std::time::Instant;
+
+use mrd::control::{Command, Controller, CornerSensors, Sensors};
+use mrd::damper::{AnyDamper, DamperLaw, FieldLag, LinearDamper};
+use mrd::metrics::{RideMetrics, RideSample, RideSummary};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Normal};
+
+use crate::params::VehicleParams;
+use crate::plant::Plant;
+use crate::scenario::{Scenario, SensorNoise};
+
+/// One row of the time series (every step unless decimated). Units in each field.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Row {
+    /// Time, s.
+    pub t_s: f64,
+    /// Wheel-load variation W from the true tyre loads.
+    pub w: f64,
+    /// W_hat from the controller's estimate.
+    pub w_hat: f64,
+    /// Tyre-load change per wheel, N, compression positive.
+    pub dn_n: [f64; 4],
+    /// Damper velocity per corner, m/s, extension positive.
+    pub v_mps: [f64; 4],
+    /// Damper force per corner, N, tension positive.
+    pub force_n: [f64; 4],
+    /// Effective coil current per corner, A.
+    pub current_a: [f64; 4],
+    /// Whether a corner's sensors faulted at this step.
+    pub fault: [bool; 4],
+}
+
+/// Where rows go.
+pub trait Recorder {
+    /// Take one row.
+    fn record(&mut self, row: &Row) -> std::io::Result<()>;
+}
+
+/// Streams rows to a CSV file.
+pub struct CsvRecorder {
+    w: csv::Writer<std::io::BufWriter<std::fs::File>>,
+}
+
+/// The CSV header of the time series.
+pub const CSV_HEADER: [&str; 24] = [
+    "t_s", "w", "w_hat", "dn_fl_n", "dn_fr_n", "dn_rl_n", "dn_rr_n", "v_fl_mps", "v_fr_mps",
+    "v_rl_mps", "v_rr_mps", "f_fl_n", "f_fr_n", "f_rl_n", "f_rr_n", "i_fl_a", "i_fr_a", "i_rl_a",
+    "i_rr_a", "fault_fl", "fault_fr", "fault_rl", "fault_rr", "faults",
+];
+
+impl CsvRecorder {
+    /// Create (truncate) a CSV file and write its header.
+    pub fn create(path: &std::path::Path) -> std::io::Result<Self> {
+        let f = std::fs::File::create(path)?;
+        let mut w = csv::Writer::from_writer(std::io::BufWriter::new(f));
+        w.write_record(CSV_HEADER)?;
+        Ok(Self { w })
+    }
+}
+
+impl Recorder for CsvRecorder {
+    fn record(&mut self, r: &Row) -> std::io::Result<()> {
+        let mut fields: Vec<String> = Vec::with_capacity(CSV_HEADER.len());
+        fields.extend([r.t_s, r.w, r.w_hat].iter().map(|x| format!("{x:.6e}")));
+        for a in [&r.dn_n, &r.v_mps, &r.force_n, &r.current_a] {
+            fields.extend(a.iter().map(|x| format!("{x:.6e}")));
+        }
+        fields.extend(r.fault.iter().map(|&f| (f as u8).to_string()));
+        fields.push(r.fault.iter().filter(|&&f| f).count().to_string());
+        self.w.write_record(&fields)?;
+        Ok(())
+    }
+}
+
+/// Keeps every `every`-th row in memory (for plots).
+#[derive(Default, Clone, Debug)]
+pub struct MemoryRecorder {
+    /// Keep one row in this many.
+    pub every: usize,
+    /// Rows kept.
+    pub rows: Vec<Row>,
+    seen: usize,
+}
+
+impl MemoryRecorder {
+    /// Keep one row in `every`.
+    pub fn new(every: usize) -> Self {
+        Self {
+            every: every.max(1),
+            rows: Vec::new(),
+            seen: 0,
+        }
+    }
+}
+
+impl Recorder for MemoryRecorder {
+    fn record(&mut self, row: &Row) -> std::io::Result<()> {
+        if self.seen % self.every == 0 {
+            self.rows.push(*row);
+        }
+        self.seen += 1;
+        Ok(())
+    }
+}
+
+/// Sends rows to several recorders.
+pub struct Tee<'a>(pub Vec<&'a mut dyn Recorder>);
+
+impl Recorder for Tee<'_> {
+    fn record(&mut self, row: &Row) -> std::io::Result<()> {
+        for r in self.0.iter_mut() {
+            r.record(row)?;
+        }
+        Ok(())
+    }
+}
+
+/// What a run produced besides its time series.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct RunSummary {
+    /// Mean W after settling.
+    pub w_mean: f64,
+    /// Peak W after settling.
+    pub w_peak: f64,
+    /// Mean W_hat after settling.
+    pub w_hat_mean: f64,
+    /// Peak W_hat after settling.
+    pub w_hat_peak: f64,
+    /// Dynamic load coefficient per wheel, FL FR RL RR.
+    pub dlc: [f64; 4],
+    /// ISO 2631-1 Wk-weighted RMS seat acceleration, m/s².
+    pub a_w_mps2: f64,
+    /// RMS suspension travel per corner, m.
+    pub travel_rms_m: [f64; 4],
+    /// Peak suspension travel per corner, m.
+    pub travel_peak_m: [f64; 4],
+    /// Time off the ground per wheel, s.
+    pub lift_off_s: [f64; 4],
+    /// Corner-steps whose sensors faulted (fail-safe current applied).
+    pub faults: u64,
+    /// Faulted steps per corner.
+    pub faults_per_corner: [u64; 4],
+    /// Simulated time, s.
+    pub sim_s: f64,
+    /// Wall time of the simulation loop alone (time spent writing the time series left out), s.
+    pub wall_s: f64,
+    /// sim_s / wall_s.
+    pub real_time_factor: f64,
+    /// Steps taken.
+    pub steps: u64,
+    /// Scenario name.
+    pub scenario: String,
+    /// Scenario file.
+    pub scenario_file: String,
+    /// Controller name.
+    pub controller: String,
+    /// Model name (`reference` or `rapier`).
+    pub model: String,
+    /// Front and rear damper names.
+    pub dampers: [String; 2],
+    /// Version of this program.
+    pub version: String,
+    /// Q_st, N.
+    pub q_st_n: f64,
+    /// Integration step, s.
+    pub dt_s: f64,
+}
+
+/// The damper laws of the four corners for a scenario and controller: the stock linear damper
+/// everywhere for `passive`, else the scenario's front and rear laws.
+pub fn corner_dampers(s: &Scenario, ctrl: &dyn Controller) -> [AnyDamper; 4] {
+    match ctrl.passive_coefficient_nspm() {
+        Some(c) => [0; 4].map(|_| AnyDamper::Linear(LinearDamper::new(c))),
+        None => {
+            let [f, r] = &s.dampers;
+            [f.clone(), f.clone(), r.clone(), r.clone()]
+        }
+    }
+}
+
+struct Noise {
+    rng: ChaCha8Rng,
+    cfg: SensorNoise,
+    unit: Normal<f64>,
+}
+
+impl Noise {
+    fn new(cfg: SensorNoise) -> Self {
+        Self {
+            rng: ChaCha8Rng::seed_from_u64(cfg.seed),
+            cfg,
+            unit: Normal::new(0.0, 1.0).unwrap(),
+        }
+    }
+    #[inline]
+    fn draw(&mut self, sigma: f64) -> f64 {
+        if sigma > 0.0 {
+            sigma * self.unit.sample(&mut self.rng)
+        } else {
+            0.0
+        }
+    }
+}
+
+/// Run a scenario on a plant with a controller. `recorder` gets every step's row.
+pub fn run<P: Plant + ?Sized>(
+    plant: &mut P,
+    params: &VehicleParams,
+    scenario: &Scenario,
+    controller: &mut dyn Controller,
+    model: &str,
+    mut recorder: Option<&mut dyn Recorder>,
+) -> std::io::Result<RunSummary> {
+    let dt = scenario.dt_s;
+    let steps = (scenario.duration_s / dt).round() as u64;
+    let mut laws = corner_dampers(scenario, controller);
+    let mut lags = [0; 4].map(|i| {
+        let mut l = FieldLag::new(scenario.lag_tau_s, scenario.lag);
+        l.reset(laws[i].fail_safe_current());
+        l
+    });
+    let mut metrics = RideMetrics::new(
+        params.q_st_n(),
+        params.static_tyre_load_n(),
+        scenario.settle_s,
+        dt,
+    );
+    let mut noise = Noise::new(scenario.noise);
+    let estimator = mrd::control::WheelLoad::new(scenario.controller.wheel_load);
+    let mut cmd = Command::default();
+    for (c, l) in cmd.corners.iter_mut().zip(laws.iter()) {
+        c.current_a = l.fail_safe_current();
+    }
+    let mut faults = [0u64; 4];
+    let mut recording_s = 0.0;
+    let start = Instant::now();
+    for _ in 0..steps {
+        let t = plant.time_s();
+        let truth = plant.truth();
+        let mut sensors = Sensors {
+            dt_s: dt,
+            corners: [CornerSensors::default(); 4],
+        };
+        for i in 0..4 {
+            let nv = noise.draw(noise.cfg.velocity_mps);
+            let defl = truth.spring_deflection_m[i] + noise.draw(noise.cfg.deflection_m);
+            sensors.corners[i] = CornerSensors {
+                damper_velocity_mps: truth.damper_velocity_mps[i] + nv,
+                spring_deflection_m: defl,
+                spring_force_n: truth.spring_force_n[i] + noise.draw(noise.cfg.force_n),
+                seat_accel_mps2: truth.seat_accel_mps2[i] + noise.draw(noise.cfg.accel_mps2),
+                body_velocity_mps: truth.body_velocity_mps[i] + noise.draw(noise.cfg.velocity_mps),
+                axle_velocity_mps: truth.axle_velocity_mps[i] + noise.draw(noise.cfg.velocity_mps),
+            };
+        }
+        if let Some(c) = noise.cfg.fault_corner {
+            if t + 1e-12 >= noise.cfg.fault_from_s {
+                sensors.corners[c].seat_accel_mps2 = f64::NAN;
+            }
+        }
+        {
+            let refs: [&dyn DamperLaw; 4] = [&laws[0], &laws[1], &laws[2], &laws[3]];
+            controller.step(&sensors, refs, &mut cmd);
+        }
+        let mut force = [0.0; 4];
+        let mut current = [0.0; 4];
+        for i in 0..4 {
+            let v = truth.damper_velocity_mps[i];
+            current[i] = lags[i].step(cmd.corners[i].current_a, dt);
+            force[i] = laws[i].force(v, current[i]);
+            laws[i].advance(dt, v, current[i]);
+            if cmd.corners[i].fault {
+                faults[i] += 1;
+            }
+        }
+        // The controller's estimate of the wheel loads, with the force actually applied.
+        let ok = [0, 1, 2, 3].map(|i| sensors.corners[i].seat_accel_mps2.is_finite());
+        let acc = [0, 1, 2, 3].map(|i| {
+            if ok[i] {
+                sensors.corners[i].seat_accel_mps2
+            } else {
+                0.0
+            }
+        });
+        let fs = estimator.seat_inertial_forces(&acc, &ok);
+        let dn_hat = [0, 1, 2, 3].map(|i| -(sensors.corners[i].spring_force_n + force[i]) + fs[i]);
+        let (w, w_hat) = metrics.push(&RideSample {
+            t_s: t,
+            dn_n: truth.dn_n,
+            dn_hat_n: dn_hat,
+            seat_accel_mps2: truth.seat_point_accel_mps2,
+            travel_m: truth.spring_deflection_m,
+            airborne: truth.airborne,
+        });
+        if let Some(r) = recorder.as_deref_mut() {
+            let rec_start = Instant::now();
+            r.record(&Row {
+                t_s: t,
+                w,
+                w_hat,
+                dn_n: truth.dn_n,
+                v_mps: truth.damper_velocity_mps,
+                force_n: force,
+                current_a: current,
+                fault: [0, 1, 2, 3].map(|i| cmd.corners[i].fault),
+            })?;
+            recording_s += rec_start.elapsed().as_secs_f64();
+        }
+        plant.step(&force, dt);
+    }
+    // The simulation's own time: recording (CSV, memory) is left out.
+    let wall_s = (start.elapsed().as_secs_f64() - recording_s).max(1e-9);
+    let m: RideSummary = metrics.summary();
+    let sim_s = steps as f64 * dt;
+    Ok(RunSummary {
+        w_mean: m.w_mean,
+        w_peak: m.w_peak,
+        w_hat_mean: m.w_hat_mean,
+        w_hat_peak: m.w_hat_peak,
+        dlc: m.dlc,
+        a_w_mps2: m.a_w_mps2,
+        travel_rms_m: m.travel_rms_m,
+        travel_peak_m: m.travel_peak_m,
+        lift_off_s: m.lift_off_s,
+        faults: faults.iter().sum(),
+        faults_per_corner: faults,
+        sim_s,
+        wall_s,
+        real_time_factor: if wall_s > 0.0 {
+            sim_s / wall_s
+        } else {
+            f64::INFINITY
+        },
+        steps,
+        scenario: scenario.name.clone(),
+        scenario_file: scenario.source.clone(),
+        controller: controller.name().to_string(),
+        model: model.to_string(),
+        dampers: scenario.damper_names.clone(),
+        version: env!("CARGO_PKG_VERSION").to_string(),
+        q_st_n: params.q_st_n(),
+        dt_s: dt,
+    })
+}

@@ -1,0 +1,265 @@
+//! 2-D heightfields: generated with an isotropic ISO-8608-like spectrum, or extruded from a
+//! two-track profile, for rapier (feature `parry`) and for drawing.
+
+use std::f64::consts::PI;
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rustfft::num_complex::Complex;
+use rustfft::FftPlanner;
+
+use crate::iso::{IsoProfile, N0_CPM};
+use crate::{Profile, TerrainError};
+
+/// A regular grid of heights over x (driving direction, `nx` samples every `dx_m`) and y
+/// (lateral, `ny` samples every `dy_m`, centred on y = 0). Heights in metres, z up.
+#[derive(Clone, Debug, PartialEq)]
+pub struct HeightField {
+    /// Samples along x.
+    pub nx: usize,
+    /// Samples along y.
+    pub ny: usize,
+    /// Spacing along x, m.
+    pub dx_m: f64,
+    /// Spacing along y, m.
+    pub dy_m: f64,
+    /// x of the first column, m.
+    pub x0_m: f64,
+    /// Heights, row-major by x: `heights[ix * ny + iy]`, m.
+    pub heights_m: Vec<f64>,
+}
+
+/// Triangle mesh of a heightfield, z up, with per-vertex normals.
+#[derive(Clone, Debug, Default)]
+pub struct MeshData {
+    /// Vertex positions (x, y, z), m.
+    pub positions: Vec<[f32; 3]>,
+    /// Unit normals.
+    pub normals: Vec<[f32; 3]>,
+    /// Triangles, counter-clockwise seen from above.
+    pub indices: Vec<u32>,
+}
+
+impl HeightField {
+    /// Width, m.
+    pub fn width_m(&self) -> f64 {
+        (self.ny - 1) as f64 * self.dy_m
+    }
+
+    /// y of row `iy`, m.
+    pub fn y_of(&self, iy: usize) -> f64 {
+        iy as f64 * self.dy_m - 0.5 * self.width_m()
+    }
+
+    /// Height at grid point, m.
+    pub fn at(&self, ix: usize, iy: usize) -> f64 {
+        self.heights_m[ix * self.ny + iy]
+    }
+
+    /// Bilinear height at (x, y), m; clamped at the edges.
+    pub fn height(&self, x: f64, y: f64) -> f64 {
+        let sx = ((x - self.x0_m) / self.dx_m).clamp(0.0, (self.nx - 1) as f64);
+        let sy = ((y + 0.5 * self.width_m()) / self.dy_m).clamp(0.0, (self.ny - 1) as f64);
+        let (ix, iy) = (
+            (sx.floor() as usize).min(self.nx - 2),
+            (sy.floor() as usize).min(self.ny - 2),
+        );
+        let (fx, fy) = (sx - ix as f64, sy - iy as f64);
+        let h00 = self.at(ix, iy);
+        let h10 = self.at(ix + 1, iy);
+        let h01 = self.at(ix, iy + 1);
+        let h11 = self.at(ix + 1, iy + 1);
+        h00 * (1.0 - fx) * (1.0 - fy)
+            + h10 * fx * (1.0 - fy)
+            + h01 * (1.0 - fx) * fy
+            + h11 * fx * fy
+    }
+
+    /// The line along x at lateral position `y_m` (interpolated between rows), m.
+    pub fn line(&self, y_m: f64) -> Vec<f64> {
+        (0..self.nx)
+            .map(|ix| self.height(self.x0_m + ix as f64 * self.dx_m, y_m))
+            .collect()
+    }
+
+    /// The two wheel tracks at `y = ±track_width/2` as a profile (left is +y).
+    pub fn tracks(&self, track_width_m: f64) -> Profile {
+        Profile {
+            dx_m: self.dx_m,
+            x0_m: self.x0_m,
+            track_width_m,
+            left_m: self.line(0.5 * track_width_m),
+            right_m: self.line(-0.5 * track_width_m),
+        }
+    }
+
+    /// Extrude a two-track profile laterally: linear between the tracks, constant outside them.
+    pub fn from_profile(p: &Profile, width_m: f64, dy_m: f64) -> Result<Self, TerrainError> {
+        check_grid(width_m, dy_m)?;
+        let ny = (width_m / dy_m).round() as usize + 1;
+        let nx = p.len();
+        let half = 0.5 * p.track_width_m;
+        let mut h = vec![0.0; nx * ny];
+        let w = (ny - 1) as f64 * dy_m;
+        for iy in 0..ny {
+            let y = iy as f64 * dy_m - 0.5 * w;
+            let t = ((y + half) / (2.0 * half)).clamp(0.0, 1.0); // 0 at right, 1 at left
+            for ix in 0..nx {
+                h[ix * ny + iy] = p.right_m[ix] * (1.0 - t) + p.left_m[ix] * t;
+            }
+        }
+        Ok(Self {
+            nx,
+            ny,
+            dx_m: p.dx_m,
+            dy_m,
+            x0_m: p.x0_m,
+            heights_m: h,
+        })
+    }
+
+    /// A random heightfield whose lines along x have the one-sided PSD `Gd(n0) (n/n0)^-2`.
+    ///
+    /// 2-D white noise filtered to the isotropic spectrum `S2(kappa) = K |kappa|^-3` (amplitude
+    /// `|kappa|^-1.5`), two-sided in both axes. A line's two-sided PSD is the integral of `S2` over
+    /// the lateral frequency, `2 K / n²`, so its one-sided PSD is `4 K / n²` and
+    /// `K = Gd(n0) n0² / 4`. The band limits of `iso` apply to `|kappa|`. Only waviness 2 has this
+    /// closed form; other values are rejected.
+    pub fn iso(iso: &IsoProfile, width_m: f64, dy_m: f64) -> Result<Self, TerrainError> {
+        iso.check()?;
+        check_grid(width_m, dy_m)?;
+        if (iso.waviness - 2.0).abs() > 1e-12 {
+            return Err(TerrainError::new(
+                "waviness",
+                "2-D heightfields support waviness 2 only",
+            ));
+        }
+        let nx = (iso.length_m / iso.dx_m).round() as usize + 1;
+        let ny = (width_m / dy_m).round() as usize + 1;
+        let (dnx, dny) = (1.0 / (nx as f64 * iso.dx_m), 1.0 / (ny as f64 * dy_m));
+        let k = iso.gd_n0_m3 * N0_CPM * N0_CPM / 4.0;
+        let mut rng = ChaCha8Rng::seed_from_u64(iso.seed);
+        let mut grid = vec![Complex::new(0.0, 0.0); nx * ny];
+        for ix in 0..nx {
+            let fx = if ix <= nx / 2 {
+                ix as f64
+            } else {
+                ix as f64 - nx as f64
+            } * dnx;
+            for iy in 0..ny {
+                let fy = if iy <= ny / 2 {
+                    iy as f64
+                } else {
+                    iy as f64 - ny as f64
+                } * dny;
+                let kappa = (fx * fx + fy * fy).sqrt();
+                let phase: f64 = rng.random::<f64>() * 2.0 * PI;
+                if kappa < iso.n_min_cpm || kappa > iso.n_max_cpm {
+                    continue;
+                }
+                // Real part of random-phase components halves the variance: amplitude sqrt(2 S dA).
+                let s2 = k * kappa.powi(-3);
+                grid[ix * ny + iy] = Complex::from_polar((2.0 * s2 * dnx * dny).sqrt(), phase);
+            }
+        }
+        let mut planner = FftPlanner::new();
+        // Along y (contiguous rows), then along x (strided columns).
+        let fy = planner.plan_fft_inverse(ny);
+        for row in grid.chunks_mut(ny) {
+            fy.process(row);
+        }
+        let fx = planner.plan_fft_inverse(nx);
+        let mut col = vec![Complex::new(0.0, 0.0); nx];
+        for iy in 0..ny {
+            for ix in 0..nx {
+                col[ix] = grid[ix * ny + iy];
+            }
+            fx.process(&mut col);
+            for ix in 0..nx {
+                grid[ix * ny + iy] = col[ix];
+            }
+        }
+        Ok(Self {
+            nx,
+            ny,
+            dx_m: iso.dx_m,
+            dy_m,
+            x0_m: 0.0,
+            heights_m: grid.iter().map(|c| c.re).collect(),
+        })
+    }
+
+    /// A triangle mesh with smooth normals, every `stride` grid points (1 = full resolution).
+    pub fn mesh(&self, stride: usize) -> MeshData {
+        let s = stride.max(1);
+        let xs: Vec<usize> = (0..self.nx).step_by(s).collect();
+        let ys: Vec<usize> = (0..self.ny).step_by(s).collect();
+        let mut m = MeshData::default();
+        for &ix in &xs {
+            for &iy in &ys {
+                let x = self.x0_m + ix as f64 * self.dx_m;
+                let y = self.y_of(iy);
+                m.positions
+                    .push([x as f32, y as f32, self.at(ix, iy) as f32]);
+                // Central differences for the normal (-dh/dx, -dh/dy, 1).
+                let (a, b) = (ix.saturating_sub(1), (ix + 1).min(self.nx - 1));
+                let (c, d) = (iy.saturating_sub(1), (iy + 1).min(self.ny - 1));
+                let dhdx = (self.at(b, iy) - self.at(a, iy)) / ((b - a).max(1) as f64 * self.dx_m);
+                let dhdy = (self.at(ix, d) - self.at(ix, c)) / ((d - c).max(1) as f64 * self.dy_m);
+                let n = (dhdx * dhdx + dhdy * dhdy + 1.0).sqrt();
+                m.normals
+                    .push([(-dhdx / n) as f32, (-dhdy / n) as f32, (1.0 / n) as f32]);
+            }
+        }
+        let w = ys.len() as u32;
+        for i in 0..xs.len() as u32 - 1 {
+            for j in 0..w - 1 {
+                let a = i * w + j;
+                let b = (i + 1) * w + j;
+                // x forward, y left: (a, b, a+1) is counter-clockwise seen from +z.
+                m.indices.extend_from_slice(&[a, b, a + 1, a + 1, b, b + 1]);
+            }
+        }
+        m
+    }
+}
+
+fn check_grid(width_m: f64, dy_m: f64) -> Result<(), TerrainError> {
+    if !(dy_m.is_finite() && dy_m > 0.0) {
+        return Err(TerrainError::new(
+            "dy_m",
+            format!("must be a positive number, found {dy_m}"),
+        ));
+    }
+    if !(width_m.is_finite() && width_m >= dy_m) {
+        return Err(TerrainError::new(
+            "width_m",
+            format!("must be at least dy_m = {dy_m} m, found {width_m}"),
+        ));
+    }
+    Ok(())
+}
+
+#[cfg(feature = "parry")]
+impl HeightField {
+    /// A rapier collider of this heightfield in bevy's y-up world, where the terrain's
+    /// (x forward, y left, z up) maps to bevy's (x, z = -y, y): rows along bevy x, columns along
+    /// bevy z, heights along y, centred on the field's middle. Place it with the returned offset
+    /// (bevy coordinates, m) as its translation.
+    pub fn to_collider(&self) -> (bevy_rapier3d::prelude::Collider, [f32; 3]) {
+        use bevy_rapier3d::prelude::*;
+        // parry's heightfield: rows along its local x, columns along its local z, spanning
+        // [-0.5, 0.5] scaled. Bevy z = -(terrain y): column iz holds terrain row ny-1-iz.
+        // Column-major (nalgebra) order of an nx x ny matrix: index = ix + iz * nx.
+        let mut heights = vec![0.0; self.nx * self.ny];
+        for ix in 0..self.nx {
+            for iz in 0..self.ny {
+                heights[ix + iz * self.nx] = self.at(ix, self.ny - 1 - iz) as Real;
+            }
+        }
+        let len_x = (self.nx - 1) as f64 * self.dx_m;
+        let scale = Vect::new(len_x as f32, 1.0, self.width_m() as f32);
+        let collider = Collider::heightfield(heights, self.nx, self.ny, scale);
+        (collider, [(self.x0_m + 0.5 * len_x) as f32, 0.0, 0.0])
+    }
+}
