@@ -46,12 +46,12 @@ pub fn road_for(s: &Scenario, p: &VehicleParams) -> Result<Road, Error> {
             frequency_hz,
             phase_rad,
             ramp_s,
-        } => Road::Sine {
-            amplitude_m: *amplitude_m,
-            omega_rps: 2.0 * std::f64::consts::PI * frequency_hz,
-            phase_rad: *phase_rad,
-            ramp_s: *ramp_s,
-        },
+        } => Road::sine(
+            *amplitude_m,
+            2.0 * std::f64::consts::PI * frequency_hz,
+            *phase_rad,
+            *ramp_s,
+        ),
         Excitation::Road { speed_mps, terrain } => {
             let profile = terrain
                 .profile()

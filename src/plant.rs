@@ -65,6 +65,8 @@ pub enum Road {
         phase_rad: [f64; 4],
         /// Fade-in time, s.
         ramp_s: f64,
+        /// `[sin, cos]` of each phase (precomputed by [`Road::sine`]).
+        phase_sin_cos: [[f64; 2]; 4],
     },
     /// A profile driven at constant speed: the front wheels start at `start_m` + wheelbase, the rear
     /// wheels at `start_m`, and meet the same profile a wheelbase later.
@@ -79,6 +81,20 @@ pub enum Road {
 }
 
 impl Road {
+    /// A four-poster sine road: amplitude (m), angular frequency (rad/s), phases (rad), fade-in (s).
+    pub fn sine(amplitude_m: f64, omega_rps: f64, phase_rad: [f64; 4], ramp_s: f64) -> Self {
+        Road::Sine {
+            amplitude_m,
+            omega_rps,
+            phase_rad,
+            ramp_s,
+            phase_sin_cos: phase_rad.map(|p| {
+                let (s, c) = p.sin_cos();
+                [s, c]
+            }),
+        }
+    }
+
     /// Road heights (m) and their rates (m/s) under FL FR RL RR at time `t` (s).
     #[inline]
     pub fn at(&self, t: f64, p: &VehicleParams) -> ([f64; 4], [f64; 4]) {
@@ -87,8 +103,9 @@ impl Road {
             Road::Sine {
                 amplitude_m,
                 omega_rps,
-                phase_rad,
                 ramp_s,
+                phase_sin_cos,
+                ..
             } => {
                 let (r, rd) = if *ramp_s > 0.0 && t < *ramp_s {
                     let a = std::f64::consts::PI / ramp_s;
@@ -98,8 +115,11 @@ impl Road {
                 };
                 let mut z = [0.0; 4];
                 let mut zd = [0.0; 4];
+                let (s0, c0) = (omega_rps * t).sin_cos();
                 for i in 0..4 {
-                    let (s, c) = (omega_rps * t + phase_rad[i]).sin_cos();
+                    // sin and cos of (omega t + phase_i) by angle addition.
+                    let [sp, cp] = phase_sin_cos[i];
+                    let (s, c) = (s0 * cp + c0 * sp, c0 * cp - s0 * sp);
                     z[i] = r * amplitude_m * s;
                     zd[i] = amplitude_m * (rd * s + r * omega_rps * c);
                 }

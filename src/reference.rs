@@ -105,8 +105,13 @@ impl ReferenceModel {
 
     /// Tyre tension forces P_j (N; load change dN_j = -P_j) at a state and time.
     #[inline]
-    fn tyre_forces(&self, q: &State, qd: &State, t: f64) -> ([f64; 4], [bool; 4]) {
-        let (z, zd) = self.road.at(t, &self.p);
+    fn tyre_forces(
+        &self,
+        q: &State,
+        qd: &State,
+        road: &([f64; 4], [f64; 4]),
+    ) -> ([f64; 4], [bool; 4]) {
+        let (z, zd) = road;
         let u = tyre_rows(&self.p, q);
         let v = tyre_rows(&self.p, qd);
         let mut out = [0.0; 4];
@@ -126,14 +131,20 @@ impl ReferenceModel {
 
     /// q'' at a state and time with damper forces `t_n` held.
     #[inline]
-    fn accel(&self, q: &State, qd: &State, t: f64, damper_n: &[f64; 4]) -> State {
+    fn accel(
+        &self,
+        q: &State,
+        qd: &State,
+        road: &([f64; 4], [f64; 4]),
+        damper_n: &[f64; 4],
+    ) -> State {
         let p = &self.p;
         let u = spring_rows(p, q);
         let mut s = [0.0; 4];
         for i in 0..4 {
             s[i] = p.spring_rate_npm[i] * u[i] + damper_n[i];
         }
-        let (w, _) = self.tyre_forces(q, qd, t);
+        let (w, _) = self.tyre_forces(q, qd, road);
         let (b, b0, a1, a2) = (
             p.seat_half_spacing_m,
             p.half_track_m,
@@ -193,7 +204,7 @@ impl Plant for ReferenceModel {
         let p = &self.p;
         let u = spring_rows(p, &self.q);
         let v = spring_rows(p, &self.qd);
-        let (w, air) = self.tyre_forces(&self.q, &self.qd, self.t_s);
+        let (w, air) = self.tyre_forces(&self.q, &self.qd, &self.road.at(self.t_s, p));
         let (b, a1, a2) = (
             p.seat_half_spacing_m,
             p.front_axle_offset_m,
@@ -237,17 +248,21 @@ impl Plant for ReferenceModel {
             }
             o
         };
-        let k1v = self.accel(&q0, &v0, t, damper_n);
+        // The road at the three RK4 times (stages 2 and 3 share the midpoint).
+        let r0 = self.road.at(t, &self.p);
+        let rh = self.road.at(t + 0.5 * dt, &self.p);
+        let r1 = self.road.at(t + dt, &self.p);
+        let k1v = self.accel(&q0, &v0, &r0, damper_n);
         let k1q = v0;
         let q2 = add(&q0, &k1q, 0.5 * dt);
         let v2 = add(&v0, &k1v, 0.5 * dt);
-        let k2v = self.accel(&q2, &v2, t + 0.5 * dt, damper_n);
+        let k2v = self.accel(&q2, &v2, &rh, damper_n);
         let q3 = add(&q0, &v2, 0.5 * dt);
         let v3 = add(&v0, &k2v, 0.5 * dt);
-        let k3v = self.accel(&q3, &v3, t + 0.5 * dt, damper_n);
+        let k3v = self.accel(&q3, &v3, &rh, damper_n);
         let q4 = add(&q0, &v3, dt);
         let v4 = add(&v0, &k3v, dt);
-        let k4v = self.accel(&q4, &v4, t + dt, damper_n);
+        let k4v = self.accel(&q4, &v4, &r1, damper_n);
         for i in 0..7 {
             self.q[i] = q0[i] + dt / 6.0 * (k1q[i] + 2.0 * v2[i] + 2.0 * v3[i] + v4[i]);
             self.qd[i] = v0[i] + dt / 6.0 * (k1v[i] + 2.0 * k2v[i] + 2.0 * k3v[i] + k4v[i]);

@@ -99,7 +99,7 @@ impl MemoryRecorder {
 
 impl Recorder for MemoryRecorder {
     fn record(&mut self, row: &Row) -> std::io::Result<()> {
-        if self.seen % self.every == 0 {
+        if self.seen.is_multiple_of(self.every) {
             self.rows.push(*row);
         }
         self.seen += 1;

@@ -15,6 +15,8 @@
 //! Random generation uses ChaCha8 from a `u64` seed: the same seed gives the same bytes on any
 //! machine (the generator crates are pinned in `Cargo.lock`).
 #![warn(missing_docs)]
+// `!(x > 0.0)` is meant: it rejects NaN along with the out-of-range values.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod features;
 pub mod heightfield;

@@ -161,11 +161,9 @@ pub trait Controller: Send + Sync {
             let [lo, hi] = law.current_range();
             let hold = cmd.current_a;
             let (wanted, current) = match demands[i] {
-                Demand::Force(f) if f.is_finite() => {
-                    let omega = law.allowed(v);
-                    let target = omega.project(f);
-                    (f, law.current_for(v, target, hold))
-                }
+                // The inverse clips to the current range, so the current it returns gives the
+                // projection of the wanted force onto Omega(v).
+                Demand::Force(f) if f.is_finite() => (f, law.current_for(v, f, hold)),
                 Demand::Force(_) => {
                     // A controller produced a non-finite force from finite sensors: fail safe.
                     let safe = law.fail_safe_current();

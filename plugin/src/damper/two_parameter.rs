@@ -161,17 +161,26 @@ impl DamperLaw for TwoParameterLaw {
     /// current is found by one division once the segment is located.
     #[inline]
     fn current_for(&self, v_mps: f64, wanted_n: f64, hold_a: f64) -> f64 {
-        let [lo, hi] = self.current_range();
-        let hold = hold_a.clamp(lo, hi);
         let t = &self.table;
-        if v_mps.abs() < HOLD_VELOCITY_MPS || !wanted_n.is_finite() || t.len < 2 {
+        let n = t.len;
+        let (lo, hi) = (t.current_a[0], t.current_a[n.max(1) - 1]);
+        let hold = hold_a.clamp(lo, hi);
+        if v_mps.abs() < HOLD_VELOCITY_MPS || !wanted_n.is_finite() || n < 2 {
             return hold;
         }
-        // Work with magnitudes: |F| increases with current on both branches.
+        // Work with magnitudes: |F| = min(C0 |v|, g(I)), g = s (T0 + C v), increasing in current.
         let s = v_mps.signum();
         let target = s * wanted_n;
-        let f_lo = s * self.force(v_mps, lo);
-        let f_hi = s * self.force(v_mps, hi);
+        let steep = self.c0_nspm * v_mps.abs();
+        let (t0, c) = if v_mps >= 0.0 {
+            (&t.t0_rebound_n, &t.c_rebound_nspm)
+        } else {
+            (&t.t0_compression_n, &t.c_compression_nspm)
+        };
+        let g = |k: usize| s * (t0[k] + c[k] * v_mps);
+        let mut g0 = g(0);
+        let f_lo = steep.min(g0);
+        let f_hi = steep.min(g(n - 1));
         if f_hi - f_lo < 1e-9 {
             return hold;
         }
@@ -181,26 +190,18 @@ impl DamperLaw for TwoParameterLaw {
         if target >= f_hi {
             return hi;
         }
-        let (t0, c) = if v_mps >= 0.0 {
-            (&t.t0_rebound_n, &t.c_rebound_nspm)
-        } else {
-            (&t.t0_compression_n, &t.c_compression_nspm)
-        };
-        let mut prev = f_lo;
-        for k in 0..t.len - 1 {
-            let next = s * self.force(v_mps, t.current_a[k + 1]);
-            if target <= next {
-                // On this segment |F| = min(C0 |v|, g(I)) with g linear in I; target < C0|v| here.
-                let g0 = s * (t0[k] + c[k] * v_mps);
-                let g1 = s * (t0[k + 1] + c[k + 1] * v_mps);
+        for k in 0..n - 1 {
+            let g1 = g(k + 1);
+            if target <= steep.min(g1) {
+                // target < C0 |v| here, so it lies on the outer branch: solve g(I) = target.
                 let (i0, i1) = (t.current_a[k], t.current_a[k + 1]);
                 if g1 - g0 <= 1e-12 {
-                    return if next - prev <= 1e-12 { hold } else { i0 };
+                    return i0;
                 }
                 let frac = ((target - g0) / (g1 - g0)).clamp(0.0, 1.0);
                 return i0 + frac * (i1 - i0);
             }
-            prev = next;
+            g0 = g1;
         }
         hi
     }

@@ -1,0 +1,35 @@
+//! One reference-model step (RK4, 7 DOF, tyres with lift-off) and a whole run of the paper case.
+
+use criterion::{black_box, criterion_group, criterion_main, Criterion};
+use honker::params::VehicleParams;
+use honker::plant::Plant;
+use honker::reference::ReferenceModel;
+use honker::scenario::Scenario;
+
+fn bench(c: &mut Criterion) {
+    let s = Scenario::paper();
+    let p = VehicleParams::default();
+    let road = honker::road_for(&s, &p).unwrap();
+    let mut m = ReferenceModel::new(p, road, [0.3, 0.35]);
+    c.bench_function("reference model step (RK4, dt 0.5 ms)", |b| {
+        b.iter(|| {
+            m.step(black_box(&[100.0, -50.0, 20.0, 0.0]), 0.0005);
+            black_box(m.truth())
+        })
+    });
+    let mut g = c.benchmark_group("paper case, 12 s simulated");
+    g.sample_size(10);
+    for ctrl in ["passive", "wheel-load"] {
+        g.bench_function(ctrl, |b| {
+            b.iter(|| {
+                honker::jobs::run(&s, ctrl, "reference", None, None)
+                    .unwrap()
+                    .w_mean
+            })
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

@@ -1,0 +1,71 @@
+//! The core's hot paths: one four-corner controller step, the damper law, its inverse.
+
+use criterion::{black_box, criterion_group, criterion_main, Criterion};
+use mrd::control::{controller_by_name, Command, ControllerConfig, CornerSensors, Sensors};
+use mrd::damper::{DamperFile, DamperLaw};
+
+fn law(name: &str) -> mrd::damper::AnyDamper {
+    DamperFile::load(format!(
+        "{}/../assets/dampers/{name}.toml",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .unwrap()
+    .law
+}
+
+fn sensors(k: u64) -> Sensors {
+    let x = k as f64 * 1e-3;
+    let c = |p: f64| CornerSensors {
+        damper_velocity_mps: 0.3 * (x * 7.0 + p).sin(),
+        spring_deflection_m: 0.02 * (x + p).cos(),
+        spring_force_n: 1040.0 * (x + p).cos(),
+        seat_accel_mps2: 4.0 * (x * 13.0 + p).sin(),
+        body_velocity_mps: 0.1 * (x * 3.0 + p).sin(),
+        axle_velocity_mps: 0.2 * (x * 11.0 + p).cos(),
+    };
+    Sensors {
+        dt_s: 0.0005,
+        corners: [c(0.0), c(1.0), c(2.0), c(3.0)],
+    }
+}
+
+fn bench(c: &mut Criterion) {
+    let cfg = ControllerConfig::default();
+    for damper in ["paper-sim", "hardware-like"] {
+        let d = law(damper);
+        for name in ["wheel-load", "skyhook", "passive"] {
+            let mut ctrl = controller_by_name(name, &cfg).unwrap();
+            let mut out = Command::default();
+            let table: Vec<Sensors> = (0..1024).map(sensors).collect();
+            let mut k = 0usize;
+            c.bench_function(
+                &format!("controller step, 4 corners: {name} on {damper}"),
+                |b| {
+                    b.iter(|| {
+                        k = (k + 1) & 1023;
+                        ctrl.step(black_box(&table[k]), [&d, &d, &d, &d], &mut out);
+                        black_box(&out);
+                    })
+                },
+            );
+        }
+        c.bench_function(&format!("damper force: {damper}"), |b| {
+            let mut v = -0.5;
+            b.iter(|| {
+                v = if v > 0.5 { -0.5 } else { v + 0.001 };
+                black_box(d.force(black_box(v), black_box(1.3)))
+            })
+        });
+        c.bench_function(&format!("inverse characteristic: {damper}"), |b| {
+            let mut v = -0.5;
+            b.iter(|| {
+                v = if v > 0.5 { -0.5 } else { v + 0.001 };
+                let o = d.allowed(v);
+                black_box(d.current_for(black_box(v), 0.5 * (o.min_n + o.max_n), 1.0))
+            })
+        });
+    }
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

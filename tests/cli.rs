@@ -1,0 +1,240 @@
+//! The `honker` command line: outputs of `run` and `compare`, one-line errors for bad input.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn honker() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_honker"))
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("honker-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+const GOOD: &str = r#"duration_s = 3.0
+settle_s = 1.0
+dt_s = 0.0005
+[excitation]
+kind = "sine"
+amplitude_m = 0.05
+frequency_hz = 2.25
+phase_rad = [0.0, 3.14159265, -1.5707963, 1.5707963]
+[dampers]
+front = "paper-sim"
+rear = "paper-sim"
+"#;
+
+fn expect_error(dir: &Path, name: &str, text: &str, args: &[&str], needles: &[&str]) {
+    let file = dir.join(name);
+    std::fs::write(&file, text).unwrap();
+    let out = honker()
+        .args([
+            "run",
+            "--scenario",
+            file.to_str().unwrap(),
+            "--out",
+            dir.join("o").to_str().unwrap(),
+        ])
+        .args(args)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "{name}: exited 0; stderr: {err}");
+    assert_eq!(
+        err.trim_end().lines().count(),
+        1,
+        "{name}: error is not one line: {err}"
+    );
+    assert!(!err.contains("panicked"), "{name}: panicked: {err}");
+    for n in needles {
+        assert!(err.contains(n), "{name}: `{n}` not in: {err}");
+    }
+}
+
+#[test]
+fn bad_scenarios_get_one_line_errors_naming_file_and_key() {
+    let d = tmp("bad");
+    expect_error(
+        &d,
+        "unknown.toml",
+        &GOOD.replace("settle_s", "gravel = 1\nsettle_s"),
+        &[],
+        &["unknown.toml", "gravel"],
+    );
+    expect_error(
+        &d,
+        "negdt.toml",
+        &GOOD.replace("dt_s = 0.0005", "dt_s = -0.001"),
+        &[],
+        &["negdt.toml", "`dt_s`"],
+    );
+    expect_error(
+        &d,
+        "settle.toml",
+        &GOOD.replace("settle_s = 1.0", "settle_s = 9.0"),
+        &[],
+        &["settle.toml", "`settle_s`"],
+    );
+    expect_error(
+        &d,
+        "phase.toml",
+        &GOOD.replace(
+            "[0.0, 3.14159265, -1.5707963, 1.5707963]",
+            "[0.0, 3.14, 1.57]",
+        ),
+        &[],
+        &["phase.toml", "`excitation.phase_rad`", "found 3"],
+    );
+    expect_error(
+        &d,
+        "ctrl.toml",
+        GOOD,
+        &["--controller", "clairvoyant"],
+        &["--controller", "clairvoyant", "wheel-load"],
+    );
+    expect_error(
+        &d,
+        "model.toml",
+        GOOD,
+        &["--model", "abacus"],
+        &["--model", "abacus"],
+    );
+    expect_error(
+        &d,
+        "damper.toml",
+        &GOOD.replace("front = \"paper-sim\"", "front = \"nope.toml\""),
+        &[],
+        &["damper.toml", "`dampers.front`", "nope.toml"],
+    );
+    expect_error(
+        &d,
+        "kind.toml",
+        &GOOD.replace("kind = \"sine\"", "kind = \"earthquake\""),
+        &[],
+        &["kind.toml", "`excitation.kind`"],
+    );
+    expect_error(
+        &d,
+        "syntax.toml",
+        "duration_s = = 3",
+        &[],
+        &["syntax.toml", "line 1"],
+    );
+    let out = honker()
+        .args(["run", "--scenario", "/no/such/scenario.toml"])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("/no/such/scenario.toml"));
+}
+
+#[test]
+fn run_writes_summary_and_time_series() {
+    let d = tmp("run");
+    let file = d.join("s.toml");
+    std::fs::write(&file, GOOD).unwrap();
+    let out_dir = d.join("out");
+    let out = honker()
+        .args([
+            "run",
+            "--scenario",
+            file.to_str().unwrap(),
+            "--controller",
+            "wheel-load",
+            "--model",
+            "reference",
+        ])
+        .args(["--out", out_dir.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out_dir.join("summary.json")).unwrap())
+            .unwrap();
+    for key in [
+        "w_mean",
+        "w_peak",
+        "w_hat_mean",
+        "w_hat_peak",
+        "dlc",
+        "a_w_mps2",
+        "travel_rms_m",
+        "travel_peak_m",
+        "lift_off_s",
+        "faults",
+        "sim_s",
+        "wall_s",
+        "steps",
+        "scenario",
+        "controller",
+        "model",
+        "version",
+    ] {
+        assert!(
+            summary.get(key).is_some(),
+            "summary.json lacks {key}: {summary}"
+        );
+    }
+    assert_eq!(summary["steps"], 6000, "{summary}");
+    assert_eq!(summary["controller"], "wheel-load");
+    assert_eq!(summary["dlc"].as_array().unwrap().len(), 4);
+    let w = summary["w_mean"].as_f64().unwrap();
+    assert!(w > 0.01 && w < 0.5, "w_mean {w}");
+    let csv = std::fs::read_to_string(out_dir.join("timeseries.csv")).unwrap();
+    let mut lines = csv.lines();
+    let header = lines.next().unwrap();
+    for col in [
+        "t_s", "w", "w_hat", "dn_fl_n", "v_rr_mps", "f_fr_n", "i_rl_a",
+    ] {
+        assert!(
+            header.split(',').any(|h| h == col),
+            "CSV header lacks {col}: {header}"
+        );
+    }
+    assert_eq!(lines.count(), 6000, "CSV rows");
+}
+
+#[test]
+fn compare_draws_every_controller() {
+    let d = tmp("compare");
+    let file = d.join("s.toml");
+    std::fs::write(&file, GOOD).unwrap();
+    let out_dir = d.join("out");
+    let out = honker()
+        .args([
+            "compare",
+            "--scenario",
+            file.to_str().unwrap(),
+            "--controllers",
+            "passive,skyhook,wheel-load",
+        ])
+        .args(["--out", out_dir.to_str().unwrap()])
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    for c in ["passive", "skyhook", "wheel-load"] {
+        assert!(stdout.contains(c), "table lacks {c}: {stdout}");
+        assert!(
+            out_dir.join(c).join("summary.json").exists(),
+            "{c}/summary.json missing"
+        );
+    }
+    for f in ["w.png", "w.svg", "currents.png", "currents.svg"] {
+        let len = std::fs::metadata(out_dir.join(f))
+            .map(|m| m.len())
+            .unwrap_or(0);
+        assert!(len > 5000, "{f}: {len} bytes");
+    }
+}
