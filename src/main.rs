@@ -41,6 +41,33 @@ enum Command {
         #[arg(long, default_value = "out/run")]
         out: PathBuf,
     },
+    /// Generate a road and write it as CSV, OpenCRG or 16-bit PNG (by the output's extension).
+    Terrain {
+        /// ISO 8608 class, A to H.
+        #[arg(long, conflicts_with_all = ["preset", "features"])]
+        class: Option<String>,
+        /// A preset: offroad-1, offroad-2.
+        #[arg(long, conflicts_with = "features")]
+        preset: Option<String>,
+        /// A TOML file with a terrain table (the keys of a scenario's [excitation.terrain]).
+        #[arg(long)]
+        features: Option<PathBuf>,
+        /// Length of a class road, m.
+        #[arg(long, default_value_t = 1000.0, allow_negative_numbers = true)]
+        length_m: f64,
+        /// Sample spacing, m.
+        #[arg(long, default_value_t = 0.05, allow_negative_numbers = true)]
+        dx_m: f64,
+        /// Seed of the random phases.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Output file: .csv, .crg or .png.
+        #[arg(long)]
+        out: PathBuf,
+        /// Also draw the profile's PSD against the ISO class band (PNG and SVG beside --out).
+        #[arg(long)]
+        plot: bool,
+    },
     /// Run several controllers on one scenario and draw them side by side.
     Compare {
         /// Scenario file (TOML).
@@ -83,6 +110,25 @@ fn main() -> ExitCode {
                     out.display()
                 );
             }),
+        Command::Terrain {
+            class,
+            preset,
+            features,
+            length_m,
+            dx_m,
+            seed,
+            out,
+            plot,
+        } => jobs::terrain(&jobs::TerrainArgs {
+            class,
+            preset,
+            features,
+            length_m,
+            dx_m,
+            seed,
+            out: out.clone(),
+            plot,
+        }),
         Command::Compare {
             scenario,
             controllers,

@@ -8,7 +8,7 @@ use rand_chacha::ChaCha8Rng;
 use rustfft::num_complex::Complex;
 use rustfft::FftPlanner;
 
-use crate::iso::{IsoProfile, N0_CPM};
+use crate::iso::IsoProfile;
 use crate::{Profile, TerrainError};
 
 /// A regular grid of heights over x (driving direction, `nx` samples every `dx_m`) and y
@@ -94,15 +94,19 @@ impl HeightField {
     }
 
     /// Extrude a two-track profile laterally: linear between the tracks, constant outside them.
+    /// The lateral spacing is adjusted (to at most `dy_m`) so that both wheel tracks lie on grid
+    /// rows: the heightfield then carries exactly the profile's heights under the wheels.
     pub fn from_profile(p: &Profile, width_m: f64, dy_m: f64) -> Result<Self, TerrainError> {
         check_grid(width_m, dy_m)?;
-        let ny = (width_m / dy_m).round() as usize + 1;
-        let nx = p.len();
         let half = 0.5 * p.track_width_m;
+        let k = (half / dy_m).ceil().max(1.0);
+        let dy = half / k;
+        let half_rows = ((0.5 * width_m / dy).round() as usize).max(k as usize);
+        let ny = 2 * half_rows + 1;
+        let nx = p.len();
         let mut h = vec![0.0; nx * ny];
-        let w = (ny - 1) as f64 * dy_m;
         for iy in 0..ny {
-            let y = iy as f64 * dy_m - 0.5 * w;
+            let y = (iy as f64 - half_rows as f64) * dy;
             let t = ((y + half) / (2.0 * half)).clamp(0.0, 1.0); // 0 at right, 1 at left
             for ix in 0..nx {
                 h[ix * ny + iy] = p.right_m[ix] * (1.0 - t) + p.left_m[ix] * t;
@@ -112,54 +116,52 @@ impl HeightField {
             nx,
             ny,
             dx_m: p.dx_m,
-            dy_m,
+            dy_m: dy,
             x0_m: p.x0_m,
             heights_m: h,
         })
     }
 
-    /// A random heightfield whose lines along x have the one-sided PSD `Gd(n0) (n/n0)^-2`.
+    /// A random heightfield whose lines along x have the one-sided PSD `Gd(n)` of `iso`.
     ///
-    /// 2-D white noise filtered to the isotropic spectrum `S2(kappa) = K |kappa|^-3` (amplitude
-    /// `|kappa|^-1.5`), two-sided in both axes. A line's two-sided PSD is the integral of `S2` over
-    /// the lateral frequency, `2 K / n²`, so its one-sided PSD is `4 K / n²` and
-    /// `K = Gd(n0) n0² / 4`. The band limits of `iso` apply to `|kappa|`. Only waviness 2 has this
-    /// closed form; other values are rejected.
+    /// 2-D white noise is shaped laterally like an isotropic field, `S2(nx, ny) ∝ |kappa|^-3`
+    /// (amplitude `|kappa|^-1.5`), and each driving-direction frequency `nx` is normalised so that
+    /// the sum over the lateral frequencies the grid holds gives exactly the line PSD:
+    /// `sum_ny S2(nx, ny) dny = Gd(|nx|) / 2` (two-sided). On an unbounded grid the isotropic field
+    /// gives a line PSD `4 K / n²` by itself; a finite lateral grid (its Nyquist limit `1 / 2 dy`)
+    /// cannot hold the whole integral, and the normalisation restores what it cuts off, which
+    /// would otherwise steepen the line spectrum near the band's top. The band applies to `nx`.
     pub fn iso(iso: &IsoProfile, width_m: f64, dy_m: f64) -> Result<Self, TerrainError> {
         iso.check()?;
         check_grid(width_m, dy_m)?;
-        if (iso.waviness - 2.0).abs() > 1e-12 {
-            return Err(TerrainError::new(
-                "waviness",
-                "2-D heightfields support waviness 2 only",
-            ));
-        }
         let nx = (iso.length_m / iso.dx_m).round() as usize + 1;
         let ny = (width_m / dy_m).round() as usize + 1;
         let (dnx, dny) = (1.0 / (nx as f64 * iso.dx_m), 1.0 / (ny as f64 * dy_m));
-        let k = iso.gd_n0_m3 * N0_CPM * N0_CPM / 4.0;
         let mut rng = ChaCha8Rng::seed_from_u64(iso.seed);
         let mut grid = vec![Complex::new(0.0, 0.0); nx * ny];
+        let fys: Vec<f64> = (0..ny).map(|iy| if iy <= ny / 2 { iy as f64 } else { iy as f64 - ny as f64 } * dny).collect();
+        let mut w = vec![0.0; ny];
         for ix in 0..nx {
             let fx = if ix <= nx / 2 {
                 ix as f64
             } else {
                 ix as f64 - nx as f64
             } * dnx;
+            let phases: Vec<f64> = (0..ny).map(|_| rng.random::<f64>() * 2.0 * PI).collect();
+            let a = fx.abs();
+            if a < iso.n_min_cpm || a > iso.n_max_cpm {
+                continue;
+            }
+            let mut total = 0.0;
             for iy in 0..ny {
-                let fy = if iy <= ny / 2 {
-                    iy as f64
-                } else {
-                    iy as f64 - ny as f64
-                } * dny;
-                let kappa = (fx * fx + fy * fy).sqrt();
-                let phase: f64 = rng.random::<f64>() * 2.0 * PI;
-                if kappa < iso.n_min_cpm || kappa > iso.n_max_cpm {
-                    continue;
-                }
-                // Real part of random-phase components halves the variance: amplitude sqrt(2 S dA).
-                let s2 = k * kappa.powi(-3);
-                grid[ix * ny + iy] = Complex::from_polar((2.0 * s2 * dnx * dny).sqrt(), phase);
+                w[iy] = (fx * fx + fys[iy] * fys[iy]).powf(-1.5);
+                total += w[iy] * dny;
+            }
+            let s1 = 0.5 * iso.gd(a);
+            for iy in 0..ny {
+                let s2 = s1 * w[iy] / total;
+                // The real part of random-phase components halves the variance: sqrt(2 S2 dA).
+                grid[ix * ny + iy] = Complex::from_polar((2.0 * s2 * dnx * dny).sqrt(), phases[iy]);
             }
         }
         let mut planner = FftPlanner::new();

@@ -10,10 +10,10 @@ use crate::TerrainError;
 /// Names of the presets.
 pub const PRESETS: [&str; 2] = ["offroad-1", "offroad-2"];
 
-/// Roughness of `offroad-1`, Gd(n0) m³ (between ISO classes C and D).
-pub const OFFROAD_1_GD_M3: f64 = 420e-6;
-/// Roughness of `offroad-2`, Gd(n0) m³ (ISO class C).
-pub const OFFROAD_2_GD_M3: f64 = 300e-6;
+/// Roughness of `offroad-1`, Gd(n0) m³ (ISO class D, near its geometric mean 1024e-6).
+pub const OFFROAD_1_GD_M3: f64 = 970e-6;
+/// Roughness of `offroad-2`, Gd(n0) m³ (ISO class D, lower half).
+pub const OFFROAD_2_GD_M3: f64 = 720e-6;
 
 /// Sections of a preset and its length (m).
 pub fn preset(name: &str) -> Result<Vec<Section>, TerrainError> {

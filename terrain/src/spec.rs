@@ -282,13 +282,6 @@ impl TerrainSpec {
             }
             grid.band_cpm = (v[0], v[1]);
         }
-        let nyquist = 0.5 / grid.dx_m;
-        if grid.band_cpm.1 > nyquist {
-            return Err((
-                "band_cpm".into(),
-                format!("upper limit {} cycle/m is above the Nyquist limit {nyquist} cycle/m of dx_m = {} m", grid.band_cpm.1, grid.dx_m),
-            ));
-        }
         let width_m = pos("width_m", num(t, "width_m")?, 8.0)?;
         let dy_m = pos("dy_m", num(t, "dy_m")?, 0.1)?;
         let preset = string(t, "preset")?;
@@ -366,6 +359,16 @@ impl TerrainSpec {
                 features: features(t, "")?,
             }])
         };
+        let nyquist = 0.5 / grid.dx_m;
+        if grid.band_cpm.1 > nyquist {
+            return Err((
+                "band_cpm".into(),
+                format!(
+                    "upper limit {} cycle/m is above the Nyquist limit {nyquist} cycle/m of dx_m = {} m",
+                    grid.band_cpm.1, grid.dx_m
+                ),
+            ));
+        }
         Ok(Self {
             source,
             grid,
