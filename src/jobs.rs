@@ -37,8 +37,8 @@ pub fn make_controller(name: &str, s: &Scenario) -> Result<Box<dyn Controller>, 
 }
 
 /// Vehicle parameters for a scenario (its URDF, or the shipped `assets/honker.urdf`).
-pub fn vehicle_params(_s: &Scenario) -> Result<VehicleParams, Error> {
-    Ok(VehicleParams::default())
+pub fn vehicle_params(s: &Scenario) -> Result<VehicleParams, Error> {
+    Ok(crate::urdf::HonkerUrdf::for_scenario(s.urdf.as_ref())?.params)
 }
 
 /// Run one scenario with one controller on one model. With `out`, writes `summary.json` and

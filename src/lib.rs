@@ -14,6 +14,7 @@ pub mod plots;
 pub mod reference;
 pub mod scenario;
 pub mod sim;
+pub mod urdf;
 
 use std::sync::Arc;
 
@@ -30,6 +31,9 @@ pub enum Error {
     /// A terrain.
     #[error("{0}")]
     Terrain(String),
+    /// A URDF file.
+    #[error(transparent)]
+    Urdf(#[from] urdf::UrdfError),
     /// Anything else, already one line.
     #[error("{0}")]
     Other(String),

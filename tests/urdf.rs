@@ -1,0 +1,157 @@
+//! `assets/honker.urdf`: its parameters are MODEL.md's, and malformed files give one-line errors.
+
+use std::path::Path;
+use std::process::Command;
+
+use honker::params::VehicleParams;
+use honker::urdf::HonkerUrdf;
+
+fn shipped_text() -> String {
+    std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/honker.urdf"))
+        .unwrap()
+}
+
+#[test]
+fn the_shipped_urdf_gives_the_papers_parameters() {
+    let u = HonkerUrdf::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/honker.urdf"))
+        .unwrap();
+    let p = u.params;
+    let d = VehicleParams::default();
+    let pairs = [
+        ("m", p.body_mass_kg, d.body_mass_kg),
+        ("Jx", p.body_roll_inertia_kgm2, d.body_roll_inertia_kgm2),
+        ("Jy", p.body_pitch_inertia_kgm2, d.body_pitch_inertia_kgm2),
+        ("m01", p.front_axle_mass_kg, d.front_axle_mass_kg),
+        ("m02", p.rear_axle_mass_kg, d.rear_axle_mass_kg),
+        (
+            "Jx01",
+            p.front_axle_roll_inertia_kgm2,
+            d.front_axle_roll_inertia_kgm2,
+        ),
+        (
+            "Jx02",
+            p.rear_axle_roll_inertia_kgm2,
+            d.rear_axle_roll_inertia_kgm2,
+        ),
+        ("a1", p.front_axle_offset_m, d.front_axle_offset_m),
+        ("a2", p.rear_axle_offset_m, d.rear_axle_offset_m),
+        ("b", p.seat_half_spacing_m, d.seat_half_spacing_m),
+        ("b0", p.half_track_m, d.half_track_m),
+        ("k1", p.spring_rate_npm[0], d.spring_rate_npm[0]),
+        ("k5", p.tyre_rate_npm[0], d.tyre_rate_npm[0]),
+        ("c5", p.tyre_damping_nspm[0], d.tyre_damping_nspm[0]),
+    ];
+    for (name, got, want) in pairs {
+        assert!(
+            (got - want).abs() < 1e-6 * want.abs().max(1.0),
+            "{name}: URDF gives {got}, MODEL.md {want}"
+        );
+    }
+    assert!(u.visuals.len() >= 7, "visuals: {}", u.visuals.len());
+    assert_eq!(u.damper_file[0].as_deref(), Some("dampers/paper-sim.toml"));
+}
+
+fn cli_error(name: &str, text: &str, needles: &[&str]) {
+    let d = std::env::temp_dir().join(format!("honker-urdf-{}", std::process::id()));
+    std::fs::create_dir_all(d.join("dampers")).unwrap();
+    for f in ["paper-sim.toml", "stock.toml"] {
+        std::fs::copy(
+            Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("assets/dampers")
+                .join(f),
+            d.join("dampers").join(f),
+        )
+        .unwrap();
+    }
+    let urdf = d.join(format!("{name}.urdf"));
+    std::fs::write(&urdf, text).unwrap();
+    let scen = d.join(format!("{name}.toml"));
+    std::fs::write(
+        &scen,
+        format!(
+            "duration_s = 1.0\nsettle_s = 0.5\ndt_s = 0.0005\n[excitation]\nkind = \"sine\"\namplitude_m = 0.01\nfrequency_hz = 2.0\n[vehicle]\nurdf = \"{name}.urdf\"\n"
+        ),
+    )
+    .unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_honker"))
+        .args([
+            "run",
+            "--scenario",
+            scen.to_str().unwrap(),
+            "--out",
+            d.join("o").to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "{name}: accepted");
+    assert_eq!(
+        err.trim_end().lines().count(),
+        1,
+        "{name}: not one line: {err}"
+    );
+    assert!(
+        err.contains(&format!("{name}.urdf")),
+        "{name}: file not named: {err}"
+    );
+    for n in needles {
+        assert!(err.contains(n), "{name}: `{n}` not in: {err}");
+    }
+}
+
+#[test]
+fn malformed_urdfs_name_the_file_and_element() {
+    let good = shipped_text();
+    cli_error(
+        "badxml",
+        &good.replace("</robot>", "</robt>"),
+        &["not valid XML"],
+    );
+    let no_inertial = {
+        let start = good.find("<link name=\"rear_axle\">").unwrap();
+        let a = good[start..].find("<inertial>").unwrap() + start;
+        let b = good[start..].find("</inertial>").unwrap() + start + "</inertial>".len();
+        format!("{}{}", &good[..a], &good[b..])
+    };
+    cli_error(
+        "noinertial",
+        &no_inertial,
+        &["<link name=\"rear_axle\">", "missing <inertial>"],
+    );
+    cli_error(
+        "negmass",
+        &good.replace("<mass value=\"2350.0\"/>", "<mass value=\"-2350.0\"/>"),
+        &["<link name=\"body\"> <mass>", "positive"],
+    );
+    cli_error(
+        "badjoint",
+        &good.replacen(
+            "<honker:tyre corner=\"FR\" joint=\"wheel_fr_spin\"",
+            "<honker:tyre corner=\"FR\" joint=\"wheel_xx_spin\"",
+            1,
+        ),
+        &[
+            "<honker:tyre corner=\"FR\">",
+            "wheel_xx_spin",
+            "does not exist",
+        ],
+    );
+    cli_error(
+        "baddamper",
+        &good.replacen(
+            "file=\"dampers/paper-sim.toml\"",
+            "file=\"dampers/none.toml\"",
+            1,
+        ),
+        &["<honker:damper corner=\"FL\">", "none.toml"],
+    );
+    cli_error(
+        "nospring",
+        &good.replacen(
+            "<honker:leaf_spring corner=\"RR\"",
+            "<honker:leaf_spring corner=\"RX\"",
+            1,
+        ),
+        &["corner=\"RX\""],
+    );
+}
