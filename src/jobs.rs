@@ -83,12 +83,37 @@ pub fn run(
             sim::run(&mut plant, &params, s, ctrl.as_mut(), "reference", rec)?
         }
         "rapier" => {
-            return Err(Error::Other(
-                "--model rapier: the rapier Honker is not part of this build yet; use --model reference".into(),
-            ))
+            let urdf = crate::urdf::HonkerUrdf::for_scenario(s.urdf.as_ref())?;
+            let road = crate::road_for(s, &params)?;
+            let hf = match (&s.excitation, &road) {
+                (
+                    crate::scenario::Excitation::Road { terrain, .. },
+                    crate::plant::Road::Profile { .. },
+                ) => {
+                    let profile = terrain.profile().map_err(|e| {
+                        Error::Terrain(format!("{}: excitation.terrain.{e}", s.source))
+                    })?;
+                    Some(terrain.heightfield(&profile).map_err(|e| {
+                        Error::Terrain(format!("{}: excitation.terrain.{e}", s.source))
+                    })?)
+                }
+                _ => None,
+            };
+            let mut plant = crate::rapier_model::RapierHonker::new(
+                &urdf,
+                road,
+                s.dt_s,
+                [s.seat_x_m, s.seat_y_m],
+                crate::rapier_model::RapierOptions::default(),
+                hf.as_ref(),
+            );
+            sim::run(&mut plant, &params, s, ctrl.as_mut(), "rapier", rec)?
         }
         other => {
-            return Err(Error::Other(format!("--model: unknown model `{other}` (known: {})", MODELS.join(", "))))
+            return Err(Error::Other(format!(
+                "--model: unknown model `{other}` (known: {})",
+                MODELS.join(", ")
+            )))
         }
     };
     drop(tee);

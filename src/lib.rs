@@ -11,6 +11,7 @@ pub mod jobs;
 pub mod params;
 pub mod plant;
 pub mod plots;
+pub mod rapier_model;
 pub mod reference;
 pub mod scenario;
 pub mod sim;

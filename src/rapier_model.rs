@@ -1,0 +1,481 @@
+//! The Honker in rapier: the rigid-body twin of the 7-DOF reference model.
+//!
+//! Built from `assets/honker.urdf` ([`HonkerUrdf`]) with the rapier that bevy_rapier3d brings
+//! (`bevy_rapier3d::rapier`), in a z-up world (x forward, y left):
+//!
+//! - the body and the two axles (each with its wheels lumped in, as the URDF's inertials give)
+//!   are dynamic rigid bodies;
+//! - each axle hangs from the body on a generic joint that locks longitudinal and lateral
+//!   translation, pitch and yaw, and leaves heave (z) and roll (x) free, the two freedoms the leaf
+//!   springs leave an axle; the bump and rebound stops are the heave axis's joint limits;
+//! - the leaf springs are the joint's **implicit** position motors, force based: stiffness
+//!   `2 k` on heave and `2 k b²` on roll (two springs at the seats y = ±b), with the static preload
+//!   as the heave target. An implicit joint spring is solved with the constraints and cannot gain
+//!   energy, which a spring applied as an explicit force has been reported to do in rapier;
+//! - the dampers are **explicit** equal and opposite forces at their mounts, set every step from
+//!   the controller (the MR damper's force depends on a current the solver knows nothing of);
+//! - the tyres are vertical spring-dampers to the ground found by parry ray casts from each wheel
+//!   centre: the rig's four posts (kinematic bodies moving with the excitation) or the terrain's
+//!   heightfield; a tyre cannot pull, its force is applied at the contact point.
+//!
+//! The wheels' spin does not change the vertical dynamics; it is left to the drawing (the wheel
+//! angle is the distance driven over the radius), which keeps the physics at three bodies.
+//! The vehicle starts at its static equilibrium: the sag of springs and tyres is computed and the
+//! bodies placed accordingly, so there is no settling transient.
+
+use std::f32::consts::FRAC_PI_2;
+
+use bevy_rapier3d::rapier::math::{Pose, Rotation, Vector};
+use bevy_rapier3d::rapier::parry::query::Ray;
+use bevy_rapier3d::rapier::parry::shape::SharedShape;
+use bevy_rapier3d::rapier::prelude::*;
+
+use crate::params::VehicleParams;
+use crate::plant::{Plant, PlantTruth, Road};
+use crate::urdf::HonkerUrdf;
+
+/// Options of the rapier model.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RapierOptions {
+    /// Solver iterations per step.
+    pub solver_iterations: usize,
+}
+
+impl Default for RapierOptions {
+    fn default() -> Self {
+        Self {
+            solver_iterations: 4,
+        }
+    }
+}
+
+enum Ground {
+    /// Four posts, one under each wheel, moved with the road.
+    Rig {
+        posts: [RigidBodyHandle; 4],
+        colliders: [ColliderHandle; 4],
+        road: Road,
+    },
+    /// A fixed heightfield.
+    Terrain { collider: ColliderHandle },
+}
+
+/// The rapier Honker.
+pub struct RapierHonker {
+    world: PhysicsWorld,
+    p: VehicleParams,
+    body: RigidBodyHandle,
+    axles: [RigidBodyHandle; 2],
+    ground: Ground,
+    /// Seat points in the body frame and the axle frames, m.
+    body_seat: [Vector; 4],
+    axle_seat: [Vector; 4],
+    body_mount: [Vector; 4],
+    axle_mount: [Vector; 4],
+    radius: [f64; 4],
+    spring_preload: [f64; 4],
+    n_static: [f64; 4],
+    seat_point: Vector,
+    t_s: f64,
+    truth: PlantTruth,
+    tyre_force: [f64; 4],
+    tyre_point: [Vector; 4],
+    prev_seat_v: [f64; 4],
+    prev_seat_point_v: f64,
+}
+
+fn v3(a: [f64; 3]) -> Vector {
+    Vector::new(a[0] as f32, a[1] as f32, a[2] as f32)
+}
+
+impl RapierHonker {
+    /// Build the vehicle at static equilibrium on `road`, starting with the rear axle at x = 0.
+    /// A profile road is laid as a heightfield `width_m` wide (`dy_m` lateral spacing).
+    pub fn new(
+        u: &HonkerUrdf,
+        road: Road,
+        dt_s: f64,
+        seat_point_m: [f64; 2],
+        opts: RapierOptions,
+        heightfield: Option<&terrain::HeightField>,
+    ) -> Self {
+        let p = u.params;
+        let g = p.gravity_mps2;
+        let mut world = PhysicsWorld::new();
+        world.gravity = Vector::new(0.0, 0.0, -g as f32);
+        world.integration_parameters.dt = dt_s as f32;
+        world.integration_parameters.num_solver_iterations = opts.solver_iterations;
+        let n_static = p.static_tyre_load_n();
+        let tyre_sag = p.static_tyre_sag_m();
+        let (speed, start) = match &road {
+            Road::Profile {
+                speed_mps, start_m, ..
+            } => (*speed_mps, *start_m),
+            _ => (0.0, 0.0),
+        };
+        let (z0, _) = road.at(0.0, &p);
+        // Axle centres at static ride height over the road as it is at t = 0.
+        let axle_x = [start + p.wheelbase_m(), start];
+        let mut axle_z = [0.0; 2];
+        for a in 0..2 {
+            let (l, r) = (2 * a, 2 * a + 1);
+            axle_z[a] = 0.5
+                * ((z0[l] + u.wheel_radius_m[l] - tyre_sag[l])
+                    + (z0[r] + u.wheel_radius_m[r] - tyre_sag[r]));
+        }
+        // Body centre of mass: the URDF gives the axles' offsets below it at static ride height.
+        let body_z = 0.5 * ((axle_z[0] - u.axle_z_m[0]) + (axle_z[1] - u.axle_z_m[1]));
+        let body_x = start + p.rear_axle_offset_m;
+        let linvel = Vector::new(speed as f32, 0.0, 0.0);
+        let body = world.insert_body(
+            RigidBodyBuilder::dynamic()
+                .translation(Vector::new(body_x as f32, 0.0, body_z as f32))
+                .locked_axes(LockedAxes::TRANSLATION_LOCKED_Y | LockedAxes::ROTATION_LOCKED_Z)
+                .linvel(linvel)
+                .can_sleep(false)
+                .additional_mass_properties(MassProperties::new(
+                    Vector::ZERO,
+                    p.body_mass_kg as f32,
+                    Vector::new(
+                        p.body_roll_inertia_kgm2 as f32,
+                        p.body_pitch_inertia_kgm2 as f32,
+                        u.body_yaw_inertia_kgm2 as f32,
+                    ),
+                )),
+        );
+        // Static spring loads (compression), N.
+        let sag = p.static_spring_load_n();
+        let mut axles = [body; 2];
+        for a in 0..2 {
+            let (m, jx) = if a == 0 {
+                (p.front_axle_mass_kg, p.front_axle_roll_inertia_kgm2)
+            } else {
+                (p.rear_axle_mass_kg, p.rear_axle_roll_inertia_kgm2)
+            };
+            let [jy, jz] = u.axle_pitch_yaw_inertia_kgm2[a];
+            let roll0 = (z0[2 * a] - z0[2 * a + 1]) / (2.0 * p.half_track_m);
+            let h = world.insert_body(
+                RigidBodyBuilder::dynamic()
+                    .translation(Vector::new(axle_x[a] as f32, 0.0, axle_z[a] as f32))
+                    .rotation(Vector::new(roll0 as f32, 0.0, 0.0))
+                    .linvel(linvel)
+                    .can_sleep(false)
+                    .additional_mass_properties(MassProperties::new(
+                        Vector::ZERO,
+                        m as f32,
+                        Vector::new(jx as f32, jy as f32, jz as f32),
+                    )),
+            );
+            axles[a] = h;
+            let dz = (axle_z[a] - body_z) as f32;
+            let lim = u.travel_limits_m[a];
+            let joint = GenericJointBuilder::new(
+                JointAxesMask::LIN_X
+                    | JointAxesMask::LIN_Y
+                    | JointAxesMask::ANG_Y
+                    | JointAxesMask::ANG_Z,
+            )
+            .local_frame1(Pose::from_translation(Vector::new(
+                (axle_x[a] - body_x) as f32,
+                0.0,
+                dz,
+            )))
+            .local_frame2(Pose::IDENTITY)
+            .limits(JointAxis::LinZ, [lim[0] as f32, lim[1] as f32])
+            .build();
+            world.insert_impulse_joint(body, h, joint);
+        }
+        let ground = match &road {
+            Road::Profile { .. } => {
+                let hf = heightfield.expect("a profile road comes with its heightfield");
+                let (shape, center) = terrain_shape(hf);
+                let fixed = world.insert_body(RigidBodyBuilder::fixed());
+                let c = world.insert_collider(
+                    ColliderBuilder::new(shape).position(Pose::from_parts(
+                        center,
+                        Rotation::from_rotation_x(FRAC_PI_2),
+                    )),
+                    Some(fixed),
+                );
+                Ground::Terrain { collider: c }
+            }
+            other => {
+                let mut posts = [body; 4];
+                let mut colliders = [ColliderHandle::invalid(); 4];
+                for i in 0..4 {
+                    let a = i / 2;
+                    let y = if i % 2 == 0 {
+                        p.half_track_m
+                    } else {
+                        -p.half_track_m
+                    };
+                    let ph = world.insert_body(
+                        RigidBodyBuilder::kinematic_position_based().translation(Vector::new(
+                            axle_x[a] as f32,
+                            y as f32,
+                            (z0[i] - 0.05) as f32,
+                        )),
+                    );
+                    colliders[i] =
+                        world.insert_collider(ColliderBuilder::cuboid(0.4, 0.3, 0.05), Some(ph));
+                    posts[i] = ph;
+                }
+                Ground::Rig {
+                    posts,
+                    colliders,
+                    road: other.clone(),
+                }
+            }
+        };
+        let b = p.seat_half_spacing_m;
+        let seat_y = [b, -b, b, -b];
+        let body_seat: [Vector; 4] = [0, 1, 2, 3].map(|i| {
+            let a = i / 2;
+            Vector::new(
+                (axle_x[a] - body_x) as f32,
+                seat_y[i] as f32,
+                (axle_z[a] - body_z) as f32,
+            )
+        });
+        let axle_seat = [0, 1, 2, 3].map(|i| Vector::new(0.0, seat_y[i] as f32, 0.0));
+        let body_mount = u.body_mount_m.map(v3);
+        let axle_mount = u.axle_mount_m.map(v3);
+        let mut m = Self {
+            world,
+            p,
+            body,
+            axles,
+            ground,
+            body_seat,
+            axle_seat,
+            body_mount,
+            axle_mount,
+            radius: u.wheel_radius_m,
+            spring_preload: sag,
+            n_static,
+            seat_point: Vector::new(seat_point_m[0] as f32, seat_point_m[1] as f32, 0.0),
+            t_s: 0.0,
+            truth: PlantTruth::default(),
+            tyre_force: n_static,
+            tyre_point: [Vector::ZERO; 4],
+            prev_seat_v: [0.0; 4],
+            prev_seat_point_v: 0.0,
+        };
+        m.refresh(0.0);
+        m
+    }
+
+    fn point_vz(&self, h: RigidBodyHandle, local: Vector) -> (Vector, f64) {
+        let rb = &self.world.bodies[h];
+        let wp = rb.position().transform_point(local);
+        (wp, rb.velocity_at_point(wp).z as f64)
+    }
+
+    /// Tyre forces and every measured quantity at the current state; `dt` for the accelerations.
+    fn refresh(&mut self, dt: f64) {
+        let p = self.p;
+        let (road_z, road_zd) = match &self.ground {
+            Ground::Rig { road, .. } => road.at(self.t_s, &p),
+            Ground::Terrain { .. } => ([0.0; 4], [0.0; 4]),
+        };
+        for i in 0..4 {
+            let a = i / 2;
+            let y = if i % 2 == 0 {
+                p.half_track_m
+            } else {
+                -p.half_track_m
+            };
+            let (centre, vz) = self.point_vz(self.axles[a], Vector::new(0.0, y as f32, 0.0));
+            let ray = Ray::new(
+                centre + Vector::new(0.0, 0.0, 0.5),
+                Vector::new(0.0, 0.0, -1.0),
+            );
+            let (collider, ground_vz) = match &self.ground {
+                Ground::Rig { colliders, .. } => (colliders[i], road_zd[i]),
+                Ground::Terrain { collider } => (*collider, f64::NAN),
+            };
+            let col = &self.world.colliders[collider];
+            let hit = col.shape().cast_ray_and_get_normal(
+                col.position(),
+                &ray,
+                0.5 + self.radius[i] as f32 + 1.0,
+                true,
+            );
+            let (force, point) = match hit {
+                Some(h) => {
+                    let dist = (h.time_of_impact - 0.5) as f64;
+                    let deflection = self.radius[i] - dist;
+                    // Ground vertical speed under the wheel: the post's, or the terrain slope seen
+                    // by the wheel's horizontal motion.
+                    let gvz = if ground_vz.is_nan() {
+                        let v = self.world.bodies[self.axles[a]].velocity_at_point(centre);
+                        let n = h.normal;
+                        if n.z.abs() > 1e-3 {
+                            (-(n.x * v.x + n.y * v.y) / n.z) as f64
+                        } else {
+                            0.0
+                        }
+                    } else {
+                        ground_vz
+                    };
+                    let rate = -(vz - gvz);
+                    let f = p.tyre_rate_npm[i] * deflection + p.tyre_damping_nspm[i] * rate;
+                    (f.max(0.0), centre - Vector::new(0.0, 0.0, dist as f32))
+                }
+                None => (0.0, centre),
+            };
+            self.tyre_force[i] = force;
+            self.tyre_point[i] = point;
+            let _ = road_z[i];
+        }
+        let mut t = PlantTruth::default();
+        for i in 0..4 {
+            let a = i / 2;
+            let (pb, vb) = self.point_vz(self.body, self.body_seat[i]);
+            let (pa, va) = self.point_vz(self.axles[a], self.axle_seat[i]);
+            let (mb, vmb) = self.point_vz(self.body, self.body_mount[i]);
+            let (ma, vma) = self.point_vz(self.axles[a], self.axle_mount[i]);
+            let _ = (mb, ma);
+            t.spring_deflection_m[i] = (pb.z - pa.z) as f64;
+            t.spring_force_n[i] = p.spring_rate_npm[i] * t.spring_deflection_m[i];
+            t.damper_velocity_mps[i] = vmb - vma;
+            t.body_velocity_mps[i] = vb;
+            t.axle_velocity_mps[i] = va;
+            t.seat_accel_mps2[i] = if dt > 0.0 {
+                (va - self.prev_seat_v[i]) / dt
+            } else {
+                0.0
+            };
+            self.prev_seat_v[i] = va;
+            t.dn_n[i] = self.tyre_force[i] - self.n_static[i];
+            t.airborne[i] = self.tyre_force[i] <= 0.0;
+        }
+        let (_, vs) = self.point_vz(self.body, self.seat_point);
+        t.seat_point_accel_mps2 = if dt > 0.0 {
+            (vs - self.prev_seat_point_v) / dt
+        } else {
+            0.0
+        };
+        self.prev_seat_point_v = vs;
+        self.truth = t;
+    }
+
+    /// Body centre-of-mass height and pitch/roll angles (m, rad), for tests and drawing.
+    pub fn body_pose(&self) -> ([f64; 3], [f64; 3]) {
+        let rb = &self.world.bodies[self.body];
+        let t = rb.translation();
+        let (r, pch, y) = rb
+            .rotation()
+            .to_euler(bevy_rapier3d::rapier::math::glamx::EulerRot::XYZ);
+        (
+            [t.x as f64, t.y as f64, t.z as f64],
+            [r as f64, pch as f64, y as f64],
+        )
+    }
+
+    /// Body angular velocity (rad/s) and centre of mass as rapier sees it (m), for diagnostics.
+    pub fn body_spin(&self) -> ([f32; 3], [f32; 3]) {
+        let rb = &self.world.bodies[self.body];
+        let w = rb.angvel();
+        let c = self.world.bodies[self.axles[0]].center_of_mass();
+        ([w.x, w.y, w.z], [c.x, c.y, c.z])
+    }
+
+    /// Give the front axle a roll rate (rad/s), for tests of the roll mode.
+    pub fn kick_axle_roll(&mut self, rate_rps: f32) {
+        let rb = &mut self.world.bodies[self.axles[0]];
+        rb.set_angvel(Vector::new(rate_rps, 0.0, 0.0), true);
+    }
+
+    /// Tyre loads now, N.
+    pub fn tyre_loads_n(&self) -> [f64; 4] {
+        self.tyre_force
+    }
+
+    /// Poses of body and axles (translation m, rotation quaternion xyzw), for drawing.
+    pub fn poses(&self) -> [([f32; 3], [f32; 4]); 3] {
+        [self.body, self.axles[0], self.axles[1]].map(|h| {
+            let pose = self.world.bodies[h].position();
+            let q = pose.rotation;
+            (
+                [pose.translation.x, pose.translation.y, pose.translation.z],
+                [q.x, q.y, q.z, q.w],
+            )
+        })
+    }
+}
+
+/// The terrain heightfield as a parry shape in its local y-up frame, and where its centre goes
+/// (world, z-up; the collider is then turned +90° about x so that local y is world z).
+fn terrain_shape(hf: &terrain::HeightField) -> (SharedShape, Vector) {
+    let (nx, ny) = (hf.nx, hf.ny);
+    // Rows along local z (= world -y): row i holds terrain row ny-1-i. Columns along x.
+    let heights = bevy_rapier3d::rapier::parry::utils::Array2::from_fn(ny, nx, |i, j| {
+        hf.at(j, ny - 1 - i) as f32
+    });
+    let len_x = (nx - 1) as f64 * hf.dx_m;
+    let scale = Vector::new(len_x as f32, 1.0, hf.width_m() as f32);
+    let centre = Vector::new((hf.x0_m + 0.5 * len_x) as f32, 0.0, 0.0);
+    (SharedShape::heightfield(heights, scale), centre)
+}
+
+impl Plant for RapierHonker {
+    fn time_s(&self) -> f64 {
+        self.t_s
+    }
+
+    fn truth(&self) -> PlantTruth {
+        self.truth
+    }
+
+    fn step(&mut self, damper_n: &[f64; 4], dt: f64) {
+        for h in [self.body, self.axles[0], self.axles[1]] {
+            // User forces and torques persist in rapier until cleared, each by its own call.
+            self.world.bodies[h].reset_forces(false);
+            self.world.bodies[h].reset_torques(false);
+        }
+        for i in 0..4 {
+            let a = i / 2;
+            // Damper: tension F pulls the mounts together along the vertical.
+            let f = Vector::new(0.0, 0.0, damper_n[i] as f32);
+            let pb = self.world.bodies[self.body]
+                .position()
+                .transform_point(self.body_mount[i]);
+            let pa = self.world.bodies[self.axles[a]]
+                .position()
+                .transform_point(self.axle_mount[i]);
+            self.world.bodies[self.body].add_force_at_point(-f, pb, false);
+            self.world.bodies[self.axles[a]].add_force_at_point(f, pa, false);
+            // Leaf spring at its seat: static preload plus k U (tension positive).
+            let fs = Vector::new(
+                0.0,
+                0.0,
+                (self.truth.spring_force_n[i] - self.spring_preload[i]) as f32,
+            );
+            let sb = self.world.bodies[self.body]
+                .position()
+                .transform_point(self.body_seat[i]);
+            let sa = self.world.bodies[self.axles[a]]
+                .position()
+                .transform_point(self.axle_seat[i]);
+            self.world.bodies[self.body].add_force_at_point(-fs, sb, false);
+            self.world.bodies[self.axles[a]].add_force_at_point(fs, sa, false);
+            // Tyre: the ground pushes the axle up at the contact point.
+            let ft = Vector::new(0.0, 0.0, self.tyre_force[i] as f32);
+            self.world.bodies[self.axles[a]].add_force_at_point(ft, self.tyre_point[i], false);
+        }
+        if let Ground::Rig { posts, road, .. } = &self.ground {
+            let (z, _) = road.at(self.t_s + dt, &self.p);
+            for i in 0..4 {
+                let rb = &mut self.world.bodies[posts[i]];
+                let mut t = rb.translation();
+                t.z = (z[i] - 0.05) as f32;
+                rb.set_next_kinematic_translation(t);
+            }
+        }
+        self.world.integration_parameters.dt = dt as f32;
+        self.world.step();
+        self.t_s += dt;
+        self.refresh(dt);
+    }
+}
