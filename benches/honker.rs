@@ -17,6 +17,25 @@ fn bench(c: &mut Criterion) {
             black_box(m.truth())
         })
     });
+    let u = honker::urdf::HonkerUrdf::shipped();
+    let road = honker::road_for(&s, &p).unwrap();
+    let mut r = honker::rapier_model::RapierHonker::new(
+        &u,
+        road,
+        0.001,
+        [0.3, 0.35],
+        Default::default(),
+        None,
+    );
+    c.bench_function(
+        "rapier Honker step (rig, 1 kHz, 4 solver iterations)",
+        |b| {
+            b.iter(|| {
+                r.step(black_box(&[100.0, -50.0, 20.0, 0.0]), 0.001);
+                black_box(r.truth())
+            })
+        },
+    );
     let mut g = c.benchmark_group("paper case, 12 s simulated");
     g.sample_size(10);
     for ctrl in ["passive", "wheel-load"] {

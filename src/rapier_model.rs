@@ -15,7 +15,7 @@
 //! - the dampers are **explicit** equal and opposite forces at their mounts, set every step from
 //!   the controller (the MR damper's force depends on a current the solver knows nothing of);
 //! - the tyres are vertical spring-dampers to the ground found by parry ray casts from each wheel
-//!   centre: the rig's four posts (kinematic bodies moving with the excitation) or the terrain's
+//!   centre: the rig's four posts (cuboids moving with the excitation) or the terrain's
 //!   heightfield; a tyre cannot pull, its force is applied at the contact point.
 //!
 //! The wheels' spin does not change the vertical dynamics; it is left to the drawing (the wheel
@@ -49,16 +49,21 @@ impl Default for RapierOptions {
     }
 }
 
+/// The ground the tyres find by parry ray casts. It is not part of rapier's world: nothing
+/// collides with it but the tyre queries, so keeping it out of the pipeline keeps the step lean.
 enum Ground {
-    /// Four posts, one under each wheel, moved with the road.
+    /// Four posts (cuboids, top face at the road height), one under each wheel, moved with the road.
     Rig {
-        posts: [RigidBodyHandle; 4],
-        colliders: [ColliderHandle; 4],
+        post: SharedShape,
+        xy: [[f32; 2]; 4],
         road: Road,
     },
-    /// A fixed heightfield.
-    Terrain { collider: ColliderHandle },
+    /// A fixed heightfield at a pose.
+    Terrain { shape: SharedShape, pose: Pose },
 }
+
+/// Half height of a rig post, m.
+const POST_HALF_HEIGHT: f32 = 0.05;
 
 /// The rapier Honker.
 pub struct RapierHonker {
@@ -74,6 +79,8 @@ pub struct RapierHonker {
     axle_mount: [Vector; 4],
     radius: [f64; 4],
     spring_preload: [f64; 4],
+    /// Static height of the body seat above the axle seat, m.
+    seat_gap: [f64; 4],
     n_static: [f64; 4],
     seat_point: Vector,
     t_s: f64,
@@ -189,54 +196,39 @@ impl RapierHonker {
             Road::Profile { .. } => {
                 let hf = heightfield.expect("a profile road comes with its heightfield");
                 let (shape, center) = terrain_shape(hf);
-                let fixed = world.insert_body(RigidBodyBuilder::fixed());
-                let c = world.insert_collider(
-                    ColliderBuilder::new(shape).position(Pose::from_parts(
-                        center,
-                        Rotation::from_rotation_x(FRAC_PI_2),
-                    )),
-                    Some(fixed),
-                );
-                Ground::Terrain { collider: c }
+                Ground::Terrain {
+                    shape,
+                    pose: Pose::from_parts(center, Rotation::from_rotation_x(FRAC_PI_2)),
+                }
             }
             other => {
-                let mut posts = [body; 4];
-                let mut colliders = [ColliderHandle::invalid(); 4];
-                for i in 0..4 {
-                    let a = i / 2;
+                let xy = [0, 1, 2, 3].map(|i| {
                     let y = if i % 2 == 0 {
                         p.half_track_m
                     } else {
                         -p.half_track_m
                     };
-                    let ph = world.insert_body(
-                        RigidBodyBuilder::kinematic_position_based().translation(Vector::new(
-                            axle_x[a] as f32,
-                            y as f32,
-                            (z0[i] - 0.05) as f32,
-                        )),
-                    );
-                    colliders[i] =
-                        world.insert_collider(ColliderBuilder::cuboid(0.4, 0.3, 0.05), Some(ph));
-                    posts[i] = ph;
-                }
+                    [axle_x[i / 2] as f32, y as f32]
+                });
                 Ground::Rig {
-                    posts,
-                    colliders,
+                    post: SharedShape::cuboid(0.4, 0.3, POST_HALF_HEIGHT),
+                    xy,
                     road: other.clone(),
                 }
             }
         };
         let b = p.seat_half_spacing_m;
         let seat_y = [b, -b, b, -b];
+        // The springs act on the body at its centre-of-mass height, as in the 7-DOF model, where
+        // the springs' attachment height does not enter. Attached lower (at the axle, where a
+        // leaf spring's eye is) the static preload, tilting with the body, adds a destabilising
+        // pitch and roll moment of `preload x height x angle`: measured here, it lowers the pitch
+        // frequency by about 2 % against the linear model.
         let body_seat: [Vector; 4] = [0, 1, 2, 3].map(|i| {
             let a = i / 2;
-            Vector::new(
-                (axle_x[a] - body_x) as f32,
-                seat_y[i] as f32,
-                (axle_z[a] - body_z) as f32,
-            )
+            Vector::new((axle_x[a] - body_x) as f32, seat_y[i] as f32, 0.0)
         });
+        let seat_gap = [0, 1, 2, 3].map(|i| body_z - axle_z[i / 2]);
         let axle_seat = [0, 1, 2, 3].map(|i| Vector::new(0.0, seat_y[i] as f32, 0.0));
         let body_mount = u.body_mount_m.map(v3);
         let axle_mount = u.axle_mount_m.map(v3);
@@ -252,6 +244,7 @@ impl RapierHonker {
             axle_mount,
             radius: u.wheel_radius_m,
             spring_preload: sag,
+            seat_gap,
             n_static,
             seat_point: Vector::new(seat_point_m[0] as f32, seat_point_m[1] as f32, 0.0),
             t_s: 0.0,
@@ -286,21 +279,43 @@ impl RapierHonker {
                 -p.half_track_m
             };
             let (centre, vz) = self.point_vz(self.axles[a], Vector::new(0.0, y as f32, 0.0));
-            let ray = Ray::new(
-                centre + Vector::new(0.0, 0.0, 0.5),
-                Vector::new(0.0, 0.0, -1.0),
-            );
-            let (collider, ground_vz) = match &self.ground {
-                Ground::Rig { colliders, .. } => (colliders[i], road_zd[i]),
-                Ground::Terrain { collider } => (*collider, f64::NAN),
-            };
-            let col = &self.world.colliders[collider];
-            let hit = col.shape().cast_ray_and_get_normal(
-                col.position(),
-                &ray,
-                0.5 + self.radius[i] as f32 + 1.0,
-                true,
-            );
+            // The terrain's grid lines run exactly under the wheel tracks (the heightfield is laid
+            // so), and a ray straight down a heightfield's cell edge or diagonal can slip through
+            // parry's traversal (seen here as single-step misses): the ray starts a fraction of a
+            // millimetre inboard of the wheel centre, and is cast again from two other such
+            // points before a miss is believed.
+            let max_toi = 0.5 + self.radius[i] as f32 + 1.0;
+            let sy = -(y.signum() as f32);
+            let mut hit = None;
+            let mut ground_vz = f64::NAN;
+            for (nx, ny) in [(1e-4f32, 1e-4f32), (3.7e-4, 2.3e-4), (-2.9e-4, 4.1e-4)] {
+                let ray = Ray::new(
+                    centre + Vector::new(nx, sy * ny, 0.5),
+                    Vector::new(0.0, 0.0, -1.0),
+                );
+                let (h, gvz) = match &self.ground {
+                    Ground::Rig { post, xy, .. } => {
+                        let pose = Pose::from_translation(Vector::new(
+                            xy[i][0],
+                            xy[i][1],
+                            road_z[i] as f32 - POST_HALF_HEIGHT,
+                        ));
+                        (
+                            post.cast_ray_and_get_normal(&pose, &ray, max_toi, true),
+                            road_zd[i],
+                        )
+                    }
+                    Ground::Terrain { shape, pose } => (
+                        shape.cast_ray_and_get_normal(pose, &ray, max_toi, true),
+                        f64::NAN,
+                    ),
+                };
+                if h.is_some() {
+                    hit = h;
+                    ground_vz = gvz;
+                    break;
+                }
+            }
             let (force, point) = match hit {
                 Some(h) => {
                     let dist = (h.time_of_impact - 0.5) as f64;
@@ -326,7 +341,6 @@ impl RapierHonker {
             };
             self.tyre_force[i] = force;
             self.tyre_point[i] = point;
-            let _ = road_z[i];
         }
         let mut t = PlantTruth::default();
         for i in 0..4 {
@@ -336,7 +350,7 @@ impl RapierHonker {
             let (mb, vmb) = self.point_vz(self.body, self.body_mount[i]);
             let (ma, vma) = self.point_vz(self.axles[a], self.axle_mount[i]);
             let _ = (mb, ma);
-            t.spring_deflection_m[i] = (pb.z - pa.z) as f64;
+            t.spring_deflection_m[i] = (pb.z - pa.z) as f64 - self.seat_gap[i];
             t.spring_force_n[i] = p.spring_rate_npm[i] * t.spring_deflection_m[i];
             t.damper_velocity_mps[i] = vmb - vma;
             t.body_velocity_mps[i] = vb;
@@ -373,18 +387,20 @@ impl RapierHonker {
         )
     }
 
-    /// Body angular velocity (rad/s) and centre of mass as rapier sees it (m), for diagnostics.
-    pub fn body_spin(&self) -> ([f32; 3], [f32; 3]) {
-        let rb = &self.world.bodies[self.body];
-        let w = rb.angvel();
-        let c = self.world.bodies[self.axles[0]].center_of_mass();
-        ([w.x, w.y, w.z], [c.x, c.y, c.z])
+    /// Give the body a heave velocity (m/s) and a pitch rate about +y (rad/s; positive lowers
+    /// the front, as the 7-DOF model's theta), for free-decay tests.
+    pub fn kick_body(&mut self, heave_mps: f64, pitch_rps: f64) {
+        let rb = &mut self.world.bodies[self.body];
+        let v = rb.linvel();
+        rb.set_linvel(Vector::new(v.x, v.y, heave_mps as f32), true);
+        rb.set_angvel(Vector::new(0.0, pitch_rps as f32, 0.0), true);
+        self.refresh(0.0);
     }
 
-    /// Give the front axle a roll rate (rad/s), for tests of the roll mode.
-    pub fn kick_axle_roll(&mut self, rate_rps: f32) {
-        let rb = &mut self.world.bodies[self.axles[0]];
-        rb.set_angvel(Vector::new(rate_rps, 0.0, 0.0), true);
+    /// Body heave velocity (m/s) and pitch rate about +y (rad/s).
+    pub fn body_rates(&self) -> (f64, f64) {
+        let rb = &self.world.bodies[self.body];
+        (rb.linvel().z as f64, rb.angvel().y as f64)
     }
 
     /// Tyre loads now, N.
@@ -463,15 +479,6 @@ impl Plant for RapierHonker {
             // Tyre: the ground pushes the axle up at the contact point.
             let ft = Vector::new(0.0, 0.0, self.tyre_force[i] as f32);
             self.world.bodies[self.axles[a]].add_force_at_point(ft, self.tyre_point[i], false);
-        }
-        if let Ground::Rig { posts, road, .. } = &self.ground {
-            let (z, _) = road.at(self.t_s + dt, &self.p);
-            for i in 0..4 {
-                let rb = &mut self.world.bodies[posts[i]];
-                let mut t = rb.translation();
-                t.z = (z[i] - 0.05) as f32;
-                rb.set_next_kinematic_translation(t);
-            }
         }
         self.world.integration_parameters.dt = dt as f32;
         self.world.step();

@@ -90,6 +90,9 @@ pub struct HonkerUrdf {
     pub visuals: Vec<VisualShape>,
 }
 
+/// A damper element: MR file, stock file, body mount (m), axle mount (m).
+type DamperEntry = (Option<String>, String, [f64; 3], [f64; 3]);
+
 const CORNERS: [&str; 4] = ["FL", "FR", "RL", "RR"];
 const NS: &str = "urn:honker:suspension:1";
 
@@ -273,8 +276,7 @@ impl HonkerUrdf {
             .collect();
         let joint_exists = |n: &str| robot.joints.iter().any(|j| j.name == n);
         let mut spring = [None::<(f64, f64)>; 4];
-        let mut damper: [Option<(Option<String>, String, [f64; 3], [f64; 3])>; 4] =
-            Default::default();
+        let mut damper: [Option<DamperEntry>; 4] = Default::default();
         let mut tyre = [None::<(f64, f64, f64)>; 4];
         for n in &ext {
             let tag = n.tag_name().name();

@@ -1,0 +1,181 @@
+//! The rapier Honker against the 7-DOF reference model: static equilibrium, free-decay
+//! frequencies, the paper case, convergence in dt, a long off-road run.
+
+use std::path::Path;
+
+use honker::params::VehicleParams;
+use honker::plant::{Plant, Road};
+use honker::rapier_model::{RapierHonker, RapierOptions};
+use honker::reference::ReferenceModel;
+use honker::scenario::Scenario;
+use honker::sim::MemoryRecorder;
+use honker::urdf::HonkerUrdf;
+
+fn rig(dt: f64) -> RapierHonker {
+    RapierHonker::new(
+        &HonkerUrdf::shipped(),
+        Road::Rest,
+        dt,
+        [0.3, 0.35],
+        RapierOptions::default(),
+        None,
+    )
+}
+
+#[test]
+fn static_equilibrium_matches_the_computed_sag() {
+    let p = VehicleParams::default();
+    let mut m = rig(0.0005);
+    let (pos0, _) = m.body_pose();
+    for _ in 0..2000 {
+        m.step(&[0.0; 4], 0.0005);
+    }
+    let loads = m.tyre_loads_n();
+    let sum: f64 = loads.iter().sum();
+    assert!(
+        (sum - p.q_st_n()).abs() < 0.005 * p.q_st_n(),
+        "tyre loads sum {sum:.1} N, Q_st {:.1} N",
+        p.q_st_n()
+    );
+    let front = loads[0] + loads[1];
+    let want_front = p.q_st_n() * 0.5; // a1 = a2 and equal axles: half on each axle
+    assert!(
+        (front - want_front).abs() < 0.005 * want_front,
+        "front axle {front:.1} N, expected {want_front:.1} N"
+    );
+    // The body sits at its computed height: axle at tyre radius minus tyre sag, body at the URDF's
+    // offset above it; after 1 s of standing it has not moved by more than 1 mm.
+    let (pos1, _) = m.body_pose();
+    let u = HonkerUrdf::shipped();
+    let expect = u.wheel_radius_m[0] - p.static_tyre_sag_m()[0] - u.axle_z_m[0];
+    assert!(
+        (pos0[2] - expect).abs() < 1e-4,
+        "start height {} m, computed {expect} m",
+        pos0[2]
+    );
+    assert!(
+        (pos1[2] - pos0[2]).abs() < 1e-3,
+        "body sank {} m while standing",
+        pos0[2] - pos1[2]
+    );
+}
+
+/// Mean period (s) between upward zero crossings of a signal sampled every dt.
+fn period(x: &[f64], dt: f64) -> f64 {
+    let ups: Vec<usize> = (1..x.len())
+        .filter(|&k| x[k - 1] < 0.0 && x[k] >= 0.0)
+        .collect();
+    assert!(ups.len() >= 3, "too few crossings: {}", ups.len());
+    (ups[ups.len() - 1] - ups[0]) as f64 * dt / (ups.len() - 1) as f64
+}
+
+#[test]
+fn heave_and_pitch_free_decay_frequencies_match_the_linear_model() {
+    let dt = 0.0005;
+    let p = VehicleParams::default();
+    for (label, heave, pitch) in [("heave", 0.2, 0.0), ("pitch", 0.0, 0.1)] {
+        let mut r = rig(dt);
+        r.kick_body(heave, pitch);
+        let mut lin = ReferenceModel::new(p, Road::Rest, [0.3, 0.35]);
+        lin.qd[0] = heave;
+        lin.qd[2] = pitch;
+        let (mut xr, mut xl) = (Vec::new(), Vec::new());
+        for _ in 0..(6.0 / dt) as usize {
+            r.step(&[0.0; 4], dt);
+            lin.step(&[0.0; 4], dt);
+            let (vz, wy) = r.body_rates();
+            xr.push(if heave != 0.0 { vz } else { wy });
+            xl.push(if heave != 0.0 { lin.qd[0] } else { lin.qd[2] });
+        }
+        let (tr, tl) = (period(&xr, dt), period(&xl, dt));
+        let err = (tr - tl).abs() / tl;
+        assert!(
+            err < 0.02,
+            "{label}: rapier {:.4} Hz, linear model {:.4} Hz ({:.2} %)",
+            1.0 / tr,
+            1.0 / tl,
+            err * 100.0
+        );
+    }
+}
+
+fn run(
+    s: &Scenario,
+    ctrl: &str,
+    model: &str,
+    mem: Option<&mut MemoryRecorder>,
+) -> honker::sim::RunSummary {
+    honker::jobs::run(s, ctrl, model, None, mem).unwrap_or_else(|e| panic!("{e}"))
+}
+
+#[test]
+fn paper_case_agrees_with_the_reference_model() {
+    let s = Scenario::paper();
+    for ctrl in ["passive", "wheel-load"] {
+        let a = run(&s, ctrl, "reference", None).w_mean;
+        let b = run(&s, ctrl, "rapier", None).w_mean;
+        let rel = (a - b).abs() / a;
+        assert!(
+            rel < 0.03,
+            "{ctrl}: mean W reference {a:.4}, rapier {b:.4} ({:.2} %)",
+            rel * 100.0
+        );
+    }
+}
+
+#[test]
+fn halving_the_physics_step_moves_passive_w_less_than_one_percent() {
+    let mut s = Scenario::paper();
+    s.dt_s = 0.001;
+    let a = run(&s, "passive", "rapier", None).w_mean;
+    s.dt_s = 0.0005;
+    let b = run(&s, "passive", "rapier", None).w_mean;
+    let rel = (a - b).abs() / b;
+    assert!(
+        rel < 0.01,
+        "rapier passive mean W {a:.5} at 1 ms, {b:.5} at 0.5 ms ({:.3} %)",
+        rel * 100.0
+    );
+}
+
+#[test]
+fn offroad_section_for_a_minute_stays_finite_and_on_the_ground_where_the_reference_does() {
+    let s = Scenario::load(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenarios/offroad-1.toml"),
+    )
+    .unwrap();
+    let mut mem = MemoryRecorder::new(1);
+    let r = run(&s, "wheel-load", "rapier", Some(&mut mem));
+    let reference = run(&s, "wheel-load", "reference", None);
+    assert!(
+        mem.rows
+            .iter()
+            .all(|row| row.w.is_finite() && row.force_n.iter().all(|f| f.is_finite())),
+        "NaN in the rapier run"
+    );
+    let peak_force = mem
+        .rows
+        .iter()
+        .flat_map(|r| r.force_n)
+        .fold(0.0f64, |a, f| a.max(f.abs()));
+    assert!(
+        peak_force < 20_000.0,
+        "damper force reached {peak_force} N: energy not bounded"
+    );
+    for i in 0..4 {
+        if reference.lift_off_s[i] == 0.0 {
+            assert!(
+                r.lift_off_s[i] < 0.01,
+                "wheel {i} off the ground {} s in rapier, never in the reference",
+                r.lift_off_s[i]
+            );
+        }
+    }
+    let rel = (r.w_mean - reference.w_mean).abs() / reference.w_mean;
+    assert!(
+        rel < 0.05,
+        "offroad-1 mean W rapier {:.4}, reference {:.4}",
+        r.w_mean,
+        reference.w_mean
+    );
+}
