@@ -15,6 +15,7 @@ pub mod rapier_model;
 pub mod reference;
 pub mod scenario;
 pub mod sim;
+pub mod sweep;
 pub mod urdf;
 
 use std::sync::Arc;

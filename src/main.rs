@@ -68,6 +68,27 @@ enum Command {
         #[arg(long)]
         plot: bool,
     },
+    /// Run a sweep file in parallel (`honker sweep FILE --out DIR`), or merge shards
+    /// (`honker sweep merge DIR... --out DIR`).
+    #[command(args_conflicts_with_subcommands = true)]
+    Sweep {
+        #[command(subcommand)]
+        merge: Option<SweepCommand>,
+        /// Sweep file (TOML).
+        file: Option<PathBuf>,
+        /// Output folder.
+        #[arg(long, default_value = "out/sweep")]
+        out: PathBuf,
+        /// Run only the I-th of N disjoint parts, as `I/N` (1-based).
+        #[arg(long)]
+        shard: Option<String>,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Keep each run's time series under OUT/runs/.
+        #[arg(long)]
+        timeseries: bool,
+    },
     /// Run several controllers on one scenario and draw them side by side.
     Compare {
         /// Scenario file (TOML).
@@ -87,6 +108,63 @@ enum Command {
         #[arg(long, default_value = "out/compare")]
         out: PathBuf,
     },
+}
+
+#[derive(Subcommand)]
+enum SweepCommand {
+    /// Join shard folders into one runs.csv.
+    Merge {
+        /// Shard output folders.
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// Output folder.
+        #[arg(long, default_value = "out/sweep")]
+        out: PathBuf,
+    },
+}
+
+fn parse_shard(s: &str) -> Result<(usize, usize), honker::Error> {
+    let bad = || {
+        honker::Error::Other(format!(
+            "--shard: expected I/N with 1 <= I <= N, found `{s}`"
+        ))
+    };
+    let (i, n) = s.split_once('/').ok_or_else(bad)?;
+    let (i, n): (usize, usize) = (
+        i.trim().parse().map_err(|_| bad())?,
+        n.trim().parse().map_err(|_| bad())?,
+    );
+    if i == 0 || n == 0 || i > n {
+        return Err(bad());
+    }
+    Ok((i, n))
+}
+
+fn sweep(
+    file: Option<PathBuf>,
+    out: PathBuf,
+    shard: Option<String>,
+    threads: Option<usize>,
+    timeseries: bool,
+) -> Result<(), honker::Error> {
+    let file =
+        file.ok_or_else(|| honker::Error::Other("honker sweep: give a sweep file".into()))?;
+    let shard = shard.as_deref().map(parse_shard).transpose()?;
+    if let Some(t) = threads {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(t.max(1))
+            .build_global()
+            .map_err(|e| honker::Error::Other(e.to_string()))?;
+    }
+    let s = honker::sweep::Sweep::load(&file)?;
+    let start = std::time::Instant::now();
+    let n = honker::sweep::run(&s, &out, shard, timeseries)?;
+    println!(
+        "{n} runs in {:.1} s; wrote {}/runs.csv",
+        start.elapsed().as_secs_f64(),
+        out.display()
+    );
+    Ok(())
 }
 
 fn main() -> ExitCode {
@@ -129,6 +207,19 @@ fn main() -> ExitCode {
             out: out.clone(),
             plot,
         }),
+        Command::Sweep {
+            merge: Some(SweepCommand::Merge { dirs, out }),
+            ..
+        } => honker::sweep::merge(&dirs, &out)
+            .map(|n| println!("merged {n} runs into {}/runs.csv", out.display())),
+        Command::Sweep {
+            merge: None,
+            file,
+            out,
+            shard,
+            threads,
+            timeseries,
+        } => sweep(file, out, shard, threads, timeseries),
         Command::Compare {
             scenario,
             controllers,

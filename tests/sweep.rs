@@ -1,0 +1,123 @@
+//! Sweeps: deterministic whatever the threads and the sharding; bad sweep files named.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn dir(tag: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("honker-sweep-{}-{tag}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn write_sweep(d: &Path, vary: &str) -> PathBuf {
+    let scen = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenarios/paper.toml");
+    let f = d.join("sweep.toml");
+    std::fs::write(
+        &f,
+        format!(
+            "scenario = \"{}\"\ncontrollers = [\"passive\", \"wheel-load\"]\nmodel = \"reference\"\n[vary]\n{vary}\n",
+            scen.display()
+        ),
+    )
+    .unwrap();
+    f
+}
+
+fn honker(args: &[&str]) -> (bool, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_honker"))
+        .args(args)
+        .output()
+        .unwrap();
+    (
+        out.status.success(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+const VARY: &str = "\"excitation.frequency_hz\" = { from = 1.0, to = 4.0, step = 1.0 }\n\"excitation.amplitude_m\" = [0.01, 0.03]\n\"duration_s\" = [6.0]\n\"settle_s\" = [2.0]";
+
+#[test]
+fn sharded_and_merged_equals_unsharded_and_threads_do_not_matter() {
+    let d = dir("same");
+    let f = write_sweep(&d, VARY);
+    let s = |p: &Path| p.to_str().unwrap().to_string();
+    let (full, one, a, b, m) = (
+        d.join("full"),
+        d.join("one"),
+        d.join("a"),
+        d.join("b"),
+        d.join("m"),
+    );
+    assert!(honker(&["sweep", &s(&f), "--out", &s(&full), "--threads", "2"]).0);
+    assert!(honker(&["sweep", &s(&f), "--out", &s(&one), "--threads", "1"]).0);
+    assert!(honker(&["sweep", &s(&f), "--out", &s(&a), "--shard", "1/3"]).0);
+    let c = d.join("c");
+    assert!(honker(&["sweep", &s(&f), "--out", &s(&b), "--shard", "2/3"]).0);
+    assert!(honker(&["sweep", &s(&f), "--out", &s(&c), "--shard", "3/3"]).0);
+    let (ok, err) = honker(&["sweep", "merge", &s(&a), &s(&b), &s(&c), "--out", &s(&m)]);
+    assert!(ok, "{err}");
+    let full_csv = std::fs::read(full.join("runs.csv")).unwrap();
+    assert_eq!(
+        full_csv,
+        std::fs::read(one.join("runs.csv")).unwrap(),
+        "1 thread and 2 threads differ"
+    );
+    assert_eq!(
+        full_csv,
+        std::fs::read(m.join("runs.csv")).unwrap(),
+        "sharded and merged differs from unsharded"
+    );
+    let text = String::from_utf8(full_csv).unwrap();
+    assert_eq!(text.lines().count(), 1 + 4 * 2 * 2, "rows: {text}");
+    assert!(full.join("sweep_w.png").exists() && full.join("sweep_w.svg").exists());
+    // A missing shard is refused.
+    let (ok, err) = honker(&[
+        "sweep",
+        "merge",
+        &s(&a),
+        &s(&c),
+        "--out",
+        &s(&d.join("bad")),
+    ]);
+    assert!(!ok && err.contains("missing"), "{err}");
+}
+
+#[test]
+fn bad_sweep_files_get_one_line_errors() {
+    for (tag, vary, needle) in [
+        (
+            "unknown",
+            "\"excitation.frequencyhz\" = [1.0]",
+            "vary.excitation.frequencyhz",
+        ),
+        (
+            "empty",
+            "\"excitation.frequency_hz\" = { from = 3.0, to = 1.0, step = 0.5 }",
+            "empty range",
+        ),
+        (
+            "zero",
+            "\"excitation.frequency_hz\" = { from = 1.0, to = 3.0, step = 0.0 }",
+            "step",
+        ),
+        ("list", "\"excitation.frequency_hz\" = []", "empty list"),
+    ] {
+        let d = dir(tag);
+        let f = write_sweep(&d, vary);
+        let (ok, err) = honker(&[
+            "sweep",
+            f.to_str().unwrap(),
+            "--out",
+            d.join("o").to_str().unwrap(),
+        ]);
+        assert!(!ok, "{tag}: accepted");
+        assert_eq!(err.trim_end().lines().count(), 1, "{tag}: {err}");
+        assert!(
+            err.contains(needle) && err.contains("sweep.toml"),
+            "{tag}: {err}"
+        );
+    }
+    let (ok, err) = honker(&["sweep", "x.toml", "--shard", "3/2"]);
+    assert!(!ok && err.contains("--shard"), "{err}");
+}
