@@ -11,9 +11,16 @@ use mrd::damper::{DamperFile, DamperLaw};
 struct Counting;
 static ALLOCS: AtomicUsize = AtomicUsize::new(0);
 
+thread_local! {
+    // Only this test thread's allocations count (the harness's other threads allocate too).
+    static COUNTING: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        if COUNTING.with(|c| c.get()) {
+            ALLOCS.fetch_add(1, Ordering::SeqCst);
+        }
         unsafe { System.alloc(l) }
     }
     unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
@@ -37,26 +44,33 @@ fn a_controller_step_does_not_allocate() {
             let mut ctrl = controller_by_name(name, &cfg).unwrap();
             let mut out = Command::default();
             let d: &dyn DamperLaw = law;
+            let sensors: Vec<Sensors> = (0..1000)
+                .map(|k| {
+                    let x = k as f64 * 0.001;
+                    let c = CornerSensors {
+                        damper_velocity_mps: (x * 7.0).sin(),
+                        spring_deflection_m: 0.01 * x.cos(),
+                        spring_force_n: 520.0 * x.cos(),
+                        seat_accel_mps2: 3.0 * (x * 11.0).sin(),
+                        body_velocity_mps: 0.2 * x.sin(),
+                        axle_velocity_mps: -0.3 * x.cos(),
+                    };
+                    let mut s = Sensors {
+                        dt_s: 0.0005,
+                        corners: [c; 4],
+                    };
+                    if k % 100 == 0 {
+                        s.corners[2].seat_accel_mps2 = f64::NAN;
+                    }
+                    s
+                })
+                .collect();
             let before = ALLOCS.load(Ordering::SeqCst);
-            for k in 0..1000 {
-                let x = k as f64 * 0.001;
-                let c = CornerSensors {
-                    damper_velocity_mps: (x * 7.0).sin(),
-                    spring_deflection_m: 0.01 * x.cos(),
-                    spring_force_n: 520.0 * x.cos(),
-                    seat_accel_mps2: 3.0 * (x * 11.0).sin(),
-                    body_velocity_mps: 0.2 * x.sin(),
-                    axle_velocity_mps: -0.3 * x.cos(),
-                };
-                let mut s = Sensors {
-                    dt_s: 0.0005,
-                    corners: [c; 4],
-                };
-                if k % 100 == 0 {
-                    s.corners[2].seat_accel_mps2 = f64::NAN;
-                }
-                ctrl.step(&s, [d, d, d, d], &mut out);
+            COUNTING.with(|c| c.set(true));
+            for s in &sensors {
+                ctrl.step(s, [d, d, d, d], &mut out);
             }
+            COUNTING.with(|c| c.set(false));
             let after = ALLOCS.load(Ordering::SeqCst);
             assert_eq!(
                 after - before,

@@ -349,3 +349,35 @@ impl DamperFile {
         })
     }
 }
+
+/// Damper files shipped with the project (`assets/dampers/`), by name.
+pub const SHIPPED: [(&str, &str); 5] = [
+    (
+        "paper-sim",
+        include_str!("../../../assets/dampers/paper-sim.toml"),
+    ),
+    (
+        "hardware-like",
+        include_str!("../../../assets/dampers/hardware-like.toml"),
+    ),
+    ("stock", include_str!("../../../assets/dampers/stock.toml")),
+    (
+        "bingham",
+        include_str!("../../../assets/dampers/bingham.toml"),
+    ),
+    (
+        "spencer-bouc-wen",
+        include_str!("../../../assets/dampers/spencer-bouc-wen.toml"),
+    ),
+];
+
+impl DamperFile {
+    /// A shipped damper by name (`paper-sim`, `hardware-like`, `stock`, `bingham`,
+    /// `spencer-bouc-wen`), or a file at that path.
+    pub fn named_or_file(spec: &str) -> Result<Self, DamperFileError> {
+        match SHIPPED.iter().find(|(n, _)| *n == spec) {
+            Some((n, text)) => Self::parse(Path::new(&format!("assets/dampers/{n}.toml")), text),
+            None => Self::load(spec),
+        }
+    }
+}

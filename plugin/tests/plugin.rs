@@ -1,0 +1,363 @@
+//! `MrdPlugin` in a headless app with bevy_rapier3d, `MinimalPlugins` and manual time.
+#![cfg(feature = "bevy")]
+
+use std::time::Duration;
+
+use bevy::ecs::schedule::{LogLevel, ScheduleBuildSettings};
+use bevy::prelude::*;
+use bevy::time::TimeUpdateStrategy;
+use bevy_rapier3d::prelude::*;
+use mrd::bevy::{
+    CornerState, MrDamper, MrdForceShare, MrdPlugin, MrdVehicle, SuspensionCorner, VehicleTelemetry,
+};
+
+const HZ: f64 = 500.0;
+const USER_FORCE: Vec3 = Vec3::new(30.0, 0.0, 0.0);
+
+fn app() -> App {
+    let mut app = App::new();
+    app.add_plugins(MinimalPlugins)
+        .add_plugins(TransformPlugin)
+        .add_plugins(RapierPhysicsPlugin::<NoUserData>::default().in_fixed_schedule())
+        .add_plugins(
+            MrdPlugin::default()
+                .with_physics_hz(HZ)
+                .with_default_damper("hardware-like"),
+        )
+        .insert_resource(TimestepMode::Fixed {
+            dt: (1.0 / HZ) as f32,
+            substeps: 1,
+        })
+        .insert_resource(TimeUpdateStrategy::ManualDuration(Duration::from_secs_f64(
+            1.0 / HZ,
+        )));
+    app.edit_schedule(FixedUpdate, |s| {
+        s.set_build_settings(ScheduleBuildSettings {
+            ambiguity_detection: LogLevel::Error,
+            ..default()
+        });
+    });
+    app.world_mut().spawn((
+        RigidBody::Fixed,
+        Collider::cuboid(50.0, 0.1, 50.0),
+        Transform::from_xyz(0.0, -0.1, 0.0),
+    ));
+    app
+}
+
+/// A user's car: a box body on four wheel carriers (prismatic joints with the user's own springs),
+/// ball wheels on the ground. Dropped from a little height so that it moves.
+fn spawn_car(world: &mut World, z: f32, controller: &str) -> (Entity, Entity) {
+    let body = world
+        .spawn((
+            RigidBody::Dynamic,
+            Collider::cuboid(1.2, 0.25, 0.6),
+            ColliderMassProperties::Mass(800.0),
+            Velocity::zero(),
+            ExternalForce {
+                force: USER_FORCE,
+                torque: Vec3::ZERO,
+            },
+            Transform::from_xyz(0.0, 0.9, z),
+        ))
+        .id();
+    let mut corners = [Entity::PLACEHOLDER; 4];
+    for (i, (x, zz)) in [(1.0, -0.6), (1.0, 0.6), (-1.0, -0.6), (-1.0, 0.6)]
+        .into_iter()
+        .enumerate()
+    {
+        let joint = PrismaticJointBuilder::new(Vec3::Y)
+            .local_anchor1(Vec3::new(x, -0.45, zz))
+            .limits([-0.25, 0.25])
+            .motor_position(-0.05, 30_000.0, 0.0);
+        let wheel = world
+            .spawn((
+                RigidBody::Dynamic,
+                Collider::ball(0.3),
+                ColliderMassProperties::Mass(40.0),
+                Velocity::zero(),
+                ImpulseJoint::new(body, joint),
+                Transform::from_xyz(x, 0.45, z + zz),
+            ))
+            .id();
+        corners[i] = world
+            .spawn((
+                SuspensionCorner {
+                    sprung: body,
+                    unsprung: wheel,
+                    sprung_seat: Vec3::new(x, -0.45, zz),
+                    unsprung_seat: Vec3::ZERO,
+                    spring_rate_npm: 30_000.0,
+                    unsprung_mass_kg: 40.0,
+                    static_load_n: 2354.0,
+                },
+                MrDamper {
+                    sprung_mount: Vec3::new(x, -0.2, zz),
+                    unsprung_mount: Vec3::ZERO,
+                    ..default()
+                },
+            ))
+            .id();
+    }
+    let vehicle = world
+        .spawn(MrdVehicle {
+            corners,
+            q_st_n: 9417.6,
+            controller: controller.into(),
+            up: Vec3::Y,
+        })
+        .id();
+    (vehicle, body)
+}
+
+fn run(app: &mut App, ticks: usize, mut each: impl FnMut(&mut App)) {
+    for _ in 0..ticks {
+        app.update();
+        each(app);
+    }
+}
+
+#[test]
+fn dampers_only_dissipate_and_the_users_force_survives() {
+    let mut app = app();
+    let (vehicle, body) = spawn_car(app.world_mut(), 0.0, "wheel-load");
+    let mut checked = 0;
+    let mut max_current = 0.0f32;
+    run(&mut app, 600, |app| {
+        let t = app.world().get::<VehicleTelemetry>(vehicle).unwrap();
+        max_current = t.currents_a.iter().fold(max_current, |a, b| a.max(*b));
+        let mut q = app.world_mut().query::<&CornerState>();
+        for st in q.iter(app.world()) {
+            let p = st.force_n as f64 * st.sensors.damper_velocity_mps;
+            assert!(
+                p >= -1e-6,
+                "damper power {p} W < 0 (force {} N, v {} m/s)",
+                st.force_n,
+                st.sensors.damper_velocity_mps
+            );
+            checked += 1;
+        }
+        let ef = *app.world().get::<ExternalForce>(body).unwrap();
+        if let Some(share) = app.world().get::<MrdForceShare>(body) {
+            let user = ef.force - share.force();
+            assert!(
+                (user - USER_FORCE).length() < 1e-3,
+                "user force became {user:?}"
+            );
+        }
+    });
+    assert!(checked > 1000, "only {checked} corner-ticks checked");
+    let t = app.world().get::<VehicleTelemetry>(vehicle).unwrap();
+    assert!(t.ticks > 200 && t.w_hat.is_finite(), "telemetry {t:?}");
+    assert!(max_current > 0.0, "no current ever commanded: {t:?}");
+}
+
+#[test]
+fn removing_a_damper_stops_its_force() {
+    let mut app = app();
+    let (vehicle, _) = spawn_car(app.world_mut(), 0.0, "firm");
+    run(&mut app, 200, |_| {});
+    let corner = app.world().get::<MrdVehicle>(vehicle).unwrap().corners[0];
+    let wheel = app
+        .world()
+        .get::<SuspensionCorner>(corner)
+        .unwrap()
+        .unsprung;
+    let before = app.world().get::<ExternalForce>(wheel).unwrap().force;
+    app.world_mut().entity_mut(corner).remove::<MrDamper>();
+    run(&mut app, 5, |_| {});
+    let after = app.world().get::<ExternalForce>(wheel).unwrap().force;
+    assert!(
+        after.length() < 1e-6,
+        "wheel force {after:?} after removing its damper (was {before:?})"
+    );
+}
+
+/// Bodies moved by a script instead of a physics engine: the plugin's inputs are then exactly the
+/// same from run to run. (Two identical bevy_rapier apps in one process were seen to differ in
+/// the last bits from the second tick on: that is the physics backend's own ordering, not this
+/// plugin's.)
+#[derive(Component)]
+struct Scripted {
+    phase: f32,
+    amplitude: f32,
+}
+
+fn script(
+    time: Res<Time>,
+    mut q: Query<(
+        &Scripted,
+        &mut Transform,
+        &mut GlobalTransform,
+        &mut Velocity,
+    )>,
+) {
+    let t = time.elapsed_secs();
+    for (s, mut tr, mut gt, mut v) in &mut q {
+        let w = 2.0 * std::f32::consts::PI * 3.0;
+        tr.translation.y = 0.5 + s.amplitude * (w * t + s.phase).sin();
+        v.linear = Vec3::new(0.0, s.amplitude * w * (w * t + s.phase).cos(), 0.0);
+        *gt = GlobalTransform::from(*tr);
+    }
+}
+
+fn scripted_app() -> App {
+    let mut app = App::new();
+    app.add_plugins(MinimalPlugins)
+        .add_plugins(MrdPlugin::default().with_physics_hz(HZ))
+        .insert_resource(TimeUpdateStrategy::ManualDuration(Duration::from_secs_f64(
+            1.0 / HZ,
+        )))
+        .add_systems(FixedUpdate, script.in_set(mrd::bevy::MrdSet::First));
+    app.edit_schedule(FixedUpdate, |s| {
+        s.set_build_settings(ScheduleBuildSettings {
+            ambiguity_detection: LogLevel::Error,
+            ..default()
+        });
+    });
+    app
+}
+
+fn spawn_scripted(world: &mut World, controller: &str, phase: f32) -> Entity {
+    let body = world
+        .spawn((
+            Scripted {
+                phase,
+                amplitude: 0.0,
+            },
+            Transform::default(),
+            GlobalTransform::default(),
+            Velocity::zero(),
+        ))
+        .id();
+    let mut corners = [Entity::PLACEHOLDER; 4];
+    for (i, c) in corners.iter_mut().enumerate() {
+        let wheel = world
+            .spawn((
+                Scripted {
+                    phase: phase + i as f32,
+                    amplitude: 0.03,
+                },
+                Transform::default(),
+                GlobalTransform::default(),
+                Velocity::zero(),
+            ))
+            .id();
+        *c = world
+            .spawn((
+                SuspensionCorner {
+                    sprung: body,
+                    unsprung: wheel,
+                    sprung_seat: Vec3::ZERO,
+                    unsprung_seat: Vec3::ZERO,
+                    spring_rate_npm: 30_000.0,
+                    unsprung_mass_kg: 40.0,
+                    static_load_n: 2354.0,
+                },
+                MrDamper::default(),
+            ))
+            .id();
+    }
+    world
+        .spawn(MrdVehicle {
+            corners,
+            q_st_n: 9417.6,
+            controller: controller.into(),
+            up: Vec3::Y,
+        })
+        .id()
+}
+
+#[test]
+fn two_vehicles_run_side_by_side_without_sharing_state_and_runs_repeat_bit_for_bit() {
+    let telemetry = || {
+        let mut app = scripted_app();
+        let a = spawn_scripted(app.world_mut(), "wheel-load", 0.0);
+        let b = spawn_scripted(app.world_mut(), "soft", 1.0);
+        let mut trace = Vec::new();
+        run(&mut app, 400, |app| {
+            let ta = app.world().get::<VehicleTelemetry>(a).unwrap().clone();
+            let tb = app.world().get::<VehicleTelemetry>(b).unwrap().clone();
+            trace.push((
+                ta.w_hat.to_bits(),
+                ta.currents_a.map(f32::to_bits),
+                tb.currents_a.map(f32::to_bits),
+            ));
+        });
+        trace
+    };
+    let first = telemetry();
+    let second = telemetry();
+    let diff = first.iter().zip(&second).position(|(a, b)| a != b);
+    assert!(
+        diff.is_none(),
+        "the same inputs gave different telemetry from tick {diff:?}"
+    );
+    let soft_zero = first
+        .iter()
+        .all(|(_, _, b)| b.iter().all(|i| f32::from_bits(*i) == 0.0));
+    assert!(
+        soft_zero,
+        "the soft vehicle's currents moved: it shares state with the other"
+    );
+    assert!(
+        first
+            .iter()
+            .any(|(_, a, _)| a.iter().any(|i| f32::from_bits(*i) > 0.0)),
+        "wheel-load never commanded current"
+    );
+}
+
+#[test]
+fn nan_in_a_sensor_faults_that_corner_only() {
+    let mut app = app();
+    let (vehicle, _) = spawn_car(app.world_mut(), 0.0, "wheel-load");
+    fn poison(v: Query<&MrdVehicle>, mut c: Query<&mut CornerState>) {
+        for v in &v {
+            if let Ok(mut st) = c.get_mut(v.corners[1]) {
+                st.sensors.seat_accel_mps2 = f64::NAN;
+            }
+        }
+    }
+    app.add_systems(
+        FixedUpdate,
+        poison.after(mrd::bevy::sense).before(mrd::bevy::control),
+    );
+    run(&mut app, 100, |_| {});
+    let t = app.world().get::<VehicleTelemetry>(vehicle).unwrap();
+    assert!(t.faults[1] > 90, "FR faults {:?}", t.faults);
+    assert_eq!(
+        t.faults[0] + t.faults[2] + t.faults[3],
+        0,
+        "other corners faulted: {:?}",
+        t.faults
+    );
+    assert_eq!(t.currents_a[1], 0.0, "FR current {} A", t.currents_a[1]);
+    assert!(t.w_hat.is_finite());
+}
+
+#[test]
+fn the_ambiguity_check_is_armed() {
+    // Two unordered systems writing one resource must make the schedule refuse to build: the
+    // other tests run with the same settings, so their passing means the plugin has none.
+    #[derive(Resource, Default)]
+    struct Shared(u32);
+    fn a(mut s: ResMut<Shared>) {
+        s.0 += 1;
+    }
+    fn b(mut s: ResMut<Shared>) {
+        s.0 *= 2;
+    }
+    let mut app = scripted_app();
+    app.init_resource::<Shared>()
+        .add_systems(FixedUpdate, (a, b));
+    let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        for _ in 0..3 {
+            app.update();
+        }
+    }));
+    assert!(
+        r.is_err(),
+        "an ambiguous pair was accepted: the check would not catch the plugin's"
+    );
+}
