@@ -35,6 +35,8 @@ pub struct ReferenceModel {
     seat_accel: [f64; 4],
     body_accel: State,
     seat_point: [f64; 2],
+    /// The road under the wheels at `t_s` (heights m, rates m/s), kept from the last step.
+    road_now: ([f64; 4], [f64; 4]),
 }
 
 /// Rows of H for the springs/dampers (their nonzero pattern is written out in `forces`).
@@ -76,6 +78,7 @@ impl ReferenceModel {
             1.0 / p.rear_axle_mass_kg,
             1.0 / p.rear_axle_roll_inertia_kgm2,
         ];
+        let road_now0 = road.at(0.0, &p);
         let mut m = Self {
             p,
             road,
@@ -87,6 +90,7 @@ impl ReferenceModel {
             seat_accel: [0.0; 4],
             body_accel: [0.0; 7],
             seat_point: seat_point_m,
+            road_now: road_now0,
         };
         // Start on the road as it is at t = 0 (road heights at rest under the wheels).
         let (z, _) = m.road.at(0.0, &m.p);
@@ -204,7 +208,7 @@ impl Plant for ReferenceModel {
         let p = &self.p;
         let u = spring_rows(p, &self.q);
         let v = spring_rows(p, &self.qd);
-        let (w, air) = self.tyre_forces(&self.q, &self.qd, &self.road.at(self.t_s, p));
+        let (w, air) = self.tyre_forces(&self.q, &self.qd, &self.road_now);
         let (b, a1, a2) = (
             p.seat_half_spacing_m,
             p.front_axle_offset_m,
@@ -249,7 +253,7 @@ impl Plant for ReferenceModel {
             o
         };
         // The road at the three RK4 times (stages 2 and 3 share the midpoint).
-        let r0 = self.road.at(t, &self.p);
+        let r0 = self.road_now;
         let rh = self.road.at(t + 0.5 * dt, &self.p);
         let r1 = self.road.at(t + dt, &self.p);
         let k1v = self.accel(&q0, &v0, &r0, damper_n);
@@ -268,6 +272,7 @@ impl Plant for ReferenceModel {
             self.qd[i] = v0[i] + dt / 6.0 * (k1v[i] + 2.0 * k2v[i] + 2.0 * k3v[i] + k4v[i]);
         }
         self.t_s = t + dt;
+        self.road_now = r1;
         // Measured accelerations: the mean over the step just taken (what a sampled accelerometer
         // gives the controller at the next step: one step old).
         let p = &self.p;

@@ -168,6 +168,16 @@ pub struct RunSummary {
     pub q_st_n: f64,
     /// Integration step, s.
     pub dt_s: f64,
+    /// The process's peak resident memory so far (Linux `VmHWM`), MB; `None` elsewhere.
+    pub peak_rss_mb: Option<f64>,
+}
+
+/// The process's peak resident set size (`VmHWM` of `/proc/self/status`), MB.
+pub fn peak_rss_mb() -> Option<f64> {
+    let s = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = s.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kb: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb / 1024.0)
 }
 
 /// The damper laws of the four corners for a scenario and controller: the stock linear damper
@@ -344,5 +354,6 @@ pub fn run<P: Plant + ?Sized>(
         version: env!("CARGO_PKG_VERSION").to_string(),
         q_st_n: params.q_st_n(),
         dt_s: dt,
+        peak_rss_mb: peak_rss_mb(),
     })
 }

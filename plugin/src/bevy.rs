@@ -63,11 +63,22 @@ use crate::damper::{AnyDamper, DamperFile, DamperLaw, FieldLag};
 use crate::metrics::wheel_load_variation;
 
 /// The plugin. Private fields, consuming `with_*` builders.
+///
+/// ```
+/// use mrd::bevy::MrdPlugin;
+/// let plugin = MrdPlugin::default()
+///     .with_physics_hz(1000.0)
+///     .with_default_damper("hardware-like")
+///     .with_telemetry(true)
+///     .with_csv("out/mrd-telemetry.csv");
+/// # let _ = plugin;
+/// ```
 pub struct MrdPlugin {
     schedule: Interned<dyn ScheduleLabel>,
     physics_hz: f64,
     default_damper: String,
     telemetry: bool,
+    csv: Option<std::path::PathBuf>,
 }
 
 impl Default for MrdPlugin {
@@ -77,6 +88,7 @@ impl Default for MrdPlugin {
             physics_hz: 1000.0,
             default_damper: "hardware-like".into(),
             telemetry: true,
+            csv: None,
         }
     }
 }
@@ -95,6 +107,12 @@ impl MrdPlugin {
     /// Damper for an [`MrDamper`] whose `damper` is empty: a shipped name or a file path.
     pub fn with_default_damper(mut self, damper: impl Into<String>) -> Self {
         self.default_damper = damper.into();
+        self
+    }
+    /// Record every vehicle's telemetry each tick to a CSV file (`tick, vehicle, w, w_hat`, the
+    /// four currents in A, forces in N and fault counts).
+    pub fn with_csv(mut self, path: impl Into<std::path::PathBuf>) -> Self {
+        self.csv = Some(path.into());
         self
     }
     /// Send a [`TelemetryMessage`] every tick (default on).
@@ -160,6 +178,18 @@ impl Plugin for MrdPlugin {
             s,
             (apply, release_orphan_shares).chain().in_set(MrdSet::Apply),
         );
+        if let Some(path) = &self.csv {
+            match TelemetryCsv::create(path) {
+                Ok(rec) => {
+                    app.insert_resource(rec)
+                        .add_systems(s, record_csv.in_set(MrdSet::Last));
+                }
+                Err(e) => eprintln!(
+                    "mrd: {}: cannot create the telemetry CSV: {e}",
+                    path.display()
+                ),
+            }
+        }
     }
 }
 
@@ -584,4 +614,59 @@ pub fn release_orphan_shares(
             share.written = Some(ticks.this_run());
         }
     }
+}
+
+/// The optional CSV recorder of [`MrdPlugin::with_csv`].
+#[derive(Resource)]
+pub struct TelemetryCsv {
+    w: csv::Writer<std::io::BufWriter<std::fs::File>>,
+}
+
+impl TelemetryCsv {
+    fn create(path: &std::path::Path) -> std::io::Result<Self> {
+        if let Some(dir) = path.parent() {
+            if !dir.as_os_str().is_empty() {
+                std::fs::create_dir_all(dir)?;
+            }
+        }
+        let mut w = csv::Writer::from_writer(std::io::BufWriter::new(std::fs::File::create(path)?));
+        w.write_record([
+            "tick",
+            "vehicle",
+            "w",
+            "w_hat",
+            "i_fl_a",
+            "i_fr_a",
+            "i_rl_a",
+            "i_rr_a",
+            "f_fl_n",
+            "f_fr_n",
+            "f_rl_n",
+            "f_rr_n",
+            "faults_fl",
+            "faults_fr",
+            "faults_rl",
+            "faults_rr",
+        ])?;
+        Ok(Self { w })
+    }
+}
+
+/// Write each vehicle's telemetry to the CSV recorder.
+pub fn record_csv(mut rec: ResMut<TelemetryCsv>, vehicles: Query<(Entity, &VehicleTelemetry)>) {
+    for (e, t) in &vehicles {
+        let mut row = vec![
+            t.ticks.to_string(),
+            format!("{e:?}"),
+            t.w.to_string(),
+            t.w_hat.to_string(),
+        ];
+        row.extend(t.currents_a.iter().map(|x| x.to_string()));
+        row.extend(t.forces_n.iter().map(|x| x.to_string()));
+        row.extend(t.faults.iter().map(|x| x.to_string()));
+        if let Err(err) = rec.w.write_record(&row) {
+            eprintln!("mrd: telemetry CSV: {err}");
+        }
+    }
+    let _ = rec.w.flush();
 }

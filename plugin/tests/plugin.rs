@@ -361,3 +361,25 @@ fn the_ambiguity_check_is_armed() {
         "an ambiguous pair was accepted: the check would not catch the plugin's"
     );
 }
+
+#[test]
+fn the_csv_recorder_writes_one_row_per_vehicle_and_tick() {
+    let path = std::env::temp_dir().join(format!("mrd-telemetry-{}.csv", std::process::id()));
+    let mut app = App::new();
+    app.add_plugins(MinimalPlugins)
+        .add_plugins(MrdPlugin::default().with_physics_hz(HZ).with_csv(&path))
+        .insert_resource(TimeUpdateStrategy::ManualDuration(Duration::from_secs_f64(
+            1.0 / HZ,
+        )))
+        .add_systems(FixedUpdate, script.in_set(mrd::bevy::MrdSet::First));
+    spawn_scripted(app.world_mut(), "wheel-load", 0.0);
+    run(&mut app, 50, |_| {});
+    drop(app);
+    let text = std::fs::read_to_string(&path).unwrap();
+    let rows = text.lines().count() - 1;
+    assert!(
+        (45..=50).contains(&rows),
+        "{rows} rows for 50 ticks:\n{text}"
+    );
+    assert!(text.starts_with("tick,vehicle,w,w_hat,"), "{}", &text[..40]);
+}

@@ -12,6 +12,8 @@ pub struct FieldLag {
     pub enabled: bool,
     /// Effective (field) current now, A.
     pub current_a: f64,
+    /// The step and its factor `1 - exp(-dt / tau)` last used (cached: steps rarely change).
+    cached: (f64, f64),
 }
 
 impl Default for FieldLag {
@@ -20,6 +22,7 @@ impl Default for FieldLag {
             tau_s: 0.0075,
             enabled: true,
             current_a: 0.0,
+            cached: (0.0, 0.0),
         }
     }
 }
@@ -31,6 +34,7 @@ impl FieldLag {
             tau_s,
             enabled: enabled && tau_s > 0.0,
             current_a: 0.0,
+            cached: (0.0, 0.0),
         }
     }
 
@@ -40,7 +44,10 @@ impl FieldLag {
         if !self.enabled {
             self.current_a = commanded_a;
         } else {
-            let k = 1.0 - (-dt_s / self.tau_s).exp();
+            if self.cached.0 != dt_s {
+                self.cached = (dt_s, 1.0 - (-dt_s / self.tau_s).exp());
+            }
+            let k = self.cached.1;
             self.current_a += (commanded_a - self.current_a) * k;
         }
         self.current_a

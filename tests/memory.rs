@@ -1,0 +1,61 @@
+//! A run's memory does not grow with its length: the time series streams to disk.
+
+use std::process::Command;
+
+fn peak_mb(duration_s: f64) -> f64 {
+    let d = std::env::temp_dir().join(format!("honker-mem-{}-{duration_s}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    let base = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/assets/scenarios/paper.toml"
+    ))
+    .unwrap();
+    let f = d.join("s.toml");
+    std::fs::write(
+        &f,
+        base.replace("duration_s = 12.0", &format!("duration_s = {duration_s}")),
+    )
+    .unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_honker"))
+        .args([
+            "run",
+            "--scenario",
+            f.to_str().unwrap(),
+            "--controller",
+            "wheel-load",
+            "--out",
+            d.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let rows = std::fs::read_to_string(d.join("timeseries.csv"))
+        .unwrap()
+        .lines()
+        .count()
+        - 1;
+    assert_eq!(
+        rows as f64,
+        (duration_s / 0.0005).round(),
+        "time series rows"
+    );
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("summary.json")).unwrap()).unwrap();
+    s["peak_rss_mb"]
+        .as_f64()
+        .expect("peak_rss_mb in summary.json (Linux)")
+}
+
+#[test]
+fn memory_stays_flat_as_the_duration_doubles() {
+    let a = peak_mb(60.0);
+    let b = peak_mb(120.0);
+    assert!(
+        b < a * 1.15 + 1.0,
+        "peak RSS {a:.1} MB for 60 s, {b:.1} MB for 120 s: it grows with the run"
+    );
+}
