@@ -80,7 +80,7 @@ pub fn run(
         "reference" => {
             let road = crate::road_for(s, &params)?;
             let mut plant = ReferenceModel::new(params, road, [s.seat_x_m, s.seat_y_m]);
-            sim::run(&mut plant, &params, s, ctrl.as_mut(), "reference", rec)?
+            sim::run(&mut plant, &params, s, ctrl.as_mut(), "reference", rec)?.0
         }
         "rapier" => {
             let urdf = crate::urdf::HonkerUrdf::for_scenario(s.urdf.as_ref())?;
@@ -107,7 +107,7 @@ pub fn run(
                 crate::rapier_model::RapierOptions::default(),
                 hf.as_ref(),
             );
-            sim::run(&mut plant, &params, s, ctrl.as_mut(), "rapier", rec)?
+            sim::run(&mut plant, &params, s, ctrl.as_mut(), "rapier", rec)?.0
         }
         other => {
             return Err(Error::Other(format!(

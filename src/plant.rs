@@ -145,3 +145,15 @@ impl Road {
         }
     }
 }
+
+impl<T: Plant + ?Sized> Plant for &mut T {
+    fn time_s(&self) -> f64 {
+        (**self).time_s()
+    }
+    fn truth(&self) -> PlantTruth {
+        (**self).truth()
+    }
+    fn step(&mut self, damper_n: &[f64; 4], dt: f64) {
+        (**self).step(damper_n, dt)
+    }
+}

@@ -216,41 +216,84 @@ impl Noise {
     }
 }
 
-/// Run a scenario on a plant with a controller. `recorder` gets every step's row.
-pub fn run<P: Plant + ?Sized>(
-    plant: &mut P,
-    params: &VehicleParams,
-    scenario: &Scenario,
-    controller: &mut dyn Controller,
-    model: &str,
-    mut recorder: Option<&mut dyn Recorder>,
-) -> std::io::Result<RunSummary> {
-    let dt = scenario.dt_s;
-    let steps = (scenario.duration_s / dt).round() as u64;
-    let mut laws = corner_dampers(scenario, controller);
-    let mut lags = [0; 4].map(|i| {
-        let mut l = FieldLag::new(scenario.lag_tau_s, scenario.lag);
-        l.reset(laws[i].fail_safe_current());
-        l
-    });
-    let mut metrics = RideMetrics::new(
-        params.q_st_n(),
-        params.static_tyre_load_n(),
-        scenario.settle_s,
-        dt,
-    );
-    let mut noise = Noise::new(scenario.noise);
-    let estimator = mrd::control::WheelLoad::new(scenario.controller.wheel_load);
-    let mut cmd = Command::default();
-    for (c, l) in cmd.corners.iter_mut().zip(laws.iter()) {
-        c.current_a = l.fail_safe_current();
+/// The run loop's state: one scenario, one controller, one plant, stepped one physics step at a
+/// time. [`run`] drives it to the end; the rendered mode drives it from a bevy schedule, which is
+/// why both give the same W over the same number of steps.
+pub struct Runner<P: Plant, C: std::ops::DerefMut<Target = dyn Controller>> {
+    /// The vehicle model.
+    pub plant: P,
+    controller: C,
+    dt: f64,
+    laws: [AnyDamper; 4],
+    lags: [FieldLag; 4],
+    metrics: RideMetrics,
+    noise: Noise,
+    estimator: mrd::control::WheelLoad,
+    cmd: Command,
+    faults: [u64; 4],
+    steps: u64,
+    wall_s: f64,
+    recording_s: f64,
+    q_st_n: f64,
+    meta: (String, String, String, [String; 2]),
+}
+
+impl<P: Plant, C: std::ops::DerefMut<Target = dyn Controller>> Runner<P, C> {
+    /// A runner at the plant's current state.
+    pub fn new(
+        plant: P,
+        params: &VehicleParams,
+        scenario: &Scenario,
+        controller: C,
+        model: &str,
+    ) -> Self {
+        let dt = scenario.dt_s;
+        let laws = corner_dampers(scenario, &*controller);
+        let lags = [0; 4].map(|i| {
+            let mut l = FieldLag::new(scenario.lag_tau_s, scenario.lag);
+            l.reset(laws[i].fail_safe_current());
+            l
+        });
+        let mut cmd = Command::default();
+        for (c, l) in cmd.corners.iter_mut().zip(laws.iter()) {
+            c.current_a = l.fail_safe_current();
+        }
+        Self {
+            plant,
+            dt,
+            metrics: RideMetrics::new(
+                params.q_st_n(),
+                params.static_tyre_load_n(),
+                scenario.settle_s,
+                dt,
+            ),
+            noise: Noise::new(scenario.noise),
+            estimator: mrd::control::WheelLoad::new(scenario.controller.wheel_load),
+            cmd,
+            faults: [0; 4],
+            steps: 0,
+            wall_s: 0.0,
+            recording_s: 0.0,
+            q_st_n: params.q_st_n(),
+            meta: (
+                scenario.name.clone(),
+                scenario.source.clone(),
+                model.to_string(),
+                scenario.damper_names.clone(),
+            ),
+            laws,
+            lags,
+            controller,
+        }
     }
-    let mut faults = [0u64; 4];
-    let mut recording_s = 0.0;
-    let start = Instant::now();
-    for _ in 0..steps {
+
+    /// One physics step: sense, control, lag, damper forces, step, metrics. Returns the row.
+    pub fn step(&mut self) -> Row {
+        let dt = self.dt;
+        let plant = &mut self.plant;
         let t = plant.time_s();
         let truth = plant.truth();
+        let noise = &mut self.noise;
         let mut sensors = Sensors {
             dt_s: dt,
             corners: [CornerSensors::default(); 4],
@@ -272,19 +315,20 @@ pub fn run<P: Plant + ?Sized>(
                 sensors.corners[c].seat_accel_mps2 = f64::NAN;
             }
         }
+        let laws = &mut self.laws;
         {
             let refs: [&dyn DamperLaw; 4] = [&laws[0], &laws[1], &laws[2], &laws[3]];
-            controller.step(&sensors, refs, &mut cmd);
+            self.controller.step(&sensors, refs, &mut self.cmd);
         }
         let mut force = [0.0; 4];
         let mut current = [0.0; 4];
         for i in 0..4 {
             let v = truth.damper_velocity_mps[i];
-            current[i] = lags[i].step(cmd.corners[i].current_a, dt);
+            current[i] = self.lags[i].step(self.cmd.corners[i].current_a, dt);
             force[i] = laws[i].force(v, current[i]);
             laws[i].advance(dt, v, current[i]);
-            if cmd.corners[i].fault {
-                faults[i] += 1;
+            if self.cmd.corners[i].fault {
+                self.faults[i] += 1;
             }
         }
         // The controller's estimate of the wheel loads, with the force actually applied.
@@ -296,9 +340,9 @@ pub fn run<P: Plant + ?Sized>(
                 0.0
             }
         });
-        let fs = estimator.seat_inertial_forces(&acc, &ok);
+        let fs = self.estimator.seat_inertial_forces(&acc, &ok);
         let dn_hat = [0, 1, 2, 3].map(|i| -(sensors.corners[i].spring_force_n + force[i]) + fs[i]);
-        let (w, w_hat) = metrics.push(&RideSample {
+        let (w, w_hat) = self.metrics.push(&RideSample {
             t_s: t,
             dn_n: truth.dn_n,
             dn_hat_n: dn_hat,
@@ -306,54 +350,85 @@ pub fn run<P: Plant + ?Sized>(
             travel_m: truth.spring_deflection_m,
             airborne: truth.airborne,
         });
-        if let Some(r) = recorder.as_deref_mut() {
-            let rec_start = Instant::now();
-            r.record(&Row {
-                t_s: t,
-                w,
-                w_hat,
-                dn_n: truth.dn_n,
-                v_mps: truth.damper_velocity_mps,
-                force_n: force,
-                current_a: current,
-                fault: [0, 1, 2, 3].map(|i| cmd.corners[i].fault),
-            })?;
-            recording_s += rec_start.elapsed().as_secs_f64();
-        }
         plant.step(&force, dt);
+        self.steps += 1;
+        Row {
+            t_s: t,
+            w,
+            w_hat,
+            dn_n: truth.dn_n,
+            v_mps: truth.damper_velocity_mps,
+            force_n: force,
+            current_a: current,
+            fault: [0, 1, 2, 3].map(|i| self.cmd.corners[i].fault),
+        }
+    }
+
+    /// Steps taken.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// The ride metrics so far.
+    pub fn ride(&self) -> RideSummary {
+        self.metrics.summary()
+    }
+
+    /// The run's summary so far.
+    pub fn summary(&self) -> RunSummary {
+        let m = self.metrics.summary();
+        let sim_s = self.steps as f64 * self.dt;
+        let wall_s = (self.wall_s - self.recording_s).max(1e-9);
+        RunSummary {
+            w_mean: m.w_mean,
+            w_peak: m.w_peak,
+            w_hat_mean: m.w_hat_mean,
+            w_hat_peak: m.w_hat_peak,
+            dlc: m.dlc,
+            a_w_mps2: m.a_w_mps2,
+            travel_rms_m: m.travel_rms_m,
+            travel_peak_m: m.travel_peak_m,
+            lift_off_s: m.lift_off_s,
+            faults: self.faults.iter().sum(),
+            faults_per_corner: self.faults,
+            sim_s,
+            wall_s,
+            real_time_factor: sim_s / wall_s,
+            steps: self.steps,
+            scenario: self.meta.0.clone(),
+            scenario_file: self.meta.1.clone(),
+            controller: self.controller.name().to_string(),
+            model: self.meta.2.clone(),
+            dampers: self.meta.3.clone(),
+            version: env!("CARGO_PKG_VERSION").to_string(),
+            q_st_n: self.q_st_n,
+            dt_s: self.dt,
+            peak_rss_mb: peak_rss_mb(),
+        }
+    }
+}
+
+/// Run a scenario on a plant with a controller. `recorder` gets every step's row.
+pub fn run<P: Plant>(
+    plant: P,
+    params: &VehicleParams,
+    scenario: &Scenario,
+    controller: &mut (dyn Controller + 'static),
+    model: &str,
+    mut recorder: Option<&mut dyn Recorder>,
+) -> std::io::Result<(RunSummary, P)> {
+    let steps = (scenario.duration_s / scenario.dt_s).round() as u64;
+    let mut r = Runner::new(plant, params, scenario, controller, model);
+    let start = Instant::now();
+    for _ in 0..steps {
+        let row = r.step();
+        if let Some(rec) = recorder.as_deref_mut() {
+            let rec_start = Instant::now();
+            rec.record(&row)?;
+            r.recording_s += rec_start.elapsed().as_secs_f64();
+        }
     }
     // The simulation's own time: recording (CSV, memory) is left out.
-    let wall_s = (start.elapsed().as_secs_f64() - recording_s).max(1e-9);
-    let m: RideSummary = metrics.summary();
-    let sim_s = steps as f64 * dt;
-    Ok(RunSummary {
-        w_mean: m.w_mean,
-        w_peak: m.w_peak,
-        w_hat_mean: m.w_hat_mean,
-        w_hat_peak: m.w_hat_peak,
-        dlc: m.dlc,
-        a_w_mps2: m.a_w_mps2,
-        travel_rms_m: m.travel_rms_m,
-        travel_peak_m: m.travel_peak_m,
-        lift_off_s: m.lift_off_s,
-        faults: faults.iter().sum(),
-        faults_per_corner: faults,
-        sim_s,
-        wall_s,
-        real_time_factor: if wall_s > 0.0 {
-            sim_s / wall_s
-        } else {
-            f64::INFINITY
-        },
-        steps,
-        scenario: scenario.name.clone(),
-        scenario_file: scenario.source.clone(),
-        controller: controller.name().to_string(),
-        model: model.to_string(),
-        dampers: scenario.damper_names.clone(),
-        version: env!("CARGO_PKG_VERSION").to_string(),
-        q_st_n: params.q_st_n(),
-        dt_s: dt,
-        peak_rss_mb: peak_rss_mb(),
-    })
+    r.wall_s = start.elapsed().as_secs_f64();
+    Ok((r.summary(), r.plant))
 }
