@@ -364,6 +364,11 @@ impl<P: Plant, C: std::ops::DerefMut<Target = dyn Controller>> Runner<P, C> {
         }
     }
 
+    /// The coil currents commanded at the last step, A.
+    pub fn last_current_a(&self) -> [f64; 4] {
+        [0, 1, 2, 3].map(|i| self.lags[i].current_a)
+    }
+
     /// Steps taken.
     pub fn steps(&self) -> u64 {
         self.steps
