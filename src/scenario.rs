@@ -271,17 +271,6 @@ pub fn load_damper(spec: &str, base: &Path) -> Result<DamperFile, String> {
     DamperFile::load(base.join(spec)).map_err(|e| e.to_string())
 }
 
-fn one_line_toml(text: &str, e: &toml::de::Error) -> String {
-    let msg = e.message().split_whitespace().collect::<Vec<_>>().join(" ");
-    match e.span() {
-        Some(span) => {
-            let line = text[..span.start.min(text.len())].matches('\n').count() + 1;
-            format!("line {line}: {msg}")
-        }
-        None => msg,
-    }
-}
-
 impl Scenario {
     /// Read and check a scenario file.
     pub fn load(path: impl AsRef<Path>) -> Result<Self, ScenarioError> {
@@ -304,7 +293,7 @@ impl Scenario {
     pub fn parse(file: &str, text: &str, base: &Path) -> Result<Self, ScenarioError> {
         let err = |key: &str, msg: String| ScenarioError::new(file, key, msg);
         let raw: ScenarioToml = toml::from_str(text)
-            .map_err(|e| ScenarioError::new(file, "", one_line_toml(text, &e)))?;
+            .map_err(|e| ScenarioError::new(file, "", mrd::damper::toml_message(text, &e)))?;
         let positive = |key: &str, v: f64| -> Result<f64, ScenarioError> {
             if v.is_finite() && v > 0.0 {
                 Ok(v)

@@ -138,8 +138,8 @@ impl Reader<'_> {
     }
 }
 
-/// A TOML error as one line: `line N: message`.
-pub(crate) fn toml_message(text: &str, e: &toml::de::Error) -> String {
+/// A TOML error as one line: `line N: message` (for any TOML file's error messages).
+pub fn toml_message(text: &str, e: &toml::de::Error) -> String {
     let msg = e.message().split_whitespace().collect::<Vec<_>>().join(" ");
     match e.span() {
         Some(span) => {

@@ -1,4 +1,4 @@
-use super::{AllowedSet, DamperLaw, HOLD_VELOCITY_MPS};
+use super::{DamperLaw, HOLD_VELOCITY_MPS};
 
 /// Most tabulated currents a [`CurrentTable`] holds (fixed so that a law never allocates).
 pub const MAX_TABLE_POINTS: usize = 16;
@@ -144,17 +144,6 @@ impl DamperLaw for TwoParameterLaw {
 
     fn fail_safe_current(&self) -> f64 {
         self.fail_safe_current_a
-    }
-
-    #[inline]
-    fn allowed(&self, v_mps: f64) -> AllowedSet {
-        let [lo, hi] = self.current_range();
-        let a = self.force(v_mps, lo);
-        let b = self.force(v_mps, hi);
-        AllowedSet {
-            min_n: a.min(b),
-            max_n: a.max(b),
-        }
     }
 
     /// Exact inverse: within a current segment the outer branch is linear in current, so the
