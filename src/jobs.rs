@@ -104,7 +104,9 @@ pub fn run(
                 road,
                 s.dt_s,
                 [s.seat_x_m, s.seat_y_m],
-                crate::rapier_model::RapierOptions::default(),
+                crate::rapier_model::RapierOptions {
+                    solver_iterations: s.rapier_solver_iterations,
+                },
                 hf.as_ref(),
             );
             sim::run(&mut plant, &params, s, ctrl.as_mut(), "rapier", rec)?.0

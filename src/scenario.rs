@@ -80,6 +80,14 @@ struct ScenarioToml {
     sensors: SensorsToml,
     #[serde(default)]
     metrics: MetricsToml,
+    #[serde(default)]
+    rapier: RapierToml,
+}
+
+#[derive(Deserialize, Debug, Clone, Default)]
+#[serde(deny_unknown_fields)]
+struct RapierToml {
+    solver_iterations: Option<usize>,
 }
 
 #[derive(Deserialize, Debug, Clone)]
@@ -239,6 +247,8 @@ pub struct Scenario {
     pub seat_x_m: f64,
     /// Seat point: left of the centre plane, m.
     pub seat_y_m: f64,
+    /// rapier solver iterations per step (`[rapier] solver_iterations`, default 4).
+    pub rapier_solver_iterations: usize,
 }
 
 /// The paper's case, embedded so that the main job needs no file.
@@ -535,6 +545,13 @@ impl Scenario {
             noise,
             seat_x_m,
             seat_y_m,
+            rapier_solver_iterations: match raw.rapier.solver_iterations {
+                Some(0) => {
+                    return Err(err("rapier.solver_iterations", "must be at least 1".into()))
+                }
+                Some(n) => n,
+                None => 4,
+            },
         })
     }
 }
