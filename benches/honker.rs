@@ -27,15 +27,12 @@ fn bench(c: &mut Criterion) {
         Default::default(),
         None,
     );
-    c.bench_function(
-        "rapier Honker step (rig, 1 kHz, 4 solver iterations)",
-        |b| {
-            b.iter(|| {
-                r.step(black_box(&[100.0, -50.0, 20.0, 0.0]), 0.001);
-                black_box(r.truth())
-            })
-        },
-    );
+    c.bench_function("rapier Honker step (rig, 1 kHz, 1 solver iteration)", |b| {
+        b.iter(|| {
+            r.step(black_box(&[100.0, -50.0, 20.0, 0.0]), 0.001);
+            black_box(r.truth())
+        })
+    });
     let mut g = c.benchmark_group("paper case, 12 s simulated");
     g.sample_size(10);
     for ctrl in ["passive", "wheel-load"] {

@@ -247,7 +247,7 @@ pub struct Scenario {
     pub seat_x_m: f64,
     /// Seat point: left of the centre plane, m.
     pub seat_y_m: f64,
-    /// rapier solver iterations per step (`[rapier] solver_iterations`, default 4).
+    /// rapier solver iterations per step (`[rapier] solver_iterations`, default 1).
     pub rapier_solver_iterations: usize,
 }
 
@@ -550,7 +550,7 @@ impl Scenario {
                     return Err(err("rapier.solver_iterations", "must be at least 1".into()))
                 }
                 Some(n) => n,
-                None => 4,
+                None => 1,
             },
         })
     }
