@@ -1,7 +1,7 @@
 //! # honker: the Honker 2000 with magnetorheological dampers
 //!
 //! The project's vehicle side, after Makowski & Knap (2018): the 7-DOF reference model
-//! ([`reference`]), scenario files ([`scenario`]), the run loop shared by every plant ([`sim`]),
+//! ([`reference`](mod@reference)), scenario files ([`scenario`]), the run loop shared by every plant ([`sim`]),
 //! figures ([`plots`]) and the command line's jobs ([`jobs`]). The damper laws, controllers and
 //! metrics live in the `mrd` crate (`plugin/`), roads in the `terrain` crate.
 #![warn(missing_docs)]

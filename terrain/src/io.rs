@@ -268,7 +268,7 @@ pub struct CrgRoad {
     pub du_m: f64,
     /// Lateral positions of the long sections, m (right to left, increasing).
     pub v_m: Vec<f64>,
-    /// Heights: `rows[k][j]` at u0 + k du, v_m[j], m (missing values filled laterally).
+    /// Heights: `rows[k][j]` at `u0 + k du` and `v_m[j]`, m (missing values filled laterally).
     pub rows: Vec<Vec<f64>>,
 }
 

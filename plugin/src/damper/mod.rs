@@ -27,7 +27,7 @@ pub use bouc_wen::{BoucWen, BoucWenParams};
 pub use file::{toml_message, DamperFile, DamperFileError, SHIPPED};
 pub use lag::FieldLag;
 pub use linear::LinearDamper;
-pub use two_parameter::{CurrentTable, TwoParameterLaw};
+pub use two_parameter::{CurrentTable, TwoParameterLaw, MAX_TABLE_POINTS};
 
 /// Velocities below this magnitude (m/s) are "too small to tell": the inverse characteristic holds
 /// the last current there, because every current gives (nearly) the same force.
