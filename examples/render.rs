@@ -19,7 +19,7 @@ use bevy::mesh::{Indices, PrimitiveTopology};
 use bevy::prelude::*;
 use bevy::render::view::screenshot::{save_to_disk, Screenshot};
 use clap::Parser;
-use honker::plant::Road;
+use honker::plant::Plant;
 use honker::rapier_model::{RapierHonker, RapierOptions};
 use honker::scenario::{Excitation, Scenario};
 use honker::sim::Runner;
@@ -206,11 +206,8 @@ fn terrain_mesh(hf: &terrain::HeightField) -> Mesh {
             [0.35 + 0.3 * t, 0.30 + 0.25 * t, 0.20 + 0.15 * t, 1.0]
         })
         .collect();
-    // The mapping flips handedness of the index order: reverse each triangle.
-    let mut idx = m.indices.clone();
-    for t in idx.chunks_mut(3) {
-        t.swap(1, 2);
-    }
+    // (x, y, z) -> (x, z, -y) is a rotation: the triangles keep their winding.
+    let idx = m.indices.clone();
     mesh.insert_attribute(Mesh::ATTRIBUTE_POSITION, pos);
     mesh.insert_attribute(Mesh::ATTRIBUTE_NORMAL, nor);
     mesh.insert_attribute(Mesh::ATTRIBUTE_COLOR, col);

@@ -19,9 +19,11 @@ if [ -n "$missing" ]; then
     echo "render-smoke: missing packages:$missing (apt-get install them)" >&2; exit 1
   fi
 fi
+# The render feature set builds bevy again; keep it in a target folder of its own.
+export CARGO_TARGET_DIR="${RENDER_TARGET_DIR:-$HOME/.cache/honker-render}"
 echo "== building the render example"
 cargo build --release --features render --example render
-bin="${CARGO_TARGET_DIR:-target}/release/examples/render"
+bin="$CARGO_TARGET_DIR/release/examples/render"
 rm -f "$out"
 echo "== running under Xvfb"
 timeout 600 xvfb-run -a -s "-screen 0 1280x720x24" "$bin" \
