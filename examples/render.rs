@@ -72,11 +72,10 @@ fn build_runner(s: &Scenario, u: &HonkerUrdf, controller: &str) -> HonkerRunner 
         );
         std::process::exit(2)
     });
-    let road = honker::road_for(s, &u.params).unwrap_or_else(|e| {
+    let (road, hf) = honker::road_and_ground(s, &u.params, true).unwrap_or_else(|e| {
         eprintln!("error: {e}");
         std::process::exit(2)
     });
-    let hf = heightfield(s);
     let plant = RapierHonker::new(
         u,
         road,

@@ -84,21 +84,7 @@ pub fn run(
         }
         "rapier" => {
             let urdf = crate::urdf::HonkerUrdf::for_scenario(s.urdf.as_ref())?;
-            let road = crate::road_for(s, &params)?;
-            let hf = match (&s.excitation, &road) {
-                (
-                    crate::scenario::Excitation::Road { terrain, .. },
-                    crate::plant::Road::Profile { .. },
-                ) => {
-                    let profile = terrain.profile().map_err(|e| {
-                        Error::Terrain(format!("{}: excitation.terrain.{e}", s.source))
-                    })?;
-                    Some(terrain.heightfield(&profile).map_err(|e| {
-                        Error::Terrain(format!("{}: excitation.terrain.{e}", s.source))
-                    })?)
-                }
-                _ => None,
-            };
+            let (road, hf) = crate::road_and_ground(s, &params, true)?;
             let mut plant = crate::rapier_model::RapierHonker::new(
                 &urdf,
                 road,

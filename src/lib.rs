@@ -46,7 +46,18 @@ pub enum Error {
 
 /// The road a scenario drives on, for the vehicle `p`.
 pub fn road_for(s: &Scenario, p: &VehicleParams) -> Result<Road, Error> {
-    Ok(match &s.excitation {
+    Ok(road_and_ground(s, p, false)?.0)
+}
+
+/// The road a scenario drives on and, with `heightfield` and a road scenario, the heightfield
+/// laid from the same profile (generated once), for the rapier model and the renderer.
+pub fn road_and_ground(
+    s: &Scenario,
+    p: &VehicleParams,
+    heightfield: bool,
+) -> Result<(Road, Option<terrain::HeightField>), Error> {
+    let mut ground = None;
+    let road = match &s.excitation {
         Excitation::Sine {
             amplitude_m,
             frequency_hz,
@@ -70,11 +81,19 @@ pub fn road_for(s: &Scenario, p: &VehicleParams) -> Result<Road, Error> {
                     s.source
                 )));
             }
+            if heightfield {
+                ground = Some(
+                    terrain
+                        .heightfield(&profile)
+                        .map_err(|e| Error::Terrain(format!("{}: excitation.terrain.{e}", s.source)))?,
+                );
+            }
             Road::Profile {
                 profile: Arc::new(profile),
                 speed_mps: *speed_mps,
                 start_m: 0.0,
             }
         }
-    })
+    };
+    Ok((road, ground))
 }
