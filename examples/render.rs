@@ -62,7 +62,8 @@ struct Sim {
     frames: u32,
 }
 
-const LANE_GAP_M: f32 = 5.0;
+/// Lateral distance between the lanes, m (the terrain strip is 8 m wide).
+const LANE_GAP_M: f32 = 8.5;
 
 fn build_runner(s: &Scenario, u: &HonkerUrdf, controller: &str) -> HonkerRunner {
     let ctrl = controller_by_name(controller, &s.controller).unwrap_or_else(|| {

@@ -82,11 +82,9 @@ pub fn road_and_ground(
                 )));
             }
             if heightfield {
-                ground = Some(
-                    terrain
-                        .heightfield(&profile)
-                        .map_err(|e| Error::Terrain(format!("{}: excitation.terrain.{e}", s.source)))?,
-                );
+                ground = Some(terrain.heightfield(&profile).map_err(|e| {
+                    Error::Terrain(format!("{}: excitation.terrain.{e}", s.source))
+                })?);
             }
             Road::Profile {
                 profile: Arc::new(profile),
