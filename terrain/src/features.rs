@@ -136,16 +136,7 @@ impl Shape {
 
     /// Check the dimensions; errors name the field.
     pub fn check(&self) -> Result<(), TerrainError> {
-        let pos = |f: &str, v: f64| {
-            if v.is_finite() && v > 0.0 {
-                Ok(())
-            } else {
-                Err(TerrainError::new(
-                    f,
-                    format!("must be a positive number, found {v}"),
-                ))
-            }
-        };
+        let pos = TerrainError::check_positive;
         let fin = |f: &str, v: f64| {
             if v.is_finite() {
                 Ok(())

@@ -141,16 +141,7 @@ impl IsoProfile {
 
     /// Check the parameters; errors name the field.
     pub fn check(&self) -> Result<(), TerrainError> {
-        let pos = |f: &str, v: f64| {
-            if v.is_finite() && v > 0.0 {
-                Ok(())
-            } else {
-                Err(TerrainError::new(
-                    f,
-                    format!("must be a positive number, found {v}"),
-                ))
-            }
-        };
+        let pos = TerrainError::check_positive;
         pos("gd_n0_m3", self.gd_n0_m3)?;
         pos("waviness", self.waviness)?;
         pos("length_m", self.length_m)?;

@@ -50,4 +50,16 @@ impl TerrainError {
             message: message.into(),
         }
     }
+
+    /// `Ok` when `v` is a finite positive number, else an error naming `field`.
+    pub fn check_positive(field: &str, v: f64) -> Result<(), TerrainError> {
+        if v.is_finite() && v > 0.0 {
+            Ok(())
+        } else {
+            Err(TerrainError::new(
+                field,
+                format!("must be a positive number, found {v}"),
+            ))
+        }
+    }
 }
