@@ -3,19 +3,29 @@
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use honker::params::VehicleParams;
 use honker::plant::Plant;
-use honker::reference::ReferenceModel;
+use honker::reference::{Integrator, ReferenceModel};
 use honker::scenario::Scenario;
 
 fn bench(c: &mut Criterion) {
     let s = Scenario::paper();
     let p = VehicleParams::default();
     let road = honker::road_for(&s, &p).unwrap();
-    let mut m = ReferenceModel::new(p, road, [0.3, 0.35]);
-    c.bench_function("reference model step (RK4, dt 0.5 ms)", |b| {
-        b.iter(|| {
-            m.step(black_box(&[100.0, -50.0, 20.0, 0.0]), 0.0005);
-            black_box(m.truth())
-        })
+    for integrator in [Integrator::Exact, Integrator::Rk4] {
+        let mut m = ReferenceModel::new(p, road.clone(), [0.3, 0.35]).with_integrator(integrator);
+        c.bench_function(
+            &format!("reference model step ({integrator:?}, dt 0.5 ms)"),
+            |b| {
+                b.iter(|| {
+                    m.step(black_box(&[100.0, -50.0, 20.0, 0.0]), 0.0005);
+                    black_box(m.truth())
+                })
+            },
+        );
+        eprintln!("{integrator:?}: {} of the steps by RK4", m.rk4_steps());
+    }
+    let mut m = ReferenceModel::new(p, road.clone(), [0.3, 0.35]);
+    c.bench_function("reference model step alone (Exact, dt 0.5 ms)", |b| {
+        b.iter(|| m.step(black_box(&[100.0, -50.0, 20.0, 0.0]), 0.0005))
     });
     let u = honker::urdf::HonkerUrdf::shipped();
     let road = honker::road_for(&s, &p).unwrap();
@@ -44,6 +54,18 @@ fn bench(c: &mut Criterion) {
             })
         });
     }
+    g.finish();
+    let mut s1k = s.clone();
+    s1k.dt_s = 0.001;
+    let mut g = c.benchmark_group("rapier paper case at 1 kHz, 12 s simulated");
+    g.sample_size(10);
+    g.bench_function("wheel-load", |b| {
+        b.iter(|| {
+            honker::jobs::run(&s1k, "wheel-load", "rapier", None, None)
+                .unwrap()
+                .w_mean
+        })
+    });
     g.finish();
 }
 

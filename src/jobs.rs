@@ -79,7 +79,8 @@ pub fn run(
     let summary = match model {
         "reference" => {
             let road = crate::road_for(s, &params)?;
-            let mut plant = ReferenceModel::new(params, road, [s.seat_x_m, s.seat_y_m]);
+            let mut plant = ReferenceModel::new(params, road, [s.seat_x_m, s.seat_y_m])
+                .with_integrator(s.reference_integrator);
             sim::run(&mut plant, &params, s, ctrl.as_mut(), "reference", rec)?.0
         }
         "rapier" => {

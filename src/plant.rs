@@ -100,30 +100,9 @@ impl Road {
     pub fn at(&self, t: f64, p: &VehicleParams) -> ([f64; 4], [f64; 4]) {
         match self {
             Road::Rest => ([0.0; 4], [0.0; 4]),
-            Road::Sine {
-                amplitude_m,
-                omega_rps,
-                ramp_s,
-                phase_sin_cos,
-                ..
-            } => {
-                let (r, rd) = if *ramp_s > 0.0 && t < *ramp_s {
-                    let a = std::f64::consts::PI / ramp_s;
-                    (0.5 * (1.0 - (a * t).cos()), 0.5 * a * (a * t).sin())
-                } else {
-                    (1.0, 0.0)
-                };
-                let mut z = [0.0; 4];
-                let mut zd = [0.0; 4];
+            Road::Sine { omega_rps, .. } => {
                 let (s0, c0) = (omega_rps * t).sin_cos();
-                for i in 0..4 {
-                    // sin and cos of (omega t + phase_i) by angle addition.
-                    let [sp, cp] = phase_sin_cos[i];
-                    let (s, c) = (s0 * cp + c0 * sp, c0 * cp - s0 * sp);
-                    z[i] = r * amplitude_m * s;
-                    zd[i] = amplitude_m * (rd * s + r * omega_rps * c);
-                }
-                (z, zd)
+                self.sine_at(t, s0, c0)
             }
             Road::Profile {
                 profile,
@@ -144,6 +123,97 @@ impl Road {
             }
         }
     }
+}
+
+impl Road {
+    /// The sine road at `t` (s) given `sin` and `cos` of `omega t`.
+    #[inline]
+    fn sine_at(&self, t: f64, s0: f64, c0: f64) -> ([f64; 4], [f64; 4]) {
+        let Road::Sine {
+            amplitude_m,
+            omega_rps,
+            ramp_s,
+            phase_sin_cos,
+            ..
+        } = self
+        else {
+            unreachable!("sine_at on a sine road only")
+        };
+        let (r, rd) = if *ramp_s > 0.0 && t < *ramp_s {
+            let a = std::f64::consts::PI / ramp_s;
+            (0.5 * (1.0 - (a * t).cos()), 0.5 * a * (a * t).sin())
+        } else {
+            (1.0, 0.0)
+        };
+        let mut z = [0.0; 4];
+        let mut zd = [0.0; 4];
+        for i in 0..4 {
+            // sin and cos of (omega t + phase_i) by angle addition.
+            let [sp, cp] = phase_sin_cos[i];
+            let (s, c) = (s0 * cp + c0 * sp, c0 * cp - s0 * sp);
+            z[i] = r * amplitude_m * s;
+            zd[i] = amplitude_m * (rd * s + r * omega_rps * c);
+        }
+        (z, zd)
+    }
+
+    /// [`Road::at`] for a caller that steps through time: on a sine road stepped at a fixed
+    /// `dt`, `sin` and `cos` of `omega t` are carried from the step before by one rotation
+    /// through `omega dt`, instead of a `sin_cos` each step, and taken afresh every
+    /// [`RoadClock::ANCHOR_STEPS`] steps (and whenever the step changes) so that rounding
+    /// cannot build up: the phase differs from `omega t` by no more than the rounding that `t`,
+    /// a running sum of steps, carries itself.
+    #[inline]
+    pub fn at_next(
+        &self,
+        clock: &mut RoadClock,
+        t: f64,
+        p: &VehicleParams,
+    ) -> ([f64; 4], [f64; 4]) {
+        let Road::Sine { omega_rps, .. } = self else {
+            return self.at(t, p);
+        };
+        let dt = t - clock.t_s;
+        // `t` is a running sum of steps: its rounding makes `dt` wobble by an ulp of `t`.
+        let same_step = (dt - clock.dt_s).abs() <= 4.0 * f64::EPSILON * t.abs();
+        let (s0, c0) = if clock.steps_left > 0 && same_step {
+            clock.steps_left -= 1;
+            let [s, c] = clock.sin_cos;
+            let [sd, cd] = clock.rotation;
+            (s * cd + c * sd, c * cd - s * sd)
+        } else {
+            if !same_step && dt > 0.0 {
+                let (sd, cd) = (omega_rps * dt).sin_cos();
+                clock.rotation = [sd, cd];
+                clock.dt_s = dt;
+            }
+            clock.steps_left = RoadClock::ANCHOR_STEPS;
+            (omega_rps * t).sin_cos()
+        };
+        clock.t_s = t;
+        clock.sin_cos = [s0, c0];
+        self.sine_at(t, s0, c0)
+    }
+}
+
+/// What [`Road::at_next`] carries from one step to the next.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct RoadClock {
+    /// Time of the last evaluation, s.
+    t_s: f64,
+    /// The step the rotation is for, s.
+    dt_s: f64,
+    /// `[sin, cos]` of `omega t_s`.
+    sin_cos: [f64; 2],
+    /// `[sin, cos]` of `omega dt_s`.
+    rotation: [f64; 2],
+    /// Rotations left before the next fresh `sin_cos`.
+    steps_left: u32,
+}
+
+impl RoadClock {
+    /// Steps between fresh evaluations of `sin_cos`.
+    pub const ANCHOR_STEPS: u32 = 64;
 }
 
 impl<T: Plant + ?Sized> Plant for &mut T {

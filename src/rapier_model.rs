@@ -8,12 +8,16 @@
 //! - each axle hangs from the body on a generic joint that locks longitudinal and lateral
 //!   translation, pitch and yaw, and leaves heave (z) and roll (x) free, the two freedoms the leaf
 //!   springs leave an axle; the bump and rebound stops are the heave axis's joint limits;
-//! - the leaf springs are the joint's **implicit** position motors, force based: stiffness
-//!   `2 k` on heave and `2 k b²` on roll (two springs at the seats y = ±b), with the static preload
-//!   as the heave target. An implicit joint spring is solved with the constraints and cannot gain
-//!   energy, which a spring applied as an explicit force has been reported to do in rapier;
-//! - the dampers are **explicit** equal and opposite forces at their mounts, set every step from
-//!   the controller (the MR damper's force depends on a current the solver knows nothing of);
+//! - the leaf springs are equal and opposite forces `P_st + k U` between the body and the axle,
+//!   applied at the body's centre-of-mass height above each spring seat, as in the 7-DOF model
+//!   (attached at axle height, the preload tilting with the body lowered the pitch frequency by
+//!   about 2 %). Explicit springs agree with the linear model's heave and pitch frequencies
+//!   within 2 % at 1 kHz (tests/rapier_model.rs); the joint's position motors were tried first
+//!   and not kept;
+//! - the dampers are equal and opposite forces at their mounts, set every step from the
+//!   controller (the MR damper's force depends on a current the solver knows nothing of);
+//! - the forces on each body are summed, with their moments about its centre of mass, and handed
+//!   to rapier once per body and step (user forces and torques persist in rapier until cleared);
 //! - the tyres are vertical spring-dampers to the ground found by parry ray casts from each wheel
 //!   centre: the rig's four posts (cuboids moving with the excitation) or the terrain's
 //!   heightfield; a tyre cannot pull, its force is applied at the contact point.
@@ -90,6 +94,61 @@ pub struct RapierHonker {
     tyre_point: [Vector; 4],
     prev_seat_v: [f64; 4],
     prev_seat_point_v: f64,
+}
+
+/// One body's pose and velocities, read once per step.
+#[derive(Clone, Copy)]
+struct BodyKin {
+    pose: Pose,
+    linvel: Vector,
+    angvel: Vector,
+    /// World centre of mass, m.
+    com: Vector,
+}
+
+impl BodyKin {
+    fn of(rb: &RigidBody) -> Self {
+        Self {
+            pose: *rb.position(),
+            linvel: rb.linvel(),
+            angvel: rb.angvel(),
+            com: rb.center_of_mass(),
+        }
+    }
+
+    /// A body-fixed point (local, m) in the world and its velocity (m/s).
+    #[inline]
+    fn point(&self, local: Vector) -> (Vector, Vector) {
+        let wp = self.pose.transform_point(local);
+        (wp, self.linvel + self.angvel.cross(wp - self.com))
+    }
+
+    /// The same, the vertical velocity alone (m/s).
+    #[inline]
+    fn point_vz(&self, local: Vector) -> (Vector, f64) {
+        let (wp, v) = self.point(local);
+        (wp, v.z as f64)
+    }
+}
+
+/// Force and torque on one body about its centre of mass, summed before handing them to rapier.
+#[derive(Clone, Copy)]
+struct Wrench {
+    force: Vector,
+    torque: Vector,
+}
+
+impl Wrench {
+    const ZERO: Self = Self {
+        force: Vector::ZERO,
+        torque: Vector::ZERO,
+    };
+
+    #[inline]
+    fn add_at(&mut self, force: Vector, point: Vector, com: Vector) {
+        self.force += force;
+        self.torque += (point - com).cross(force);
+    }
 }
 
 fn v3(a: [f64; 3]) -> Vector {
@@ -259,10 +318,16 @@ impl RapierHonker {
         m
     }
 
-    fn point_vz(&self, h: RigidBodyHandle, local: Vector) -> (Vector, f64) {
-        let rb = &self.world.bodies[h];
-        let wp = rb.position().transform_point(local);
-        (wp, rb.velocity_at_point(wp).z as f64)
+    /// The body's and the two axles' kinematics now.
+    fn kinematics(&self) -> (BodyKin, [BodyKin; 2]) {
+        let b = &self.world.bodies;
+        (
+            BodyKin::of(&b[self.body]),
+            [
+                BodyKin::of(&b[self.axles[0]]),
+                BodyKin::of(&b[self.axles[1]]),
+            ],
+        )
     }
 
     /// Tyre forces and every measured quantity at the current state; `dt` for the accelerations.
@@ -272,6 +337,7 @@ impl RapierHonker {
             Ground::Rig { road, .. } => road.at(self.t_s, &p),
             Ground::Terrain { .. } => ([0.0; 4], [0.0; 4]),
         };
+        let (body, axles) = self.kinematics();
         for i in 0..4 {
             let a = i / 2;
             let y = if i % 2 == 0 {
@@ -279,7 +345,8 @@ impl RapierHonker {
             } else {
                 -p.half_track_m
             };
-            let (centre, vz) = self.point_vz(self.axles[a], Vector::new(0.0, y as f32, 0.0));
+            let (centre, v_centre) = axles[a].point(Vector::new(0.0, y as f32, 0.0));
+            let vz = v_centre.z as f64;
             // The terrain's grid lines run exactly under the wheel tracks (the heightfield is laid
             // so), and a ray straight down a heightfield's cell edge or diagonal can slip through
             // parry's traversal (seen here as single-step misses): the ray starts a fraction of a
@@ -324,7 +391,7 @@ impl RapierHonker {
                     // Ground vertical speed under the wheel: the post's, or the terrain slope seen
                     // by the wheel's horizontal motion.
                     let gvz = if ground_vz.is_nan() {
-                        let v = self.world.bodies[self.axles[a]].velocity_at_point(centre);
+                        let v = v_centre;
                         let n = h.normal;
                         if n.z.abs() > 1e-3 {
                             (-(n.x * v.x + n.y * v.y) / n.z) as f64
@@ -346,11 +413,10 @@ impl RapierHonker {
         let mut t = PlantTruth::default();
         for i in 0..4 {
             let a = i / 2;
-            let (pb, vb) = self.point_vz(self.body, self.body_seat[i]);
-            let (pa, va) = self.point_vz(self.axles[a], self.axle_seat[i]);
-            let (mb, vmb) = self.point_vz(self.body, self.body_mount[i]);
-            let (ma, vma) = self.point_vz(self.axles[a], self.axle_mount[i]);
-            let _ = (mb, ma);
+            let (pb, vb) = body.point_vz(self.body_seat[i]);
+            let (pa, va) = axles[a].point_vz(self.axle_seat[i]);
+            let (_, vmb) = body.point_vz(self.body_mount[i]);
+            let (_, vma) = axles[a].point_vz(self.axle_mount[i]);
             t.spring_deflection_m[i] = (pb.z - pa.z) as f64 - self.seat_gap[i];
             t.spring_force_n[i] = p.spring_rate_npm[i] * t.spring_deflection_m[i];
             t.damper_velocity_mps[i] = vmb - vma;
@@ -365,7 +431,7 @@ impl RapierHonker {
             t.dn_n[i] = self.tyre_force[i] - self.n_static[i];
             t.airborne[i] = self.tyre_force[i] <= 0.0;
         }
-        let (_, vs) = self.point_vz(self.body, self.seat_point);
+        let (_, vs) = body.point_vz(self.seat_point);
         t.seat_point_accel_mps2 = if dt > 0.0 {
             (vs - self.prev_seat_point_v) / dt
         } else {
@@ -446,40 +512,42 @@ impl Plant for RapierHonker {
     }
 
     fn step(&mut self, damper_n: &[f64; 4], dt: f64) {
-        for h in [self.body, self.axles[0], self.axles[1]] {
-            // User forces and torques persist in rapier until cleared, each by its own call.
-            self.world.bodies[h].reset_forces(false);
-            self.world.bodies[h].reset_torques(false);
-        }
+        let (body, axles) = self.kinematics();
+        let mut on_body = Wrench::ZERO;
+        let mut on_axle = [Wrench::ZERO; 2];
         for i in 0..4 {
             let a = i / 2;
             // Damper: tension F pulls the mounts together along the vertical.
             let f = Vector::new(0.0, 0.0, damper_n[i] as f32);
-            let pb = self.world.bodies[self.body]
-                .position()
-                .transform_point(self.body_mount[i]);
-            let pa = self.world.bodies[self.axles[a]]
-                .position()
-                .transform_point(self.axle_mount[i]);
-            self.world.bodies[self.body].add_force_at_point(-f, pb, false);
-            self.world.bodies[self.axles[a]].add_force_at_point(f, pa, false);
+            let pb = body.pose.transform_point(self.body_mount[i]);
+            let pa = axles[a].pose.transform_point(self.axle_mount[i]);
+            on_body.add_at(-f, pb, body.com);
+            on_axle[a].add_at(f, pa, axles[a].com);
             // Leaf spring at its seat: static preload plus k U (tension positive).
             let fs = Vector::new(
                 0.0,
                 0.0,
                 (self.truth.spring_force_n[i] - self.spring_preload[i]) as f32,
             );
-            let sb = self.world.bodies[self.body]
-                .position()
-                .transform_point(self.body_seat[i]);
-            let sa = self.world.bodies[self.axles[a]]
-                .position()
-                .transform_point(self.axle_seat[i]);
-            self.world.bodies[self.body].add_force_at_point(-fs, sb, false);
-            self.world.bodies[self.axles[a]].add_force_at_point(fs, sa, false);
+            let sb = body.pose.transform_point(self.body_seat[i]);
+            let sa = axles[a].pose.transform_point(self.axle_seat[i]);
+            on_body.add_at(-fs, sb, body.com);
+            on_axle[a].add_at(fs, sa, axles[a].com);
             // Tyre: the ground pushes the axle up at the contact point.
             let ft = Vector::new(0.0, 0.0, self.tyre_force[i] as f32);
-            self.world.bodies[self.axles[a]].add_force_at_point(ft, self.tyre_point[i], false);
+            on_axle[a].add_at(ft, self.tyre_point[i], axles[a].com);
+        }
+        for (h, w) in [
+            (self.body, on_body),
+            (self.axles[0], on_axle[0]),
+            (self.axles[1], on_axle[1]),
+        ] {
+            let rb = &mut self.world.bodies[h];
+            // User forces and torques persist in rapier until cleared, each by its own call.
+            rb.reset_forces(false);
+            rb.reset_torques(false);
+            rb.add_force(w.force, false);
+            rb.add_torque(w.torque, false);
         }
         self.world.integration_parameters.dt = dt as f32;
         self.world.step();

@@ -10,15 +10,107 @@
 //! U_i = H_i q - zeta_i,  V_i = H_i q' - zeta_i'
 //! ```
 //!
-//! Integration is classical RK4 at a fixed step; the damper forces are held over a step (they
-//! come from the controller and the damper law, computed once per step), the road and the tyre
-//! forces are evaluated at every stage, so tyre lift-off is resolved within the step.
+//! The damper forces are held over a step (they come from the controller and the damper law,
+//! computed once per step). Two integrators ([`Integrator`]):
+//!
+//! - [`Integrator::Exact`] (the default): while every tyre is on the road the model is linear,
+//!   `x' = A x + B u` with `x = [q, q']` and `u` the damper forces and the road's tyre forces
+//!   `k_t zeta + c_t zeta'`. Over one step the damper forces are held and the road is taken as
+//!   the straight line between its heights at both ends of the step (its slope feeding the tyre
+//!   damping), so the road force is linear in time; the step is then exact:
+//!   `x1 = Phi x0 + G_T T + G_0 r0 + G_1 r1`, the matrices from one matrix exponential of the
+//!   augmented system (Van Loan's method), computed once per step size. A vehicle alike left and
+//!   right is stepped as two independent sets, heave-and-pitch and roll ([`ExactForm`]). A step
+//!   that starts with a tyre off the road, or would end with one off, is taken by RK4 instead.
+//!   A lift-off that starts and ends inside one step is not seen (at dt 0.5 ms a tyre would have
+//!   to leave and regain the road within half a millisecond).
+//! - [`Integrator::Rk4`]: classical RK4 at every step, the road and the tyre clamp evaluated at
+//!   every stage.
+//!
+//! Against a fine solution (tests/integrators.rs): on a profile road, straight between its
+//! samples, the two are alike (both err in the steps in which a sample is passed); on the smooth
+//! rig road RK4 is fourth order and the exact step's straight-line road second order, about
+//! 3e-5 of the tyre-load swing at 3 Hz and dt 0.5 ms. On a still road the exact step has no error
+//! whatever the step size.
 
 use crate::params::VehicleParams;
-use crate::plant::{Plant, PlantTruth, Road};
+use crate::plant::{Plant, PlantTruth, Road, RoadClock};
 
 /// Generalised coordinates and velocities.
 pub type State = [f64; 7];
+
+/// How [`ReferenceModel`] advances a step (scenario key `[reference] integrator`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Integrator {
+    /// Exact discretisation of the linear model (held damper forces, first-order-hold road),
+    /// RK4 on steps with a tyre off the road.
+    #[default]
+    Exact,
+    /// Classical RK4 at every step.
+    Rk4,
+}
+
+impl Integrator {
+    /// The scenario names, in the order of the variants.
+    pub const NAMES: [&'static str; 2] = ["exact", "rk4"];
+
+    /// The integrator called `name` in a scenario.
+    pub fn from_name(name: &str) -> Option<Self> {
+        match name {
+            "exact" => Some(Integrator::Exact),
+            "rk4" => Some(Integrator::Rk4),
+            _ => None,
+        }
+    }
+}
+
+/// How [`Integrator::Exact`] lays out its step.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ExactForm {
+    /// The vehicle is alike left and right: heave-and-pitch (8 states) and roll (6 states)
+    /// are stepped apart, half the work of the dense form.
+    Split,
+    /// All 14 states together (a vehicle that differs left and right).
+    Dense,
+}
+
+/// Coordinates of the heave-and-pitch motions (body heave and pitch, axle heaves) and of the
+/// roll motions (body and axle rolls): a vehicle alike on its left and right moves in the two
+/// sets independently, once the corner inputs are split into their axle means and half
+/// differences.
+const HEAVE: [usize; 4] = [0, 2, 3, 5];
+const ROLL: [usize; 3] = [1, 4, 6];
+
+/// One exact step as columns of `x1 = sum_k col_k in_k`, the inputs being the state, the held
+/// damper forces and the road's tyre forces at both ends of the step. Columns are padded to
+/// whole SIMD vectors.
+#[derive(Clone, Debug)]
+#[allow(clippy::large_enum_variant)] // the model keeps it boxed
+enum ExactStep {
+    /// Left-right alike vehicle: the heave-and-pitch block, inputs `[x (8), T mean (2),
+    /// r0 mean (2), r1 mean (2)]` (per axle, front then rear), and the roll block, inputs
+    /// `[x (6), T half difference (2), r0 (2), r1 (2)]`.
+    Split {
+        /// Step size, s.
+        dt_s: f64,
+        heave: [[f64; 8]; 14],
+        roll: [[f64; 8]; 12],
+    },
+    /// Any vehicle: inputs `[x (14), T (4), r0 (4), r1 (4)]` per corner.
+    Dense {
+        /// Step size, s.
+        dt_s: f64,
+        cols: [[f64; 16]; 26],
+    },
+}
+
+impl ExactStep {
+    fn dt_s(&self) -> f64 {
+        match self {
+            ExactStep::Split { dt_s, .. } | ExactStep::Dense { dt_s, .. } => *dt_s,
+        }
+    }
+}
 
 /// The 7-DOF vehicle on its road.
 #[derive(Clone, Debug)]
@@ -35,8 +127,16 @@ pub struct ReferenceModel {
     seat_accel: [f64; 4],
     body_accel: State,
     seat_point: [f64; 2],
-    /// The road under the wheels at `t_s` (heights m, rates m/s), kept from the last step.
-    road_now: ([f64; 4], [f64; 4]),
+    /// The road's tyre forces `k_t zeta + c_t zeta'` under the wheels at `t_s` (N).
+    road_now: [f64; 4],
+    /// The road heights under the wheels at `t_s` (m).
+    road_z_now: [f64; 4],
+    /// Tyre tension forces at `t_s` (N; load change = minus this) and which tyres are off.
+    tyres_now: ([f64; 4], [bool; 4]),
+    road_clock: RoadClock,
+    integrator: Integrator,
+    exact: Option<Box<ExactStep>>,
+    rk4_steps: u64,
 }
 
 /// Rows of H for the springs/dampers (their nonzero pattern is written out in `forces`).
@@ -78,7 +178,8 @@ impl ReferenceModel {
             1.0 / p.rear_axle_mass_kg,
             1.0 / p.rear_axle_roll_inertia_kgm2,
         ];
-        let road_now0 = road.at(0.0, &p);
+        let road0 = road.at(0.0, &p);
+        let road_now0 = road_force(&p, &road0);
         let mut m = Self {
             p,
             road,
@@ -91,6 +192,12 @@ impl ReferenceModel {
             body_accel: [0.0; 7],
             seat_point: seat_point_m,
             road_now: road_now0,
+            road_z_now: road0.0,
+            tyres_now: ([0.0; 4], [false; 4]),
+            road_clock: RoadClock::default(),
+            integrator: Integrator::default(),
+            exact: None,
+            rk4_steps: 0,
         };
         // Start on the road as it is at t = 0 (road heights at rest under the wheels).
         let (z, _) = m.road.at(0.0, &m.p);
@@ -99,7 +206,33 @@ impl ReferenceModel {
         m.q[4] = (z[0] - z[1]) / (2.0 * b0);
         m.q[5] = 0.5 * (z[2] + z[3]);
         m.q[6] = (z[2] - z[3]) / (2.0 * b0);
+        m.tyres_now = m.tyre_forces::<true>(&m.q, &m.qd, &m.road_now);
         m
+    }
+
+    /// The same model advanced by `integrator`.
+    pub fn with_integrator(mut self, integrator: Integrator) -> Self {
+        self.integrator = integrator;
+        self
+    }
+
+    /// The integrator in use.
+    pub fn integrator(&self) -> Integrator {
+        self.integrator
+    }
+
+    /// The form of the exact step in use (`None` before the first exact step).
+    pub fn exact_form(&self) -> Option<ExactForm> {
+        self.exact.as_deref().map(|e| match e {
+            ExactStep::Split { .. } => ExactForm::Split,
+            ExactStep::Dense { .. } => ExactForm::Dense,
+        })
+    }
+
+    /// Steps taken by RK4 so far (all of them under [`Integrator::Rk4`]; under
+    /// [`Integrator::Exact`] the steps with a tyre off the road).
+    pub fn rk4_steps(&self) -> u64 {
+        self.rk4_steps
     }
 
     /// The parameters.
@@ -107,23 +240,22 @@ impl ReferenceModel {
         &self.p
     }
 
-    /// Tyre tension forces P_j (N; load change dN_j = -P_j) at a state and time.
+    /// Tyre tension forces P_j (N; load change dN_j = -P_j) at a state, the road's tyre forces
+    /// `road_n` (N) given; `CLAMP` false leaves out the lift-off clamp (the linear model).
     #[inline]
-    fn tyre_forces(
+    fn tyre_forces<const CLAMP: bool>(
         &self,
         q: &State,
         qd: &State,
-        road: &([f64; 4], [f64; 4]),
+        road_n: &[f64; 4],
     ) -> ([f64; 4], [bool; 4]) {
-        let (z, zd) = road;
         let u = tyre_rows(&self.p, q);
         let v = tyre_rows(&self.p, qd);
         let mut out = [0.0; 4];
         let mut air = [false; 4];
         for j in 0..4 {
-            let f = self.p.tyre_rate_npm[j] * (u[j] - z[j])
-                + self.p.tyre_damping_nspm[j] * (v[j] - zd[j]);
-            if f >= self.n_static[j] {
+            let f = self.p.tyre_rate_npm[j] * u[j] + self.p.tyre_damping_nspm[j] * v[j] - road_n[j];
+            if CLAMP && f >= self.n_static[j] {
                 out[j] = self.n_static[j];
                 air[j] = true;
             } else {
@@ -133,13 +265,14 @@ impl ReferenceModel {
         (out, air)
     }
 
-    /// q'' at a state and time with damper forces `t_n` held.
+    /// q'' at a state with damper forces `damper_n` (N) and road tyre forces `road_n` (N);
+    /// `CLAMP` as in [`Self::tyre_forces`].
     #[inline]
-    fn accel(
+    fn accel<const CLAMP: bool>(
         &self,
         q: &State,
         qd: &State,
-        road: &([f64; 4], [f64; 4]),
+        road_n: &[f64; 4],
         damper_n: &[f64; 4],
     ) -> State {
         let p = &self.p;
@@ -148,7 +281,7 @@ impl ReferenceModel {
         for i in 0..4 {
             s[i] = p.spring_rate_npm[i] * u[i] + damper_n[i];
         }
-        let (w, _) = self.tyre_forces(q, qd, road);
+        let (w, _) = self.tyre_forces::<CLAMP>(q, qd, road_n);
         let (b, b0, a1, a2) = (
             p.seat_half_spacing_m,
             p.half_track_m,
@@ -169,6 +302,172 @@ impl ReferenceModel {
             a[k] = gen[k] * self.inv_mass[k];
         }
         a
+    }
+
+    /// Tyre tension forces (N) and lift-off flags at the present state.
+    #[inline]
+    fn tyre_forces_now(&self) -> ([f64; 4], [bool; 4]) {
+        self.tyres_now
+    }
+
+    /// One classical RK4 step from the present state; `r1` is the road's tyre force at its end.
+    #[inline(never)]
+    fn rk4_step(&mut self, damper_n: &[f64; 4], r1: &[f64; 4], dt: f64) {
+        let (q0, v0) = (self.q, self.qd);
+        let add = |x: &State, k: &State, h: f64| -> State {
+            let mut o = *x;
+            for i in 0..7 {
+                o[i] += h * k[i];
+            }
+            o
+        };
+        // The road at the three RK4 times (stages 2 and 3 share the midpoint).
+        let r0 = self.road_now;
+        let rh = road_force(&self.p, &self.road.at(self.t_s + 0.5 * dt, &self.p));
+        let k1v = self.accel::<true>(&q0, &v0, &r0, damper_n);
+        let k1q = v0;
+        let q2 = add(&q0, &k1q, 0.5 * dt);
+        let v2 = add(&v0, &k1v, 0.5 * dt);
+        let k2v = self.accel::<true>(&q2, &v2, &rh, damper_n);
+        let q3 = add(&q0, &v2, 0.5 * dt);
+        let v3 = add(&v0, &k2v, 0.5 * dt);
+        let k3v = self.accel::<true>(&q3, &v3, &rh, damper_n);
+        let q4 = add(&q0, &v3, dt);
+        let v4 = add(&v0, &k3v, dt);
+        let k4v = self.accel::<true>(&q4, &v4, r1, damper_n);
+        for i in 0..7 {
+            self.q[i] = q0[i] + dt / 6.0 * (k1q[i] + 2.0 * v2[i] + 2.0 * v3[i] + v4[i]);
+            self.qd[i] = v0[i] + dt / 6.0 * (k1v[i] + 2.0 * k2v[i] + 2.0 * k3v[i] + k4v[i]);
+        }
+        self.rk4_steps += 1;
+    }
+
+    /// One exact step of the linear model, the road height at its end `z1` (m) and the road's
+    /// tyre force there `r1` (N) given. Returns false, leaving the state as it was, when a tyre
+    /// would end the step off the road (the caller then takes the step by RK4).
+    ///
+    /// Over the step the road is the straight line between its heights at both ends, and the
+    /// tyre's damping sees that line's slope: the road force is `k_t zeta(t) + c_t (z1 - z0) / dt`,
+    /// linear in time, which the first-order hold then takes exactly. On a profile (itself
+    /// straight between its samples) this is exact but for the step in which a sample is passed,
+    /// and the damping impulse `c_t (z1 - z0)` is exact always.
+    fn exact_step(&mut self, damper_n: &[f64; 4], z1: &[f64; 4], r1: &[f64; 4], dt: f64) -> bool {
+        if self.exact.as_ref().is_none_or(|e| e.dt_s() != dt) {
+            self.exact = Some(Box::new(self.discretise(dt)));
+        }
+        let (mut ra, mut rb) = ([0.0; 4], [0.0; 4]);
+        let per_dt = 1.0 / dt;
+        for j in 0..4 {
+            let (k, c) = (self.p.tyre_rate_npm[j], self.p.tyre_damping_nspm[j]);
+            let damping = c * (z1[j] - self.road_z_now[j]) * per_dt;
+            ra[j] = k * self.road_z_now[j] + damping;
+            rb[j] = k * z1[j] + damping;
+        }
+        let (q, qd) = match self.exact.as_deref().expect("just built") {
+            ExactStep::Split { heave, roll, .. } => {
+                split_step(heave, roll, &self.q, &self.qd, damper_n, &ra, &rb)
+            }
+            ExactStep::Dense { cols, .. } => {
+                dense_step(cols, &self.q, &self.qd, damper_n, &ra, &rb)
+            }
+        };
+        let tyres = self.tyre_forces::<true>(&q, &qd, r1);
+        if tyres.1.iter().any(|&a| a) {
+            return false;
+        }
+        self.q = q;
+        self.qd = qd;
+        self.tyres_now = tyres;
+        true
+    }
+
+    /// The linear model (tyres never clamped) as `x' = A x + B u`, `x = [q, q']`, `u = [T, r]`,
+    /// with the corner inputs given in `basis` (each row one input as its four corner values).
+    fn linear_model(
+        &self,
+        basis: &[[f64; 4]; 4],
+    ) -> (nalgebra::DMatrix<f64>, nalgebra::DMatrix<f64>) {
+        let zero = [0.0; 7];
+        let mut a = nalgebra::DMatrix::<f64>::zeros(14, 14);
+        let mut b = nalgebra::DMatrix::<f64>::zeros(14, 8);
+        for k in 0..7 {
+            let mut e = [0.0; 7];
+            e[k] = 1.0;
+            a[(k, 7 + k)] = 1.0;
+            let from_q = self.accel::<false>(&e, &zero, &[0.0; 4], &[0.0; 4]);
+            let from_qd = self.accel::<false>(&zero, &e, &[0.0; 4], &[0.0; 4]);
+            for i in 0..7 {
+                a[(7 + i, k)] = from_q[i];
+                a[(7 + i, 7 + k)] = from_qd[i];
+            }
+        }
+        for (j, e) in basis.iter().enumerate() {
+            let from_damper = self.accel::<false>(&zero, &zero, &[0.0; 4], e);
+            let from_road = self.accel::<false>(&zero, &zero, e, &[0.0; 4]);
+            for i in 0..7 {
+                b[(7 + i, j)] = from_damper[i];
+                b[(7 + i, 4 + j)] = from_road[i];
+            }
+        }
+        (a, b)
+    }
+
+    /// The exact step for step size `dt` (s). `A` and `B` are read off the linear model column by
+    /// column; where the vehicle is alike left and right (the cross terms between the heave and
+    /// the roll sets are exactly zero) the two sets are discretised apart.
+    #[cold]
+    #[inline(never)]
+    fn discretise(&self, dt: f64) -> ExactStep {
+        // Corner inputs as per-axle means and half differences: FL = m + d, FR = m - d.
+        let basis = [
+            [1.0, 1.0, 0.0, 0.0],
+            [0.0, 0.0, 1.0, 1.0],
+            [1.0, -1.0, 0.0, 0.0],
+            [0.0, 0.0, 1.0, -1.0],
+        ];
+        let (a, b) = self.linear_model(&basis);
+        let states = |set: &[usize]| -> Vec<usize> {
+            set.iter()
+                .copied()
+                .chain(set.iter().map(|k| k + 7))
+                .collect()
+        };
+        let (hx, rx) = (states(&HEAVE), states(&ROLL));
+        // inputs: T mean (0, 1), T half difference (2, 3), r mean (4, 5), r half difference (6, 7)
+        let (hu, ru) = ([0, 1, 4, 5], [2, 3, 6, 7]);
+        let cross_zero = hx.iter().all(|&i| {
+            rx.iter().all(|&k| a[(i, k)] == 0.0 && a[(k, i)] == 0.0)
+                && ru.iter().all(|&u| b[(i, u)] == 0.0)
+        }) && rx.iter().all(|&i| hu.iter().all(|&u| b[(i, u)] == 0.0));
+        if cross_zero {
+            let heave = van_loan(
+                &a.select_rows(&hx).select_columns(&hx),
+                &b.select_rows(&hx).select_columns(&hu),
+                dt,
+            );
+            let roll = van_loan(
+                &a.select_rows(&rx).select_columns(&rx),
+                &b.select_rows(&rx).select_columns(&ru),
+                dt,
+            );
+            ExactStep::Split {
+                dt_s: dt,
+                heave: columns(&heave),
+                roll: columns(&roll),
+            }
+        } else {
+            let corners = [
+                [1.0, 0.0, 0.0, 0.0],
+                [0.0, 1.0, 0.0, 0.0],
+                [0.0, 0.0, 1.0, 0.0],
+                [0.0, 0.0, 0.0, 1.0],
+            ];
+            let (a, b) = self.linear_model(&corners);
+            ExactStep::Dense {
+                dt_s: dt,
+                cols: columns(&van_loan(&a, &b, dt)),
+            }
+        }
     }
 
     /// Mechanical energy about static equilibrium, J: kinetic plus spring and tyre strain energy
@@ -199,6 +498,157 @@ impl ReferenceModel {
     }
 }
 
+/// One exact step of `x' = A x + B u` over `dt` (s), `u = [T (held), r (first-order hold)]` with
+/// `T` and `r` of equal length: the matrix `[Phi | G_T | G_r0 | G_r1]` with
+/// `x1 = Phi x0 + G_T T + G_r0 r0 + G_r1 r1`. From Van Loan's augmented matrix:
+///
+/// ```text
+///       | A dt  B dt  0 |          | Phi  E12  E13 |
+/// exp ( | 0     0     I | )   =    | 0    I    I   |
+///       | 0     0     0 |          | 0    0    I   |
+/// ```
+///
+/// so that `x1 = Phi x0 + E12 u0 + E13 (u1 - u0)`; `T` held means `u1 = u0` in its part.
+fn van_loan(
+    a: &nalgebra::DMatrix<f64>,
+    b: &nalgebra::DMatrix<f64>,
+    dt: f64,
+) -> nalgebra::DMatrix<f64> {
+    let (nx, nu) = (a.nrows(), b.ncols());
+    let half = nu / 2;
+    let n = nx + 2 * nu;
+    let mut m = nalgebra::DMatrix::<f64>::zeros(n, n);
+    m.view_mut((0, 0), (nx, nx)).copy_from(&(a * dt));
+    m.view_mut((0, nx), (nx, nu)).copy_from(&(b * dt));
+    for k in 0..nu {
+        m[(nx + k, nx + nu + k)] = 1.0;
+    }
+    let e = m.exp();
+    let mut out = nalgebra::DMatrix::<f64>::zeros(nx, nx + 3 * half);
+    out.view_mut((0, 0), (nx, nx))
+        .copy_from(&e.view((0, 0), (nx, nx)));
+    for j in 0..half {
+        for i in 0..nx {
+            // held damper forces: E12 alone
+            out[(i, nx + j)] = e[(i, nx + j)];
+            // the road at the start of the step: E12 - E13; at its end: E13
+            let (e12, e13) = (e[(i, nx + half + j)], e[(i, nx + nu + half + j)]);
+            out[(i, nx + half + j)] = e12 - e13;
+            out[(i, nx + 2 * half + j)] = e13;
+        }
+    }
+    out
+}
+
+/// The columns of `m`, each padded with zeros to `R` rows.
+fn columns<const R: usize, const N: usize>(m: &nalgebra::DMatrix<f64>) -> [[f64; R]; N] {
+    assert_eq!((m.ncols(), m.nrows() <= R), (N, true), "column layout");
+    let mut cols = [[0.0; R]; N];
+    for (k, col) in cols.iter_mut().enumerate() {
+        for (i, c) in col.iter_mut().take(m.nrows()).enumerate() {
+            *c = m[(i, k)];
+        }
+    }
+    cols
+}
+
+/// `sum_k cols[k] * input[k]`, four rows at a time (one 256-bit vector each).
+#[inline(always)]
+fn apply<const R: usize, const N: usize>(cols: &[[f64; R]; N], input: &[f64; N]) -> [f64; R] {
+    let mut x = [0.0f64; R];
+    for (xc, rows) in x.chunks_exact_mut(4).zip((0..R).step_by(4)) {
+        let mut acc = [0.0f64; 4];
+        for (col, &u) in cols.iter().zip(input) {
+            let c: &[f64; 4] = col[rows..rows + 4].try_into().expect("four rows");
+            for l in 0..4 {
+                acc[l] += c[l] * u;
+            }
+        }
+        xc.copy_from_slice(&acc);
+    }
+    x
+}
+
+// The two step kernels below are compiled for AVX2 as well and picked at run time. Rust never
+// fuses a multiply and an add on its own, so every version gives the same bits.
+
+/// The exact step of a left-right alike vehicle: heave-and-pitch and roll blocks apart.
+#[multiversion::multiversion(targets("x86_64+avx2", "x86_64+avx"))]
+fn split_step(
+    heave: &[[f64; 8]; 14],
+    roll: &[[f64; 8]; 12],
+    q: &State,
+    qd: &State,
+    damper_n: &[f64; 4],
+    r0: &[f64; 4],
+    r1: &[f64; 4],
+) -> (State, State) {
+    let mean = |v: &[f64; 4]| [0.5 * (v[0] + v[1]), 0.5 * (v[2] + v[3])];
+    let half_diff = |v: &[f64; 4]| [0.5 * (v[0] - v[1]), 0.5 * (v[2] - v[3])];
+    let mut hin = [0.0; 14];
+    for (k, &c) in HEAVE.iter().enumerate() {
+        hin[k] = q[c];
+        hin[4 + k] = qd[c];
+    }
+    hin[8..10].copy_from_slice(&mean(damper_n));
+    hin[10..12].copy_from_slice(&mean(r0));
+    hin[12..14].copy_from_slice(&mean(r1));
+    let mut rin = [0.0; 12];
+    for (k, &c) in ROLL.iter().enumerate() {
+        rin[k] = q[c];
+        rin[3 + k] = qd[c];
+    }
+    rin[6..8].copy_from_slice(&half_diff(damper_n));
+    rin[8..10].copy_from_slice(&half_diff(r0));
+    rin[10..12].copy_from_slice(&half_diff(r1));
+    let h = apply(heave, &hin);
+    let r = apply(roll, &rin);
+    let (mut q1, mut qd1) = ([0.0; 7], [0.0; 7]);
+    for (k, &c) in HEAVE.iter().enumerate() {
+        q1[c] = h[k];
+        qd1[c] = h[4 + k];
+    }
+    for (k, &c) in ROLL.iter().enumerate() {
+        q1[c] = r[k];
+        qd1[c] = r[3 + k];
+    }
+    (q1, qd1)
+}
+
+/// The exact step of any vehicle: all fourteen states together.
+#[multiversion::multiversion(targets("x86_64+avx2", "x86_64+avx"))]
+fn dense_step(
+    cols: &[[f64; 16]; 26],
+    q: &State,
+    qd: &State,
+    damper_n: &[f64; 4],
+    r0: &[f64; 4],
+    r1: &[f64; 4],
+) -> (State, State) {
+    let mut input = [0.0; 26];
+    input[..7].copy_from_slice(q);
+    input[7..14].copy_from_slice(qd);
+    input[14..18].copy_from_slice(damper_n);
+    input[18..22].copy_from_slice(r0);
+    input[22..26].copy_from_slice(r1);
+    let x = apply(cols, &input);
+    let (mut q1, mut qd1) = ([0.0; 7], [0.0; 7]);
+    q1.copy_from_slice(&x[..7]);
+    qd1.copy_from_slice(&x[7..14]);
+    (q1, qd1)
+}
+
+/// The road's tyre forces `k_t zeta + c_t zeta'` (N) for road heights (m) and rates (m/s).
+#[inline]
+fn road_force(p: &VehicleParams, road: &([f64; 4], [f64; 4])) -> [f64; 4] {
+    let (z, zd) = road;
+    let mut r = [0.0; 4];
+    for j in 0..4 {
+        r[j] = p.tyre_rate_npm[j] * z[j] + p.tyre_damping_nspm[j] * zd[j];
+    }
+    r
+}
+
 impl Plant for ReferenceModel {
     fn time_s(&self) -> f64 {
         self.t_s
@@ -208,7 +658,7 @@ impl Plant for ReferenceModel {
         let p = &self.p;
         let u = spring_rows(p, &self.q);
         let v = spring_rows(p, &self.qd);
-        let (w, air) = self.tyre_forces(&self.q, &self.qd, &self.road_now);
+        let (w, air) = self.tyre_forces_now();
         let (b, a1, a2) = (
             p.seat_half_spacing_m,
             p.front_axle_offset_m,
@@ -232,7 +682,12 @@ impl Plant for ReferenceModel {
         PlantTruth {
             damper_velocity_mps: v,
             spring_deflection_m: u,
-            spring_force_n: [0, 1, 2, 3].map(|i| p.spring_rate_npm[i] * u[i]),
+            spring_force_n: [
+                p.spring_rate_npm[0] * u[0],
+                p.spring_rate_npm[1] * u[1],
+                p.spring_rate_npm[2] * u[2],
+                p.spring_rate_npm[3] * u[3],
+            ],
             seat_accel_mps2: self.seat_accel,
             body_velocity_mps: body_v,
             axle_velocity_mps: axle_v,
@@ -244,42 +699,30 @@ impl Plant for ReferenceModel {
 
     fn step(&mut self, damper_n: &[f64; 4], dt: f64) {
         let t = self.t_s;
-        let (q0, v0) = (self.q, self.qd);
-        let add = |x: &State, k: &State, h: f64| -> State {
-            let mut o = *x;
-            for i in 0..7 {
-                o[i] += h * k[i];
-            }
-            o
-        };
-        // The road at the three RK4 times (stages 2 and 3 share the midpoint).
-        let r0 = self.road_now;
-        let rh = self.road.at(t + 0.5 * dt, &self.p);
-        let r1 = self.road.at(t + dt, &self.p);
-        let k1v = self.accel(&q0, &v0, &r0, damper_n);
-        let k1q = v0;
-        let q2 = add(&q0, &k1q, 0.5 * dt);
-        let v2 = add(&v0, &k1v, 0.5 * dt);
-        let k2v = self.accel(&q2, &v2, &rh, damper_n);
-        let q3 = add(&q0, &v2, 0.5 * dt);
-        let v3 = add(&v0, &k2v, 0.5 * dt);
-        let k3v = self.accel(&q3, &v3, &rh, damper_n);
-        let q4 = add(&q0, &v3, dt);
-        let v4 = add(&v0, &k3v, dt);
-        let k4v = self.accel(&q4, &v4, &r1, damper_n);
-        for i in 0..7 {
-            self.q[i] = q0[i] + dt / 6.0 * (k1q[i] + 2.0 * v2[i] + 2.0 * v3[i] + v4[i]);
-            self.qd[i] = v0[i] + dt / 6.0 * (k1v[i] + 2.0 * k2v[i] + 2.0 * k3v[i] + k4v[i]);
+        let v0 = self.qd;
+        let road1 = self.road.at_next(&mut self.road_clock, t + dt, &self.p);
+        let r1 = road_force(&self.p, &road1);
+        let exact_done = self.integrator == Integrator::Exact
+            && !self.tyres_now.1.iter().any(|&a| a)
+            && self.exact_step(damper_n, &road1.0, &r1, dt);
+        if !exact_done {
+            self.rk4_step(damper_n, &r1, dt);
         }
         self.t_s = t + dt;
         self.road_now = r1;
+        self.road_z_now = road1.0;
+        if !exact_done {
+            // (exact_step sets tyres_now at the new state itself.)
+            self.tyres_now = self.tyre_forces::<true>(&self.q, &self.qd, &self.road_now);
+        }
         // Measured accelerations: the mean over the step just taken (what a sampled accelerometer
         // gives the controller at the next step: one step old).
         let p = &self.p;
         let b = p.seat_half_spacing_m;
         let mut acc = [0.0; 7];
+        let per_dt = 1.0 / dt;
         for i in 0..7 {
-            acc[i] = (self.qd[i] - v0[i]) / dt;
+            acc[i] = (self.qd[i] - v0[i]) * per_dt;
         }
         self.seat_accel = [
             acc[3] + b * acc[4],

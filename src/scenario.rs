@@ -82,6 +82,14 @@ struct ScenarioToml {
     metrics: MetricsToml,
     #[serde(default)]
     rapier: RapierToml,
+    #[serde(default)]
+    reference: ReferenceToml,
+}
+
+#[derive(Deserialize, Debug, Clone, Default)]
+#[serde(deny_unknown_fields)]
+struct ReferenceToml {
+    integrator: Option<String>,
 }
 
 #[derive(Deserialize, Debug, Clone, Default)]
@@ -249,6 +257,9 @@ pub struct Scenario {
     pub seat_y_m: f64,
     /// rapier solver iterations per step (`[rapier] solver_iterations`, default 1).
     pub rapier_solver_iterations: usize,
+    /// How the reference model steps (`[reference] integrator`, `"exact"` or `"rk4"`, default
+    /// exact).
+    pub reference_integrator: crate::reference::Integrator,
 }
 
 /// The paper's case, embedded so that the main job needs no file.
@@ -551,6 +562,18 @@ impl Scenario {
                 }
                 Some(n) => n,
                 None => 1,
+            },
+            reference_integrator: match raw.reference.integrator.as_deref() {
+                None => crate::reference::Integrator::default(),
+                Some(name) => crate::reference::Integrator::from_name(name).ok_or_else(|| {
+                    err(
+                        "reference.integrator",
+                        format!(
+                            "unknown integrator `{name}` (known: {})",
+                            crate::reference::Integrator::NAMES.join(", ")
+                        ),
+                    )
+                })?,
             },
         })
     }
