@@ -585,34 +585,37 @@ fn split_step(
 ) -> (State, State) {
     let mean = |v: &[f64; 4]| [0.5 * (v[0] + v[1]), 0.5 * (v[2] + v[3])];
     let half_diff = |v: &[f64; 4]| [0.5 * (v[0] - v[1]), 0.5 * (v[2] - v[3])];
-    let mut hin = [0.0; 14];
-    for (k, &c) in HEAVE.iter().enumerate() {
-        hin[k] = q[c];
-        hin[4 + k] = qd[c];
-    }
-    hin[8..10].copy_from_slice(&mean(damper_n));
-    hin[10..12].copy_from_slice(&mean(r0));
-    hin[12..14].copy_from_slice(&mean(r1));
-    let mut rin = [0.0; 12];
-    for (k, &c) in ROLL.iter().enumerate() {
-        rin[k] = q[c];
-        rin[3 + k] = qd[c];
-    }
-    rin[6..8].copy_from_slice(&half_diff(damper_n));
-    rin[8..10].copy_from_slice(&half_diff(r0));
-    rin[10..12].copy_from_slice(&half_diff(r1));
-    let h = apply(heave, &hin);
-    let r = apply(roll, &rin);
     let (mut q1, mut qd1) = ([0.0; 7], [0.0; 7]);
-    for (k, &c) in HEAVE.iter().enumerate() {
-        q1[c] = h[k];
-        qd1[c] = h[4 + k];
-    }
-    for (k, &c) in ROLL.iter().enumerate() {
-        q1[c] = r[k];
-        qd1[c] = r[3 + k];
-    }
+    let heave_pairs = [mean(damper_n), mean(r0), mean(r1)];
+    block_step(heave, &HEAVE, (q, qd), heave_pairs, (&mut q1, &mut qd1));
+    let roll_pairs = [half_diff(damper_n), half_diff(r0), half_diff(r1)];
+    block_step(roll, &ROLL, (q, qd), roll_pairs, (&mut q1, &mut qd1));
     (q1, qd1)
+}
+
+/// One block of [`split_step`]: the coordinates `set` of `q, qd` and three input pairs (per axle)
+/// in, the block's new coordinates and velocities out.
+#[inline(always)]
+fn block_step<const S: usize, const N: usize>(
+    cols: &[[f64; 8]; N],
+    set: &[usize; S],
+    (q, qd): (&State, &State),
+    pairs: [[f64; 2]; 3],
+    (q1, qd1): (&mut State, &mut State),
+) {
+    let mut input = [0.0; N];
+    for (k, &c) in set.iter().enumerate() {
+        input[k] = q[c];
+        input[S + k] = qd[c];
+    }
+    for (m, pair) in pairs.iter().enumerate() {
+        input[2 * S + 2 * m..2 * S + 2 * m + 2].copy_from_slice(pair);
+    }
+    let x = apply(cols, &input);
+    for (k, &c) in set.iter().enumerate() {
+        q1[c] = x[k];
+        qd1[c] = x[S + k];
+    }
 }
 
 /// The exact step of any vehicle: all fourteen states together.
