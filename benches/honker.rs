@@ -50,6 +50,7 @@ fn bench(c: &mut Criterion) {
             b.iter(|| {
                 honker::jobs::run(&s, ctrl, "reference", None, None)
                     .unwrap()
+                    .ride
                     .w_mean
             })
         });
@@ -63,6 +64,7 @@ fn bench(c: &mut Criterion) {
         b.iter(|| {
             honker::jobs::run(&s1k, "wheel-load", "rapier", None, None)
                 .unwrap()
+                .ride
                 .w_mean
         })
     });

@@ -131,11 +131,11 @@ pub fn print_table(rows: &[RunSummary]) {
         println!(
             "{:<12} {:>8.4} {:>8.4} {:>8.4} {:>8.3} {:>10.3} {:>9.0}x {:>7}",
             r.controller,
-            r.w_mean,
-            r.w_peak,
-            r.w_hat_mean,
-            r.a_w_mps2,
-            r.lift_off_s.iter().sum::<f64>(),
+            r.ride.w_mean,
+            r.ride.w_peak,
+            r.ride.w_hat_mean,
+            r.ride.a_w_mps2,
+            r.ride.lift_off_s.iter().sum::<f64>(),
             r.real_time_factor,
             r.faults
         );
@@ -244,20 +244,20 @@ pub fn paper_case(out: &Path) -> Result<(RunSummary, RunSummary), Error> {
     println!(
         "{:<28} {:>10.4} {:>10.4} {:>10.4} {:>10.4}",
         "stock dampers (passive)",
-        passive.w_mean,
+        passive.ride.w_mean,
         paper::W_MEAN_STOCK,
-        passive.w_peak,
+        passive.ride.w_peak,
         paper::W_PEAK_STOCK
     );
     println!(
         "{:<28} {:>10.4} {:>10.4} {:>10.4} {:>10.4}",
         "controlled MRD (wheel-load)",
-        control.w_mean,
+        control.ride.w_mean,
         paper::W_MEAN_CONTROLLED,
-        control.w_peak,
+        control.ride.w_peak,
         paper::W_PEAK_CONTROLLED
     );
-    let ours = 100.0 * (1.0 - control.w_mean / passive.w_mean);
+    let ours = 100.0 * (1.0 - control.ride.w_mean / passive.ride.w_mean);
     let theirs = 100.0 * (1.0 - paper::W_MEAN_CONTROLLED / paper::W_MEAN_STOCK);
     println!("mean W reduction: {ours:.1} % (paper {theirs:.1} %)");
     println!(

@@ -122,24 +122,10 @@ impl Recorder for Tee<'_> {
 /// What a run produced besides its time series.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct RunSummary {
-    /// Mean W after settling.
-    pub w_mean: f64,
-    /// Peak W after settling.
-    pub w_peak: f64,
-    /// Mean W_hat after settling.
-    pub w_hat_mean: f64,
-    /// Peak W_hat after settling.
-    pub w_hat_peak: f64,
-    /// Dynamic load coefficient per wheel, FL FR RL RR.
-    pub dlc: [f64; 4],
-    /// ISO 2631-1 Wk-weighted RMS seat acceleration, m/s².
-    pub a_w_mps2: f64,
-    /// RMS suspension travel per corner, m.
-    pub travel_rms_m: [f64; 4],
-    /// Peak suspension travel per corner, m.
-    pub travel_peak_m: [f64; 4],
-    /// Time off the ground per wheel, s.
-    pub lift_off_s: [f64; 4],
+    /// The ride metrics after settling (W, W_hat, DLC, a_w, travel, lift-off); in `summary.json`
+    /// their fields stand at the top level.
+    #[serde(flatten)]
+    pub ride: RideSummary,
     /// Corner-steps whose sensors faulted (fail-safe current applied).
     pub faults: u64,
     /// Faulted steps per corner.
@@ -385,15 +371,7 @@ impl<P: Plant, C: std::ops::DerefMut<Target = dyn Controller>> Runner<P, C> {
         let sim_s = self.steps as f64 * self.dt;
         let wall_s = (self.wall_s - self.recording_s).max(1e-9);
         RunSummary {
-            w_mean: m.w_mean,
-            w_peak: m.w_peak,
-            w_hat_mean: m.w_hat_mean,
-            w_hat_peak: m.w_hat_peak,
-            dlc: m.dlc,
-            a_w_mps2: m.a_w_mps2,
-            travel_rms_m: m.travel_rms_m,
-            travel_peak_m: m.travel_peak_m,
-            lift_off_s: m.lift_off_s,
+            ride: m,
             faults: self.faults.iter().sum(),
             faults_per_corner: self.faults,
             sim_s,

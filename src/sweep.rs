@@ -310,12 +310,17 @@ fn row(spec: &RunSpec, s: &RunSummary) -> Vec<String> {
     let mut r = vec![spec.index.to_string()];
     r.extend(spec.values.iter().map(value_text));
     r.push(spec.controller.clone());
-    r.extend([f(s.w_mean), f(s.w_peak), f(s.w_hat_mean), f(s.w_hat_peak)]);
-    r.extend(s.dlc.iter().map(|x| f(*x)));
-    r.push(f(s.a_w_mps2));
-    r.extend(s.travel_rms_m.iter().map(|x| f(*x)));
-    r.extend(s.travel_peak_m.iter().map(|x| f(*x)));
-    r.extend(s.lift_off_s.iter().map(|x| f(*x)));
+    r.extend([
+        f(s.ride.w_mean),
+        f(s.ride.w_peak),
+        f(s.ride.w_hat_mean),
+        f(s.ride.w_hat_peak),
+    ]);
+    r.extend(s.ride.dlc.iter().map(|x| f(*x)));
+    r.push(f(s.ride.a_w_mps2));
+    r.extend(s.ride.travel_rms_m.iter().map(|x| f(*x)));
+    r.extend(s.ride.travel_peak_m.iter().map(|x| f(*x)));
+    r.extend(s.ride.lift_off_s.iter().map(|x| f(*x)));
     r.push(s.faults.to_string());
     r.push(f(s.sim_s));
     r.push(s.steps.to_string());
@@ -416,7 +421,7 @@ fn plot(sweep: &Sweep, runs: &[(RunSpec, RunSummary)], out: &Path) -> Result<(),
         } else {
             format!("{}, {}", spec.controller, others.join(", "))
         };
-        curves.entry(label).or_default().push((x, s.w_mean));
+        curves.entry(label).or_default().push((x, s.ride.w_mean));
     }
     let series: Vec<crate::plots::Series> = curves
         .iter()

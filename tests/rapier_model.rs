@@ -112,8 +112,8 @@ fn run(
 fn paper_case_agrees_with_the_reference_model() {
     let s = Scenario::paper();
     for ctrl in ["passive", "wheel-load"] {
-        let a = run(&s, ctrl, "reference", None).w_mean;
-        let b = run(&s, ctrl, "rapier", None).w_mean;
+        let a = run(&s, ctrl, "reference", None).ride.w_mean;
+        let b = run(&s, ctrl, "rapier", None).ride.w_mean;
         let rel = (a - b).abs() / a;
         assert!(
             rel < 0.03,
@@ -127,9 +127,9 @@ fn paper_case_agrees_with_the_reference_model() {
 fn halving_the_physics_step_moves_passive_w_less_than_one_percent() {
     let mut s = Scenario::paper();
     s.dt_s = 0.001;
-    let a = run(&s, "passive", "rapier", None).w_mean;
+    let a = run(&s, "passive", "rapier", None).ride.w_mean;
     s.dt_s = 0.0005;
-    let b = run(&s, "passive", "rapier", None).w_mean;
+    let b = run(&s, "passive", "rapier", None).ride.w_mean;
     let rel = (a - b).abs() / b;
     assert!(
         rel < 0.01,
@@ -163,19 +163,19 @@ fn offroad_section_for_a_minute_stays_finite_and_on_the_ground_where_the_referen
         "damper force reached {peak_force} N: energy not bounded"
     );
     for i in 0..4 {
-        if reference.lift_off_s[i] == 0.0 {
+        if reference.ride.lift_off_s[i] == 0.0 {
             assert!(
-                r.lift_off_s[i] < 0.01,
+                r.ride.lift_off_s[i] < 0.01,
                 "wheel {i} off the ground {} s in rapier, never in the reference",
-                r.lift_off_s[i]
+                r.ride.lift_off_s[i]
             );
         }
     }
-    let rel = (r.w_mean - reference.w_mean).abs() / reference.w_mean;
+    let rel = (r.ride.w_mean - reference.ride.w_mean).abs() / reference.ride.w_mean;
     assert!(
         rel < 0.05,
         "offroad-1 mean W rapier {:.4}, reference {:.4}",
-        r.w_mean,
-        reference.w_mean
+        r.ride.w_mean,
+        reference.ride.w_mean
     );
 }

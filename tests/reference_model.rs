@@ -77,7 +77,7 @@ fn in_phase_excitation_matches_the_quarter_car_frequency_response() {
         (12.0, 0.002),
     ] {
         let s = sine(a, f, [0.0; 4], 10.0, 6.0, 0.0005, "stock");
-        let got = run(&s, "passive", None).w_peak;
+        let got = run(&s, "passive", None).ride.w_peak;
         let want = 4.0f64.sqrt() * quarter_car_dn(&p, 6645.0, f, a) / p.q_st_n();
         let err = (got - want).abs() / want;
         assert!(
@@ -94,8 +94,8 @@ fn halving_dt_moves_mean_w_little() {
     let mut fine = base.clone();
     fine.dt_s = base.dt_s / 2.0;
     for (ctrl, tol) in [("passive", 0.005), ("wheel-load", 0.02)] {
-        let a = run(&base, ctrl, None).w_mean;
-        let b = run(&fine, ctrl, None).w_mean;
+        let a = run(&base, ctrl, None).ride.w_mean;
+        let b = run(&fine, ctrl, None).ride.w_mean;
         let rel = (a - b).abs() / b;
         assert!(
             rel < tol,
@@ -123,11 +123,15 @@ fn at_rest_the_model_stays_at_rest_and_static_loads_sum_to_q_st() {
     let s = sine(0.0, 1.0, [0.0; 4], 3.0, 0.0, 0.0005, "paper-sim");
     for ctrl in CONTROLLER_NAMES {
         let r = run(&s, ctrl, None);
-        assert!(r.w_peak < 1e-12, "{ctrl}: W peak {} at rest", r.w_peak);
         assert!(
-            r.travel_peak_m.iter().all(|t| *t < 1e-12),
+            r.ride.w_peak < 1e-12,
+            "{ctrl}: W peak {} at rest",
+            r.ride.w_peak
+        );
+        assert!(
+            r.ride.travel_peak_m.iter().all(|t| *t < 1e-12),
             "{ctrl}: travel {:?}",
-            r.travel_peak_m
+            r.ride.travel_peak_m
         );
     }
 }
@@ -201,7 +205,7 @@ fn in_phase_paper_amplitude_lifts_wheels_off_and_loads_stay_non_negative() {
     for ctrl in ["passive", "soft", "wheel-load"] {
         let mut mem = MemoryRecorder::new(1);
         let r = run(&s, ctrl, Some(&mut mem));
-        let total: f64 = r.lift_off_s.iter().sum();
+        let total: f64 = r.ride.lift_off_s.iter().sum();
         lifted.push(total);
         for row in &mem.rows {
             for i in 0..4 {
@@ -236,19 +240,19 @@ fn wheel_load_control_lowers_mean_w_in_the_paper_case() {
     let p = run(&s, "passive", None);
     let c = run(&s, "wheel-load", None);
     assert!(
-        c.w_mean < 0.8 * p.w_mean,
+        c.ride.w_mean < 0.8 * p.ride.w_mean,
         "wheel-load mean W {:.4} vs passive {:.4}",
-        c.w_mean,
-        p.w_mean
+        c.ride.w_mean,
+        p.ride.w_mean
     );
     assert!(
-        c.w_peak < p.w_peak,
+        c.ride.w_peak < p.ride.w_peak,
         "wheel-load peak W {:.4} vs passive {:.4}",
-        c.w_peak,
-        p.w_peak
+        c.ride.w_peak,
+        p.ride.w_peak
     );
     // The paper's shape: W(t) almost flat under quadrature excitation (peak/mean 1.14).
-    let ratio = p.w_peak / p.w_mean;
+    let ratio = p.ride.w_peak / p.ride.w_mean;
     assert!(
         (1.05..1.25).contains(&ratio),
         "passive peak/mean {ratio:.3}"
@@ -273,5 +277,5 @@ fn a_failed_accelerometer_falls_back_on_its_corner_only() {
         "{:?}",
         r.faults_per_corner
     );
-    assert!(r.w_mean.is_finite());
+    assert!(r.ride.w_mean.is_finite());
 }

@@ -23,21 +23,21 @@ fn offroad_presets_give_the_paper_field_w_with_stock_dampers() {
             "{name}: the rear axle keeps its stock dampers"
         );
         let r = honker::jobs::run(&s, "passive", "reference", None, None).unwrap();
-        let rel = (r.w_mean - paper).abs() / paper;
+        let rel = (r.ride.w_mean - paper).abs() / paper;
         assert!(
             rel < 0.05,
             "{name}: stock mean W {:.4}, paper field {paper} ({:.1} %)",
-            r.w_mean,
+            r.ride.w_mean,
             rel * 100.0
         );
         assert!(
-            r.lift_off_s.iter().all(|t| *t == 0.0),
+            r.ride.lift_off_s.iter().all(|t| *t == 0.0),
             "{name}: lift-off {:?}",
-            r.lift_off_s
+            r.ride.lift_off_s
         );
         let c = honker::jobs::run(&s, "wheel-load", "reference", None, None).unwrap();
         assert!(
-            c.w_mean.is_finite() && c.faults == 0,
+            c.ride.w_mean.is_finite() && c.faults == 0,
             "{name}: wheel-load {c:?}"
         );
     }
@@ -48,9 +48,9 @@ fn a_class_c_road_at_60_kmh_runs() {
     let s = scenario("class-c-60kmh.toml");
     let r = honker::jobs::run(&s, "wheel-load", "reference", None, None).unwrap();
     assert!(
-        r.w_mean > 0.02 && r.w_mean < 0.3,
+        r.ride.w_mean > 0.02 && r.ride.w_mean < 0.3,
         "class C at 60 km/h: mean W {}",
-        r.w_mean
+        r.ride.w_mean
     );
 }
 
