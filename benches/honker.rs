@@ -23,6 +23,18 @@ fn bench(c: &mut Criterion) {
         );
         eprintln!("{integrator:?}: {} of the steps by RK4", m.rk4_steps());
     }
+    let mut unlike = p;
+    unlike.spring_rate_npm[0] *= 1.3;
+    let mut m = ReferenceModel::new(unlike, road.clone(), [0.3, 0.35]);
+    c.bench_function(
+        "reference model step, car unlike left and right (Exact, dense form)",
+        |b| {
+            b.iter(|| {
+                m.step(black_box(&[100.0, -50.0, 20.0, 0.0]), 0.0005);
+                black_box(m.truth())
+            })
+        },
+    );
     let mut m = ReferenceModel::new(p, road.clone(), [0.3, 0.35]);
     c.bench_function("reference model step alone (Exact, dt 0.5 ms)", |b| {
         b.iter(|| m.step(black_box(&[100.0, -50.0, 20.0, 0.0]), 0.0005))
