@@ -65,8 +65,8 @@ pub enum Road {
         phase_rad: [f64; 4],
         /// Fade-in time, s.
         ramp_s: f64,
-        /// `[sin, cos]` of each phase (precomputed by [`Road::sine`]).
-        phase_sin_cos: [[f64; 2]; 4],
+        /// The phases' sines and cosines, `[sin; cos]` per wheel (precomputed by [`Road::sine`]).
+        phase_sin_cos: [[f64; 4]; 2],
     },
     /// A profile driven at constant speed: the front wheels start at `start_m` + wheelbase, the rear
     /// wheels at `start_m`, and meet the same profile a wheelbase later.
@@ -88,10 +88,7 @@ impl Road {
             omega_rps,
             phase_rad,
             ramp_s,
-            phase_sin_cos: phase_rad.map(|p| {
-                let (s, c) = p.sin_cos();
-                [s, c]
-            }),
+            phase_sin_cos: [phase_rad.map(f64::sin), phase_rad.map(f64::cos)],
         }
     }
 
@@ -147,12 +144,13 @@ impl Road {
         };
         let mut z = [0.0; 4];
         let mut zd = [0.0; 4];
+        let [sp, cp] = phase_sin_cos;
+        let (ra, rw) = (r * amplitude_m, r * omega_rps);
         for i in 0..4 {
             // sin and cos of (omega t + phase_i) by angle addition.
-            let [sp, cp] = phase_sin_cos[i];
-            let (s, c) = (s0 * cp + c0 * sp, c0 * cp - s0 * sp);
-            z[i] = r * amplitude_m * s;
-            zd[i] = amplitude_m * (rd * s + r * omega_rps * c);
+            let (s, c) = (s0 * cp[i] + c0 * sp[i], c0 * cp[i] - s0 * sp[i]);
+            z[i] = ra * s;
+            zd[i] = amplitude_m * (rd * s + rw * c);
         }
         (z, zd)
     }

@@ -81,6 +81,22 @@ pub enum ExactForm {
 const HEAVE: [usize; 4] = [0, 2, 3, 5];
 const ROLL: [usize; 3] = [1, 4, 6];
 
+/// Where coordinate `q[k]` is kept in the block-ordered state: the heave set's coordinates
+/// first, their velocities, then the roll set's coordinates and velocities.
+const X_OF_Q: [usize; 7] = [0, 8, 1, 2, 9, 3, 10];
+/// Where velocity `q'[k]` is kept in the block-ordered state.
+const X_OF_QD: [usize; 7] = [4, 11, 5, 6, 12, 7, 13];
+
+/// Seven values of the block-ordered state, in physical order (`X_OF_Q` or `X_OF_QD`).
+#[inline(always)]
+fn gather(x: &[f64; 16], at: &[usize; 7]) -> State {
+    let mut out = [0.0; 7];
+    for k in 0..7 {
+        out[k] = x[at[k]];
+    }
+    out
+}
+
 /// One exact step as columns of `x1 = sum_k col_k in_k`, the inputs being the state, the held
 /// damper forces and the road's tyre forces at both ends of the step. Columns are padded to
 /// whole SIMD vectors.
@@ -96,11 +112,12 @@ enum ExactStep {
         heave: [[f64; 8]; 14],
         roll: [[f64; 8]; 12],
     },
-    /// Any vehicle: inputs `[x (14), T (4), r0 (4), r1 (4)]` per corner.
+    /// Any vehicle: inputs `[x (16, block order, the last two zero), T (4), r0 (4), r1 (4)]`
+    /// per corner, rows in block order.
     Dense {
         /// Step size, s.
         dt_s: f64,
-        cols: [[f64; 16]; 26],
+        cols: [[f64; 16]; 28],
     },
 }
 
@@ -117,10 +134,9 @@ impl ExactStep {
 pub struct ReferenceModel {
     p: VehicleParams,
     road: Road,
-    /// Generalised coordinates (m, rad).
-    pub q: State,
-    /// Generalised velocities (m/s, rad/s).
-    pub qd: State,
+    /// The state in block order ([`X_OF_Q`], [`X_OF_QD`]): heave-and-pitch coordinates and
+    /// velocities in `x[0..8]`, roll coordinates and velocities in `x[8..14]`, `x[14..16]` zero.
+    x: [f64; 16],
     t_s: f64,
     inv_mass: State,
     n_static: [f64; 4],
@@ -183,8 +199,7 @@ impl ReferenceModel {
         let mut m = Self {
             p,
             road,
-            q: [0.0; 7],
-            qd: [0.0; 7],
+            x: [0.0; 16],
             t_s: 0.0,
             inv_mass,
             n_static: p.static_tyre_load_n(),
@@ -202,12 +217,32 @@ impl ReferenceModel {
         // Start on the road as it is at t = 0 (road heights at rest under the wheels).
         let (z, _) = m.road.at(0.0, &m.p);
         let (b0, _) = (m.p.half_track_m, 0);
-        m.q[3] = 0.5 * (z[0] + z[1]);
-        m.q[4] = (z[0] - z[1]) / (2.0 * b0);
-        m.q[5] = 0.5 * (z[2] + z[3]);
-        m.q[6] = (z[2] - z[3]) / (2.0 * b0);
-        m.tyres_now = m.tyre_forces::<true>(&m.q, &m.qd, &m.road_now);
+        let mut q = [0.0; 7];
+        q[3] = 0.5 * (z[0] + z[1]);
+        q[4] = (z[0] - z[1]) / (2.0 * b0);
+        q[5] = 0.5 * (z[2] + z[3]);
+        q[6] = (z[2] - z[3]) / (2.0 * b0);
+        m.set_state(q, [0.0; 7]);
         m
+    }
+
+    /// Generalised coordinates `[z, phi, theta, z01, phi01, z02, phi02]` (m, rad).
+    pub fn q(&self) -> State {
+        gather(&self.x, &X_OF_Q)
+    }
+
+    /// Generalised velocities (m/s, rad/s), in the order of [`Self::q`].
+    pub fn qd(&self) -> State {
+        gather(&self.x, &X_OF_QD)
+    }
+
+    /// Put the model in state `q` (m, rad), `qd` (m/s, rad/s), at the present time and road.
+    pub fn set_state(&mut self, q: State, qd: State) {
+        for k in 0..7 {
+            self.x[X_OF_Q[k]] = q[k];
+            self.x[X_OF_QD[k]] = qd[k];
+        }
+        self.tyres_now = self.tyre_forces::<true>(&q, &qd, &self.road_now);
     }
 
     /// The same model advanced by `integrator`.
@@ -310,10 +345,20 @@ impl ReferenceModel {
         self.tyres_now
     }
 
+    /// [`Self::tyre_forces`] at a block-ordered state.
+    #[inline]
+    fn tyre_forces_x<const CLAMP: bool>(
+        &self,
+        x: &[f64; 16],
+        road_n: &[f64; 4],
+    ) -> ([f64; 4], [bool; 4]) {
+        self.tyre_forces::<CLAMP>(&gather(x, &X_OF_Q), &gather(x, &X_OF_QD), road_n)
+    }
+
     /// One classical RK4 step from the present state; `r1` is the road's tyre force at its end.
     #[inline(never)]
     fn rk4_step(&mut self, damper_n: &[f64; 4], r1: &[f64; 4], dt: f64) {
-        let (q0, v0) = (self.q, self.qd);
+        let (q0, v0) = (self.q(), self.qd());
         let add = |x: &State, k: &State, h: f64| -> State {
             let mut o = *x;
             for i in 0..7 {
@@ -335,15 +380,20 @@ impl ReferenceModel {
         let q4 = add(&q0, &v3, dt);
         let v4 = add(&v0, &k3v, dt);
         let k4v = self.accel::<true>(&q4, &v4, r1, damper_n);
+        let (mut q1, mut qd1) = ([0.0; 7], [0.0; 7]);
         for i in 0..7 {
-            self.q[i] = q0[i] + dt / 6.0 * (k1q[i] + 2.0 * v2[i] + 2.0 * v3[i] + v4[i]);
-            self.qd[i] = v0[i] + dt / 6.0 * (k1v[i] + 2.0 * k2v[i] + 2.0 * k3v[i] + k4v[i]);
+            q1[i] = q0[i] + dt / 6.0 * (k1q[i] + 2.0 * v2[i] + 2.0 * v3[i] + v4[i]);
+            qd1[i] = v0[i] + dt / 6.0 * (k1v[i] + 2.0 * k2v[i] + 2.0 * k3v[i] + k4v[i]);
+        }
+        for k in 0..7 {
+            self.x[X_OF_Q[k]] = q1[k];
+            self.x[X_OF_QD[k]] = qd1[k];
         }
         self.rk4_steps += 1;
     }
 
     /// One exact step of the linear model, the road height at its end `z1` (m) and the road's
-    /// tyre force there `r1` (N) given. Returns false, leaving the state as it was, when a tyre
+    /// tyre force there `r1` (N) given (`per_dt` = 1 / `dt`, 1/s). Returns false, leaving the state as it was, when a tyre
     /// would end the step off the road (the caller then takes the step by RK4).
     ///
     /// Over the step the road is the straight line between its heights at both ends, and the
@@ -351,32 +401,35 @@ impl ReferenceModel {
     /// linear in time, which the first-order hold then takes exactly. On a profile (itself
     /// straight between its samples) this is exact but for the step in which a sample is passed,
     /// and the damping impulse `c_t (z1 - z0)` is exact always.
-    fn exact_step(&mut self, damper_n: &[f64; 4], z1: &[f64; 4], r1: &[f64; 4], dt: f64) -> bool {
+    fn exact_step(
+        &mut self,
+        damper_n: &[f64; 4],
+        z1: &[f64; 4],
+        r1: &[f64; 4],
+        dt: f64,
+        per_dt: f64,
+    ) -> bool {
         if self.exact.as_ref().is_none_or(|e| e.dt_s() != dt) {
             self.exact = Some(Box::new(self.discretise(dt)));
         }
         let (mut ra, mut rb) = ([0.0; 4], [0.0; 4]);
-        let per_dt = 1.0 / dt;
         for j in 0..4 {
             let (k, c) = (self.p.tyre_rate_npm[j], self.p.tyre_damping_nspm[j]);
             let damping = c * (z1[j] - self.road_z_now[j]) * per_dt;
             ra[j] = k * self.road_z_now[j] + damping;
             rb[j] = k * z1[j] + damping;
         }
-        let (q, qd) = match self.exact.as_deref().expect("just built") {
+        let x1 = match self.exact.as_deref().expect("just built") {
             ExactStep::Split { heave, roll, .. } => {
-                split_step(heave, roll, &self.q, &self.qd, damper_n, &ra, &rb)
+                split_step(heave, roll, &self.x, damper_n, &ra, &rb)
             }
-            ExactStep::Dense { cols, .. } => {
-                dense_step(cols, &self.q, &self.qd, damper_n, &ra, &rb)
-            }
+            ExactStep::Dense { cols, .. } => dense_step(cols, &self.x, damper_n, &ra, &rb),
         };
-        let tyres = self.tyre_forces::<true>(&q, &qd, r1);
+        let tyres = self.tyre_forces_x::<true>(&x1, r1);
         if tyres.1.iter().any(|&a| a) {
             return false;
         }
-        self.q = q;
-        self.qd = qd;
+        self.x = x1;
         self.tyres_now = tyres;
         true
     }
@@ -463,10 +516,20 @@ impl ReferenceModel {
                 [0.0, 0.0, 0.0, 1.0],
             ];
             let (a, b) = self.linear_model(&corners);
-            ExactStep::Dense {
-                dt_s: dt,
-                cols: columns(&van_loan(&a, &b, dt)),
+            let step = van_loan(&a, &b, dt);
+            // Rows and state columns into block order: physical state k = q[k] (k < 7) or
+            // q'[k - 7] goes to x[X_OF_Q[k]] or x[X_OF_QD[k - 7]].
+            let to_x = |k: usize| if k < 7 { X_OF_Q[k] } else { X_OF_QD[k - 7] };
+            let mut cols = [[0.0; 16]; 28];
+            for i in 0..14 {
+                for k in 0..14 {
+                    cols[to_x(k)][to_x(i)] = step[(i, k)];
+                }
+                for j in 0..12 {
+                    cols[16 + j][to_x(i)] = step[(i, 14 + j)];
+                }
             }
+            ExactStep::Dense { dt_s: dt, cols }
         }
     }
 
@@ -484,10 +547,11 @@ impl ReferenceModel {
             p.rear_axle_mass_kg,
             p.rear_axle_roll_inertia_kgm2,
         ];
-        let kin: f64 = (0..7).map(|k| 0.5 * m[k] * self.qd[k] * self.qd[k]).sum();
-        let u = spring_rows(p, &self.q);
+        let (q, qd) = (self.q(), self.qd());
+        let kin: f64 = (0..7).map(|k| 0.5 * m[k] * qd[k] * qd[k]).sum();
+        let u = spring_rows(p, &q);
         let (z, _) = self.road.at(self.t_s, p);
-        let ut = tyre_rows(p, &self.q);
+        let ut = tyre_rows(p, &q);
         let spring: f64 = (0..4)
             .map(|i| 0.5 * p.spring_rate_npm[i] * u[i] * u[i])
             .sum();
@@ -572,73 +636,51 @@ fn apply<const R: usize, const N: usize>(cols: &[[f64; R]; N], input: &[f64; N])
 // The two step kernels below are compiled for AVX2 as well and picked at run time. Rust never
 // fuses a multiply and an add on its own, so every version gives the same bits.
 
-/// The exact step of a left-right alike vehicle: heave-and-pitch and roll blocks apart.
+/// The exact step of a left-right alike vehicle: heave-and-pitch and roll blocks apart, on the
+/// block-ordered state.
 #[multiversion::multiversion(targets("x86_64+avx2", "x86_64+avx"))]
 fn split_step(
     heave: &[[f64; 8]; 14],
     roll: &[[f64; 8]; 12],
-    q: &State,
-    qd: &State,
+    x: &[f64; 16],
     damper_n: &[f64; 4],
     r0: &[f64; 4],
     r1: &[f64; 4],
-) -> (State, State) {
-    let mean = |v: &[f64; 4]| [0.5 * (v[0] + v[1]), 0.5 * (v[2] + v[3])];
-    let half_diff = |v: &[f64; 4]| [0.5 * (v[0] - v[1]), 0.5 * (v[2] - v[3])];
-    let (mut q1, mut qd1) = ([0.0; 7], [0.0; 7]);
-    let heave_pairs = [mean(damper_n), mean(r0), mean(r1)];
-    block_step(heave, &HEAVE, (q, qd), heave_pairs, (&mut q1, &mut qd1));
-    let roll_pairs = [half_diff(damper_n), half_diff(r0), half_diff(r1)];
-    block_step(roll, &ROLL, (q, qd), roll_pairs, (&mut q1, &mut qd1));
-    (q1, qd1)
+) -> [f64; 16] {
+    let mut hin = [0.0; 14];
+    hin[..8].copy_from_slice(&x[..8]);
+    let mut rin = [0.0; 12];
+    rin[..6].copy_from_slice(&x[8..14]);
+    for (m, v) in [damper_n, r0, r1].into_iter().enumerate() {
+        // per axle: mean (heave set) and half difference (roll set) of left and right
+        hin[8 + 2 * m] = 0.5 * (v[0] + v[1]);
+        hin[9 + 2 * m] = 0.5 * (v[2] + v[3]);
+        rin[6 + 2 * m] = 0.5 * (v[0] - v[1]);
+        rin[7 + 2 * m] = 0.5 * (v[2] - v[3]);
+    }
+    let h = apply(heave, &hin);
+    let r = apply(roll, &rin);
+    let mut x1 = [0.0; 16];
+    x1[..8].copy_from_slice(&h);
+    x1[8..].copy_from_slice(&r);
+    x1
 }
 
-/// One block of [`split_step`]: the coordinates `set` of `q, qd` and three input pairs (per axle)
-/// in, the block's new coordinates and velocities out.
-#[inline(always)]
-fn block_step<const S: usize, const N: usize>(
-    cols: &[[f64; 8]; N],
-    set: &[usize; S],
-    (q, qd): (&State, &State),
-    pairs: [[f64; 2]; 3],
-    (q1, qd1): (&mut State, &mut State),
-) {
-    let mut input = [0.0; N];
-    for (k, &c) in set.iter().enumerate() {
-        input[k] = q[c];
-        input[S + k] = qd[c];
-    }
-    for (m, pair) in pairs.iter().enumerate() {
-        input[2 * S + 2 * m..2 * S + 2 * m + 2].copy_from_slice(pair);
-    }
-    let x = apply(cols, &input);
-    for (k, &c) in set.iter().enumerate() {
-        q1[c] = x[k];
-        qd1[c] = x[S + k];
-    }
-}
-
-/// The exact step of any vehicle: all fourteen states together.
+/// The exact step of any vehicle: all fourteen states together, on the block-ordered state.
 #[multiversion::multiversion(targets("x86_64+avx2", "x86_64+avx"))]
 fn dense_step(
-    cols: &[[f64; 16]; 26],
-    q: &State,
-    qd: &State,
+    cols: &[[f64; 16]; 28],
+    x: &[f64; 16],
     damper_n: &[f64; 4],
     r0: &[f64; 4],
     r1: &[f64; 4],
-) -> (State, State) {
-    let mut input = [0.0; 26];
-    input[..7].copy_from_slice(q);
-    input[7..14].copy_from_slice(qd);
-    input[14..18].copy_from_slice(damper_n);
-    input[18..22].copy_from_slice(r0);
-    input[22..26].copy_from_slice(r1);
-    let x = apply(cols, &input);
-    let (mut q1, mut qd1) = ([0.0; 7], [0.0; 7]);
-    q1.copy_from_slice(&x[..7]);
-    qd1.copy_from_slice(&x[7..14]);
-    (q1, qd1)
+) -> [f64; 16] {
+    let mut input = [0.0; 28];
+    input[..16].copy_from_slice(x);
+    input[16..20].copy_from_slice(damper_n);
+    input[20..24].copy_from_slice(r0);
+    input[24..28].copy_from_slice(r1);
+    apply(cols, &input)
 }
 
 /// The road's tyre forces `k_t zeta + c_t zeta'` (N) for road heights (m) and rates (m/s).
@@ -659,15 +701,15 @@ impl Plant for ReferenceModel {
 
     fn truth(&self) -> PlantTruth {
         let p = &self.p;
-        let u = spring_rows(p, &self.q);
-        let v = spring_rows(p, &self.qd);
+        let (q, qd) = (self.q(), self.qd());
+        let u = spring_rows(p, &q);
+        let v = spring_rows(p, &qd);
         let (w, air) = self.tyre_forces_now();
         let (b, a1, a2) = (
             p.seat_half_spacing_m,
             p.front_axle_offset_m,
             p.rear_axle_offset_m,
         );
-        let qd = &self.qd;
         let body_v = [
             qd[0] + b * qd[1] - a1 * qd[2],
             qd[0] - b * qd[1] - a1 * qd[2],
@@ -702,12 +744,13 @@ impl Plant for ReferenceModel {
 
     fn step(&mut self, damper_n: &[f64; 4], dt: f64) {
         let t = self.t_s;
-        let v0 = self.qd;
+        let per_dt = 1.0 / dt;
+        let v0 = self.qd();
         let road1 = self.road.at_next(&mut self.road_clock, t + dt, &self.p);
         let r1 = road_force(&self.p, &road1);
         let exact_done = self.integrator == Integrator::Exact
             && !self.tyres_now.1.iter().any(|&a| a)
-            && self.exact_step(damper_n, &road1.0, &r1, dt);
+            && self.exact_step(damper_n, &road1.0, &r1, dt, per_dt);
         if !exact_done {
             self.rk4_step(damper_n, &r1, dt);
         }
@@ -716,16 +759,16 @@ impl Plant for ReferenceModel {
         self.road_z_now = road1.0;
         if !exact_done {
             // (exact_step sets tyres_now at the new state itself.)
-            self.tyres_now = self.tyre_forces::<true>(&self.q, &self.qd, &self.road_now);
+            self.tyres_now = self.tyre_forces_x::<true>(&self.x, &self.road_now);
         }
         // Measured accelerations: the mean over the step just taken (what a sampled accelerometer
         // gives the controller at the next step: one step old).
         let p = &self.p;
         let b = p.seat_half_spacing_m;
         let mut acc = [0.0; 7];
-        let per_dt = 1.0 / dt;
+        let v1 = self.qd();
         for i in 0..7 {
-            acc[i] = (self.qd[i] - v0[i]) * per_dt;
+            acc[i] = (v1[i] - v0[i]) * per_dt;
         }
         self.seat_accel = [
             acc[3] + b * acc[4],

@@ -80,9 +80,8 @@ fn exact_step_is_dt_independent_where_rk4_converges() {
     // 2 ms gives the same state at the same time, to rounding; RK4 at 2 ms is off by more.
     let p = VehicleParams::default();
     let kick = |m: &mut ReferenceModel| {
-        m.qd[0] = 0.3;
-        m.qd[2] = -0.2;
-        m.qd[1] = 0.1;
+        let q = m.q();
+        m.set_state(q, [0.3, 0.1, -0.2, 0.0, 0.0, 0.0, 0.0]);
     };
     let run = |integrator: Integrator, dt: f64| {
         let mut m = ReferenceModel::new(p, Road::Rest, [0.3, 0.35]).with_integrator(integrator);
@@ -91,7 +90,7 @@ fn exact_step_is_dt_independent_where_rk4_converges() {
         for _ in 0..n {
             m.step(&[0.0; 4], dt);
         }
-        m.q
+        m.q()
     };
     let fine = run(Integrator::Exact, 0.0005);
     let coarse = run(Integrator::Exact, 0.002);

@@ -77,15 +77,16 @@ fn heave_and_pitch_free_decay_frequencies_match_the_linear_model() {
         let mut r = rig(dt);
         r.kick_body(heave, pitch);
         let mut lin = ReferenceModel::new(p, Road::Rest, [0.3, 0.35]);
-        lin.qd[0] = heave;
-        lin.qd[2] = pitch;
+        let q0 = lin.q();
+        lin.set_state(q0, [heave, 0.0, pitch, 0.0, 0.0, 0.0, 0.0]);
         let (mut xr, mut xl) = (Vec::new(), Vec::new());
         for _ in 0..(6.0 / dt) as usize {
             r.step(&[0.0; 4], dt);
             lin.step(&[0.0; 4], dt);
             let (vz, wy) = r.body_rates();
             xr.push(if heave != 0.0 { vz } else { wy });
-            xl.push(if heave != 0.0 { lin.qd[0] } else { lin.qd[2] });
+            let qd = lin.qd();
+            xl.push(if heave != 0.0 { qd[0] } else { qd[2] });
         }
         let (tr, tl) = (period(&xr, dt), period(&xl, dt));
         let err = (tr - tl).abs() / tl;

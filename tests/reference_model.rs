@@ -161,8 +161,8 @@ fn free_decay_loses_energy_every_cycle_and_no_controller_adds_any() {
     let s = sine(0.0, 1.0, [0.0; 4], 4.0, 0.0, 0.0005, "paper-sim");
     for ctrl in CONTROLLER_NAMES {
         let mut m = ReferenceModel::new(p, Road::Rest, [0.3, 0.35]);
-        m.q[0] = 0.04; // 4 cm heave
-        m.q[1] = 0.01; // and a little roll
+        // 4 cm heave and a little roll
+        m.set_state([0.04, 0.01, 0.0, 0.0, 0.0, 0.0, 0.0], [0.0; 7]);
         let e0 = m.energy_j();
         let mut w = Watched { m, energy: vec![] };
         let mut c = controller_by_name(ctrl, &s.controller).unwrap();
