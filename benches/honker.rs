@@ -1,4 +1,5 @@
-//! One reference-model step (RK4, 7 DOF, tyres with lift-off) and a whole run of the paper case.
+//! The reference-model step (exact and RK4, with and without the sensors' read-out), the rapier
+//! Honker step, and whole runs of the paper case on both models.
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use honker::params::VehicleParams;
@@ -13,7 +14,7 @@ fn bench(c: &mut Criterion) {
     for integrator in [Integrator::Exact, Integrator::Rk4] {
         let mut m = ReferenceModel::new(p, road.clone(), [0.3, 0.35]).with_integrator(integrator);
         c.bench_function(
-            &format!("reference model step ({integrator:?}, dt 0.5 ms)"),
+            &format!("reference model step and read-out ({integrator:?}, dt 0.5 ms)"),
             |b| {
                 b.iter(|| {
                     m.step(black_box(&[100.0, -50.0, 20.0, 0.0]), 0.0005);
@@ -27,7 +28,7 @@ fn bench(c: &mut Criterion) {
     unlike.spring_rate_npm[0] *= 1.3;
     let mut m = ReferenceModel::new(unlike, road.clone(), [0.3, 0.35]);
     c.bench_function(
-        "reference model step, car unlike left and right (Exact, dense form)",
+        "reference model step and read-out, car unlike left and right (Exact, dense form)",
         |b| {
             b.iter(|| {
                 m.step(black_box(&[100.0, -50.0, 20.0, 0.0]), 0.0005);
@@ -36,7 +37,7 @@ fn bench(c: &mut Criterion) {
         },
     );
     let mut m = ReferenceModel::new(p, road.clone(), [0.3, 0.35]);
-    c.bench_function("reference model step alone (Exact, dt 0.5 ms)", |b| {
+    c.bench_function("reference model step (Exact, dt 0.5 ms)", |b| {
         b.iter(|| m.step(black_box(&[100.0, -50.0, 20.0, 0.0]), 0.0005))
     });
     let u = honker::urdf::HonkerUrdf::shipped();
