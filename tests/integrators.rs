@@ -210,3 +210,21 @@ fn the_scenario_chooses_the_integrator_and_an_unknown_one_is_a_one_line_error() 
         "error: {e}"
     );
 }
+
+#[test]
+fn the_shipped_honker_is_alike_left_and_right_and_takes_the_split_form() {
+    let p = honker::urdf::HonkerUrdf::shipped().params;
+    let road = Road::sine(
+        0.02,
+        2.0 * std::f64::consts::PI * 2.0,
+        [0.0, 1.0, 2.0, 3.0],
+        0.5,
+    );
+    let mut m = ReferenceModel::new(p, road, [0.3, 0.35]);
+    m.step(&[10.0, -10.0, 5.0, 0.0], 0.0005);
+    assert_eq!(
+        m.exact_form(),
+        Some(ExactForm::Split),
+        "assets/honker.urdf's parameters: {p:?}"
+    );
+}
