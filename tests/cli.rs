@@ -1,11 +1,8 @@
 //! The `honker` command line: outputs of `run` and `compare`, one-line errors for bad input.
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
-
-fn honker() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_honker"))
-}
+mod common;
+use common::{honker, honker_cli};
 
 fn tmp(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("honker-cli-{}-{name}", std::process::id()));
@@ -137,24 +134,18 @@ fn run_writes_summary_and_time_series() {
     let file = d.join("s.toml");
     std::fs::write(&file, GOOD).unwrap();
     let out_dir = d.join("out");
-    let out = honker()
-        .args([
-            "run",
-            "--scenario",
-            file.to_str().unwrap(),
-            "--controller",
-            "wheel-load",
-            "--model",
-            "reference",
-        ])
-        .args(["--out", out_dir.to_str().unwrap()])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let (ok, err) = honker_cli(&[
+        "run",
+        "--scenario",
+        file.to_str().unwrap(),
+        "--controller",
+        "wheel-load",
+        "--model",
+        "reference",
+        "--out",
+        out_dir.to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out_dir.join("summary.json")).unwrap())
             .unwrap();

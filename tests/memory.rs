@@ -1,6 +1,6 @@
 //! A run's memory does not grow with its length: the time series streams to disk.
 
-use std::process::Command;
+mod common;
 
 fn peak_mb(duration_s: f64) -> f64 {
     let d = std::env::temp_dir().join(format!("honker-mem-{}-{duration_s}", std::process::id()));
@@ -16,23 +16,16 @@ fn peak_mb(duration_s: f64) -> f64 {
         base.replace("duration_s = 12.0", &format!("duration_s = {duration_s}")),
     )
     .unwrap();
-    let out = Command::new(env!("CARGO_BIN_EXE_honker"))
-        .args([
-            "run",
-            "--scenario",
-            f.to_str().unwrap(),
-            "--controller",
-            "wheel-load",
-            "--out",
-            d.to_str().unwrap(),
-        ])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let (ok, err) = common::honker_cli(&[
+        "run",
+        "--scenario",
+        f.to_str().unwrap(),
+        "--controller",
+        "wheel-load",
+        "--out",
+        d.to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
     let rows = std::fs::read_to_string(d.join("timeseries.csv"))
         .unwrap()
         .lines()

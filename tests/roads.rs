@@ -1,7 +1,8 @@
 //! Road scenarios on the reference model and the `honker terrain` command.
 
 use std::path::Path;
-use std::process::Command;
+mod common;
+use common::honker_cli as run_cli;
 
 use honker::scenario::Scenario;
 
@@ -52,17 +53,6 @@ fn a_class_c_road_at_60_kmh_runs() {
         "class C at 60 km/h: mean W {}",
         r.ride.w_mean
     );
-}
-
-fn run_cli(args: &[&str]) -> (bool, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_honker"))
-        .args(args)
-        .output()
-        .unwrap();
-    (
-        out.status.success(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
 }
 
 #[test]

@@ -1,7 +1,8 @@
 //! Sweeps: deterministic whatever the threads and the sharding; bad sweep files named.
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
+mod common;
+use common::honker_cli as honker;
 
 fn dir(tag: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("honker-sweep-{}-{tag}", std::process::id()));
@@ -22,17 +23,6 @@ fn write_sweep(d: &Path, vary: &str) -> PathBuf {
     )
     .unwrap();
     f
-}
-
-fn honker(args: &[&str]) -> (bool, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_honker"))
-        .args(args)
-        .output()
-        .unwrap();
-    (
-        out.status.success(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
 }
 
 const VARY: &str = "\"excitation.frequency_hz\" = { from = 1.0, to = 4.0, step = 1.0 }\n\"excitation.amplitude_m\" = [0.01, 0.03]\n\"duration_s\" = [6.0]\n\"settle_s\" = [2.0]";

@@ -1,7 +1,7 @@
 //! `assets/honker.urdf`: its parameters are MODEL.md's, and malformed files give one-line errors.
 
 use std::path::Path;
-use std::process::Command;
+mod common;
 
 use honker::params::VehicleParams;
 use honker::urdf::HonkerUrdf;
@@ -73,18 +73,14 @@ fn cli_error(name: &str, text: &str, needles: &[&str]) {
         ),
     )
     .unwrap();
-    let out = Command::new(env!("CARGO_BIN_EXE_honker"))
-        .args([
-            "run",
-            "--scenario",
-            scen.to_str().unwrap(),
-            "--out",
-            d.join("o").to_str().unwrap(),
-        ])
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(!out.status.success(), "{name}: accepted");
+    let (ok, err) = common::honker_cli(&[
+        "run",
+        "--scenario",
+        scen.to_str().unwrap(),
+        "--out",
+        d.join("o").to_str().unwrap(),
+    ]);
+    assert!(!ok, "{name}: accepted");
     assert_eq!(
         err.trim_end().lines().count(),
         1,
