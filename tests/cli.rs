@@ -2,7 +2,7 @@
 
 use std::path::{Path, PathBuf};
 mod common;
-use common::{honker, honker_cli};
+use common::{expect_one_line_error, honker, honker_cli};
 
 fn tmp(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("honker-cli-{}-{name}", std::process::id()));
@@ -27,28 +27,10 @@ rear = "paper-sim"
 fn expect_error(dir: &Path, name: &str, text: &str, args: &[&str], needles: &[&str]) {
     let file = dir.join(name);
     std::fs::write(&file, text).unwrap();
-    let out = honker()
-        .args([
-            "run",
-            "--scenario",
-            file.to_str().unwrap(),
-            "--out",
-            dir.join("o").to_str().unwrap(),
-        ])
-        .args(args)
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(!out.status.success(), "{name}: exited 0; stderr: {err}");
-    assert_eq!(
-        err.trim_end().lines().count(),
-        1,
-        "{name}: error is not one line: {err}"
-    );
-    assert!(!err.contains("panicked"), "{name}: panicked: {err}");
-    for n in needles {
-        assert!(err.contains(n), "{name}: `{n}` not in: {err}");
-    }
+    let (file, out) = (file.to_str().unwrap(), dir.join("o"));
+    let mut all = vec!["run", "--scenario", file, "--out", out.to_str().unwrap()];
+    all.extend_from_slice(args);
+    expect_one_line_error(name, &all, needles);
 }
 
 #[test]

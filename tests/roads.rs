@@ -87,18 +87,16 @@ fn road_scenario_errors_name_the_key() {
     ] {
         let f = d.join(format!("{tag}.toml"));
         std::fs::write(&f, text).unwrap();
-        let (ok, err) = run_cli(&[
-            "run",
-            "--scenario",
-            f.to_str().unwrap(),
-            "--out",
-            d.join("o").to_str().unwrap(),
-        ]);
-        assert!(!ok, "{tag}: accepted");
-        assert_eq!(err.trim_end().lines().count(), 1, "{tag}: {err}");
-        assert!(
-            err.contains(needle) && err.contains(&format!("{tag}.toml")),
-            "{tag}: {err}"
+        common::expect_one_line_error(
+            tag,
+            &[
+                "run",
+                "--scenario",
+                f.to_str().unwrap(),
+                "--out",
+                d.join("o").to_str().unwrap(),
+            ],
+            &[needle, &format!("{tag}.toml")],
         );
     }
 }

@@ -95,17 +95,15 @@ fn bad_sweep_files_get_one_line_errors() {
     ] {
         let d = dir(tag);
         let f = write_sweep(&d, vary);
-        let (ok, err) = honker(&[
-            "sweep",
-            f.to_str().unwrap(),
-            "--out",
-            d.join("o").to_str().unwrap(),
-        ]);
-        assert!(!ok, "{tag}: accepted");
-        assert_eq!(err.trim_end().lines().count(), 1, "{tag}: {err}");
-        assert!(
-            err.contains(needle) && err.contains("sweep.toml"),
-            "{tag}: {err}"
+        common::expect_one_line_error(
+            tag,
+            &[
+                "sweep",
+                f.to_str().unwrap(),
+                "--out",
+                d.join("o").to_str().unwrap(),
+            ],
+            &[needle, "sweep.toml"],
         );
     }
     let (ok, err) = honker(&["sweep", "x.toml", "--shard", "3/2"]);

@@ -73,26 +73,20 @@ fn cli_error(name: &str, text: &str, needles: &[&str]) {
         ),
     )
     .unwrap();
-    let (ok, err) = common::honker_cli(&[
-        "run",
-        "--scenario",
-        scen.to_str().unwrap(),
-        "--out",
-        d.join("o").to_str().unwrap(),
-    ]);
-    assert!(!ok, "{name}: accepted");
-    assert_eq!(
-        err.trim_end().lines().count(),
-        1,
-        "{name}: not one line: {err}"
+    let file = format!("{name}.urdf");
+    let mut all = vec![file.as_str()];
+    all.extend_from_slice(needles);
+    common::expect_one_line_error(
+        name,
+        &[
+            "run",
+            "--scenario",
+            scen.to_str().unwrap(),
+            "--out",
+            d.join("o").to_str().unwrap(),
+        ],
+        &all,
     );
-    assert!(
-        err.contains(&format!("{name}.urdf")),
-        "{name}: file not named: {err}"
-    );
-    for n in needles {
-        assert!(err.contains(n), "{name}: `{n}` not in: {err}");
-    }
 }
 
 #[test]

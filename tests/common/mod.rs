@@ -19,3 +19,19 @@ pub fn honker_cli(args: &[&str]) -> (bool, String) {
         String::from_utf8_lossy(&out.stderr).into_owned(),
     )
 }
+
+/// Run `honker` with `args` and expect it to fail with a single line on stderr, no panic, that
+/// holds every one of `needles`; `tag` names the case in the messages.
+pub fn expect_one_line_error(tag: &str, args: &[&str], needles: &[&str]) {
+    let (ok, err) = honker_cli(args);
+    assert!(!ok, "{tag}: exited 0; stderr: {err}");
+    assert_eq!(
+        err.trim_end().lines().count(),
+        1,
+        "{tag}: error is not one line: {err}"
+    );
+    assert!(!err.contains("panicked"), "{tag}: panicked: {err}");
+    for n in needles {
+        assert!(err.contains(n), "{tag}: `{n}` not in: {err}");
+    }
+}
