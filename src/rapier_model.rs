@@ -94,6 +94,8 @@ pub struct RapierHonker {
     tyre_point: [Vector; 4],
     prev_seat_v: [f64; 4],
     prev_seat_point_v: f64,
+    /// The body's and the axles' kinematics as `refresh` read them, for the next step's forces.
+    kin: (BodyKin, [BodyKin; 2]),
 }
 
 /// One body's pose and velocities, read once per step.
@@ -292,7 +294,15 @@ impl RapierHonker {
         let axle_seat = [0, 1, 2, 3].map(|i| Vector::new(0.0, seat_y[i] as f32, 0.0));
         let body_mount = u.body_mount_m.map(v3);
         let axle_mount = u.axle_mount_m.map(v3);
+        let kin = (
+            BodyKin::of(&world.bodies[body]),
+            [
+                BodyKin::of(&world.bodies[axles[0]]),
+                BodyKin::of(&world.bodies[axles[1]]),
+            ],
+        );
         let mut m = Self {
+            kin,
             world,
             p,
             body,
@@ -338,6 +348,7 @@ impl RapierHonker {
             Ground::Terrain { .. } => ([0.0; 4], [0.0; 4]),
         };
         let (body, axles) = self.kinematics();
+        self.kin = (body, axles);
         for i in 0..4 {
             let a = i / 2;
             let y = if i % 2 == 0 {
@@ -512,7 +523,8 @@ impl Plant for RapierHonker {
     }
 
     fn step(&mut self, damper_n: &[f64; 4], dt: f64) {
-        let (body, axles) = self.kinematics();
+        // The state has not moved since `refresh` read it at the end of the last step.
+        let (body, axles) = self.kin;
         let mut on_body = Wrench::ZERO;
         let mut on_axle = [Wrench::ZERO; 2];
         for i in 0..4 {
