@@ -24,7 +24,7 @@ use honker::rapier_model::{RapierHonker, RapierOptions};
 use honker::scenario::{Excitation, Scenario};
 use honker::sim::Runner;
 use honker::urdf::{Geometry, HonkerUrdf};
-use mrd::control::{controller_by_name, Controller, CONTROLLER_NAMES, CORNER_NAMES};
+use mrd::control::{Controller, CONTROLLER_NAMES, CORNER_NAMES};
 
 #[derive(Parser, Clone)]
 struct Args {
@@ -66,11 +66,8 @@ struct Sim {
 const LANE_GAP_M: f32 = 8.5;
 
 fn build_runner(s: &Scenario, u: &HonkerUrdf, controller: &str) -> HonkerRunner {
-    let ctrl = controller_by_name(controller, &s.controller).unwrap_or_else(|| {
-        eprintln!(
-            "error: --controllers: unknown controller `{controller}` (known: {})",
-            CONTROLLER_NAMES.join(", ")
-        );
+    let ctrl = honker::jobs::make_controller(controller, s, &u.params).unwrap_or_else(|e| {
+        eprintln!("error: {e}");
         std::process::exit(2)
     });
     let (road, hf) = honker::road_and_ground(s, &u.params, true).unwrap_or_else(|e| {

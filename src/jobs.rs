@@ -2,7 +2,7 @@
 
 use std::path::Path;
 
-use mrd::control::{controller_by_name, Controller, CONTROLLER_NAMES, CORNER_NAMES};
+use mrd::control::{try_controller_by_name, Controller, CORNER_NAMES};
 
 use crate::params::VehicleParams;
 use crate::plots::{self, Series};
@@ -26,14 +26,16 @@ pub mod paper {
 /// Vehicle models a run can use.
 pub const MODELS: [&str; 2] = ["reference", "rapier"];
 
-/// A controller by name, or a one-line error listing the known names.
-pub fn make_controller(name: &str, s: &Scenario) -> Result<Box<dyn Controller>, Error> {
-    controller_by_name(name, &s.controller).ok_or_else(|| {
-        Error::Other(format!(
-            "--controller: unknown controller `{name}` (known: {})",
-            CONTROLLER_NAMES.join(", ")
-        ))
-    })
+/// A controller by name for a scenario's vehicle, or a one-line error (an unknown name lists the
+/// known ones).
+pub fn make_controller(
+    name: &str,
+    s: &Scenario,
+    vehicle: &VehicleParams,
+) -> Result<Box<dyn Controller>, Error> {
+    let mut cfg = s.controller;
+    cfg.lq.vehicle = *vehicle;
+    try_controller_by_name(name, &cfg).map_err(|e| Error::Other(format!("--controller: {e}")))
 }
 
 /// Vehicle parameters for a scenario (its URDF, or the shipped `assets/honker.urdf`).
@@ -50,11 +52,11 @@ pub fn run(
     out: Option<&Path>,
     memory: Option<&mut MemoryRecorder>,
 ) -> Result<RunSummary, Error> {
-    let mut ctrl = make_controller(controller, s)?;
     let params = vehicle_params(s)?;
     params
         .check()
         .map_err(|e| Error::Other(format!("vehicle: {e}")))?;
+    let mut ctrl = make_controller(controller, s, &params)?;
     let mut csv = match out {
         Some(dir) => {
             std::fs::create_dir_all(dir)

@@ -157,6 +157,11 @@ struct ControllerToml {
     groundhook_c_nspm: Option<f64>,
     hybrid_c_nspm: Option<f64>,
     hybrid_alpha: Option<f64>,
+    lq_force_weight: Option<f64>,
+    lq_rear_preview: Option<bool>,
+    lq_preview_s: Option<f64>,
+    lq_road_gd_n0_m3: Option<f64>,
+    lq_road_cutoff_cpm: Option<f64>,
 }
 
 #[derive(Deserialize, Debug, Clone, Default)]
@@ -529,6 +534,46 @@ impl Scenario {
             fault_corner,
             fault_from_s: nn("sensors.fault_from_s", s.fault_from_s)?,
         };
+        // clipped-lq: designed for this scenario's step, lag and speed (the vehicle is filled in
+        // when the controller is built, from the URDF).
+        let lq = &mut controller.lq;
+        lq.dt_s = dt_s;
+        lq.lag_tau_s = if d.lag { lag_tau_s } else { 0.0 };
+        if let Excitation::Road { speed_mps, .. } = &excitation {
+            lq.speed_mps = *speed_mps;
+            lq.rear_preview = true;
+        }
+        if let Some(v) = c.lq_rear_preview {
+            lq.rear_preview = v;
+        }
+        for (key, val, slot) in [
+            (
+                "controller.lq_force_weight",
+                c.lq_force_weight,
+                &mut lq.force_weight,
+            ),
+            (
+                "controller.lq_road_gd_n0_m3",
+                c.lq_road_gd_n0_m3,
+                &mut lq.noise.road_gd_n0_m3,
+            ),
+            (
+                "controller.lq_road_cutoff_cpm",
+                c.lq_road_cutoff_cpm,
+                &mut lq.road_cutoff_cpm,
+            ),
+        ] {
+            if let Some(v) = val {
+                *slot = positive(key, v)?;
+            }
+        }
+        if let Some(v) = c.lq_preview_s {
+            lq.preview_s = non_negative("controller.lq_preview_s", v)?;
+        }
+        // The estimator expects at least the sensors' own noise.
+        lq.noise.deflection_m = lq.noise.deflection_m.max(noise.deflection_m);
+        lq.noise.velocity_mps = lq.noise.velocity_mps.max(noise.velocity_mps);
+        lq.noise.accel_mps2 = lq.noise.accel_mps2.max(noise.accel_mps2);
         let seat_x_m = raw.metrics.seat_x_m.unwrap_or(0.3);
         let seat_y_m = raw.metrics.seat_y_m.unwrap_or(0.35);
         if !seat_x_m.is_finite() || !seat_y_m.is_finite() {

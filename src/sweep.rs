@@ -211,7 +211,7 @@ impl Sweep {
             &s.base_dir,
         )?;
         for c in &s.controllers {
-            crate::jobs::make_controller(c, &probe)
+            crate::jobs::make_controller(c, &probe, &crate::jobs::vehicle_params(&probe)?)
                 .map_err(|e| err(&file, "controllers", e.to_string()))?;
         }
         Ok(s)

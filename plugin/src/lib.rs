@@ -8,7 +8,9 @@
 //!   the allowed set Omega(v), the inverse characteristic, the coil field lag, data files;
 //! - [`control`]: controllers behind one trait: the paper's wheel-load controller and the
 //!   baselines (passive, soft, firm, skyhook, groundhook, hybrid);
-//! - [`metrics`]: W and W_hat, DLC, ISO 2631-1 Wk and a_w, suspension travel.
+//! - [`metrics`]: W and W_hat, DLC, ISO 2631-1 Wk and a_w, suspension travel;
+//! - [`vehicle`]: the 7-DOF vehicle's parameters and linear model (the model-based controllers'
+//!   design model).
 //!
 //! With the default `bevy` feature, `bevy` adds `MrdPlugin` for any bevy_rapier3d vehicle.
 //!
@@ -22,6 +24,7 @@
 pub mod control;
 pub mod damper;
 pub mod metrics;
+pub mod vehicle;
 
 #[cfg(feature = "bevy")]
 pub mod bevy;

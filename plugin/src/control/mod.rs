@@ -12,12 +12,14 @@
 //! where the velocity is too small to tell. A step allocates nothing and never panics.
 //!
 //! Shipped: [`WheelLoad`] (the paper's), [`Passive`], [`ConstantCurrent`] (`soft` 0 A, `firm` 2 A),
-//! [`Skyhook`], [`Groundhook`], [`Hybrid`]. Build one by name with [`controller_by_name`].
+//! [`Skyhook`], [`Groundhook`], [`Hybrid`], and the model-based [`ClippedLq`] ([`lq`]). Build one by name with [`controller_by_name`].
 
 mod baselines;
+pub mod lq;
 mod wheel_load;
 
 pub use baselines::{ConstantCurrent, Groundhook, Hybrid, Passive, Skyhook, SkyhookMode};
+pub use lq::{ClippedLq, LqConfig};
 pub use wheel_load::{SeatMass, WheelLoad, WheelLoadConfig};
 
 use crate::damper::DamperLaw;
@@ -131,69 +133,90 @@ pub trait Controller: Send + Sync {
     /// `out` holds the previous step's command on entry (its currents are the ones held at low
     /// velocity) and this step's on return.
     fn step(&mut self, sensors: &Sensors, dampers: [&dyn DamperLaw; CORNERS], out: &mut Command) {
-        let mut healthy = [true; CORNERS];
-        for (h, c) in healthy.iter_mut().zip(sensors.corners.iter()) {
-            *h = c.is_finite();
-        }
+        let healthy = healthy_corners(sensors);
         let mut demands = [Demand::Min; CORNERS];
         self.demand(sensors, &healthy, &mut demands);
-        out.faults = 0;
-        for i in 0..CORNERS {
-            let law = dampers[i];
-            let v = sensors.corners[i].damper_velocity_mps;
-            let cmd = &mut out.corners[i];
-            if !healthy[i] {
+        apply_demands(sensors, dampers, &healthy, &demands, out);
+    }
+}
+
+/// Which corners have every sensor finite.
+#[inline]
+pub fn healthy_corners(sensors: &Sensors) -> [bool; CORNERS] {
+    let mut healthy = [true; CORNERS];
+    for (h, c) in healthy.iter_mut().zip(sensors.corners.iter()) {
+        *h = c.is_finite();
+    }
+    healthy
+}
+
+/// The common part of every controller's step: a corner that is not `healthy` goes to its
+/// damper's fail-safe current and counts a fault; a force demand is projected onto Omega(v)
+/// through the clipped inverse characteristic, holding the last current (`out`'s on entry) where
+/// the velocity is too small to tell; a current demand is clipped to the damper's range.
+pub fn apply_demands(
+    sensors: &Sensors,
+    dampers: [&dyn DamperLaw; CORNERS],
+    healthy: &[bool; CORNERS],
+    demands: &[Demand; CORNERS],
+    out: &mut Command,
+) {
+    out.faults = 0;
+    for i in 0..CORNERS {
+        let law = dampers[i];
+        let v = sensors.corners[i].damper_velocity_mps;
+        let cmd = &mut out.corners[i];
+        if !healthy[i] {
+            let safe = law.fail_safe_current();
+            let f = if v.is_finite() {
+                law.force(v, safe)
+            } else {
+                0.0
+            };
+            *cmd = CornerCommand {
+                wanted_n: 0.0,
+                force_n: f,
+                current_a: safe,
+                fault: true,
+            };
+            out.faults += 1;
+            continue;
+        }
+        let [lo, hi] = law.current_range();
+        let hold = cmd.current_a;
+        let (wanted, current) = match demands[i] {
+            // The inverse clips to the current range, so the current it returns gives the
+            // projection of the wanted force onto Omega(v).
+            Demand::Force(f) if f.is_finite() => (f, law.current_for(v, f, hold)),
+            Demand::Force(_) => {
+                // A controller produced a non-finite force from finite sensors: fail safe.
                 let safe = law.fail_safe_current();
-                let f = if v.is_finite() {
-                    law.force(v, safe)
-                } else {
-                    0.0
-                };
                 *cmd = CornerCommand {
                     wanted_n: 0.0,
-                    force_n: f,
+                    force_n: law.force(v, safe),
                     current_a: safe,
                     fault: true,
                 };
                 out.faults += 1;
                 continue;
             }
-            let [lo, hi] = law.current_range();
-            let hold = cmd.current_a;
-            let (wanted, current) = match demands[i] {
-                // The inverse clips to the current range, so the current it returns gives the
-                // projection of the wanted force onto Omega(v).
-                Demand::Force(f) if f.is_finite() => (f, law.current_for(v, f, hold)),
-                Demand::Force(_) => {
-                    // A controller produced a non-finite force from finite sensors: fail safe.
-                    let safe = law.fail_safe_current();
-                    *cmd = CornerCommand {
-                        wanted_n: 0.0,
-                        force_n: law.force(v, safe),
-                        current_a: safe,
-                        fault: true,
-                    };
-                    out.faults += 1;
-                    continue;
-                }
-                Demand::Current(c) => {
-                    let c = if c.is_finite() {
-                        c.clamp(lo, hi)
-                    } else {
-                        law.fail_safe_current()
-                    };
-                    (law.force(v, c), c)
-                }
-                Demand::Max => (law.force(v, hi), hi),
-                Demand::Min => (law.force(v, lo), lo),
-            };
-            *cmd = CornerCommand {
-                wanted_n: wanted,
-                force_n: law.force(v, current),
-                current_a: current,
-                fault: false,
-            };
-        }
+            Demand::Current(c) => {
+                let c = if c.is_finite() {
+                    c.clamp(lo, hi)
+                } else {
+                    law.fail_safe_current()
+                };
+                (law.force(v, c), c)
+            }
+            Demand::Max => (law.force(v, hi), hi),
+            Demand::Min => (law.force(v, lo), lo),
+        };
+        *cmd = CornerCommand {
+            wanted_n: wanted,
+            force_n: law.force(v, current),
+            current_a: current,
+            fault: false,
+        };
     }
 }
 
@@ -214,6 +237,8 @@ pub struct ControllerConfig {
     pub hybrid_c_nspm: f64,
     /// Hybrid weight of the skyhook part (0..1); the groundhook part has `1 - alpha`.
     pub hybrid_alpha: f64,
+    /// Options of `clipped-lq` (the vehicle, step, lag and speed it is designed for).
+    pub lq: LqConfig,
 }
 
 impl Default for ControllerConfig {
@@ -229,14 +254,16 @@ impl Default for ControllerConfig {
             groundhook_c_nspm: 7_500.0,
             hybrid_c_nspm: 11_000.0,
             hybrid_alpha: 0.5,
+            lq: LqConfig::default(),
         }
     }
 }
 
 /// Names [`controller_by_name`] knows.
-pub const CONTROLLER_NAMES: [&str; 7] = [
+pub const CONTROLLER_NAMES: [&str; 8] = [
     "passive",
     "wheel-load",
+    "clipped-lq",
     "soft",
     "firm",
     "skyhook",
@@ -244,9 +271,19 @@ pub const CONTROLLER_NAMES: [&str; 7] = [
     "hybrid",
 ];
 
-/// Build a shipped controller by its command-line name.
+/// Build a shipped controller by its command-line name; `None` for an unknown name or a
+/// controller whose design fails (see [`try_controller_by_name`] for why).
 pub fn controller_by_name(name: &str, cfg: &ControllerConfig) -> Option<Box<dyn Controller>> {
-    Some(match name {
+    try_controller_by_name(name, cfg).ok()
+}
+
+/// Build a shipped controller by its command-line name, or say why not in one line.
+pub fn try_controller_by_name(
+    name: &str,
+    cfg: &ControllerConfig,
+) -> Result<Box<dyn Controller>, String> {
+    Ok(match name {
+        "clipped-lq" => Box::new(ClippedLq::new(cfg.lq)?),
         "passive" => Box::new(Passive::new(cfg.passive_c_nspm)),
         "wheel-load" => Box::new(WheelLoad::new(cfg.wheel_load)),
         "soft" => Box::new(ConstantCurrent::soft()),
@@ -254,6 +291,11 @@ pub fn controller_by_name(name: &str, cfg: &ControllerConfig) -> Option<Box<dyn 
         "skyhook" => Box::new(Skyhook::new(cfg.skyhook_c_nspm, cfg.skyhook_mode)),
         "groundhook" => Box::new(Groundhook::new(cfg.groundhook_c_nspm)),
         "hybrid" => Box::new(Hybrid::new(cfg.hybrid_c_nspm, cfg.hybrid_alpha)),
-        _ => return None,
+        _ => {
+            return Err(format!(
+                "unknown controller `{name}` (known: {})",
+                CONTROLLER_NAMES.join(", ")
+            ))
+        }
     })
 }

@@ -1,0 +1,331 @@
+//! `clipped-lq`: clipped-optimal control (after Dyke, Spencer, Sain & Carlson 1996) of the wheel
+//! loads, with a Kalman estimator, the coil's lag in the design model and rear-axle preview.
+//!
+//! The design model ([`design`]) is the linear 7-DOF vehicle with the road under each wheel as
+//! first-order filtered white noise. The LQ law minimises the expected
+//!
+//! ```text
+//! sum_k  sum_j (dN_j,k / Q_st)²  +  r sum_i (u_i,k / Q_st)²
+//! ```
+//!
+//! (the squared wheel-load variation W², plus a small weight `r` on the commanded force), for the
+//! model with the coil's first-order lag as four more states: the force applied over step k is
+//! `T_k = a T_{k-1} + (1 - a) u_k`, `a = exp(-dt / tau)`, so the command anticipates the lag. The
+//! wanted force `u` is projected onto Omega(v) through the damper's inverse, as every controller's
+//! is ([`super::apply_demands`]). The state comes from the [`estimator`]; the forces applied are
+//! known to the controller from the currents it commanded, the same lag and the damper law.
+//!
+//! Rear-axle preview: the rear wheels meet the front wheels' road a wheelbase later (0.70 s at
+//! 15 km/h). With the speed known, the front road estimate is kept in a delay line and its
+//! increments over the coming `preview_s` are fed forward to the rear road states (LQ preview:
+//! `u_k += - sum_j (R + B'PB)^-1 B' (A - BK)'^j P D d_{k+j}`, Tomizuka 1975).
+
+pub mod design;
+pub mod estimator;
+pub mod riccati;
+
+use nalgebra::DMatrix;
+
+use self::design::{DesignModel, NX, ZETA};
+use self::estimator::{Estimator, EstimatorNoise, NY};
+use super::{apply_demands, healthy_corners, Command, Controller, Demand, Sensors, CORNERS};
+use crate::damper::{DamperLaw, FieldLag};
+use crate::vehicle::VehicleParams;
+
+/// Options of `clipped-lq`. Units in each field.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LqConfig {
+    /// The vehicle the design model is built from.
+    pub vehicle: VehicleParams,
+    /// Controller step, s (the physics step).
+    pub dt_s: f64,
+    /// The coil's field lag time constant, s; 0 when the dampers have none.
+    pub lag_tau_s: f64,
+    /// Vehicle speed, m/s (road noise intensity, road filter, preview delay).
+    pub speed_mps: f64,
+    /// Corner of the road model's high-pass, cycle/m.
+    pub road_cutoff_cpm: f64,
+    /// Weight `r` of the commanded force, per `(u / Q_st)²`, against `W²`.
+    pub force_weight: f64,
+    /// Whether the rear axle gets the front axle's road, a wheelbase later (roads, not rigs).
+    pub rear_preview: bool,
+    /// How far ahead the rear preview looks, s (at most the wheelbase's delay).
+    pub preview_s: f64,
+    /// The noise the estimator is designed for.
+    pub noise: EstimatorNoise,
+}
+
+impl Default for LqConfig {
+    fn default() -> Self {
+        Self {
+            vehicle: VehicleParams::default(),
+            dt_s: 0.0005,
+            lag_tau_s: 0.0075,
+            speed_mps: 15.0 / 3.6,
+            road_cutoff_cpm: 0.01,
+            force_weight: 1e-4,
+            rear_preview: false,
+            preview_s: 0.25,
+            noise: EstimatorNoise::default(),
+        }
+    }
+}
+
+impl LqConfig {
+    /// Check every option is in its range; the error names the option.
+    pub fn check(&self) -> Result<(), String> {
+        let pos = [
+            ("dt_s", self.dt_s),
+            ("speed_mps", self.speed_mps),
+            ("road_cutoff_cpm", self.road_cutoff_cpm),
+            ("force_weight", self.force_weight),
+            ("noise.deflection_m", self.noise.deflection_m),
+            ("noise.velocity_mps", self.noise.velocity_mps),
+            ("noise.accel_mps2", self.noise.accel_mps2),
+            ("noise.force_n", self.noise.force_n),
+            ("noise.road_gd_n0_m3", self.noise.road_gd_n0_m3),
+        ];
+        for (k, v) in pos {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(format!("`{k}` must be a positive number, found {v}"));
+            }
+        }
+        for (k, v) in [("lag_tau_s", self.lag_tau_s), ("preview_s", self.preview_s)] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(format!("`{k}` must be >= 0, found {v}"));
+            }
+        }
+        if self.dt_s > 0.01 {
+            return Err(format!(
+                "`dt_s` must be at most 0.01 s, found {}",
+                self.dt_s
+            ));
+        }
+        self.vehicle.check()
+    }
+}
+
+/// The front road estimate's delay line and the preview gains.
+#[derive(Clone, Debug)]
+struct Preview {
+    /// Front-left and front-right road heights, m, newest at `head`.
+    line: Vec<[f64; 2]>,
+    head: usize,
+    /// Steps pushed so far (the preview starts when the line is full).
+    filled: usize,
+    /// Steps from the front wheels to the rear wheels.
+    delay: usize,
+    /// Gains per preview step, `[j][output][rear wheel]`, on the road increment (m).
+    gains: Vec<[[f64; 2]; 4]>,
+    /// The road filter's factor over one step.
+    a_road: f64,
+}
+
+impl Preview {
+    fn push(&mut self, z: [f64; 2]) {
+        self.head = (self.head + 1) % self.line.len();
+        self.line[self.head] = z;
+        self.filled += 1;
+    }
+
+    /// The front road `age` steps ago.
+    #[inline]
+    fn at(&self, age: usize) -> [f64; 2] {
+        let n = self.line.len();
+        self.line[(self.head + n - age) % n]
+    }
+
+    /// The feed-forward (per Q_st) from the coming rear road increments.
+    fn feed_forward(&self, out: &mut [f64; 4]) {
+        if self.filled <= self.delay {
+            return;
+        }
+        for (j, g) in self.gains.iter().enumerate() {
+            // rear road at k + j is the front road at k + j - delay
+            let now = self.at(self.delay - j);
+            let next = self.at(self.delay - j - 1);
+            let d = [
+                next[0] - self.a_road * now[0],
+                next[1] - self.a_road * now[1],
+            ];
+            for (o, row) in out.iter_mut().zip(g.iter()) {
+                *o -= row[0] * d[0] + row[1] * d[1];
+            }
+        }
+    }
+}
+
+/// The clipped-optimal LQ controller (see the module).
+#[derive(Clone, Debug)]
+pub struct ClippedLq {
+    cfg: LqConfig,
+    estimator: Estimator,
+    /// State feedback, 4 x (NX + 4), row-major, on `[x, T_prev / Q_st]`, giving `u / Q_st`.
+    gain: Vec<f64>,
+    preview: Option<Preview>,
+    lag: [FieldLag; CORNERS],
+    /// Damper forces applied over the last step, N.
+    applied_n: [f64; CORNERS],
+    q_st_n: f64,
+}
+
+const NS: usize = NX + CORNERS;
+
+impl ClippedLq {
+    /// Design the controller: the estimator's and the regulator's Riccati equations, once.
+    pub fn new(cfg: LqConfig) -> Result<Self, String> {
+        cfg.check()?;
+        let dt = cfg.dt_s;
+        let model = DesignModel::new(&cfg.vehicle, dt, cfg.speed_mps, cfg.road_cutoff_cpm);
+        let estimator = Estimator::new(&model, &cfg.vehicle, &cfg.noise, cfg.speed_mps, dt)?;
+        let q_st = cfg.vehicle.q_st_n();
+        let a_lag = if cfg.lag_tau_s > 0.0 {
+            (-dt / cfg.lag_tau_s).exp()
+        } else {
+            0.0
+        };
+        let gs = &model.gamma * q_st;
+        let mut a = DMatrix::zeros(NS, NS);
+        let mut b = DMatrix::zeros(NS, CORNERS);
+        a.view_mut((0, 0), (NX, NX)).copy_from(&model.phi);
+        a.view_mut((0, NX), (NX, CORNERS)).copy_from(&(&gs * a_lag));
+        b.view_mut((0, 0), (NX, CORNERS))
+            .copy_from(&(&gs * (1.0 - a_lag)));
+        for i in 0..CORNERS {
+            a[(NX + i, NX + i)] = a_lag;
+            b[(NX + i, i)] = 1.0 - a_lag;
+        }
+        let c = &model.c_dn / q_st;
+        let mut q = DMatrix::zeros(NS, NS);
+        q.view_mut((0, 0), (NX, NX))
+            .copy_from(&(c.transpose() * &c));
+        let r = DMatrix::<f64>::identity(CORNERS, CORNERS) * cfg.force_weight;
+        let p = riccati::dare(&a, &b, &q, &r).map_err(|e| format!("clipped-lq: {e}"))?;
+        let k = riccati::lq_gain(&a, &b, &p, &r)?;
+        let mut gain = Vec::with_capacity(CORNERS * NS);
+        for i in 0..CORNERS {
+            for j in 0..NS {
+                gain.push(k[(i, j)]);
+            }
+        }
+        let wheelbase = cfg.vehicle.wheelbase_m();
+        let delay = (wheelbase / (cfg.speed_mps * dt)).round() as usize;
+        let preview = if cfg.rear_preview && cfg.preview_s > 0.0 && delay >= 2 {
+            let steps = ((cfg.preview_s / dt).round() as usize).clamp(1, delay - 1);
+            // (R + B'PB)^-1 B' (A - BK)'^j P D, D the rear road increments' columns.
+            let s_inv = (&r + b.transpose() * &p * &b)
+                .try_inverse()
+                .ok_or("clipped-lq: R + B'PB is singular")?;
+            let acl_t = (&a - &b * &k).transpose();
+            let mut m = &p.columns(ZETA + 2, 2).into_owned(); // P D
+            let mut owned;
+            let lead = s_inv * b.transpose();
+            let mut gains = Vec::with_capacity(steps);
+            for _ in 0..steps {
+                let g = &lead * m;
+                gains.push([0, 1, 2, 3].map(|o| [g[(o, 0)], g[(o, 1)]]));
+                owned = &acl_t * m;
+                m = &owned;
+            }
+            Some(Preview {
+                line: vec![[0.0; 2]; delay + 1],
+                head: 0,
+                filled: 0,
+                delay,
+                gains,
+                a_road: (-model.omega_c_rps * dt).exp(),
+            })
+        } else {
+            None
+        };
+        Ok(Self {
+            lag: [FieldLag::new(cfg.lag_tau_s, cfg.lag_tau_s > 0.0); CORNERS],
+            cfg,
+            estimator,
+            gain,
+            preview,
+            applied_n: [0.0; CORNERS],
+            q_st_n: q_st,
+        })
+    }
+
+    /// Its options.
+    pub fn config(&self) -> &LqConfig {
+        &self.cfg
+    }
+
+    /// The state estimator.
+    pub fn estimator(&self) -> &Estimator {
+        &self.estimator
+    }
+
+    /// Steps of rear preview in use (0 without).
+    pub fn preview_steps(&self) -> usize {
+        self.preview.as_ref().map_or(0, |p| p.gains.len())
+    }
+}
+
+impl Controller for ClippedLq {
+    fn name(&self) -> &str {
+        "clipped-lq"
+    }
+
+    fn demand(&mut self, s: &Sensors, _healthy: &[bool; CORNERS], out: &mut [Demand; CORNERS]) {
+        let mut y = [0.0; NY];
+        for i in 0..CORNERS {
+            let c = &s.corners[i];
+            y[i] = c.spring_deflection_m;
+            y[4 + i] = c.damper_velocity_mps;
+            y[8 + i] = c.body_velocity_mps;
+            y[12 + i] = c.seat_accel_mps2;
+        }
+        let x = *self.estimator.update(&y, &self.applied_n);
+        let mut st = [0.0; NS];
+        st[..NX].copy_from_slice(&x);
+        for i in 0..CORNERS {
+            st[NX + i] = self.applied_n[i] / self.q_st_n;
+        }
+        let mut u = [0.0; CORNERS];
+        for (i, ui) in u.iter_mut().enumerate() {
+            let row = &self.gain[i * NS..(i + 1) * NS];
+            *ui = -row.iter().zip(st.iter()).map(|(g, v)| g * v).sum::<f64>();
+        }
+        if let Some(p) = self.preview.as_mut() {
+            p.push([x[ZETA], x[ZETA + 1]]);
+            p.feed_forward(&mut u);
+        }
+        for i in 0..CORNERS {
+            out[i] = Demand::Force(u[i] * self.q_st_n);
+        }
+    }
+
+    fn step(&mut self, sensors: &Sensors, dampers: [&dyn DamperLaw; CORNERS], out: &mut Command) {
+        let healthy = healthy_corners(sensors);
+        let mut demands = [Demand::Min; CORNERS];
+        self.demand(sensors, &healthy, &mut demands);
+        apply_demands(sensors, dampers, &healthy, &demands, out);
+        // The force each damper gives over this step: the commanded current through the coil's
+        // lag, at the measured velocity.
+        for i in 0..CORNERS {
+            let current = self.lag[i].step(out.corners[i].current_a, sensors.dt_s);
+            let v = sensors.corners[i].damper_velocity_mps;
+            self.applied_n[i] = if v.is_finite() {
+                dampers[i].force(v, current)
+            } else {
+                0.0
+            };
+        }
+    }
+
+    fn reset(&mut self) {
+        self.estimator.reset();
+        self.applied_n = [0.0; CORNERS];
+        for l in self.lag.iter_mut() {
+            l.reset(0.0);
+        }
+        if let Some(p) = self.preview.as_mut() {
+            p.line.iter_mut().for_each(|z| *z = [0.0; 2]);
+            p.filled = 0;
+        }
+    }
+}
