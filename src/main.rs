@@ -31,7 +31,7 @@ enum Command {
         /// Scenario file (TOML).
         #[arg(long)]
         scenario: PathBuf,
-        /// Controller: passive, wheel-load, soft, firm, skyhook, groundhook, hybrid.
+        /// Controller: passive, wheel-load, clipped-lq, soft, firm, skyhook, groundhook, hybrid.
         #[arg(long, default_value = "wheel-load")]
         controller: String,
         /// Vehicle model: reference (7-DOF) or rapier.
@@ -40,6 +40,10 @@ enum Command {
         /// Output folder for summary.json and timeseries.csv.
         #[arg(long, default_value = "out/run")]
         out: PathBuf,
+        /// Set a scenario key, `KEY=VALUE` (dotted key, TOML value), e.g.
+        /// `--set dampers.lag=false`; repeatable.
+        #[arg(long = "set", value_parser = parse_set_arg)]
+        set: Vec<(String, toml::Value)>,
     },
     /// Generate a road and write it as CSV, OpenCRG or 16-bit PNG (by the output's extension).
     Terrain {
@@ -107,6 +111,10 @@ enum Command {
         /// Output folder.
         #[arg(long, default_value = "out/compare")]
         out: PathBuf,
+        /// Set a scenario key, `KEY=VALUE` (dotted key, TOML value), e.g.
+        /// `--set dampers.lag=false`; repeatable.
+        #[arg(long = "set", value_parser = parse_set_arg)]
+        set: Vec<(String, toml::Value)>,
     },
 }
 
@@ -121,6 +129,10 @@ enum SweepCommand {
         #[arg(long, default_value = "out/sweep")]
         out: PathBuf,
     },
+}
+
+fn parse_set_arg(s: &str) -> Result<(String, toml::Value), String> {
+    honker::scenario::parse_set(s)
 }
 
 fn parse_shard(s: &str) -> Result<(usize, usize), honker::Error> {
@@ -178,7 +190,8 @@ fn main() -> ExitCode {
             controller,
             model,
             out,
-        } => Scenario::load(&scenario)
+            set,
+        } => Scenario::load_with(&scenario, &set)
             .map_err(honker::Error::from)
             .and_then(|s| jobs::run(&s, &controller, &model, Some(&out), None))
             .map(|summary| {
@@ -225,7 +238,8 @@ fn main() -> ExitCode {
             controllers,
             model,
             out,
-        } => Scenario::load(&scenario)
+            set,
+        } => Scenario::load_with(&scenario, &set)
             .map_err(honker::Error::from)
             .and_then(|s| jobs::compare(&s, &controllers, &model, &out))
             .map(|_| {

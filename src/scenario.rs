@@ -297,7 +297,61 @@ pub fn load_damper(spec: &str, base: &Path) -> Result<DamperFile, String> {
     DamperFile::load(base.join(spec)).map_err(|e| e.to_string())
 }
 
+/// Set a dotted key (`dampers.lag`) in a TOML table, making the tables on the way.
+pub fn set_path(t: &mut toml::Table, path: &str, v: toml::Value) -> Result<(), String> {
+    let parts: Vec<&str> = path.split('.').collect();
+    let mut cur = t;
+    for p in &parts[..parts.len() - 1] {
+        cur = cur
+            .entry(p.to_string())
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()))
+            .as_table_mut()
+            .ok_or_else(|| format!("`{p}` is not a table"))?;
+    }
+    cur.insert(parts[parts.len() - 1].to_string(), v);
+    Ok(())
+}
+
+/// A command line's `--set KEY=VALUE`: the key dotted, the value a TOML value (a bare word is
+/// taken as a string).
+pub fn parse_set(s: &str) -> Result<(String, toml::Value), String> {
+    let (k, v) = s
+        .split_once('=')
+        .ok_or_else(|| format!("--set `{s}`: expected KEY=VALUE"))?;
+    let (k, v) = (k.trim(), v.trim());
+    if k.is_empty() || k.split('.').any(|p| p.is_empty()) {
+        return Err(format!("--set `{s}`: empty key"));
+    }
+    let value = toml::from_str::<toml::Table>(&format!("v = {v}"))
+        .ok()
+        .and_then(|mut t| t.remove("v"))
+        .unwrap_or_else(|| toml::Value::String(v.to_string()));
+    Ok((k.to_string(), value))
+}
+
 impl Scenario {
+    /// Read a scenario file, set the given keys (as `--set` does), and check it.
+    pub fn load_with(
+        path: impl AsRef<Path>,
+        sets: &[(String, toml::Value)],
+    ) -> Result<Self, ScenarioError> {
+        if sets.is_empty() {
+            return Self::load(path);
+        }
+        let path = path.as_ref();
+        let shown = path.display().to_string();
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| ScenarioError::new(&shown, "", format!("cannot read: {e}")))?;
+        let mut table: toml::Table = toml::from_str(&text)
+            .map_err(|e| ScenarioError::new(&shown, "", mrd::damper::toml_message(&text, &e)))?;
+        for (k, v) in sets {
+            set_path(&mut table, k, v.clone()).map_err(|e| ScenarioError::new(&shown, k, e))?;
+        }
+        let base = path.parent().unwrap_or(Path::new(".")).to_path_buf();
+        let text = toml::to_string(&table).map_err(|e| ScenarioError::new(&shown, "", e.to_string()))?;
+        Self::parse(&shown, &text, &base)
+    }
+
     /// Read and check a scenario file.
     pub fn load(path: impl AsRef<Path>) -> Result<Self, ScenarioError> {
         let path = path.as_ref();

@@ -53,19 +53,7 @@ fn err(file: &str, key: &str, msg: impl Into<String>) -> Error {
     Error::Other(format!("{file}: `{key}`: {}", msg.into()))
 }
 
-fn set_path(t: &mut toml::Table, path: &str, v: toml::Value) -> Result<(), String> {
-    let parts: Vec<&str> = path.split('.').collect();
-    let mut cur = t;
-    for p in &parts[..parts.len() - 1] {
-        cur = cur
-            .entry(p.to_string())
-            .or_insert_with(|| toml::Value::Table(toml::Table::new()))
-            .as_table_mut()
-            .ok_or_else(|| format!("`{p}` is not a table"))?;
-    }
-    cur.insert(parts[parts.len() - 1].to_string(), v);
-    Ok(())
-}
+use crate::scenario::set_path;
 
 impl Sweep {
     /// Read and check a sweep file (the base scenario and every varied key included).

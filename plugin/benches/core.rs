@@ -33,7 +33,7 @@ fn bench(c: &mut Criterion) {
     let cfg = ControllerConfig::default();
     for damper in ["paper-sim", "hardware-like"] {
         let d = law(damper);
-        for name in ["wheel-load", "skyhook", "passive"] {
+        for name in ["wheel-load", "clipped-lq", "skyhook", "passive"] {
             let mut ctrl = controller_by_name(name, &cfg).unwrap();
             let mut out = Command::default();
             let table: Vec<Sensors> = (0..1024).map(sensors).collect();

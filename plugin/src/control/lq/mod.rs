@@ -63,7 +63,7 @@ impl Default for LqConfig {
             lag_tau_s: 0.0075,
             speed_mps: 15.0 / 3.6,
             road_cutoff_cpm: 0.01,
-            force_weight: 1e-4,
+            force_weight: 0.03,
             rear_preview: false,
             preview_s: 0.25,
             noise: EstimatorNoise::default(),
