@@ -348,7 +348,8 @@ impl Scenario {
             set_path(&mut table, k, v.clone()).map_err(|e| ScenarioError::new(&shown, k, e))?;
         }
         let base = path.parent().unwrap_or(Path::new(".")).to_path_buf();
-        let text = toml::to_string(&table).map_err(|e| ScenarioError::new(&shown, "", e.to_string()))?;
+        let text =
+            toml::to_string(&table).map_err(|e| ScenarioError::new(&shown, "", e.to_string()))?;
         Self::parse(&shown, &text, &base)
     }
 

@@ -24,6 +24,8 @@ pub struct Row {
     pub w_hat: f64,
     /// Tyre-load change per wheel, N, compression positive.
     pub dn_n: [f64; 4],
+    /// The controller's estimate of `dn_n`, N (its own estimator's, or the spring-seat estimate).
+    pub dn_hat_n: [f64; 4],
     /// Damper velocity per corner, m/s, extension positive.
     pub v_mps: [f64; 4],
     /// Damper force per corner, N, tension positive.
@@ -46,10 +48,35 @@ pub struct CsvRecorder {
 }
 
 /// The CSV header of the time series.
-pub const CSV_HEADER: [&str; 24] = [
-    "t_s", "w", "w_hat", "dn_fl_n", "dn_fr_n", "dn_rl_n", "dn_rr_n", "v_fl_mps", "v_fr_mps",
-    "v_rl_mps", "v_rr_mps", "f_fl_n", "f_fr_n", "f_rl_n", "f_rr_n", "i_fl_a", "i_fr_a", "i_rl_a",
-    "i_rr_a", "fault_fl", "fault_fr", "fault_rl", "fault_rr", "faults",
+pub const CSV_HEADER: [&str; 28] = [
+    "t_s",
+    "w",
+    "w_hat",
+    "dn_fl_n",
+    "dn_fr_n",
+    "dn_rl_n",
+    "dn_rr_n",
+    "dn_hat_fl_n",
+    "dn_hat_fr_n",
+    "dn_hat_rl_n",
+    "dn_hat_rr_n",
+    "v_fl_mps",
+    "v_fr_mps",
+    "v_rl_mps",
+    "v_rr_mps",
+    "f_fl_n",
+    "f_fr_n",
+    "f_rl_n",
+    "f_rr_n",
+    "i_fl_a",
+    "i_fr_a",
+    "i_rl_a",
+    "i_rr_a",
+    "fault_fl",
+    "fault_fr",
+    "fault_rl",
+    "fault_rr",
+    "faults",
 ];
 
 impl CsvRecorder {
@@ -66,7 +93,7 @@ impl Recorder for CsvRecorder {
     fn record(&mut self, r: &Row) -> std::io::Result<()> {
         let mut fields: Vec<String> = Vec::with_capacity(CSV_HEADER.len());
         fields.extend([r.t_s, r.w, r.w_hat].iter().map(|x| format!("{x:.6e}")));
-        for a in [&r.dn_n, &r.v_mps, &r.force_n, &r.current_a] {
+        for a in [&r.dn_n, &r.dn_hat_n, &r.v_mps, &r.force_n, &r.current_a] {
             fields.extend(a.iter().map(|x| format!("{x:.6e}")));
         }
         fields.extend(r.fault.iter().map(|&f| (f as u8).to_string()));
@@ -326,8 +353,13 @@ impl<P: Plant, C: std::ops::DerefMut<Target = dyn Controller>> Runner<P, C> {
                 0.0
             }
         });
-        let fs = self.estimator.seat_inertial_forces(&acc, &ok);
-        let dn_hat = [0, 1, 2, 3].map(|i| -(sensors.corners[i].spring_force_n + force[i]) + fs[i]);
+        let dn_hat = match self.controller.tyre_load_estimate_n() {
+            Some(dn) => dn,
+            None => {
+                let fs = self.estimator.seat_inertial_forces(&acc, &ok);
+                [0, 1, 2, 3].map(|i| -(sensors.corners[i].spring_force_n + force[i]) + fs[i])
+            }
+        };
         let (w, w_hat) = self.metrics.push(&RideSample {
             t_s: t,
             dn_n: truth.dn_n,
@@ -343,6 +375,7 @@ impl<P: Plant, C: std::ops::DerefMut<Target = dyn Controller>> Runner<P, C> {
             w,
             w_hat,
             dn_n: truth.dn_n,
+            dn_hat_n: dn_hat,
             v_mps: truth.damper_velocity_mps,
             force_n: force,
             current_a: current,

@@ -129,6 +129,13 @@ pub trait Controller: Send + Sync {
     /// Clear any internal state (filters).
     fn reset(&mut self) {}
 
+    /// The tyre-load changes (N, compression positive) the controller estimated at its last
+    /// step, for controllers that estimate them (`clipped-lq`'s Kalman filter); `None` for the
+    /// others, whose wheel loads are estimated at the spring seats (see [`WheelLoad`]).
+    fn tyre_load_estimate_n(&self) -> Option<[f64; CORNERS]> {
+        None
+    }
+
     /// One control step: demand, fault handling, projection onto Omega, inverse characteristic.
     /// `out` holds the previous step's command on entry (its currents are the ones held at low
     /// velocity) and this step's on return.

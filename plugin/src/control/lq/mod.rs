@@ -317,6 +317,10 @@ impl Controller for ClippedLq {
         }
     }
 
+    fn tyre_load_estimate_n(&self) -> Option<[f64; CORNERS]> {
+        Some(self.estimator.tyre_load_change_n())
+    }
+
     fn reset(&mut self) {
         self.estimator.reset();
         self.applied_n = [0.0; CORNERS];

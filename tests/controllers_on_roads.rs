@@ -1,0 +1,168 @@
+//! The model-based controllers against the stock passive damper on roads.
+//!
+//! The figures asked of `clipped-lq` (at most 0.90 x the stock damper's mean W with the coil lag,
+//! 0.80 x without, on offroad-1, offroad-2 and class-c-60kmh with `paper-sim` on all four
+//! corners) are the contract of the controllers issue. Its one tuned weight (`force_weight`) was
+//! chosen on the training roads of `assets/tune/`, none of which is tested here, so these are
+//! out-of-sample figures. The `paper-sim` damper's allowed set contains the stock damper's force at
+//! every velocity: "behave like the stock damper" is admissible, and a controller doing worse
+//! would be at fault.
+
+use std::path::Path;
+
+use honker::scenario::{parse_set, Scenario};
+
+mod common;
+
+fn scenario(name: &str, sets: &[&str]) -> Scenario {
+    let sets: Vec<_> = sets.iter().map(|s| parse_set(s).unwrap()).collect();
+    Scenario::load_with(
+        Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("assets")
+            .join(name),
+        &sets,
+    )
+    .unwrap_or_else(|e| panic!("{e}"))
+}
+
+fn w_mean(s: &Scenario, controller: &str) -> f64 {
+    let r = honker::jobs::run(s, controller, "reference", None, None).unwrap();
+    assert_eq!(r.faults, 0, "{}: {controller} faulted", s.name);
+    assert!(r.ride.w_mean.is_finite());
+    r.ride.w_mean
+}
+
+#[test]
+fn clipped_lq_beats_the_stock_damper_on_the_three_roads() {
+    for road in ["offroad-1", "offroad-2", "class-c-60kmh"] {
+        let file = format!("scenarios/{road}-paper-sim.toml");
+        let passive = w_mean(&scenario(&file, &[]), "passive");
+        for (lag, limit) in [("true", 0.90), ("false", 0.80)] {
+            let s = scenario(&file, &[&format!("dampers.lag={lag}")]);
+            let lq = w_mean(&s, "clipped-lq");
+            let ratio = lq / passive;
+            assert!(
+                ratio <= limit,
+                "{road}, lag {lag}: clipped-lq mean W {lq:.4} = {ratio:.3} x passive {passive:.4} \
+                 (at most {limit})"
+            );
+        }
+    }
+}
+
+/// Roads the controller was not tuned on: ISO classes C to F, 10 to 60 km/h, new seeds, and an
+/// imported CSV profile. Never worse than passive; on rough roads (class D and up) at most 0.95 x.
+#[test]
+fn clipped_lq_on_roads_it_was_not_tuned_on() {
+    let dir = std::env::temp_dir().join(format!("honker-unseen-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let csv = dir.join("class-d.csv");
+    let (ok, err) = common::honker_cli(&[
+        "terrain",
+        "--class",
+        "D",
+        "--length-m",
+        "400",
+        "--dx-m",
+        "0.05",
+        "--seed",
+        "77",
+        "--out",
+        csv.to_str().unwrap(),
+    ]);
+    assert!(ok, "honker terrain: {err}");
+    let mut cases: Vec<(String, Vec<String>, bool)> = Vec::new();
+    for (class, rough) in [("C", false), ("D", true), ("E", true), ("F", true)] {
+        for (kmh, seed) in [(10.0, 41), (30.0, 42), (60.0, 43)] {
+            let v: f64 = kmh / 3.6;
+            cases.push((
+                format!("class {class} at {kmh} km/h, seed {seed}"),
+                vec![
+                    format!("excitation.terrain.class=\"{class}\""),
+                    format!("excitation.terrain.seed={seed}"),
+                    format!("excitation.speed_mps={v}"),
+                    "excitation.terrain.length_m=560.0".into(),
+                    "duration_s=25.0".into(),
+                ],
+                rough,
+            ));
+        }
+    }
+    cases.push((
+        "imported CSV, class D at 20 km/h".into(),
+        vec![
+            format!("excitation.terrain={{ file = \"{}\" }}", csv.display()),
+            format!("excitation.speed_mps={}", 20.0 / 3.6),
+            "duration_s=25.0".into(),
+        ],
+        true,
+    ));
+    let mut worst: f64 = 0.0;
+    for (tag, sets, rough) in &cases {
+        let sets: Vec<&str> = sets.iter().map(|s| s.as_str()).collect();
+        let s = scenario("tune/train-d-25kmh.toml", &sets);
+        let (p, lq) = (w_mean(&s, "passive"), w_mean(&s, "clipped-lq"));
+        let ratio = lq / p;
+        worst = worst.max(ratio);
+        let limit = if *rough { 0.95 } else { 1.0 };
+        assert!(
+            ratio <= limit,
+            "{tag}: clipped-lq {lq:.4} = {ratio:.3} x passive {p:.4} (at most {limit})"
+        );
+    }
+    assert!(worst > 0.0);
+}
+
+/// Error RMS of the estimated tyre-load change over its own RMS, per wheel, after `settle_s`.
+fn estimate_error(s: &Scenario) -> [f64; 4] {
+    let mut mem = honker::sim::MemoryRecorder::new(1);
+    honker::jobs::run(s, "clipped-lq", "reference", None, Some(&mut mem)).unwrap();
+    let rows: Vec<_> = mem.rows.iter().filter(|r| r.t_s >= s.settle_s).collect();
+    [0, 1, 2, 3].map(|i| {
+        let e: f64 = rows
+            .iter()
+            .map(|r| (r.dn_hat_n[i] - r.dn_n[i]).powi(2))
+            .sum();
+        let d: f64 = rows.iter().map(|r| r.dn_n[i].powi(2)).sum();
+        (e / d).sqrt()
+    })
+}
+
+/// The Kalman estimator of `clipped-lq` sees spring deflections, damper velocities, body
+/// velocities and seat accelerations with noise (standard deviations 0.5 mm, 0.01 m/s,
+/// 0.5 m/s²), not the tyre loads: its estimate of each tyre-load change has an error RMS below
+/// 30 % of that change's RMS on offroad-1. A seat accelerometer that fails mid-run drops out of the
+/// estimate, which goes on from the other sensors and the model: below 45 % on that wheel.
+/// Measured: 0.15-0.20 healthy, 0.28 on the failed wheel; the bounds leave about half as much
+/// again for other noise draws. What the estimate cannot see is the road's short-wave roughness
+/// acting through the tyre's damping within a step.
+#[test]
+fn the_estimator_tracks_the_tyre_loads_from_noisy_sensors() {
+    let noisy = [
+        "sensors.noise_velocity_mps=0.01",
+        "sensors.noise_accel_mps2=0.5",
+        "sensors.noise_deflection_m=0.0005",
+        "duration_s=30.0",
+    ];
+    let s = scenario("scenarios/offroad-1-paper-sim.toml", &noisy);
+    let e = estimate_error(&s);
+    for (i, e) in e.iter().enumerate() {
+        assert!(
+            *e < 0.30,
+            "wheel {i}: error RMS {e:.3} of the tyre-load change's RMS ({e:?})"
+        );
+    }
+    let mut failed = noisy.to_vec();
+    failed.extend(["sensors.fault_corner=\"FL\"", "sensors.fault_from_s=2.0"]);
+    let s = scenario("scenarios/offroad-1-paper-sim.toml", &failed);
+    let f = estimate_error(&s);
+    assert!(
+        f[0] < 0.45,
+        "FL accelerometer failed: error RMS {:.3} ({f:?})",
+        f[0]
+    );
+    for i in 1..4 {
+        assert!(f[i] < 0.30, "wheel {i} with FL failed: {:.3} ({f:?})", f[i]);
+    }
+    eprintln!("estimate error RMS / dN RMS: healthy {e:.3?}, FL accelerometer failed {f:.3?}");
+}
