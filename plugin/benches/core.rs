@@ -49,6 +49,23 @@ fn bench(c: &mut Criterion) {
                 },
             );
         }
+        // clipped-lq as a road scenario builds it: rear preview at 15 km/h over 0.25 s.
+        let mut road = cfg;
+        road.lq.rear_preview = true;
+        let mut ctrl = controller_by_name("clipped-lq", &road).unwrap();
+        let mut out = Command::default();
+        let table: Vec<Sensors> = (0..1024).map(sensors).collect();
+        let mut k = 0usize;
+        c.bench_function(
+            &format!("controller step, 4 corners: clipped-lq with rear preview on {damper}"),
+            |b| {
+                b.iter(|| {
+                    k = (k + 1) & 1023;
+                    ctrl.step(black_box(&table[k]), [&d, &d, &d, &d], &mut out);
+                    black_box(&out);
+                })
+            },
+        );
         c.bench_function(&format!("damper force: {damper}"), |b| {
             let mut v = -0.5;
             b.iter(|| {

@@ -65,7 +65,7 @@ impl Default for LqConfig {
             road_cutoff_cpm: 0.01,
             force_weight: 0.03,
             rear_preview: false,
-            preview_s: 0.25,
+            preview_s: 0.1,
             noise: EstimatorNoise::default(),
         }
     }
@@ -105,52 +105,56 @@ impl LqConfig {
     }
 }
 
-/// The front road estimate's delay line and the preview gains.
+/// The front road's increments in a delay line, and the preview gains.
 #[derive(Clone, Debug)]
 struct Preview {
-    /// Front-left and front-right road heights, m, newest at `head`.
+    /// Front-left and front-right road increments `z_k - a z_{k-1}` (m), written twice (at `head`
+    /// and `head + delay`) so that the last `delay` of them are always one contiguous slice.
     line: Vec<[f64; 2]>,
     head: usize,
     /// Steps pushed so far (the preview starts when the line is full).
     filled: usize,
     /// Steps from the front wheels to the rear wheels.
     delay: usize,
-    /// Gains per preview step, `[j][output][rear wheel]`, on the road increment (m).
-    gains: Vec<[[f64; 2]; 4]>,
+    /// Gains per preview step on the rear road increments, `[j] = [output][rear wheel]`
+    /// flattened, nearest step first.
+    gains: Vec<[f64; 8]>,
     /// The road filter's factor over one step.
     a_road: f64,
+    /// The front road estimate at the last step, m.
+    last: [f64; 2],
 }
 
 impl Preview {
     fn push(&mut self, z: [f64; 2]) {
-        self.head = (self.head + 1) % self.line.len();
-        self.line[self.head] = z;
+        let inc = [z[0] - self.a_road * self.last[0], z[1] - self.a_road * self.last[1]];
+        self.last = z;
+        self.head = (self.head + 1) % self.delay;
+        self.line[self.head] = inc;
+        self.line[self.head + self.delay] = inc;
         self.filled += 1;
     }
 
-    /// The front road `age` steps ago.
+    /// The feed-forward (per Q_st) from the coming rear road increments: the rear road's
+    /// increment `j` steps ahead is the front road's of `delay - 1 - j` steps ago.
     #[inline]
-    fn at(&self, age: usize) -> [f64; 2] {
-        let n = self.line.len();
-        self.line[(self.head + n - age) % n]
-    }
-
-    /// The feed-forward (per Q_st) from the coming rear road increments.
     fn feed_forward(&self, out: &mut [f64; 4]) {
         if self.filled <= self.delay {
             return;
         }
-        for (j, g) in self.gains.iter().enumerate() {
-            // rear road at k + j is the front road at k + j - delay
-            let now = self.at(self.delay - j);
-            let next = self.at(self.delay - j - 1);
-            let d = [
-                next[0] - self.a_road * now[0],
-                next[1] - self.a_road * now[1],
-            ];
-            for (o, row) in out.iter_mut().zip(g.iter()) {
-                *o -= row[0] * d[0] + row[1] * d[1];
+        let n = self.gains.len();
+        // oldest first: the entry `delay - 1` steps old sits just after `head`
+        let start = self.head + 1;
+        let window = &self.line[start..start + n];
+        let mut acc = [0.0; 8];
+        for (g, d) in self.gains.iter().zip(window.iter()) {
+            for o in 0..4 {
+                acc[2 * o] += g[2 * o] * d[0];
+                acc[2 * o + 1] += g[2 * o + 1] * d[1];
             }
+        }
+        for o in 0..4 {
+            out[o] -= acc[2 * o] + acc[2 * o + 1];
         }
     }
 }
@@ -223,17 +227,23 @@ impl ClippedLq {
             let mut gains = Vec::with_capacity(steps);
             for _ in 0..steps {
                 let g = &lead * m;
-                gains.push([0, 1, 2, 3].map(|o| [g[(o, 0)], g[(o, 1)]]));
+                let mut row = [0.0; 8];
+                for o in 0..4 {
+                    row[2 * o] = g[(o, 0)];
+                    row[2 * o + 1] = g[(o, 1)];
+                }
+                gains.push(row);
                 owned = &acl_t * m;
                 m = &owned;
             }
             Some(Preview {
-                line: vec![[0.0; 2]; delay + 1],
+                line: vec![[0.0; 2]; 2 * delay],
                 head: 0,
                 filled: 0,
                 delay,
                 gains,
                 a_road: (-model.omega_c_rps * dt).exp(),
+                last: [0.0; 2],
             })
         } else {
             None
@@ -330,6 +340,7 @@ impl Controller for ClippedLq {
         if let Some(p) = self.preview.as_mut() {
             p.line.iter_mut().for_each(|z| *z = [0.0; 2]);
             p.filled = 0;
+            p.last = [0.0; 2];
         }
     }
 }
