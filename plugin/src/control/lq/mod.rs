@@ -105,49 +105,82 @@ impl LqConfig {
     }
 }
 
-/// The front road's increments in a delay line, and the preview gains.
+/// The front wheels' road estimates of the last `delay + 1` steps: what the rear wheels will
+/// meet. Written twice (at `head` and `head + len`) so that any run of them is one slice.
 #[derive(Clone, Debug)]
-struct Preview {
-    /// Front-left and front-right road increments `z_k - a z_{k-1}` (m), written twice (at `head`
-    /// and `head + delay`) so that the last `delay` of them are always one contiguous slice.
+pub(crate) struct FrontRoadLine {
+    /// Front-left and front-right road heights, m.
     line: Vec<[f64; 2]>,
     head: usize,
-    /// Steps pushed so far (the preview starts when the line is full).
     filled: usize,
     /// Steps from the front wheels to the rear wheels.
-    delay: usize,
+    pub delay: usize,
+}
+
+impl FrontRoadLine {
+    pub fn new(delay: usize) -> Self {
+        Self {
+            line: vec![[0.0; 2]; 2 * (delay + 1)],
+            head: 0,
+            filled: 0,
+            delay,
+        }
+    }
+
+    pub fn push(&mut self, z: [f64; 2]) {
+        let len = self.delay + 1;
+        self.head = (self.head + 1) % len;
+        self.line[self.head] = z;
+        self.line[self.head + len] = z;
+        self.filled += 1;
+    }
+
+    /// The rear road heights now and over the next `n` steps (`n <= delay`), once the line is
+    /// full: element `j` is the rear wheels' road `j` steps ahead.
+    #[inline]
+    pub fn rear_ahead(&self, n: usize) -> Option<&[[f64; 2]]> {
+        if self.filled <= self.delay {
+            return None;
+        }
+        // the oldest entry (`delay` steps old: the rear road now) sits just after `head`
+        let start = self.head + 1;
+        Some(&self.line[start..start + n + 1])
+    }
+
+    pub fn reset(&mut self) {
+        self.line.iter_mut().for_each(|z| *z = [0.0; 2]);
+        self.filled = 0;
+    }
+}
+
+/// Steps from the front to the rear wheels at the configured speed.
+pub(crate) fn rear_delay_steps(cfg: &LqConfig) -> usize {
+    (cfg.vehicle.wheelbase_m() / (cfg.speed_mps * cfg.dt_s)).round() as usize
+}
+
+/// LQ preview gains on the rear road increments, and the line they read.
+#[derive(Clone, Debug)]
+struct Preview {
+    line: FrontRoadLine,
     /// Gains per preview step on the rear road increments, `[j] = [output][rear wheel]`
     /// flattened, nearest step first.
     gains: Vec<[f64; 8]>,
     /// The road filter's factor over one step.
     a_road: f64,
-    /// The front road estimate at the last step, m.
-    last: [f64; 2],
 }
 
 impl Preview {
-    fn push(&mut self, z: [f64; 2]) {
-        let inc = [z[0] - self.a_road * self.last[0], z[1] - self.a_road * self.last[1]];
-        self.last = z;
-        self.head = (self.head + 1) % self.delay;
-        self.line[self.head] = inc;
-        self.line[self.head + self.delay] = inc;
-        self.filled += 1;
-    }
-
-    /// The feed-forward (per Q_st) from the coming rear road increments: the rear road's
-    /// increment `j` steps ahead is the front road's of `delay - 1 - j` steps ago.
+    /// The feed-forward (per Q_st) from the coming rear road increments
+    /// `d_j = z_{j+1} - a z_j`.
     #[inline]
     fn feed_forward(&self, out: &mut [f64; 4]) {
-        if self.filled <= self.delay {
+        let Some(h) = self.line.rear_ahead(self.gains.len()) else {
             return;
-        }
-        let n = self.gains.len();
-        // oldest first: the entry `delay - 1` steps old sits just after `head`
-        let start = self.head + 1;
-        let window = &self.line[start..start + n];
+        };
+        let a = self.a_road;
         let mut acc = [0.0; 8];
-        for (g, d) in self.gains.iter().zip(window.iter()) {
+        for (g, w) in self.gains.iter().zip(h.windows(2)) {
+            let d = [w[1][0] - a * w[0][0], w[1][1] - a * w[0][1]];
             for o in 0..4 {
                 acc[2 * o] += g[2 * o] * d[0];
                 acc[2 * o + 1] += g[2 * o + 1] * d[1];
@@ -159,32 +192,25 @@ impl Preview {
     }
 }
 
-/// The clipped-optimal LQ controller (see the module).
+/// The regulator's problem over a step `h`: state `s = [x, T_prev / Q_st]` (the design model and
+/// the forces applied over the last step), input `u / Q_st` (the commanded forces), the coil lag
+/// `T = a T_prev + (1 - a) u`, cost `s'Qs + u'Ru` with `s'Qs = W²`.
 #[derive(Clone, Debug)]
-pub struct ClippedLq {
-    cfg: LqConfig,
-    estimator: Estimator,
-    /// State feedback, 4 x (NX + 4), row-major, on `[x, T_prev / Q_st]`, giving `u / Q_st`.
-    gain: Vec<f64>,
-    preview: Option<Preview>,
-    lag: [FieldLag; CORNERS],
-    /// Damper forces applied over the last step, N.
-    applied_n: [f64; CORNERS],
-    q_st_n: f64,
+pub(crate) struct Regulator {
+    pub a: DMatrix<f64>,
+    pub b: DMatrix<f64>,
+    pub q: DMatrix<f64>,
+    pub r: DMatrix<f64>,
+    /// The design model at `h`.
+    pub model: DesignModel,
 }
 
-const NS: usize = NX + CORNERS;
-
-impl ClippedLq {
-    /// Design the controller: the estimator's and the regulator's Riccati equations, once.
-    pub fn new(cfg: LqConfig) -> Result<Self, String> {
-        cfg.check()?;
-        let dt = cfg.dt_s;
-        let model = DesignModel::new(&cfg.vehicle, dt, cfg.speed_mps, cfg.road_cutoff_cpm);
-        let estimator = Estimator::new(&model, &cfg.vehicle, &cfg.noise, cfg.speed_mps, dt)?;
+impl Regulator {
+    pub fn new(cfg: &LqConfig, h: f64) -> Self {
+        let model = DesignModel::new(&cfg.vehicle, h, cfg.speed_mps, cfg.road_cutoff_cpm);
         let q_st = cfg.vehicle.q_st_n();
         let a_lag = if cfg.lag_tau_s > 0.0 {
-            (-dt / cfg.lag_tau_s).exp()
+            (-h / cfg.lag_tau_s).exp()
         } else {
             0.0
         };
@@ -204,58 +230,137 @@ impl ClippedLq {
         q.view_mut((0, 0), (NX, NX))
             .copy_from(&(c.transpose() * &c));
         let r = DMatrix::<f64>::identity(CORNERS, CORNERS) * cfg.force_weight;
-        let p = riccati::dare(&a, &b, &q, &r).map_err(|e| format!("clipped-lq: {e}"))?;
-        let k = riccati::lq_gain(&a, &b, &p, &r)?;
+        Self { a, b, q, r, model }
+    }
+}
+
+/// What the model-based controllers share: the state estimate and the damper forces applied.
+#[derive(Clone, Debug)]
+pub(crate) struct ModelFront {
+    pub estimator: Estimator,
+    lag: [FieldLag; CORNERS],
+    /// Damper forces applied over the last step, N.
+    applied_n: [f64; CORNERS],
+    pub q_st_n: f64,
+}
+
+impl ModelFront {
+    pub fn new(cfg: &LqConfig, model: &DesignModel) -> Result<Self, String> {
+        Ok(Self {
+            estimator: Estimator::new(model, &cfg.vehicle, &cfg.noise, cfg.speed_mps, cfg.dt_s)?,
+            lag: [FieldLag::new(cfg.lag_tau_s, cfg.lag_tau_s > 0.0); CORNERS],
+            applied_n: [0.0; CORNERS],
+            q_st_n: cfg.vehicle.q_st_n(),
+        })
+    }
+
+    /// Take this step's sensors: the regulator's state `[x, T_prev / Q_st]`.
+    #[inline]
+    pub fn sense(&mut self, s: &Sensors) -> [f64; NS] {
+        let mut y = [0.0; NY];
+        for i in 0..CORNERS {
+            let c = &s.corners[i];
+            y[i] = c.spring_deflection_m;
+            y[4 + i] = c.damper_velocity_mps;
+            y[8 + i] = c.body_velocity_mps;
+            y[12 + i] = c.seat_accel_mps2;
+        }
+        let x = self.estimator.update(&y, &self.applied_n);
+        let mut st = [0.0; NS];
+        st[..NX].copy_from_slice(x);
+        for i in 0..CORNERS {
+            st[NX + i] = self.applied_n[i] / self.q_st_n;
+        }
+        st
+    }
+
+    /// After the currents are chosen: the force each damper gives over this step, the commanded
+    /// current through the coil's lag at the measured velocity.
+    #[inline]
+    pub fn applied(&mut self, s: &Sensors, dampers: [&dyn DamperLaw; CORNERS], out: &Command) {
+        for i in 0..CORNERS {
+            let current = self.lag[i].step(out.corners[i].current_a, s.dt_s);
+            let v = s.corners[i].damper_velocity_mps;
+            self.applied_n[i] = if v.is_finite() {
+                dampers[i].force(v, current)
+            } else {
+                0.0
+            };
+        }
+    }
+
+    pub fn reset(&mut self) {
+        self.estimator.reset();
+        self.applied_n = [0.0; CORNERS];
+        for l in self.lag.iter_mut() {
+            l.reset(0.0);
+        }
+    }
+}
+
+/// The clipped-optimal LQ controller (see the module).
+#[derive(Clone, Debug)]
+pub struct ClippedLq {
+    cfg: LqConfig,
+    front: ModelFront,
+    /// State feedback, 4 x (NX + 4), row-major, on `[x, T_prev / Q_st]`, giving `u / Q_st`.
+    gain: Vec<f64>,
+    preview: Option<Preview>,
+}
+
+/// Number of regulator states: the design model's and the four forces applied last step.
+pub(crate) const NS: usize = NX + CORNERS;
+
+impl ClippedLq {
+    /// Design the controller: the estimator's and the regulator's Riccati equations, once.
+    pub fn new(cfg: LqConfig) -> Result<Self, String> {
+        cfg.check()?;
+        let dt = cfg.dt_s;
+        let reg = Regulator::new(&cfg, dt);
+        let front = ModelFront::new(&cfg, &reg.model)?;
+        let (a, b, q, r) = (&reg.a, &reg.b, &reg.q, &reg.r);
+        let p = riccati::dare(a, b, q, r).map_err(|e| format!("clipped-lq: {e}"))?;
+        let k = riccati::lq_gain(a, b, &p, r)?;
         let mut gain = Vec::with_capacity(CORNERS * NS);
         for i in 0..CORNERS {
             for j in 0..NS {
                 gain.push(k[(i, j)]);
             }
         }
-        let wheelbase = cfg.vehicle.wheelbase_m();
-        let delay = (wheelbase / (cfg.speed_mps * dt)).round() as usize;
+        let delay = rear_delay_steps(&cfg);
         let preview = if cfg.rear_preview && cfg.preview_s > 0.0 && delay >= 2 {
-            let steps = ((cfg.preview_s / dt).round() as usize).clamp(1, delay - 1);
+            let steps = ((cfg.preview_s / dt).round() as usize).clamp(1, delay);
             // (R + B'PB)^-1 B' (A - BK)'^j P D, D the rear road increments' columns.
-            let s_inv = (&r + b.transpose() * &p * &b)
+            let s_inv = (r + b.transpose() * &p * b)
                 .try_inverse()
                 .ok_or("clipped-lq: R + B'PB is singular")?;
-            let acl_t = (&a - &b * &k).transpose();
-            let mut m = &p.columns(ZETA + 2, 2).into_owned(); // P D
-            let mut owned;
+            let acl_t = (a - b * &k).transpose();
+            let mut m = p.columns(ZETA + 2, 2).into_owned(); // P D
             let lead = s_inv * b.transpose();
             let mut gains = Vec::with_capacity(steps);
             for _ in 0..steps {
-                let g = &lead * m;
+                let g = &lead * &m;
                 let mut row = [0.0; 8];
                 for o in 0..4 {
                     row[2 * o] = g[(o, 0)];
                     row[2 * o + 1] = g[(o, 1)];
                 }
                 gains.push(row);
-                owned = &acl_t * m;
-                m = &owned;
+                m = &acl_t * m;
             }
             Some(Preview {
-                line: vec![[0.0; 2]; 2 * delay],
-                head: 0,
-                filled: 0,
-                delay,
+                line: FrontRoadLine::new(delay),
                 gains,
-                a_road: (-model.omega_c_rps * dt).exp(),
-                last: [0.0; 2],
+                a_road: (-reg.model.omega_c_rps * dt).exp(),
             })
         } else {
             None
         };
         Ok(Self {
-            lag: [FieldLag::new(cfg.lag_tau_s, cfg.lag_tau_s > 0.0); CORNERS],
             cfg,
-            estimator,
+            front,
             gain,
             preview,
-            applied_n: [0.0; CORNERS],
-            q_st_n: q_st,
         })
     }
 
@@ -266,7 +371,7 @@ impl ClippedLq {
 
     /// The state estimator.
     pub fn estimator(&self) -> &Estimator {
-        &self.estimator
+        &self.front.estimator
     }
 
     /// Steps of rear preview in use (0 without).
@@ -281,31 +386,18 @@ impl Controller for ClippedLq {
     }
 
     fn demand(&mut self, s: &Sensors, _healthy: &[bool; CORNERS], out: &mut [Demand; CORNERS]) {
-        let mut y = [0.0; NY];
-        for i in 0..CORNERS {
-            let c = &s.corners[i];
-            y[i] = c.spring_deflection_m;
-            y[4 + i] = c.damper_velocity_mps;
-            y[8 + i] = c.body_velocity_mps;
-            y[12 + i] = c.seat_accel_mps2;
-        }
-        let x = *self.estimator.update(&y, &self.applied_n);
-        let mut st = [0.0; NS];
-        st[..NX].copy_from_slice(&x);
-        for i in 0..CORNERS {
-            st[NX + i] = self.applied_n[i] / self.q_st_n;
-        }
+        let st = self.front.sense(s);
         let mut u = [0.0; CORNERS];
         for (i, ui) in u.iter_mut().enumerate() {
             let row = &self.gain[i * NS..(i + 1) * NS];
             *ui = -row.iter().zip(st.iter()).map(|(g, v)| g * v).sum::<f64>();
         }
         if let Some(p) = self.preview.as_mut() {
-            p.push([x[ZETA], x[ZETA + 1]]);
+            p.line.push([st[ZETA], st[ZETA + 1]]);
             p.feed_forward(&mut u);
         }
         for i in 0..CORNERS {
-            out[i] = Demand::Force(u[i] * self.q_st_n);
+            out[i] = Demand::Force(u[i] * self.front.q_st_n);
         }
     }
 
@@ -314,33 +406,17 @@ impl Controller for ClippedLq {
         let mut demands = [Demand::Min; CORNERS];
         self.demand(sensors, &healthy, &mut demands);
         apply_demands(sensors, dampers, &healthy, &demands, out);
-        // The force each damper gives over this step: the commanded current through the coil's
-        // lag, at the measured velocity.
-        for i in 0..CORNERS {
-            let current = self.lag[i].step(out.corners[i].current_a, sensors.dt_s);
-            let v = sensors.corners[i].damper_velocity_mps;
-            self.applied_n[i] = if v.is_finite() {
-                dampers[i].force(v, current)
-            } else {
-                0.0
-            };
-        }
+        self.front.applied(sensors, dampers, out);
     }
 
     fn tyre_load_estimate_n(&self) -> Option<[f64; CORNERS]> {
-        Some(self.estimator.tyre_load_change_n())
+        Some(self.front.estimator.tyre_load_change_n())
     }
 
     fn reset(&mut self) {
-        self.estimator.reset();
-        self.applied_n = [0.0; CORNERS];
-        for l in self.lag.iter_mut() {
-            l.reset(0.0);
-        }
+        self.front.reset();
         if let Some(p) = self.preview.as_mut() {
-            p.line.iter_mut().for_each(|z| *z = [0.0; 2]);
-            p.filled = 0;
-            p.last = [0.0; 2];
+            p.line.reset();
         }
     }
 }
