@@ -162,6 +162,9 @@ struct ControllerToml {
     lq_preview_s: Option<f64>,
     lq_road_gd_n0_m3: Option<f64>,
     lq_road_cutoff_cpm: Option<f64>,
+    mpc_block_steps: Option<usize>,
+    mpc_horizon: Option<usize>,
+    mpc_constrained_blocks: Option<usize>,
 }
 
 #[derive(Deserialize, Debug, Clone, Default)]
@@ -625,6 +628,31 @@ impl Scenario {
         if let Some(v) = c.lq_preview_s {
             lq.preview_s = non_negative("controller.lq_preview_s", v)?;
         }
+        for (key, val, slot) in [
+            (
+                "controller.mpc_block_steps",
+                c.mpc_block_steps,
+                &mut controller.mpc_block_steps,
+            ),
+            (
+                "controller.mpc_horizon",
+                c.mpc_horizon,
+                &mut controller.mpc_horizon,
+            ),
+            (
+                "controller.mpc_constrained_blocks",
+                c.mpc_constrained_blocks,
+                &mut controller.mpc_constrained_blocks,
+            ),
+        ] {
+            if let Some(v) = val {
+                if !(1..=1000).contains(&v) {
+                    return Err(err(key, format!("must be between 1 and 1000, found {v}")));
+                }
+                *slot = v;
+            }
+        }
+        let lq = &mut controller.lq;
         // The estimator expects at least the sensors' own noise.
         lq.noise.deflection_m = lq.noise.deflection_m.max(noise.deflection_m);
         lq.noise.velocity_mps = lq.noise.velocity_mps.max(noise.velocity_mps);

@@ -66,6 +66,17 @@ fn bench(c: &mut Criterion) {
                 })
             },
         );
+        let mut ctrl = controller_by_name("mpc", &road).unwrap();
+        c.bench_function(
+            &format!("controller step, 4 corners: mpc with rear preview on {damper}"),
+            |b| {
+                b.iter(|| {
+                    k = (k + 1) & 1023;
+                    ctrl.step(black_box(&table[k]), [&d, &d, &d, &d], &mut out);
+                    black_box(&out);
+                })
+            },
+        );
         c.bench_function(&format!("damper force: {damper}"), |b| {
             let mut v = -0.5;
             b.iter(|| {

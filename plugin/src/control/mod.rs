@@ -16,10 +16,12 @@
 
 mod baselines;
 pub mod lq;
+pub mod mpc;
 mod wheel_load;
 
 pub use baselines::{ConstantCurrent, Groundhook, Hybrid, Passive, Skyhook, SkyhookMode};
 pub use lq::{ClippedLq, LqConfig};
+pub use mpc::{Mpc, MpcConfig};
 pub use wheel_load::{SeatMass, WheelLoad, WheelLoadConfig};
 
 use crate::damper::DamperLaw;
@@ -244,8 +246,15 @@ pub struct ControllerConfig {
     pub hybrid_c_nspm: f64,
     /// Hybrid weight of the skyhook part (0..1); the groundhook part has `1 - alpha`.
     pub hybrid_alpha: f64,
-    /// Options of `clipped-lq` (the vehicle, step, lag and speed it is designed for).
+    /// Options of `clipped-lq` (the vehicle, step, lag and speed it is designed for); `mpc`
+    /// shares them.
     pub lq: LqConfig,
+    /// Physics steps per prediction block of `mpc`.
+    pub mpc_block_steps: usize,
+    /// Prediction blocks in `mpc`'s horizon.
+    pub mpc_horizon: usize,
+    /// Leading blocks of `mpc`'s plan boxed by Omega at today's velocities.
+    pub mpc_constrained_blocks: usize,
 }
 
 impl Default for ControllerConfig {
@@ -262,15 +271,19 @@ impl Default for ControllerConfig {
             hybrid_c_nspm: 11_000.0,
             hybrid_alpha: 0.5,
             lq: LqConfig::default(),
+            mpc_block_steps: MpcConfig::default().block_steps,
+            mpc_horizon: MpcConfig::default().horizon,
+            mpc_constrained_blocks: MpcConfig::default().constrained_blocks,
         }
     }
 }
 
 /// Names [`controller_by_name`] knows.
-pub const CONTROLLER_NAMES: [&str; 8] = [
+pub const CONTROLLER_NAMES: [&str; 9] = [
     "passive",
     "wheel-load",
     "clipped-lq",
+    "mpc",
     "soft",
     "firm",
     "skyhook",
@@ -291,6 +304,12 @@ pub fn try_controller_by_name(
 ) -> Result<Box<dyn Controller>, String> {
     Ok(match name {
         "clipped-lq" => Box::new(ClippedLq::new(cfg.lq)?),
+        "mpc" => Box::new(Mpc::new(MpcConfig {
+            lq: cfg.lq,
+            block_steps: cfg.mpc_block_steps,
+            horizon: cfg.mpc_horizon,
+            constrained_blocks: cfg.mpc_constrained_blocks,
+        })?),
         "passive" => Box::new(Passive::new(cfg.passive_c_nspm)),
         "wheel-load" => Box::new(WheelLoad::new(cfg.wheel_load)),
         "soft" => Box::new(ConstantCurrent::soft()),

@@ -1,0 +1,404 @@
+//! `mpc`: receding-horizon control of the wheel loads.
+//!
+//! Every step, over a horizon of `horizon` blocks of `block_steps` physics steps each, it minimises
+//! the predicted
+//!
+//! ```text
+//! sum_b ( W_b² + r sum_i (u_i,b / Q_st)² )  +  s_N' P_f s_N
+//! ```
+//!
+//! on the same design model as [`super::ClippedLq`] (the linear 7-DOF vehicle, the road as a
+//! state, the coil's lag as four more states; `P_f` the infinite-horizon LQ cost at the block
+//! step, so that with no constraint active the plan is the LQ law's), with the commanded forces
+//! held over each block and kept inside each damper's allowed set Omega(v) linearised at the
+//! damper velocities now (a box per corner). The quadratic programme (`4 horizon` variables,
+//! their boxes) is condensed once; a step forms its linear term and its boxes and solves it with
+//! the Clarabel interior-point solver, keeping the solver's factorisation's structure from step to
+//! step. The first block's forces are the demand. With rear preview (roads), the front road
+//! estimate a wheelbase ago gives the rear wheels' road over the horizon. If the solver does not
+//! converge, the unconstrained plan's first move stands in (projected onto Omega, as always).
+//!
+//! The forces of the blocks after the first `constrained_blocks` are free (the velocities, and so
+//! the allowed sets, change over the horizon): they are eliminated exactly when the problem is
+//! condensed, leaving a QP in the boxed blocks' forces alone (4 variables by default). An
+//! interior-point method does not start from the last plan as an active-set method would; at this
+//! size it needs no start (about 20 us a step, see the benchmarks' README).
+
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{
+    DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus,
+};
+use nalgebra::DMatrix;
+
+use super::lq::design::ZETA;
+use super::lq::{rear_delay_steps, riccati, FrontRoadLine, LqConfig, ModelFront, Regulator, NS};
+use super::{apply_demands, healthy_corners, Command, Controller, Demand, Sensors, CORNERS};
+use crate::damper::DamperLaw;
+
+/// Options of `mpc`. Units in each field.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MpcConfig {
+    /// The design model, weights, lag, speed and estimator (as `clipped-lq`'s).
+    pub lq: LqConfig,
+    /// Physics steps per prediction block.
+    pub block_steps: usize,
+    /// Blocks in the horizon.
+    pub horizon: usize,
+    /// Leading blocks whose forces are boxed by Omega at today's velocities (the rest are free:
+    /// the velocities, and so the allowed sets, change over the horizon).
+    pub constrained_blocks: usize,
+}
+
+impl Default for MpcConfig {
+    fn default() -> Self {
+        Self {
+            lq: LqConfig::default(),
+            // 2.5 ms blocks over 25 ms; chosen on assets/tune/train-d-25kmh.toml (3x3x3 sweep of
+            // 5/10/20 steps, 4/10/20 blocks, 1/2/4 boxed blocks: all within 2 % of each other).
+            block_steps: 5,
+            horizon: 10,
+            constrained_blocks: 1,
+        }
+    }
+}
+
+/// The condensed problem over the constrained blocks' forces `U` (the free blocks eliminated):
+/// predicted cost `U'HU + 2 (F_s s0 + F_w w)'U + const`.
+#[derive(Clone, Debug)]
+pub(crate) struct Condensed {
+    /// Blocks.
+    pub n: usize,
+    /// Variables of the reduced problem (4 per constrained block).
+    pub nu: usize,
+    /// Road channels given over the horizon (2: the rear wheels; 4: all).
+    pub wheels: usize,
+    /// `F_s`, row-major (4n x NS).
+    f_s: Vec<f64>,
+    /// `F_w`, row-major (4n x wheels n): per block increments of the given wheels' roads.
+    f_w: Vec<f64>,
+    /// First move of the unconstrained plan, `-(H^-1)[0..4] f` as rows on `f` (4 x 4n).
+    first_free: Vec<f64>,
+    /// `H` (upper triangle, CSC) for the solver.
+    pub h: CscMatrix<f64>,
+    /// The road filter's factor over one block.
+    pub a_road: f64,
+}
+
+impl Condensed {
+    /// Condense the regulator's problem at block step `h` for `n` blocks, the road increments of
+    /// `wheels` wheels (the last `wheels` of FL FR RL RR) known over the horizon.
+    pub fn new(
+        cfg: &LqConfig,
+        h: f64,
+        n: usize,
+        wheels: usize,
+        constrained_blocks: usize,
+    ) -> Result<Self, String> {
+        let reg = Regulator::new(cfg, h);
+        let (a, b, q, r) = (&reg.a, &reg.b, &reg.q, &reg.r);
+        let p = riccati::dare(a, b, q, r).map_err(|e| format!("mpc: {e}"))?;
+        let nu = CORNERS * n;
+        let nw = wheels * n;
+        let mut e = DMatrix::zeros(NS, wheels);
+        for w in 0..wheels {
+            e[(ZETA + 4 - wheels + w, w)] = 1.0;
+        }
+        // s_b = A^b s0 + sum_{j<b} A^{b-1-j} (B u_j + E w_j), b = 1..n
+        let mut powers = vec![DMatrix::<f64>::identity(NS, NS)];
+        for k in 1..=n {
+            let next = a * &powers[k - 1];
+            powers.push(next);
+        }
+        let mut hm = DMatrix::<f64>::zeros(nu, nu);
+        let mut f_s = DMatrix::<f64>::zeros(nu, NS);
+        let mut f_w = DMatrix::<f64>::zeros(nu, nw);
+        for bk in 1..=n {
+            let qb = if bk == n { &p } else { q };
+            // the block rows of s_b's input maps
+            let mut gu = DMatrix::<f64>::zeros(NS, nu);
+            let mut gw = DMatrix::<f64>::zeros(NS, nw);
+            for j in 0..bk {
+                let m = &powers[bk - 1 - j];
+                gu.view_mut((0, CORNERS * j), (NS, CORNERS))
+                    .copy_from(&(m * b));
+                gw.view_mut((0, wheels * j), (NS, wheels))
+                    .copy_from(&(m * &e));
+            }
+            let guq = gu.transpose() * qb;
+            hm += &guq * &gu;
+            f_s += &guq * &powers[bk];
+            f_w += &guq * &gw;
+        }
+        for j in 0..n {
+            let mut blk = hm.view_mut((CORNERS * j, CORNERS * j), (CORNERS, CORNERS));
+            blk += r;
+        }
+        let hm = (&hm + hm.transpose()) * 0.5;
+        // The free blocks (after the constrained ones) are eliminated exactly: minimising over
+        // them leaves the Schur complement on the constrained blocks.
+        let nc = CORNERS * constrained_blocks.clamp(1, n);
+        let (hm, f_s, f_w) = if nc < nu {
+            let nf = nu - nc;
+            let hff_inv = hm
+                .view((nc, nc), (nf, nf))
+                .into_owned()
+                .try_inverse()
+                .ok_or("mpc: singular Hessian of the free blocks")?;
+            let hcf = hm.view((0, nc), (nc, nf)).into_owned();
+            let k = &hcf * &hff_inv;
+            let hcc = hm.view((0, 0), (nc, nc)) - &k * hcf.transpose();
+            let fs = f_s.rows(0, nc) - &k * f_s.rows(nc, nf);
+            let fw = f_w.rows(0, nc) - &k * f_w.rows(nc, nf);
+            ((&hcc + hcc.transpose()) * 0.5, fs, fw)
+        } else {
+            (hm, f_s, f_w)
+        };
+        let nu = nc;
+        let h_inv = hm
+            .clone()
+            .try_inverse()
+            .ok_or("mpc: singular condensed Hessian")?;
+        let flat = |m: &DMatrix<f64>| -> Vec<f64> {
+            (0..m.nrows())
+                .flat_map(|i| (0..m.ncols()).map(move |j| (i, j)))
+                .map(|(i, j)| m[(i, j)])
+                .collect()
+        };
+        let first = -h_inv.rows(0, CORNERS).into_owned();
+        let mut dense = vec![vec![0.0; nu]; nu];
+        for (i, row) in dense.iter_mut().enumerate() {
+            for (j, v) in row.iter_mut().enumerate() {
+                if j >= i {
+                    *v = hm[(i, j)];
+                }
+            }
+        }
+        Ok(Self {
+            n,
+            nu,
+            wheels,
+            f_s: flat(&f_s),
+            f_w: flat(&f_w),
+            first_free: flat(&first),
+            h: CscMatrix::from(&dense),
+            a_road: (-reg.model.omega_c_rps * h).exp(),
+        })
+    }
+
+    /// The linear term `F_s s0 + F_w w` into `f`; `w` the road increments, block-major.
+    pub fn linear_term(&self, s0: &[f64; NS], w: &[f64], f: &mut [f64]) {
+        let nw = self.wheels * self.n;
+        for (i, fi) in f.iter_mut().enumerate() {
+            let rs = &self.f_s[i * NS..(i + 1) * NS];
+            let mut acc: f64 = rs.iter().zip(s0.iter()).map(|(a, b)| a * b).sum();
+            if !w.is_empty() {
+                let rw = &self.f_w[i * nw..(i + 1) * nw];
+                acc += rw.iter().zip(w.iter()).map(|(a, b)| a * b).sum::<f64>();
+            }
+            *fi = acc;
+        }
+    }
+
+    /// The unconstrained plan's first move for linear term `f`.
+    pub fn first_free_move(&self, f: &[f64]) -> [f64; CORNERS] {
+        let nu = self.nu;
+        [0, 1, 2, 3].map(|o| {
+            self.first_free[o * nu..(o + 1) * nu]
+                .iter()
+                .zip(f.iter())
+                .map(|(a, b)| a * b)
+                .sum()
+        })
+    }
+}
+
+/// The box-constrained QP and its solver, kept from step to step.
+pub(crate) struct BoxQp {
+    solver: DefaultSolver<f64>,
+    f: Vec<f64>,
+    bounds: Vec<f64>,
+    /// Solves that did not converge (the unconstrained first move was used).
+    pub failures: u64,
+}
+
+impl BoxQp {
+    pub fn new(c: &Condensed) -> Result<Self, String> {
+        let nu = c.nu;
+        let nc = nu;
+        // constraints [I; -I] U[..nc] + s = [hi; -lo], s >= 0
+        let mut rows = vec![vec![0.0; nu]; 2 * nc];
+        for i in 0..nc {
+            rows[i][i] = 1.0;
+            rows[nc + i][i] = -1.0;
+        }
+        let a = CscMatrix::from(&rows);
+        let settings = DefaultSettingsBuilder::default()
+            .verbose(false)
+            .presolve_enable(false)
+            .input_sparse_dropzeros(false)
+            .max_iter(40)
+            .tol_gap_abs(1e-7)
+            .tol_gap_rel(1e-6)
+            .tol_feas(1e-7)
+            .build()
+            .map_err(|e| format!("mpc: solver settings: {e}"))?;
+        let bounds = vec![1.0; 2 * nc];
+        let f = vec![0.0; nu];
+        let cones = [NonnegativeConeT(2 * nc)];
+        let solver = DefaultSolver::new(&c.h, &f, &a, &bounds, &cones, settings)
+            .map_err(|e| format!("mpc: solver: {e:?}"))?;
+        Ok(Self {
+            solver,
+            f,
+            bounds,
+            failures: 0,
+        })
+    }
+
+    /// Solve with linear term `self.f` (filled by the caller) and per-corner boxes `[lo, hi]`
+    /// held over the horizon; the first block's forces, or `None` if it did not converge.
+    pub fn solve(&mut self, boxes: &[[f64; 2]; CORNERS]) -> Option<[f64; CORNERS]> {
+        let nc = self.bounds.len() / 2;
+        for k in 0..nc {
+            let [lo, hi] = boxes[k % CORNERS];
+            self.bounds[k] = hi;
+            self.bounds[nc + k] = -lo;
+        }
+        self.solver.update_q(&self.f).ok()?;
+        self.solver.update_b(&self.bounds).ok()?;
+        self.solver.solve();
+        match self.solver.solution.status {
+            SolverStatus::Solved | SolverStatus::AlmostSolved => {
+                let x = &self.solver.solution.x;
+                Some([x[0], x[1], x[2], x[3]])
+            }
+            _ => None,
+        }
+    }
+
+    pub fn f_mut(&mut self) -> &mut [f64] {
+        &mut self.f
+    }
+}
+
+/// The receding-horizon controller (see the module).
+pub struct Mpc {
+    cfg: MpcConfig,
+    front: ModelFront,
+    plan: Condensed,
+    qp: BoxQp,
+    line: Option<FrontRoadLine>,
+    w: Vec<f64>,
+}
+
+impl std::fmt::Debug for Mpc {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Mpc").field("cfg", &self.cfg).finish()
+    }
+}
+
+impl Mpc {
+    /// Design: the estimator, the condensed problem, the solver.
+    pub fn new(cfg: MpcConfig) -> Result<Self, String> {
+        cfg.lq.check()?;
+        if cfg.block_steps == 0 || cfg.horizon == 0 || cfg.block_steps * cfg.horizon > 10_000 {
+            return Err(format!(
+                "mpc: `block_steps` and `horizon` must be at least 1 and their product at most \
+                 10000, found {} and {}",
+                cfg.block_steps, cfg.horizon
+            ));
+        }
+        let lq = &cfg.lq;
+        let h = lq.dt_s * cfg.block_steps as f64;
+        let delay = rear_delay_steps(lq);
+        let preview = lq.rear_preview && delay >= cfg.block_steps * cfg.horizon;
+        let wheels = if preview { 2 } else { 0 };
+        let plan = Condensed::new(lq, h, cfg.horizon, wheels, cfg.constrained_blocks)?;
+        let front = ModelFront::new(lq, &Regulator::new(lq, lq.dt_s).model)?;
+        let qp = BoxQp::new(&plan)?;
+        Ok(Self {
+            line: preview.then(|| FrontRoadLine::new(delay)),
+            w: vec![0.0; wheels * cfg.horizon],
+            cfg,
+            front,
+            plan,
+            qp,
+        })
+    }
+
+    /// Solves that did not converge so far.
+    pub fn solver_failures(&self) -> u64 {
+        self.qp.failures
+    }
+
+    fn plan(&mut self, st: &[f64; NS], boxes: &[[f64; 2]; CORNERS]) -> [f64; CORNERS] {
+        let m = self.cfg.block_steps;
+        let mut have_w = false;
+        if let Some(line) = self.line.as_ref() {
+            if let Some(h) = line.rear_ahead(m * self.cfg.horizon) {
+                let a = self.plan.a_road;
+                for bk in 0..self.cfg.horizon {
+                    let (z0, z1) = (h[bk * m], h[(bk + 1) * m]);
+                    self.w[2 * bk] = z1[0] - a * z0[0];
+                    self.w[2 * bk + 1] = z1[1] - a * z0[1];
+                }
+                have_w = true;
+            }
+        }
+        let w: &[f64] = if have_w { &self.w } else { &[] };
+        self.plan.linear_term(st, w, self.qp.f_mut());
+        match self.qp.solve(boxes) {
+            Some(u) => u,
+            None => {
+                self.qp.failures += 1;
+                self.plan.first_free_move(&self.qp.f)
+            }
+        }
+    }
+}
+
+impl Controller for Mpc {
+    fn name(&self) -> &str {
+        "mpc"
+    }
+
+    fn demand(&mut self, _s: &Sensors, _healthy: &[bool; CORNERS], _out: &mut [Demand; CORNERS]) {
+        // `step` needs the damper laws for the boxes; it does the whole step itself.
+    }
+
+    fn step(&mut self, sensors: &Sensors, dampers: [&dyn DamperLaw; CORNERS], out: &mut Command) {
+        let healthy = healthy_corners(sensors);
+        let st = self.front.sense(sensors);
+        if let Some(line) = self.line.as_mut() {
+            line.push([st[ZETA], st[ZETA + 1]]);
+        }
+        let q_st = self.front.q_st_n;
+        let mut boxes = [[0.0; 2]; CORNERS];
+        for i in 0..CORNERS {
+            let v = sensors.corners[i].damper_velocity_mps;
+            let o = if v.is_finite() {
+                dampers[i].allowed(v)
+            } else {
+                dampers[i].allowed(0.0)
+            };
+            // a box of zero width (no velocity, no friction) has no interior for the solver
+            let lo = o.min_n / q_st;
+            boxes[i] = [lo, (o.max_n / q_st).max(lo + 1e-6)];
+        }
+        let u = self.plan(&st, &boxes);
+        let demands = u.map(|f| Demand::Force(f * q_st));
+        apply_demands(sensors, dampers, &healthy, &demands, out);
+        self.front.applied(sensors, dampers, out);
+    }
+
+    fn tyre_load_estimate_n(&self) -> Option<[f64; CORNERS]> {
+        Some(self.front.estimator.tyre_load_change_n())
+    }
+
+    fn reset(&mut self) {
+        self.front.reset();
+        if let Some(l) = self.line.as_mut() {
+            l.reset();
+        }
+    }
+}
