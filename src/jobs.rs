@@ -116,6 +116,49 @@ pub fn run(
     Ok(summary)
 }
 
+/// `honker bound`: the semi-active bound and the active floor of a scenario, printed beside the
+/// stock damper's and written to `out/bound.json`.
+pub fn bound(s: &Scenario, out: &Path) -> Result<(), Error> {
+    let params = vehicle_params(s)?;
+    params
+        .check()
+        .map_err(|e| Error::Other(format!("vehicle: {e}")))?;
+    let passive = run(s, "passive", "reference", None, None)?;
+    let b = crate::bound::bound(s, &params)?;
+    let p = passive.ride.w_mean;
+    println!("{:<38} {:>9} {:>10}", "", "W mean", "x passive");
+    println!("{:<38} {:>9.4} {:>10.3}", "stock dampers (passive)", p, 1.0);
+    for r in &b.runs {
+        let what = match r.kind.as_str() {
+            "active" => format!("active floor, {:.2} s preview", r.horizon_s),
+            _ => format!(
+                "semi-active oracle, {:.3} s, r {:.3}",
+                r.horizon_s, r.force_weight
+            ),
+        };
+        println!(
+            "{what:<38} {:>9.4} {:>10.3}",
+            r.ride.w_mean,
+            r.ride.w_mean / p
+        );
+    }
+    println!(
+        "semi-active bound {:.4} ({:.3} x passive), active floor {:.4} ({:.3} x)",
+        b.semi_active_w_mean,
+        b.semi_active_w_mean / p,
+        b.active_w_mean,
+        b.active_w_mean / p
+    );
+    std::fs::create_dir_all(out).map_err(|e| Error::Other(format!("{}: {e}", out.display())))?;
+    let mut v = serde_json::to_value(&b).map_err(|e| Error::Other(e.to_string()))?;
+    v["passive_w_mean"] = serde_json::json!(p);
+    let json = serde_json::to_string_pretty(&v).map_err(|e| Error::Other(e.to_string()))?;
+    let file = out.join("bound.json");
+    std::fs::write(&file, json + "\n")
+        .map_err(|e| Error::Other(format!("{}: {e}", file.display())))?;
+    Ok(())
+}
+
 /// Print a table of summaries.
 pub fn print_table(rows: &[RunSummary]) {
     println!(
@@ -145,13 +188,20 @@ pub fn print_table(rows: &[RunSummary]) {
 }
 
 /// Run several controllers on one scenario; write each run under `out/<controller>/`, print a
-/// table and draw W(t) and the coil currents of each, side by side.
+/// table (with each controller's mean W as a fraction of passive's and, with `with_bound`, of the
+/// semi-active bound of [`crate::bound`]) and draw: mean and peak W as bars with passive and the
+/// bound marked (`w_bars`), W(t) smoothed over a second (`w`), the coil currents (`currents`).
 pub fn compare(
     s: &Scenario,
     controllers: &[String],
     model: &str,
     out: &Path,
+    with_bound: bool,
 ) -> Result<Vec<RunSummary>, Error> {
+    let params = vehicle_params(s)?;
+    for c in controllers {
+        make_controller(c, s, &params)?;
+    }
     let mut summaries = Vec::new();
     let mut kept = Vec::new();
     let every = ((0.005 / s.dt_s).round() as usize).max(1);
@@ -160,10 +210,64 @@ pub fn compare(
         summaries.push(run(s, c, model, Some(&out.join(c)), Some(&mut mem))?);
         kept.push(mem.rows);
     }
+    let passive = match summaries.iter().find(|r| r.controller == "passive") {
+        Some(p) => p.ride.w_mean,
+        None => run(s, "passive", model, None, None)?.ride.w_mean,
+    };
+    let bound = if with_bound {
+        Some(crate::bound::bound(s, &params)?)
+    } else {
+        None
+    };
     print_table(&summaries);
+    println!();
+    println!(
+        "{:<12} {:>8} {:>10} {:>10}",
+        "controller", "W mean", "x passive", "x bound"
+    );
+    for r in &summaries {
+        let xb = bound.as_ref().map_or("-".to_string(), |b| {
+            format!("{:.3}", r.ride.w_mean / b.semi_active_w_mean)
+        });
+        println!(
+            "{:<12} {:>8.4} {:>10.3} {:>10}",
+            r.controller,
+            r.ride.w_mean,
+            r.ride.w_mean / passive,
+            xb
+        );
+    }
+    if let Some(b) = &bound {
+        println!(
+            "semi-active bound {:.4} ({:.3} x passive); active floor {:.4} ({:.3} x passive)",
+            b.semi_active_w_mean,
+            b.semi_active_w_mean / passive,
+            b.active_w_mean,
+            b.active_w_mean / passive
+        );
+    }
+    let bars: Vec<plots::Bar> = summaries
+        .iter()
+        .map(|r| plots::Bar {
+            label: r.controller.clone(),
+            left: r.ride.w_mean,
+            right: r.ride.w_peak,
+        })
+        .collect();
+    let mut marks = vec![("passive".to_string(), passive)];
+    if let Some(b) = &bound {
+        marks.push(("semi-active bound".to_string(), b.semi_active_w_mean));
+    }
+    plots::bars(
+        &out.join("w_bars"),
+        [&format!("mean W: {}", s.name), "peak W"],
+        &bars,
+        &marks,
+    )
+    .map_err(Error::Other)?;
     let w: Vec<Vec<(f64, f64)>> = kept
         .iter()
-        .map(|r| plots::w_points(r, s.settle_s))
+        .map(|r| plots::moving_mean(&plots::w_points(r, s.settle_s), 1.0))
         .collect();
     let series: Vec<Series> = controllers
         .iter()
@@ -175,7 +279,7 @@ pub fn compare(
         .collect();
     plots::line_chart(
         &out.join("w"),
-        &format!("W(t): {}", s.name),
+        &format!("W(t), moving mean over 1 s: {}", s.name),
         "t [s]",
         "W [-]",
         &series,
@@ -208,7 +312,11 @@ pub fn compare(
         .collect();
     plots::panels(&out.join("currents"), &titles, "t [s]", "I [A]", &groups)
         .map_err(Error::Other)?;
-    let json = serde_json::to_string_pretty(&summaries).map_err(|e| Error::Other(e.to_string()))?;
+    let mut v = serde_json::json!({ "runs": summaries, "passive_w_mean": passive });
+    if let Some(b) = &bound {
+        v["bound"] = serde_json::to_value(b).map_err(|e| Error::Other(e.to_string()))?;
+    }
+    let json = serde_json::to_string_pretty(&v).map_err(|e| Error::Other(e.to_string()))?;
     std::fs::write(out.join("compare.json"), json + "\n")?;
     Ok(summaries)
 }

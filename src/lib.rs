@@ -7,6 +7,7 @@
 #![warn(missing_docs)]
 #![allow(clippy::needless_range_loop)]
 
+pub mod bound;
 pub mod jobs;
 pub mod params;
 pub mod plant;

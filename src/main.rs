@@ -93,6 +93,19 @@ enum Command {
         #[arg(long)]
         timeseries: bool,
     },
+    /// The lowest mean W this vehicle's dampers could reach on a scenario with the whole road
+    /// known (semi-active bound), and an active suspension's (floor); to --out/bound.json.
+    Bound {
+        /// Scenario file (TOML).
+        #[arg(long)]
+        scenario: PathBuf,
+        /// Output folder.
+        #[arg(long, default_value = "out/bound")]
+        out: PathBuf,
+        /// Set a scenario key, `KEY=VALUE` (dotted key, TOML value); repeatable.
+        #[arg(long = "set", value_parser = parse_set_arg)]
+        set: Vec<(String, toml::Value)>,
+    },
     /// Run several controllers on one scenario and draw them side by side.
     Compare {
         /// Scenario file (TOML).
@@ -102,7 +115,7 @@ enum Command {
         #[arg(
             long,
             value_delimiter = ',',
-            default_value = "passive,soft,firm,skyhook,groundhook,hybrid,wheel-load"
+            default_value = "passive,soft,firm,skyhook,groundhook,hybrid,wheel-load,clipped-lq,mpc"
         )]
         controllers: Vec<String>,
         /// Vehicle model.
@@ -111,6 +124,9 @@ enum Command {
         /// Output folder.
         #[arg(long, default_value = "out/compare")]
         out: PathBuf,
+        /// Leave out the semi-active bound (its column and mark; it takes a few runs).
+        #[arg(long)]
+        no_bound: bool,
         /// Set a scenario key, `KEY=VALUE` (dotted key, TOML value), e.g.
         /// `--set dampers.lag=false`; repeatable.
         #[arg(long = "set", value_parser = parse_set_arg)]
@@ -233,18 +249,22 @@ fn main() -> ExitCode {
             threads,
             timeseries,
         } => sweep(file, out, shard, threads, timeseries),
+        Command::Bound { scenario, out, set } => Scenario::load_with(&scenario, &set)
+            .map_err(honker::Error::from)
+            .and_then(|s| jobs::bound(&s, &out)),
         Command::Compare {
             scenario,
             controllers,
             model,
             out,
             set,
+            no_bound,
         } => Scenario::load_with(&scenario, &set)
             .map_err(honker::Error::from)
-            .and_then(|s| jobs::compare(&s, &controllers, &model, &out))
+            .and_then(|s| jobs::compare(&s, &controllers, &model, &out, !no_bound))
             .map(|_| {
                 println!(
-                    "wrote {0}/w.png, {0}/currents.png and per-controller runs",
+                    "wrote {0}/w_bars.png, {0}/w.png, {0}/currents.png and per-controller runs",
                     out.display()
                 )
             }),

@@ -31,14 +31,31 @@ pub fn register_font() {
     });
 }
 
-const COLORS: [RGBColor; 6] = [
-    RGBColor(200, 60, 40),
-    RGBColor(30, 90, 200),
-    RGBColor(40, 150, 60),
-    RGBColor(150, 60, 170),
-    RGBColor(220, 140, 20),
-    RGBColor(60, 60, 60),
+/// Ten distinct colours (matplotlib's tab10).
+const COLORS: [RGBColor; 10] = [
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+    RGBColor(214, 39, 40),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(127, 127, 127),
+    RGBColor(188, 189, 34),
+    RGBColor(23, 190, 207),
 ];
+
+/// A series' colour: a controller always gets its own (by its place in the list of names), any
+/// other series the `i`-th.
+fn color_for(label: &str, i: usize) -> RGBColor {
+    match mrd::control::CONTROLLER_NAMES
+        .iter()
+        .position(|c| *c == label)
+    {
+        Some(k) => COLORS[k % COLORS.len()],
+        None => COLORS[i % COLORS.len()],
+    }
+}
 
 fn draw<DB: DrawingBackend>(
     root: DrawingArea<DB, plotters::coord::Shift>,
@@ -125,7 +142,7 @@ where
     Y: Ranged<ValueType = f64>,
 {
     for (i, s) in series.iter().enumerate() {
-        let c = COLORS[i % COLORS.len()];
+        let c = color_for(&s.label, i);
         chart
             .draw_series(LineSeries::new(
                 s.points.iter().copied().filter(&keep),
@@ -212,6 +229,168 @@ pub fn panels(
         }
     }
     Ok(())
+}
+
+/// One bar of [`bars`]: a name and its two values (drawn in two panels).
+pub struct Bar {
+    /// The bar's name (a controller's draws in its colour).
+    pub label: String,
+    /// The left panel's value.
+    pub left: f64,
+    /// The right panel's value.
+    pub right: f64,
+}
+
+fn draw_bars<DB: DrawingBackend>(
+    root: DrawingArea<DB, plotters::coord::Shift>,
+    title: &str,
+    bars: &[Bar],
+    right: bool,
+    marks: &[(String, f64)],
+) -> Result<(), String>
+where
+    DB::ErrorType: 'static,
+{
+    let value = |b: &Bar| if right { b.right } else { b.left };
+    let top = bars
+        .iter()
+        .map(value)
+        .chain(marks.iter().map(|m| m.1))
+        .filter(|v| v.is_finite())
+        .fold(0.0, f64::max)
+        * 1.15;
+    let top = if top > 0.0 { top } else { 1.0 };
+    let n = bars.len().max(1);
+    let names: Vec<String> = bars.iter().map(|b| b.label.clone()).collect();
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 20))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(60)
+        .build_cartesian_2d((0..n - 1).into_segmented(), 0.0..top)
+        .map_err(|e| e.to_string())?;
+    chart
+        .configure_mesh()
+        .disable_x_mesh()
+        .y_desc("W [-]")
+        .x_labels(n)
+        .x_label_style(("sans-serif", 12))
+        .x_label_formatter(&|x| match x {
+            SegmentValue::CenterOf(i) => names.get(*i).cloned().unwrap_or_default(),
+            _ => String::new(),
+        })
+        .draw()
+        .map_err(|e| e.to_string())?;
+    let colors: Vec<RGBColor> = bars
+        .iter()
+        .enumerate()
+        .map(|(i, b)| color_for(&b.label, i))
+        .collect();
+    chart
+        .draw_series(
+            Histogram::vertical(&chart)
+                .margin(8)
+                .style_func(|x, _| match x {
+                    SegmentValue::Exact(i) | SegmentValue::CenterOf(i) => {
+                        colors[*i % colors.len()].filled()
+                    }
+                    SegmentValue::Last => BLACK.filled(),
+                })
+                .data(bars.iter().enumerate().map(|(i, b)| (i, value(b)))),
+        )
+        .map_err(|e| e.to_string())?;
+    for (i, b) in bars.iter().enumerate() {
+        chart
+            .draw_series(std::iter::once(Text::new(
+                format!("{:.4}", value(b)),
+                (SegmentValue::Exact(i), value(b) + 0.03 * top),
+                ("sans-serif", 13),
+            )))
+            .map_err(|e| e.to_string())?;
+    }
+    for (k, (label, v)) in marks.iter().enumerate() {
+        let c = if k == 0 { BLACK } else { RGBColor(90, 90, 90) };
+        chart
+            .draw_series(DashedLineSeries::new(
+                [(SegmentValue::Exact(0), *v), (SegmentValue::Last, *v)],
+                6,
+                4,
+                c.stroke_width(2),
+            ))
+            .map_err(|e| e.to_string())?
+            .label(format!("{label} {v:.4}"))
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
+    }
+    if !marks.is_empty() {
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .position(SeriesLabelPosition::UpperRight)
+            .draw()
+            .map_err(|e| e.to_string())?;
+    }
+    Ok(())
+}
+
+/// Two bar panels side by side (each bar's `left` and `right` values, titled `titles`), with
+/// dashed lines across the left panel at `marks` (for example passive and the bound), to
+/// `stem.png` and `stem.svg`.
+pub fn bars(
+    stem: &Path,
+    titles: [&str; 2],
+    bars: &[Bar],
+    marks: &[(String, f64)],
+) -> Result<(), String> {
+    register_font();
+    let png = stem.with_extension("png");
+    let svg = stem.with_extension("svg");
+    let size = (1500, 520);
+    {
+        let root = BitMapBackend::new(&png, size).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| e.to_string())?;
+        let (l, r) = root.split_horizontally(750);
+        draw_bars(l, titles[0], bars, false, marks)
+            .map_err(|e| format!("{}: {e}", png.display()))?;
+        draw_bars(r, titles[1], bars, true, &[]).map_err(|e| format!("{}: {e}", png.display()))?;
+        root.present()
+            .map_err(|e| format!("{}: {e}", png.display()))?;
+    }
+    {
+        let root = SVGBackend::new(&svg, size).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| e.to_string())?;
+        let (l, r) = root.split_horizontally(750);
+        draw_bars(l, titles[0], bars, false, marks)
+            .map_err(|e| format!("{}: {e}", svg.display()))?;
+        draw_bars(r, titles[1], bars, true, &[]).map_err(|e| format!("{}: {e}", svg.display()))?;
+        root.present()
+            .map_err(|e| format!("{}: {e}", svg.display()))?;
+    }
+    Ok(())
+}
+
+/// The moving mean of `points` (evenly spaced in x) over `window` (in x units), centred.
+pub fn moving_mean(points: &[(f64, f64)], window: f64) -> Vec<(f64, f64)> {
+    if points.len() < 2 {
+        return points.to_vec();
+    }
+    let dx = (points[points.len() - 1].0 - points[0].0) / (points.len() - 1) as f64;
+    let half = if dx > 0.0 {
+        ((0.5 * window / dx).round() as usize).max(1)
+    } else {
+        1
+    };
+    let mut prefix = Vec::with_capacity(points.len() + 1);
+    prefix.push(0.0);
+    for p in points {
+        prefix.push(prefix.last().unwrap() + p.1);
+    }
+    (0..points.len())
+        .map(|i| {
+            let (a, b) = (i.saturating_sub(half), (i + half + 1).min(points.len()));
+            (points[i].0, (prefix[b] - prefix[a]) / (b - a) as f64)
+        })
+        .collect()
 }
 
 /// W(t) points of a run (time s, W).

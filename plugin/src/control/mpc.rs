@@ -281,12 +281,75 @@ impl BoxQp {
     }
 }
 
+/// The receding-horizon problem, condensed once and solved at each step: the planning part of
+/// [`Mpc`], for any source of the state and of the road ahead (an estimator and the front road,
+/// or, in `honker bound`, the true state and the whole road).
+pub struct Planner {
+    plan: Condensed,
+    qp: BoxQp,
+}
+
+impl Planner {
+    /// The problem of `cfg`'s design model at blocks of `block_steps` steps, `horizon` blocks, the
+    /// first `constrained_blocks` boxed, the road increments of the last `wheels` wheels (of FL FR
+    /// RL RR: 0, 2 for the rear, 4 for all) given over the horizon.
+    pub fn new(
+        cfg: &LqConfig,
+        block_steps: usize,
+        horizon: usize,
+        wheels: usize,
+        constrained_blocks: usize,
+    ) -> Result<Self, String> {
+        let h = cfg.dt_s * block_steps as f64;
+        let plan = Condensed::new(cfg, h, horizon, wheels, constrained_blocks)?;
+        let qp = BoxQp::new(&plan)?;
+        Ok(Self { plan, qp })
+    }
+
+    /// The road filter's factor over one block (the increment of a road over a block is
+    /// `z_{b+1} - a z_b`).
+    pub fn a_road(&self) -> f64 {
+        self.plan.a_road
+    }
+
+    /// Solves that did not converge so far (the unconstrained plan's first move stood in).
+    pub fn failures(&self) -> u64 {
+        self.qp.failures
+    }
+
+    /// The first block's forces (per Q_st) for the regulator state `s0` (`[x, T_prev / Q_st]`),
+    /// the given wheels' road increments `w` over the horizon (block-major; empty: none known)
+    /// and the boxes `[lo, hi]` (per Q_st) of each corner.
+    pub fn plan(
+        &mut self,
+        s0: &[f64; NS],
+        w: &[f64],
+        boxes: &[[f64; 2]; CORNERS],
+    ) -> [f64; CORNERS] {
+        self.plan.linear_term(s0, w, self.qp.f_mut());
+        match self.qp.solve(boxes) {
+            Some(u) => u,
+            None => {
+                self.qp.failures += 1;
+                self.plan.first_free_move(&self.qp.f)
+            }
+        }
+    }
+}
+
+/// A corner's box for the planner: Omega(v) per Q_st, widened to a width of at least 1e-6 (a box
+/// of zero width, no velocity and no friction, has no interior for the solver).
+pub fn omega_box(law: &dyn DamperLaw, v_mps: f64, q_st_n: f64) -> [f64; 2] {
+    let o = law.allowed(if v_mps.is_finite() { v_mps } else { 0.0 });
+    let lo = o.min_n / q_st_n;
+    [lo, (o.max_n / q_st_n).max(lo + 1e-6)]
+}
+
 /// The receding-horizon controller (see the module).
 pub struct Mpc {
     cfg: MpcConfig,
     front: ModelFront,
-    plan: Condensed,
-    qp: BoxQp,
+    planner: Planner,
     line: Option<FrontRoadLine>,
     w: Vec<f64>,
 }
@@ -309,26 +372,29 @@ impl Mpc {
             ));
         }
         let lq = &cfg.lq;
-        let h = lq.dt_s * cfg.block_steps as f64;
         let delay = rear_delay_steps(lq);
         let preview = lq.rear_preview && delay >= cfg.block_steps * cfg.horizon;
         let wheels = if preview { 2 } else { 0 };
-        let plan = Condensed::new(lq, h, cfg.horizon, wheels, cfg.constrained_blocks)?;
+        let planner = Planner::new(
+            lq,
+            cfg.block_steps,
+            cfg.horizon,
+            wheels,
+            cfg.constrained_blocks,
+        )?;
         let front = ModelFront::new(lq, &Regulator::new(lq, lq.dt_s).model)?;
-        let qp = BoxQp::new(&plan)?;
         Ok(Self {
             line: preview.then(|| FrontRoadLine::new(delay)),
             w: vec![0.0; wheels * cfg.horizon],
             cfg,
             front,
-            plan,
-            qp,
+            planner,
         })
     }
 
     /// Solves that did not converge so far.
     pub fn solver_failures(&self) -> u64 {
-        self.qp.failures
+        self.planner.failures()
     }
 
     fn plan(&mut self, st: &[f64; NS], boxes: &[[f64; 2]; CORNERS]) -> [f64; CORNERS] {
@@ -336,7 +402,7 @@ impl Mpc {
         let mut have_w = false;
         if let Some(line) = self.line.as_ref() {
             if let Some(h) = line.rear_ahead(m * self.cfg.horizon) {
-                let a = self.plan.a_road;
+                let a = self.planner.a_road();
                 for bk in 0..self.cfg.horizon {
                     let (z0, z1) = (h[bk * m], h[(bk + 1) * m]);
                     self.w[2 * bk] = z1[0] - a * z0[0];
@@ -346,14 +412,7 @@ impl Mpc {
             }
         }
         let w: &[f64] = if have_w { &self.w } else { &[] };
-        self.plan.linear_term(st, w, self.qp.f_mut());
-        match self.qp.solve(boxes) {
-            Some(u) => u,
-            None => {
-                self.qp.failures += 1;
-                self.plan.first_free_move(&self.qp.f)
-            }
-        }
+        self.planner.plan(st, w, boxes)
     }
 }
 
@@ -373,18 +432,8 @@ impl Controller for Mpc {
             line.push([st[ZETA], st[ZETA + 1]]);
         }
         let q_st = self.front.q_st_n;
-        let mut boxes = [[0.0; 2]; CORNERS];
-        for i in 0..CORNERS {
-            let v = sensors.corners[i].damper_velocity_mps;
-            let o = if v.is_finite() {
-                dampers[i].allowed(v)
-            } else {
-                dampers[i].allowed(0.0)
-            };
-            // a box of zero width (no velocity, no friction) has no interior for the solver
-            let lo = o.min_n / q_st;
-            boxes[i] = [lo, (o.max_n / q_st).max(lo + 1e-6)];
-        }
+        let boxes = [0, 1, 2, 3]
+            .map(|i| omega_box(dampers[i], sensors.corners[i].damper_velocity_mps, q_st));
         let u = self.plan(&st, &boxes);
         let demands = u.map(|f| Demand::Force(f * q_st));
         apply_demands(sensors, dampers, &healthy, &demands, out);

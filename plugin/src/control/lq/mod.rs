@@ -234,13 +234,64 @@ impl Regulator {
     }
 }
 
+/// The damper forces applied over the last step, as a controller knows them: its commanded
+/// currents through the coil's lag (the same [`FieldLag`] as the vehicle's), at the measured
+/// damper velocity, through the damper law.
+#[derive(Clone, Debug)]
+pub struct AppliedForces {
+    lag: [FieldLag; CORNERS],
+    /// Damper forces applied over the last step, N.
+    pub force_n: [f64; CORNERS],
+}
+
+impl AppliedForces {
+    /// With the coil lag of time constant `lag_tau_s` (s; 0 for none), at 0 A.
+    pub fn new(lag_tau_s: f64) -> Self {
+        Self {
+            lag: [FieldLag::new(lag_tau_s, lag_tau_s > 0.0); CORNERS],
+            force_n: [0.0; CORNERS],
+        }
+    }
+
+    /// After the currents of this step are chosen (`out`): the force each damper gives over it.
+    #[inline]
+    pub fn update(&mut self, s: &Sensors, dampers: [&dyn DamperLaw; CORNERS], out: &Command) {
+        for i in 0..CORNERS {
+            let current = self.lag[i].step(out.corners[i].current_a, s.dt_s);
+            let v = s.corners[i].damper_velocity_mps;
+            self.force_n[i] = if v.is_finite() {
+                dampers[i].force(v, current)
+            } else {
+                0.0
+            };
+        }
+    }
+
+    /// Back to 0 A and no force.
+    pub fn reset(&mut self) {
+        self.force_n = [0.0; CORNERS];
+        for l in self.lag.iter_mut() {
+            l.reset(0.0);
+        }
+    }
+
+    /// The regulator's state `[x, T_prev / Q_st]` for a design-model state `x`.
+    #[inline]
+    pub fn regulator_state(&self, x: &[f64; NX], q_st_n: f64) -> [f64; NS] {
+        let mut st = [0.0; NS];
+        st[..NX].copy_from_slice(x);
+        for i in 0..CORNERS {
+            st[NX + i] = self.force_n[i] / q_st_n;
+        }
+        st
+    }
+}
+
 /// What the model-based controllers share: the state estimate and the damper forces applied.
 #[derive(Clone, Debug)]
 pub(crate) struct ModelFront {
     pub estimator: Estimator,
-    lag: [FieldLag; CORNERS],
-    /// Damper forces applied over the last step, N.
-    applied_n: [f64; CORNERS],
+    applied: AppliedForces,
     pub q_st_n: f64,
 }
 
@@ -248,8 +299,7 @@ impl ModelFront {
     pub fn new(cfg: &LqConfig, model: &DesignModel) -> Result<Self, String> {
         Ok(Self {
             estimator: Estimator::new(model, &cfg.vehicle, &cfg.noise, cfg.speed_mps, cfg.dt_s)?,
-            lag: [FieldLag::new(cfg.lag_tau_s, cfg.lag_tau_s > 0.0); CORNERS],
-            applied_n: [0.0; CORNERS],
+            applied: AppliedForces::new(cfg.lag_tau_s),
             q_st_n: cfg.vehicle.q_st_n(),
         })
     }
@@ -265,36 +315,109 @@ impl ModelFront {
             y[8 + i] = c.body_velocity_mps;
             y[12 + i] = c.seat_accel_mps2;
         }
-        let x = self.estimator.update(&y, &self.applied_n);
-        let mut st = [0.0; NS];
-        st[..NX].copy_from_slice(x);
-        for i in 0..CORNERS {
-            st[NX + i] = self.applied_n[i] / self.q_st_n;
-        }
-        st
+        let x = *self.estimator.update(&y, &self.applied.force_n);
+        self.applied.regulator_state(&x, self.q_st_n)
     }
 
-    /// After the currents are chosen: the force each damper gives over this step, the commanded
-    /// current through the coil's lag at the measured velocity.
     #[inline]
     pub fn applied(&mut self, s: &Sensors, dampers: [&dyn DamperLaw; CORNERS], out: &Command) {
-        for i in 0..CORNERS {
-            let current = self.lag[i].step(out.corners[i].current_a, s.dt_s);
-            let v = s.corners[i].damper_velocity_mps;
-            self.applied_n[i] = if v.is_finite() {
-                dampers[i].force(v, current)
-            } else {
-                0.0
-            };
-        }
+        self.applied.update(s, dampers, out);
     }
 
     pub fn reset(&mut self) {
         self.estimator.reset();
-        self.applied_n = [0.0; CORNERS];
-        for l in self.lag.iter_mut() {
-            l.reset(0.0);
+        self.applied.reset();
+    }
+}
+
+/// LQ preview gains: `(R + B'PB)^-1 B' (A - BK)'^j P D` for `j < steps`, `D` the given road
+/// channels' columns (increments of the roads under those wheels); `[j][output * n + channel]`.
+pub(crate) fn preview_gains(
+    reg: &Regulator,
+    p: &DMatrix<f64>,
+    k: &DMatrix<f64>,
+    first_wheel: usize,
+    wheels: usize,
+    steps: usize,
+) -> Result<Vec<Vec<f64>>, String> {
+    let (a, b, r) = (&reg.a, &reg.b, &reg.r);
+    let s_inv = (r + b.transpose() * p * b)
+        .try_inverse()
+        .ok_or("R + B'PB is singular")?;
+    let acl_t = (a - b * k).transpose();
+    let mut m = p.columns(ZETA + first_wheel, wheels).into_owned(); // P D
+    let lead = s_inv * b.transpose();
+    let mut gains = Vec::with_capacity(steps);
+    for _ in 0..steps {
+        let g = &lead * &m;
+        let mut row = vec![0.0; CORNERS * wheels];
+        for o in 0..CORNERS {
+            for w in 0..wheels {
+                row[o * wheels + w] = g[(o, w)];
+            }
         }
+        gains.push(row);
+        m = &acl_t * m;
+    }
+    Ok(gains)
+}
+
+/// An active suspension's LQ law with perfect state and perfect preview of the road under all four
+/// wheels: the force of each actuator unconstrained (no allowed set, no coil lag). Not a
+/// controller for the MR dampers: the floor that `honker bound` compares them with.
+#[derive(Clone, Debug)]
+pub struct ActiveLq {
+    gain: Vec<f64>,
+    /// `[j][output * 4 + wheel]` on the road increments `j` steps ahead.
+    preview: Vec<Vec<f64>>,
+    a_road: f64,
+    q_st_n: f64,
+}
+
+impl ActiveLq {
+    /// Design for `cfg`'s vehicle and step (its lag ignored), `preview_steps` steps of preview.
+    pub fn new(cfg: &LqConfig, preview_steps: usize) -> Result<Self, String> {
+        let mut cfg = *cfg;
+        cfg.lag_tau_s = 0.0;
+        cfg.check()?;
+        let reg = Regulator::new(&cfg, cfg.dt_s);
+        let p = riccati::dare(&reg.a, &reg.b, &reg.q, &reg.r)?;
+        let k = riccati::lq_gain(&reg.a, &reg.b, &p, &reg.r)?;
+        let gain = (0..CORNERS)
+            .flat_map(|i| (0..NS).map(move |j| (i, j)))
+            .map(|(i, j)| k[(i, j)])
+            .collect();
+        Ok(Self {
+            gain,
+            preview: preview_gains(&reg, &p, &k, 0, 4, preview_steps)?,
+            a_road: (-reg.model.omega_c_rps * cfg.dt_s).exp(),
+            q_st_n: cfg.vehicle.q_st_n(),
+        })
+    }
+
+    /// Steps of preview it wants after the present one.
+    pub fn preview_steps(&self) -> usize {
+        self.preview.len()
+    }
+
+    /// The actuator forces, N (tension positive), for the true state `x` (`[q, q', zeta]`) and the
+    /// road under the four wheels now and over the next `preview_steps()` steps (m).
+    pub fn force_n(&self, x: &[f64; NX], road_ahead: &[[f64; 4]]) -> [f64; CORNERS] {
+        let mut st = [0.0; NS];
+        st[..NX].copy_from_slice(x);
+        let mut u = [0.0; CORNERS];
+        for (o, uo) in u.iter_mut().enumerate() {
+            let row = &self.gain[o * NS..(o + 1) * NS];
+            *uo = -row.iter().zip(st.iter()).map(|(g, v)| g * v).sum::<f64>();
+        }
+        for (g, w) in self.preview.iter().zip(road_ahead.windows(2)) {
+            for (o, uo) in u.iter_mut().enumerate() {
+                for j in 0..4 {
+                    *uo -= g[o * 4 + j] * (w[1][j] - self.a_road * w[0][j]);
+                }
+            }
+        }
+        u.map(|f| f * self.q_st_n)
     }
 }
 
@@ -309,7 +432,7 @@ pub struct ClippedLq {
 }
 
 /// Number of regulator states: the design model's and the four forces applied last step.
-pub(crate) const NS: usize = NX + CORNERS;
+pub const NS: usize = NX + CORNERS;
 
 impl ClippedLq {
     /// Design the controller: the estimator's and the regulator's Riccati equations, once.
@@ -330,24 +453,15 @@ impl ClippedLq {
         let delay = rear_delay_steps(&cfg);
         let preview = if cfg.rear_preview && cfg.preview_s > 0.0 && delay >= 2 {
             let steps = ((cfg.preview_s / dt).round() as usize).clamp(1, delay);
-            // (R + B'PB)^-1 B' (A - BK)'^j P D, D the rear road increments' columns.
-            let s_inv = (r + b.transpose() * &p * b)
-                .try_inverse()
-                .ok_or("clipped-lq: R + B'PB is singular")?;
-            let acl_t = (a - b * &k).transpose();
-            let mut m = p.columns(ZETA + 2, 2).into_owned(); // P D
-            let lead = s_inv * b.transpose();
-            let mut gains = Vec::with_capacity(steps);
-            for _ in 0..steps {
-                let g = &lead * &m;
-                let mut row = [0.0; 8];
-                for o in 0..4 {
-                    row[2 * o] = g[(o, 0)];
-                    row[2 * o + 1] = g[(o, 1)];
-                }
-                gains.push(row);
-                m = &acl_t * m;
-            }
+            let gains = preview_gains(&reg, &p, &k, 2, 2, steps)
+                .map_err(|e| format!("clipped-lq: {e}"))?
+                .into_iter()
+                .map(|g| {
+                    let mut row = [0.0; 8];
+                    row.copy_from_slice(&g);
+                    row
+                })
+                .collect();
             Some(Preview {
                 line: FrontRoadLine::new(delay),
                 gains,

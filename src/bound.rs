@@ -1,0 +1,290 @@
+//! `honker bound`: how far the controllers are from what the vehicle's dampers could do.
+//!
+//! Two figures for a scenario, both with the whole road known in advance and the true state (no
+//! estimator, no sensor noise), on the reference model:
+//!
+//! - **semi-active bound**: receding-horizon control of the MR dampers (the `mpc` planner, the
+//!   coil lag in its model, Omega boxes at today's velocities) seeing the true state and the road
+//!   under all four wheels over its horizon; the horizon is doubled until mean W stops improving
+//!   by more than [`CONVERGED`]. It is an achievable figure (a controller that knew everything
+//!   would do at least this well), so a controller's ratio to it says how much a better
+//!   controller could still win with these dampers.
+//! - **active floor**: the unconstrained LQ law of an active suspension (forces of any sign and
+//!   size, no coil lag) with the same knowledge and 0.5 s of preview. The MR dampers cannot reach
+//!   it; the gap between it and the semi-active bound is what a better damper could win.
+
+use std::sync::{Arc, Mutex};
+
+use mrd::control::lq::{design::NX, ActiveLq, AppliedForces};
+use mrd::control::mpc::{omega_box, Planner};
+use mrd::control::{apply_demands, healthy_corners, Command, Controller, Demand, Sensors};
+use mrd::damper::DamperLaw;
+use mrd::metrics::{RideMetrics, RideSample, RideSummary};
+
+use crate::params::VehicleParams;
+use crate::plant::{Plant, PlantTruth, Road};
+use crate::reference::ReferenceModel;
+use crate::scenario::Scenario;
+use crate::Error;
+
+/// A horizon doubling that improves mean W by less than this (relative) ends the search.
+pub const CONVERGED: f64 = 0.005;
+
+/// Steps per block of the bound's planner (2.5 ms at the usual 0.5 ms step).
+const BLOCK_STEPS: usize = 5;
+
+/// The active floor's weight on force: small, so that the floor is low (an actuator of any
+/// force); a thirtieth of `clipped-lq`'s default.
+pub const ACTIVE_FORCE_WEIGHT: f64 = 1e-3;
+
+/// The true design-model state `[q, q', zeta]`, written by the plant, read by the oracle.
+type Shared = Arc<Mutex<(f64, [f64; NX])>>;
+
+/// The reference model, telling its true state to whoever shares the cell.
+struct TellingPlant {
+    inner: ReferenceModel,
+    road: Road,
+    params: VehicleParams,
+    shared: Shared,
+}
+
+fn design_state(m: &ReferenceModel, road: &Road, p: &VehicleParams) -> [f64; NX] {
+    let (z, _) = road.at(m.time_s(), p);
+    let mut x = [0.0; NX];
+    x[..7].copy_from_slice(&m.q());
+    x[7..14].copy_from_slice(&m.qd());
+    x[14..].copy_from_slice(&z);
+    x
+}
+
+impl Plant for TellingPlant {
+    fn time_s(&self) -> f64 {
+        self.inner.time_s()
+    }
+    fn truth(&self) -> PlantTruth {
+        let x = design_state(&self.inner, &self.road, &self.params);
+        if let Ok(mut s) = self.shared.lock() {
+            *s = (self.inner.time_s(), x);
+        }
+        self.inner.truth()
+    }
+    fn step(&mut self, damper_n: &[f64; 4], dt: f64) {
+        self.inner.step(damper_n, dt)
+    }
+}
+
+/// The semi-active oracle: the `mpc` planner on the true state and the whole road.
+struct Clairvoyant {
+    shared: Shared,
+    planner: Planner,
+    applied: AppliedForces,
+    road: Road,
+    params: VehicleParams,
+    horizon: usize,
+    block_s: f64,
+    w: Vec<f64>,
+    q_st_n: f64,
+}
+
+impl Controller for Clairvoyant {
+    fn name(&self) -> &str {
+        "clairvoyant"
+    }
+
+    fn demand(&mut self, _s: &Sensors, _h: &[bool; 4], _out: &mut [Demand; 4]) {}
+
+    fn step(&mut self, sensors: &Sensors, dampers: [&dyn DamperLaw; 4], out: &mut Command) {
+        let (t, x) = *self
+            .shared
+            .lock()
+            .expect("the plant does not panic holding it");
+        let s0 = self.applied.regulator_state(&x, self.q_st_n);
+        let a = self.planner.a_road();
+        let mut z0 = self.road.at(t, &self.params).0;
+        for b in 0..self.horizon {
+            let z1 = self
+                .road
+                .at(t + (b + 1) as f64 * self.block_s, &self.params)
+                .0;
+            for j in 0..4 {
+                self.w[4 * b + j] = z1[j] - a * z0[j];
+            }
+            z0 = z1;
+        }
+        let boxes = [0, 1, 2, 3].map(|i| {
+            omega_box(
+                dampers[i],
+                sensors.corners[i].damper_velocity_mps,
+                self.q_st_n,
+            )
+        });
+        let u = self.planner.plan(&s0, &self.w, &boxes);
+        let healthy = healthy_corners(sensors);
+        let demands = u.map(|f| Demand::Force(f * self.q_st_n));
+        apply_demands(sensors, dampers, &healthy, &demands, out);
+        self.applied.update(sensors, dampers, out);
+    }
+}
+
+/// One figure of the bound.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct BoundRun {
+    /// What it is (`semi-active`, `active`).
+    pub kind: String,
+    /// Planner horizon, s (the active floor's preview).
+    pub horizon_s: f64,
+    /// The weight of the commanded force in the cost (see `clipped-lq`).
+    pub force_weight: f64,
+    /// The ride metrics.
+    #[serde(flatten)]
+    pub ride: RideSummary,
+}
+
+/// The bound of a scenario: the semi-active horizons tried (the last the bound), the active floor.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct Bound {
+    /// Scenario name.
+    pub scenario: String,
+    /// Mean W of the semi-active bound.
+    pub semi_active_w_mean: f64,
+    /// Mean W of the active floor.
+    pub active_w_mean: f64,
+    /// Every run, semi-active horizons first.
+    pub runs: Vec<BoundRun>,
+}
+
+fn oracle_scenario(s: &Scenario) -> Scenario {
+    let mut s = s.clone();
+    // The oracle sees the truth; sensor noise and injected faults are not its business.
+    s.noise = Default::default();
+    s
+}
+
+/// The semi-active oracle with a horizon of `horizon` blocks.
+pub fn semi_active(
+    s: &Scenario,
+    p: &VehicleParams,
+    horizon: usize,
+    force_weight: f64,
+) -> Result<BoundRun, Error> {
+    let mut s = oracle_scenario(s);
+    s.controller.lq.force_weight = force_weight;
+    let road = crate::road_for(&s, p)?;
+    let shared: Shared = Arc::new(Mutex::new((0.0, [0.0; NX])));
+    let plant = TellingPlant {
+        inner: ReferenceModel::new(*p, road.clone(), [s.seat_x_m, s.seat_y_m])
+            .with_integrator(s.reference_integrator),
+        road: road.clone(),
+        params: *p,
+        shared: shared.clone(),
+    };
+    let mut lq = s.controller.lq;
+    lq.vehicle = *p;
+    let planner = Planner::new(&lq, BLOCK_STEPS, horizon, 4, 1).map_err(Error::Other)?;
+    let mut oracle = Clairvoyant {
+        shared,
+        planner,
+        applied: AppliedForces::new(lq.lag_tau_s),
+        road,
+        params: *p,
+        horizon,
+        block_s: s.dt_s * BLOCK_STEPS as f64,
+        w: vec![0.0; 4 * horizon],
+        q_st_n: p.q_st_n(),
+    };
+    let (summary, _) = crate::sim::run(plant, p, &s, &mut oracle, "reference", None)?;
+    Ok(BoundRun {
+        kind: "semi-active".into(),
+        horizon_s: horizon as f64 * BLOCK_STEPS as f64 * s.dt_s,
+        force_weight,
+        ride: summary.ride,
+    })
+}
+
+/// The active floor: the reference model driven by the active LQ law's forces.
+pub fn active(s: &Scenario, p: &VehicleParams, preview_s: f64) -> Result<BoundRun, Error> {
+    let mut s = oracle_scenario(s);
+    s.controller.lq.force_weight = ACTIVE_FORCE_WEIGHT;
+    let road = crate::road_for(&s, p)?;
+    let mut plant = ReferenceModel::new(*p, road.clone(), [s.seat_x_m, s.seat_y_m])
+        .with_integrator(s.reference_integrator);
+    let mut lq = s.controller.lq;
+    lq.vehicle = *p;
+    let n = (preview_s / s.dt_s).round() as usize;
+    let law = ActiveLq::new(&lq, n).map_err(Error::Other)?;
+    let mut metrics = RideMetrics::new(p.q_st_n(), p.static_tyre_load_n(), s.settle_s, s.dt_s);
+    // the road under the wheels now and over the next n steps, kept as a ring
+    let mut ahead: std::collections::VecDeque<[f64; 4]> =
+        (0..=n).map(|j| road.at(j as f64 * s.dt_s, p).0).collect();
+    let steps = (s.duration_s / s.dt_s).round() as u64;
+    let mut window = vec![[0.0; 4]; n + 1];
+    for k in 0..steps {
+        let t = plant.time_s();
+        let truth = plant.truth();
+        let x = design_state(&plant, &road, p);
+        for (w, a) in window.iter_mut().zip(ahead.iter()) {
+            *w = *a;
+        }
+        let force = law.force_n(&x, &window);
+        metrics.push(&RideSample {
+            t_s: t,
+            dn_n: truth.dn_n,
+            dn_hat_n: truth.dn_n,
+            seat_accel_mps2: truth.seat_point_accel_mps2,
+            travel_m: truth.spring_deflection_m,
+            airborne: truth.airborne,
+        });
+        plant.step(&force, s.dt_s);
+        ahead.pop_front();
+        ahead.push_back(road.at((k + 1 + n as u64) as f64 * s.dt_s, p).0);
+    }
+    Ok(BoundRun {
+        kind: "active".into(),
+        horizon_s: preview_s,
+        force_weight: ACTIVE_FORCE_WEIGHT,
+        ride: metrics.summary(),
+    })
+}
+
+/// The bound: semi-active horizons from 25 ms, doubled until mean W improves by less than
+/// [`CONVERGED`] (at most 0.8 s); at the last horizon, the force weight a third and three times
+/// the scenario's; the lowest mean W of these. Then the active floor with 0.5 s of preview.
+pub fn bound(s: &Scenario, p: &VehicleParams) -> Result<Bound, Error> {
+    let mut runs: Vec<BoundRun> = Vec::new();
+    let mut horizon = 10;
+    let r0 = s.controller.lq.force_weight;
+    loop {
+        let r = semi_active(s, p, horizon, r0)?;
+        let better = runs
+            .last()
+            .map(|last| (last.ride.w_mean - r.ride.w_mean) / last.ride.w_mean);
+        runs.push(r);
+        match better {
+            Some(b) if b < CONVERGED => break,
+            _ if horizon >= 320 => break,
+            _ => horizon *= 2,
+        }
+    }
+    let best = runs
+        .iter()
+        .min_by(|a, b| a.ride.w_mean.total_cmp(&b.ride.w_mean))
+        .map_or(horizon, |r| {
+            (r.horizon_s / (BLOCK_STEPS as f64 * s.dt_s)).round() as usize
+        });
+    for r in [r0 / 3.0, r0 * 3.0] {
+        runs.push(semi_active(s, p, best, r)?);
+    }
+    let semi = runs
+        .iter()
+        .map(|r| r.ride.w_mean)
+        .fold(f64::INFINITY, f64::min);
+    let act = active(s, p, 0.5)?;
+    let active_w_mean = act.ride.w_mean;
+    runs.push(act);
+    Ok(Bound {
+        scenario: s.name.clone(),
+        semi_active_w_mean: semi,
+        active_w_mean,
+        runs,
+    })
+}
