@@ -17,6 +17,7 @@ pub mod reference;
 pub mod scenario;
 pub mod sim;
 pub mod sweep;
+pub mod tune;
 pub mod urdf;
 
 use std::sync::Arc;

@@ -106,6 +106,21 @@ enum Command {
         #[arg(long = "set", value_parser = parse_set_arg)]
         set: Vec<(String, toml::Value)>,
     },
+    /// Tune a controller's gains or weights on a training set (a tune file), check them on a
+    /// validation set, write OUT/tuned.toml for a scenario's `[controller] include`.
+    Tune {
+        /// Tune file (TOML).
+        file: PathBuf,
+        /// Output folder.
+        #[arg(long, default_value = "out/tune")]
+        out: PathBuf,
+        /// `w` (mean W) or `w+aw=L` (mean W + L a_w, both as fractions of passive's).
+        #[arg(long, default_value = "w")]
+        objective: String,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+    },
     /// Run several controllers on one scenario and draw them side by side.
     Compare {
         /// Scenario file (TOML).
@@ -145,6 +160,40 @@ enum SweepCommand {
         #[arg(long, default_value = "out/sweep")]
         out: PathBuf,
     },
+}
+
+fn tune(
+    file: &std::path::Path,
+    out: &std::path::Path,
+    objective: &str,
+    threads: Option<usize>,
+) -> Result<(), honker::Error> {
+    if let Some(n) = threads {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(n.max(1))
+            .build_global()
+            .map_err(|e| honker::Error::Other(format!("--threads: {e}")))?;
+    }
+    let objective = honker::tune::Objective::parse(objective)?;
+    let t = honker::tune::Tune::load(file)?;
+    let r = honker::tune::run(&t, objective, out)?;
+    for (k, v) in &r.values {
+        println!("{k} = {v:.4e}");
+    }
+    println!(
+        "mean W / passive: training {:.3} -> {:.3}, validation {:.3} -> {:.3} (defaults -> tuned)",
+        r.train_default.0, r.train_tuned.0, r.validate_default.0, r.validate_tuned.0
+    );
+    println!(
+        "a_w / passive:    training {:.3} -> {:.3}, validation {:.3} -> {:.3}",
+        r.train_default.1, r.train_tuned.1, r.validate_default.1, r.validate_tuned.1
+    );
+    println!(
+        "{} evaluations; wrote {}/tuned.toml, tune.json, evaluations.csv",
+        r.evaluations,
+        out.display()
+    );
+    Ok(())
 }
 
 fn parse_set_arg(s: &str) -> Result<(String, toml::Value), String> {
@@ -249,6 +298,12 @@ fn main() -> ExitCode {
             threads,
             timeseries,
         } => sweep(file, out, shard, threads, timeseries),
+        Command::Tune {
+            file,
+            out,
+            objective,
+            threads,
+        } => tune(&file, &out, &objective, threads),
         Command::Bound { scenario, out, set } => Scenario::load_with(&scenario, &set)
             .map_err(honker::Error::from)
             .and_then(|s| jobs::bound(&s, &out)),

@@ -94,6 +94,8 @@ where
         x1 = x0 + 1.0;
     }
     let pad = 0.05 * (y1 - y0);
+    let xpad = if log { 0.0 } else { 0.02 * (x1 - x0) };
+    let (x0, x1) = (x0 - xpad, x1 + xpad);
     let mut builder = ChartBuilder::on(&root);
     builder
         .caption(title, ("sans-serif", 22))
@@ -151,6 +153,18 @@ where
             .map_err(|e| e.to_string())?
             .label(s.label.clone())
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
+        if s.points.len() <= 40 {
+            // few points (a sweep): mark each
+            chart
+                .draw_series(
+                    s.points
+                        .iter()
+                        .copied()
+                        .filter(&keep)
+                        .map(|p| Circle::new(p, 4, c.filled())),
+                )
+                .map_err(|e| e.to_string())?;
+        }
     }
     chart
         .configure_series_labels()
@@ -363,6 +377,42 @@ pub fn bars(
         draw_bars(l, titles[0], bars, false, marks)
             .map_err(|e| format!("{}: {e}", svg.display()))?;
         draw_bars(r, titles[1], bars, true, &[]).map_err(|e| format!("{}: {e}", svg.display()))?;
+        root.present()
+            .map_err(|e| format!("{}: {e}", svg.display()))?;
+    }
+    Ok(())
+}
+
+/// Bar panels side by side, one per group (each bar's `left` value), each with its own dashed
+/// marks, to `stem.png` and `stem.svg`.
+pub fn bar_panels(
+    stem: &Path,
+    titles: &[String],
+    groups: &[Vec<Bar>],
+    marks: &[Vec<(String, f64)>],
+) -> Result<(), String> {
+    register_font();
+    let n = groups.len().max(1) as u32;
+    let size = (560 * n, 520);
+    let png = stem.with_extension("png");
+    let svg = stem.with_extension("svg");
+    {
+        let root = BitMapBackend::new(&png, size).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| e.to_string())?;
+        for (k, area) in root.split_evenly((1, n as usize)).into_iter().enumerate() {
+            draw_bars(area, &titles[k], &groups[k], false, &marks[k])
+                .map_err(|e| format!("{}: {e}", png.display()))?;
+        }
+        root.present()
+            .map_err(|e| format!("{}: {e}", png.display()))?;
+    }
+    {
+        let root = SVGBackend::new(&svg, size).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| e.to_string())?;
+        for (k, area) in root.split_evenly((1, n as usize)).into_iter().enumerate() {
+            draw_bars(area, &titles[k], &groups[k], false, &marks[k])
+                .map_err(|e| format!("{}: {e}", svg.display()))?;
+        }
         root.present()
             .map_err(|e| format!("{}: {e}", svg.display()))?;
     }

@@ -158,6 +158,7 @@ struct ControllerToml {
     hybrid_c_nspm: Option<f64>,
     hybrid_alpha: Option<f64>,
     lq_force_weight: Option<f64>,
+    lq_comfort_weight: Option<f64>,
     lq_rear_preview: Option<bool>,
     lq_preview_s: Option<f64>,
     lq_road_gd_n0_m3: Option<f64>,
@@ -300,6 +301,55 @@ pub fn load_damper(spec: &str, base: &Path) -> Result<DamperFile, String> {
     DamperFile::load(base.join(spec)).map_err(|e| e.to_string())
 }
 
+/// `[controller] include = "FILE"`: the keys of FILE's `[controller]` table (a `honker tune`
+/// result, relative to the scenario), under the scenario's own keys. The scenario's text with them
+/// merged in, or `None` when it includes nothing.
+fn include_controller(
+    file: &str,
+    text: &str,
+    base: &Path,
+) -> Result<Option<String>, ScenarioError> {
+    let Ok(mut table) = toml::from_str::<toml::Table>(text) else {
+        return Ok(None); // the typed parse reports the error with its line
+    };
+    let Some(toml::Value::Table(ctrl)) = table.get_mut("controller") else {
+        return Ok(None);
+    };
+    let Some(inc) = ctrl.remove("include") else {
+        return Ok(None);
+    };
+    let key = "controller.include";
+    let name = inc
+        .as_str()
+        .ok_or_else(|| ScenarioError::new(file, key, "expected a file name".to_string()))?;
+    let path = base.join(name);
+    let inc_text = std::fs::read_to_string(&path)
+        .map_err(|e| ScenarioError::new(file, key, format!("{}: {e}", path.display())))?;
+    let inc_table: toml::Table = toml::from_str(&inc_text).map_err(|e| {
+        ScenarioError::new(file, key, format!("{}: {}", path.display(), e.message()))
+    })?;
+    let Some(toml::Value::Table(extra)) = inc_table.get("controller") else {
+        return Err(ScenarioError::new(
+            file,
+            key,
+            format!("{}: no [controller] table", path.display()),
+        ));
+    };
+    for (k, v) in extra {
+        if k == "include" {
+            return Err(ScenarioError::new(
+                file,
+                key,
+                format!("{}: includes do not nest", path.display()),
+            ));
+        }
+        ctrl.entry(k.clone()).or_insert_with(|| v.clone());
+    }
+    toml::to_string(&table)
+        .map(Some)
+        .map_err(|e| ScenarioError::new(file, key, e.to_string()))
+}
+
 /// Set a dotted key (`dampers.lag`) in a TOML table, making the tables on the way.
 pub fn set_path(t: &mut toml::Table, path: &str, v: toml::Value) -> Result<(), String> {
     let parts: Vec<&str> = path.split('.').collect();
@@ -376,6 +426,8 @@ impl Scenario {
     /// Check a scenario's text; `file` names it in errors, `base` resolves relative paths.
     pub fn parse(file: &str, text: &str, base: &Path) -> Result<Self, ScenarioError> {
         let err = |key: &str, msg: String| ScenarioError::new(file, key, msg);
+        let included = include_controller(file, text, base)?;
+        let text = included.as_deref().unwrap_or(text);
         let raw: ScenarioToml = toml::from_str(text)
             .map_err(|e| ScenarioError::new(file, "", mrd::damper::toml_message(text, &e)))?;
         let positive = |key: &str, v: f64| -> Result<f64, ScenarioError> {
@@ -625,6 +677,9 @@ impl Scenario {
                 *slot = positive(key, v)?;
             }
         }
+        if let Some(v) = c.lq_comfort_weight {
+            lq.comfort_weight = non_negative("controller.lq_comfort_weight", v)?;
+        }
         if let Some(v) = c.lq_preview_s {
             lq.preview_s = non_negative("controller.lq_preview_s", v)?;
         }
@@ -659,9 +714,18 @@ impl Scenario {
         lq.noise.accel_mps2 = lq.noise.accel_mps2.max(noise.accel_mps2);
         let seat_x_m = raw.metrics.seat_x_m.unwrap_or(0.3);
         let seat_y_m = raw.metrics.seat_y_m.unwrap_or(0.35);
-        if !seat_x_m.is_finite() || !seat_y_m.is_finite() {
-            return Err(err("metrics.seat_x_m", "not a finite number".into()));
+        for (key, v) in [
+            ("metrics.seat_x_m", seat_x_m),
+            ("metrics.seat_y_m", seat_y_m),
+        ] {
+            if !v.is_finite() || v.abs() > 10.0 {
+                return Err(err(
+                    key,
+                    format!("must be a finite number within 10 m, found {v}"),
+                ));
+            }
         }
+        controller.lq.seat_m = [seat_x_m, seat_y_m];
         Ok(Scenario {
             source: file.to_string(),
             name: raw.name.unwrap_or_else(|| {

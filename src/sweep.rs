@@ -411,6 +411,24 @@ fn plot(sweep: &Sweep, runs: &[(RunSpec, RunSummary)], out: &Path) -> Result<(),
         };
         curves.entry(label).or_default().push((x, s.ride.w_mean));
     }
+    // the comfort trade-off: a_w against mean W along the same curves
+    let mut tradeoff: BTreeMap<String, Vec<(f64, f64)>> = BTreeMap::new();
+    for (spec, s) in runs {
+        let others: Vec<String> = sweep.vary[1..]
+            .iter()
+            .zip(&spec.values[1..])
+            .map(|((k, _), v)| format!("{k}={}", value_text(v)))
+            .collect();
+        let label = if others.is_empty() {
+            spec.controller.clone()
+        } else {
+            format!("{}, {}", spec.controller, others.join(", "))
+        };
+        tradeoff
+            .entry(label)
+            .or_default()
+            .push((s.ride.w_mean, s.ride.a_w_mps2));
+    }
     let series: Vec<crate::plots::Series> = curves
         .iter()
         .map(|(l, p)| crate::plots::Series {
@@ -423,6 +441,22 @@ fn plot(sweep: &Sweep, runs: &[(RunSpec, RunSummary)], out: &Path) -> Result<(),
         &format!("mean W against {key}"),
         key,
         "mean W [-]",
+        &series,
+        false,
+    )
+    .map_err(Error::Other)?;
+    let series: Vec<crate::plots::Series> = tradeoff
+        .iter()
+        .map(|(l, p)| crate::plots::Series {
+            label: l.clone(),
+            points: p,
+        })
+        .collect();
+    crate::plots::line_chart(
+        &out.join("sweep_aw_w"),
+        &format!("comfort against road holding, along {key}"),
+        "mean W [-]",
+        "a_w [m/s²]",
         &series,
         false,
     )

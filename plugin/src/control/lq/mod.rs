@@ -47,6 +47,11 @@ pub struct LqConfig {
     pub road_cutoff_cpm: f64,
     /// Weight `r` of the commanded force, per `(u / Q_st)²`, against `W²`.
     pub force_weight: f64,
+    /// Weight of the squared vertical body acceleration at the seat point, per `(a / g)²`,
+    /// against `W²`: 0 for road holding alone; larger trades wheel loads for comfort.
+    pub comfort_weight: f64,
+    /// The seat point for `comfort_weight`: ahead of and left of the centre of mass, m.
+    pub seat_m: [f64; 2],
     /// Whether the rear axle gets the front axle's road, a wheelbase later (roads, not rigs).
     pub rear_preview: bool,
     /// How far ahead the rear preview looks, s (at most the wheelbase's delay).
@@ -63,7 +68,10 @@ impl Default for LqConfig {
             lag_tau_s: 0.0075,
             speed_mps: 15.0 / 3.6,
             road_cutoff_cpm: 0.01,
+            // chosen on the training roads of assets/tune/ (a sweep of 1e-6 to 3: best at 0.03)
             force_weight: 0.03,
+            comfort_weight: 0.0,
+            seat_m: [0.3, 0.35],
             rear_preview: false,
             preview_s: 0.1,
             noise: EstimatorNoise::default(),
@@ -90,7 +98,11 @@ impl LqConfig {
                 return Err(format!("`{k}` must be a positive number, found {v}"));
             }
         }
-        for (k, v) in [("lag_tau_s", self.lag_tau_s), ("preview_s", self.preview_s)] {
+        for (k, v) in [
+            ("lag_tau_s", self.lag_tau_s),
+            ("preview_s", self.preview_s),
+            ("comfort_weight", self.comfort_weight),
+        ] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(format!("`{k}` must be >= 0, found {v}"));
             }
@@ -229,6 +241,22 @@ impl Regulator {
         let mut q = DMatrix::zeros(NS, NS);
         q.view_mut((0, 0), (NX, NX))
             .copy_from(&(c.transpose() * &c));
+        if cfg.comfort_weight > 0.0 {
+            // (a_seat / g)², the body's vertical acceleration at the seat point from the state and
+            // the forces applied last step (this step's change of force left out)
+            let [xs, ys] = cfg.seat_m;
+            let row = [1.0, ys, -xs];
+            let g = crate::metrics::G_MPS2;
+            let mut acc = DMatrix::zeros(1, NS);
+            for col in 0..NX {
+                acc[(0, col)] = (0..3).map(|k| row[k] * model.acc_x[(k, col)]).sum::<f64>() / g;
+            }
+            for j in 0..CORNERS {
+                acc[(0, NX + j)] =
+                    (0..3).map(|k| row[k] * model.acc_t[(k, j)]).sum::<f64>() * q_st / g;
+            }
+            q += acc.transpose() * acc * cfg.comfort_weight;
+        }
         let r = DMatrix::<f64>::identity(CORNERS, CORNERS) * cfg.force_weight;
         Self { a, b, q, r, model }
     }

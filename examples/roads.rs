@@ -1,0 +1,89 @@
+//! Every controller on the three judged roads (offroad-1, offroad-2, class-c-60kmh; `paper-sim`
+//! MR dampers on all four corners), with the coil lag and without, beside the stock passive damper
+//! and the semi-active bound of `honker bound`: a Markdown table to stdout and the figure
+//!
+//!     cargo run --release --example roads -- docs/roads-w
+//!
+//! (`docs/roads-w.png` and `.svg`: mean W per controller per road, lag on, passive and the bound
+//! dashed).
+
+use std::path::{Path, PathBuf};
+
+use honker::scenario::{parse_set, Scenario};
+use rayon::prelude::*;
+
+const ROADS: [&str; 3] = ["offroad-1", "offroad-2", "class-c-60kmh"];
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let out = std::env::args()
+        .nth(1)
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from("out/roads-w"));
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let controllers = mrd::control::CONTROLLER_NAMES;
+    let mut titles = Vec::new();
+    let mut groups = Vec::new();
+    let mut marks = Vec::new();
+    println!(
+        "| road | lag | {} | semi-active bound | active floor |",
+        controllers.join(" | ")
+    );
+    println!("|---|---|{}---|---|", "---|".repeat(controllers.len()));
+    for road in ROADS {
+        for lag in [true, false] {
+            let set = parse_set(&format!("dampers.lag={lag}"))?;
+            let s = Scenario::load_with(
+                root.join(format!("assets/scenarios/{road}-paper-sim.toml")),
+                &[set],
+            )?;
+            let p = honker::jobs::vehicle_params(&s)?;
+            let runs: Vec<f64> = controllers
+                .par_iter()
+                .map(|c| {
+                    honker::jobs::run(&s, c, "reference", None, None)
+                        .map(|r| r.ride.w_mean)
+                        .unwrap_or(f64::NAN)
+                })
+                .collect();
+            let b = honker::bound::bound(&s, &p)?;
+            let passive = runs[0];
+            let cells: Vec<String> = runs
+                .iter()
+                .map(|w| format!("{w:.4} ({:.2})", w / passive))
+                .collect();
+            println!(
+                "| {road} | {} | {} | {:.4} ({:.2}) | {:.4} ({:.2}) |",
+                if lag { "on" } else { "off" },
+                cells.join(" | "),
+                b.semi_active_w_mean,
+                b.semi_active_w_mean / passive,
+                b.active_w_mean,
+                b.active_w_mean / passive
+            );
+            if lag {
+                titles.push(format!("mean W: {road}, paper-sim, lag on"));
+                groups.push(
+                    controllers
+                        .iter()
+                        .zip(&runs)
+                        .map(|(c, w)| honker::plots::Bar {
+                            label: c.to_string(),
+                            left: *w,
+                            right: *w,
+                        })
+                        .collect::<Vec<_>>(),
+                );
+                marks.push(vec![
+                    ("passive".to_string(), passive),
+                    ("semi-active bound".to_string(), b.semi_active_w_mean),
+                ]);
+            }
+        }
+    }
+    if let Some(dir) = out.parent() {
+        std::fs::create_dir_all(dir)?;
+    }
+    honker::plots::bar_panels(&out, &titles, &groups, &marks)?;
+    eprintln!("wrote {}.png and .svg", out.display());
+    Ok(())
+}
