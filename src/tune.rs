@@ -244,11 +244,14 @@ fn evaluate(
     ))
 }
 
+/// Every evaluation: parameter values, mean W / passive, a_w / passive, objective.
+type History = Arc<Mutex<Vec<(Vec<f64>, f64, f64, f64)>>>;
+
 struct Problem<'a> {
     tune: &'a Tune,
     objective: Objective,
     passive: Vec<(f64, f64)>,
-    history: Arc<Mutex<Vec<(Vec<f64>, f64, f64, f64)>>>,
+    history: History,
     bar: indicatif::ProgressBar,
 }
 
