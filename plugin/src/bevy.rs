@@ -57,7 +57,7 @@ use bevy::prelude::*;
 use bevy_rapier3d::prelude::{ExternalForce, PhysicsSet, Velocity};
 
 use crate::control::{
-    controller_by_name, Command, Controller, ControllerConfig, CornerSensors, Sensors, CORNERS,
+    try_controller_by_name, Command, Controller, ControllerConfig, CornerSensors, Sensors, CORNERS,
 };
 use crate::damper::{AnyDamper, DamperFile, DamperLaw, FieldLag};
 use crate::metrics::wheel_load_variation;
@@ -260,6 +260,12 @@ pub struct MrdVehicle {
     pub up: Vec3,
 }
 
+/// The vehicle's 7-DOF parameters, for the model-based controllers (`clipped-lq`, `mpc`) named in
+/// [`MrdVehicle::controller`]: put it on the vehicle entity. Without it they are designed for the
+/// Honker 2000.
+#[derive(Component, Clone, Copy, Debug)]
+pub struct VehicleModel(pub crate::vehicle::VehicleParams);
+
 /// The controller of a vehicle: any implementation of the core's trait.
 #[derive(Component)]
 pub struct VehicleController(pub Box<dyn Controller>);
@@ -381,6 +387,7 @@ pub fn control(
         &MrdVehicle,
         Option<&mut VehicleController>,
         &mut VehicleTelemetry,
+        Option<&VehicleModel>,
     )>,
     mut corners: Query<(
         &SuspensionCorner,
@@ -392,7 +399,7 @@ pub fn control(
     mut commands_out: Local<HashMap<Entity, Command>>,
 ) {
     let dt = time.delta_secs_f64();
-    for (entity, v, ctrl, mut tele) in &mut vehicles {
+    for (entity, v, ctrl, mut tele, model) in &mut vehicles {
         let Some(mut ctrl) = ctrl else {
             // Build the named controller, with the vehicle's unsprung masses for the estimate.
             let mut cfg = ControllerConfig::default();
@@ -403,14 +410,26 @@ pub fn control(
                 .collect();
             cfg.wheel_load.front_axle_mass_kg = (masses[0] + masses[1]) as f64;
             cfg.wheel_load.rear_axle_mass_kg = (masses[2] + masses[3]) as f64;
-            match controller_by_name(&v.controller, &cfg) {
-                Some(c) => {
+            // the model-based controllers: this vehicle, this step, the first damper's lag
+            if let Some(m) = model {
+                cfg.lq.vehicle = m.0;
+            }
+            if dt > 0.0 {
+                cfg.lq.dt_s = dt;
+            }
+            if let Some(tau) = v
+                .corners
+                .first()
+                .and_then(|c| corners.get(*c).ok())
+                .map(|x| x.1.lag_tau_s as f64)
+            {
+                cfg.lq.lag_tau_s = tau.max(0.0);
+            }
+            match try_controller_by_name(&v.controller, &cfg) {
+                Ok(c) => {
                     commands.entity(entity).insert(VehicleController(c));
                 }
-                None => eprintln!(
-                    "mrd: MrdVehicle {entity:?}: unknown controller `{}`",
-                    v.controller
-                ),
+                Err(e) => eprintln!("mrd: MrdVehicle {entity:?}: {e}"),
             }
             continue;
         };

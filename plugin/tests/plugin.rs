@@ -56,37 +56,50 @@ fn run(app: &mut App, ticks: usize, mut each: impl FnMut(&mut App)) {
 
 #[test]
 fn dampers_only_dissipate_and_the_users_force_survives() {
-    let mut app = app();
-    let (vehicle, body) = spawn_car(app.world_mut(), 0.0, "wheel-load");
-    let mut checked = 0;
-    let mut max_current = 0.0f32;
-    run(&mut app, 600, |app| {
+    // the paper's controller and the model-based ones (designed for the Honker: the toy car is not
+    // their vehicle, which is what a user who names them without a `VehicleModel` gets)
+    for name in ["wheel-load", "clipped-lq", "mpc"] {
+        let mut app = app();
+        let (vehicle, body) = spawn_car(app.world_mut(), 0.0, name);
+        let mut checked = 0;
+        let mut max_current = 0.0f32;
+        run(&mut app, 600, |app| {
+            let t = app.world().get::<VehicleTelemetry>(vehicle).unwrap();
+            max_current = t.currents_a.iter().fold(max_current, |a, b| a.max(*b));
+            let mut q = app.world_mut().query::<&CornerState>();
+            for st in q.iter(app.world()) {
+                let p = st.force_n as f64 * st.sensors.damper_velocity_mps;
+                assert!(
+                    p >= -1e-6,
+                    "{name}: damper power {p} W < 0 (force {} N, v {} m/s)",
+                    st.force_n,
+                    st.sensors.damper_velocity_mps
+                );
+                checked += 1;
+            }
+            let ef = *app.world().get::<ExternalForce>(body).unwrap();
+            if let Some(share) = app.world().get::<MrdForceShare>(body) {
+                let user = ef.force - share.force();
+                assert!(
+                    (user - USER_FORCE).length() < 1e-3,
+                    "{name}: user force became {user:?}"
+                );
+            }
+        });
+        assert!(
+            checked > 1000,
+            "{name}: only {checked} corner-ticks checked"
+        );
         let t = app.world().get::<VehicleTelemetry>(vehicle).unwrap();
-        max_current = t.currents_a.iter().fold(max_current, |a, b| a.max(*b));
-        let mut q = app.world_mut().query::<&CornerState>();
-        for st in q.iter(app.world()) {
-            let p = st.force_n as f64 * st.sensors.damper_velocity_mps;
-            assert!(
-                p >= -1e-6,
-                "damper power {p} W < 0 (force {} N, v {} m/s)",
-                st.force_n,
-                st.sensors.damper_velocity_mps
-            );
-            checked += 1;
-        }
-        let ef = *app.world().get::<ExternalForce>(body).unwrap();
-        if let Some(share) = app.world().get::<MrdForceShare>(body) {
-            let user = ef.force - share.force();
-            assert!(
-                (user - USER_FORCE).length() < 1e-3,
-                "user force became {user:?}"
-            );
-        }
-    });
-    assert!(checked > 1000, "only {checked} corner-ticks checked");
-    let t = app.world().get::<VehicleTelemetry>(vehicle).unwrap();
-    assert!(t.ticks > 200 && t.w_hat.is_finite(), "telemetry {t:?}");
-    assert!(max_current > 0.0, "no current ever commanded: {t:?}");
+        assert!(
+            t.ticks > 200 && t.w_hat.is_finite(),
+            "{name}: telemetry {t:?}"
+        );
+        assert!(
+            max_current > 0.0,
+            "{name}: no current ever commanded: {t:?}"
+        );
+    }
 }
 
 #[test]
