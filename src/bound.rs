@@ -3,12 +3,14 @@
 //! Two figures for a scenario, both with the whole road known in advance and the true state (no
 //! estimator, no sensor noise), on the reference model:
 //!
-//! - **semi-active bound**: receding-horizon control of the MR dampers (the `mpc` planner, the
-//!   coil lag in its model, Omega boxes at today's velocities) seeing the true state and the road
-//!   under all four wheels over its horizon; the horizon is doubled until mean W stops improving
-//!   by more than [`CONVERGED`]. It is an achievable figure (a controller that knew everything
-//!   would do at least this well), so a controller's ratio to it says how much a better
-//!   controller could still win with these dampers.
+//! - **semi-active bound**: the best of receding-horizon control of the MR dampers (the `mpc`
+//!   planner, the coil lag in its model, Omega boxes at today's velocities) seeing the true state
+//!   and the road under all four wheels over its horizon, the horizon doubled until mean W stops
+//!   improving by more than [`CONVERGED`], and, on roads, `clipped-lq` with a perfect look-ahead
+//!   sensor (every wheel previewed). It is an achievable figure (a controller that knew
+//!   everything would do at least this well), not a proof that none could do better; a
+//!   controller's ratio to it says how much a better controller could still win with these
+//!   dampers.
 //! - **active floor**: the unconstrained LQ law of an active suspension (forces of any sign and
 //!   size, no coil lag) with the same knowledge and 0.5 s of preview. The MR dampers cannot reach
 //!   it; the gap between it and the semi-active bound is what a better damper could win.
@@ -273,6 +275,19 @@ pub fn bound(s: &Scenario, p: &VehicleParams) -> Result<Bound, Error> {
         });
     for r in [r0 / 3.0, r0 * 3.0] {
         runs.push(semi_active(s, p, best, r)?);
+    }
+    if let crate::scenario::Excitation::Road { speed_mps, .. } = &s.excitation {
+        // clipped-lq with a perfect look-ahead sensor: every wheel's road ahead over its preview
+        let mut o = oracle_scenario(s);
+        o.noise.look_ahead_m = (o.controller.lq.preview_s * speed_mps).max(0.5);
+        o.controller.lq.look_ahead_m = o.noise.look_ahead_m;
+        let r = crate::jobs::run(&o, "clipped-lq", "reference", None, None)?;
+        runs.push(BoundRun {
+            kind: "clipped-lq, perfect look-ahead".into(),
+            horizon_s: o.controller.lq.preview_s,
+            force_weight: o.controller.lq.force_weight,
+            ride: r.ride,
+        });
     }
     let semi = runs
         .iter()

@@ -131,10 +131,11 @@ pub fn bound(s: &Scenario, out: &Path) -> Result<(), Error> {
     for r in &b.runs {
         let what = match r.kind.as_str() {
             "active" => format!("active floor, {:.2} s preview", r.horizon_s),
-            _ => format!(
+            "semi-active" => format!(
                 "semi-active oracle, {:.3} s, r {:.3}",
                 r.horizon_s, r.force_weight
             ),
+            other => other.to_string(),
         };
         println!(
             "{what:<38} {:>9.4} {:>10.3}",

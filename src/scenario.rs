@@ -175,6 +175,8 @@ struct SensorsToml {
     noise_accel_mps2: Option<f64>,
     noise_force_n: Option<f64>,
     noise_deflection_m: Option<f64>,
+    look_ahead_m: Option<f64>,
+    look_ahead_noise_m: Option<f64>,
     seed: Option<u64>,
     fault_corner: Option<String>,
     fault_from_s: Option<f64>,
@@ -227,6 +229,10 @@ pub struct SensorNoise {
     pub fault_corner: Option<usize>,
     /// When the injected fault starts, s.
     pub fault_from_s: f64,
+    /// Range of a look-ahead road sensor ahead of the front axle, m (0: none).
+    pub look_ahead_m: f64,
+    /// Its noise, m (standard deviation).
+    pub look_ahead_noise_m: f64,
 }
 
 /// A checked scenario.
@@ -643,7 +649,21 @@ impl Scenario {
             seed: s.seed.unwrap_or(1),
             fault_corner,
             fault_from_s: nn("sensors.fault_from_s", s.fault_from_s)?,
+            look_ahead_m: nn("sensors.look_ahead_m", s.look_ahead_m)?,
+            look_ahead_noise_m: nn("sensors.look_ahead_noise_m", s.look_ahead_noise_m)?,
         };
+        if noise.look_ahead_m > 0.0 && !matches!(excitation, Excitation::Road { .. }) {
+            return Err(err(
+                "sensors.look_ahead_m",
+                "a look-ahead road sensor needs a road (`excitation.kind = \"road\"`)".into(),
+            ));
+        }
+        if noise.look_ahead_m > 100.0 {
+            return Err(err(
+                "sensors.look_ahead_m",
+                format!("must be at most 100 m, found {}", noise.look_ahead_m),
+            ));
+        }
         // clipped-lq: designed for this scenario's step, lag and speed (the vehicle is filled in
         // when the controller is built, from the URDF).
         let lq = &mut controller.lq;
@@ -708,6 +728,7 @@ impl Scenario {
             }
         }
         let lq = &mut controller.lq;
+        lq.look_ahead_m = noise.look_ahead_m;
         // The estimator expects at least the sensors' own noise.
         lq.noise.deflection_m = lq.noise.deflection_m.max(noise.deflection_m);
         lq.noise.velocity_mps = lq.noise.velocity_mps.max(noise.velocity_mps);

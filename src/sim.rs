@@ -249,6 +249,8 @@ pub struct Runner<P: Plant, C: std::ops::DerefMut<Target = dyn Controller>> {
     recording_s: f64,
     q_st_n: f64,
     meta: (String, String, String, [String; 2]),
+    /// A look-ahead road sensor: the road, how far ahead in time it reads, the vehicle.
+    look_ahead: Option<(crate::plant::Road, f64, VehicleParams)>,
 }
 
 impl<P: Plant, C: std::ops::DerefMut<Target = dyn Controller>> Runner<P, C> {
@@ -294,6 +296,16 @@ impl<P: Plant, C: std::ops::DerefMut<Target = dyn Controller>> Runner<P, C> {
                 model.to_string(),
                 scenario.damper_names.clone(),
             ),
+            look_ahead: match &scenario.excitation {
+                crate::scenario::Excitation::Road { speed_mps, .. }
+                    if scenario.noise.look_ahead_m > 0.0 =>
+                {
+                    crate::road_for(scenario, params)
+                        .ok()
+                        .map(|r| (r, scenario.noise.look_ahead_m / speed_mps, *params))
+                }
+                _ => None,
+            },
             laws,
             lags,
             controller,
@@ -310,6 +322,7 @@ impl<P: Plant, C: std::ops::DerefMut<Target = dyn Controller>> Runner<P, C> {
         let mut sensors = Sensors {
             dt_s: dt,
             corners: [CornerSensors::default(); 4],
+            road_ahead_m: None,
         };
         for i in 0..4 {
             let nv = noise.draw(noise.cfg.velocity_mps);
@@ -322,6 +335,11 @@ impl<P: Plant, C: std::ops::DerefMut<Target = dyn Controller>> Runner<P, C> {
                 body_velocity_mps: truth.body_velocity_mps[i] + noise.draw(noise.cfg.velocity_mps),
                 axle_velocity_mps: truth.axle_velocity_mps[i] + noise.draw(noise.cfg.velocity_mps),
             };
+        }
+        if let Some((road, ahead_s, p)) = &self.look_ahead {
+            let (z, _) = road.at(t + ahead_s, p);
+            let sigma = noise.cfg.look_ahead_noise_m;
+            sensors.road_ahead_m = Some([z[0] + noise.draw(sigma), z[1] + noise.draw(sigma)]);
         }
         if let Some(c) = noise.cfg.fault_corner {
             if t + 1e-12 >= noise.cfg.fault_from_s {

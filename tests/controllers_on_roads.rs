@@ -188,3 +188,44 @@ fn the_bound_sits_below_the_controllers_and_the_active_floor_below_it() {
     assert!(lq < passive && mpc < passive, "{msg}");
     assert!(b.runs.iter().all(|r| r.ride.w_mean.is_finite()), "{msg}");
 }
+
+/// A look-ahead road sensor 1 m ahead of the front axle (noise-free, then 5 mm of noise) lets
+/// `clipped-lq` preview the front axle as it previews the rear: lower mean W on offroad-1 than
+/// without one, and a noisy sensor still no worse than none by more than its noise costs. On the
+/// rig there is no road to look at: a one-line error.
+#[test]
+fn a_look_ahead_sensor_previews_the_front_axle() {
+    let file = "scenarios/offroad-1-paper-sim.toml";
+    let none = w_mean(&scenario(file, &["duration_s=30.0"]), "clipped-lq");
+    let clean = w_mean(
+        &scenario(file, &["duration_s=30.0", "sensors.look_ahead_m=1.0"]),
+        "clipped-lq",
+    );
+    let noisy = w_mean(
+        &scenario(
+            file,
+            &[
+                "duration_s=30.0",
+                "sensors.look_ahead_m=1.0",
+                "sensors.look_ahead_noise_m=0.002",
+            ],
+        ),
+        "clipped-lq",
+    );
+    assert!(
+        clean < 0.97 * none,
+        "look-ahead {clean:.4} against none {none:.4} (at least 3 % better)"
+    );
+    assert!(
+        noisy < none,
+        "2 mm noise: {noisy:.4} against none {none:.4}"
+    );
+    let sets = [parse_set("sensors.look_ahead_m=1.0").unwrap()];
+    let e = Scenario::load_with(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenarios/paper.toml"),
+        &sets,
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("sensors.look_ahead_m"), "{e}");
+}

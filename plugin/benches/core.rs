@@ -26,6 +26,7 @@ fn sensors(k: u64) -> Sensors {
     Sensors {
         dt_s: 0.0005,
         corners: [c(0.0), c(1.0), c(2.0), c(3.0)],
+        road_ahead_m: None,
     }
 }
 

@@ -436,6 +436,7 @@ pub fn control(
         let mut sensors = Sensors {
             dt_s: dt,
             corners: [CornerSensors::default(); CORNERS],
+            road_ahead_m: None,
         };
         let mut laws: [AnyDamper; 4] = [0; 4].map(|_| AnyDamper::stock());
         let mut ok = [false; 4];

@@ -27,6 +27,7 @@ fn sensors(v: f64, spring_n: f64, accel: f64) -> Sensors {
     Sensors {
         dt_s: 0.0005,
         corners: [c; 4],
+        road_ahead_m: None,
     }
 }
 
@@ -137,6 +138,7 @@ fn skyhook_and_groundhook_follow_their_sign_tables() {
         let s = Sensors {
             dt_s: 0.0005,
             corners: [c; 4],
+            road_ahead_m: None,
         };
         let vrel: f64 = vb - va;
         let mut sky = Skyhook::new(cfg.skyhook_c_nspm, SkyhookMode::OnOff);

@@ -60,6 +60,7 @@ fn a_controller_step_does_not_allocate() {
                     let mut s = Sensors {
                         dt_s: 0.0005,
                         corners: [c; 4],
+                        road_ahead_m: None,
                     };
                     if k % 100 == 0 {
                         s.corners[2].seat_accel_mps2 = f64::NAN;

@@ -75,6 +75,11 @@ pub struct Sensors {
     pub dt_s: f64,
     /// Per corner, FL FR RL RR.
     pub corners: [CornerSensors; CORNERS],
+    /// A look-ahead road sensor's reading, where the vehicle has one: the road height under the
+    /// front-left and front-right wheel tracks at its range ahead of the front axle, m (`None`
+    /// without one; `clipped-lq` previews the front axle with it, see
+    /// [`lq::LqConfig::look_ahead_m`]).
+    pub road_ahead_m: Option<[f64; 2]>,
 }
 
 /// What a controller wants of one corner.

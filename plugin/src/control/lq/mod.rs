@@ -56,6 +56,10 @@ pub struct LqConfig {
     pub rear_preview: bool,
     /// How far ahead the rear preview looks, s (at most the wheelbase's delay).
     pub preview_s: f64,
+    /// Range of a look-ahead road sensor ahead of the front axle, m (0: none). With one, the
+    /// front axle is previewed too, from [`Sensors::road_ahead_m`], over `preview_s` or the
+    /// sensor's range, whichever is nearer.
+    pub look_ahead_m: f64,
     /// The noise the estimator is designed for.
     pub noise: EstimatorNoise,
 }
@@ -74,6 +78,7 @@ impl Default for LqConfig {
             seat_m: [0.3, 0.35],
             rear_preview: false,
             preview_s: 0.1,
+            look_ahead_m: 0.0,
             noise: EstimatorNoise::default(),
         }
     }
@@ -102,6 +107,7 @@ impl LqConfig {
             ("lag_tau_s", self.lag_tau_s),
             ("preview_s", self.preview_s),
             ("comfort_weight", self.comfort_weight),
+            ("look_ahead_m", self.look_ahead_m),
         ] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(format!("`{k}` must be >= 0, found {v}"));
@@ -457,6 +463,8 @@ pub struct ClippedLq {
     /// State feedback, 4 x (NX + 4), row-major, on `[x, T_prev / Q_st]`, giving `u / Q_st`.
     gain: Vec<f64>,
     preview: Option<Preview>,
+    /// Front-axle preview from a look-ahead road sensor.
+    front_preview: Option<Preview>,
 }
 
 /// Number of regulator states: the design model's and the four forces applied last step.
@@ -498,11 +506,32 @@ impl ClippedLq {
         } else {
             None
         };
+        let ahead = (cfg.look_ahead_m / (cfg.speed_mps * dt)).round() as usize;
+        let front_preview = if cfg.look_ahead_m > 0.0 && cfg.preview_s > 0.0 && ahead >= 2 {
+            let steps = ((cfg.preview_s / dt).round() as usize).clamp(1, ahead);
+            let gains = preview_gains(&reg, &p, &k, 0, 2, steps)
+                .map_err(|e| format!("clipped-lq: {e}"))?
+                .into_iter()
+                .map(|g| {
+                    let mut row = [0.0; 8];
+                    row.copy_from_slice(&g);
+                    row
+                })
+                .collect();
+            Some(Preview {
+                line: FrontRoadLine::new(ahead),
+                gains,
+                a_road: (-reg.model.omega_c_rps * dt).exp(),
+            })
+        } else {
+            None
+        };
         Ok(Self {
             cfg,
             front,
             gain,
             preview,
+            front_preview,
         })
     }
 
@@ -538,6 +567,15 @@ impl Controller for ClippedLq {
             p.line.push([st[ZETA], st[ZETA + 1]]);
             p.feed_forward(&mut u);
         }
+        if let Some(p) = self.front_preview.as_mut() {
+            // a look-ahead reading that is missing or not finite stands in by today's estimate
+            let z = match s.road_ahead_m {
+                Some(z) if z.iter().all(|v| v.is_finite()) => z,
+                _ => [st[ZETA], st[ZETA + 1]],
+            };
+            p.line.push(z);
+            p.feed_forward(&mut u);
+        }
         for i in 0..CORNERS {
             out[i] = Demand::Force(u[i] * self.front.q_st_n);
         }
@@ -557,7 +595,10 @@ impl Controller for ClippedLq {
 
     fn reset(&mut self) {
         self.front.reset();
-        if let Some(p) = self.preview.as_mut() {
+        for p in [self.preview.as_mut(), self.front_preview.as_mut()]
+            .into_iter()
+            .flatten()
+        {
             p.line.reset();
         }
     }
