@@ -48,7 +48,7 @@
 //! Sensor values that are not finite send their corner to the damper's fail-safe current (0 A)
 //! and count a fault on that corner in the telemetry; the app keeps running.
 
-use std::collections::HashMap;
+use std::collections::BTreeMap;
 
 use bevy::ecs::intern::Interned;
 use bevy::ecs::schedule::ScheduleLabel;
@@ -396,7 +396,7 @@ pub fn control(
         Option<&TyreLoad>,
     )>,
     mut messages: MessageWriter<TelemetryMessage>,
-    mut commands_out: Local<HashMap<Entity, Command>>,
+    mut commands_out: Local<BTreeMap<Entity, Command>>,
 ) {
     let dt = time.delta_secs_f64();
     for (entity, v, ctrl, mut tele, model) in &mut vehicles {
@@ -558,7 +558,7 @@ pub fn apply(
     corners: Query<(&SuspensionCorner, &MrDamper, &CornerState)>,
     transforms: Query<&GlobalTransform>,
     mut bodies: Query<(&mut ExternalForce, &mut MrdForceShare)>,
-    mut shares: Local<HashMap<Entity, (Vec3, Vec3)>>,
+    mut shares: Local<BTreeMap<Entity, (Vec3, Vec3)>>,
 ) {
     shares.clear();
     for v in &vehicles {

@@ -333,3 +333,29 @@ fn the_csv_recorder_writes_one_row_per_vehicle_and_tick() {
     );
     assert!(text.starts_with("tick,vehicle,w,w_hat,"), "{}", &text[..40]);
 }
+
+/// The same bevy_rapier car run twice in fresh apps gives the same telemetry at every tick, to
+/// the bit (the plugin's per-body bookkeeping is ordered by entity, so the first tick's component
+/// insertions, and so rapier's order of bodies, do not depend on a hash seed).
+#[test]
+fn a_rapier_car_repeats_bit_for_bit_in_fresh_apps() {
+    let trace = || {
+        let mut app = app();
+        let (vehicle, body) = spawn_car(app.world_mut(), 0.3, "wheel-load");
+        let mut out = Vec::new();
+        run(&mut app, 300, |app| {
+            let t = app.world().get::<VehicleTelemetry>(vehicle).unwrap();
+            let v = app.world().get::<Velocity>(body).unwrap();
+            out.push((
+                t.w_hat.to_bits(),
+                t.currents_a.map(f32::to_bits),
+                t.forces_n.map(f32::to_bits),
+                v.linear.to_array().map(f32::to_bits),
+            ));
+        });
+        out
+    };
+    let (a, b) = (trace(), trace());
+    let first = a.iter().zip(&b).position(|(x, y)| x != y);
+    assert!(first.is_none(), "the runs part at tick {first:?}");
+}
