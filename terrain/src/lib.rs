@@ -18,6 +18,7 @@
 // `!(x > 0.0)` is meant: it rejects NaN along with the out-of-range values.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
+pub mod crg;
 pub mod features;
 pub mod heightfield;
 pub mod io;

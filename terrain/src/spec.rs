@@ -390,7 +390,7 @@ impl TerrainSpec {
                     .to_ascii_lowercase();
                 match ext.as_str() {
                     "csv" => crate::io::read_csv(f, self.grid.track_width_m),
-                    "crg" => Ok(crate::io::read_crg(f)?.tracks(self.grid.track_width_m)),
+                    "crg" => Ok(crate::crg::read(f)?.tracks(self.grid.track_width_m)),
                     "png" => Ok(crate::io::read_png(f)?.tracks(self.grid.track_width_m)),
                     _ => Err(TerrainError::new(
                         format!("{}", f.display()),

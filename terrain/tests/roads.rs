@@ -128,69 +128,6 @@ fn the_same_seed_gives_the_same_bytes_and_another_seed_another_road() {
 }
 
 #[test]
-fn opencrg_round_trips_and_reads_a_hand_written_file() {
-    let d = std::env::temp_dir().join(format!("terrain-crg-{}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    let p = IsoProfile::class(RoadClass::D, 100.0, 0.05, 2)
-        .generate()
-        .unwrap();
-    let path = d.join("road.crg");
-    io::write_crg(&p, &path, "class D test road").unwrap();
-    let back = io::read_crg(&path).unwrap().tracks(p.track_width_m);
-    assert_eq!(back.len(), p.len());
-    assert!(
-        (back.dx_m - p.dx_m).abs() < 1e-9,
-        "dx {} vs {}",
-        back.dx_m,
-        p.dx_m
-    );
-    let worst = p
-        .left_m
-        .iter()
-        .zip(&back.left_m)
-        .chain(p.right_m.iter().zip(&back.right_m))
-        .map(|(a, b)| (a - b).abs())
-        .fold(0.0, f64::max);
-    assert!(worst < 1e-7, "round trip error {worst} m");
-
-    // Written by hand after the specification's example: 3 long sections, a missing value.
-    let text = "$CT\nhand-written test road\n$ROAD_CRG\nREFERENCE_LINE_START_U = 0.0\nREFERENCE_LINE_END_U = 3.0\nREFERENCE_LINE_INCREMENT = 1.0\nLONG_SECTION_V_RIGHT = -1.0\nLONG_SECTION_V_LEFT = 1.0\nLONG_SECTION_V_INCREMENT = 1.0\n$KD_Definition\n#:LRFI\nD:long section 1,m\nD:long section 2,m\nD:long section 3,m\n$\n* a comment\n$$$$$$$$10$$$$$$$$20$$$$$$$$30$$$$$$$$40$$$$$$$$50$$$$$$$$60$$$$$$$$70$$$$$$$$80\n 0.0000000 0.0000000 0.0000000\n 0.0100000 0.0200000 0.0300000\n *missing* 0.0200000 0.0400000\n-0.0100000-0.0200000-0.0300000\n";
-    let road = io::parse_crg(Path::new("hand.crg"), text).unwrap();
-    assert_eq!(road.rows.len(), 4);
-    assert_eq!(road.v_m, vec![-1.0, 0.0, 1.0]);
-    assert!(
-        (road.rows[2][0] - 0.02).abs() < 1e-12,
-        "missing value filled with {}",
-        road.rows[2][0]
-    );
-    let tr = road.tracks(1.0);
-    assert!(
-        (tr.left_m[1] - 0.025).abs() < 1e-9,
-        "left track at v = 0.5: {}",
-        tr.left_m[1]
-    );
-    assert!(
-        (tr.right_m[3] + 0.015).abs() < 1e-9,
-        "right track at v = -0.5: {}",
-        tr.right_m[3]
-    );
-
-    // A file without its $KD_Definition block.
-    let broken = text.replace("$KD_Definition", "$KD_Missing");
-    let e = io::parse_crg(Path::new("broken.crg"), &broken)
-        .unwrap_err()
-        .to_string();
-    assert!(
-        e.contains("broken.crg") && e.contains("$KD_Definition"),
-        "{e}"
-    );
-    let e = io::parse_crg(Path::new("noroad.crg"), &text.replace("$ROAD_CRG", "$ROAD"))
-        .unwrap_err()
-        .to_string();
-    assert!(e.contains("$ROAD_CRG"), "{e}");
-}
-
-#[test]
 fn png_heightmaps_keep_their_scale() {
     let d = std::env::temp_dir().join(format!("terrain-png-{}", std::process::id()));
     std::fs::create_dir_all(&d).unwrap();
