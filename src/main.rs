@@ -71,6 +71,9 @@ enum Command {
         /// Also draw the profile's PSD against the ISO class band (PNG and SVG beside --out).
         #[arg(long)]
         plot: bool,
+        /// OpenCRG data format of a .crg output: lrfi (text) or krbi (binary).
+        #[arg(long, default_value = "lrfi")]
+        crg_format: String,
     },
     /// Run a sweep file in parallel (`honker sweep FILE --out DIR`), or merge shards
     /// (`honker sweep merge DIR... --out DIR`).
@@ -275,6 +278,7 @@ fn main() -> ExitCode {
             seed,
             out,
             plot,
+            crg_format,
         } => jobs::terrain(&jobs::TerrainArgs {
             class,
             preset,
@@ -284,6 +288,7 @@ fn main() -> ExitCode {
             seed,
             out: out.clone(),
             plot,
+            crg_format,
         }),
         Command::Sweep {
             merge: Some(SweepCommand::Merge { dirs, out }),

@@ -189,3 +189,47 @@ fn terrain_command_writes_csv_crg_png_and_plots() {
     ]);
     assert!(!ok && err.contains("--length-m"), "{err}");
 }
+
+/// Files written by the ASAM reference writer (`pycrg.write`, LRFI, LDFI, KRBI, KDBI, long
+/// sections at v = -0.815 / +0.815 m) drive a run to the mean W of the same road as CSV within
+/// 0.5 % (the single-precision formats round heights to 1e-7 m or float precision).
+#[test]
+fn reference_written_opencrg_files_drive_runs_like_their_csv() {
+    let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("terrain/tests/data/opencrg");
+    let d = std::env::temp_dir().join(format!("honker-crg-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    let ldfi = terrain::crg::read(&data.join("reference_ldfi.crg")).unwrap();
+    let csv = d.join("road.csv");
+    terrain::io::write_csv(&ldfi.tracks(1.63), &csv).unwrap();
+    let w = |file: &Path, controller: &str| {
+        let sets = [
+            honker::scenario::parse_set(&format!(
+                "excitation.terrain={{ file = \"{}\" }}",
+                file.display()
+            ))
+            .unwrap(),
+            honker::scenario::parse_set("duration_s=20.0").unwrap(),
+        ];
+        let s = Scenario::load_with(
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenarios/offroad-1.toml"),
+            &sets,
+        )
+        .unwrap_or_else(|e| panic!("{e}"));
+        honker::jobs::run(&s, controller, "reference", None, None)
+            .unwrap()
+            .ride
+            .w_mean
+    };
+    for controller in ["passive", "wheel-load"] {
+        let base = w(&csv, controller);
+        for f in ["lrfi", "ldfi", "krbi", "kdbi"] {
+            let x = w(&data.join(format!("reference_{f}.crg")), controller);
+            let rel = (x - base).abs() / base;
+            assert!(
+                rel < 0.005,
+                "{controller}, {f}: mean W {x:.5} against the CSV's {base:.5} ({:.3} %)",
+                rel * 100.0
+            );
+        }
+    }
+}
