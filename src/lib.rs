@@ -8,6 +8,7 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod bound;
+pub mod ci;
 pub mod jobs;
 pub mod params;
 pub mod plant;

@@ -109,6 +109,24 @@ enum Command {
         #[arg(long = "set", value_parser = parse_set_arg)]
         set: Vec<(String, toml::Value)>,
     },
+    /// Run a CI suite against its baseline: exit 0 when every case passes, 1 when one
+    /// regresses, 2 on bad input.
+    Ci {
+        /// Suite file (TOML).
+        suite: PathBuf,
+        /// Baseline folder (one summary per case).
+        #[arg(long)]
+        baseline: PathBuf,
+        /// Write JUnit XML here.
+        #[arg(long)]
+        junit: Option<PathBuf>,
+        /// Write a Markdown summary table here.
+        #[arg(long)]
+        summary: Option<PathBuf>,
+        /// Write the baseline from this run instead of comparing with it.
+        #[arg(long)]
+        update_baseline: bool,
+    },
     /// Tune a controller's gains or weights on a training set (a tune file), check them on a
     /// validation set, write OUT/tuned.toml for a scenario's `[controller] include`.
     Tune {
@@ -249,6 +267,29 @@ fn sweep(
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    if let Some(Command::Ci {
+        suite,
+        baseline,
+        junit,
+        summary,
+        update_baseline,
+    }) = &cli.command
+    {
+        return match honker::ci::main(
+            suite,
+            baseline,
+            junit.as_ref(),
+            summary.as_ref(),
+            *update_baseline,
+        ) {
+            Ok(true) => ExitCode::SUCCESS,
+            Ok(false) => ExitCode::from(1),
+            Err(e) => {
+                eprintln!("error: {e}");
+                ExitCode::from(2)
+            }
+        };
+    }
     let result = match cli.command.unwrap_or(Command::Paper {
         out: PathBuf::from("out"),
     }) {
@@ -303,6 +344,7 @@ fn main() -> ExitCode {
             threads,
             timeseries,
         } => sweep(file, out, shard, threads, timeseries),
+        Command::Ci { .. } => unreachable!("handled above"),
         Command::Tune {
             file,
             out,

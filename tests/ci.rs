@@ -1,0 +1,130 @@
+//! `honker ci`: the shipped suite against a fresh baseline passes; a worse controller in one case
+//! fails that case only, naming the metric and both values; bad input exits 2.
+
+use std::path::{Path, PathBuf};
+
+mod common;
+use common::honker;
+
+fn tmp(tag: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("honker-ci-{tag}-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn suite_text() -> String {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    std::fs::read_to_string(root.join("assets/ci/suite.toml"))
+        .unwrap()
+        .replace(
+            "\"../scenarios/",
+            &format!("\"{}/assets/scenarios/", root.display()),
+        )
+}
+
+fn ci(args: &[&str]) -> (i32, String, String) {
+    let out = honker().arg("ci").args(args).output().unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn the_suite_passes_against_its_own_baseline_and_a_worse_controller_fails_its_case() {
+    let d = tmp("suite");
+    let suite = d.join("suite.toml");
+    std::fs::write(&suite, suite_text()).unwrap();
+    let base = d.join("baseline");
+    let (s, b) = (suite.to_str().unwrap(), base.to_str().unwrap());
+    let (code, out, err) = ci(&[s, "--baseline", b, "--update-baseline"]);
+    assert_eq!(code, 0, "{out}{err}");
+    let junit = d.join("junit.xml");
+    let summary = d.join("summary.md");
+    let (code, out, err) = ci(&[
+        s,
+        "--baseline",
+        b,
+        "--junit",
+        junit.to_str().unwrap(),
+        "--summary",
+        summary.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{out}{err}");
+    let x = std::fs::read_to_string(&junit).unwrap();
+    assert_eq!(x.matches("<testcase ").count(), 6, "{x}");
+    assert!(
+        x.contains("failures=\"0\"") && !x.contains("<failure"),
+        "{x}"
+    );
+    assert!(std::fs::read_to_string(&summary)
+        .unwrap()
+        .contains("| paper-wheel-load | pass |"));
+
+    // the paper case's controller at 2 A instead of the wheel-load law
+    let worse = suite_text();
+    let i = worse.find("name = \"paper-wheel-load\"").unwrap();
+    let j = i + worse[i..].find("controller = \"wheel-load\"").unwrap();
+    let worse = format!(
+        "{}controller = \"firm\"{}",
+        &worse[..j],
+        &worse[j + "controller = \"wheel-load\"".len()..]
+    );
+    std::fs::write(&suite, worse).unwrap();
+    let (code, out, err) = ci(&[s, "--baseline", b, "--junit", junit.to_str().unwrap()]);
+    assert_eq!(code, 1, "{out}{err}");
+    let x = std::fs::read_to_string(&junit).unwrap();
+    assert_eq!(x.matches("<failure").count(), 1, "{x}");
+    let case = &x[x.find("name=\"paper-wheel-load\"").unwrap()..];
+    let case = &case[..case.find("</testcase>").unwrap()];
+    assert!(
+        case.contains("w_mean regressed") && case.contains("baseline&apos;s 0.0704"),
+        "{case}"
+    );
+}
+
+#[test]
+fn bad_input_exits_2_before_running() {
+    let d = tmp("bad");
+    let base = d.join("none");
+    let b = base.to_str().unwrap();
+    for (tag, text, needle) in [
+        ("no baseline", suite_text(), "--update-baseline"),
+        (
+            "metric",
+            suite_text().replace("a_w_mps2 =", "comfort ="),
+            "unknown metric `comfort`",
+        ),
+        (
+            "wall time",
+            suite_text().replace("a_w_mps2 =", "wall_s ="),
+            "never gated",
+        ),
+        (
+            "key",
+            suite_text().replace("controller = \"passive\"", "controler = \"passive\""),
+            "controler",
+        ),
+        (
+            "controller",
+            suite_text().replace("controller = \"passive\"", "controller = \"bogus\""),
+            "bogus",
+        ),
+        (
+            "tolerance",
+            suite_text().replace("relative = 0.03", "relative = -1.0"),
+            ">= 0",
+        ),
+    ] {
+        let f = d.join(format!("{}.toml", tag.replace(' ', "-")));
+        std::fs::write(&f, text).unwrap();
+        let (code, out, err) = ci(&[f.to_str().unwrap(), "--baseline", b]);
+        assert_eq!(code, 2, "{tag}: {out}{err}");
+        assert!(
+            err.contains(needle) && err.trim_end().lines().count() == 1,
+            "{tag}: {err}"
+        );
+        assert!(!base.exists(), "{tag}: wrote a baseline");
+    }
+}
