@@ -128,3 +128,41 @@ fn bad_input_exits_2_before_running() {
         assert!(!base.exists(), "{tag}: wrote a baseline");
     }
 }
+
+#[test]
+fn a_sweep_counts_as_many_cases() {
+    let d = tmp("sweep");
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let sweep = d.join("s.toml");
+    std::fs::write(
+        &sweep,
+        format!(
+            "scenario = \"{}/assets/scenarios/paper.toml\"\ncontrollers = [\"passive\", \"wheel-load\"]\n\
+             model = \"reference\"\n[vary]\n\"excitation.frequency_hz\" = [1.5, 2.25]\n",
+            root.display()
+        ),
+    )
+    .unwrap();
+    let suite = d.join("suite.toml");
+    std::fs::write(
+        &suite,
+        "[gate]\nw_mean = { relative = 0.0 }\n[[case]]\nname = \"rig\"\nsweep = \"s.toml\"\n",
+    )
+    .unwrap();
+    let junit = d.join("j.xml");
+    let b = d.join("base");
+    let args = [
+        suite.to_str().unwrap(),
+        "--baseline",
+        b.to_str().unwrap(),
+        "--junit",
+        junit.to_str().unwrap(),
+    ];
+    let (code, out, err) = ci(&[&args[..], &["--update-baseline"]].concat());
+    assert_eq!(code, 0, "{out}{err}");
+    // a zero tolerance on a deterministic run still passes
+    let (code, out, err) = ci(&args);
+    assert_eq!(code, 0, "{out}{err}");
+    let x = std::fs::read_to_string(&junit).unwrap();
+    assert_eq!(x.matches("<testcase ").count(), 4, "{x}");
+}
