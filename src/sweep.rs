@@ -390,6 +390,20 @@ pub fn run(
     Ok(ok.len())
 }
 
+/// A curve of the sweep's figures: the controller and the values of every varied key but the first.
+fn curve_label(sweep: &Sweep, spec: &RunSpec) -> String {
+    let others: Vec<String> = sweep.vary[1..]
+        .iter()
+        .zip(&spec.values[1..])
+        .map(|((k, _), v)| format!("{k}={}", value_text(v)))
+        .collect();
+    if others.is_empty() {
+        spec.controller.clone()
+    } else {
+        format!("{}, {}", spec.controller, others.join(", "))
+    }
+}
+
 fn plot(sweep: &Sweep, runs: &[(RunSpec, RunSummary)], out: &Path) -> Result<(), Error> {
     use std::collections::BTreeMap;
     let key = &sweep.vary[0].0;
@@ -399,31 +413,13 @@ fn plot(sweep: &Sweep, runs: &[(RunSpec, RunSummary)], out: &Path) -> Result<(),
             .as_float()
             .or(spec.values[0].as_integer().map(|i| i as f64));
         let Some(x) = x else { continue };
-        let others: Vec<String> = sweep.vary[1..]
-            .iter()
-            .zip(&spec.values[1..])
-            .map(|((k, _), v)| format!("{k}={}", value_text(v)))
-            .collect();
-        let label = if others.is_empty() {
-            spec.controller.clone()
-        } else {
-            format!("{}, {}", spec.controller, others.join(", "))
-        };
+        let label = curve_label(sweep, spec);
         curves.entry(label).or_default().push((x, s.ride.w_mean));
     }
     // the comfort trade-off: a_w against mean W along the same curves
     let mut tradeoff: BTreeMap<String, Vec<(f64, f64)>> = BTreeMap::new();
     for (spec, s) in runs {
-        let others: Vec<String> = sweep.vary[1..]
-            .iter()
-            .zip(&spec.values[1..])
-            .map(|((k, _), v)| format!("{k}={}", value_text(v)))
-            .collect();
-        let label = if others.is_empty() {
-            spec.controller.clone()
-        } else {
-            format!("{}, {}", spec.controller, others.join(", "))
-        };
+        let label = curve_label(sweep, spec);
         tradeoff
             .entry(label)
             .or_default()

@@ -486,10 +486,13 @@ impl ClippedLq {
                 gain.push(k[(i, j)]);
             }
         }
-        let delay = rear_delay_steps(&cfg);
-        let preview = if cfg.rear_preview && cfg.preview_s > 0.0 && delay >= 2 {
+        // a preview of two wheels' road `delay` steps ahead, over `preview_s` at most
+        let preview_of = |first_wheel: usize, delay: usize| -> Result<Option<Preview>, String> {
+            if cfg.preview_s <= 0.0 || delay < 2 {
+                return Ok(None);
+            }
             let steps = ((cfg.preview_s / dt).round() as usize).clamp(1, delay);
-            let gains = preview_gains(&reg, &p, &k, 2, 2, steps)
+            let gains = preview_gains(&reg, &p, &k, first_wheel, 2, steps)
                 .map_err(|e| format!("clipped-lq: {e}"))?
                 .into_iter()
                 .map(|g| {
@@ -498,31 +501,22 @@ impl ClippedLq {
                     row
                 })
                 .collect();
-            Some(Preview {
+            Ok(Some(Preview {
                 line: FrontRoadLine::new(delay),
                 gains,
                 a_road: (-reg.model.omega_c_rps * dt).exp(),
-            })
+            }))
+        };
+        let preview = if cfg.rear_preview {
+            preview_of(2, rear_delay_steps(&cfg))?
         } else {
             None
         };
-        let ahead = (cfg.look_ahead_m / (cfg.speed_mps * dt)).round() as usize;
-        let front_preview = if cfg.look_ahead_m > 0.0 && cfg.preview_s > 0.0 && ahead >= 2 {
-            let steps = ((cfg.preview_s / dt).round() as usize).clamp(1, ahead);
-            let gains = preview_gains(&reg, &p, &k, 0, 2, steps)
-                .map_err(|e| format!("clipped-lq: {e}"))?
-                .into_iter()
-                .map(|g| {
-                    let mut row = [0.0; 8];
-                    row.copy_from_slice(&g);
-                    row
-                })
-                .collect();
-            Some(Preview {
-                line: FrontRoadLine::new(ahead),
-                gains,
-                a_road: (-reg.model.omega_c_rps * dt).exp(),
-            })
+        let front_preview = if cfg.look_ahead_m > 0.0 {
+            preview_of(
+                0,
+                (cfg.look_ahead_m / (cfg.speed_mps * dt)).round() as usize,
+            )?
         } else {
             None
         };
