@@ -356,3 +356,39 @@ fn malformed_damper_files_name_the_file_and_field() {
     let e = DamperFile::load("/no/such/damper.toml").expect_err("missing file accepted");
     assert!(e.to_string().contains("/no/such/damper.toml"), "{e}");
 }
+
+/// A coil current range that is empty, negative or beyond reason, and a Bouc-Wen substep so small
+/// that a run would not end, are one-line errors naming the field (they were a panic in
+/// `f64::clamp` and a hang).
+#[test]
+fn current_ranges_and_substeps_out_of_range_are_refused() {
+    let dir = format!("{}/../assets/dampers", env!("CARGO_MANIFEST_DIR"));
+    let bingham = std::fs::read_to_string(format!("{dir}/bingham.toml")).unwrap();
+    let bw = std::fs::read_to_string(format!("{dir}/spencer-bouc-wen.toml")).unwrap();
+    for (base, bad_line) in [
+        (&bingham, "max_current_a = -1.0"),
+        (&bingham, "max_current_a = 0.0"),
+        (&bingham, "max_current_a = 1e9"),
+        (&bw, "max_current_a = -1.0"),
+    ] {
+        let text = format!("{}\n{bad_line}\n", strip_key(base, "max_current_a"));
+        let e = bad(&text);
+        assert!(e.contains("max_current_a"), "{bad_line}: {e}");
+    }
+    let text = format!(
+        "{}\nmax_substep_s = 1e-12\n",
+        strip_key(&bw, "max_substep_s")
+    );
+    assert!(bad(&text).contains("max_substep_s"));
+}
+
+/// `text` without the line that sets `key`.
+fn strip_key(text: &str, key: &str) -> String {
+    text.lines()
+        .filter(|l| {
+            !l.trim_start().starts_with(&format!("{key} "))
+                && !l.trim_start().starts_with(&format!("{key}="))
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
+}

@@ -47,6 +47,18 @@ pub struct DamperFile {
     pub lag_tau_s: f64,
 }
 
+/// `max_current_a`: the coil's largest current, A, above 0 and at most 100 A.
+fn current_range(r: &Reader, default: f64) -> Result<f64, DamperFileError> {
+    let x = r.num_or("max_current_a", default)?;
+    if !(x > 0.0 && x <= 100.0) {
+        return Err(r.err(
+            "max_current_a",
+            format!("must be above 0 and at most 100 A, found {x}"),
+        ));
+    }
+    Ok(x)
+}
+
 struct Reader<'a> {
     file: &'a Path,
     table: toml::Table,
@@ -283,7 +295,7 @@ impl DamperFile {
                     fc_b_n_per_a: r.non_negative("fc_b_n_per_a")?,
                     c_a_nspm: r.non_negative("c_a_nspm")?,
                     c_b_nspm_per_a: r.non_negative("c_b_nspm_per_a")?,
-                    max_current_a: r.num_or("max_current_a", 2.0)?,
+                    max_current_a: current_range(&r, 2.0)?,
                 })
             }
             "bouc-wen" => {
@@ -317,7 +329,7 @@ impl DamperFile {
                     n: nn("n", d.n)?,
                     eta_per_s: nn("eta_per_s", d.eta_per_s)?,
                     volts_per_amp: nn("volts_per_amp", d.volts_per_amp)?,
-                    max_current_a: nn("max_current_a", d.max_current_a)?,
+                    max_current_a: current_range(&r, d.max_current_a)?,
                     max_substep_s: nn("max_substep_s", d.max_substep_s)?,
                 };
                 if p.c0a_nspm + p.c1a_nspm <= 0.0 {
@@ -326,8 +338,12 @@ impl DamperFile {
                 if p.n < 1.0 {
                     return Err(r.err("n", format!("must be >= 1, found {}", p.n)));
                 }
-                if p.max_substep_s <= 0.0 {
-                    return Err(r.err("max_substep_s", "must be > 0"));
+                // below a microsecond a run of any length would take hours of substeps
+                if !(1e-6..=1e-2).contains(&p.max_substep_s) {
+                    return Err(r.err(
+                        "max_substep_s",
+                        format!("must be between 1e-6 and 0.01 s, found {}", p.max_substep_s),
+                    ));
                 }
                 AnyDamper::BoucWen(BoucWen::new(p))
             }
