@@ -167,6 +167,44 @@ pub fn read_png(path: &Path) -> Result<HeightField, TerrainError> {
         text("z_min_m")?,
         text("z_max_m")?,
     );
+    for (k, v) in [("x0_m", x0), ("z_min_m", zmin), ("z_max_m", zmax)] {
+        if !(v.is_finite() && v.abs() <= 1e6) {
+            return Err(file_err(
+                path,
+                k,
+                format!("must be a finite number within 1e6 m, found {v}"),
+            ));
+        }
+    }
+    for (k, v) in [("dx_m", dx), ("dy_m", dy)] {
+        if !(v.is_finite() && v > 0.0 && v <= 100.0) {
+            return Err(file_err(
+                path,
+                k,
+                format!("must be above 0 and at most 100 m, found {v}"),
+            ));
+        }
+    }
+    if zmax < zmin {
+        return Err(file_err(
+            path,
+            "z_max_m",
+            format!("below z_min_m ({zmax} < {zmin})"),
+        ));
+    }
+    if info.width < 2 || info.height < 2 {
+        return Err(file_err(
+            path,
+            "size",
+            format!(
+                "{} x {} pixels: at least 2 x 2 are needed",
+                info.width, info.height
+            ),
+        ));
+    }
+    if (info.width as u64) * (info.height as u64) > 200_000_000 {
+        return Err(file_err(path, "size", "more than 200 million pixels"));
+    }
     let mut buf = vec![0; reader.output_buffer_size()];
     reader
         .next_frame(&mut buf)

@@ -226,3 +226,32 @@ fn features_have_their_dimensions() {
         at_r(35.25)
     );
 }
+
+/// A heightmap one pixel wide or high, or with a spacing that is not a positive length, is a
+/// one-line error naming the file and the field (one pixel was an index out of bounds).
+#[test]
+fn degenerate_png_heightmaps_are_refused() {
+    let d = std::env::temp_dir().join(format!("terrain-png-bad-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    for (tag, nx, ny, dx, field) in [
+        ("one wide", 1, 8, 0.1, "size"),
+        ("one high", 8, 1, 0.1, "size"),
+        ("negative spacing", 8, 8, -0.1, "dx_m"),
+    ] {
+        let h = HeightField {
+            nx,
+            ny,
+            dx_m: dx,
+            dy_m: 0.1,
+            x0_m: 0.0,
+            heights_m: vec![0.01; nx * ny],
+        };
+        let path = d.join(format!("{}.png", tag.replace(' ', "-")));
+        io::write_png(&h, &path).unwrap();
+        let e = io::read_png(&path).unwrap_err().to_string();
+        assert!(
+            e.contains(field) && e.contains(".png") && e.lines().count() == 1,
+            "{tag}: {e}"
+        );
+    }
+}
