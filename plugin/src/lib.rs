@@ -6,8 +6,9 @@
 //!
 //! - [`damper`]: damper laws (the paper's two-parameter law, Bingham, modified Bouc-Wen, linear),
 //!   the allowed set Omega(v), the inverse characteristic, the coil field lag, data files;
-//! - [`control`]: controllers behind one trait: the paper's wheel-load controller and the
-//!   baselines (passive, soft, firm, skyhook, groundhook, hybrid);
+//! - [`control`]: controllers behind one trait: the paper's wheel-load controller, the
+//!   baselines (passive, soft, firm, skyhook, groundhook, hybrid), and the model-based
+//!   `clipped-lq` (Kalman estimator, the coil lag in the design, rear preview) and `mpc`;
 //! - [`metrics`]: W and W_hat, DLC, ISO 2631-1 Wk and a_w, suspension travel;
 //! - [`vehicle`]: the 7-DOF vehicle's parameters and linear model (the model-based controllers'
 //!   design model).
