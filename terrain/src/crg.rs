@@ -658,7 +658,7 @@ pub fn write(
     std::fs::write(path, bytes).map_err(|e| err(path, "-", e.to_string()))
 }
 
-/// The bytes of [`write`].
+/// The bytes of [`write()`].
 pub fn to_bytes(p: &Profile, format: CrgFormat, comment: &str) -> Result<Vec<u8>, TerrainError> {
     use std::fmt::Write;
     let half = 0.5 * p.track_width_m;
