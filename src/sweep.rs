@@ -425,38 +425,34 @@ fn plot(sweep: &Sweep, runs: &[(RunSpec, RunSummary)], out: &Path) -> Result<(),
             .or_default()
             .push((s.ride.w_mean, s.ride.a_w_mps2));
     }
-    let series: Vec<crate::plots::Series> = curves
-        .iter()
-        .map(|(l, p)| crate::plots::Series {
-            label: l.clone(),
-            points: p,
-        })
-        .collect();
-    crate::plots::line_chart(
-        &out.join("sweep_w"),
-        &format!("mean W against {key}"),
-        key,
-        "mean W [-]",
-        &series,
-        false,
-    )
-    .map_err(Error::Other)?;
-    let series: Vec<crate::plots::Series> = tradeoff
-        .iter()
-        .map(|(l, p)| crate::plots::Series {
-            label: l.clone(),
-            points: p,
-        })
-        .collect();
-    crate::plots::line_chart(
-        &out.join("sweep_aw_w"),
-        &format!("comfort against road holding, along {key}"),
-        "mean W [-]",
-        "a_w [m/s²]",
-        &series,
-        false,
-    )
-    .map_err(Error::Other)
+    let charts = [
+        (
+            &curves,
+            "sweep_w",
+            format!("mean W against {key}"),
+            key.as_str(),
+            "mean W [-]",
+        ),
+        (
+            &tradeoff,
+            "sweep_aw_w",
+            format!("comfort against road holding, along {key}"),
+            "mean W [-]",
+            "a_w [m/s²]",
+        ),
+    ];
+    for (data, stem, title, x_label, y_label) in charts {
+        let series: Vec<crate::plots::Series> = data
+            .iter()
+            .map(|(l, p)| crate::plots::Series {
+                label: l.clone(),
+                points: p,
+            })
+            .collect();
+        crate::plots::line_chart(&out.join(stem), &title, x_label, y_label, &series, false)
+            .map_err(Error::Other)?;
+    }
+    Ok(())
 }
 
 /// Join shard outputs into one runs.csv equal to the unsharded one.
