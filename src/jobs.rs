@@ -24,7 +24,7 @@ pub mod paper {
 }
 
 /// Vehicle models a run can use.
-pub const MODELS: [&str; 2] = ["reference", "rapier"];
+pub const MODELS: [&str; 3] = ["reference", "rapier", "bevy"];
 
 /// A controller by name for a scenario's vehicle, or a one-line error (an unknown name lists the
 /// known ones).
@@ -100,6 +100,7 @@ pub fn run(
             );
             sim::run(&mut plant, &params, s, ctrl.as_mut(), "rapier", rec)?.0
         }
+        "bevy" => crate::bevy_model::run(s, ctrl, rec)?,
         other => {
             return Err(Error::Other(format!(
                 "--model: unknown model `{other}` (known: {})",

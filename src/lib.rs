@@ -7,6 +7,7 @@
 #![warn(missing_docs)]
 #![allow(clippy::needless_range_loop)]
 
+pub mod bevy_model;
 pub mod bound;
 pub mod ci;
 pub mod jobs;

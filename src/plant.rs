@@ -28,6 +28,21 @@ pub struct PlantTruth {
     pub seat_point_accel_mps2: f64,
 }
 
+impl PlantTruth {
+    /// What ideal sensors read of this state, for a controller stepping at `dt_s` (s).
+    pub fn sensors(&self, dt_s: f64) -> mrd::control::Sensors {
+        let corners = [0, 1, 2, 3].map(|i| mrd::control::CornerSensors {
+            damper_velocity_mps: self.damper_velocity_mps[i],
+            spring_deflection_m: self.spring_deflection_m[i],
+            spring_force_n: self.spring_force_n[i],
+            seat_accel_mps2: self.seat_accel_mps2[i],
+            body_velocity_mps: self.body_velocity_mps[i],
+            axle_velocity_mps: self.axle_velocity_mps[i],
+        });
+        mrd::suspension::sensors_from(dt_s, corners)
+    }
+}
+
 /// A vehicle model the run loop can drive.
 pub trait Plant {
     /// Simulated time, s.

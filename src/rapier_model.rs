@@ -501,7 +501,7 @@ impl RapierHonker {
 
 /// The terrain heightfield as a parry shape in its local y-up frame, and where its centre goes
 /// (world, z-up; the collider is then turned +90° about x so that local y is world z).
-fn terrain_shape(hf: &terrain::HeightField) -> (SharedShape, Vector) {
+pub(crate) fn terrain_shape(hf: &terrain::HeightField) -> (SharedShape, Vector) {
     let (nx, ny) = (hf.nx, hf.ny);
     // Rows along local z (= world -y): row i holds terrain row ny-1-i. Columns along x.
     let heights = bevy_rapier3d::rapier::parry::utils::Array2::from_fn(ny, nx, |i, j| {

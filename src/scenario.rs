@@ -212,28 +212,7 @@ pub enum Excitation {
     },
 }
 
-/// Measurement noise (standard deviations) and fault injection.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct SensorNoise {
-    /// Damper and corner velocity noise, m/s.
-    pub velocity_mps: f64,
-    /// Seat acceleration noise, m/s².
-    pub accel_mps2: f64,
-    /// Spring force noise, N.
-    pub force_n: f64,
-    /// Spring deflection noise, m.
-    pub deflection_m: f64,
-    /// Seed of the noise generator.
-    pub seed: u64,
-    /// A corner (0..4) whose seat accelerometer reads NaN from `fault_from_s` on.
-    pub fault_corner: Option<usize>,
-    /// When the injected fault starts, s.
-    pub fault_from_s: f64,
-    /// Range of a look-ahead road sensor ahead of the front axle, m (0: none).
-    pub look_ahead_m: f64,
-    /// Its noise, m (standard deviation).
-    pub look_ahead_noise_m: f64,
-}
+pub use mrd::suspension::SensorNoise;
 
 /// A checked scenario.
 #[derive(Clone, Debug)]

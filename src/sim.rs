@@ -2,16 +2,14 @@
 
 use std::time::Instant;
 
-use mrd::control::{Command, Controller, CornerSensors, Sensors};
-use mrd::damper::{AnyDamper, DamperLaw, FieldLag, LinearDamper};
+use mrd::control::Controller;
+use mrd::damper::AnyDamper;
 use mrd::metrics::{RideMetrics, RideSample, RideSummary};
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
-use rand_distr::{Distribution, Normal};
+use mrd::suspension::Suspension;
 
 use crate::params::VehicleParams;
 use crate::plant::Plant;
-use crate::scenario::{Scenario, SensorNoise};
+use crate::scenario::Scenario;
 
 /// One row of the time series (every step unless decimated). Units in each field.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -196,54 +194,19 @@ pub fn peak_rss_mb() -> Option<f64> {
 /// The damper laws of the four corners for a scenario and controller: the stock linear damper
 /// everywhere for `passive`, else the scenario's front and rear laws.
 pub fn corner_dampers(s: &Scenario, ctrl: &dyn Controller) -> [AnyDamper; 4] {
-    match ctrl.passive_coefficient_nspm() {
-        Some(c) => [0; 4].map(|_| AnyDamper::Linear(LinearDamper::new(c))),
-        None => {
-            let [f, r] = &s.dampers;
-            [f.clone(), f.clone(), r.clone(), r.clone()]
-        }
-    }
-}
-
-struct Noise {
-    rng: ChaCha8Rng,
-    cfg: SensorNoise,
-    unit: Normal<f64>,
-}
-
-impl Noise {
-    fn new(cfg: SensorNoise) -> Self {
-        Self {
-            rng: ChaCha8Rng::seed_from_u64(cfg.seed),
-            cfg,
-            unit: Normal::new(0.0, 1.0).unwrap(),
-        }
-    }
-    #[inline]
-    fn draw(&mut self, sigma: f64) -> f64 {
-        if sigma > 0.0 {
-            sigma * self.unit.sample(&mut self.rng)
-        } else {
-            0.0
-        }
-    }
+    let [f, r] = &s.dampers;
+    mrd::suspension::corner_laws(f, r, ctrl)
 }
 
 /// The run loop's state: one scenario, one controller, one plant, stepped one physics step at a
-/// time. [`run`] drives it to the end; the rendered mode drives it from a bevy schedule, which is
-/// why both give the same W over the same number of steps.
+/// time through the shared [`Suspension`] step. [`run`] drives it to the end.
 pub struct Runner<P: Plant, C: std::ops::DerefMut<Target = dyn Controller>> {
     /// The vehicle model.
     pub plant: P,
     controller: C,
     dt: f64,
-    laws: [AnyDamper; 4],
-    lags: [FieldLag; 4],
+    suspension: Suspension,
     metrics: RideMetrics,
-    noise: Noise,
-    estimator: mrd::control::WheelLoad,
-    cmd: Command,
-    faults: [u64; 4],
     steps: u64,
     wall_s: f64,
     recording_s: f64,
@@ -263,16 +226,13 @@ impl<P: Plant, C: std::ops::DerefMut<Target = dyn Controller>> Runner<P, C> {
         model: &str,
     ) -> Self {
         let dt = scenario.dt_s;
-        let laws = corner_dampers(scenario, &*controller);
-        let lags = [0; 4].map(|i| {
-            let mut l = FieldLag::new(scenario.lag_tau_s, scenario.lag);
-            l.reset(laws[i].fail_safe_current());
-            l
-        });
-        let mut cmd = Command::default();
-        for (c, l) in cmd.corners.iter_mut().zip(laws.iter()) {
-            c.current_a = l.fail_safe_current();
-        }
+        let suspension = Suspension::new(
+            corner_dampers(scenario, &*controller),
+            scenario.lag_tau_s,
+            scenario.lag,
+            scenario.controller.wheel_load,
+        )
+        .with_noise(scenario.noise);
         Self {
             plant,
             dt,
@@ -282,10 +242,7 @@ impl<P: Plant, C: std::ops::DerefMut<Target = dyn Controller>> Runner<P, C> {
                 scenario.settle_s,
                 dt,
             ),
-            noise: Noise::new(scenario.noise),
-            estimator: mrd::control::WheelLoad::new(scenario.controller.wheel_load),
-            cmd,
-            faults: [0; 4],
+            suspension,
             steps: 0,
             wall_s: 0.0,
             recording_s: 0.0,
@@ -306,104 +263,47 @@ impl<P: Plant, C: std::ops::DerefMut<Target = dyn Controller>> Runner<P, C> {
                 }
                 _ => None,
             },
-            laws,
-            lags,
             controller,
         }
     }
 
-    /// One physics step: sense, control, lag, damper forces, step, metrics. Returns the row.
+    /// One physics step: sense, the shared suspension step, plant step, metrics. Returns the row.
     pub fn step(&mut self) -> Row {
         let dt = self.dt;
-        let plant = &mut self.plant;
-        let t = plant.time_s();
-        let truth = plant.truth();
-        let noise = &mut self.noise;
-        let mut sensors = Sensors {
-            dt_s: dt,
-            corners: [CornerSensors::default(); 4],
-            road_ahead_m: None,
-        };
-        for i in 0..4 {
-            let nv = noise.draw(noise.cfg.velocity_mps);
-            let defl = truth.spring_deflection_m[i] + noise.draw(noise.cfg.deflection_m);
-            sensors.corners[i] = CornerSensors {
-                damper_velocity_mps: truth.damper_velocity_mps[i] + nv,
-                spring_deflection_m: defl,
-                spring_force_n: truth.spring_force_n[i] + noise.draw(noise.cfg.force_n),
-                seat_accel_mps2: truth.seat_accel_mps2[i] + noise.draw(noise.cfg.accel_mps2),
-                body_velocity_mps: truth.body_velocity_mps[i] + noise.draw(noise.cfg.velocity_mps),
-                axle_velocity_mps: truth.axle_velocity_mps[i] + noise.draw(noise.cfg.velocity_mps),
-            };
-        }
+        let t = self.plant.time_s();
+        let truth = self.plant.truth();
+        let mut sensors = truth.sensors(dt);
         if let Some((road, ahead_s, p)) = &self.look_ahead {
             let (z, _) = road.at(t + ahead_s, p);
-            let sigma = noise.cfg.look_ahead_noise_m;
-            sensors.road_ahead_m = Some([z[0] + noise.draw(sigma), z[1] + noise.draw(sigma)]);
+            sensors.road_ahead_m = Some([z[0], z[1]]);
         }
-        if let Some(c) = noise.cfg.fault_corner {
-            if t + 1e-12 >= noise.cfg.fault_from_s {
-                sensors.corners[c].seat_accel_mps2 = f64::NAN;
-            }
-        }
-        let laws = &mut self.laws;
-        {
-            let refs: [&dyn DamperLaw; 4] = [&laws[0], &laws[1], &laws[2], &laws[3]];
-            self.controller.step(&sensors, refs, &mut self.cmd);
-        }
-        let mut force = [0.0; 4];
-        let mut current = [0.0; 4];
-        for i in 0..4 {
-            let v = truth.damper_velocity_mps[i];
-            current[i] = self.lags[i].step(self.cmd.corners[i].current_a, dt);
-            force[i] = laws[i].force(v, current[i]);
-            laws[i].advance(dt, v, current[i]);
-            if self.cmd.corners[i].fault {
-                self.faults[i] += 1;
-            }
-        }
-        // The controller's estimate of the wheel loads, with the force actually applied.
-        let ok = [0, 1, 2, 3].map(|i| sensors.corners[i].seat_accel_mps2.is_finite());
-        let acc = [0, 1, 2, 3].map(|i| {
-            if ok[i] {
-                sensors.corners[i].seat_accel_mps2
-            } else {
-                0.0
-            }
-        });
-        let dn_hat = match self.controller.tyre_load_estimate_n() {
-            Some(dn) => dn,
-            None => {
-                let fs = self.estimator.seat_inertial_forces(&acc, &ok);
-                [0, 1, 2, 3].map(|i| -(sensors.corners[i].spring_force_n + force[i]) + fs[i])
-            }
-        };
+        let out = self.suspension.step(&mut *self.controller, t, &sensors);
         let (w, w_hat) = self.metrics.push(&RideSample {
             t_s: t,
             dn_n: truth.dn_n,
-            dn_hat_n: dn_hat,
+            dn_hat_n: out.dn_hat_n,
             seat_accel_mps2: truth.seat_point_accel_mps2,
             travel_m: truth.spring_deflection_m,
             airborne: truth.airborne,
         });
-        plant.step(&force, dt);
+        self.plant.step(&out.force_n, dt);
         self.steps += 1;
         Row {
             t_s: t,
             w,
             w_hat,
             dn_n: truth.dn_n,
-            dn_hat_n: dn_hat,
+            dn_hat_n: out.dn_hat_n,
             v_mps: truth.damper_velocity_mps,
-            force_n: force,
-            current_a: current,
-            fault: [0, 1, 2, 3].map(|i| self.cmd.corners[i].fault),
+            force_n: out.force_n,
+            current_a: out.current_a,
+            fault: out.fault,
         }
     }
 
-    /// The coil currents commanded at the last step, A.
+    /// The effective coil currents at the last step, A.
     pub fn last_current_a(&self) -> [f64; 4] {
-        [0, 1, 2, 3].map(|i| self.lags[i].current_a)
+        self.suspension.current_a()
     }
 
     /// Steps taken.
@@ -421,10 +321,11 @@ impl<P: Plant, C: std::ops::DerefMut<Target = dyn Controller>> Runner<P, C> {
         let m = self.metrics.summary();
         let sim_s = self.steps as f64 * self.dt;
         let wall_s = (self.wall_s - self.recording_s).max(1e-9);
+        let faults = self.suspension.faults();
         RunSummary {
             ride: m,
-            faults: self.faults.iter().sum(),
-            faults_per_corner: self.faults,
+            faults: faults.iter().sum(),
+            faults_per_corner: faults,
             sim_s,
             wall_s,
             real_time_factor: sim_s / wall_s,

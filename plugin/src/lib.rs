@@ -10,6 +10,9 @@
 //!   baselines (passive, soft, firm, skyhook, groundhook, hybrid), and the model-based
 //!   `clipped-lq` (Kalman estimator, the coil lag in the design, rear preview) and `mpc`;
 //! - [`metrics`]: W and W_hat, DLC, ISO 2631-1 Wk and a_w, suspension travel;
+//! - [`suspension`]: one suspension step (sensor model, controller, coil lag, damper law,
+//!   wheel-load estimate), called by every vehicle model and by the plugin;
+//! - [`urdf`]: vehicles from URDF with the `honker:` suspension extension;
 //! - [`vehicle`]: the 7-DOF vehicle's parameters and linear model (the model-based controllers'
 //!   design model).
 //!
@@ -25,6 +28,8 @@
 pub mod control;
 pub mod damper;
 pub mod metrics;
+pub mod suspension;
+pub mod urdf;
 pub mod vehicle;
 
 #[cfg(feature = "bevy")]

@@ -1,0 +1,328 @@
+//! One suspension step: what every vehicle model does between reading its sensors and applying
+//! its damper forces, written once and called by every path (the 7-DOF reference and the rapier
+//! Honker through the command line's run loop, and [`crate::bevy::MrdPlugin`]).
+//!
+//! Per physics step, for the four corners (FL FR RL RR):
+//!
+//! 1. the sensor model: measurement noise on the true values and an injected sensor fault
+//!    ([`SensorNoise`], seeded, so runs repeat);
+//! 2. the controller ([`Controller::step`]): demand, fail-safe current where a sensor is not
+//!    finite, projection onto the allowed set Omega(v), inverse characteristic;
+//! 3. the coil lag ([`FieldLag`]) from the commanded to the effective current;
+//! 4. the damper law at the true damper velocity and the effective current, and its internal
+//!    state (hysteresis) advanced over the step ([`DamperLaw::advance`]);
+//! 5. the controller's estimate of the tyre-load changes (its own estimator's, or the spring-seat
+//!    estimate `dN_i = -(S_i + T_i) + M_s a_s` with the forces actually applied).
+//!
+//! `passive` replaces the MR dampers by the linear stock damper it names
+//! ([`Controller::passive_coefficient_nspm`]); see [`corner_laws`].
+
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Normal};
+
+use crate::control::{
+    Command, Controller, CornerSensors, Sensors, WheelLoad, WheelLoadConfig, CORNERS,
+};
+use crate::damper::{AnyDamper, DamperLaw, FieldLag, LinearDamper};
+
+/// Measurement noise (standard deviations) and fault injection of the sensors.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct SensorNoise {
+    /// Damper and corner velocity noise, m/s.
+    pub velocity_mps: f64,
+    /// Seat acceleration noise, m/s².
+    pub accel_mps2: f64,
+    /// Spring force noise, N.
+    pub force_n: f64,
+    /// Spring deflection noise, m.
+    pub deflection_m: f64,
+    /// Seed of the noise generator.
+    pub seed: u64,
+    /// A corner (0..4) whose seat accelerometer reads NaN from `fault_from_s` on.
+    pub fault_corner: Option<usize>,
+    /// When the injected fault starts, s.
+    pub fault_from_s: f64,
+    /// Range of a look-ahead road sensor ahead of the front axle, m (0: none).
+    pub look_ahead_m: f64,
+    /// Its noise, m (standard deviation).
+    pub look_ahead_noise_m: f64,
+}
+
+#[derive(Clone)]
+struct Noise {
+    rng: ChaCha8Rng,
+    cfg: SensorNoise,
+    unit: Normal<f64>,
+}
+
+impl Noise {
+    fn new(cfg: SensorNoise) -> Self {
+        Self {
+            rng: ChaCha8Rng::seed_from_u64(cfg.seed),
+            cfg,
+            unit: Normal::new(0.0, 1.0).expect("unit normal"),
+        }
+    }
+
+    #[inline]
+    fn draw(&mut self, sigma: f64) -> f64 {
+        if sigma > 0.0 {
+            sigma * self.unit.sample(&mut self.rng)
+        } else {
+            0.0
+        }
+    }
+
+    /// The true sensors as the vehicle's sensors read them at time `t_s`.
+    fn measure(&mut self, t_s: f64, truth: &Sensors) -> Sensors {
+        let mut s = *truth;
+        let c = self.cfg;
+        for corner in s.corners.iter_mut() {
+            corner.damper_velocity_mps += self.draw(c.velocity_mps);
+            corner.spring_deflection_m += self.draw(c.deflection_m);
+            corner.spring_force_n += self.draw(c.force_n);
+            corner.seat_accel_mps2 += self.draw(c.accel_mps2);
+            corner.body_velocity_mps += self.draw(c.velocity_mps);
+            corner.axle_velocity_mps += self.draw(c.velocity_mps);
+        }
+        if let Some(z) = s.road_ahead_m.as_mut() {
+            for h in z.iter_mut() {
+                *h += self.draw(c.look_ahead_noise_m);
+            }
+        }
+        if let Some(i) = c.fault_corner {
+            if i < CORNERS && t_s + 1e-12 >= c.fault_from_s {
+                s.corners[i].seat_accel_mps2 = f64::NAN;
+            }
+        }
+        s
+    }
+}
+
+/// The damper laws of the four corners for a controller: the linear stock damper of
+/// `ctrl.passive_coefficient_nspm()` everywhere for `passive`, else `front` on FL FR and `rear`
+/// on RL RR.
+pub fn corner_laws(front: &AnyDamper, rear: &AnyDamper, ctrl: &dyn Controller) -> [AnyDamper; 4] {
+    match ctrl.passive_coefficient_nspm() {
+        Some(c) => [0; 4].map(|_| AnyDamper::Linear(LinearDamper::new(c))),
+        None => [front.clone(), front.clone(), rear.clone(), rear.clone()],
+    }
+}
+
+/// The result of one [`Suspension::step`]. Units in each field; corners FL FR RL RR.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct StepOutput {
+    /// Damper force to apply over the step, N, tension positive.
+    pub force_n: [f64; CORNERS],
+    /// Effective coil current over the step, A.
+    pub current_a: [f64; CORNERS],
+    /// Whether a corner's sensors faulted at this step (fail-safe current commanded).
+    pub fault: [bool; CORNERS],
+    /// The controller's estimate of the tyre-load changes, N, compression positive.
+    pub dn_hat_n: [f64; CORNERS],
+    /// The sensors as the controller saw them (noise and faults included).
+    pub sensors: Sensors,
+}
+
+/// The four corners' dampers, coil lags and wheel-load estimate of one vehicle, stepped with its
+/// controller.
+#[derive(Clone)]
+pub struct Suspension {
+    laws: [AnyDamper; CORNERS],
+    lags: [FieldLag; CORNERS],
+    estimator: WheelLoad,
+    cmd: Command,
+    noise: Option<Noise>,
+    faults: [u64; CORNERS],
+}
+
+impl Suspension {
+    /// Dampers `laws` (FL FR RL RR), coil lags of time constant `lag_tau_s` (s; `0` or
+    /// `lag = false` for none) starting at each damper's fail-safe current, and the spring-seat
+    /// wheel-load estimate of `wheel_load` for controllers without their own estimator.
+    pub fn new(
+        laws: [AnyDamper; CORNERS],
+        lag_tau_s: f64,
+        lag: bool,
+        wheel_load: WheelLoadConfig,
+    ) -> Self {
+        let lags = [0, 1, 2, 3].map(|i| {
+            let mut l = FieldLag::new(lag_tau_s, lag);
+            l.reset(laws[i].fail_safe_current());
+            l
+        });
+        let mut cmd = Command::default();
+        for (c, l) in cmd.corners.iter_mut().zip(laws.iter()) {
+            c.current_a = l.fail_safe_current();
+        }
+        Self {
+            laws,
+            lags,
+            estimator: WheelLoad::new(wheel_load),
+            cmd,
+            noise: None,
+            faults: [0; CORNERS],
+        }
+    }
+
+    /// With measurement noise and fault injection.
+    pub fn with_noise(mut self, noise: SensorNoise) -> Self {
+        self.noise = Some(Noise::new(noise));
+        self
+    }
+
+    /// The damper laws, FL FR RL RR.
+    pub fn laws(&self) -> &[AnyDamper; CORNERS] {
+        &self.laws
+    }
+
+    /// Effective coil currents now, A.
+    pub fn current_a(&self) -> [f64; CORNERS] {
+        [0, 1, 2, 3].map(|i| self.lags[i].current_a)
+    }
+
+    /// Faulted steps per corner so far.
+    pub fn faults(&self) -> [u64; CORNERS] {
+        self.faults
+    }
+
+    /// One step of `dt` (taken from `truth.dt_s`, s) at time `t_s` (s): `truth` holds the true
+    /// sensor values (and the look-ahead reading, if any); the damper forces are those of the
+    /// true damper velocities.
+    pub fn step(&mut self, ctrl: &mut dyn Controller, t_s: f64, truth: &Sensors) -> StepOutput {
+        let dt = truth.dt_s;
+        let sensors = match self.noise.as_mut() {
+            Some(n) => n.measure(t_s, truth),
+            None => *truth,
+        };
+        {
+            let l = &self.laws;
+            let refs: [&dyn DamperLaw; CORNERS] = [&l[0], &l[1], &l[2], &l[3]];
+            ctrl.step(&sensors, refs, &mut self.cmd);
+        }
+        let mut out = StepOutput {
+            sensors,
+            ..Default::default()
+        };
+        for i in 0..CORNERS {
+            let v = truth.corners[i].damper_velocity_mps;
+            // A true velocity that is not finite (a broken plant) gives no force rather than NaN.
+            let v = if v.is_finite() { v } else { 0.0 };
+            let current = self.lags[i].step(self.cmd.corners[i].current_a, dt);
+            out.current_a[i] = current;
+            out.force_n[i] = self.laws[i].force(v, current);
+            self.laws[i].advance(dt, v, current);
+            out.fault[i] = self.cmd.corners[i].fault;
+            if out.fault[i] {
+                self.faults[i] += 1;
+            }
+        }
+        out.dn_hat_n = match ctrl.tyre_load_estimate_n() {
+            Some(dn) => dn,
+            None => {
+                let ok = [0, 1, 2, 3].map(|i| sensors.corners[i].seat_accel_mps2.is_finite());
+                let acc = [0, 1, 2, 3].map(|i| {
+                    if ok[i] {
+                        sensors.corners[i].seat_accel_mps2
+                    } else {
+                        0.0
+                    }
+                });
+                let fs = self.estimator.seat_inertial_forces(&acc, &ok);
+                [0, 1, 2, 3].map(|i| {
+                    let sf = sensors.corners[i].spring_force_n;
+                    let sf = if sf.is_finite() { sf } else { 0.0 };
+                    -(sf + out.force_n[i]) + fs[i]
+                })
+            }
+        };
+        out
+    }
+}
+
+/// Sensors from per-corner arrays (the form the vehicle models give them in).
+pub fn sensors_from(dt_s: f64, corners: [CornerSensors; CORNERS]) -> Sensors {
+    Sensors {
+        dt_s,
+        corners,
+        road_ahead_m: None,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::control::{controller_by_name, ControllerConfig};
+    use crate::damper::DamperFile;
+
+    fn corner(v: f64) -> CornerSensors {
+        CornerSensors {
+            damper_velocity_mps: v,
+            spring_deflection_m: 0.01,
+            spring_force_n: 520.0,
+            seat_accel_mps2: 1.0,
+            body_velocity_mps: 0.1,
+            axle_velocity_mps: 0.1 - v,
+        }
+    }
+
+    /// `passive` drives the linear stock damper: F = c v at every corner, 0 A.
+    #[test]
+    fn passive_is_the_linear_stock_damper() {
+        let cfg = ControllerConfig::default();
+        let mut c = controller_by_name("passive", &cfg).unwrap();
+        let mr = DamperFile::named_or_file("paper-sim").unwrap().law;
+        let mut s = Suspension::new(corner_laws(&mr, &mr, &*c), 0.0075, true, cfg.wheel_load);
+        let truth = sensors_from(1e-3, [corner(0.3); 4]);
+        let out = s.step(&mut *c, 0.0, &truth);
+        for f in out.force_n {
+            assert!(
+                (f - cfg.passive_c_nspm * 0.3).abs() < 1e-9,
+                "stock force {f} N, want c v = {} N",
+                cfg.passive_c_nspm * 0.3
+            );
+        }
+    }
+
+    /// The coil lag: a 2 A command reaches 1 - exp(-1) of it after one time constant.
+    #[test]
+    fn the_coil_lag_is_first_order() {
+        let cfg = ControllerConfig::default();
+        let mut c = controller_by_name("firm", &cfg).unwrap();
+        let mr = DamperFile::named_or_file("paper-sim").unwrap().law;
+        let tau = 0.0075;
+        let mut s = Suspension::new(corner_laws(&mr, &mr, &*c), tau, true, cfg.wheel_load);
+        let truth = sensors_from(1e-4, [corner(0.3); 4]);
+        let hi = mr.current_range()[1];
+        for k in 0..75 {
+            s.step(&mut *c, k as f64 * 1e-4, &truth);
+        }
+        let want = hi * (1.0 - (-1.0f64).exp());
+        let got = s.current_a()[0];
+        assert!(
+            (got - want).abs() < 1e-9 * hi,
+            "current after tau: {got} A, want {want} A"
+        );
+    }
+
+    /// An injected fault sends its corner to the fail-safe current and counts it.
+    #[test]
+    fn an_injected_fault_fails_safe() {
+        let cfg = ControllerConfig::default();
+        let mut c = controller_by_name("wheel-load", &cfg).unwrap();
+        let mr = DamperFile::named_or_file("paper-sim").unwrap().law;
+        let mut s = Suspension::new(corner_laws(&mr, &mr, &*c), 0.0, false, cfg.wheel_load)
+            .with_noise(SensorNoise {
+                fault_corner: Some(2),
+                fault_from_s: 0.5,
+                ..Default::default()
+            });
+        let truth = sensors_from(1e-3, [corner(0.3); 4]);
+        let before = s.step(&mut *c, 0.4, &truth);
+        let after = s.step(&mut *c, 0.5, &truth);
+        assert!(!before.fault[2] && after.fault[2], "{before:?} / {after:?}");
+        assert_eq!(after.current_a[2], mr.fail_safe_current());
+        assert_eq!(s.faults(), [0, 0, 1, 0]);
+    }
+}

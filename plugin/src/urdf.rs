@@ -1,0 +1,505 @@
+//! Vehicles from URDF, as `assets/honker.urdf` describes the Honker: standard URDF through urdf-rs, the `honker:` extension
+//! (leaf springs, dampers, tyres) through an XML parser on the same file, checked against each
+//! other. The extension is documented in the file's own comments:
+//!
+//! ```text
+//! <honker:leaf_spring corner joint rate_npm seat_y_m/>
+//! <honker:damper corner joint [file] stock body_mount="x y z" axle_mount="x y z"/>
+//! <honker:tyre corner joint radius_m rate_npm damping_nspm/>
+//! ```
+//!
+//! One of each per corner (FL FR RL RR). `joint` names the axle's heave joint (springs, dampers)
+//! or the wheel's spin joint (tyres); damper files are relative to the URDF. Links: `body`,
+//! `front_axle`, `rear_axle`, `wheel_fl` .. `wheel_rr` with inertials; joints
+//! `{front,rear}_suspension_heave` (prismatic z, limits = rebound and bump stops),
+//! `{front,rear}_suspension_roll` (revolute x), `wheel_{fl,..}_spin` (continuous y). The axles'
+//! masses in the 7-DOF model include their wheels.
+//!
+//! Every problem is one [`UrdfError`] line naming the file and the element.
+
+use std::path::{Path, PathBuf};
+
+use crate::vehicle::VehicleParams;
+
+/// The shipped URDF, embedded so that runs need no file.
+pub const HONKER_URDF: &str = include_str!("../../assets/honker.urdf");
+
+/// A URDF that could not be used: the file and the element.
+#[derive(Debug, thiserror::Error)]
+#[error("{file}: {element}: {message}")]
+pub struct UrdfError {
+    /// The file.
+    pub file: String,
+    /// The element, as `<link name="body">`.
+    pub element: String,
+    /// What is wrong.
+    pub message: String,
+}
+
+/// A visual shape of a link, for drawing. Lengths in m, frames as URDF gives them.
+#[derive(Clone, Debug, PartialEq)]
+pub struct VisualShape {
+    /// The link it belongs to.
+    pub link: String,
+    /// Origin in the link frame: xyz (m) and rpy (rad).
+    pub origin: [[f64; 3]; 2],
+    /// `Box([x, y, z])`, `Cylinder(radius, length)` (along z) or `Sphere(radius)`.
+    pub geometry: Geometry,
+    /// RGBA colour.
+    pub rgba: [f64; 4],
+}
+
+/// Visual geometry.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Geometry {
+    /// Box of full sizes, m.
+    Box([f64; 3]),
+    /// Cylinder radius and length along its z, m.
+    Cylinder(f64, f64),
+    /// Sphere radius, m.
+    Sphere(f64),
+}
+
+/// Everything the simulators take from the URDF.
+#[derive(Clone, Debug)]
+pub struct HonkerUrdf {
+    /// Where it came from.
+    pub file: String,
+    /// The 7-DOF parameters.
+    pub params: VehicleParams,
+    /// Body yaw inertia, kg m².
+    pub body_yaw_inertia_kgm2: f64,
+    /// Axle (with wheels) pitch and yaw inertias, kg m², front and rear.
+    pub axle_pitch_yaw_inertia_kgm2: [[f64; 2]; 2],
+    /// Axle centre below (negative) the body's centre of mass at static ride height, m.
+    pub axle_z_m: [f64; 2],
+    /// Free tyre radius per wheel, m.
+    pub wheel_radius_m: [f64; 4],
+    /// Suspension travel stops per axle: [rebound (negative), bump (positive)] of the axle
+    /// relative to the body, m.
+    pub travel_limits_m: [[f64; 2]; 2],
+    /// Damper mounts on the body (body frame) per corner, m.
+    pub body_mount_m: [[f64; 3]; 4],
+    /// Damper mounts on the axle (axle frame) per corner, m.
+    pub axle_mount_m: [[f64; 3]; 4],
+    /// MR damper file per corner (`None`: the stock damper stays).
+    pub damper_file: [Option<String>; 4],
+    /// Stock damper file per corner.
+    pub stock_file: [String; 4],
+    /// Visual shapes.
+    pub visuals: Vec<VisualShape>,
+    /// The standard part as urdf-rs reads it (links, inertials, joints, limits), for spawning the
+    /// links as rigid bodies.
+    pub robot: urdf_rs::Robot,
+    /// Per corner, the joint its leaf spring and damper name (the axle's heave joint).
+    pub suspension_joint: [String; 4],
+    /// Per corner, the joint its tyre names (the wheel's spin joint).
+    pub tyre_joint: [String; 4],
+    /// Per corner, the spring seat's lateral position in the axle frame, m.
+    pub seat_y_m: [f64; 4],
+    /// Where the damper files are relative to (the URDF's directory; `None` for the shipped one,
+    /// whose dampers are the shipped names).
+    pub base_dir: Option<PathBuf>,
+}
+
+/// A damper element: MR file, stock file, body mount (m), axle mount (m).
+type DamperEntry = (Option<String>, String, [f64; 3], [f64; 3]);
+
+const CORNERS: [&str; 4] = ["FL", "FR", "RL", "RR"];
+const NS: &str = "urn:honker:suspension:1";
+
+struct Ctx<'a> {
+    file: &'a str,
+}
+
+impl Ctx<'_> {
+    fn err(&self, element: impl Into<String>, message: impl Into<String>) -> UrdfError {
+        UrdfError {
+            file: self.file.to_string(),
+            element: element.into(),
+            message: message.into(),
+        }
+    }
+}
+
+fn attr_num(ctx: &Ctx, node: roxmltree::Node, el: &str, name: &str) -> Result<f64, UrdfError> {
+    let raw = node
+        .attribute(name)
+        .ok_or_else(|| ctx.err(el, format!("attribute `{name}` missing")))?;
+    let v: f64 = raw
+        .trim()
+        .parse()
+        .map_err(|_| ctx.err(el, format!("`{name}` is not a number: `{raw}`")))?;
+    if !v.is_finite() {
+        return Err(ctx.err(el, format!("`{name}` is not finite")));
+    }
+    Ok(v)
+}
+
+fn attr_vec3(
+    ctx: &Ctx,
+    node: roxmltree::Node,
+    el: &str,
+    name: &str,
+) -> Result<[f64; 3], UrdfError> {
+    let raw = node
+        .attribute(name)
+        .ok_or_else(|| ctx.err(el, format!("attribute `{name}` missing")))?;
+    let v: Vec<f64> = raw
+        .split_whitespace()
+        .map(|s| s.parse::<f64>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| ctx.err(el, format!("`{name}` is not three numbers: `{raw}`")))?;
+    if v.len() != 3 || v.iter().any(|x| !x.is_finite()) {
+        return Err(ctx.err(el, format!("`{name}` is not three finite numbers: `{raw}`")));
+    }
+    Ok([v[0], v[1], v[2]])
+}
+
+impl HonkerUrdf {
+    /// The shipped `assets/honker.urdf`.
+    pub fn shipped() -> Self {
+        Self::parse("assets/honker.urdf", HONKER_URDF).expect("the shipped URDF is valid")
+    }
+
+    /// Read and check a URDF file.
+    pub fn load(path: &Path) -> Result<Self, UrdfError> {
+        let file = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| UrdfError {
+            file: file.clone(),
+            element: "-".into(),
+            message: format!("cannot read: {e}"),
+        })?;
+        let mut h = Self::parse(&file, &text)?;
+        // Damper files must load (relative to the URDF).
+        let base = path.parent().unwrap_or(Path::new("."));
+        h.base_dir = Some(base.to_path_buf());
+        for (i, (f, s)) in h.damper_file.iter().zip(&h.stock_file).enumerate() {
+            for (attr, name) in [("file", f.as_deref()), ("stock", Some(s.as_str()))] {
+                if let Some(n) = name {
+                    crate::damper::DamperFile::load(base.join(n)).map_err(|e| UrdfError {
+                        file: file.clone(),
+                        element: format!("<honker:damper corner=\"{}\"> `{attr}`", CORNERS[i]),
+                        message: e.to_string(),
+                    })?;
+                }
+            }
+        }
+        Ok(h)
+    }
+
+    /// Check a URDF's text; `file` names it in errors. Damper files are not opened here.
+    pub fn parse(file: &str, text: &str) -> Result<Self, UrdfError> {
+        let ctx = Ctx { file };
+        let doc = roxmltree::Document::parse(text)
+            .map_err(|e| ctx.err("-", format!("not valid XML: {e}")))?;
+        let robot = urdf_rs::read_from_string(text).map_err(|e| {
+            ctx.err(
+                "<robot>",
+                e.to_string()
+                    .split_whitespace()
+                    .collect::<Vec<_>>()
+                    .join(" "),
+            )
+        })?;
+        let root = doc.root_element();
+        let link_node = |name: &str| {
+            root.children().find(|n| {
+                n.is_element() && n.tag_name().name() == "link" && n.attribute("name") == Some(name)
+            })
+        };
+        // Links with inertials, checked on the XML (urdf-rs fills a missing inertial with zeros).
+        let inertial = |name: &str| -> Result<(f64, [f64; 3]), UrdfError> {
+            let el = format!("<link name=\"{name}\">");
+            let node = link_node(name).ok_or_else(|| ctx.err(&el, "missing"))?;
+            let inn = node
+                .children()
+                .find(|n| n.tag_name().name() == "inertial")
+                .ok_or_else(|| ctx.err(&el, "missing <inertial>"))?;
+            let mass = inn
+                .children()
+                .find(|n| n.tag_name().name() == "mass")
+                .ok_or_else(|| ctx.err(&el, "<inertial> has no <mass>"))?;
+            let m = attr_num(&ctx, mass, &format!("{el} <mass>"), "value")?;
+            if m <= 0.0 {
+                return Err(ctx.err(
+                    format!("{el} <mass>"),
+                    format!("`value` must be positive, found {m}"),
+                ));
+            }
+            let ine = inn
+                .children()
+                .find(|n| n.tag_name().name() == "inertia")
+                .ok_or_else(|| ctx.err(&el, "<inertial> has no <inertia>"))?;
+            let mut d = [0.0; 3];
+            for (k, a) in ["ixx", "iyy", "izz"].iter().enumerate() {
+                d[k] = attr_num(&ctx, ine, &format!("{el} <inertia>"), a)?;
+                if d[k] < 0.0 {
+                    return Err(ctx.err(
+                        format!("{el} <inertia>"),
+                        format!("`{a}` must be >= 0, found {}", d[k]),
+                    ));
+                }
+            }
+            Ok((m, d))
+        };
+        let (mb, jb) = inertial("body")?;
+        let (mfa, jfa) = inertial("front_axle")?;
+        let (mra, jra) = inertial("rear_axle")?;
+        let mut wheels = [(0.0, [0.0; 3]); 4];
+        for (i, w) in ["wheel_fl", "wheel_fr", "wheel_rl", "wheel_rr"]
+            .iter()
+            .enumerate()
+        {
+            wheels[i] = inertial(w)?;
+        }
+        let joint = |name: &str, kind: urdf_rs::JointType| -> Result<&urdf_rs::Joint, UrdfError> {
+            let el = format!("<joint name=\"{name}\">");
+            let j = robot
+                .joints
+                .iter()
+                .find(|j| j.name == name)
+                .ok_or_else(|| ctx.err(&el, "missing"))?;
+            if std::mem::discriminant(&j.joint_type) != std::mem::discriminant(&kind) {
+                return Err(ctx.err(&el, format!("must be {kind:?}, found {:?}", j.joint_type)));
+            }
+            Ok(j)
+        };
+        use urdf_rs::JointType;
+        let fh = joint("front_suspension_heave", JointType::Prismatic)?;
+        let rh = joint("rear_suspension_heave", JointType::Prismatic)?;
+        joint("front_suspension_roll", JointType::Revolute)?;
+        joint("rear_suspension_roll", JointType::Revolute)?;
+        let mut spin = Vec::new();
+        for c in ["fl", "fr", "rl", "rr"] {
+            spin.push(joint(&format!("wheel_{c}_spin"), JointType::Continuous)?);
+        }
+        for (j, parent) in [(fh, "body"), (rh, "body")] {
+            if j.parent.link != parent {
+                return Err(ctx.err(
+                    format!("<joint name=\"{}\">", j.name),
+                    format!("parent must be `{parent}`"),
+                ));
+            }
+        }
+        // Extension.
+        let ext: Vec<roxmltree::Node> = root
+            .children()
+            .filter(|n| n.is_element() && n.tag_name().namespace() == Some(NS))
+            .collect();
+        let joint_exists = |n: &str| robot.joints.iter().any(|j| j.name == n);
+        let mut joint_of: [[String; 2]; 4] = Default::default();
+        let mut spring = [None::<(f64, f64)>; 4];
+        let mut damper: [Option<DamperEntry>; 4] = Default::default();
+        let mut tyre = [None::<(f64, f64, f64)>; 4];
+        for n in &ext {
+            let tag = n.tag_name().name();
+            let corner = n.attribute("corner").unwrap_or("");
+            let el = format!("<honker:{tag} corner=\"{corner}\">");
+            let i = CORNERS
+                .iter()
+                .position(|c| *c == corner)
+                .ok_or_else(|| ctx.err(&el, "`corner` must be FL, FR, RL or RR"))?;
+            let jn = n
+                .attribute("joint")
+                .ok_or_else(|| ctx.err(&el, "attribute `joint` missing"))?;
+            if !joint_exists(jn) {
+                return Err(ctx.err(&el, format!("joint `{jn}` does not exist in this URDF")));
+            }
+            let axle_joint = if i < 2 {
+                "front_suspension_heave"
+            } else {
+                "rear_suspension_heave"
+            };
+            let spin_joint = format!("wheel_{}_spin", corner.to_ascii_lowercase());
+            let want = if tag == "tyre" {
+                spin_joint.as_str()
+            } else {
+                axle_joint
+            };
+            if jn != want {
+                return Err(ctx.err(&el, format!("joint `{jn}` is not this corner's (`{want}`)")));
+            }
+            joint_of[i][(tag == "tyre") as usize] = jn.to_string();
+            let dup = |taken: bool| {
+                if taken {
+                    Err(ctx.err(&el, "given twice for this corner"))
+                } else {
+                    Ok(())
+                }
+            };
+            match tag {
+                "leaf_spring" => {
+                    dup(spring[i].is_some())?;
+                    let k = attr_num(&ctx, *n, &el, "rate_npm")?;
+                    if k <= 0.0 {
+                        return Err(ctx.err(&el, format!("`rate_npm` must be positive, found {k}")));
+                    }
+                    spring[i] = Some((k, attr_num(&ctx, *n, &el, "seat_y_m")?));
+                }
+                "damper" => {
+                    dup(damper[i].is_some())?;
+                    let stock = n
+                        .attribute("stock")
+                        .ok_or_else(|| ctx.err(&el, "attribute `stock` missing"))?;
+                    damper[i] = Some((
+                        n.attribute("file").map(str::to_string),
+                        stock.to_string(),
+                        attr_vec3(&ctx, *n, &el, "body_mount")?,
+                        attr_vec3(&ctx, *n, &el, "axle_mount")?,
+                    ));
+                }
+                "tyre" => {
+                    dup(tyre[i].is_some())?;
+                    let r = attr_num(&ctx, *n, &el, "radius_m")?;
+                    let k = attr_num(&ctx, *n, &el, "rate_npm")?;
+                    let c = attr_num(&ctx, *n, &el, "damping_nspm")?;
+                    if r <= 0.0 || k <= 0.0 || c < 0.0 {
+                        return Err(ctx.err(&el, format!("radius_m and rate_npm must be positive, damping_nspm >= 0 (found {r}, {k}, {c})")));
+                    }
+                    tyre[i] = Some((r, k, c));
+                }
+                other => {
+                    return Err(ctx.err(&el, format!("unknown extension element `honker:{other}`")))
+                }
+            }
+        }
+        let need = |what: &str, ok: bool, i: usize| {
+            if ok {
+                Ok(())
+            } else {
+                Err(ctx.err(
+                    format!("<honker:{what} corner=\"{}\">", CORNERS[i]),
+                    "missing",
+                ))
+            }
+        };
+        for i in 0..4 {
+            need("leaf_spring", spring[i].is_some(), i)?;
+            need("damper", damper[i].is_some(), i)?;
+            need("tyre", tyre[i].is_some(), i)?;
+        }
+        let spring = spring.map(|s| s.unwrap());
+        let tyre = tyre.map(|t| t.unwrap());
+        let damper = damper.map(|d| d.unwrap());
+        // Lump wheels into their axles (heave mass, roll inertia with the wheels at +-y).
+        let lump = |m_axle: f64, j_axle: [f64; 3], w: [usize; 2]| {
+            let mut m = m_axle;
+            let mut j = j_axle;
+            for &k in &w {
+                let y = spin[k].origin.xyz.0[1];
+                let (mw, jw) = wheels[k];
+                m += mw;
+                j[0] += jw[0] + mw * y * y;
+                j[1] += jw[1];
+                j[2] += jw[2] + mw * y * y;
+            }
+            (m, j)
+        };
+        let (m01, j01) = lump(mfa, jfa, [0, 1]);
+        let (m02, j02) = lump(mra, jra, [2, 3]);
+        let b = spring[0].1.abs();
+        if spring.iter().any(|s| (s.1.abs() - b).abs() > 1e-9) {
+            return Err(ctx.err(
+                "<honker:leaf_spring>",
+                "all seats must share one |seat_y_m| (the 7-DOF model's b)",
+            ));
+        }
+        let b0 = spin[0].origin.xyz.0[1].abs();
+        let params = VehicleParams {
+            body_mass_kg: mb,
+            body_roll_inertia_kgm2: jb[0],
+            body_pitch_inertia_kgm2: jb[1],
+            front_axle_mass_kg: m01,
+            rear_axle_mass_kg: m02,
+            front_axle_roll_inertia_kgm2: j01[0],
+            rear_axle_roll_inertia_kgm2: j02[0],
+            spring_rate_npm: spring.map(|s| s.0),
+            tyre_rate_npm: tyre.map(|t| t.1),
+            tyre_damping_nspm: tyre.map(|t| t.2),
+            front_axle_offset_m: fh.origin.xyz.0[0],
+            rear_axle_offset_m: -rh.origin.xyz.0[0],
+            seat_half_spacing_m: b,
+            half_track_m: b0,
+            gravity_mps2: crate::metrics::G_MPS2,
+        };
+        params
+            .check()
+            .map_err(|e| ctx.err("<robot>", format!("derived parameters: {e}")))?;
+        let mut visuals = Vec::new();
+        for link in &robot.links {
+            for v in &link.visual {
+                let geometry = match &v.geometry {
+                    urdf_rs::Geometry::Box { size } => Geometry::Box(size.0),
+                    urdf_rs::Geometry::Cylinder { radius, length } => {
+                        Geometry::Cylinder(*radius, *length)
+                    }
+                    urdf_rs::Geometry::Sphere { radius } => Geometry::Sphere(*radius),
+                    _ => continue,
+                };
+                let name = v
+                    .material
+                    .as_ref()
+                    .map(|m| m.name.clone())
+                    .unwrap_or_default();
+                let rgba = robot
+                    .materials
+                    .iter()
+                    .find(|m| m.name == name)
+                    .and_then(|m| m.color.as_ref())
+                    .map(|c| c.rgba.0)
+                    .unwrap_or([0.6, 0.6, 0.6, 1.0]);
+                visuals.push(VisualShape {
+                    link: link.name.clone(),
+                    origin: [v.origin.xyz.0, v.origin.rpy.0],
+                    geometry,
+                    rgba,
+                });
+            }
+        }
+        let lim = |j: &urdf_rs::Joint| [j.limit.lower, j.limit.upper];
+        Ok(HonkerUrdf {
+            file: file.to_string(),
+            params,
+            body_yaw_inertia_kgm2: jb[2],
+            axle_pitch_yaw_inertia_kgm2: [[j01[1], j01[2]], [j02[1], j02[2]]],
+            axle_z_m: [fh.origin.xyz.0[2], rh.origin.xyz.0[2]],
+            wheel_radius_m: tyre.map(|t| t.0),
+            travel_limits_m: [lim(fh), lim(rh)],
+            body_mount_m: damper.clone().map(|d| d.2),
+            axle_mount_m: damper.clone().map(|d| d.3),
+            damper_file: damper.clone().map(|d| d.0),
+            stock_file: damper.map(|d| d.1),
+            visuals,
+            robot,
+            suspension_joint: joint_of.clone().map(|j| j[0].clone()),
+            tyre_joint: joint_of.map(|j| j[1].clone()),
+            seat_y_m: spring.map(|s| s.1),
+            base_dir: None,
+        })
+    }
+
+    /// Corner `i`'s MR damper as [`crate::damper::DamperFile::named_or_file`] takes it (the
+    /// stock damper's where the corner has no MR file): a path resolved against the URDF's
+    /// directory, or for the shipped URDF the shipped damper of that file's name.
+    pub fn damper_spec(&self, i: usize) -> String {
+        let f = self.damper_file[i]
+            .clone()
+            .unwrap_or_else(|| self.stock_file[i].clone());
+        match &self.base_dir {
+            Some(dir) => dir.join(&f).display().to_string(),
+            None => Path::new(&f)
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or(f),
+        }
+    }
+
+    /// The URDF a scenario names, or the shipped one.
+    pub fn for_scenario(urdf: Option<&PathBuf>) -> Result<Self, UrdfError> {
+        match urdf {
+            Some(p) => Self::load(p),
+            None => Ok(Self::shipped()),
+        }
+    }
+}

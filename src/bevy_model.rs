@@ -1,0 +1,329 @@
+//! `--model bevy`: the scenario's vehicle spawned from its URDF into a headless bevy App
+//! (`MinimalPlugins`, bevy_rapier3d, [`mrd::bevy::MrdPlugin`]) over the scenario's ground, the
+//! path a bevy developer embeds. The plugin runs the controller, coil lag, damper law and tyres;
+//! this module builds the world and reads the telemetry into the same ride metrics, time series
+//! and summary as the other models.
+//!
+//! The ground: a rig's four posts are kinematic cuboids moved with the excitation (each tick the
+//! post is sent to where the road will be at the end of the step, so that the tyres see the road
+//! of the current time, as in the other models); a road is the terrain's heightfield collider.
+//! The vehicle starts at its static ride height over the mean road height under its wheels.
+
+use std::time::{Duration, Instant};
+
+use bevy::prelude::*;
+use bevy::time::TimeUpdateStrategy;
+use bevy_rapier3d::prelude::*;
+use mrd::bevy::{
+    ControllerOptions, MrdPlugin, MrdSet, SpawnUrdfVehicle, SpawnedVehicle, UrdfVehicle,
+    VehicleController, VehicleSensorNoise, VehicleTelemetry, URDF_TO_BEVY,
+};
+use mrd::control::Controller;
+use mrd::metrics::{RideMetrics, RideSample};
+
+use crate::params::VehicleParams;
+use crate::plant::Road;
+use crate::scenario::Scenario;
+use crate::sim::{Recorder, Row, RunSummary};
+use crate::urdf::HonkerUrdf;
+use crate::Error;
+
+/// Half height of a rig post, m (as the rapier model's).
+const POST_HALF_HEIGHT: f32 = 0.05;
+
+/// A URDF point (x forward, y left, z up; m) in bevy's world.
+pub fn to_bevy(x: f64, y: f64, z: f64) -> Vec3 {
+    URDF_TO_BEVY * Vec3::new(x as f32, y as f32, z as f32)
+}
+
+/// The rig posts and the road that moves them.
+#[derive(Resource)]
+struct Rig {
+    road: Road,
+    params: VehicleParams,
+    posts: [Entity; 4],
+    xy: [[f64; 2]; 4],
+    dt: f64,
+    tick: u64,
+}
+
+/// Send each post to the road height at the end of this tick's step.
+fn move_posts(mut rig: ResMut<Rig>, mut posts: Query<&mut Transform>) {
+    rig.tick += 1;
+    let t = rig.tick as f64 * rig.dt;
+    let (z, _) = rig.road.at(t, &rig.params);
+    for i in 0..4 {
+        if let Ok(mut tf) = posts.get_mut(rig.posts[i]) {
+            tf.translation = to_bevy(rig.xy[i][0], rig.xy[i][1], z[i]) - Vec3::Y * POST_HALF_HEIGHT;
+        }
+    }
+}
+
+/// The ride metrics and rows of the run, filled every tick from the vehicle's telemetry.
+#[derive(Resource)]
+pub struct BevyRecord {
+    metrics: RideMetrics,
+    /// The time series.
+    pub rows: Vec<Row>,
+    keep_rows: bool,
+    vehicle: Entity,
+    body: Entity,
+    seat: Vec3,
+    dt: f64,
+    prev_seat_v: Option<f32>,
+}
+
+fn record(mut rec: ResMut<BevyRecord>, vehicles: Query<&VehicleTelemetry>, bodies: Query<(&Transform, &Velocity)>) {
+    let Ok(t) = vehicles.get(rec.vehicle) else {
+        return;
+    };
+    if t.ticks == 0 {
+        return;
+    }
+    let Ok((tf, v)) = bodies.get(rec.body) else {
+        return;
+    };
+    let p = tf.translation + tf.rotation * rec.seat;
+    // The body is the root link: its centre of mass is its origin in the URDF.
+    let vs = (v.linear + v.angular.cross(p - tf.translation)).y;
+    let dt = rec.dt;
+    let accel = match rec.prev_seat_v {
+        Some(prev) if dt > 0.0 => ((vs - prev) as f64) / dt,
+        _ => 0.0,
+    };
+    rec.prev_seat_v = Some(vs);
+    let t_s = (t.ticks - 1) as f64 * dt;
+    let (w, w_hat) = rec.metrics.push(&RideSample {
+        t_s,
+        dn_n: t.dn_n,
+        dn_hat_n: t.dn_hat_n,
+        seat_accel_mps2: accel,
+        travel_m: t.travel_m,
+        airborne: t.airborne,
+    });
+    if rec.keep_rows {
+        let row = Row {
+            t_s,
+            w,
+            w_hat,
+            dn_n: t.dn_n,
+            dn_hat_n: t.dn_hat_n,
+            v_mps: t.damper_velocity_mps,
+            force_n: t.forces_n,
+            current_a: t.currents_a,
+            fault: t.fault,
+        };
+        rec.rows.push(row);
+    }
+}
+
+/// A headless bevy App with the scenario's vehicle on its ground, ready to step one physics step
+/// per `update()`.
+pub struct BevyHonker {
+    /// The app.
+    pub app: App,
+    /// The spawned vehicle.
+    pub vehicle: SpawnedVehicle,
+    steps: u64,
+}
+
+/// The rapier world's integration step settings the bevy model uses.
+fn physics_app(dt: f64, gravity: f64) -> App {
+    let mut app = App::new();
+    app.add_plugins(MinimalPlugins)
+        .add_plugins(TransformPlugin)
+        .add_plugins(RapierPhysicsPlugin::<NoUserData>::default().in_fixed_schedule())
+        .add_plugins(MrdPlugin::default().with_telemetry(false))
+        .insert_resource(Time::<Fixed>::from_seconds(dt))
+        .insert_resource(TimestepMode::Fixed {
+            dt: dt as f32,
+            substeps: 1,
+        })
+        .insert_resource(TimeUpdateStrategy::ManualDuration(Duration::from_secs_f64(
+            dt,
+        )));
+    app.finish();
+    app.cleanup();
+    // The physics context exists after the first update; set gravity to the vehicle's.
+    app.update();
+    let mut q = app.world_mut().query::<&mut RapierConfiguration>();
+    for mut c in q.iter_mut(app.world_mut()) {
+        c.gravity = Vec3::NEG_Y * gravity as f32;
+    }
+    app
+}
+
+impl BevyHonker {
+    /// The scenario's vehicle with `controller`, at static ride height on the scenario's ground.
+    pub fn new(
+        s: &Scenario,
+        controller: Box<dyn Controller>,
+        keep_rows: bool,
+    ) -> Result<Self, Error> {
+        if s.noise.look_ahead_m > 0.0 {
+            return Err(Error::Other(format!(
+                "{}: `sensors.look_ahead_m`: the bevy model has no look-ahead road sensor (use \
+                 --model reference or rapier)",
+                s.source
+            )));
+        }
+        let urdf = HonkerUrdf::for_scenario(s.urdf.as_ref())?;
+        let p = urdf.params;
+        let (road, hf) = crate::road_and_ground(s, &p, true)?;
+        let dt = s.dt_s;
+        let mut app = physics_app(dt, p.gravity_mps2);
+        let (speed, start) = match &road {
+            Road::Profile {
+                speed_mps, start_m, ..
+            } => (*speed_mps, *start_m),
+            _ => (0.0, 0.0),
+        };
+        let (z0, _) = road.at(0.0, &p);
+        let body_x = start + p.rear_axle_offset_m;
+        let axle_x = [start + p.wheelbase_m(), start];
+        let xy = [0, 1, 2, 3].map(|i| {
+            let y = if i % 2 == 0 {
+                p.half_track_m
+            } else {
+                -p.half_track_m
+            };
+            [axle_x[i / 2], y]
+        });
+        let world = app.world_mut();
+        match (&road, hf) {
+            (Road::Profile { .. }, Some(hf)) => {
+                let (shape, centre) = crate::rapier_model::terrain_shape(&hf);
+                world.spawn((
+                    RigidBody::Fixed,
+                    Collider::from(shape),
+                    Transform::from_xyz(centre.x, centre.z, -centre.y),
+                ));
+            }
+            _ => {
+                let mut posts = [Entity::PLACEHOLDER; 4];
+                for i in 0..4 {
+                    posts[i] = world
+                        .spawn((
+                            RigidBody::KinematicPositionBased,
+                            Collider::cuboid(0.4, POST_HALF_HEIGHT, 0.3),
+                            Velocity::default(),
+                            Transform::from_translation(
+                                to_bevy(xy[i][0], xy[i][1], z0[i]) - Vec3::Y * POST_HALF_HEIGHT,
+                            ),
+                        ))
+                        .id();
+                }
+                world.insert_resource(Rig {
+                    road: road.clone(),
+                    params: p,
+                    posts,
+                    xy,
+                    dt,
+                    tick: 0,
+                });
+            }
+        }
+        let [f, r] = &s.dampers;
+        let spec = UrdfVehicle::new(urdf)
+            .with_controller(controller.name().to_string())
+            .with_dampers([f.clone(), f.clone(), r.clone(), r.clone()])
+            .with_lag_tau_s(if s.lag { s.lag_tau_s as f32 } else { 0.0 })
+            .with_velocity(to_bevy(speed, 0.0, 0.0));
+        let ground_z = z0.iter().sum::<f64>() / 4.0;
+        let pose = Transform::from_translation(to_bevy(
+            body_x,
+            0.0,
+            ground_z + spec.static_ride_height_m() as f64,
+        ));
+        let vehicle = world.spawn_urdf_vehicle(&spec, pose)?;
+        world.entity_mut(vehicle.vehicle).insert((
+            VehicleController(controller),
+            ControllerOptions(s.controller),
+            VehicleSensorNoise(s.noise),
+        ));
+        let body = vehicle.links.get("body").copied().unwrap_or(Entity::PLACEHOLDER);
+        world.insert_resource(BevyRecord {
+            metrics: RideMetrics::new(p.q_st_n(), p.static_tyre_load_n(), s.settle_s, dt),
+            rows: Vec::new(),
+            keep_rows,
+            vehicle: vehicle.vehicle,
+            body,
+            seat: Vec3::new(s.seat_x_m as f32, s.seat_y_m as f32, 0.0),
+            dt,
+            prev_seat_v: None,
+        });
+        app.add_systems(FixedUpdate, record.in_set(MrdSet::Last));
+        if app.world().contains_resource::<Rig>() {
+            app.add_systems(FixedUpdate, move_posts.in_set(MrdSet::First));
+        }
+        Ok(Self {
+            app,
+            vehicle,
+            steps: 0,
+        })
+    }
+
+    /// One physics step (one app update).
+    pub fn step(&mut self) {
+        self.app.update();
+        self.steps += 1;
+    }
+
+    /// Steps taken.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// The record so far.
+    pub fn record(&self) -> &BevyRecord {
+        self.app.world().resource::<BevyRecord>()
+    }
+}
+
+/// Run a scenario on the bevy model; `recorder` gets every step's row.
+pub fn run(
+    s: &Scenario,
+    controller: Box<dyn Controller>,
+    mut recorder: Option<&mut dyn Recorder>,
+) -> Result<RunSummary, Error> {
+    let name = controller.name().to_string();
+    let p = crate::jobs::vehicle_params(s)?;
+    let mut m = BevyHonker::new(s, controller, recorder.is_some())?;
+    let steps = (s.duration_s / s.dt_s).round() as u64;
+    let start = Instant::now();
+    for _ in 0..steps {
+        m.step();
+    }
+    let wall_s = start.elapsed().as_secs_f64().max(1e-9);
+    let world = m.app.world();
+    let rec = world.resource::<BevyRecord>();
+    let tele = world
+        .get::<VehicleTelemetry>(m.vehicle.vehicle)
+        .cloned()
+        .unwrap_or_default();
+    if let Some(r) = recorder.as_deref_mut() {
+        for row in &rec.rows {
+            r.record(row)?;
+        }
+    }
+    let faults = tele.faults.map(|f| f as u64);
+    let sim_s = steps as f64 * s.dt_s;
+    Ok(RunSummary {
+        ride: rec.metrics.summary(),
+        faults: faults.iter().sum(),
+        faults_per_corner: faults,
+        sim_s,
+        wall_s,
+        real_time_factor: sim_s / wall_s,
+        steps,
+        scenario: s.name.clone(),
+        scenario_file: s.source.clone(),
+        controller: name,
+        model: "bevy".into(),
+        dampers: s.damper_names.clone(),
+        version: env!("CARGO_PKG_VERSION").to_string(),
+        q_st_n: p.q_st_n(),
+        dt_s: s.dt_s,
+        peak_rss_mb: crate::sim::peak_rss_mb(),
+    })
+}
