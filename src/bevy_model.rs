@@ -128,7 +128,7 @@ pub struct BevyHonker {
 }
 
 /// The rapier world's integration step settings the bevy model uses.
-fn physics_app(dt: f64, gravity: f64) -> App {
+fn physics_app(dt: f64, gravity: f64, solver_iterations: usize) -> App {
     let mut app = App::new();
     app.add_plugins(MinimalPlugins)
         .add_plugins(TransformPlugin)
@@ -149,6 +149,12 @@ fn physics_app(dt: f64, gravity: f64) -> App {
     let mut q = app.world_mut().query::<&mut RapierConfiguration>();
     for mut c in q.iter_mut(app.world_mut()) {
         c.gravity = Vec3::NEG_Y * gravity as f32;
+    }
+    let mut q = app
+        .world_mut()
+        .query::<&mut bevy_rapier3d::plugin::context::RapierContextSimulation>();
+    for mut sim in q.iter_mut(app.world_mut()) {
+        sim.integration_parameters.num_solver_iterations = solver_iterations.max(1);
     }
     app
 }
@@ -171,7 +177,7 @@ impl BevyHonker {
         let p = urdf.params;
         let (road, hf) = crate::road_and_ground(s, &p, true)?;
         let dt = s.dt_s;
-        let mut app = physics_app(dt, p.gravity_mps2);
+        let mut app = physics_app(dt, p.gravity_mps2, s.rapier_solver_iterations);
         let (speed, start) = match &road {
             Road::Profile {
                 speed_mps, start_m, ..
@@ -192,12 +198,8 @@ impl BevyHonker {
         let world = app.world_mut();
         match (&road, hf) {
             (Road::Profile { .. }, Some(hf)) => {
-                let (shape, centre) = crate::rapier_model::terrain_shape(&hf);
-                world.spawn((
-                    RigidBody::Fixed,
-                    Collider::from(shape),
-                    Transform::from_xyz(centre.x, centre.z, -centre.y),
-                ));
+                let (collider, [x, y, z]) = hf.to_collider();
+                world.spawn((RigidBody::Fixed, collider, Transform::from_xyz(x, y, z)));
             }
             _ => {
                 let mut posts = [Entity::PLACEHOLDER; 4];
@@ -265,8 +267,19 @@ impl BevyHonker {
 
     /// One physics step (one app update).
     pub fn step(&mut self) {
+        self.step_many(1);
+    }
+
+    /// `n` physics steps in one app update (bevy runs `FixedUpdate` `n` times).
+    pub fn step_many(&mut self, n: u64) {
+        if n == 0 {
+            return;
+        }
+        let dt = self.app.world().resource::<Time<Fixed>>().timestep();
+        self.app
+            .insert_resource(TimeUpdateStrategy::ManualDuration(dt * n as u32));
         self.app.update();
-        self.steps += 1;
+        self.steps += n;
     }
 
     /// Steps taken.
@@ -291,8 +304,14 @@ pub fn run(
     let mut m = BevyHonker::new(s, controller, recorder.is_some())?;
     let steps = (s.duration_s / s.dt_s).round() as u64;
     let start = Instant::now();
-    for _ in 0..steps {
-        m.step();
+    // Many fixed ticks per app update: the plugin and bevy_rapier run in `FixedUpdate`, once per
+    // physics step, whatever the frame; fewer frames spare the main schedule's own work.
+    const PER_UPDATE: u64 = 100;
+    let mut left = steps;
+    while left > 0 {
+        let n = left.min(PER_UPDATE);
+        m.step_many(n);
+        left -= n;
     }
     let wall_s = start.elapsed().as_secs_f64().max(1e-9);
     let world = m.app.world();

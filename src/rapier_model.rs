@@ -257,10 +257,14 @@ impl RapierHonker {
         let ground = match &road {
             Road::Profile { .. } => {
                 let hf = heightfield.expect("a profile road comes with its heightfield");
-                let (shape, center) = terrain_shape(hf);
+                // The y-up shape turned +90 deg about x: local y is world z, local z world -y.
+                let (shape, c) = hf.shape();
                 Ground::Terrain {
                     shape,
-                    pose: Pose::from_parts(center, Rotation::from_rotation_x(FRAC_PI_2)),
+                    pose: Pose::from_parts(
+                        Vector::new(c[0], -c[2], c[1]),
+                        Rotation::from_rotation_x(FRAC_PI_2),
+                    ),
                 }
             }
             other => {
@@ -497,20 +501,6 @@ impl RapierHonker {
             )
         })
     }
-}
-
-/// The terrain heightfield as a parry shape in its local y-up frame, and where its centre goes
-/// (world, z-up; the collider is then turned +90° about x so that local y is world z).
-pub(crate) fn terrain_shape(hf: &terrain::HeightField) -> (SharedShape, Vector) {
-    let (nx, ny) = (hf.nx, hf.ny);
-    // Rows along local z (= world -y): row i holds terrain row ny-1-i. Columns along x.
-    let heights = bevy_rapier3d::rapier::parry::utils::Array2::from_fn(ny, nx, |i, j| {
-        hf.at(j, ny - 1 - i) as f32
-    });
-    let len_x = (nx - 1) as f64 * hf.dx_m;
-    let scale = Vector::new(len_x as f32, 1.0, hf.width_m() as f32);
-    let centre = Vector::new((hf.x0_m + 0.5 * len_x) as f32, 0.0, 0.0);
-    (SharedShape::heightfield(heights, scale), centre)
 }
 
 impl Plant for RapierHonker {

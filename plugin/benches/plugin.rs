@@ -34,6 +34,7 @@ fn app(setup: Setup) -> App {
         )));
     if setup != Setup::Empty {
         app.add_plugins(RapierPhysicsPlugin::<NoUserData>::default().in_fixed_schedule())
+        .insert_resource(Time::<Fixed>::from_hz(HZ))
             .insert_resource(TimestepMode::Fixed {
                 dt: (1.0 / HZ) as f32,
                 substeps: 1,
@@ -58,7 +59,7 @@ fn app(setup: Setup) -> App {
     if setup == Setup::RapierMrd {
         app.add_plugins(
             MrdPlugin::default()
-                .with_physics_hz(HZ)
+                
                 .with_default_damper("hardware-like"),
         );
     }

@@ -21,9 +21,10 @@ fn app() -> App {
     app.add_plugins(MinimalPlugins)
         .add_plugins(TransformPlugin)
         .add_plugins(RapierPhysicsPlugin::<NoUserData>::default().in_fixed_schedule())
+        .insert_resource(Time::<Fixed>::from_hz(HZ))
         .add_plugins(
             MrdPlugin::default()
-                .with_physics_hz(HZ)
+                
                 .with_default_damper("hardware-like"),
         )
         .insert_resource(TimestepMode::Fixed {
@@ -62,7 +63,7 @@ fn dampers_only_dissipate_and_the_users_force_survives() {
         let mut app = app();
         let (vehicle, body) = spawn_car(app.world_mut(), 0.0, name);
         let mut checked = 0;
-        let mut max_current = 0.0f32;
+        let mut max_current = 0.0f64;
         run(&mut app, 600, |app| {
             let t = app.world().get::<VehicleTelemetry>(vehicle).unwrap();
             max_current = t.currents_a.iter().fold(max_current, |a, b| a.max(*b));
@@ -154,7 +155,8 @@ fn script(
 fn scripted_app() -> App {
     let mut app = App::new();
     app.add_plugins(MinimalPlugins)
-        .add_plugins(MrdPlugin::default().with_physics_hz(HZ))
+        .add_plugins(MrdPlugin::default())
+        .insert_resource(Time::<Fixed>::from_hz(HZ))
         .insert_resource(TimeUpdateStrategy::ManualDuration(Duration::from_secs_f64(
             1.0 / HZ,
         )))
@@ -230,8 +232,8 @@ fn two_vehicles_run_side_by_side_without_sharing_state_and_runs_repeat_bit_for_b
             let tb = app.world().get::<VehicleTelemetry>(b).unwrap().clone();
             trace.push((
                 ta.w_hat.to_bits(),
-                ta.currents_a.map(f32::to_bits),
-                tb.currents_a.map(f32::to_bits),
+                ta.currents_a.map(f64::to_bits),
+                tb.currents_a.map(f64::to_bits),
             ));
         });
         trace
@@ -245,7 +247,7 @@ fn two_vehicles_run_side_by_side_without_sharing_state_and_runs_repeat_bit_for_b
     );
     let soft_zero = first
         .iter()
-        .all(|(_, _, b)| b.iter().all(|i| f32::from_bits(*i) == 0.0));
+        .all(|(_, _, b)| b.iter().all(|i| f64::from_bits(*i) == 0.0));
     assert!(
         soft_zero,
         "the soft vehicle's currents moved: it shares state with the other"
@@ -253,7 +255,7 @@ fn two_vehicles_run_side_by_side_without_sharing_state_and_runs_repeat_bit_for_b
     assert!(
         first
             .iter()
-            .any(|(_, a, _)| a.iter().any(|i| f32::from_bits(*i) > 0.0)),
+            .any(|(_, a, _)| a.iter().any(|i| f64::from_bits(*i) > 0.0)),
         "wheel-load never commanded current"
     );
 }
@@ -317,7 +319,8 @@ fn the_csv_recorder_writes_one_row_per_vehicle_and_tick() {
     let path = std::env::temp_dir().join(format!("mrd-telemetry-{}.csv", std::process::id()));
     let mut app = App::new();
     app.add_plugins(MinimalPlugins)
-        .add_plugins(MrdPlugin::default().with_physics_hz(HZ).with_csv(&path))
+        .add_plugins(MrdPlugin::default().with_csv(&path))
+        .insert_resource(Time::<Fixed>::from_hz(HZ))
         .insert_resource(TimeUpdateStrategy::ManualDuration(Duration::from_secs_f64(
             1.0 / HZ,
         )))
@@ -348,8 +351,8 @@ fn a_rapier_car_repeats_bit_for_bit_in_fresh_apps() {
             let v = app.world().get::<Velocity>(body).unwrap();
             out.push((
                 t.w_hat.to_bits(),
-                t.currents_a.map(f32::to_bits),
-                t.forces_n.map(f32::to_bits),
+                t.currents_a.map(f64::to_bits),
+                t.forces_n.map(f64::to_bits),
                 v.linear.to_array().map(f32::to_bits),
             ));
         });

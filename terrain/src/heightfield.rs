@@ -244,24 +244,29 @@ fn check_grid(width_m: f64, dy_m: f64) -> Result<(), TerrainError> {
 
 #[cfg(feature = "parry")]
 impl HeightField {
-    /// A rapier collider of this heightfield in bevy's y-up world, where the terrain's
-    /// (x forward, y left, z up) maps to bevy's (x, z = -y, y): rows along bevy x, columns along
-    /// bevy z, heights along y, centred on the field's middle. Place it with the returned offset
-    /// (bevy coordinates, m) as its translation.
+    /// This heightfield as a parry shape in its local y-up frame, and where its centre goes in a
+    /// y-up world (m): the terrain's (x forward, y left, z up) maps to (x, z = -y, y). parry's
+    /// rows advance along its local z and its columns along x, both spanning `[-0.5, 0.5]` of the
+    /// scale: row `i` holds terrain row `ny - 1 - i` (local z = -terrain y), column `j` terrain
+    /// column `j`.
+    pub fn shape(&self) -> (bevy_rapier3d::rapier::parry::shape::SharedShape, [f32; 3]) {
+        use bevy_rapier3d::rapier::math::Vector;
+        use bevy_rapier3d::rapier::parry::{shape::SharedShape, utils::Array2};
+        let (nx, ny) = (self.nx, self.ny);
+        let heights = Array2::from_fn(ny, nx, |i, j| self.at(j, ny - 1 - i) as f32);
+        let len_x = (nx - 1) as f64 * self.dx_m;
+        let scale = Vector::new(len_x as f32, 1.0, self.width_m() as f32);
+        let centre_y = self.y_of(0) + 0.5 * self.width_m();
+        (
+            SharedShape::heightfield(heights, scale),
+            [(self.x0_m + 0.5 * len_x) as f32, 0.0, -centre_y as f32],
+        )
+    }
+
+    /// A bevy_rapier collider of [`HeightField::shape`], and its translation in bevy's y-up
+    /// world (m).
     pub fn to_collider(&self) -> (bevy_rapier3d::prelude::Collider, [f32; 3]) {
-        use bevy_rapier3d::prelude::*;
-        // parry's heightfield: rows along its local x, columns along its local z, spanning
-        // [-0.5, 0.5] scaled. Bevy z = -(terrain y): column iz holds terrain row ny-1-iz.
-        // Column-major (nalgebra) order of an nx x ny matrix: index = ix + iz * nx.
-        let mut heights = vec![0.0; self.nx * self.ny];
-        for ix in 0..self.nx {
-            for iz in 0..self.ny {
-                heights[ix + iz * self.nx] = self.at(ix, self.ny - 1 - iz) as Real;
-            }
-        }
-        let len_x = (self.nx - 1) as f64 * self.dx_m;
-        let scale = Vect::new(len_x as f32, 1.0, self.width_m() as f32);
-        let collider = Collider::heightfield(heights, self.nx, self.ny, scale);
-        (collider, [(self.x0_m + 0.5 * len_x) as f32, 0.0, 0.0])
+        let (shape, centre) = self.shape();
+        (shape.into(), centre)
     }
 }
