@@ -196,7 +196,9 @@ fn mean_w(controller: &str) -> f64 {
     let (mut sum, mut n) = (0.0, 0usize);
     for k in 0..(SECONDS * HZ) as usize {
         app.update();
-        let t = app.world().get::<VehicleTelemetry>(app.world().resource::<Car>().0);
+        let t = app
+            .world()
+            .get::<VehicleTelemetry>(app.world().resource::<Car>().0);
         if let Some(t) = t.filter(|t| t.w.is_finite() && k as f64 / HZ >= SETTLE_S) {
             sum += t.w;
             n += 1;
@@ -211,5 +213,3 @@ fn main() {
     println!("mean W: soft {soft:.4}, wheel-load {controlled:.4}");
     println!("mean W: clipped-lq {:.4}", mean_w("clipped-lq"));
 }
-
-

@@ -73,7 +73,11 @@ pub struct BevyRecord {
     prev_seat_v: Option<f32>,
 }
 
-fn record(mut rec: ResMut<BevyRecord>, vehicles: Query<&VehicleTelemetry>, bodies: Query<(&Transform, &Velocity)>) {
+fn record(
+    mut rec: ResMut<BevyRecord>,
+    vehicles: Query<&VehicleTelemetry>,
+    bodies: Query<(&Transform, &Velocity)>,
+) {
     let Ok(t) = vehicles.get(rec.vehicle) else {
         return;
     };
@@ -127,8 +131,10 @@ pub struct BevyHonker {
     steps: u64,
 }
 
-/// The rapier world's integration step settings the bevy model uses.
-fn physics_app(dt: f64, gravity: f64, solver_iterations: usize) -> App {
+/// A headless bevy App (`MinimalPlugins`, `TransformPlugin`, bevy_rapier3d in `FixedUpdate`,
+/// `MrdPlugin`) stepping `dt` (s) per update, with gravity `gravity` (m/s², along -y) and rapier's
+/// solver iterations; updated once, so that the physics context exists.
+pub fn headless_app(dt: f64, gravity: f64, solver_iterations: usize) -> App {
     let mut app = App::new();
     app.add_plugins(MinimalPlugins)
         .add_plugins(TransformPlugin)
@@ -177,7 +183,7 @@ impl BevyHonker {
         let p = urdf.params;
         let (road, hf) = crate::road_and_ground(s, &p, true)?;
         let dt = s.dt_s;
-        let mut app = physics_app(dt, p.gravity_mps2, s.rapier_solver_iterations);
+        let mut app = headless_app(dt, p.gravity_mps2, s.rapier_solver_iterations);
         let (speed, start) = match &road {
             Road::Profile {
                 speed_mps, start_m, ..
@@ -243,7 +249,11 @@ impl BevyHonker {
             ControllerOptions(s.controller),
             VehicleSensorNoise(s.noise),
         ));
-        let body = vehicle.links.get("body").copied().unwrap_or(Entity::PLACEHOLDER);
+        let body = vehicle
+            .links
+            .get("body")
+            .copied()
+            .unwrap_or(Entity::PLACEHOLDER);
         world.insert_resource(BevyRecord {
             metrics: RideMetrics::new(p.q_st_n(), p.static_tyre_load_n(), s.settle_s, dt),
             rows: Vec::new(),
@@ -297,7 +307,7 @@ impl BevyHonker {
 pub fn run(
     s: &Scenario,
     controller: Box<dyn Controller>,
-    mut recorder: Option<&mut dyn Recorder>,
+    recorder: Option<&mut dyn Recorder>,
 ) -> Result<RunSummary, Error> {
     let name = controller.name().to_string();
     let p = crate::jobs::vehicle_params(s)?;
@@ -320,7 +330,7 @@ pub fn run(
         .get::<VehicleTelemetry>(m.vehicle.vehicle)
         .cloned()
         .unwrap_or_default();
-    if let Some(r) = recorder.as_deref_mut() {
+    if let Some(r) = recorder {
         for row in &rec.rows {
             r.record(row)?;
         }

@@ -34,7 +34,7 @@ fn app(setup: Setup) -> App {
         )));
     if setup != Setup::Empty {
         app.add_plugins(RapierPhysicsPlugin::<NoUserData>::default().in_fixed_schedule())
-        .insert_resource(Time::<Fixed>::from_hz(HZ))
+            .insert_resource(Time::<Fixed>::from_hz(HZ))
             .insert_resource(TimestepMode::Fixed {
                 dt: (1.0 / HZ) as f32,
                 substeps: 1,
@@ -57,11 +57,7 @@ fn app(setup: Setup) -> App {
         }
     }
     if setup == Setup::RapierMrd {
-        app.add_plugins(
-            MrdPlugin::default()
-                
-                .with_default_damper("hardware-like"),
-        );
+        app.add_plugins(MrdPlugin::default().with_default_damper("hardware-like"));
     }
     app.insert_resource(Time::<Fixed>::from_hz(HZ));
     // Past start-up and the car's first contacts.

@@ -1,5 +1,6 @@
 //! `MrdPlugin` in a headless app with bevy_rapier3d, `MinimalPlugins` and manual time.
 #![cfg(feature = "bevy")]
+#![allow(clippy::needless_range_loop)]
 
 use std::time::Duration;
 
@@ -22,11 +23,7 @@ fn app() -> App {
         .add_plugins(TransformPlugin)
         .add_plugins(RapierPhysicsPlugin::<NoUserData>::default().in_fixed_schedule())
         .insert_resource(Time::<Fixed>::from_hz(HZ))
-        .add_plugins(
-            MrdPlugin::default()
-                
-                .with_default_damper("hardware-like"),
-        )
+        .add_plugins(MrdPlugin::default().with_default_damper("hardware-like"))
         .insert_resource(TimestepMode::Fixed {
             dt: (1.0 / HZ) as f32,
             substeps: 1,
@@ -361,4 +358,68 @@ fn a_rapier_car_repeats_bit_for_bit_in_fresh_apps() {
     let (a, b) = (trace(), trace());
     let first = a.iter().zip(&b).position(|(x, y)| x != y);
     assert!(first.is_none(), "the runs part at tick {first:?}");
+}
+
+/// The plugin's control system is the core's suspension step: fed the sensors the plugin saw at
+/// each tick, a [`mrd::suspension::Suspension`] stepped by hand gives the same forces and currents
+/// bit for bit, with a hysteretic damper (its state must advance every tick) and the coil lag.
+#[test]
+fn the_plugin_steps_the_cores_suspension() {
+    use mrd::control::{controller_by_name, ControllerConfig, Sensors};
+    use mrd::damper::DamperFile;
+    use mrd::suspension::{corner_laws, Suspension};
+    let mut app = scripted_app();
+    let vehicle = spawn_scripted(app.world_mut(), "wheel-load", 0.0);
+    let corners = app.world().get::<MrdVehicle>(vehicle).unwrap().corners;
+    let law = DamperFile::named_or_file("spencer-bouc-wen").unwrap().law;
+    for c in corners {
+        app.world_mut().get_mut::<MrDamper>(c).unwrap().law = Some(law.clone());
+    }
+    let mut cfg = ControllerConfig::default();
+    cfg.wheel_load.front_axle_mass_kg = 80.0;
+    cfg.wheel_load.rear_axle_mass_kg = 80.0;
+    let mut ctrl = controller_by_name("wheel-load", &cfg).unwrap();
+    let mut direct = Suspension::new(
+        corner_laws(&law, &law, &*ctrl),
+        MrDamper::default().lag_tau_s as f64, // the component's f32 time constant
+        true,
+        cfg.wheel_load,
+    );
+    let mut compared = 0;
+    let mut moved = false;
+    for _ in 0..300 {
+        app.update();
+        let w = app.world();
+        let ticks = w.get::<VehicleTelemetry>(vehicle).unwrap().ticks;
+        if ticks == 0 {
+            continue;
+        }
+        let states = corners.map(|c| w.get::<CornerState>(c).unwrap().clone());
+        let sensors = Sensors {
+            dt_s: 1.0 / HZ,
+            corners: states.clone().map(|s| s.sensors),
+            road_ahead_m: None,
+        };
+        let out = direct.step(&mut *ctrl, (ticks - 1) as f64 / HZ, &sensors);
+        for i in 0..4 {
+            assert_eq!(
+                (states[i].force_n.to_bits(), states[i].current_a.to_bits()),
+                (
+                    (out.force_n[i] as f32).to_bits(),
+                    (out.current_a[i] as f32).to_bits()
+                ),
+                "tick {ticks} corner {i}: plugin {} N {} A, core {} N {} A",
+                states[i].force_n,
+                states[i].current_a,
+                out.force_n[i],
+                out.current_a[i]
+            );
+            moved |= out.current_a[i] > 0.1;
+        }
+        compared += 1;
+    }
+    assert!(
+        compared > 250 && moved,
+        "{compared} ticks compared, currents moved: {moved}"
+    );
 }

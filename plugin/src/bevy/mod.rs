@@ -193,7 +193,9 @@ impl Plugin for MrdPlugin {
         )
         .add_systems(
             s,
-            (systems::check_timestep, sense).chain().in_set(MrdSet::Sense),
+            (systems::check_timestep, sense)
+                .chain()
+                .in_set(MrdSet::Sense),
         )
         .add_systems(s, control.in_set(MrdSet::Control))
         .add_systems(

@@ -273,11 +273,11 @@ fn shape(g: &urdf_rs::Geometry) -> Option<Collider> {
     }
 }
 
+/// A joint axis left free, with its limits (m or rad) if it has any.
+type FreeAxis = (JointAxis, Option<[f32; 2]>);
+
 /// The free axes a URDF joint leaves, and their limits.
-fn free_axes(
-    file: &str,
-    j: &urdf_rs::Joint,
-) -> Result<Vec<(JointAxis, Option<[f32; 2]>)>, UrdfError> {
+fn free_axes(file: &str, j: &urdf_rs::Joint) -> Result<Vec<FreeAxis>, UrdfError> {
     use urdf_rs::JointType;
     let err = |m: String| UrdfError {
         file: file.into(),
@@ -289,7 +289,11 @@ fn free_axes(
         .iter()
         .position(|c| c.abs() > 0.5)
         .filter(|&k| (0..3).all(|m| m == k || a[m].abs() < 1e-9))
-        .ok_or_else(|| err(format!("axis {a:?} is not along x, y or z of the joint frame")))?;
+        .ok_or_else(|| {
+            err(format!(
+                "axis {a:?} is not along x, y or z of the joint frame"
+            ))
+        })?;
     let sign = a[k].signum() as f32;
     let lim = |lo: f64, hi: f64| {
         let (lo, hi) = (lo as f32 * sign, hi as f32 * sign);
@@ -389,8 +393,11 @@ fn plan(v: &UrdfVehicle) -> Result<Plan, UrdfError> {
         let mut chain = vec![j0];
         let mut link = j0.child.link.as_str();
         while !index.contains_key(link) {
-            let next: Vec<&urdf_rs::Joint> =
-                robot.joints.iter().filter(|j| j.parent.link == link).collect();
+            let next: Vec<&urdf_rs::Joint> = robot
+                .joints
+                .iter()
+                .filter(|j| j.parent.link == link)
+                .collect();
             match next.as_slice() {
                 [] => break, // a massless leaf frame: nothing to simulate
                 [j] => {
@@ -486,12 +493,10 @@ fn spawn_plan(
         entities.push(e);
     }
     for j in &plan.joints {
-        commands
-            .entity(entities[j.child])
-            .insert(ImpulseJoint::new(
-                entities[j.parent],
-                TypedJoint::GenericJoint(j.joint),
-            ));
+        commands.entity(entities[j.child]).insert(ImpulseJoint::new(
+            entities[j.parent],
+            TypedJoint::GenericJoint(j.joint),
+        ));
     }
     // The suspension, per corner of the extension.
     let poses: BTreeMap<String, Pose> = plan

@@ -65,7 +65,9 @@ pub(crate) fn kin(bodies: &BodyQuery, e: Entity) -> Option<Kin> {
             (tr, r)
         }
     };
-    let local_com = mass.map(|m| m.get().local_center_of_mass).unwrap_or(Vec3::ZERO);
+    let local_com = mass
+        .map(|m| m.get().local_center_of_mass)
+        .unwrap_or(Vec3::ZERO);
     Some(Kin {
         translation,
         rotation,
@@ -95,7 +97,10 @@ pub fn load_damper(
     damper.law = Some(match DamperFile::named_or_file(&spec) {
         Ok(f) => f.law,
         Err(e) => {
-            log::error!("mrd: MrDamper {:?}: {e}; the stock damper is used", add.entity);
+            log::error!(
+                "mrd: MrDamper {:?}: {e}; the stock damper is used",
+                add.entity
+            );
             AnyDamper::stock()
         }
     });
@@ -149,9 +154,7 @@ pub fn sense(
             .corners
             .iter()
             .filter_map(|c| corners.get(*c).ok())
-            .flat_map(|(c, _, _, _, t, _)| {
-                [Some(c.sprung), Some(c.unsprung), t.map(|t| t.wheel)]
-            })
+            .flat_map(|(c, _, _, _, t, _)| [Some(c.sprung), Some(c.unsprung), t.map(|t| t.wheel)])
             .flatten()
             .collect();
         for &c in &v.corners {
@@ -233,8 +236,7 @@ fn tyre_contact(
     let max_toi = ABOVE + tyre.radius_m + 1.0;
     for (a, b) in [(1e-4f32, 1e-4f32), (3.7e-4, 2.3e-4), (-2.9e-4, 4.1e-4)] {
         let origin = centre + up * ABOVE + fwd * a + side * b;
-        let Some((hit, x)) = ctx.cast_ray_and_get_normal(origin, -up, max_toi, true, filter)
-        else {
+        let Some((hit, x)) = ctx.cast_ray_and_get_normal(origin, -up, max_toi, true, filter) else {
             continue;
         };
         let dist = x.time_of_impact - ABOVE;
@@ -493,10 +495,11 @@ pub fn apply(
                     .entry(corner.sprung)
                     .or_default()
                     .add_at(-f, ks.point(on_sprung), ks.com());
-                shares
-                    .entry(corner.unsprung)
-                    .or_default()
-                    .add_at(f, ku.point(on_unsprung), ku.com());
+                shares.entry(corner.unsprung).or_default().add_at(
+                    f,
+                    ku.point(on_unsprung),
+                    ku.com(),
+                );
             };
             pair(st.force_n, damper.sprung_mount, damper.unsprung_mount);
             if spring.is_some() {
