@@ -1,5 +1,6 @@
 //! Where a tick of a bevy_rapier vehicle goes: bevy's schedule, rapier's step, the MRD plugin's
-//! systems. One `app.update()` is one fixed-schedule tick (manual time at the physics rate).
+//! systems. One `app.update()` is one fixed-schedule tick (manual time at the physics rate), so
+//! the real-time factor at 1 kHz is 1 ms over the time per iteration.
 
 use std::time::Duration;
 
@@ -7,7 +8,8 @@ use bevy::prelude::*;
 use bevy::time::TimeUpdateStrategy;
 use bevy_rapier3d::prelude::*;
 use criterion::{criterion_group, criterion_main, Criterion};
-use mrd::bevy::MrdPlugin;
+use bevy_rapier3d::plugin::context::RapierContextSimulation;
+use mrd::bevy::{MrdPlugin, SpawnUrdfVehicle, UrdfVehicle};
 
 #[path = "../tests/common/mod.rs"]
 mod common;
@@ -23,6 +25,9 @@ enum Setup {
     Rapier,
     /// bevy_rapier with the car and `MrdPlugin`, wheel-load controller on four corners.
     RapierMrd,
+    /// The Honker spawned from its URDF (7 bodies, 6 joints, the plugin's springs and ray-cast
+    /// tyres), `MrdPlugin` with wheel-load, rapier's solver iterations as given.
+    Honker(usize),
 }
 
 fn app(setup: Setup) -> App {
@@ -44,7 +49,22 @@ fn app(setup: Setup) -> App {
             Collider::cuboid(50.0, 0.1, 50.0),
             Transform::from_xyz(0.0, -0.1, 0.0),
         ));
-        common::spawn_car(app.world_mut(), 0.0, "wheel-load");
+        if let Setup::Honker(iterations) = setup {
+            app.add_plugins(MrdPlugin::default());
+            app.finish();
+            app.cleanup();
+            app.update();
+            let world = app.world_mut();
+            let mut q = world.query::<&mut RapierContextSimulation>();
+            for mut sim in q.iter_mut(world) {
+                sim.integration_parameters.num_solver_iterations = iterations;
+            }
+            let honker = UrdfVehicle::honker().with_controller("wheel-load");
+            let pose = Transform::from_xyz(0.0, honker.static_ride_height_m() + 0.02, 0.0);
+            world.spawn_urdf_vehicle(&honker, pose).unwrap();
+        } else {
+            common::spawn_car(app.world_mut(), 0.0, "wheel-load");
+        }
         // A car at rest would fall asleep without the plugin's forces: keep it awake so that
         // rapier does the same work in both setups.
         let world = app.world_mut();
@@ -76,6 +96,14 @@ fn bench(c: &mut Criterion) {
             Setup::Rapier,
         ),
         ("the same car with MrdPlugin (wheel-load)", Setup::RapierMrd),
+        (
+            "URDF Honker with MrdPlugin, bevy_rapier's 4 solver iterations",
+            Setup::Honker(4),
+        ),
+        (
+            "URDF Honker with MrdPlugin, 1 solver iteration (honker --model bevy)",
+            Setup::Honker(1),
+        ),
     ] {
         let mut a = app(setup);
         g.bench_function(name, |b| b.iter(|| a.update()));

@@ -13,7 +13,7 @@ pub struct TelemetryMessage {
     pub telemetry: VehicleTelemetry,
 }
 
-/// The optional CSV recorder of [`MrdPlugin::with_csv`].
+/// The optional CSV recorder of [`super::MrdPlugin::with_csv`].
 #[derive(Resource)]
 pub struct TelemetryCsv {
     w: csv::Writer<std::io::BufWriter<std::fs::File>>,
