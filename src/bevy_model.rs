@@ -36,89 +36,281 @@ pub fn to_bevy(x: f64, y: f64, z: f64) -> Vec3 {
     URDF_TO_BEVY * Vec3::new(x as f32, y as f32, z as f32)
 }
 
-/// The rig posts and the road that moves them.
-#[derive(Resource)]
-struct Rig {
+/// A vehicle's rig: its four posts and the road that moves them (on the vehicle entity).
+#[derive(Component)]
+pub struct Rig {
     road: Road,
     params: VehicleParams,
-    posts: [Entity; 4],
+    /// The post entities, FL FR RL RR.
+    pub posts: [Entity; 4],
     xy: [[f64; 2]; 4],
+    offset: Vec3,
     dt: f64,
     tick: u64,
 }
 
 /// Send each post to the road height at the end of this tick's step.
-fn move_posts(mut rig: ResMut<Rig>, mut posts: Query<&mut Transform>) {
-    rig.tick += 1;
-    let t = rig.tick as f64 * rig.dt;
-    let (z, _) = rig.road.at(t, &rig.params);
-    for i in 0..4 {
-        if let Ok(mut tf) = posts.get_mut(rig.posts[i]) {
-            tf.translation = to_bevy(rig.xy[i][0], rig.xy[i][1], z[i]) - Vec3::Y * POST_HALF_HEIGHT;
+fn move_posts(mut rigs: Query<&mut Rig>, mut posts: Query<&mut Transform>) {
+    for mut rig in &mut rigs {
+        rig.tick += 1;
+        let t = rig.tick as f64 * rig.dt;
+        let (z, _) = rig.road.at(t, &rig.params);
+        for i in 0..4 {
+            if let Ok(mut tf) = posts.get_mut(rig.posts[i]) {
+                tf.translation = to_bevy(rig.xy[i][0], rig.xy[i][1], z[i]) + rig.offset
+                    - Vec3::Y * POST_HALF_HEIGHT;
+            }
         }
     }
 }
 
-/// The ride metrics and rows of the run, filled every tick from the vehicle's telemetry.
-#[derive(Resource)]
-pub struct BevyRecord {
+/// The ride metrics and rows of a vehicle's run, filled every tick from its telemetry (on the
+/// vehicle entity).
+#[derive(Component)]
+pub struct RunRecord {
     metrics: RideMetrics,
     /// The time series.
     pub rows: Vec<Row>,
     keep_rows: bool,
-    vehicle: Entity,
     body: Entity,
     seat: Vec3,
     dt: f64,
     prev_seat_v: Option<f32>,
 }
 
+impl RunRecord {
+    /// The ride metrics so far.
+    pub fn ride(&self) -> mrd::metrics::RideSummary {
+        self.metrics.summary()
+    }
+}
+
 fn record(
-    mut rec: ResMut<BevyRecord>,
-    vehicles: Query<&VehicleTelemetry>,
+    mut vehicles: Query<(&mut RunRecord, &VehicleTelemetry)>,
     bodies: Query<(&Transform, &Velocity)>,
 ) {
-    let Ok(t) = vehicles.get(rec.vehicle) else {
-        return;
-    };
-    if t.ticks == 0 {
-        return;
-    }
-    let Ok((tf, v)) = bodies.get(rec.body) else {
-        return;
-    };
-    let p = tf.translation + tf.rotation * rec.seat;
-    // The body is the root link: its centre of mass is its origin in the URDF.
-    let vs = (v.linear + v.angular.cross(p - tf.translation)).y;
-    let dt = rec.dt;
-    let accel = match rec.prev_seat_v {
-        Some(prev) if dt > 0.0 => ((vs - prev) as f64) / dt,
-        _ => 0.0,
-    };
-    rec.prev_seat_v = Some(vs);
-    let t_s = (t.ticks - 1) as f64 * dt;
-    let (w, w_hat) = rec.metrics.push(&RideSample {
-        t_s,
-        dn_n: t.dn_n,
-        dn_hat_n: t.dn_hat_n,
-        seat_accel_mps2: accel,
-        travel_m: t.travel_m,
-        airborne: t.airborne,
-    });
-    if rec.keep_rows {
-        let row = Row {
+    for (mut rec, t) in &mut vehicles {
+        if t.ticks == 0 {
+            continue;
+        }
+        let Ok((tf, v)) = bodies.get(rec.body) else {
+            continue;
+        };
+        let p = tf.translation + tf.rotation * rec.seat;
+        // The body is the root link: its centre of mass is its origin in the URDF.
+        let vs = (v.linear + v.angular.cross(p - tf.translation)).y;
+        let dt = rec.dt;
+        let accel = match rec.prev_seat_v {
+            Some(prev) if dt > 0.0 => ((vs - prev) as f64) / dt,
+            _ => 0.0,
+        };
+        rec.prev_seat_v = Some(vs);
+        let t_s = (t.ticks - 1) as f64 * dt;
+        let (w, w_hat) = rec.metrics.push(&RideSample {
             t_s,
-            w,
-            w_hat,
             dn_n: t.dn_n,
             dn_hat_n: t.dn_hat_n,
-            v_mps: t.damper_velocity_mps,
-            force_n: t.forces_n,
-            current_a: t.currents_a,
-            fault: t.fault,
-        };
-        rec.rows.push(row);
+            seat_accel_mps2: accel,
+            travel_m: t.travel_m,
+            airborne: t.airborne,
+        });
+        if rec.keep_rows {
+            let row = Row {
+                t_s,
+                w,
+                w_hat,
+                dn_n: t.dn_n,
+                dn_hat_n: t.dn_hat_n,
+                v_mps: t.damper_velocity_mps,
+                force_n: t.forces_n,
+                current_a: t.currents_a,
+                fault: t.fault,
+            };
+            rec.rows.push(row);
+        }
     }
+}
+
+/// The bevy model's systems: the rig posts' motion (before the plugin senses) and the ride
+/// record (after it applies). Headless and rendered apps add it alike.
+pub struct BevyModelPlugin;
+
+impl Plugin for BevyModelPlugin {
+    fn build(&self, app: &mut App) {
+        app.add_systems(FixedUpdate, move_posts.in_set(MrdSet::First))
+            .add_systems(FixedUpdate, record.in_set(MrdSet::Last));
+    }
+}
+
+/// Add bevy_rapier3d (in `FixedUpdate`, one step of `dt` s per tick), `MrdPlugin` and
+/// [`BevyModelPlugin`] to an app that has bevy's time and transforms.
+pub fn add_physics(app: &mut App, dt: f64) {
+    app.add_plugins(RapierPhysicsPlugin::<NoUserData>::default().in_fixed_schedule())
+        .add_plugins(MrdPlugin::default().with_telemetry(false))
+        .add_plugins(BevyModelPlugin)
+        .insert_resource(Time::<Fixed>::from_seconds(dt))
+        .insert_resource(TimestepMode::Fixed {
+            dt: dt as f32,
+            substeps: 1,
+        });
+}
+
+/// Once the app has been updated (its physics context exists): gravity (m/s², along -y) and
+/// rapier's solver iterations.
+pub fn configure_physics(world: &mut World, gravity: f64, solver_iterations: usize) {
+    let mut q = world.query::<&mut RapierConfiguration>();
+    for mut c in q.iter_mut(world) {
+        c.gravity = Vec3::NEG_Y * gravity as f32;
+    }
+    let mut q = world.query::<&mut bevy_rapier3d::plugin::context::RapierContextSimulation>();
+    for mut sim in q.iter_mut(world) {
+        sim.integration_parameters.num_solver_iterations = solver_iterations.max(1);
+    }
+}
+
+/// A headless bevy App (`MinimalPlugins`, `TransformPlugin`, bevy_rapier3d in `FixedUpdate`,
+/// `MrdPlugin`, [`BevyModelPlugin`]) stepping `dt` (s) per update, with gravity `gravity` (m/s²,
+/// along -y) and rapier's solver iterations; updated once, so that the physics context exists.
+pub fn headless_app(dt: f64, gravity: f64, solver_iterations: usize) -> App {
+    let mut app = App::new();
+    app.add_plugins(MinimalPlugins)
+        .add_plugins(TransformPlugin)
+        .insert_resource(TimeUpdateStrategy::ManualDuration(Duration::from_secs_f64(
+            dt,
+        )));
+    add_physics(&mut app, dt);
+    app.finish();
+    app.cleanup();
+    app.update();
+    configure_physics(app.world_mut(), gravity, solver_iterations);
+    app
+}
+
+/// One vehicle of a bevy world and its ground.
+#[derive(Clone, Debug)]
+pub struct Lane {
+    /// The spawned vehicle.
+    pub vehicle: SpawnedVehicle,
+    /// The rig's posts, on a rig.
+    pub posts: Option<[Entity; 4]>,
+    /// The terrain's collider, on a road.
+    pub terrain: Option<Entity>,
+}
+
+/// Spawn the scenario's vehicle with `controller` at static ride height on its own ground (rig
+/// posts or the terrain heightfield), all shifted by `offset` (bevy world, m), into `world`.
+pub fn populate(
+    world: &mut World,
+    s: &Scenario,
+    controller: Box<dyn Controller>,
+    offset: Vec3,
+    keep_rows: bool,
+) -> Result<Lane, Error> {
+    if s.noise.look_ahead_m > 0.0 {
+        return Err(Error::Other(format!(
+            "{}: `sensors.look_ahead_m`: the bevy model has no look-ahead road sensor (use \
+             --model reference or rapier)",
+            s.source
+        )));
+    }
+    let urdf = HonkerUrdf::for_scenario(s.urdf.as_ref())?;
+    let p = urdf.params;
+    let (road, hf) = crate::road_and_ground(s, &p, true)?;
+    let dt = s.dt_s;
+    let (speed, start) = match &road {
+        Road::Profile {
+            speed_mps, start_m, ..
+        } => (*speed_mps, *start_m),
+        _ => (0.0, 0.0),
+    };
+    let (z0, _) = road.at(0.0, &p);
+    let body_x = start + p.rear_axle_offset_m;
+    let axle_x = [start + p.wheelbase_m(), start];
+    let xy = [0, 1, 2, 3].map(|i| {
+        let y = if i % 2 == 0 {
+            p.half_track_m
+        } else {
+            -p.half_track_m
+        };
+        [axle_x[i / 2], y]
+    });
+    let (mut posts, mut terrain) = (None, None);
+    match (&road, hf) {
+        (Road::Profile { .. }, Some(hf)) => {
+            let (collider, [x, y, z]) = hf.to_collider();
+            terrain = Some(
+                world
+                    .spawn((
+                        RigidBody::Fixed,
+                        collider,
+                        Transform::from_translation(Vec3::new(x, y, z) + offset),
+                    ))
+                    .id(),
+            );
+        }
+        _ => {
+            posts = Some([0, 1, 2, 3].map(|i| {
+                world
+                    .spawn((
+                        RigidBody::KinematicPositionBased,
+                        Collider::cuboid(0.4, POST_HALF_HEIGHT, 0.3),
+                        Velocity::default(),
+                        Transform::from_translation(
+                            to_bevy(xy[i][0], xy[i][1], z0[i]) + offset
+                                - Vec3::Y * POST_HALF_HEIGHT,
+                        ),
+                    ))
+                    .id()
+            }));
+        }
+    }
+    let [f, r] = &s.dampers;
+    let spec = UrdfVehicle::new(urdf)
+        .with_controller(controller.name().to_string())
+        .with_dampers([f.clone(), f.clone(), r.clone(), r.clone()])
+        .with_lag_tau_s(if s.lag { s.lag_tau_s as f32 } else { 0.0 })
+        .with_velocity(to_bevy(speed, 0.0, 0.0));
+    let ground_z = z0.iter().sum::<f64>() / 4.0;
+    let pose = Transform::from_translation(
+        to_bevy(body_x, 0.0, ground_z + spec.static_ride_height_m() as f64) + offset,
+    );
+    let vehicle = world.spawn_urdf_vehicle(&spec, pose)?;
+    let body = vehicle
+        .links
+        .get("body")
+        .copied()
+        .unwrap_or(Entity::PLACEHOLDER);
+    let mut e = world.entity_mut(vehicle.vehicle);
+    e.insert((
+        VehicleController(controller),
+        ControllerOptions(s.controller),
+        VehicleSensorNoise(s.noise),
+        RunRecord {
+            metrics: RideMetrics::new(p.q_st_n(), p.static_tyre_load_n(), s.settle_s, dt),
+            rows: Vec::new(),
+            keep_rows,
+            body,
+            seat: Vec3::new(s.seat_x_m as f32, s.seat_y_m as f32, 0.0),
+            dt,
+            prev_seat_v: None,
+        },
+    ));
+    if let Some(posts) = posts {
+        e.insert(Rig {
+            road,
+            params: p,
+            posts,
+            xy,
+            offset,
+            dt,
+            tick: 0,
+        });
+    }
+    Ok(Lane {
+        vehicle,
+        posts,
+        terrain,
+    })
 }
 
 /// A headless bevy App with the scenario's vehicle on its ground, ready to step one physics step
@@ -131,40 +323,6 @@ pub struct BevyHonker {
     steps: u64,
 }
 
-/// A headless bevy App (`MinimalPlugins`, `TransformPlugin`, bevy_rapier3d in `FixedUpdate`,
-/// `MrdPlugin`) stepping `dt` (s) per update, with gravity `gravity` (m/s², along -y) and rapier's
-/// solver iterations; updated once, so that the physics context exists.
-pub fn headless_app(dt: f64, gravity: f64, solver_iterations: usize) -> App {
-    let mut app = App::new();
-    app.add_plugins(MinimalPlugins)
-        .add_plugins(TransformPlugin)
-        .add_plugins(RapierPhysicsPlugin::<NoUserData>::default().in_fixed_schedule())
-        .add_plugins(MrdPlugin::default().with_telemetry(false))
-        .insert_resource(Time::<Fixed>::from_seconds(dt))
-        .insert_resource(TimestepMode::Fixed {
-            dt: dt as f32,
-            substeps: 1,
-        })
-        .insert_resource(TimeUpdateStrategy::ManualDuration(Duration::from_secs_f64(
-            dt,
-        )));
-    app.finish();
-    app.cleanup();
-    // The physics context exists after the first update; set gravity to the vehicle's.
-    app.update();
-    let mut q = app.world_mut().query::<&mut RapierConfiguration>();
-    for mut c in q.iter_mut(app.world_mut()) {
-        c.gravity = Vec3::NEG_Y * gravity as f32;
-    }
-    let mut q = app
-        .world_mut()
-        .query::<&mut bevy_rapier3d::plugin::context::RapierContextSimulation>();
-    for mut sim in q.iter_mut(app.world_mut()) {
-        sim.integration_parameters.num_solver_iterations = solver_iterations.max(1);
-    }
-    app
-}
-
 impl BevyHonker {
     /// The scenario's vehicle with `controller`, at static ride height on the scenario's ground.
     pub fn new(
@@ -172,105 +330,12 @@ impl BevyHonker {
         controller: Box<dyn Controller>,
         keep_rows: bool,
     ) -> Result<Self, Error> {
-        if s.noise.look_ahead_m > 0.0 {
-            return Err(Error::Other(format!(
-                "{}: `sensors.look_ahead_m`: the bevy model has no look-ahead road sensor (use \
-                 --model reference or rapier)",
-                s.source
-            )));
-        }
-        let urdf = HonkerUrdf::for_scenario(s.urdf.as_ref())?;
-        let p = urdf.params;
-        let (road, hf) = crate::road_and_ground(s, &p, true)?;
-        let dt = s.dt_s;
-        let mut app = headless_app(dt, p.gravity_mps2, s.rapier_solver_iterations);
-        let (speed, start) = match &road {
-            Road::Profile {
-                speed_mps, start_m, ..
-            } => (*speed_mps, *start_m),
-            _ => (0.0, 0.0),
-        };
-        let (z0, _) = road.at(0.0, &p);
-        let body_x = start + p.rear_axle_offset_m;
-        let axle_x = [start + p.wheelbase_m(), start];
-        let xy = [0, 1, 2, 3].map(|i| {
-            let y = if i % 2 == 0 {
-                p.half_track_m
-            } else {
-                -p.half_track_m
-            };
-            [axle_x[i / 2], y]
-        });
-        let world = app.world_mut();
-        match (&road, hf) {
-            (Road::Profile { .. }, Some(hf)) => {
-                let (collider, [x, y, z]) = hf.to_collider();
-                world.spawn((RigidBody::Fixed, collider, Transform::from_xyz(x, y, z)));
-            }
-            _ => {
-                let mut posts = [Entity::PLACEHOLDER; 4];
-                for i in 0..4 {
-                    posts[i] = world
-                        .spawn((
-                            RigidBody::KinematicPositionBased,
-                            Collider::cuboid(0.4, POST_HALF_HEIGHT, 0.3),
-                            Velocity::default(),
-                            Transform::from_translation(
-                                to_bevy(xy[i][0], xy[i][1], z0[i]) - Vec3::Y * POST_HALF_HEIGHT,
-                            ),
-                        ))
-                        .id();
-                }
-                world.insert_resource(Rig {
-                    road: road.clone(),
-                    params: p,
-                    posts,
-                    xy,
-                    dt,
-                    tick: 0,
-                });
-            }
-        }
-        let [f, r] = &s.dampers;
-        let spec = UrdfVehicle::new(urdf)
-            .with_controller(controller.name().to_string())
-            .with_dampers([f.clone(), f.clone(), r.clone(), r.clone()])
-            .with_lag_tau_s(if s.lag { s.lag_tau_s as f32 } else { 0.0 })
-            .with_velocity(to_bevy(speed, 0.0, 0.0));
-        let ground_z = z0.iter().sum::<f64>() / 4.0;
-        let pose = Transform::from_translation(to_bevy(
-            body_x,
-            0.0,
-            ground_z + spec.static_ride_height_m() as f64,
-        ));
-        let vehicle = world.spawn_urdf_vehicle(&spec, pose)?;
-        world.entity_mut(vehicle.vehicle).insert((
-            VehicleController(controller),
-            ControllerOptions(s.controller),
-            VehicleSensorNoise(s.noise),
-        ));
-        let body = vehicle
-            .links
-            .get("body")
-            .copied()
-            .unwrap_or(Entity::PLACEHOLDER);
-        world.insert_resource(BevyRecord {
-            metrics: RideMetrics::new(p.q_st_n(), p.static_tyre_load_n(), s.settle_s, dt),
-            rows: Vec::new(),
-            keep_rows,
-            vehicle: vehicle.vehicle,
-            body,
-            seat: Vec3::new(s.seat_x_m as f32, s.seat_y_m as f32, 0.0),
-            dt,
-            prev_seat_v: None,
-        });
-        app.add_systems(FixedUpdate, record.in_set(MrdSet::Last));
-        if app.world().contains_resource::<Rig>() {
-            app.add_systems(FixedUpdate, move_posts.in_set(MrdSet::First));
-        }
+        let g = crate::jobs::vehicle_params(s)?.gravity_mps2;
+        let mut app = headless_app(s.dt_s, g, s.rapier_solver_iterations);
+        let lane = populate(app.world_mut(), s, controller, Vec3::ZERO, keep_rows)?;
         Ok(Self {
             app,
-            vehicle,
+            vehicle: lane.vehicle,
             steps: 0,
         })
     }
@@ -297,9 +362,12 @@ impl BevyHonker {
         self.steps
     }
 
-    /// The record so far.
-    pub fn record(&self) -> &BevyRecord {
-        self.app.world().resource::<BevyRecord>()
+    /// The vehicle's record so far.
+    pub fn record(&self) -> &RunRecord {
+        self.app
+            .world()
+            .get::<RunRecord>(self.vehicle.vehicle)
+            .expect("the vehicle has its record")
     }
 }
 
@@ -325,7 +393,7 @@ pub fn run(
     }
     let wall_s = start.elapsed().as_secs_f64().max(1e-9);
     let world = m.app.world();
-    let rec = world.resource::<BevyRecord>();
+    let rec = m.record();
     let tele = world
         .get::<VehicleTelemetry>(m.vehicle.vehicle)
         .cloned()
@@ -338,7 +406,7 @@ pub fn run(
     let faults = tele.faults.map(|f| f as u64);
     let sim_s = steps as f64 * s.dt_s;
     Ok(RunSummary {
-        ride: rec.metrics.summary(),
+        ride: rec.ride(),
         faults: faults.iter().sum(),
         faults_per_corner: faults,
         sim_s,

@@ -6,9 +6,9 @@ use std::time::Duration;
 
 use bevy::prelude::*;
 use bevy::time::TimeUpdateStrategy;
+use bevy_rapier3d::plugin::context::RapierContextSimulation;
 use bevy_rapier3d::prelude::*;
 use criterion::{criterion_group, criterion_main, Criterion};
-use bevy_rapier3d::plugin::context::RapierContextSimulation;
 use mrd::bevy::{MrdPlugin, SpawnUrdfVehicle, UrdfVehicle};
 
 #[path = "../tests/common/mod.rs"]
