@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Rendered-mode smoke test: build the render example, run it under Xvfb with Mesa's software
+# Rendered-mode smoke test: build the `view` binary, run it under Xvfb with Mesa's software
 # Vulkan driver (no GPU needed), write a screenshot, and fail when the run does not exit by
 # itself, when the picture is missing, blank or one colour, or when the rendered W differs from
 # the headless W (the example checks that itself and exits 3).
@@ -21,9 +21,9 @@ if [ -n "$missing" ]; then
 fi
 # The render feature set builds bevy again; keep it in a target folder of its own.
 export CARGO_TARGET_DIR="${RENDER_TARGET_DIR:-$HOME/.cache/honker-render}"
-echo "== building the render example"
-cargo build --release --features render --example render
-bin="$CARGO_TARGET_DIR/release/examples/render"
+echo "== building the viewer"
+cargo build --release --features render --bin view
+bin="$CARGO_TARGET_DIR/release/view"
 rm -f "$out"
 echo "== running under Xvfb"
 timeout 600 xvfb-run -a -s "-screen 0 1280x720x24" "$bin" \

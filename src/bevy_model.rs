@@ -76,12 +76,31 @@ pub struct RunRecord {
     seat: Vec3,
     dt: f64,
     prev_seat_v: Option<f32>,
+    /// Sum and count of W over every tick (settling included), for comparing runs of any length.
+    w_all: (f64, u64),
+    /// The last W, and the ticks recorded.
+    last_w: f64,
 }
 
 impl RunRecord {
     /// The ride metrics so far.
     pub fn ride(&self) -> mrd::metrics::RideSummary {
         self.metrics.summary()
+    }
+
+    /// Mean W over every tick recorded, settling included (NaN before the first).
+    pub fn mean_w_all(&self) -> f64 {
+        self.w_all.0 / self.w_all.1 as f64
+    }
+
+    /// Ticks recorded.
+    pub fn ticks(&self) -> u64 {
+        self.w_all.1
+    }
+
+    /// W at the last tick.
+    pub fn last_w(&self) -> f64 {
+        self.last_w
     }
 }
 
@@ -114,6 +133,9 @@ fn record(
             travel_m: t.travel_m,
             airborne: t.airborne,
         });
+        rec.w_all.0 += w;
+        rec.w_all.1 += 1;
+        rec.last_w = t.w;
         if rec.keep_rows {
             let row = Row {
                 t_s,
@@ -217,23 +239,10 @@ pub fn populate(
     let p = urdf.params;
     let (road, hf) = crate::road_and_ground(s, &p, true)?;
     let dt = s.dt_s;
-    let (speed, start) = match &road {
-        Road::Profile {
-            speed_mps, start_m, ..
-        } => (*speed_mps, *start_m),
-        _ => (0.0, 0.0),
-    };
+    let (speed, start) = road.speed_and_start();
     let (z0, _) = road.at(0.0, &p);
     let body_x = start + p.rear_axle_offset_m;
-    let axle_x = [start + p.wheelbase_m(), start];
-    let xy = [0, 1, 2, 3].map(|i| {
-        let y = if i % 2 == 0 {
-            p.half_track_m
-        } else {
-            -p.half_track_m
-        };
-        [axle_x[i / 2], y]
-    });
+    let xy = p.wheel_xy_m(start);
     let (mut posts, mut terrain) = (None, None);
     match (&road, hf) {
         (Road::Profile { .. }, Some(hf)) => {
@@ -293,6 +302,8 @@ pub fn populate(
             seat: Vec3::new(s.seat_x_m as f32, s.seat_y_m as f32, 0.0),
             dt,
             prev_seat_v: None,
+            w_all: (0.0, 0),
+            last_w: 0.0,
         },
     ));
     if let Some(posts) = posts {

@@ -107,6 +107,17 @@ impl Road {
         }
     }
 
+    /// Forward speed (m/s) and the rear axle's position at t = 0 (m): a profile's, or zero on a
+    /// rig.
+    pub fn speed_and_start(&self) -> (f64, f64) {
+        match self {
+            Road::Profile {
+                speed_mps, start_m, ..
+            } => (*speed_mps, *start_m),
+            _ => (0.0, 0.0),
+        }
+    }
+
     /// Road heights (m) and their rates (m/s) under FL FR RL RR at time `t` (s).
     #[inline]
     pub fn at(&self, t: f64, p: &VehicleParams) -> ([f64; 4], [f64; 4]) {

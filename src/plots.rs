@@ -57,6 +57,13 @@ fn color_for(label: &str, i: usize) -> RGBColor {
     }
 }
 
+/// The colour a controller (or the `i`-th other series) has in every figure, as RGB bytes, for
+/// drawings outside plotters (the viewer's HUD).
+pub fn series_rgb(label: &str, i: usize) -> [u8; 3] {
+    let c = color_for(label, i);
+    [c.0, c.1, c.2]
+}
+
 fn draw<DB: DrawingBackend>(
     root: DrawingArea<DB, plotters::coord::Shift>,
     title: &str,

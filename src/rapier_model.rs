@@ -176,12 +176,7 @@ impl RapierHonker {
         world.integration_parameters.num_solver_iterations = opts.solver_iterations;
         let n_static = p.static_tyre_load_n();
         let tyre_sag = p.static_tyre_sag_m();
-        let (speed, start) = match &road {
-            Road::Profile {
-                speed_mps, start_m, ..
-            } => (*speed_mps, *start_m),
-            _ => (0.0, 0.0),
-        };
+        let (speed, start) = road.speed_and_start();
         let (z0, _) = road.at(0.0, &p);
         // Axle centres at static ride height over the road as it is at t = 0.
         let axle_x = [start + p.wheelbase_m(), start];
@@ -268,14 +263,7 @@ impl RapierHonker {
                 }
             }
             other => {
-                let xy = [0, 1, 2, 3].map(|i| {
-                    let y = if i % 2 == 0 {
-                        p.half_track_m
-                    } else {
-                        -p.half_track_m
-                    };
-                    [axle_x[i / 2] as f32, y as f32]
-                });
+                let xy = p.wheel_xy_m(start).map(|[x, y]| [x as f32, y as f32]);
                 Ground::Rig {
                     post: SharedShape::cuboid(0.4, 0.3, POST_HALF_HEIGHT),
                     xy,

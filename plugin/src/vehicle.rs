@@ -79,6 +79,20 @@ impl VehicleParams {
         self.front_axle_offset_m + self.rear_axle_offset_m
     }
 
+    /// The wheels' contact points (x forward, y left; m), FL FR RL RR, with the rear axle at
+    /// `rear_axle_x_m`: the axles a wheelbase apart, the wheels at plus and minus the half track.
+    pub fn wheel_xy_m(&self, rear_axle_x_m: f64) -> [[f64; 2]; 4] {
+        let axle_x = [rear_axle_x_m + self.wheelbase_m(), rear_axle_x_m];
+        [0, 1, 2, 3].map(|i| {
+            let y = if i % 2 == 0 {
+                self.half_track_m
+            } else {
+                -self.half_track_m
+            };
+            [axle_x[i / 2], y]
+        })
+    }
+
     /// Q_st = (m + m01 + m02) g, the vehicle's weight, N.
     pub fn q_st_n(&self) -> f64 {
         (self.body_mass_kg + self.front_axle_mass_kg + self.rear_axle_mass_kg) * self.gravity_mps2
