@@ -40,6 +40,15 @@ fn bench(c: &mut Criterion) {
     c.bench_function("reference model step (Exact, dt 0.5 ms)", |b| {
         b.iter(|| m.step(black_box(&[100.0, -50.0, 20.0, 0.0]), 0.0005))
     });
+    // The whole loop's step beside the bare one: sensors, the suspension step (wheel-load,
+    // coil lag, damper law and inverse, wheel-load estimate), metrics, the plant.
+    let plant = ReferenceModel::new(p, road.clone(), [0.3, 0.35]);
+    let ctrl = honker::jobs::make_controller("wheel-load", &s, &p).unwrap();
+    let mut runner = honker::sim::Runner::new(plant, &p, &s, ctrl, "reference");
+    c.bench_function(
+        "whole loop step: reference model, wheel-load, metrics (dt 0.5 ms)",
+        |b| b.iter(|| black_box(runner.step())),
+    );
     let u = honker::urdf::HonkerUrdf::shipped();
     let road = honker::road_for(&s, &p).unwrap();
     let mut r = honker::rapier_model::RapierHonker::new(

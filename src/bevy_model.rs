@@ -413,6 +413,7 @@ pub fn run(
         for row in &rec.rows {
             r.record(row)?;
         }
+        r.finish()?;
     }
     let faults = tele.faults.map(|f| f as u64);
     let sim_s = steps as f64 * s.dt_s;

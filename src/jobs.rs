@@ -8,7 +8,7 @@ use crate::params::VehicleParams;
 use crate::plots::{self, Series};
 use crate::reference::ReferenceModel;
 use crate::scenario::Scenario;
-use crate::sim::{self, CsvRecorder, MemoryRecorder, Recorder, RunSummary, Tee};
+use crate::sim::{self, MemoryRecorder, Recorder, RunSummary, Tee};
 use crate::Error;
 
 /// The paper's reported figures for its simulation case (Makowski & Knap 2018).
@@ -43,6 +43,35 @@ pub fn vehicle_params(s: &Scenario) -> Result<VehicleParams, Error> {
     Ok(crate::urdf::HonkerUrdf::for_scenario(s.urdf.as_ref())?.params)
 }
 
+/// How `honker run` writes a run's time series.
+#[derive(Clone, Debug)]
+pub struct TimeSeriesOptions {
+    /// The file, `.csv` or `.parquet` by its extension; `None`: `timeseries.csv` in the output
+    /// folder.
+    pub path: Option<std::path::PathBuf>,
+    /// Keep one step in this many (1: every step).
+    pub every: usize,
+    /// Write no time series.
+    pub off: bool,
+    /// Draw a progress bar on stderr once a run has taken two seconds.
+    pub progress: bool,
+}
+
+impl Default for TimeSeriesOptions {
+    fn default() -> Self {
+        Self {
+            path: None,
+            every: 1,
+            off: false,
+            progress: false,
+        }
+    }
+}
+
+/// The largest time series a run writes, bytes (2 GiB): past it, `--record-every` or
+/// `--no-timeseries`.
+pub const MAX_TIMESERIES_BYTES: u64 = 2 << 30;
+
 /// Run one scenario with one controller on one model. With `out`, writes `summary.json` and
 /// `timeseries.csv` there; `memory` keeps rows for plotting.
 pub fn run(
@@ -52,21 +81,71 @@ pub fn run(
     out: Option<&Path>,
     memory: Option<&mut MemoryRecorder>,
 ) -> Result<RunSummary, Error> {
+    run_with(
+        s,
+        controller,
+        model,
+        out,
+        &TimeSeriesOptions::default(),
+        memory,
+    )
+}
+
+/// [`run`] with the time series' options.
+pub fn run_with(
+    s: &Scenario,
+    controller: &str,
+    model: &str,
+    out: Option<&Path>,
+    ts: &TimeSeriesOptions,
+    memory: Option<&mut MemoryRecorder>,
+) -> Result<RunSummary, Error> {
     let params = vehicle_params(s)?;
     params
         .check()
         .map_err(|e| Error::Other(format!("vehicle: {e}")))?;
     let mut ctrl = make_controller(controller, s, &params)?;
-    let mut csv = match out {
-        Some(dir) => {
-            std::fs::create_dir_all(dir)
-                .map_err(|e| Error::Other(format!("{}: {e}", dir.display())))?;
-            Some(CsvRecorder::create(&dir.join("timeseries.csv"))?)
+    if ts.every == 0 {
+        return Err(Error::Other("--record-every: must be at least 1".into()));
+    }
+    let steps = (s.duration_s / s.dt_s).round() as u64;
+    let ts_path = match (out, ts.off) {
+        (Some(dir), false) => Some(
+            ts.path
+                .clone()
+                .unwrap_or_else(|| dir.join("timeseries.csv")),
+        ),
+        _ => None,
+    };
+    if let Some(p) = &ts_path {
+        crate::record::check_timeseries_path(p).map_err(Error::Other)?;
+        // Before any output: a time series that would fill the disk is refused.
+        let rows = steps.div_ceil(ts.every as u64);
+        let bytes = rows.saturating_mul(crate::record::row_bytes(p));
+        if bytes > MAX_TIMESERIES_BYTES {
+            return Err(Error::Other(format!(
+                "{}: `duration_s`: {steps} steps would write a time series of about {:.1} GB \
+                 (limit {} GB): give --record-every N (N >= {}) or --no-timeseries",
+                s.source,
+                bytes as f64 / 1e9,
+                MAX_TIMESERIES_BYTES >> 30,
+                bytes.div_ceil(MAX_TIMESERIES_BYTES) * ts.every as u64
+            )));
         }
+    }
+    if let Some(dir) = out {
+        std::fs::create_dir_all(dir)
+            .map_err(|e| Error::Other(format!("{}: {e}", dir.display())))?;
+    }
+    let mut file = match &ts_path {
+        Some(p) => Some(crate::record::Decimate::new(
+            ts.every,
+            crate::record::create_timeseries(p).map_err(Error::Other)?,
+        )),
         None => None,
     };
     let mut sinks: Vec<&mut dyn Recorder> = Vec::new();
-    if let Some(c) = csv.as_mut() {
+    if let Some(c) = file.as_mut() {
         sinks.push(c);
     }
     if let Some(m) = memory {
@@ -78,12 +157,37 @@ pub fn run(
     } else {
         Some(&mut tee)
     };
+    let bar = indicatif::ProgressBar::hidden();
+    bar.set_length(steps);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} steps, {eta} left")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    bar.set_message(format!("{} {controller} {model}", s.name));
+    let started = std::time::Instant::now();
+    let mut shown = false;
+    let mut progress = |done: u64| {
+        if ts.progress && !shown && started.elapsed().as_secs_f64() > 2.0 {
+            bar.set_draw_target(indicatif::ProgressDrawTarget::stderr());
+            shown = true;
+        }
+        bar.set_position(done);
+    };
     let summary = match model {
         "reference" => {
             let road = crate::road_for(s, &params)?;
             let mut plant = ReferenceModel::new(params, road, [s.seat_x_m, s.seat_y_m])
                 .with_integrator(s.reference_integrator);
-            sim::run(&mut plant, &params, s, ctrl.as_mut(), "reference", rec)?.0
+            sim::run_with_progress(
+                &mut plant,
+                &params,
+                s,
+                ctrl.as_mut(),
+                "reference",
+                rec,
+                &mut progress,
+            )?
+            .0
         }
         "rapier" => {
             let urdf = crate::urdf::HonkerUrdf::for_scenario(s.urdf.as_ref())?;
@@ -98,7 +202,16 @@ pub fn run(
                 },
                 hf.as_ref(),
             );
-            sim::run(&mut plant, &params, s, ctrl.as_mut(), "rapier", rec)?.0
+            sim::run_with_progress(
+                &mut plant,
+                &params,
+                s,
+                ctrl.as_mut(),
+                "rapier",
+                rec,
+                &mut progress,
+            )?
+            .0
         }
         "bevy" => crate::bevy_model::run(s, ctrl, rec)?,
         other => {
@@ -109,6 +222,7 @@ pub fn run(
         }
     };
     drop(tee);
+    bar.finish_and_clear();
     if let Some(dir) = out {
         let json =
             serde_json::to_string_pretty(&summary).map_err(|e| Error::Other(e.to_string()))?;

@@ -15,6 +15,7 @@ pub mod params;
 pub mod plant;
 pub mod plots;
 pub mod rapier_model;
+pub mod record;
 pub mod reference;
 pub mod scenario;
 pub mod sim;

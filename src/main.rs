@@ -44,6 +44,15 @@ enum Command {
         /// `--set dampers.lag=false`; repeatable.
         #[arg(long = "set", value_parser = parse_set_arg)]
         set: Vec<(String, toml::Value)>,
+        /// The time series' file, `.csv` or `.parquet` (default OUT/timeseries.csv).
+        #[arg(long, conflicts_with = "no_timeseries")]
+        timeseries: Option<PathBuf>,
+        /// Keep one step in N in the time series.
+        #[arg(long, default_value_t = 1)]
+        record_every: usize,
+        /// Write no time series (summary.json only).
+        #[arg(long)]
+        no_timeseries: bool,
     },
     /// Generate a road and write it as CSV, OpenCRG or 16-bit PNG (by the output's extension).
     Terrain {
@@ -300,16 +309,29 @@ fn main() -> ExitCode {
             model,
             out,
             set,
-        } => Scenario::load_with(&scenario, &set)
-            .map_err(honker::Error::from)
-            .and_then(|s| jobs::run(&s, &controller, &model, Some(&out), None))
-            .map(|summary| {
-                jobs::print_table(std::slice::from_ref(&summary));
-                println!(
-                    "wrote {0}/summary.json and {0}/timeseries.csv",
-                    out.display()
-                );
-            }),
+            timeseries,
+            record_every,
+            no_timeseries,
+        } => {
+            let ts = jobs::TimeSeriesOptions {
+                path: timeseries.clone(),
+                every: record_every,
+                off: no_timeseries,
+                progress: true,
+            };
+            Scenario::load_with(&scenario, &set)
+                .map_err(honker::Error::from)
+                .and_then(|s| jobs::run_with(&s, &controller, &model, Some(&out), &ts, None))
+                .map(|summary| {
+                    jobs::print_table(std::slice::from_ref(&summary));
+                    let series = match (no_timeseries, &timeseries) {
+                        (true, _) => String::new(),
+                        (false, Some(p)) => format!(" and {}", p.display()),
+                        (false, None) => format!(" and {}/timeseries.csv", out.display()),
+                    };
+                    println!("wrote {}/summary.json{series}", out.display());
+                })
+        }
         Command::Terrain {
             class,
             preset,

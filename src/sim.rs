@@ -34,115 +34,7 @@ pub struct Row {
     pub fault: [bool; 4],
 }
 
-/// Where rows go.
-pub trait Recorder {
-    /// Take one row.
-    fn record(&mut self, row: &Row) -> std::io::Result<()>;
-}
-
-/// Streams rows to a CSV file.
-pub struct CsvRecorder {
-    w: csv::Writer<std::io::BufWriter<std::fs::File>>,
-}
-
-/// The CSV header of the time series.
-pub const CSV_HEADER: [&str; 28] = [
-    "t_s",
-    "w",
-    "w_hat",
-    "dn_fl_n",
-    "dn_fr_n",
-    "dn_rl_n",
-    "dn_rr_n",
-    "dn_hat_fl_n",
-    "dn_hat_fr_n",
-    "dn_hat_rl_n",
-    "dn_hat_rr_n",
-    "v_fl_mps",
-    "v_fr_mps",
-    "v_rl_mps",
-    "v_rr_mps",
-    "f_fl_n",
-    "f_fr_n",
-    "f_rl_n",
-    "f_rr_n",
-    "i_fl_a",
-    "i_fr_a",
-    "i_rl_a",
-    "i_rr_a",
-    "fault_fl",
-    "fault_fr",
-    "fault_rl",
-    "fault_rr",
-    "faults",
-];
-
-impl CsvRecorder {
-    /// Create (truncate) a CSV file and write its header.
-    pub fn create(path: &std::path::Path) -> std::io::Result<Self> {
-        let f = std::fs::File::create(path)?;
-        let mut w = csv::Writer::from_writer(std::io::BufWriter::new(f));
-        w.write_record(CSV_HEADER)?;
-        Ok(Self { w })
-    }
-}
-
-impl Recorder for CsvRecorder {
-    fn record(&mut self, r: &Row) -> std::io::Result<()> {
-        let mut fields: Vec<String> = Vec::with_capacity(CSV_HEADER.len());
-        fields.extend([r.t_s, r.w, r.w_hat].iter().map(|x| format!("{x:.6e}")));
-        for a in [&r.dn_n, &r.dn_hat_n, &r.v_mps, &r.force_n, &r.current_a] {
-            fields.extend(a.iter().map(|x| format!("{x:.6e}")));
-        }
-        fields.extend(r.fault.iter().map(|&f| (f as u8).to_string()));
-        fields.push(r.fault.iter().filter(|&&f| f).count().to_string());
-        self.w.write_record(&fields)?;
-        Ok(())
-    }
-}
-
-/// Keeps every `every`-th row in memory (for plots).
-#[derive(Default, Clone, Debug)]
-pub struct MemoryRecorder {
-    /// Keep one row in this many.
-    pub every: usize,
-    /// Rows kept.
-    pub rows: Vec<Row>,
-    seen: usize,
-}
-
-impl MemoryRecorder {
-    /// Keep one row in `every`.
-    pub fn new(every: usize) -> Self {
-        Self {
-            every: every.max(1),
-            rows: Vec::new(),
-            seen: 0,
-        }
-    }
-}
-
-impl Recorder for MemoryRecorder {
-    fn record(&mut self, row: &Row) -> std::io::Result<()> {
-        if self.seen.is_multiple_of(self.every) {
-            self.rows.push(*row);
-        }
-        self.seen += 1;
-        Ok(())
-    }
-}
-
-/// Sends rows to several recorders.
-pub struct Tee<'a>(pub Vec<&'a mut dyn Recorder>);
-
-impl Recorder for Tee<'_> {
-    fn record(&mut self, row: &Row) -> std::io::Result<()> {
-        for r in self.0.iter_mut() {
-            r.record(row)?;
-        }
-        Ok(())
-    }
-}
+pub use crate::record::{CsvRecorder, MemoryRecorder, Recorder, Tee, CSV_HEADER};
 
 /// What a run produced besides its time series.
 #[derive(Clone, Debug, serde::Serialize)]
@@ -343,27 +235,75 @@ impl<P: Plant, C: std::ops::DerefMut<Target = dyn Controller>> Runner<P, C> {
     }
 }
 
-/// Run a scenario on a plant with a controller. `recorder` gets every step's row.
+/// Rows buffered between two hand-overs to the recorder: the clock is read once per batch, not
+/// per step.
+const BATCH: usize = 4096;
+
+/// Run a scenario on a plant with a controller. `recorder` gets every step's row (and `finish`
+/// at the end); `progress`, if given, is told the steps done after each batch.
 pub fn run<P: Plant>(
     plant: P,
     params: &VehicleParams,
     scenario: &Scenario,
     controller: &mut (dyn Controller + 'static),
     model: &str,
+    recorder: Option<&mut dyn Recorder>,
+) -> std::io::Result<(RunSummary, P)> {
+    run_with_progress(
+        plant,
+        params,
+        scenario,
+        controller,
+        model,
+        recorder,
+        &mut |_| {},
+    )
+}
+
+/// [`run`], telling `progress` the steps done after each batch of steps.
+pub fn run_with_progress<P: Plant>(
+    plant: P,
+    params: &VehicleParams,
+    scenario: &Scenario,
+    controller: &mut (dyn Controller + 'static),
+    model: &str,
     mut recorder: Option<&mut dyn Recorder>,
+    progress: &mut dyn FnMut(u64),
 ) -> std::io::Result<(RunSummary, P)> {
     let steps = (scenario.duration_s / scenario.dt_s).round() as u64;
     let mut r = Runner::new(plant, params, scenario, controller, model);
+    let mut rows: Vec<Row> = Vec::with_capacity(if recorder.is_some() { BATCH } else { 0 });
     let start = Instant::now();
-    for _ in 0..steps {
-        let row = r.step();
-        if let Some(rec) = recorder.as_deref_mut() {
-            let rec_start = Instant::now();
-            rec.record(&row)?;
-            r.recording_s += rec_start.elapsed().as_secs_f64();
+    let mut done = 0u64;
+    while done < steps {
+        let n = (steps - done).min(BATCH as u64);
+        match recorder.as_deref_mut() {
+            Some(rec) => {
+                rows.clear();
+                for _ in 0..n {
+                    rows.push(r.step());
+                }
+                // The simulation's own time: recording (CSV, Parquet, memory) is left out.
+                let rec_start = Instant::now();
+                for row in &rows {
+                    rec.record(row)?;
+                }
+                r.recording_s += rec_start.elapsed().as_secs_f64();
+            }
+            None => {
+                for _ in 0..n {
+                    r.step();
+                }
+            }
         }
+        done += n;
+        progress(done);
     }
-    // The simulation's own time: recording (CSV, memory) is left out.
+    if let Some(rec) = recorder {
+        let rec_start = Instant::now();
+        rec.finish()?;
+        r.recording_s += rec_start.elapsed().as_secs_f64();
+    }
     r.wall_s = start.elapsed().as_secs_f64();
     Ok((r.summary(), r.plant))
 }

@@ -121,8 +121,6 @@ pub struct StepOutput {
     pub fault: [bool; CORNERS],
     /// The controller's estimate of the tyre-load changes, N, compression positive.
     pub dn_hat_n: [f64; CORNERS],
-    /// The sensors as the controller saw them (noise and faults included).
-    pub sensors: Sensors,
 }
 
 /// The four corners' dampers, coil lags and wheel-load estimate of one vehicle, stepped with its
@@ -166,9 +164,16 @@ impl Suspension {
         }
     }
 
-    /// With measurement noise and fault injection.
+    /// With measurement noise and fault injection (a model with no noise and no fault is left
+    /// out of the step altogether).
     pub fn with_noise(mut self, noise: SensorNoise) -> Self {
-        self.noise = Some(Noise::new(noise));
+        let quiet = noise.velocity_mps == 0.0
+            && noise.accel_mps2 == 0.0
+            && noise.force_n == 0.0
+            && noise.deflection_m == 0.0
+            && noise.look_ahead_noise_m == 0.0
+            && noise.fault_corner.is_none();
+        self.noise = (!quiet).then(|| Noise::new(noise));
         self
     }
 
@@ -192,19 +197,14 @@ impl Suspension {
     /// true damper velocities.
     pub fn step(&mut self, ctrl: &mut dyn Controller, t_s: f64, truth: &Sensors) -> StepOutput {
         let dt = truth.dt_s;
-        let sensors = match self.noise.as_mut() {
-            Some(n) => n.measure(t_s, truth),
-            None => *truth,
-        };
+        let noisy = self.noise.as_mut().map(|n| n.measure(t_s, truth));
+        let sensors = noisy.as_ref().unwrap_or(truth);
         {
             let l = &self.laws;
             let refs: [&dyn DamperLaw; CORNERS] = [&l[0], &l[1], &l[2], &l[3]];
-            ctrl.step(&sensors, refs, &mut self.cmd);
+            ctrl.step(sensors, refs, &mut self.cmd);
         }
-        let mut out = StepOutput {
-            sensors,
-            ..Default::default()
-        };
+        let mut out = StepOutput::default();
         for i in 0..CORNERS {
             let v = truth.corners[i].damper_velocity_mps;
             // A true velocity that is not finite (a broken plant) gives no force rather than NaN.

@@ -1,0 +1,360 @@
+//! Where a run's rows go: CSV (every value in its shortest exact decimal form), Parquet (one
+//! column per field, which pandas, polars, Arrow and DuckDB read without a parser), memory for
+//! plots, one row in N, several sinks at once.
+
+use std::io::Write;
+use std::path::Path;
+use std::sync::Arc;
+
+use parquet::basic::{Compression, Encoding};
+use parquet::column::writer::ColumnWriter;
+use parquet::file::properties::WriterProperties;
+use parquet::file::writer::SerializedFileWriter;
+use parquet::schema::parser::parse_message_type;
+
+use crate::sim::Row;
+
+/// Where rows go.
+pub trait Recorder {
+    /// Take one row.
+    fn record(&mut self, row: &Row) -> std::io::Result<()>;
+    /// Write out what is buffered and close the file (called once, at the end of a run).
+    fn finish(&mut self) -> std::io::Result<()> {
+        Ok(())
+    }
+}
+
+/// The time series' columns, in order (units in the names: s, N, m/s, A; `fault_*` 0 or 1,
+/// `faults` the corners faulted at the step).
+pub const CSV_HEADER: [&str; 28] = [
+    "t_s",
+    "w",
+    "w_hat",
+    "dn_fl_n",
+    "dn_fr_n",
+    "dn_rl_n",
+    "dn_rr_n",
+    "dn_hat_fl_n",
+    "dn_hat_fr_n",
+    "dn_hat_rl_n",
+    "dn_hat_rr_n",
+    "v_fl_mps",
+    "v_fr_mps",
+    "v_rl_mps",
+    "v_rr_mps",
+    "f_fl_n",
+    "f_fr_n",
+    "f_rl_n",
+    "f_rr_n",
+    "i_fl_a",
+    "i_fr_a",
+    "i_rl_a",
+    "i_rr_a",
+    "fault_fl",
+    "fault_fr",
+    "fault_rl",
+    "fault_rr",
+    "faults",
+];
+
+/// The 23 floating-point columns of a row, in [`CSV_HEADER`] order.
+fn floats(r: &Row) -> [f64; 23] {
+    let mut v = [0.0; 23];
+    v[0] = r.t_s;
+    v[1] = r.w;
+    v[2] = r.w_hat;
+    for (k, a) in [r.dn_n, r.dn_hat_n, r.v_mps, r.force_n, r.current_a]
+        .iter()
+        .enumerate()
+    {
+        v[3 + 4 * k..7 + 4 * k].copy_from_slice(a);
+    }
+    v
+}
+
+/// Streams rows to a CSV file: each number in the shortest decimal that reads back to the same
+/// `f64` (ryu), no per-row allocation.
+pub struct CsvRecorder {
+    w: std::io::BufWriter<std::fs::File>,
+    line: Vec<u8>,
+}
+
+impl CsvRecorder {
+    /// Create (truncate) a CSV file and write its header.
+    pub fn create(path: &Path) -> std::io::Result<Self> {
+        let f = std::fs::File::create(path)?;
+        let mut w = std::io::BufWriter::with_capacity(1 << 16, f);
+        w.write_all(CSV_HEADER.join(",").as_bytes())?;
+        w.write_all(b"\n")?;
+        Ok(Self {
+            w,
+            line: Vec::with_capacity(512),
+        })
+    }
+}
+
+impl Recorder for CsvRecorder {
+    fn record(&mut self, r: &Row) -> std::io::Result<()> {
+        let mut buf = ryu::Buffer::new();
+        self.line.clear();
+        for x in floats(r) {
+            if x.is_finite() {
+                self.line.extend_from_slice(buf.format_finite(x).as_bytes());
+            } else if x.is_nan() {
+                self.line.extend_from_slice(b"NaN");
+            } else if x > 0.0 {
+                self.line.extend_from_slice(b"inf");
+            } else {
+                self.line.extend_from_slice(b"-inf");
+            }
+            self.line.push(b',');
+        }
+        for f in r.fault {
+            self.line.push(if f { b'1' } else { b'0' });
+            self.line.push(b',');
+        }
+        self.line
+            .push(b'0' + r.fault.iter().filter(|&&f| f).count() as u8);
+        self.line.push(b'\n');
+        self.w.write_all(&self.line)
+    }
+
+    fn finish(&mut self) -> std::io::Result<()> {
+        self.w.flush()
+    }
+}
+
+/// Rows per Parquet row group.
+const ROW_GROUP: usize = 1 << 16;
+
+/// Writes rows to a Parquet file, a row group every 65 536 rows: 23 `DOUBLE` columns, four
+/// `BOOLEAN` fault flags and an `INT32` fault count, named as [`CSV_HEADER`], uncompressed with
+/// plain encoding (the reader needs no codec).
+pub struct ParquetRecorder {
+    w: Option<SerializedFileWriter<std::fs::File>>,
+    floats: Vec<Vec<f64>>,
+    faults: [Vec<bool>; 4],
+    count: Vec<i32>,
+}
+
+fn io(e: parquet::errors::ParquetError) -> std::io::Error {
+    std::io::Error::other(e.to_string())
+}
+
+impl ParquetRecorder {
+    /// Create (truncate) a Parquet file.
+    pub fn create(path: &Path) -> std::io::Result<Self> {
+        let mut schema = String::from("message timeseries {\n");
+        for (k, name) in CSV_HEADER.iter().enumerate() {
+            let ty = match k {
+                0..=22 => "DOUBLE",
+                23..=26 => "BOOLEAN",
+                _ => "INT32",
+            };
+            schema += &format!("  REQUIRED {ty} {name};\n");
+        }
+        schema += "}\n";
+        let schema = Arc::new(parse_message_type(&schema).map_err(io)?);
+        let props = Arc::new(
+            WriterProperties::builder()
+                .set_compression(Compression::UNCOMPRESSED)
+                .set_dictionary_enabled(false)
+                .set_encoding(Encoding::PLAIN)
+                .set_created_by(format!("honker {}", env!("CARGO_PKG_VERSION")))
+                .build(),
+        );
+        let f = std::fs::File::create(path)?;
+        let w = SerializedFileWriter::new(f, schema, props).map_err(io)?;
+        Ok(Self {
+            w: Some(w),
+            floats: (0..23).map(|_| Vec::with_capacity(ROW_GROUP)).collect(),
+            faults: Default::default(),
+            count: Vec::with_capacity(ROW_GROUP),
+        })
+    }
+
+    fn flush_group(&mut self) -> std::io::Result<()> {
+        if self.count.is_empty() {
+            return Ok(());
+        }
+        let Some(w) = self.w.as_mut() else {
+            return Ok(());
+        };
+        let mut rg = w.next_row_group().map_err(io)?;
+        let mut k = 0;
+        while let Some(mut col) = rg.next_column().map_err(io)? {
+            match col.untyped() {
+                ColumnWriter::DoubleColumnWriter(c) => {
+                    c.write_batch(&self.floats[k], None, None).map_err(io)?;
+                }
+                ColumnWriter::BoolColumnWriter(c) => {
+                    c.write_batch(&self.faults[k - 23], None, None)
+                        .map_err(io)?;
+                }
+                ColumnWriter::Int32ColumnWriter(c) => {
+                    c.write_batch(&self.count, None, None).map_err(io)?;
+                }
+                _ => return Err(std::io::Error::other("unexpected Parquet column type")),
+            }
+            col.close().map_err(io)?;
+            k += 1;
+        }
+        rg.close().map_err(io)?;
+        for c in &mut self.floats {
+            c.clear();
+        }
+        for c in &mut self.faults {
+            c.clear();
+        }
+        self.count.clear();
+        Ok(())
+    }
+}
+
+impl Recorder for ParquetRecorder {
+    fn record(&mut self, r: &Row) -> std::io::Result<()> {
+        for (c, x) in self.floats.iter_mut().zip(floats(r)) {
+            c.push(x);
+        }
+        for (c, f) in self.faults.iter_mut().zip(r.fault) {
+            c.push(f);
+        }
+        self.count
+            .push(r.fault.iter().filter(|&&f| f).count() as i32);
+        if self.count.len() >= ROW_GROUP {
+            self.flush_group()?;
+        }
+        Ok(())
+    }
+
+    fn finish(&mut self) -> std::io::Result<()> {
+        self.flush_group()?;
+        if let Some(w) = self.w.take() {
+            w.close().map_err(io)?;
+        }
+        Ok(())
+    }
+}
+
+/// Whether a time-series path has a format's extension (`.csv`, `.parquet`); one line naming the
+/// file otherwise.
+pub fn check_timeseries_path(path: &Path) -> Result<(), String> {
+    match path.extension().and_then(|e| e.to_str()) {
+        Some("csv") | Some("parquet") => Ok(()),
+        _ => Err(format!(
+            "{}: `--timeseries`: the extension must be .csv or .parquet",
+            path.display()
+        )),
+    }
+}
+
+/// A time-series file by its extension: `.csv` or `.parquet`; one line naming the file otherwise.
+pub fn create_timeseries(path: &Path) -> Result<Box<dyn Recorder>, String> {
+    check_timeseries_path(path)?;
+    let open = |e: std::io::Error| format!("{}: cannot create: {e}", path.display());
+    match path.extension().and_then(|e| e.to_str()) {
+        Some("parquet") => Ok(Box::new(ParquetRecorder::create(path).map_err(open)?)),
+        _ => Ok(Box::new(CsvRecorder::create(path).map_err(open)?)),
+    }
+}
+
+/// Bytes a time-series row takes in a file of this format, about (for the size check).
+pub fn row_bytes(path: &Path) -> u64 {
+    match path.extension().and_then(|e| e.to_str()) {
+        Some("parquet") => 23 * 8 + 4 + 4,
+        // ryu's shortest forms run to 17 significant digits, an exponent and a sign
+        _ => 23 * 22 + 10,
+    }
+}
+
+/// Passes one row in `every` on, the first included.
+pub struct Decimate<R> {
+    /// Keep one row in this many.
+    pub every: usize,
+    /// Where the kept rows go.
+    pub inner: R,
+    seen: usize,
+}
+
+impl<R> Decimate<R> {
+    /// Keep one row in `every` (at least 1).
+    pub fn new(every: usize, inner: R) -> Self {
+        Self {
+            every: every.max(1),
+            inner,
+            seen: 0,
+        }
+    }
+}
+
+impl<R: Recorder> Recorder for Decimate<R> {
+    fn record(&mut self, row: &Row) -> std::io::Result<()> {
+        let keep = self.seen.is_multiple_of(self.every);
+        self.seen += 1;
+        if keep {
+            self.inner.record(row)?;
+        }
+        Ok(())
+    }
+    fn finish(&mut self) -> std::io::Result<()> {
+        self.inner.finish()
+    }
+}
+
+impl Recorder for Box<dyn Recorder> {
+    fn record(&mut self, row: &Row) -> std::io::Result<()> {
+        (**self).record(row)
+    }
+    fn finish(&mut self) -> std::io::Result<()> {
+        (**self).finish()
+    }
+}
+
+/// Keeps every `every`-th row in memory (for plots).
+#[derive(Default, Clone, Debug)]
+pub struct MemoryRecorder {
+    /// Keep one row in this many.
+    pub every: usize,
+    /// Rows kept.
+    pub rows: Vec<Row>,
+    seen: usize,
+}
+
+impl MemoryRecorder {
+    /// Keep one row in `every`.
+    pub fn new(every: usize) -> Self {
+        Self {
+            every: every.max(1),
+            rows: Vec::new(),
+            seen: 0,
+        }
+    }
+}
+
+impl Recorder for MemoryRecorder {
+    fn record(&mut self, row: &Row) -> std::io::Result<()> {
+        if self.seen.is_multiple_of(self.every) {
+            self.rows.push(*row);
+        }
+        self.seen += 1;
+        Ok(())
+    }
+}
+
+/// Sends rows to several recorders.
+pub struct Tee<'a>(pub Vec<&'a mut dyn Recorder>);
+
+impl Recorder for Tee<'_> {
+    fn record(&mut self, row: &Row) -> std::io::Result<()> {
+        for r in self.0.iter_mut() {
+            r.record(row)?;
+        }
+        Ok(())
+    }
+    fn finish(&mut self) -> std::io::Result<()> {
+        for r in self.0.iter_mut() {
+            r.finish()?;
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,128 @@
+//! `honker run`'s time series: CSV and Parquet hold the same numbers (the Parquet file read back
+//! by the Apache `parquet` reader), decimation keeps one step in N, and a series that would fill
+//! the disk is refused before anything is written.
+
+use std::path::PathBuf;
+
+use parquet::file::reader::{FileReader, SerializedFileReader};
+use parquet::record::RowAccessor;
+
+mod common;
+use common::{expect_one_line_error, honker_cli};
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("honker-ts-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+const PAPER: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/scenarios/paper.toml");
+
+fn run(out: &std::path::Path, extra: &[&str]) {
+    let mut args = vec!["run", "--scenario", PAPER, "--out", out.to_str().unwrap()];
+    args.extend_from_slice(&["--set", "duration_s=2.0", "--set", "settle_s=0.5"]);
+    args.extend_from_slice(extra);
+    let (ok, err) = honker_cli(&args);
+    assert!(ok, "honker run {extra:?}: {err}");
+}
+
+fn csv_rows(path: &std::path::Path) -> Vec<Vec<f64>> {
+    let text = std::fs::read_to_string(path).unwrap();
+    text.lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|x| x.parse::<f64>().unwrap()).collect())
+        .collect()
+}
+
+#[test]
+fn csv_and_parquet_hold_the_same_numbers_and_decimation_keeps_one_step_in_n() {
+    let d = tmp("formats");
+    run(&d, &["--record-every", "10"]);
+    let pq = d.join("ts.parquet");
+    run(
+        &d,
+        &["--record-every", "10", "--timeseries", pq.to_str().unwrap()],
+    );
+    let csv = csv_rows(&d.join("timeseries.csv"));
+    // 2 s at 0.5 ms is 4000 steps; one in ten, the first included.
+    assert_eq!(csv.len(), 400, "rows kept");
+    for (k, r) in csv.iter().enumerate() {
+        let want = k as f64 * 10.0 * 0.0005;
+        assert!(
+            (r[0] - want).abs() < 1e-9,
+            "row {k}: t = {} s, want {want}",
+            r[0]
+        );
+    }
+    let reader = SerializedFileReader::new(std::fs::File::open(&pq).unwrap()).unwrap();
+    let meta = reader.metadata().file_metadata();
+    assert_eq!(meta.num_rows(), 400);
+    let names: Vec<String> = meta
+        .schema_descr()
+        .columns()
+        .iter()
+        .map(|c| c.name().to_string())
+        .collect();
+    assert_eq!(names, honker::record::CSV_HEADER.map(String::from).to_vec());
+    for (k, row) in reader.get_row_iter(None).unwrap().enumerate() {
+        let row = row.unwrap();
+        for c in 0..23 {
+            // The CSV's shortest decimal reads back to the very double Parquet stores.
+            let (a, b) = (row.get_double(c).unwrap(), csv[k][c]);
+            assert_eq!(
+                a.to_bits(),
+                b.to_bits(),
+                "row {k} column {}: {a} vs {b}",
+                names[c]
+            );
+        }
+        assert_eq!(row.get_int(27).unwrap() as f64, csv[k][27]);
+    }
+}
+
+#[test]
+fn no_timeseries_writes_the_summary_alone() {
+    let d = tmp("none");
+    run(&d, &["--no-timeseries"]);
+    assert!(d.join("summary.json").exists());
+    assert!(!d.join("timeseries.csv").exists());
+}
+
+#[test]
+fn a_series_that_would_fill_the_disk_is_refused_before_any_output() {
+    let d = tmp("huge");
+    let out = d.join("o");
+    expect_one_line_error(
+        "huge",
+        &[
+            "run",
+            "--scenario",
+            PAPER,
+            "--out",
+            out.to_str().unwrap(),
+            "--set",
+            "duration_s=1e7",
+        ],
+        &[
+            "paper.toml",
+            "duration_s",
+            "--record-every",
+            "--no-timeseries",
+        ],
+    );
+    assert!(!out.exists(), "output written before the error");
+    expect_one_line_error(
+        "extension",
+        &[
+            "run",
+            "--scenario",
+            PAPER,
+            "--out",
+            out.to_str().unwrap(),
+            "--timeseries",
+            "x.json",
+        ],
+        &["x.json", ".csv or .parquet"],
+    );
+    assert!(!out.exists(), "output written before the error");
+}
