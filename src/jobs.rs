@@ -223,6 +223,21 @@ pub fn run_with(
     };
     drop(tee);
     bar.finish_and_clear();
+    let r = &summary.ride;
+    if let Some((name, v)) = [
+        ("W mean", r.w_mean),
+        ("W peak", r.w_peak),
+        ("W_hat mean", r.w_hat_mean),
+        ("a_w", r.a_w_mps2),
+    ]
+    .into_iter()
+    .find(|(_, v)| !v.is_finite())
+    {
+        return Err(Error::Diverged(format!(
+            "{}: the run with {controller} on {model} diverged ({name} is {v}): no summary written",
+            s.source
+        )));
+    }
     if let Some(dir) = out {
         let json =
             serde_json::to_string_pretty(&summary).map_err(|e| Error::Other(e.to_string()))?;

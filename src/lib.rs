@@ -47,6 +47,20 @@ pub enum Error {
     /// Writing outputs.
     #[error("{0}")]
     Io(#[from] std::io::Error),
+    /// A run whose metrics came out not finite (the vehicle diverged): a failure while running.
+    #[error("{0}")]
+    Diverged(String),
+}
+
+impl Error {
+    /// The process exit code for this error: 2 for bad input or usage, 1 for a failure while
+    /// running (writing outputs, a run that diverged).
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            Error::Io(_) | Error::Diverged(_) => 1,
+            _ => 2,
+        }
+    }
 }
 
 /// The road a scenario drives on, for the vehicle `p`.

@@ -212,6 +212,11 @@ pub enum Excitation {
     },
 }
 
+/// The most physics steps a scenario may ask for (`duration_s / dt_s`).
+pub const MAX_STEPS: f64 = 1e10;
+/// The finest step a scenario may ask for, s.
+pub const MIN_DT_S: f64 = 1e-6;
+
 pub use mrd::suspension::SensorNoise;
 
 /// A checked scenario.
@@ -429,8 +434,35 @@ impl Scenario {
                 Err(err(key, format!("must be a number >= 0, found {v}")))
             }
         };
+        // A number above its physical range, checked with the others before any work.
+        let at_most = |key: &str, v: f64, max: f64, why: &str| -> Result<f64, ScenarioError> {
+            if v <= max {
+                Ok(v)
+            } else {
+                Err(err(key, format!("{v:?} is above {max:?} ({why})")))
+            }
+        };
         let duration_s = positive("duration_s", raw.duration_s)?;
         let dt_s = positive("dt_s", raw.dt_s)?;
+        if dt_s < MIN_DT_S {
+            return Err(err(
+                "dt_s",
+                format!(
+                    "{dt_s:?} s is below {MIN_DT_S:?} s (1 MHz; no mode of the vehicle needs it)"
+                ),
+            ));
+        }
+        let steps = duration_s / dt_s;
+        if steps > MAX_STEPS {
+            return Err(err(
+                "duration_s",
+                format!(
+                    "{duration_s:?} s at dt_s = {dt_s:?} s is {steps:.3e} steps, above the limit of \
+                     {MAX_STEPS:.0e} (some forty minutes of the whole loop); shorten duration_s or \
+                     lengthen dt_s"
+                ),
+            ));
+        }
         if dt_s > 0.01 {
             return Err(err(
                 "dt_s",
@@ -461,10 +493,15 @@ impl Scenario {
                     };
                     return Err(err(key, "belongs to kind = \"road\", not \"sine\"".into()));
                 }
-                let amplitude_m = non_negative(
+                let amplitude_m = at_most(
                     "excitation.amplitude_m",
-                    ex.amplitude_m
-                        .ok_or_else(|| err("excitation.amplitude_m", "missing".into()))?,
+                    non_negative(
+                        "excitation.amplitude_m",
+                        ex.amplitude_m
+                            .ok_or_else(|| err("excitation.amplitude_m", "missing".into()))?,
+                    )?,
+                    1.0,
+                    "a rig's stroke, m",
                 )?;
                 let frequency_hz = positive(
                     "excitation.frequency_hz",
@@ -580,7 +617,12 @@ impl Scenario {
             ),
         ] {
             if let Some(v) = val {
-                *slot = non_negative(key, v)?;
+                *slot = at_most(
+                    key,
+                    non_negative(key, v)?,
+                    1e6,
+                    "a damping coefficient, N s/m",
+                )?;
             }
         }
         if let Some(a) = c.hybrid_alpha {
@@ -620,16 +662,44 @@ impl Scenario {
                     })?,
             ),
         };
+        let bounded = |key: &str, v: Option<f64>, max: f64, why: &str| {
+            nn(key, v).and_then(|x| at_most(key, x, max, why))
+        };
         let noise = SensorNoise {
-            velocity_mps: nn("sensors.noise_velocity_mps", s.noise_velocity_mps)?,
-            accel_mps2: nn("sensors.noise_accel_mps2", s.noise_accel_mps2)?,
-            force_n: nn("sensors.noise_force_n", s.noise_force_n)?,
-            deflection_m: nn("sensors.noise_deflection_m", s.noise_deflection_m)?,
+            velocity_mps: bounded(
+                "sensors.noise_velocity_mps",
+                s.noise_velocity_mps,
+                10.0,
+                "a velocity noise, m/s",
+            )?,
+            accel_mps2: bounded(
+                "sensors.noise_accel_mps2",
+                s.noise_accel_mps2,
+                1000.0,
+                "an accelerometer noise, m/s^2",
+            )?,
+            force_n: bounded(
+                "sensors.noise_force_n",
+                s.noise_force_n,
+                1e5,
+                "a force noise, N",
+            )?,
+            deflection_m: bounded(
+                "sensors.noise_deflection_m",
+                s.noise_deflection_m,
+                1.0,
+                "a deflection noise, m",
+            )?,
             seed: s.seed.unwrap_or(1),
             fault_corner,
             fault_from_s: nn("sensors.fault_from_s", s.fault_from_s)?,
             look_ahead_m: nn("sensors.look_ahead_m", s.look_ahead_m)?,
-            look_ahead_noise_m: nn("sensors.look_ahead_noise_m", s.look_ahead_noise_m)?,
+            look_ahead_noise_m: bounded(
+                "sensors.look_ahead_noise_m",
+                s.look_ahead_noise_m,
+                1.0,
+                "a road sensor's noise, m",
+            )?,
         };
         if noise.look_ahead_m > 0.0 && !matches!(excitation, Excitation::Road { .. }) {
             return Err(err(

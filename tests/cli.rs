@@ -211,3 +211,40 @@ fn compare_draws_every_controller() {
         assert!(len > 5000, "{f}: {len} bytes");
     }
 }
+
+/// Numbers above their physical range, and runs too long to finish, are refused before any work
+/// or output with exit code 2 (bad input), naming the file and the key.
+#[test]
+fn out_of_range_numbers_exit_2_before_any_output() {
+    let d = tmp("ranges");
+    let paper = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/scenarios/paper.toml");
+    for (set, key) in [
+        ("duration_s=1e12", "duration_s"),
+        ("dt_s=1e-300", "dt_s"),
+        ("excitation.amplitude_m=1e300", "excitation.amplitude_m"),
+        (
+            "controller.passive_c_nspm=1e300",
+            "controller.passive_c_nspm",
+        ),
+        ("sensors.noise_accel_mps2=1e300", "sensors.noise_accel_mps2"),
+        (
+            "sensors.noise_velocity_mps=inf",
+            "sensors.noise_velocity_mps",
+        ),
+    ] {
+        let out = d.join("o");
+        let args = [
+            "run",
+            "--scenario",
+            paper,
+            "--out",
+            out.to_str().unwrap(),
+            "--set",
+            set,
+        ];
+        expect_one_line_error(set, &args, &["paper.toml", key]);
+        let code = honker().args(args).output().unwrap().status.code();
+        assert_eq!(code, Some(2), "{set}: exit code");
+        assert!(!out.exists(), "{set}: output written before the error");
+    }
+}
