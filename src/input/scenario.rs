@@ -262,31 +262,13 @@ pub struct Scenario {
 }
 
 /// The paper's case, embedded so that the main job needs no file.
-pub const PAPER_SCENARIO: &str = include_str!("../assets/scenarios/paper.toml");
-
-/// Damper files shipped with the project, embedded by name.
-pub const SHIPPED_DAMPERS: [(&str, &str); 5] = [
-    (
-        "paper-sim",
-        include_str!("../assets/dampers/paper-sim.toml"),
-    ),
-    (
-        "hardware-like",
-        include_str!("../assets/dampers/hardware-like.toml"),
-    ),
-    ("stock", include_str!("../assets/dampers/stock.toml")),
-    ("bingham", include_str!("../assets/dampers/bingham.toml")),
-    (
-        "spencer-bouc-wen",
-        include_str!("../assets/dampers/spencer-bouc-wen.toml"),
-    ),
-];
+pub const PAPER_SCENARIO: &str = include_str!("../../assets/scenarios/paper.toml");
 
 /// Load a damper by shipped name or by path (relative to `base`).
 pub fn load_damper(spec: &str, base: &Path) -> Result<DamperFile, String> {
-    if let Some((name, text)) = SHIPPED_DAMPERS.iter().find(|(n, _)| *n == spec) {
-        return DamperFile::parse(Path::new(&format!("assets/dampers/{name}.toml")), text)
-            .map_err(|e| e.to_string());
+    // The shipped names are the core's list (`mrd::damper::SHIPPED`); anything else is a file.
+    if mrd::damper::SHIPPED.iter().any(|(n, _)| *n == spec) {
+        return DamperFile::named_or_file(spec).map_err(|e| e.to_string());
     }
     DamperFile::load(base.join(spec)).map_err(|e| e.to_string())
 }

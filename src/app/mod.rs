@@ -1,0 +1,9 @@
+//! The application: the command line's jobs, figures, the bound, tuning, CI suites, and where a
+//! run's rows are written.
+
+pub mod bound;
+pub mod ci;
+pub mod jobs;
+pub mod plots;
+pub mod record;
+pub mod tune;
