@@ -231,3 +231,61 @@ fn a_urdf_the_spawner_cannot_build_is_one_line_naming_the_joint() {
         "{e}"
     );
 }
+
+/// The spawner and the loader take any vehicle described with the extension, whatever its links
+/// and joints are called: the Honker with every name changed loads to the same parameters and, in
+/// the same world, moves as the Honker does.
+#[test]
+fn a_vehicle_with_other_names_spawns_and_moves_as_the_honker() {
+    let mut text = honker::urdf::HONKER_URDF.to_string();
+    for (from, to) in [
+        ("\"body\"", "\"rahmen\""),
+        ("\"front_axle\"", "\"vorderachse\""),
+        ("\"rear_axle\"", "\"hinterachse\""),
+        ("front_heave", "vorne_traeger"),
+        ("rear_heave", "hinten_traeger"),
+        ("front_suspension_heave", "vorne_hub"),
+        ("rear_suspension_heave", "hinten_hub"),
+        ("front_suspension_roll", "vorne_wank"),
+        ("rear_suspension_roll", "hinten_wank"),
+    ] {
+        text = text.replace(from, to);
+    }
+    for (c, d) in [("fl", "vl"), ("fr", "vr"), ("rl", "hl"), ("rr", "hr")] {
+        text = text
+            .replace(&format!("wheel_{c}_spin"), &format!("rad_{d}_dreh"))
+            .replace(&format!("\"wheel_{c}\""), &format!("\"rad_{d}\""));
+    }
+    assert!(!text.contains("wheel_fl") && !text.contains("\"body\""));
+    let renamed = honker::urdf::HonkerUrdf::parse("umbenannt.urdf", &text).unwrap();
+    let shipped = honker::urdf::HonkerUrdf::shipped();
+    assert_eq!(renamed.params, shipped.params);
+    assert_eq!(renamed.body_link, "rahmen");
+    let mut app = flat_app();
+    let world = app.world_mut();
+    let a = UrdfVehicle::honker().with_controller("wheel-load");
+    let b = UrdfVehicle::new(renamed).with_controller("wheel-load");
+    let h = a.static_ride_height_m();
+    assert_eq!(h, b.static_ride_height_m());
+    let va = world
+        .spawn_urdf_vehicle(&a, Transform::from_xyz(0.0, h + 0.05, -3.0))
+        .unwrap();
+    let vb = world
+        .spawn_urdf_vehicle(&b, Transform::from_xyz(0.0, h + 0.05, 3.0))
+        .unwrap();
+    assert!(vb.links.contains_key("rahmen") && vb.links.contains_key("rad_vl"));
+    for _ in 0..1000 {
+        app.update();
+    }
+    let ta = app.world().get::<VehicleTelemetry>(va.vehicle).unwrap();
+    let tb = app.world().get::<VehicleTelemetry>(vb.vehicle).unwrap();
+    // Mirror images in one world: the same to rounding (1e-9 of W).
+    assert!(
+        ta.ticks == tb.ticks && (ta.w - tb.w).abs() < 1e-9 && ta.w > 1e-4,
+        "Honker W {} after {} ticks, renamed {} after {}",
+        ta.w,
+        ta.ticks,
+        tb.w,
+        tb.ticks
+    );
+}

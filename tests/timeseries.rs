@@ -101,7 +101,7 @@ fn a_series_that_would_fill_the_disk_is_refused_before_any_output() {
             "--out",
             out.to_str().unwrap(),
             "--set",
-            "duration_s=1e7",
+            "duration_s=1e5",
         ],
         &[
             "paper.toml",

@@ -9,11 +9,12 @@
 //! ```
 //!
 //! One of each per corner (FL FR RL RR). `joint` names the axle's heave joint (springs, dampers)
-//! or the wheel's spin joint (tyres); damper files are relative to the URDF. Links: `body`,
-//! `front_axle`, `rear_axle`, `wheel_fl` .. `wheel_rr` with inertials; joints
-//! `{front,rear}_suspension_heave` (prismatic z, limits = rebound and bump stops),
-//! `{front,rear}_suspension_roll` (revolute x), `wheel_{fl,..}_spin` (continuous y). The axles'
-//! masses in the 7-DOF model include their wheels.
+//! or the wheel's spin joint (tyres); damper files are relative to the URDF. The links follow from
+//! those joints, whatever their names: the body is the heave joints' parent (one prismatic joint
+//! per axle along z, its limits the rebound and bump stops), each axle is the parent of its two
+//! wheels' spin joints (continuous) and hangs from its heave joint through a revolute roll joint
+//! (the Honker has a massless carrier between the two), each wheel is a spin joint's child; all of
+//! them need inertials. The axles' masses in the 7-DOF model include their wheels.
 //!
 //! Every problem is one [`UrdfError`] line naming the file and the element.
 
@@ -100,6 +101,8 @@ pub struct HonkerUrdf {
     /// Where the damper files are relative to (the URDF's directory; `None` for the shipped one,
     /// whose dampers are the shipped names).
     pub base_dir: Option<PathBuf>,
+    /// The body's link name (the heave joints' parent).
+    pub body_link: String,
 }
 
 /// A damper element: MR file, stock file, body mount (m), axle mount (m).
@@ -243,45 +246,6 @@ impl HonkerUrdf {
             }
             Ok((m, d))
         };
-        let (mb, jb) = inertial("body")?;
-        let (mfa, jfa) = inertial("front_axle")?;
-        let (mra, jra) = inertial("rear_axle")?;
-        let mut wheels = [(0.0, [0.0; 3]); 4];
-        for (i, w) in ["wheel_fl", "wheel_fr", "wheel_rl", "wheel_rr"]
-            .iter()
-            .enumerate()
-        {
-            wheels[i] = inertial(w)?;
-        }
-        let joint = |name: &str, kind: urdf_rs::JointType| -> Result<&urdf_rs::Joint, UrdfError> {
-            let el = format!("<joint name=\"{name}\">");
-            let j = robot
-                .joints
-                .iter()
-                .find(|j| j.name == name)
-                .ok_or_else(|| ctx.err(&el, "missing"))?;
-            if std::mem::discriminant(&j.joint_type) != std::mem::discriminant(&kind) {
-                return Err(ctx.err(&el, format!("must be {kind:?}, found {:?}", j.joint_type)));
-            }
-            Ok(j)
-        };
-        use urdf_rs::JointType;
-        let fh = joint("front_suspension_heave", JointType::Prismatic)?;
-        let rh = joint("rear_suspension_heave", JointType::Prismatic)?;
-        joint("front_suspension_roll", JointType::Revolute)?;
-        joint("rear_suspension_roll", JointType::Revolute)?;
-        let mut spin = Vec::new();
-        for c in ["fl", "fr", "rl", "rr"] {
-            spin.push(joint(&format!("wheel_{c}_spin"), JointType::Continuous)?);
-        }
-        for (j, parent) in [(fh, "body"), (rh, "body")] {
-            if j.parent.link != parent {
-                return Err(ctx.err(
-                    format!("<joint name=\"{}\">", j.name),
-                    format!("parent must be `{parent}`"),
-                ));
-            }
-        }
         // Extension.
         let ext: Vec<roxmltree::Node> = root
             .children()
@@ -306,21 +270,15 @@ impl HonkerUrdf {
             if !joint_exists(jn) {
                 return Err(ctx.err(&el, format!("joint `{jn}` does not exist in this URDF")));
             }
-            let axle_joint = if i < 2 {
-                "front_suspension_heave"
-            } else {
-                "rear_suspension_heave"
-            };
-            let spin_joint = format!("wheel_{}_spin", corner.to_ascii_lowercase());
-            let want = if tag == "tyre" {
-                spin_joint.as_str()
-            } else {
-                axle_joint
-            };
-            if jn != want {
-                return Err(ctx.err(&el, format!("joint `{jn}` is not this corner's (`{want}`)")));
+            // A spring and a damper name their axle's heave joint, a tyre its wheel's spin joint.
+            let slot = &mut joint_of[i][(tag == "tyre") as usize];
+            if !slot.is_empty() && slot != jn {
+                return Err(ctx.err(
+                    &el,
+                    format!("joint `{jn}`: this corner's other element names `{slot}`"),
+                ));
             }
-            joint_of[i][(tag == "tyre") as usize] = jn.to_string();
+            *slot = jn.to_string();
             let dup = |taken: bool| {
                 if taken {
                     Err(ctx.err(&el, "given twice for this corner"))
@@ -378,6 +336,86 @@ impl HonkerUrdf {
             need("leaf_spring", spring[i].is_some(), i)?;
             need("damper", damper[i].is_some(), i)?;
             need("tyre", tyre[i].is_some(), i)?;
+        }
+        // The vehicle's links from the extension's joints: the body is the heave joints' parent,
+        // each axle the parent of its wheels' spin joints, each wheel a spin joint's child.
+        let joint = |name: &str, kind: urdf_rs::JointType| -> Result<&urdf_rs::Joint, UrdfError> {
+            let el = format!("<joint name=\"{name}\">");
+            let j = robot
+                .joints
+                .iter()
+                .find(|j| j.name == name)
+                .ok_or_else(|| ctx.err(&el, "missing"))?;
+            if std::mem::discriminant(&j.joint_type) != std::mem::discriminant(&kind) {
+                return Err(ctx.err(&el, format!("must be {kind:?}, found {:?}", j.joint_type)));
+            }
+            Ok(j)
+        };
+        use urdf_rs::JointType;
+        for (l, r) in [(0, 1), (2, 3)] {
+            if joint_of[l][0] != joint_of[r][0] {
+                return Err(ctx.err(
+                    format!("<honker:leaf_spring corner=\"{}\">", CORNERS[r]),
+                    format!(
+                        "names `{}` but {} names `{}`: a rigid axle has one heave joint",
+                        joint_of[r][0], CORNERS[l], joint_of[l][0]
+                    ),
+                ));
+            }
+        }
+        let fh = joint(&joint_of[0][0], JointType::Prismatic)?;
+        let rh = joint(&joint_of[2][0], JointType::Prismatic)?;
+        let body = fh.parent.link.as_str();
+        if rh.parent.link != body {
+            return Err(ctx.err(
+                format!("<joint name=\"{}\">", rh.name),
+                format!("parent must be `{body}`, the front heave joint's"),
+            ));
+        }
+        let mut spin = Vec::new();
+        for i in 0..4 {
+            spin.push(joint(&joint_of[i][1], JointType::Continuous)?);
+        }
+        let mut axle = ["", ""];
+        for (a, heave) in [(0, fh), (1, rh)] {
+            let (l, r) = (spin[2 * a], spin[2 * a + 1]);
+            if l.parent.link != r.parent.link {
+                return Err(ctx.err(
+                    format!("<joint name=\"{}\">", r.name),
+                    format!("parent must be `{}`, the other wheel's axle", l.parent.link),
+                ));
+            }
+            axle[a] = l.parent.link.as_str();
+            // Between the heave joint and the axle, the axle's roll: a revolute joint.
+            let mut link = heave.child.link.as_str();
+            let mut rolls = false;
+            for _ in 0..robot.joints.len() {
+                if link == axle[a] {
+                    break;
+                }
+                let Some(j) = robot.joints.iter().find(|j| j.parent.link == link) else {
+                    break;
+                };
+                rolls |= matches!(j.joint_type, JointType::Revolute);
+                link = j.child.link.as_str();
+            }
+            if link != axle[a] || !rolls {
+                return Err(ctx.err(
+                    format!("<joint name=\"{}\">", heave.name),
+                    format!(
+                        "the axle `{}` must hang from it through a revolute (roll) joint",
+                        axle[a]
+                    ),
+                ));
+            }
+        }
+        let body_link = body.to_string();
+        let (mb, jb) = inertial(body)?;
+        let (mfa, jfa) = inertial(axle[0])?;
+        let (mra, jra) = inertial(axle[1])?;
+        let mut wheels = [(0.0, [0.0; 3]); 4];
+        for i in 0..4 {
+            wheels[i] = inertial(&spin[i].child.link)?;
         }
         let spring = spring.map(|s| s.unwrap());
         let tyre = tyre.map(|t| t.unwrap());
@@ -476,6 +514,7 @@ impl HonkerUrdf {
             tyre_joint: joint_of.map(|j| j[1].clone()),
             seat_y_m: spring.map(|s| s.1),
             base_dir: None,
+            body_link,
         })
     }
 

@@ -619,7 +619,7 @@ fn camera(
     let Some(body) = view
         .lanes
         .first()
-        .and_then(|l| l.vehicle.links.get("body"))
+        .and_then(|l| l.vehicle.links.get(&view.urdf.body_link))
         .and_then(|b| bodies.get(*b).ok())
     else {
         return;

@@ -286,7 +286,7 @@ pub fn populate(
     let vehicle = world.spawn_urdf_vehicle(&spec, pose)?;
     let body = vehicle
         .links
-        .get("body")
+        .get(&spec.urdf.body_link)
         .copied()
         .unwrap_or(Entity::PLACEHOLDER);
     let mut e = world.entity_mut(vehicle.vehicle);
