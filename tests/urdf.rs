@@ -145,3 +145,28 @@ fn malformed_urdfs_name_the_file_and_element() {
         &["corner=\"RX\""],
     );
 }
+
+/// Numbers out of their physical range in a URDF: one line naming the file and element.
+#[test]
+fn out_of_range_urdf_numbers_name_the_element() {
+    let good = shipped_text();
+    cli_error(
+        "tinymass",
+        &good.replace("<mass value=\"2350.0\"/>", "<mass value=\"1e-9\"/>"),
+        &["<link name=\"body\"> <mass>", "0.001"],
+    );
+    cli_error(
+        "stifftyre",
+        &good.replacen("rate_npm=\"284000\"", "rate_npm=\"1e300\"", 1),
+        &["<honker:tyre corner=\"FL\">", "rate_npm"],
+    );
+    cli_error(
+        "limits",
+        &good.replacen(
+            "<limit lower=\"-0.10\" upper=\"0.08\"",
+            "<limit lower=\"0.08\" upper=\"-0.10\"",
+            1,
+        ),
+        &["<joint name=\"front_suspension_heave\"> <limit>", "`lower`"],
+    );
+}

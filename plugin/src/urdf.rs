@@ -25,6 +25,13 @@ use crate::vehicle::VehicleParams;
 /// The shipped URDF, embedded so that runs need no file.
 pub const HONKER_URDF: &str = include_str!("../../assets/honker.urdf");
 
+/// The lightest link mass a URDF may give, kg (a gram).
+pub const MIN_MASS_KG: f64 = 1e-3;
+/// The heaviest link mass a URDF may give, kg.
+pub const MAX_MASS_KG: f64 = 1e6;
+/// The stiffest spring or tyre rate a URDF may give, N/m.
+pub const MAX_RATE_NPM: f64 = 1e9;
+
 /// A URDF that could not be used: the file and the element.
 #[derive(Debug, thiserror::Error)]
 #[error("{file}: {element}: {message}")]
@@ -224,10 +231,13 @@ impl HonkerUrdf {
                 .find(|n| n.tag_name().name() == "mass")
                 .ok_or_else(|| ctx.err(&el, "<inertial> has no <mass>"))?;
             let m = attr_num(&ctx, mass, &format!("{el} <mass>"), "value")?;
-            if m <= 0.0 {
+            if !(MIN_MASS_KG..=MAX_MASS_KG).contains(&m) {
                 return Err(ctx.err(
                     format!("{el} <mass>"),
-                    format!("`value` must be positive, found {m}"),
+                    format!(
+                        "`value` must be positive, from {MIN_MASS_KG:?} to {MAX_MASS_KG:?} kg, \
+                         found {m:?}"
+                    ),
                 ));
             }
             let ine = inn
@@ -290,10 +300,20 @@ impl HonkerUrdf {
                 "leaf_spring" => {
                     dup(spring[i].is_some())?;
                     let k = attr_num(&ctx, *n, &el, "rate_npm")?;
-                    if k <= 0.0 {
-                        return Err(ctx.err(&el, format!("`rate_npm` must be positive, found {k}")));
+                    if !(k > 0.0 && k <= MAX_RATE_NPM) {
+                        return Err(ctx.err(
+                            &el,
+                            format!("`rate_npm` must be positive, at most {MAX_RATE_NPM:?}, found {k:?}"),
+                        ));
                     }
-                    spring[i] = Some((k, attr_num(&ctx, *n, &el, "seat_y_m")?));
+                    let y = attr_num(&ctx, *n, &el, "seat_y_m")?;
+                    if y.abs() > 5.0 {
+                        return Err(ctx.err(
+                            &el,
+                            format!("`seat_y_m` {y:?} is more than 5 m off the axle's centre"),
+                        ));
+                    }
+                    spring[i] = Some((k, y));
                 }
                 "damper" => {
                     dup(damper[i].is_some())?;
@@ -314,6 +334,9 @@ impl HonkerUrdf {
                     let c = attr_num(&ctx, *n, &el, "damping_nspm")?;
                     if r <= 0.0 || k <= 0.0 || c < 0.0 {
                         return Err(ctx.err(&el, format!("radius_m and rate_npm must be positive, damping_nspm >= 0 (found {r}, {k}, {c})")));
+                    }
+                    if r > 3.0 || k > MAX_RATE_NPM || c > 1e7 {
+                        return Err(ctx.err(&el, format!("radius_m at most 3 m, rate_npm at most {MAX_RATE_NPM:?} N/m, damping_nspm at most 1e7 N s/m (found {r:?}, {k:?}, {c:?})")));
                     }
                     tyre[i] = Some((r, k, c));
                 }
@@ -365,6 +388,19 @@ impl HonkerUrdf {
         }
         let fh = joint(&joint_of[0][0], JointType::Prismatic)?;
         let rh = joint(&joint_of[2][0], JointType::Prismatic)?;
+        for j in [fh, rh] {
+            // The travel stops: rebound below the static position, bump above it.
+            let (lo, hi) = (j.limit.lower, j.limit.upper);
+            if !(lo.is_finite() && hi.is_finite() && lo < 0.0 && 0.0 < hi && hi - lo <= 2.0) {
+                return Err(ctx.err(
+                    format!("<joint name=\"{}\"> <limit>", j.name),
+                    format!(
+                        "`lower` must be below 0 and `upper` above it (the rebound and bump stops \
+                         about the static position, at most 2 m apart), found {lo:?} and {hi:?}"
+                    ),
+                ));
+            }
+        }
         let body = fh.parent.link.as_str();
         if rh.parent.link != body {
             return Err(ctx.err(
