@@ -380,6 +380,17 @@ fn current_ranges_and_substeps_out_of_range_are_refused() {
         strip_key(&bw, "max_substep_s")
     );
     assert!(bad(&text).contains("max_substep_s"));
+    // Numbers beyond any damper's (1e9) and coil time constants beyond a second.
+    let hw = std::fs::read_to_string(format!("{dir}/hardware-like.toml")).unwrap();
+    for (base, key, bad_line) in [
+        (&hw, "c0_nspm", "c0_nspm = 1e300"),
+        (&hw, "lag_tau_s", "lag_tau_s = 1e3"),
+        (&bw, "alpha_a_npm", "alpha_a_npm = -1e12"),
+    ] {
+        let text = format!("{}\n{bad_line}\n", strip_key(base, key));
+        let e = bad(&text);
+        assert!(e.contains(key) && !e.contains('\n'), "{bad_line}: {e}");
+    }
 }
 
 /// `text` without the line that sets `key`.

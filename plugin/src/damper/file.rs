@@ -101,6 +101,14 @@ impl Reader<'_> {
         if !x.is_finite() {
             return Err(self.err(key, "not a finite number"));
         }
+        // One bound for every number of every law: forces (N), coefficients (N s/m, N/m) and
+        // Bouc-Wen's shape constants (1/m²) of real dampers are far below it.
+        if x.abs() > MAX_MAGNITUDE {
+            return Err(self.err(
+                key,
+                format!("{x:?} is beyond {MAX_MAGNITUDE:?}, no damper's number is that large"),
+            ));
+        }
         Ok(x)
     }
 
@@ -193,8 +201,13 @@ impl DamperFile {
         let name = r.string("name")?;
         let kind = r.string("type")?;
         let lag_tau_s = r.num_or("lag_tau_s", 0.0075)?;
-        if lag_tau_s < 0.0 {
-            return Err(r.err("lag_tau_s", format!("must be >= 0, found {lag_tau_s}")));
+        if !(0.0..=1.0).contains(&lag_tau_s) {
+            return Err(r.err(
+                "lag_tau_s",
+                format!(
+                    "must be from 0 to 1 s (a coil's field time constant), found {lag_tau_s:?}"
+                ),
+            ));
         }
         let fail_safe = r.num_or("fail_safe_current_a", 0.0)?;
         if !(0.0..=2.0).contains(&fail_safe) {
@@ -365,6 +378,9 @@ impl DamperFile {
         })
     }
 }
+
+/// The largest magnitude of any number in a damper file.
+pub const MAX_MAGNITUDE: f64 = 1e9;
 
 /// Damper files shipped with the project (`assets/dampers/`), by name.
 pub const SHIPPED: [(&str, &str); 5] = [
