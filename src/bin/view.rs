@@ -141,15 +141,8 @@ fn main() {
 fn same_headless(s: &Scenario, u: &HonkerUrdf, names: &[String], rendered: &[(u64, f64)]) -> bool {
     let mut app =
         bevy_model::headless_app(s.dt_s, u.params.gravity_mps2, s.rapier_solver_iterations);
-    let mut lanes = Vec::new();
-    for (k, name) in names.iter().enumerate() {
-        let ctrl = honker::jobs::make_controller(name, s, &u.params).unwrap_or_else(|e| die(e));
-        let offset = Vec3::Z * k as f32 * LANE_GAP_M;
-        lanes.push(
-            bevy_model::populate(app.world_mut(), s, ctrl, offset, false)
-                .unwrap_or_else(|e| die(e)),
-        );
-    }
+    let lanes = bevy_model::populate_lanes(app.world_mut(), s, names, LANE_GAP_M)
+        .unwrap_or_else(|e| die(e));
     let steps = rendered.first().map(|r| r.0).unwrap_or(0);
     for _ in 0..steps {
         app.update();
@@ -224,13 +217,10 @@ fn populate_lanes(world: &mut World) {
         let v = world.resource::<View>();
         (v.scenario.clone(), v.urdf.clone(), v.names.clone())
     };
-    let mut lanes = Vec::new();
-    for (k, name) in names.iter().enumerate() {
-        let ctrl = honker::jobs::make_controller(name, &s, &u.params).unwrap_or_else(|e| die(e));
-        let offset = Vec3::Z * k as f32 * LANE_GAP_M;
-        let lane = bevy_model::populate(world, &s, ctrl, offset, false).unwrap_or_else(|e| die(e));
-        spawn_visuals(world, &u, &s, &lane, offset);
-        lanes.push(lane);
+    let lanes =
+        bevy_model::populate_lanes(world, &s, &names, LANE_GAP_M).unwrap_or_else(|e| die(e));
+    for (k, lane) in lanes.iter().enumerate() {
+        spawn_visuals(world, &u, &s, lane, Vec3::Z * k as f32 * LANE_GAP_M);
     }
     let mut v = world.resource_mut::<View>();
     v.history = vec![Vec::new(); lanes.len()];

@@ -324,6 +324,23 @@ pub fn populate(
     })
 }
 
+/// One lane per controller, `gap_m` apart along bevy's z (the vehicle's right), each with its own
+/// copy of the ground: [`populate`] for each, in order.
+pub fn populate_lanes(
+    world: &mut World,
+    s: &Scenario,
+    controllers: &[String],
+    gap_m: f32,
+) -> Result<Vec<Lane>, Error> {
+    let p = crate::jobs::vehicle_params(s)?;
+    let mut lanes = Vec::with_capacity(controllers.len());
+    for (k, name) in controllers.iter().enumerate() {
+        let ctrl = crate::jobs::make_controller(name, s, &p)?;
+        lanes.push(populate(world, s, ctrl, Vec3::Z * k as f32 * gap_m, false)?);
+    }
+    Ok(lanes)
+}
+
 /// A headless bevy App with the scenario's vehicle on its ground, ready to step one physics step
 /// per `update()`.
 pub struct BevyHonker {
