@@ -17,24 +17,19 @@
 //! non-negative and monotone in current (friction magnitudes too), `C0` above every `C`, every
 //! value finite, no unknown key. A bad file is one [`DamperFileError`] naming the file and field.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
+
+use fieldcheck::{FieldError, Fields};
+use serde::Deserialize;
 
 use super::two_parameter::MAX_TABLE_POINTS;
 use super::{
     AnyDamper, Bingham, BoucWen, BoucWenParams, CurrentTable, LinearDamper, TwoParameterLaw,
 };
 
-/// A damper data file that could not be read or did not pass its checks.
-#[derive(Debug, thiserror::Error)]
-#[error("{file}: field `{field}`: {message}")]
-pub struct DamperFileError {
-    /// The file.
-    pub file: PathBuf,
-    /// The offending field (or `-` for the file as a whole).
-    pub field: String,
-    /// What is wrong.
-    pub message: String,
-}
+/// A damper data file that could not be read or did not pass its checks: one line naming the
+/// file and the field.
+pub type DamperFileError = FieldError;
 
 /// A loaded and checked damper data file.
 #[derive(Clone, Debug)]
@@ -47,11 +42,135 @@ pub struct DamperFile {
     pub lag_tau_s: f64,
 }
 
+/// The damper types a file may name in `type`.
+pub const DAMPER_TYPES: [&str; 4] = ["two-parameter", "bingham", "bouc-wen", "linear"];
+
+/// The first pass: which law the file describes.
+#[derive(Deserialize)]
+struct RawType {
+    #[serde(rename = "type")]
+    kind: Option<String>,
+}
+
+/// One raw struct per damper type, each with the keys every file has (`name`, `type`,
+/// `description`, `fail_safe_current_a` A, `lag_tau_s` s) and its own; a key of another type is
+/// an unknown key.
+macro_rules! raw_damper {
+    ($(#[$m:meta])* $name:ident { $($(#[$fm:meta])* $field:ident : $ty:ty),* $(,)? }) => {
+        $(#[$m])*
+        #[derive(Deserialize)]
+        #[serde(deny_unknown_fields)]
+        struct $name {
+            name: String,
+            #[serde(rename = "type")]
+            #[allow(dead_code)]
+            kind: String,
+            #[allow(dead_code)]
+            description: Option<String>,
+            fail_safe_current_a: Option<f64>,
+            lag_tau_s: Option<f64>,
+            $($(#[$fm])* $field: $ty),*
+        }
+
+        impl $name {
+            fn common(&self) -> (&str, Option<f64>, Option<f64>) {
+                (&self.name, self.fail_safe_current_a, self.lag_tau_s)
+            }
+        }
+    };
+}
+
+raw_damper!(
+    /// `type = "two-parameter"`: the paper's law, tabulated against current.
+    RawTwoParameter {
+        c0_nspm: f64,
+        current_a: Vec<f64>,
+        t0_rebound_n: Vec<f64>,
+        c_rebound_nspm: Vec<f64>,
+        t0_compression_n: Vec<f64>,
+        c_compression_nspm: Vec<f64>,
+    }
+);
+
+raw_damper!(
+    /// `type = "bingham"`.
+    RawBingham {
+        fc_a_n: f64,
+        fc_b_n_per_a: f64,
+        c_a_nspm: f64,
+        c_b_nspm_per_a: f64,
+        max_current_a: Option<f64>,
+    }
+);
+
+raw_damper!(
+    /// `type = "bouc-wen"`: every key optional, the defaults Spencer et al.'s.
+    RawBoucWen {
+        c0a_nspm: Option<f64>,
+        c0b_nspm_per_v: Option<f64>,
+        k0_npm: Option<f64>,
+        c1a_nspm: Option<f64>,
+        c1b_nspm_per_v: Option<f64>,
+        k1_npm: Option<f64>,
+        x0_m: Option<f64>,
+        alpha_a_npm: Option<f64>,
+        alpha_b_npm_per_v: Option<f64>,
+        gamma_per_m2: Option<f64>,
+        beta_per_m2: Option<f64>,
+        a: Option<f64>,
+        n: Option<f64>,
+        eta_per_s: Option<f64>,
+        volts_per_amp: Option<f64>,
+        max_current_a: Option<f64>,
+        max_substep_s: Option<f64>,
+    }
+);
+
+raw_damper!(
+    /// `type = "linear"`: a passive damper.
+    RawLinear { c_nspm: f64 }
+);
+
+/// Every number in the file finite and at most [`MAX_MAGNITUDE`]: one check for every law, since
+/// forces (N), coefficients (N s/m, N/m) and Bouc-Wen's shape constants (1/m²) of real dampers
+/// are far below it.
+fn numbers_in_range(f: &Fields, table: &toml::Table) -> Result<(), FieldError> {
+    fn value(f: &Fields, key: &str, v: &toml::Value) -> Result<(), FieldError> {
+        match v {
+            toml::Value::Float(x) => {
+                f.finite(key, *x)?;
+                f.at_most(
+                    key,
+                    x.abs(),
+                    MAX_MAGNITUDE,
+                    "no damper's number is that large",
+                )?;
+            }
+            toml::Value::Integer(i) => {
+                f.at_most(
+                    key,
+                    (*i as f64).abs(),
+                    MAX_MAGNITUDE,
+                    "no damper's number is that large",
+                )?;
+            }
+            toml::Value::Array(a) => {
+                for (i, x) in a.iter().enumerate() {
+                    value(f, &format!("{key}[{i}]"), x)?;
+                }
+            }
+            _ => {}
+        }
+        Ok(())
+    }
+    table.iter().try_for_each(|(k, v)| value(f, k, v))
+}
+
 /// `max_current_a`: the coil's largest current, A, above 0 and at most 100 A.
-fn current_range(r: &Reader, default: f64) -> Result<f64, DamperFileError> {
-    let x = r.num_or("max_current_a", default)?;
+fn current_range(f: &Fields, v: Option<f64>, default: f64) -> Result<f64, FieldError> {
+    let x = v.unwrap_or(default);
     if !(x > 0.0 && x <= 100.0) {
-        return Err(r.err(
+        return Err(f.err(
             "max_current_a",
             format!("must be above 0 and at most 100 A, found {x}"),
         ));
@@ -59,318 +178,205 @@ fn current_range(r: &Reader, default: f64) -> Result<f64, DamperFileError> {
     Ok(x)
 }
 
-struct Reader<'a> {
-    file: &'a Path,
-    table: toml::Table,
-}
-
-impl Reader<'_> {
-    fn err(&self, field: &str, message: impl Into<String>) -> DamperFileError {
-        DamperFileError {
-            file: self.file.to_path_buf(),
-            field: field.to_string(),
-            message: message.into(),
-        }
-    }
-
-    fn num(&self, key: &str) -> Result<f64, DamperFileError> {
-        match self.table.get(key) {
-            None => Err(self.err(key, "missing")),
-            Some(v) => self.as_num(key, v),
-        }
-    }
-
-    fn num_or(&self, key: &str, default: f64) -> Result<f64, DamperFileError> {
-        match self.table.get(key) {
-            None => Ok(default),
-            Some(v) => self.as_num(key, v),
-        }
-    }
-
-    fn as_num(&self, key: &str, v: &toml::Value) -> Result<f64, DamperFileError> {
-        let x = match v {
-            toml::Value::Float(f) => *f,
-            toml::Value::Integer(i) => *i as f64,
-            other => {
-                return Err(self.err(
-                    key,
-                    format!("expected a number, found {}", other.type_str()),
-                ))
-            }
-        };
-        if !x.is_finite() {
-            return Err(self.err(key, "not a finite number"));
-        }
-        // One bound for every number of every law: forces (N), coefficients (N s/m, N/m) and
-        // Bouc-Wen's shape constants (1/m²) of real dampers are far below it.
-        if x.abs() > MAX_MAGNITUDE {
-            return Err(self.err(
-                key,
-                format!("{x:?} is beyond {MAX_MAGNITUDE:?}, no damper's number is that large"),
+impl RawTwoParameter {
+    /// Currents strictly increasing inside [0, 2] A, one value per current in each column,
+    /// friction and viscous magnitudes non-negative and non-decreasing in current, `C0` above
+    /// every `C`.
+    fn validate(self, f: &Fields, fail_safe_a: f64) -> Result<AnyDamper, FieldError> {
+        let c0 = f.non_negative("c0_nspm", self.c0_nspm)?;
+        let current = &self.current_a;
+        if current.len() < 2 || current.len() > MAX_TABLE_POINTS {
+            return Err(f.err(
+                "current_a",
+                format!(
+                    "needs 2 to {MAX_TABLE_POINTS} currents, found {}",
+                    current.len()
+                ),
             ));
         }
-        Ok(x)
-    }
-
-    fn non_negative(&self, key: &str) -> Result<f64, DamperFileError> {
-        let x = self.num(key)?;
-        if x < 0.0 {
-            return Err(self.err(key, format!("must be >= 0, found {x}")));
+        f.increasing("current_a", current)?;
+        for (i, &c) in current.iter().enumerate() {
+            f.within(&format!("current_a[{i}]"), c, 0.0, 2.0, "A")?;
         }
-        Ok(x)
-    }
-
-    fn list(&self, key: &str) -> Result<Vec<f64>, DamperFileError> {
-        let arr = match self.table.get(key) {
-            None => return Err(self.err(key, "missing")),
-            Some(toml::Value::Array(a)) => a,
-            Some(other) => {
-                return Err(self.err(
+        let columns = [
+            ("t0_rebound_n", &self.t0_rebound_n),
+            ("c_rebound_nspm", &self.c_rebound_nspm),
+            ("t0_compression_n", &self.t0_compression_n),
+            ("c_compression_nspm", &self.c_compression_nspm),
+        ];
+        for (key, col) in columns {
+            if col.len() != current.len() {
+                return Err(f.err(
                     key,
-                    format!("expected an array, found {}", other.type_str()),
-                ))
+                    format!("has {} values, current_a has {}", col.len(), current.len()),
+                ));
             }
+            // Compression friction is a negative force; every magnitude grows with current.
+            let compression_friction = key == "t0_compression_n";
+            for (i, &x) in col.iter().enumerate() {
+                let bad_sign = if compression_friction {
+                    x > 0.0
+                } else {
+                    x < 0.0
+                };
+                if bad_sign {
+                    let want = if compression_friction { "<= 0" } else { ">= 0" };
+                    return Err(f.err(&format!("{key}[{i}]"), format!("must be {want}, found {x}")));
+                }
+                if i > 0 && x.abs() < col[i - 1].abs() {
+                    return Err(f.err(
+                        &format!("{key}[{i}]"),
+                        format!(
+                            "must not decrease in magnitude with current ({} after {})",
+                            x,
+                            col[i - 1]
+                        ),
+                    ));
+                }
+            }
+        }
+        for (key, col) in [columns[1], columns[3]] {
+            if let Some((i, &c)) = col.iter().enumerate().find(|(_, &c)| c >= c0) {
+                return Err(f.err(
+                    "c0_nspm",
+                    format!("must exceed every C; {key}[{i}] = {c} >= c0_nspm = {c0}"),
+                ));
+            }
+        }
+        if fail_safe_a < current[0] || fail_safe_a > current[current.len() - 1] {
+            return Err(f.err("fail_safe_current_a", "outside the tabulated currents"));
+        }
+        Ok(AnyDamper::TwoParameter(TwoParameterLaw {
+            table: CurrentTable::from_columns(
+                current,
+                &self.t0_rebound_n,
+                &self.c_rebound_nspm,
+                &self.t0_compression_n,
+                &self.c_compression_nspm,
+            ),
+            c0_nspm: c0,
+            fail_safe_current_a: fail_safe_a,
+        }))
+    }
+}
+
+impl RawBingham {
+    fn validate(self, f: &Fields) -> Result<AnyDamper, FieldError> {
+        Ok(AnyDamper::Bingham(Bingham {
+            fc_a_n: f.non_negative("fc_a_n", self.fc_a_n)?,
+            fc_b_n_per_a: f.non_negative("fc_b_n_per_a", self.fc_b_n_per_a)?,
+            c_a_nspm: f.non_negative("c_a_nspm", self.c_a_nspm)?,
+            c_b_nspm_per_a: f.non_negative("c_b_nspm_per_a", self.c_b_nspm_per_a)?,
+            max_current_a: current_range(f, self.max_current_a, 2.0)?,
+        }))
+    }
+}
+
+impl RawBoucWen {
+    /// Every coefficient non-negative but `x0_m` and `beta_per_m2`, some viscous damping,
+    /// `n >= 1`, a substep between 1 us and 10 ms.
+    fn validate(self, f: &Fields) -> Result<AnyDamper, FieldError> {
+        let d = BoucWenParams::default();
+        let nn = |k: &str, v: Option<f64>, dflt: f64| f.non_negative(k, v.unwrap_or(dflt));
+        let p = BoucWenParams {
+            c0a_nspm: nn("c0a_nspm", self.c0a_nspm, d.c0a_nspm)?,
+            c0b_nspm_per_v: nn("c0b_nspm_per_v", self.c0b_nspm_per_v, d.c0b_nspm_per_v)?,
+            k0_npm: nn("k0_npm", self.k0_npm, d.k0_npm)?,
+            c1a_nspm: nn("c1a_nspm", self.c1a_nspm, d.c1a_nspm)?,
+            c1b_nspm_per_v: nn("c1b_nspm_per_v", self.c1b_nspm_per_v, d.c1b_nspm_per_v)?,
+            k1_npm: nn("k1_npm", self.k1_npm, d.k1_npm)?,
+            x0_m: self.x0_m.unwrap_or(d.x0_m),
+            alpha_a_npm: nn("alpha_a_npm", self.alpha_a_npm, d.alpha_a_npm)?,
+            alpha_b_npm_per_v: nn(
+                "alpha_b_npm_per_v",
+                self.alpha_b_npm_per_v,
+                d.alpha_b_npm_per_v,
+            )?,
+            gamma_per_m2: nn("gamma_per_m2", self.gamma_per_m2, d.gamma_per_m2)?,
+            beta_per_m2: self.beta_per_m2.unwrap_or(d.beta_per_m2),
+            a: nn("a", self.a, d.a)?,
+            n: nn("n", self.n, d.n)?,
+            eta_per_s: nn("eta_per_s", self.eta_per_s, d.eta_per_s)?,
+            volts_per_amp: nn("volts_per_amp", self.volts_per_amp, d.volts_per_amp)?,
+            max_current_a: current_range(f, self.max_current_a, d.max_current_a)?,
+            max_substep_s: nn("max_substep_s", self.max_substep_s, d.max_substep_s)?,
         };
-        arr.iter()
-            .enumerate()
-            .map(|(i, v)| self.as_num(&format!("{key}[{i}]"), v))
-            .collect()
-    }
-
-    fn string(&self, key: &str) -> Result<String, DamperFileError> {
-        match self.table.get(key) {
-            Some(toml::Value::String(s)) => Ok(s.clone()),
-            Some(other) => Err(self.err(
-                key,
-                format!("expected a string, found {}", other.type_str()),
-            )),
-            None => Err(self.err(key, "missing")),
+        if p.c0a_nspm + p.c1a_nspm <= 0.0 {
+            return Err(f.err("c0a_nspm", "c0a_nspm + c1a_nspm must be > 0"));
         }
-    }
-
-    fn only(&self, allowed: &[&str]) -> Result<(), DamperFileError> {
-        for k in self.table.keys() {
-            if !allowed.contains(&k.as_str()) {
-                return Err(self.err(k, format!("unknown key (allowed: {})", allowed.join(", "))));
-            }
+        if p.n < 1.0 {
+            return Err(f.err("n", format!("must be >= 1, found {}", p.n)));
         }
-        Ok(())
+        // below a microsecond a run of any length would take hours of substeps
+        if !(1e-6..=1e-2).contains(&p.max_substep_s) {
+            return Err(f.err(
+                "max_substep_s",
+                format!("must be between 1e-6 and 0.01 s, found {}", p.max_substep_s),
+            ));
+        }
+        Ok(AnyDamper::BoucWen(BoucWen::new(p)))
     }
 }
-
-/// A TOML error as one line: `line N: message` (for any TOML file's error messages).
-pub fn toml_message(text: &str, e: &toml::de::Error) -> String {
-    let msg = e.message().split_whitespace().collect::<Vec<_>>().join(" ");
-    match e.span() {
-        Some(span) => {
-            let line = text[..span.start.min(text.len())].matches('\n').count() + 1;
-            format!("line {line}: {msg}")
-        }
-        None => msg,
-    }
-}
-
-const COMMON: [&str; 5] = [
-    "name",
-    "type",
-    "description",
-    "fail_safe_current_a",
-    "lag_tau_s",
-];
 
 impl DamperFile {
     /// Read and check a damper file.
     pub fn load(path: impl AsRef<Path>) -> Result<Self, DamperFileError> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|e| DamperFileError {
-            file: path.to_path_buf(),
-            field: "-".into(),
-            message: format!("cannot read: {e}"),
-        })?;
+        let text = fieldcheck::read_text(path)?;
         Self::parse(path, &text)
     }
 
     /// Check a damper file's text; `path` names it in errors.
     pub fn parse(path: &Path, text: &str) -> Result<Self, DamperFileError> {
-        let table: toml::Table = text.parse().map_err(|e: toml::de::Error| DamperFileError {
-            file: path.to_path_buf(),
-            field: "-".into(),
-            message: format!("not valid TOML: {}", toml_message(text, &e)),
-        })?;
-        let r = Reader { file: path, table };
-        let name = r.string("name")?;
-        let kind = r.string("type")?;
-        let lag_tau_s = r.num_or("lag_tau_s", 0.0075)?;
-        if !(0.0..=1.0).contains(&lag_tau_s) {
-            return Err(r.err(
-                "lag_tau_s",
-                format!(
-                    "must be from 0 to 1 s (a coil's field time constant), found {lag_tau_s:?}"
-                ),
-            ));
-        }
-        let fail_safe = r.num_or("fail_safe_current_a", 0.0)?;
-        if !(0.0..=2.0).contains(&fail_safe) {
-            return Err(r.err(
+        let file = path.display().to_string();
+        let f = Fields::new(&file);
+        let table: toml::Table = fieldcheck::from_toml(&file, text)?;
+        numbers_in_range(&f, &table)?;
+        let kind = f.required("type", fieldcheck::from_toml::<RawType>(&file, text)?.kind)?;
+        let common = |(name, fail_safe, lag): (&str, Option<f64>, Option<f64>)| {
+            let lag_tau_s = lag.unwrap_or(0.0075);
+            if !(0.0..=1.0).contains(&lag_tau_s) {
+                return Err(f.err(
+                    "lag_tau_s",
+                    format!(
+                        "must be from 0 to 1 s (a coil's field time constant), found {lag_tau_s:?}"
+                    ),
+                ));
+            }
+            let fail_safe = f.within(
                 "fail_safe_current_a",
-                format!("must be inside [0, 2] A, found {fail_safe}"),
-            ));
-        }
-        fn with<'a>(extra: &[&'a str]) -> Vec<&'a str> {
-            let mut v: Vec<&'a str> = COMMON.to_vec();
-            v.extend_from_slice(extra);
-            v
-        }
-        let law = match kind.as_str() {
-            "two-parameter" => {
-                let cols = [
-                    "current_a",
-                    "t0_rebound_n",
-                    "c_rebound_nspm",
-                    "t0_compression_n",
-                    "c_compression_nspm",
-                ];
-                let mut keys = vec!["c0_nspm"];
-                keys.extend_from_slice(&cols);
-                r.only(&with(&keys))?;
-                let c0 = r.non_negative("c0_nspm")?;
-                let current = r.list("current_a")?;
-                if current.len() < 2 || current.len() > MAX_TABLE_POINTS {
-                    return Err(r.err(
-                        "current_a",
-                        format!("needs 2 to {MAX_TABLE_POINTS} currents, found {}", current.len()),
-                    ));
-                }
-                for (i, w) in current.windows(2).enumerate() {
-                    if w[1] <= w[0] {
-                        return Err(r.err(
-                            &format!("current_a[{}]", i + 1),
-                            format!("currents must be strictly increasing ({} after {})", w[1], w[0]),
-                        ));
-                    }
-                }
-                for (i, &c) in current.iter().enumerate() {
-                    if !(0.0..=2.0).contains(&c) {
-                        return Err(r.err(&format!("current_a[{i}]"), format!("must be inside [0, 2] A, found {c}")));
-                    }
-                }
-                let mut columns: Vec<Vec<f64>> = Vec::new();
-                for key in &cols[1..] {
-                    let col = r.list(key)?;
-                    if col.len() != current.len() {
-                        return Err(r.err(
-                            key,
-                            format!("has {} values, current_a has {}", col.len(), current.len()),
-                        ));
-                    }
-                    // Magnitudes must be non-negative and non-decreasing in current.
-                    let compression_friction = *key == "t0_compression_n";
-                    for (i, &x) in col.iter().enumerate() {
-                        let bad_sign = if compression_friction { x > 0.0 } else { x < 0.0 };
-                        if bad_sign {
-                            let want = if compression_friction { "<= 0" } else { ">= 0" };
-                            return Err(r.err(&format!("{key}[{i}]"), format!("must be {want}, found {x}")));
-                        }
-                        if i > 0 && x.abs() < col[i - 1].abs() {
-                            return Err(r.err(
-                                &format!("{key}[{i}]"),
-                                format!("must not decrease in magnitude with current ({} after {})", x, col[i - 1]),
-                            ));
-                        }
-                    }
-                    columns.push(col);
-                }
-                for key in ["c_rebound_nspm", "c_compression_nspm"] {
-                    let col = &columns[if key == "c_rebound_nspm" { 1 } else { 3 }];
-                    if let Some((i, &c)) = col.iter().enumerate().find(|(_, &c)| c >= c0) {
-                        return Err(r.err(
-                            "c0_nspm",
-                            format!("must exceed every C; {key}[{i}] = {c} >= c0_nspm = {c0}"),
-                        ));
-                    }
-                }
-                let table = CurrentTable::from_columns(
-                    &current, &columns[0], &columns[1], &columns[2], &columns[3],
-                );
-                if fail_safe < current[0] || fail_safe > current[current.len() - 1] {
-                    return Err(r.err("fail_safe_current_a", "outside the tabulated currents"));
-                }
-                AnyDamper::TwoParameter(TwoParameterLaw {
-                    table,
-                    c0_nspm: c0,
-                    fail_safe_current_a: fail_safe,
-                })
-            }
-            "bingham" => {
-                r.only(&with(&["fc_a_n", "fc_b_n_per_a", "c_a_nspm", "c_b_nspm_per_a", "max_current_a"]))?;
-                AnyDamper::Bingham(Bingham {
-                    fc_a_n: r.non_negative("fc_a_n")?,
-                    fc_b_n_per_a: r.non_negative("fc_b_n_per_a")?,
-                    c_a_nspm: r.non_negative("c_a_nspm")?,
-                    c_b_nspm_per_a: r.non_negative("c_b_nspm_per_a")?,
-                    max_current_a: current_range(&r, 2.0)?,
-                })
-            }
-            "bouc-wen" => {
-                let d = BoucWenParams::default();
-                let keys = [
-                    "c0a_nspm", "c0b_nspm_per_v", "k0_npm", "c1a_nspm", "c1b_nspm_per_v", "k1_npm",
-                    "x0_m", "alpha_a_npm", "alpha_b_npm_per_v", "gamma_per_m2", "beta_per_m2", "a",
-                    "n", "eta_per_s", "volts_per_amp", "max_current_a", "max_substep_s",
-                ];
-                r.only(&with(&keys))?;
-                let nn = |k: &str, dflt: f64| -> Result<f64, DamperFileError> {
-                    let x = r.num_or(k, dflt)?;
-                    if x < 0.0 {
-                        return Err(r.err(k, format!("must be >= 0, found {x}")));
-                    }
-                    Ok(x)
-                };
-                let p = BoucWenParams {
-                    c0a_nspm: nn("c0a_nspm", d.c0a_nspm)?,
-                    c0b_nspm_per_v: nn("c0b_nspm_per_v", d.c0b_nspm_per_v)?,
-                    k0_npm: nn("k0_npm", d.k0_npm)?,
-                    c1a_nspm: nn("c1a_nspm", d.c1a_nspm)?,
-                    c1b_nspm_per_v: nn("c1b_nspm_per_v", d.c1b_nspm_per_v)?,
-                    k1_npm: nn("k1_npm", d.k1_npm)?,
-                    x0_m: r.num_or("x0_m", d.x0_m)?,
-                    alpha_a_npm: nn("alpha_a_npm", d.alpha_a_npm)?,
-                    alpha_b_npm_per_v: nn("alpha_b_npm_per_v", d.alpha_b_npm_per_v)?,
-                    gamma_per_m2: nn("gamma_per_m2", d.gamma_per_m2)?,
-                    beta_per_m2: r.num_or("beta_per_m2", d.beta_per_m2)?,
-                    a: nn("a", d.a)?,
-                    n: nn("n", d.n)?,
-                    eta_per_s: nn("eta_per_s", d.eta_per_s)?,
-                    volts_per_amp: nn("volts_per_amp", d.volts_per_amp)?,
-                    max_current_a: current_range(&r, d.max_current_a)?,
-                    max_substep_s: nn("max_substep_s", d.max_substep_s)?,
-                };
-                if p.c0a_nspm + p.c1a_nspm <= 0.0 {
-                    return Err(r.err("c0a_nspm", "c0a_nspm + c1a_nspm must be > 0"));
-                }
-                if p.n < 1.0 {
-                    return Err(r.err("n", format!("must be >= 1, found {}", p.n)));
-                }
-                // below a microsecond a run of any length would take hours of substeps
-                if !(1e-6..=1e-2).contains(&p.max_substep_s) {
-                    return Err(r.err(
-                        "max_substep_s",
-                        format!("must be between 1e-6 and 0.01 s, found {}", p.max_substep_s),
-                    ));
-                }
-                AnyDamper::BoucWen(BoucWen::new(p))
-            }
-            "linear" => {
-                r.only(&with(&["c_nspm"]))?;
-                AnyDamper::Linear(LinearDamper::new(r.non_negative("c_nspm")?))
-            }
-            other => {
-                return Err(r.err(
-                    "type",
-                    format!("unknown damper type `{other}` (known: two-parameter, bingham, bouc-wen, linear)"),
-                ))
-            }
+                fail_safe.unwrap_or(0.0),
+                0.0,
+                2.0,
+                "A",
+            )?;
+            Ok((name.to_string(), fail_safe, lag_tau_s))
         };
+        let ((name, _, lag_tau_s), law) =
+            match f.one_of("type", "damper type", &kind, &DAMPER_TYPES)? {
+                0 => {
+                    let raw: RawTwoParameter = fieldcheck::from_toml(&file, text)?;
+                    let c = common(raw.common())?;
+                    let law = raw.validate(&f, c.1)?;
+                    (c, law)
+                }
+                1 => {
+                    let raw: RawBingham = fieldcheck::from_toml(&file, text)?;
+                    (common(raw.common())?, raw.validate(&f)?)
+                }
+                2 => {
+                    let raw: RawBoucWen = fieldcheck::from_toml(&file, text)?;
+                    (common(raw.common())?, raw.validate(&f)?)
+                }
+                _ => {
+                    let raw: RawLinear = fieldcheck::from_toml(&file, text)?;
+                    let c = common(raw.common())?;
+                    (
+                        c,
+                        AnyDamper::Linear(LinearDamper::new(f.non_negative("c_nspm", raw.c_nspm)?)),
+                    )
+                }
+            };
         Ok(DamperFile {
             name,
             law,

@@ -24,7 +24,7 @@ mod two_parameter;
 
 pub use bingham::Bingham;
 pub use bouc_wen::{BoucWen, BoucWenParams};
-pub use file::{toml_message, DamperFile, DamperFileError, SHIPPED};
+pub use file::{DamperFile, DamperFileError, DAMPER_TYPES, SHIPPED};
 pub use lag::FieldLag;
 pub use linear::LinearDamper;
 pub use two_parameter::{CurrentTable, TwoParameterLaw, MAX_TABLE_POINTS};
