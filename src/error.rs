@@ -1,14 +1,15 @@
 //! The one error type of the `honker` crate: a line naming the file and field, and the exit code
 //! that goes with it.
 
-use crate::input::{scenario, urdf};
+use crate::input::urdf;
 
 /// Errors of a run: one line each, naming the file and field where there is one.
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
-    /// A scenario file.
+    /// An input file (scenario, damper, terrain, sweep, suite, tuning spec): file, field and
+    /// what is wrong.
     #[error(transparent)]
-    Scenario(#[from] scenario::ScenarioError),
+    Input(#[from] fieldcheck::FieldError),
     /// A terrain.
     #[error("{0}")]
     Terrain(String),

@@ -4,8 +4,8 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
-use honker::jobs;
 use honker::scenario::Scenario;
+use honker::{jobs, terrain_cmd};
 
 #[derive(Parser)]
 #[command(
@@ -342,7 +342,7 @@ fn main() -> ExitCode {
             out,
             plot,
             crg_format,
-        } => jobs::terrain(&jobs::TerrainArgs {
+        } => terrain_cmd::terrain(&terrain_cmd::TerrainArgs {
             class,
             preset,
             features,

@@ -150,10 +150,8 @@ fn check_gate(file: &str, key: &str, metric: &str, g: &Gate) -> Result<(), Error
 /// Read and check a suite: every scenario loaded, every controller built, before any run.
 pub fn load(path: &Path) -> Result<Vec<Case>, Error> {
     let file = path.display().to_string();
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| Error::Other(format!("{file}: cannot read: {e}")))?;
-    let raw: SuiteToml = toml::from_str(&text)
-        .map_err(|e| Error::Other(format!("{file}: {}", mrd::damper::toml_message(&text, &e))))?;
+    let text = fieldcheck::read_text(path)?;
+    let raw: SuiteToml = fieldcheck::from_toml(&file, &text)?;
     let dir = path.parent().unwrap_or(Path::new("."));
     for (m, g) in &raw.gate {
         check_gate(&file, &format!("gate.{m}"), m, g)?;

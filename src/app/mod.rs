@@ -6,4 +6,5 @@ pub mod ci;
 pub mod jobs;
 pub mod plots;
 pub mod record;
+pub mod terrain_cmd;
 pub mod tune;

@@ -113,11 +113,8 @@ impl Tune {
     /// Read and check a tune file (every scenario loaded, the controller built once).
     pub fn load(path: &Path) -> Result<Self, Error> {
         let file = path.display().to_string();
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| Error::Other(format!("{file}: cannot read: {e}")))?;
-        let raw: TuneToml = toml::from_str(&text).map_err(|e| {
-            Error::Other(format!("{file}: {}", mrd::damper::toml_message(&text, &e)))
-        })?;
+        let text = fieldcheck::read_text(path)?;
+        let raw: TuneToml = fieldcheck::from_toml(&file, &text)?;
         let dir = path.parent().unwrap_or(Path::new("."));
         if raw.train.is_empty() {
             return Err(err(&file, "train", "needs at least one scenario"));

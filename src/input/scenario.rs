@@ -31,35 +31,14 @@
 
 use std::path::{Path, PathBuf};
 
+use fieldcheck::{FieldError, Fields};
 use mrd::control::{ControllerConfig, SeatMass, SkyhookMode};
 use mrd::damper::{AnyDamper, DamperFile};
 use serde::Deserialize;
+use terrain::spec::TerrainToml;
 
 /// A scenario that could not be read or did not pass its checks: one line naming file and key.
-#[derive(Debug, thiserror::Error)]
-#[error("{file}: {key}{message}")]
-pub struct ScenarioError {
-    /// The file.
-    pub file: String,
-    /// The key, formatted as "`key`: " (empty when the message names it).
-    pub key: String,
-    /// What is wrong.
-    pub message: String,
-}
-
-impl ScenarioError {
-    fn new(file: &str, key: &str, message: impl Into<String>) -> Self {
-        Self {
-            file: file.to_string(),
-            key: if key.is_empty() {
-                String::new()
-            } else {
-                format!("`{key}`: ")
-            },
-            message: message.into(),
-        }
-    }
-}
+pub type ScenarioError = FieldError;
 
 #[derive(Deserialize, Debug, Clone)]
 #[serde(deny_unknown_fields)]
@@ -107,7 +86,7 @@ struct ExcitationToml {
     phase_rad: Option<Vec<f64>>,
     ramp_s: Option<f64>,
     speed_mps: Option<f64>,
-    terrain: Option<toml::Table>,
+    terrain: Option<TerrainToml>,
 }
 
 #[derive(Deserialize, Debug, Clone, Default)]
@@ -293,15 +272,14 @@ fn include_controller(
     let key = "controller.include";
     let name = inc
         .as_str()
-        .ok_or_else(|| ScenarioError::new(file, key, "expected a file name".to_string()))?;
+        .ok_or_else(|| FieldError::new(file, key, "expected a file name".to_string()))?;
     let path = base.join(name);
     let inc_text = std::fs::read_to_string(&path)
-        .map_err(|e| ScenarioError::new(file, key, format!("{}: {e}", path.display())))?;
-    let inc_table: toml::Table = toml::from_str(&inc_text).map_err(|e| {
-        ScenarioError::new(file, key, format!("{}: {}", path.display(), e.message()))
-    })?;
+        .map_err(|e| FieldError::new(file, key, format!("{}: {e}", path.display())))?;
+    let inc_table: toml::Table = toml::from_str(&inc_text)
+        .map_err(|e| FieldError::new(file, key, format!("{}: {}", path.display(), e.message())))?;
     let Some(toml::Value::Table(extra)) = inc_table.get("controller") else {
-        return Err(ScenarioError::new(
+        return Err(FieldError::new(
             file,
             key,
             format!("{}: no [controller] table", path.display()),
@@ -309,7 +287,7 @@ fn include_controller(
     };
     for (k, v) in extra {
         if k == "include" {
-            return Err(ScenarioError::new(
+            return Err(FieldError::new(
                 file,
                 key,
                 format!("{}: includes do not nest", path.display()),
@@ -319,7 +297,7 @@ fn include_controller(
     }
     toml::to_string(&table)
         .map(Some)
-        .map_err(|e| ScenarioError::new(file, key, e.to_string()))
+        .map_err(|e| FieldError::new(file, key, e.to_string()))
 }
 
 /// Set a dotted key (`dampers.lag`) in a TOML table, making the tables on the way.
@@ -365,27 +343,22 @@ impl Scenario {
         }
         let path = path.as_ref();
         let shown = path.display().to_string();
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| ScenarioError::new(&shown, "", format!("cannot read: {e}")))?;
-        let mut table: toml::Table = toml::from_str(&text)
-            .map_err(|e| ScenarioError::new(&shown, "", mrd::damper::toml_message(&text, &e)))?;
+        let text = fieldcheck::read_text(path)?;
+        let mut table: toml::Table = fieldcheck::from_toml(&shown, &text)?;
         for (k, v) in sets {
-            set_path(&mut table, k, v.clone()).map_err(|e| ScenarioError::new(&shown, k, e))?;
+            set_path(&mut table, k, v.clone()).map_err(|e| FieldError::new(&shown, k, e))?;
         }
         let base = path.parent().unwrap_or(Path::new(".")).to_path_buf();
-        let text =
-            toml::to_string(&table).map_err(|e| ScenarioError::new(&shown, "", e.to_string()))?;
+        let text = toml::to_string(&table).map_err(|e| FieldError::whole(&shown, e.to_string()))?;
         Self::parse(&shown, &text, &base)
     }
 
     /// Read and check a scenario file.
     pub fn load(path: impl AsRef<Path>) -> Result<Self, ScenarioError> {
         let path = path.as_ref();
-        let shown = path.display().to_string();
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| ScenarioError::new(&shown, "", format!("cannot read: {e}")))?;
+        let text = fieldcheck::read_text(path)?;
         let base = path.parent().unwrap_or(Path::new(".")).to_path_buf();
-        Self::parse(&shown, &text, &base)
+        Self::parse(&path.display().to_string(), &text, &base)
     }
 
     /// The paper's case (embedded `assets/scenarios/paper.toml`).
@@ -397,37 +370,101 @@ impl Scenario {
 
     /// Check a scenario's text; `file` names it in errors, `base` resolves relative paths.
     pub fn parse(file: &str, text: &str, base: &Path) -> Result<Self, ScenarioError> {
-        let err = |key: &str, msg: String| ScenarioError::new(file, key, msg);
         let included = include_controller(file, text, base)?;
         let text = included.as_deref().unwrap_or(text);
-        let raw: ScenarioToml = toml::from_str(text)
-            .map_err(|e| ScenarioError::new(file, "", mrd::damper::toml_message(text, &e)))?;
-        let positive = |key: &str, v: f64| -> Result<f64, ScenarioError> {
-            if v.is_finite() && v > 0.0 {
-                Ok(v)
-            } else {
-                Err(err(key, format!("must be a positive number, found {v}")))
-            }
+        let raw: ScenarioToml = fieldcheck::from_toml(file, text)?;
+        raw.validate(&Fields::new(file), base)
+    }
+}
+
+/// The step, duration and settling time of a scenario, s.
+struct Timing {
+    duration_s: f64,
+    settle_s: f64,
+    dt_s: f64,
+}
+
+impl ScenarioToml {
+    fn validate(self, f: &Fields, base: &Path) -> Result<Scenario, ScenarioError> {
+        let Timing {
+            duration_s,
+            settle_s,
+            dt_s,
+        } = self.timing(f)?;
+        let excitation = self
+            .excitation
+            .validate(&f.table("excitation"), dt_s, base)?;
+        let d = &self.dampers;
+        let front = load_damper(&d.front, base).map_err(|e| f.err("dampers.front", e))?;
+        let rear = load_damper(&d.rear, base).map_err(|e| f.err("dampers.rear", e))?;
+        let lag_tau_s = match d.lag_tau_s {
+            Some(t) => f.non_negative("dampers.lag_tau_s", t)?,
+            None => front.lag_tau_s,
         };
-        let non_negative = |key: &str, v: f64| -> Result<f64, ScenarioError> {
-            if v.is_finite() && v >= 0.0 {
-                Ok(v)
-            } else {
-                Err(err(key, format!("must be a number >= 0, found {v}")))
-            }
-        };
-        // A number above its physical range, checked with the others before any work.
-        let at_most = |key: &str, v: f64, max: f64, why: &str| -> Result<f64, ScenarioError> {
-            if v <= max {
-                Ok(v)
-            } else {
-                Err(err(key, format!("{v:?} is above {max:?} ({why})")))
-            }
-        };
-        let duration_s = positive("duration_s", raw.duration_s)?;
-        let dt_s = positive("dt_s", raw.dt_s)?;
+        let noise = self.sensors.validate(&f.table("sensors"), &excitation)?;
+        let (seat_x_m, seat_y_m) = self.metrics.validate(&f.table("metrics"))?;
+        let mut controller = self.controller.validate(&f.table("controller"))?;
+        // clipped-lq: designed for this scenario's step, lag, speed, seat and sensors (the
+        // vehicle is filled in when the controller is built, from the URDF).
+        let lq = &mut controller.lq;
+        lq.dt_s = dt_s;
+        lq.lag_tau_s = if d.lag { lag_tau_s } else { 0.0 };
+        if let Excitation::Road { speed_mps, .. } = &excitation {
+            lq.speed_mps = *speed_mps;
+            lq.rear_preview = self.controller.lq_rear_preview.unwrap_or(true);
+        }
+        lq.look_ahead_m = noise.look_ahead_m;
+        // The estimator expects at least the sensors' own noise.
+        lq.noise.deflection_m = lq.noise.deflection_m.max(noise.deflection_m);
+        lq.noise.velocity_mps = lq.noise.velocity_mps.max(noise.velocity_mps);
+        lq.noise.accel_mps2 = lq.noise.accel_mps2.max(noise.accel_mps2);
+        lq.seat_m = [seat_x_m, seat_y_m];
+        Ok(Scenario {
+            source: f.file().to_string(),
+            name: self.name.unwrap_or_else(|| {
+                Path::new(f.file())
+                    .file_stem()
+                    .map(|s| s.to_string_lossy().into_owned())
+                    .unwrap_or_default()
+            }),
+            description: self.description.unwrap_or_default(),
+            duration_s,
+            settle_s,
+            dt_s,
+            excitation,
+            urdf: self.vehicle.urdf.map(|u| base.join(u)),
+            damper_names: [front.name.clone(), rear.name.clone()],
+            dampers: [front.law, rear.law],
+            lag: d.lag,
+            lag_tau_s,
+            controller,
+            noise,
+            seat_x_m,
+            seat_y_m,
+            rapier_solver_iterations: match self.rapier.solver_iterations {
+                Some(0) => return Err(f.err("rapier.solver_iterations", "must be at least 1")),
+                Some(n) => n,
+                None => 1,
+            },
+            reference_integrator: match self.reference.integrator.as_deref() {
+                None => crate::reference::Integrator::default(),
+                Some(name) => {
+                    let known = crate::reference::Integrator::NAMES;
+                    let i = f.one_of("reference.integrator", "integrator", name, &known)?;
+                    crate::reference::Integrator::from_name(known[i])
+                        .expect("a listed integrator name")
+                }
+            },
+        })
+    }
+
+    /// Step, duration and settling: a step from 1 us to 10 ms below the duration, at most
+    /// [`MAX_STEPS`] steps, settling before the end.
+    fn timing(&self, f: &Fields) -> Result<Timing, ScenarioError> {
+        let duration_s = f.positive("duration_s", self.duration_s)?;
+        let dt_s = f.positive("dt_s", self.dt_s)?;
         if dt_s < MIN_DT_S {
-            return Err(err(
+            return Err(f.err(
                 "dt_s",
                 format!(
                     "{dt_s:?} s is below {MIN_DT_S:?} s (1 MHz; no mode of the vehicle needs it)"
@@ -436,7 +473,7 @@ impl Scenario {
         }
         let steps = duration_s / dt_s;
         if steps > MAX_STEPS {
-            return Err(err(
+            return Err(f.err(
                 "duration_s",
                 format!(
                     "{duration_s:?} s at dt_s = {dt_s:?} s is {steps:.3e} steps, above the limit of \
@@ -446,379 +483,264 @@ impl Scenario {
             ));
         }
         if dt_s > 0.01 {
-            return Err(err(
+            return Err(f.err(
                 "dt_s",
                 format!("{dt_s} s is too coarse for the tyre mode (at most 0.01 s)"),
             ));
         }
         if dt_s >= duration_s {
-            return Err(err(
+            return Err(f.err(
                 "dt_s",
                 format!("{dt_s} s is not below duration_s = {duration_s} s"),
             ));
         }
-        let settle_s = non_negative("settle_s", raw.settle_s)?;
+        let settle_s = f.non_negative("settle_s", self.settle_s)?;
         if settle_s >= duration_s {
-            return Err(err(
+            return Err(f.err(
                 "settle_s",
                 format!("{settle_s} s is not before duration_s = {duration_s} s"),
             ));
         }
-        let ex = &raw.excitation;
-        let excitation = match ex.kind.as_str() {
-            "sine" => {
-                if ex.speed_mps.is_some() || ex.terrain.is_some() {
-                    let key = if ex.speed_mps.is_some() {
-                        "excitation.speed_mps"
-                    } else {
-                        "excitation.terrain"
-                    };
-                    return Err(err(key, "belongs to kind = \"road\", not \"sine\"".into()));
-                }
-                let amplitude_m = at_most(
-                    "excitation.amplitude_m",
-                    non_negative(
-                        "excitation.amplitude_m",
-                        ex.amplitude_m
-                            .ok_or_else(|| err("excitation.amplitude_m", "missing".into()))?,
-                    )?,
-                    1.0,
-                    "a rig's stroke, m",
-                )?;
-                let frequency_hz = positive(
-                    "excitation.frequency_hz",
-                    ex.frequency_hz
-                        .ok_or_else(|| err("excitation.frequency_hz", "missing".into()))?,
-                )?;
-                if frequency_hz > 0.25 / dt_s {
-                    return Err(err(
-                        "excitation.frequency_hz",
-                        format!(
-                            "{frequency_hz} Hz needs a step below {} s",
-                            0.25 / frequency_hz
-                        ),
-                    ));
-                }
-                let phase = ex.phase_rad.clone().unwrap_or(vec![0.0; 4]);
-                if phase.len() != 4 {
-                    return Err(err(
-                        "excitation.phase_rad",
-                        format!("needs 4 phases (FL, FR, RL, RR), found {}", phase.len()),
-                    ));
-                }
-                if let Some(p) = phase.iter().find(|p| !p.is_finite()) {
-                    return Err(err(
-                        "excitation.phase_rad",
-                        format!("not a finite phase: {p}"),
-                    ));
-                }
-                let ramp_s = non_negative("excitation.ramp_s", ex.ramp_s.unwrap_or(1.0))?;
-                Excitation::Sine {
-                    amplitude_m,
-                    frequency_hz,
-                    phase_rad: [phase[0], phase[1], phase[2], phase[3]],
-                    ramp_s,
-                }
-            }
-            "road" => {
-                for (key, present) in [
-                    ("excitation.amplitude_m", ex.amplitude_m.is_some()),
-                    ("excitation.frequency_hz", ex.frequency_hz.is_some()),
-                    ("excitation.phase_rad", ex.phase_rad.is_some()),
-                ] {
-                    if present {
-                        return Err(err(key, "belongs to kind = \"sine\", not \"road\"".into()));
-                    }
-                }
-                let speed_mps = positive(
-                    "excitation.speed_mps",
-                    ex.speed_mps
-                        .ok_or_else(|| err("excitation.speed_mps", "missing".into()))?,
-                )?;
-                let table = ex.terrain.clone().ok_or_else(|| {
-                    err(
-                        "excitation.terrain",
-                        "missing (a [excitation.terrain] table)".into(),
-                    )
-                })?;
-                let terrain = terrain::TerrainSpec::from_table(&table, base)
-                    .map_err(|(key, msg)| err(&format!("excitation.terrain.{key}"), msg))?;
-                Excitation::Road { speed_mps, terrain }
-            }
-            other => {
-                return Err(err(
-                    "excitation.kind",
-                    format!("unknown kind `{other}` (known: sine, road)"),
-                ))
-            }
+        Ok(Timing {
+            duration_s,
+            settle_s,
+            dt_s,
+        })
+    }
+}
+
+/// The excitation kinds.
+const KINDS: [&str; 2] = ["sine", "road"];
+
+impl ExcitationToml {
+    fn validate(&self, f: &Fields, dt_s: f64, base: &Path) -> Result<Excitation, ScenarioError> {
+        let road_only = [
+            ("speed_mps", self.speed_mps.is_some()),
+            ("terrain", self.terrain.is_some()),
+        ];
+        let sine_only = [
+            ("amplitude_m", self.amplitude_m.is_some()),
+            ("frequency_hz", self.frequency_hz.is_some()),
+            ("phase_rad", self.phase_rad.is_some()),
+        ];
+        let kind = f.one_of("kind", "kind", &self.kind, &KINDS)?;
+        let (other, foreign) = if kind == 0 {
+            ("road", &road_only[..])
+        } else {
+            ("sine", &sine_only[..])
         };
-        let d = &raw.dampers;
-        let front = load_damper(&d.front, base).map_err(|e| err("dampers.front", e))?;
-        let rear = load_damper(&d.rear, base).map_err(|e| err("dampers.rear", e))?;
-        let lag_tau_s = match d.lag_tau_s {
-            Some(t) => non_negative("dampers.lag_tau_s", t)?,
-            None => front.lag_tau_s,
-        };
-        let c = &raw.controller;
-        let mut controller = ControllerConfig::default();
-        if let Some(m) = &c.seat_mass {
-            controller.wheel_load.seat_mass = match m.as_str() {
-                "diagonal" => SeatMass::Diagonal,
-                "exact" => SeatMass::Exact,
-                other => {
-                    return Err(err(
-                        "controller.seat_mass",
-                        format!("unknown `{other}` (known: diagonal, exact)"),
-                    ))
-                }
+        if let Some((key, _)) = foreign.iter().find(|(_, present)| *present) {
+            return Err(f.err(
+                key,
+                format!("belongs to kind = \"{other}\", not \"{}\"", self.kind),
+            ));
+        }
+        if kind == 1 {
+            let speed_mps = f.positive("speed_mps", f.required("speed_mps", self.speed_mps)?)?;
+            let table = self
+                .terrain
+                .as_ref()
+                .ok_or_else(|| f.err("terrain", "missing (a [excitation.terrain] table)"))?;
+            let terrain = terrain::TerrainSpec::validate(table, &f.table("terrain"), base)?;
+            return Ok(Excitation::Road { speed_mps, terrain });
+        }
+        let amplitude_m =
+            f.non_negative("amplitude_m", f.required("amplitude_m", self.amplitude_m)?)?;
+        let amplitude_m = f.at_most("amplitude_m", amplitude_m, 1.0, "a rig's stroke, m")?;
+        let frequency_hz = f.positive(
+            "frequency_hz",
+            f.required("frequency_hz", self.frequency_hz)?,
+        )?;
+        if frequency_hz > 0.25 / dt_s {
+            return Err(f.err(
+                "frequency_hz",
+                format!(
+                    "{frequency_hz} Hz needs a step below {} s",
+                    0.25 / frequency_hz
+                ),
+            ));
+        }
+        let phase = self.phase_rad.clone().unwrap_or(vec![0.0; 4]);
+        let phase_rad: [f64; 4] = phase.as_slice().try_into().map_err(|_| {
+            f.err(
+                "phase_rad",
+                format!("needs 4 phases (FL, FR, RL, RR), found {}", phase.len()),
+            )
+        })?;
+        for p in phase_rad {
+            f.finite("phase_rad", p)?;
+        }
+        Ok(Excitation::Sine {
+            amplitude_m,
+            frequency_hz,
+            phase_rad,
+            ramp_s: f.non_negative("ramp_s", self.ramp_s.unwrap_or(1.0))?,
+        })
+    }
+}
+
+impl ControllerToml {
+    /// The controllers' options but those of `clipped-lq` that follow from the rest of the
+    /// scenario.
+    fn validate(&self, f: &Fields) -> Result<ControllerConfig, ScenarioError> {
+        let mut c = ControllerConfig::default();
+        if let Some(m) = &self.seat_mass {
+            c.wheel_load.seat_mass = match f.one_of("seat_mass", "", m, &["diagonal", "exact"])? {
+                0 => SeatMass::Diagonal,
+                _ => SeatMass::Exact,
             };
         }
-        if let Some(v) = c.accel_filter_hz {
-            controller.wheel_load.accel_filter_hz = non_negative("controller.accel_filter_hz", v)?;
+        if let Some(v) = self.accel_filter_hz {
+            c.wheel_load.accel_filter_hz = f.non_negative("accel_filter_hz", v)?;
         }
+        let coefficient = |key: &str, v: f64| {
+            f.non_negative(key, v)
+                .and_then(|v| f.at_most(key, v, 1e6, "a damping coefficient, N s/m"))
+        };
         for (key, val, slot) in [
+            ("passive_c_nspm", self.passive_c_nspm, &mut c.passive_c_nspm),
+            ("skyhook_c_nspm", self.skyhook_c_nspm, &mut c.skyhook_c_nspm),
             (
-                "controller.passive_c_nspm",
-                c.passive_c_nspm,
-                &mut controller.passive_c_nspm,
+                "groundhook_c_nspm",
+                self.groundhook_c_nspm,
+                &mut c.groundhook_c_nspm,
             ),
-            (
-                "controller.skyhook_c_nspm",
-                c.skyhook_c_nspm,
-                &mut controller.skyhook_c_nspm,
-            ),
-            (
-                "controller.groundhook_c_nspm",
-                c.groundhook_c_nspm,
-                &mut controller.groundhook_c_nspm,
-            ),
-            (
-                "controller.hybrid_c_nspm",
-                c.hybrid_c_nspm,
-                &mut controller.hybrid_c_nspm,
-            ),
+            ("hybrid_c_nspm", self.hybrid_c_nspm, &mut c.hybrid_c_nspm),
         ] {
             if let Some(v) = val {
-                *slot = at_most(
-                    key,
-                    non_negative(key, v)?,
-                    1e6,
-                    "a damping coefficient, N s/m",
-                )?;
+                *slot = coefficient(key, v)?;
             }
         }
-        if let Some(a) = c.hybrid_alpha {
-            if !(0.0..=1.0).contains(&a) {
-                return Err(err(
-                    "controller.hybrid_alpha",
-                    format!("must be inside [0, 1], found {a}"),
-                ));
-            }
-            controller.hybrid_alpha = a;
+        if let Some(a) = self.hybrid_alpha {
+            c.hybrid_alpha = f.within("hybrid_alpha", a, 0.0, 1.0, "")?;
         }
-        if let Some(m) = &c.skyhook_mode {
-            controller.skyhook_mode = match m.as_str() {
-                "on-off" => SkyhookMode::OnOff,
-                "continuous" => SkyhookMode::Continuous,
-                other => {
-                    return Err(err(
-                        "controller.skyhook_mode",
-                        format!("unknown `{other}` (known: on-off, continuous)"),
-                    ))
-                }
+        if let Some(m) = &self.skyhook_mode {
+            c.skyhook_mode = match f.one_of("skyhook_mode", "", m, &["on-off", "continuous"])? {
+                0 => SkyhookMode::OnOff,
+                _ => SkyhookMode::Continuous,
             };
         }
-        let s = &raw.sensors;
-        let nn = |key: &str, v: Option<f64>| non_negative(key, v.unwrap_or(0.0));
-        let fault_corner = match &s.fault_corner {
-            None => None,
-            Some(n) => Some(
-                mrd::control::CORNER_NAMES
-                    .iter()
-                    .position(|c| c == n)
-                    .ok_or_else(|| {
-                        err(
-                            "sensors.fault_corner",
-                            format!("unknown corner `{n}` (FL, FR, RL, RR)"),
-                        )
-                    })?,
-            ),
-        };
-        let bounded = |key: &str, v: Option<f64>, max: f64, why: &str| {
-            nn(key, v).and_then(|x| at_most(key, x, max, why))
-        };
-        let noise = SensorNoise {
-            velocity_mps: bounded(
-                "sensors.noise_velocity_mps",
-                s.noise_velocity_mps,
-                10.0,
-                "a velocity noise, m/s",
-            )?,
-            accel_mps2: bounded(
-                "sensors.noise_accel_mps2",
-                s.noise_accel_mps2,
-                1000.0,
-                "an accelerometer noise, m/s^2",
-            )?,
-            force_n: bounded(
-                "sensors.noise_force_n",
-                s.noise_force_n,
-                1e5,
-                "a force noise, N",
-            )?,
-            deflection_m: bounded(
-                "sensors.noise_deflection_m",
-                s.noise_deflection_m,
-                1.0,
-                "a deflection noise, m",
-            )?,
-            seed: s.seed.unwrap_or(1),
-            fault_corner,
-            fault_from_s: nn("sensors.fault_from_s", s.fault_from_s)?,
-            look_ahead_m: nn("sensors.look_ahead_m", s.look_ahead_m)?,
-            look_ahead_noise_m: bounded(
-                "sensors.look_ahead_noise_m",
-                s.look_ahead_noise_m,
-                1.0,
-                "a road sensor's noise, m",
-            )?,
-        };
-        if noise.look_ahead_m > 0.0 && !matches!(excitation, Excitation::Road { .. }) {
-            return Err(err(
-                "sensors.look_ahead_m",
-                "a look-ahead road sensor needs a road (`excitation.kind = \"road\"`)".into(),
-            ));
-        }
-        if noise.look_ahead_m > 100.0 {
-            return Err(err(
-                "sensors.look_ahead_m",
-                format!("must be at most 100 m, found {}", noise.look_ahead_m),
-            ));
-        }
-        // clipped-lq: designed for this scenario's step, lag and speed (the vehicle is filled in
-        // when the controller is built, from the URDF).
-        let lq = &mut controller.lq;
-        lq.dt_s = dt_s;
-        lq.lag_tau_s = if d.lag { lag_tau_s } else { 0.0 };
-        if let Excitation::Road { speed_mps, .. } = &excitation {
-            lq.speed_mps = *speed_mps;
-            lq.rear_preview = true;
-        }
-        if let Some(v) = c.lq_rear_preview {
+        let lq = &mut c.lq;
+        if let Some(v) = self.lq_rear_preview {
             lq.rear_preview = v;
         }
         for (key, val, slot) in [
             (
-                "controller.lq_force_weight",
-                c.lq_force_weight,
+                "lq_force_weight",
+                self.lq_force_weight,
                 &mut lq.force_weight,
             ),
             (
-                "controller.lq_road_gd_n0_m3",
-                c.lq_road_gd_n0_m3,
+                "lq_road_gd_n0_m3",
+                self.lq_road_gd_n0_m3,
                 &mut lq.noise.road_gd_n0_m3,
             ),
             (
-                "controller.lq_road_cutoff_cpm",
-                c.lq_road_cutoff_cpm,
+                "lq_road_cutoff_cpm",
+                self.lq_road_cutoff_cpm,
                 &mut lq.road_cutoff_cpm,
             ),
         ] {
             if let Some(v) = val {
-                *slot = positive(key, v)?;
+                *slot = f.positive(key, v)?;
             }
         }
-        if let Some(v) = c.lq_comfort_weight {
-            lq.comfort_weight = non_negative("controller.lq_comfort_weight", v)?;
+        if let Some(v) = self.lq_comfort_weight {
+            lq.comfort_weight = f.non_negative("lq_comfort_weight", v)?;
         }
-        if let Some(v) = c.lq_preview_s {
-            lq.preview_s = non_negative("controller.lq_preview_s", v)?;
+        if let Some(v) = self.lq_preview_s {
+            lq.preview_s = f.non_negative("lq_preview_s", v)?;
         }
         for (key, val, slot) in [
             (
-                "controller.mpc_block_steps",
-                c.mpc_block_steps,
-                &mut controller.mpc_block_steps,
+                "mpc_block_steps",
+                self.mpc_block_steps,
+                &mut c.mpc_block_steps,
             ),
+            ("mpc_horizon", self.mpc_horizon, &mut c.mpc_horizon),
             (
-                "controller.mpc_horizon",
-                c.mpc_horizon,
-                &mut controller.mpc_horizon,
-            ),
-            (
-                "controller.mpc_constrained_blocks",
-                c.mpc_constrained_blocks,
-                &mut controller.mpc_constrained_blocks,
+                "mpc_constrained_blocks",
+                self.mpc_constrained_blocks,
+                &mut c.mpc_constrained_blocks,
             ),
         ] {
             if let Some(v) = val {
                 if !(1..=1000).contains(&v) {
-                    return Err(err(key, format!("must be between 1 and 1000, found {v}")));
+                    return Err(f.err(key, format!("must be between 1 and 1000, found {v}")));
                 }
                 *slot = v;
             }
         }
-        let lq = &mut controller.lq;
-        lq.look_ahead_m = noise.look_ahead_m;
-        // The estimator expects at least the sensors' own noise.
-        lq.noise.deflection_m = lq.noise.deflection_m.max(noise.deflection_m);
-        lq.noise.velocity_mps = lq.noise.velocity_mps.max(noise.velocity_mps);
-        lq.noise.accel_mps2 = lq.noise.accel_mps2.max(noise.accel_mps2);
-        let seat_x_m = raw.metrics.seat_x_m.unwrap_or(0.3);
-        let seat_y_m = raw.metrics.seat_y_m.unwrap_or(0.35);
-        for (key, v) in [
-            ("metrics.seat_x_m", seat_x_m),
-            ("metrics.seat_y_m", seat_y_m),
-        ] {
-            if !v.is_finite() || v.abs() > 10.0 {
-                return Err(err(
-                    key,
-                    format!("must be a finite number within 10 m, found {v}"),
-                ));
-            }
+        Ok(c)
+    }
+}
+
+impl SensorsToml {
+    /// Noise levels non-negative and below a physical bound, the faulty corner one of the four,
+    /// a look-ahead sensor only on a road and at most 100 m ahead.
+    fn validate(&self, f: &Fields, excitation: &Excitation) -> Result<SensorNoise, ScenarioError> {
+        let nn = |key: &str, v: Option<f64>| f.non_negative(key, v.unwrap_or(0.0));
+        let bounded = |key: &str, v: Option<f64>, max: f64, why: &str| {
+            nn(key, v).and_then(|x| f.at_most(key, x, max, why))
+        };
+        let fault_corner = match &self.fault_corner {
+            None => None,
+            Some(n) => Some(f.one_of("fault_corner", "corner", n, &mrd::control::CORNER_NAMES)?),
+        };
+        let look_ahead_m = nn("look_ahead_m", self.look_ahead_m)?;
+        if look_ahead_m > 0.0 && !matches!(excitation, Excitation::Road { .. }) {
+            return Err(f.err(
+                "look_ahead_m",
+                "a look-ahead road sensor needs a road (`excitation.kind = \"road\"`)",
+            ));
         }
-        controller.lq.seat_m = [seat_x_m, seat_y_m];
-        Ok(Scenario {
-            source: file.to_string(),
-            name: raw.name.unwrap_or_else(|| {
-                Path::new(file)
-                    .file_stem()
-                    .map(|s| s.to_string_lossy().into_owned())
-                    .unwrap_or_default()
-            }),
-            description: raw.description.unwrap_or_default(),
-            duration_s,
-            settle_s,
-            dt_s,
-            excitation,
-            urdf: raw.vehicle.urdf.map(|u| base.join(u)),
-            damper_names: [front.name.clone(), rear.name.clone()],
-            dampers: [front.law, rear.law],
-            lag: d.lag,
-            lag_tau_s,
-            controller,
-            noise,
-            seat_x_m,
-            seat_y_m,
-            rapier_solver_iterations: match raw.rapier.solver_iterations {
-                Some(0) => {
-                    return Err(err("rapier.solver_iterations", "must be at least 1".into()))
-                }
-                Some(n) => n,
-                None => 1,
-            },
-            reference_integrator: match raw.reference.integrator.as_deref() {
-                None => crate::reference::Integrator::default(),
-                Some(name) => crate::reference::Integrator::from_name(name).ok_or_else(|| {
-                    err(
-                        "reference.integrator",
-                        format!(
-                            "unknown integrator `{name}` (known: {})",
-                            crate::reference::Integrator::NAMES.join(", ")
-                        ),
-                    )
-                })?,
-            },
+        if look_ahead_m > 100.0 {
+            return Err(f.err(
+                "look_ahead_m",
+                format!("must be at most 100 m, found {look_ahead_m}"),
+            ));
+        }
+        Ok(SensorNoise {
+            velocity_mps: bounded(
+                "noise_velocity_mps",
+                self.noise_velocity_mps,
+                10.0,
+                "a velocity noise, m/s",
+            )?,
+            accel_mps2: bounded(
+                "noise_accel_mps2",
+                self.noise_accel_mps2,
+                1000.0,
+                "an accelerometer noise, m/s^2",
+            )?,
+            force_n: bounded("noise_force_n", self.noise_force_n, 1e5, "a force noise, N")?,
+            deflection_m: bounded(
+                "noise_deflection_m",
+                self.noise_deflection_m,
+                1.0,
+                "a deflection noise, m",
+            )?,
+            seed: self.seed.unwrap_or(1),
+            fault_corner,
+            fault_from_s: nn("fault_from_s", self.fault_from_s)?,
+            look_ahead_m,
+            look_ahead_noise_m: bounded(
+                "look_ahead_noise_m",
+                self.look_ahead_noise_m,
+                1.0,
+                "a road sensor's noise, m",
+            )?,
         })
+    }
+}
+
+impl MetricsToml {
+    /// The seat point for a_w (ahead, left of the centre of mass), m, within 10 m.
+    fn validate(&self, f: &Fields) -> Result<(f64, f64), ScenarioError> {
+        let within = |key: &str, v: f64| f.within(key, v, -10.0, 10.0, "m");
+        Ok((
+            within("seat_x_m", self.seat_x_m.unwrap_or(0.3))?,
+            within("seat_y_m", self.seat_y_m.unwrap_or(0.35))?,
+        ))
     }
 }

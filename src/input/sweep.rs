@@ -17,7 +17,9 @@
 
 use std::path::{Path, PathBuf};
 
+use fieldcheck::{FieldError, Fields};
 use rayon::prelude::*;
+use serde::Deserialize;
 
 use crate::scenario::Scenario;
 use crate::sim::RunSummary;
@@ -50,159 +52,180 @@ pub struct RunSpec {
 }
 
 fn err(file: &str, key: &str, msg: impl Into<String>) -> Error {
-    Error::Other(format!("{file}: `{key}`: {}", msg.into()))
+    Error::Input(FieldError::new(file, key, msg))
 }
 
 use crate::scenario::set_path;
 
+/// The most runs a sweep may have (the product of its values times its controllers): each is
+/// checked before the first runs, and a million runs of the paper case are some three hours.
+pub const MAX_RUNS: usize = 1_000_000;
+
+/// A sweep file as written.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SweepToml {
+    /// The base scenario, relative to the sweep file.
+    scenario: String,
+    /// Controllers to run on every case.
+    controllers: Vec<String>,
+    /// The model (default `reference`).
+    model: Option<String>,
+    /// Varied keys: a list of values, or `{ from, to, step }`.
+    #[serde(default)]
+    vary: toml::Table,
+}
+
+/// `{ from, to, step }` of a varied key.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RangeToml {
+    from: f64,
+    to: f64,
+    step: f64,
+}
+
+impl RangeToml {
+    /// `from, from + step, ...` up to `to`: a positive step, a range that is not empty and has
+    /// at most [`MAX_RUNS`] values.
+    fn values(&self, f: &Fields, key: &str) -> Result<Vec<toml::Value>, FieldError> {
+        let (from, to) = (f.finite(key, self.from)?, f.finite(key, self.to)?);
+        let step = f.positive(&format!("{key}.step"), self.step)?;
+        if to < from {
+            return Err(f.err(
+                key,
+                format!("empty range: to = {to} is below from = {from}"),
+            ));
+        }
+        let n = ((to - from) / step + 1e-9).floor() + 1.0;
+        if n > MAX_RUNS as f64 {
+            return Err(f.err(
+                key,
+                format!("{n:.3e} values, above the limit of {MAX_RUNS} runs"),
+            ));
+        }
+        Ok((0..n as usize)
+            .map(|i| toml::Value::Float(from + step * i as f64))
+            .collect())
+    }
+}
+
 impl Sweep {
-    /// Read and check a sweep file (the base scenario and every varied key included).
+    /// Read and check a sweep file: the base scenario, every varied key and value, every
+    /// controller, and every run's scenario, before anything runs.
     pub fn load(path: &Path) -> Result<Self, Error> {
         let file = path.display().to_string();
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| Error::Other(format!("{file}: cannot read: {e}")))?;
-        let t: toml::Table = text.parse().map_err(|e: toml::de::Error| {
-            Error::Other(format!(
-                "{file}: {}",
-                e.message().split_whitespace().collect::<Vec<_>>().join(" ")
-            ))
-        })?;
-        for k in t.keys() {
-            if !["scenario", "controllers", "model", "vary"].contains(&k.as_str()) {
-                return Err(err(
-                    &file,
-                    k,
-                    "unknown key (scenario, controllers, model, vary)",
-                ));
-            }
-        }
-        let dir = path.parent().unwrap_or(Path::new(".")).to_path_buf();
-        let scen = t.get("scenario").and_then(|v| v.as_str()).ok_or_else(|| {
-            err(
-                &file,
-                "scenario",
-                "missing (a scenario file relative to this one)",
-            )
-        })?;
-        let base_path = dir.join(scen);
+        let text = fieldcheck::read_text(path)?;
+        let raw: SweepToml = fieldcheck::from_toml(&file, &text)?;
+        let f = Fields::new(&file);
+        let base_path = path.parent().unwrap_or(Path::new(".")).join(&raw.scenario);
         let base_src = std::fs::read_to_string(&base_path)
-            .map_err(|e| err(&file, "scenario", format!("{}: {e}", base_path.display())))?;
-        let base_text: toml::Table = base_src
-            .parse()
-            .map_err(|e: toml::de::Error| err(&file, "scenario", e.message().to_string()))?;
-        let controllers: Vec<String> = match t.get("controllers") {
-            Some(toml::Value::Array(a)) if !a.is_empty() => a
-                .iter()
-                .map(|v| {
-                    v.as_str()
-                        .map(str::to_string)
-                        .ok_or_else(|| err(&file, "controllers", "expected names"))
-                })
-                .collect::<Result<_, _>>()?,
-            _ => {
-                return Err(err(
-                    &file,
-                    "controllers",
-                    "needs a non-empty list of controller names",
-                ))
-            }
-        };
-        let model = t
-            .get("model")
-            .and_then(|v| v.as_str())
-            .unwrap_or("reference")
-            .to_string();
-        if !crate::jobs::MODELS.contains(&model.as_str()) {
-            return Err(err(&file, "model", format!("unknown model `{model}`")));
+            .map_err(|e| f.err("scenario", format!("{}: {e}", base_path.display())))?;
+        let base_text: toml::Table =
+            fieldcheck::from_toml(&base_path.display().to_string(), &base_src)?;
+        if raw.controllers.is_empty() {
+            return Err(f
+                .err("controllers", "needs a non-empty list of controller names")
+                .into());
         }
+        let model = raw.model.unwrap_or_else(|| "reference".into());
+        f.one_of("model", "model", &model, &crate::jobs::MODELS)?;
         let mut vary = Vec::new();
-        if let Some(v) = t.get("vary") {
-            let vt = v
-                .as_table()
-                .ok_or_else(|| err(&file, "vary", "expected a table"))?;
-            for (k, spec) in vt {
-                let key = format!("vary.{k}");
-                let values: Vec<toml::Value> = match spec {
-                    toml::Value::Array(a) => {
-                        if a.is_empty() {
-                            return Err(err(&file, &key, "empty list of values"));
-                        }
-                        a.clone()
-                    }
-                    toml::Value::Table(r) => {
-                        let num = |n: &str| -> Result<f64, Error> {
-                            r.get(n)
-                                .and_then(|x| x.as_float().or(x.as_integer().map(|i| i as f64)))
-                                .ok_or_else(|| err(&file, &format!("{key}.{n}"), "missing number"))
-                        };
-                        for rk in r.keys() {
-                            if !["from", "to", "step"].contains(&rk.as_str()) {
-                                return Err(err(
-                                    &file,
-                                    &format!("{key}.{rk}"),
-                                    "unknown (from, to, step)",
-                                ));
-                            }
-                        }
-                        let (from, to, step) = (num("from")?, num("to")?, num("step")?);
-                        if !(step.is_finite() && step > 0.0) {
-                            return Err(err(
-                                &file,
-                                &format!("{key}.step"),
-                                format!("must be > 0, found {step}"),
-                            ));
-                        }
-                        if to.is_nan() || from.is_nan() || to < from {
-                            return Err(err(
-                                &file,
-                                &key,
-                                format!("empty range: to = {to} is below from = {from}"),
-                            ));
-                        }
-                        let n = ((to - from) / step + 1e-9).floor() as usize + 1;
-                        (0..n)
-                            .map(|i| toml::Value::Float(from + step * i as f64))
-                            .collect()
-                    }
-                    _ => return Err(err(&file, &key, "expected a list or { from, to, step }")),
-                };
-                vary.push((k.clone(), values));
+        let mut runs = raw.controllers.len();
+        for (k, spec) in &raw.vary {
+            let key = format!("vary.{k}");
+            let values = match spec {
+                toml::Value::Array(a) if a.is_empty() => {
+                    return Err(f.err(&key, "empty list of values").into())
+                }
+                toml::Value::Array(a) => a.clone(),
+                toml::Value::Table(_) => RangeToml::deserialize(spec.clone())
+                    .map_err(|e| f.err(&key, e.message()))?
+                    .values(&f, &key)?,
+                _ => return Err(f.err(&key, "expected a list or { from, to, step }").into()),
+            };
+            runs = runs.saturating_mul(values.len());
+            if runs > MAX_RUNS {
+                return Err(f
+                    .err(
+                        &key,
+                        format!("the sweep would have more than {MAX_RUNS} runs"),
+                    )
+                    .into());
             }
+            vary.push((k.clone(), values));
         }
         let s = Sweep {
             file: file.clone(),
             base_text,
             base_dir: base_path.parent().unwrap_or(Path::new(".")).to_path_buf(),
             base_file: base_path.display().to_string(),
-            controllers,
+            controllers: raw.controllers,
             model,
             vary,
         };
-        // Check every varied key and value, and every controller, before anything runs.
-        for (k, values) in &s.vary {
+        s.check_every_run()?;
+        Ok(s)
+    }
+
+    /// Every varied value alone (so that an error names the key), then every run's scenario
+    /// (values that are valid alone may not be together), and every controller on the base case.
+    fn check_every_run(&self) -> Result<(), Error> {
+        let file = &self.file;
+        for (k, values) in &self.vary {
             for v in values {
-                let mut t = s.base_text.clone();
-                set_path(&mut t, k, v.clone()).map_err(|m| err(&file, &format!("vary.{k}"), m))?;
+                let mut t = self.base_text.clone();
+                set_path(&mut t, k, v.clone()).map_err(|m| err(file, &format!("vary.{k}"), m))?;
                 let text = toml::to_string(&t).map_err(|e| Error::Other(e.to_string()))?;
-                Scenario::parse(&s.base_file, &text, &s.base_dir).map_err(|e| {
+                Scenario::parse(&self.base_file, &text, &self.base_dir).map_err(|e| {
                     err(
-                        &file,
+                        file,
                         &format!("vary.{k}"),
                         format!("value {v} does not make a valid scenario: {e}"),
                     )
                 })?;
             }
         }
-        let probe = Scenario::parse(
-            &s.base_file,
-            &toml::to_string(&s.base_text).unwrap_or_default(),
-            &s.base_dir,
-        )?;
-        for c in &s.controllers {
-            crate::jobs::make_controller(c, &probe, &crate::jobs::vehicle_params(&probe)?)
-                .map_err(|e| err(&file, "controllers", e.to_string()))?;
+        if self.vary.len() > 1 {
+            for r in self
+                .runs()
+                .iter()
+                .filter(|r| r.controller == self.controllers[0])
+            {
+                self.scenario(r).map_err(|e| {
+                    err(
+                        file,
+                        "vary",
+                        format!(
+                            "run {} ({}) is not a valid scenario: {e}",
+                            r.index,
+                            self.label(r)
+                        ),
+                    )
+                })?;
+            }
         }
-        Ok(s)
+        let probe = Scenario::parse(
+            &self.base_file,
+            &toml::to_string(&self.base_text).unwrap_or_default(),
+            &self.base_dir,
+        )?;
+        let params = crate::jobs::vehicle_params(&probe)?;
+        for c in &self.controllers {
+            crate::jobs::make_controller(c, &probe, &params)
+                .map_err(|e| err(file, "controllers", e.to_string()))?;
+        }
+        Ok(())
+    }
+
+    /// A run's varied values as `key = value, ...`.
+    pub fn label(&self, r: &RunSpec) -> String {
+        self.vary
+            .iter()
+            .zip(&r.values)
+            .map(|((k, _), v)| format!("{k} = {v}"))
+            .collect::<Vec<_>>()
+            .join(", ")
     }
 
     /// Every run, in a fixed order: the varied keys' product (first key slowest), then controllers.

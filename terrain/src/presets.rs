@@ -3,68 +3,50 @@
 //! stock dampers). The measured roads are not published: these presets are a reconstruction,
 //! chosen so that the 7-DOF reference model with the stock dampers at 15 km/h gives mean W near
 //! those values. Section 1 is rougher and has bumps and potholes; section 2 is milder.
+//!
+//! Each preset is a terrain file in the format of [`crate::spec`] (`assets/terrain/NAME.toml`),
+//! embedded so that runs need no file.
 
-use crate::features::{Feature, Roughness, RouteGrid, Section, Shape, Track};
+use std::path::Path;
+
+use crate::features::{RouteGrid, Section};
+use crate::spec::{TerrainSource, TerrainSpec};
 use crate::TerrainError;
 
+/// The presets: name and the text of their terrain file.
+pub const PRESET_FILES: [(&str, &str); 2] = [
+    (
+        "offroad-1",
+        include_str!("../../assets/terrain/offroad-1.toml"),
+    ),
+    (
+        "offroad-2",
+        include_str!("../../assets/terrain/offroad-2.toml"),
+    ),
+];
+
 /// Names of the presets.
-pub const PRESETS: [&str; 2] = ["offroad-1", "offroad-2"];
+pub const PRESETS: [&str; 2] = [PRESET_FILES[0].0, PRESET_FILES[1].0];
 
-/// Roughness of `offroad-1`, Gd(n0) m³ (ISO class D, near its geometric mean 1024e-6).
-pub const OFFROAD_1_GD_M3: f64 = 970e-6;
-/// Roughness of `offroad-2`, Gd(n0) m³ (ISO class D, lower half).
-pub const OFFROAD_2_GD_M3: f64 = 720e-6;
-
-/// Sections of a preset and its length (m).
+/// Sections of a preset, read from its terrain file.
 pub fn preset(name: &str) -> Result<Vec<Section>, TerrainError> {
-    match name {
-        "offroad-1" => {
-            // 400 m of rough track, with a bump or a pothole every 40 m, alternating sides.
-            let mut features = Vec::new();
-            for k in 0..9 {
-                let at = 30.0 + 40.0 * k as f64;
-                let track = match k % 3 {
-                    0 => Track::Left,
-                    1 => Track::Right,
-                    _ => Track::Both,
-                };
-                let shape = if k % 2 == 0 {
-                    Shape::CosineBump {
-                        height_m: 0.06,
-                        length_m: 1.2,
-                    }
-                } else {
-                    Shape::Pothole {
-                        depth_m: 0.05,
-                        length_m: 0.9,
-                    }
-                };
-                features.push(Feature {
-                    shape,
-                    at_m: at,
-                    track,
-                });
-            }
-            Ok(vec![Section {
-                length_m: 400.0,
-                roughness: Some(Roughness {
-                    gd_n0_m3: OFFROAD_1_GD_M3,
-                    coherence: Some((1.6, 0.8)),
-                }),
-                features,
-            }])
-        }
-        "offroad-2" => Ok(vec![Section {
-            length_m: 400.0,
-            roughness: Some(Roughness {
-                gd_n0_m3: OFFROAD_2_GD_M3,
-                coherence: Some((3.0, 1.3)),
-            }),
-            features: vec![],
-        }]),
-        other => Err(TerrainError::new(
+    let (_, text) = PRESET_FILES
+        .iter()
+        .find(|(n, _)| *n == name)
+        .ok_or_else(|| {
+            TerrainError::new(
+                "preset",
+                format!("unknown preset `{name}` (known: {})", PRESETS.join(", ")),
+            )
+        })?;
+    let file = format!("assets/terrain/{name}.toml");
+    let spec = TerrainSpec::from_toml(&file, text, Path::new("."))
+        .map_err(|e| TerrainError::new("preset", e.to_string()))?;
+    match spec.source {
+        TerrainSource::Sections(s) => Ok(s),
+        _ => Err(TerrainError::new(
             "preset",
-            format!("unknown preset `{other}` (known: {})", PRESETS.join(", ")),
+            format!("{file}: a preset is made of sections"),
         )),
     }
 }

@@ -14,7 +14,8 @@
 //! dy_m = 0.1                # heightfield lateral spacing
 //! [[excitation.terrain.section]]
 //! length_m = 100.0
-//! class = "D"
+//! class = "D"               # or gd_n0_m3 = 970e-6, optionally with
+//! # coherence_omega_p_radpm = 1.6 and coherence_p = 0.8 (left/right coherence after Ammon)
 //! [[excitation.terrain.section.feature]]
 //! kind = "bump"             # sine, bump, pothole, step, ramp, washboard
 //! at_m = 40.0
@@ -22,8 +23,14 @@
 //! length_m = 1.0
 //! track = "left"            # both (default), left, right
 //! ```
+//!
+//! The table is read into [`TerrainToml`] with serde, then [`TerrainSpec::validate`] checks it.
+//! The presets are files in this format (`assets/terrain/`).
 
 use std::path::{Path, PathBuf};
+
+use fieldcheck::{FieldError, Fields};
+use serde::Deserialize;
 
 use crate::features::{build_route, Feature, Roughness, RouteGrid, Section, Shape, Track};
 use crate::iso::RoadClass;
@@ -53,316 +60,318 @@ pub struct TerrainSpec {
     pub dy_m: f64,
 }
 
-type FieldResult<T> = Result<T, (String, String)>;
-
-fn num(t: &toml::Table, k: &str) -> FieldResult<Option<f64>> {
-    match t.get(k) {
-        None => Ok(None),
-        Some(toml::Value::Float(f)) if f.is_finite() => Ok(Some(*f)),
-        Some(toml::Value::Integer(i)) => Ok(Some(*i as f64)),
-        Some(v) => Err((
-            k.to_string(),
-            format!("expected a finite number, found {v}"),
-        )),
-    }
+/// A terrain table as written (every key optional; [`TerrainSpec::validate`] checks them).
+#[derive(Deserialize, Clone, Debug, Default)]
+#[serde(deny_unknown_fields)]
+pub struct TerrainToml {
+    /// A preset's name.
+    pub preset: Option<String>,
+    /// A file's path, relative to the file that names it.
+    pub file: Option<String>,
+    /// ISO class of a one-section route (A-H).
+    pub class: Option<String>,
+    /// Gd(n0) of a one-section route, m³.
+    pub gd_n0_m3: Option<f64>,
+    /// Coherence `Omega_p` of a one-section route, rad/m.
+    pub coherence_omega_p_radpm: Option<f64>,
+    /// Coherence exponent `p` of a one-section route.
+    pub coherence_p: Option<f64>,
+    /// Length of a one-section route, m.
+    pub length_m: Option<f64>,
+    /// Sample spacing, m.
+    pub dx_m: Option<f64>,
+    /// Random seed.
+    pub seed: Option<u64>,
+    /// Roughness band `[low, high]`, cycle/m.
+    pub band_cpm: Option<[f64; 2]>,
+    /// PSD waviness `w`.
+    pub waviness: Option<f64>,
+    /// Distance between the wheel tracks, m.
+    pub track_width_m: Option<f64>,
+    /// Flat start, m.
+    pub run_in_m: Option<f64>,
+    /// Heightfield width, m.
+    pub width_m: Option<f64>,
+    /// Heightfield lateral spacing, m.
+    pub dy_m: Option<f64>,
+    /// Sections of a route.
+    pub section: Option<Vec<SectionToml>>,
+    /// Features of a one-section route.
+    pub feature: Option<Vec<FeatureToml>>,
 }
 
-fn string(t: &toml::Table, k: &str) -> FieldResult<Option<String>> {
-    match t.get(k) {
-        None => Ok(None),
-        Some(toml::Value::String(s)) => Ok(Some(s.clone())),
-        Some(v) => Err((k.to_string(), format!("expected a string, found {v}"))),
-    }
+/// A `[[section]]` as written.
+#[derive(Deserialize, Clone, Debug)]
+#[serde(deny_unknown_fields)]
+pub struct SectionToml {
+    /// Length, m.
+    pub length_m: f64,
+    /// ISO class (A-H).
+    pub class: Option<String>,
+    /// Gd(n0), m³.
+    pub gd_n0_m3: Option<f64>,
+    /// Coherence `Omega_p`, rad/m.
+    pub coherence_omega_p_radpm: Option<f64>,
+    /// Coherence exponent `p`.
+    pub coherence_p: Option<f64>,
+    /// Features, from the section's start.
+    #[serde(default)]
+    pub feature: Vec<FeatureToml>,
 }
 
-fn only(t: &toml::Table, allowed: &[&str], prefix: &str) -> FieldResult<()> {
-    for k in t.keys() {
-        if !allowed.contains(&k.as_str()) {
-            return Err((
-                format!("{prefix}{k}"),
-                format!("unknown key (allowed: {})", allowed.join(", ")),
-            ));
-        }
-    }
-    Ok(())
+/// A `[[feature]]` as written: `kind` says which dimensions it needs.
+#[derive(Deserialize, Clone, Debug)]
+#[serde(deny_unknown_fields)]
+pub struct FeatureToml {
+    /// sine, bump, pothole, step, ramp or washboard.
+    pub kind: String,
+    /// Start, m from the section's start.
+    pub at_m: f64,
+    /// both (default), left or right.
+    pub track: Option<String>,
+    /// Amplitude (sine, washboard), m.
+    pub amplitude_m: Option<f64>,
+    /// Wavelength (sine, washboard), m.
+    pub wavelength_m: Option<f64>,
+    /// Length along the route, m.
+    pub length_m: Option<f64>,
+    /// Height (bump, step, ramp), m.
+    pub height_m: Option<f64>,
+    /// Depth (pothole), m.
+    pub depth_m: Option<f64>,
 }
 
-fn roughness(t: &toml::Table, prefix: &str) -> FieldResult<Option<Roughness>> {
-    let class = string(t, "class")?;
-    let gd = num(t, "gd_n0_m3")?;
-    match (class, gd) {
-        (Some(_), Some(_)) => Err((
-            format!("{prefix}gd_n0_m3"),
-            "give class or gd_n0_m3, not both".into(),
-        )),
+/// The feature kinds, as `kind` names them.
+pub const FEATURE_KINDS: [&str; 6] = ["sine", "bump", "pothole", "step", "ramp", "washboard"];
+/// The tracks a feature may be on.
+pub const TRACKS: [&str; 3] = ["both", "left", "right"];
+
+/// A terrain's own error (a field of the terrain, no file) as a [`FieldError`] under `f`.
+fn terrain_err(f: &Fields, e: TerrainError) -> FieldError {
+    f.err(&e.field, e.message)
+}
+
+/// The roughness of a route or section: a class or `gd_n0_m3` (not both), the coherence shape
+/// the class's unless given.
+fn roughness(
+    f: &Fields,
+    class: &Option<String>,
+    gd_n0_m3: Option<f64>,
+    coherence: [Option<f64>; 2],
+) -> Result<Option<Roughness>, FieldError> {
+    let mut r = match (class, gd_n0_m3) {
+        (Some(_), Some(_)) => return Err(f.err("gd_n0_m3", "give class or gd_n0_m3, not both")),
         (Some(c), None) => {
-            let c = RoadClass::parse(&c).map_err(|e| (format!("{prefix}class"), e.message))?;
-            Ok(Some(Roughness::class(c)))
+            Roughness::class(RoadClass::parse(c).map_err(|e| f.err("class", e.message))?)
         }
-        (None, Some(g)) => {
-            if g <= 0.0 {
-                return Err((
-                    format!("{prefix}gd_n0_m3"),
-                    format!("must be > 0, found {g}"),
+        (None, Some(g)) => Roughness {
+            gd_n0_m3: f.positive("gd_n0_m3", g)?,
+            coherence: None,
+        },
+        (None, None) => {
+            if coherence.iter().any(Option::is_some) {
+                return Err(f.err(
+                    "coherence_p",
+                    "a coherence needs a roughness (class or gd_n0_m3)",
                 ));
             }
-            Ok(Some(Roughness {
-                gd_n0_m3: g,
-                coherence: None,
-            }))
+            return Ok(None);
         }
-        (None, None) => Ok(None),
+    };
+    match coherence {
+        [Some(omega_p), Some(p)] => {
+            r.coherence = Some((
+                f.positive("coherence_omega_p_radpm", omega_p)?,
+                f.positive("coherence_p", p)?,
+            ))
+        }
+        [None, None] => {}
+        _ => {
+            return Err(f.err(
+                "coherence_p",
+                "give both coherence_omega_p_radpm and coherence_p, or neither",
+            ))
+        }
+    }
+    Ok(Some(r))
+}
+
+impl FeatureToml {
+    fn validate(&self, f: &Fields) -> Result<Feature, FieldError> {
+        let track = self.track.as_deref().unwrap_or("both");
+        let track = match f.one_of("track", "track", track, &TRACKS)? {
+            0 => Track::Both,
+            1 => Track::Left,
+            _ => Track::Right,
+        };
+        let kind = f.one_of("kind", "feature", &self.kind, &FEATURE_KINDS)?;
+        let need = |k: &str, v: Option<f64>| {
+            v.ok_or_else(|| f.err(k, format!("missing (needed by kind = \"{}\")", self.kind)))
+        };
+        let amplitude = || need("amplitude_m", self.amplitude_m);
+        let wavelength = || need("wavelength_m", self.wavelength_m);
+        let length = || need("length_m", self.length_m);
+        let height = || need("height_m", self.height_m);
+        let shape = match kind {
+            0 => Shape::Sine {
+                amplitude_m: amplitude()?,
+                wavelength_m: wavelength()?,
+                length_m: length()?,
+            },
+            1 => Shape::CosineBump {
+                height_m: height()?,
+                length_m: length()?,
+            },
+            2 => Shape::Pothole {
+                depth_m: need("depth_m", self.depth_m)?,
+                length_m: length()?,
+            },
+            3 => Shape::Step {
+                height_m: height()?,
+            },
+            4 => Shape::Ramp {
+                height_m: height()?,
+                length_m: length()?,
+            },
+            _ => Shape::Washboard {
+                amplitude_m: amplitude()?,
+                wavelength_m: wavelength()?,
+                length_m: length()?,
+            },
+        };
+        shape.check().map_err(|e| terrain_err(f, e))?;
+        Ok(Feature {
+            shape,
+            at_m: f.finite("at_m", self.at_m)?,
+            track,
+        })
     }
 }
 
-fn feature(t: &toml::Table, prefix: &str) -> FieldResult<Feature> {
-    only(
-        t,
-        &[
-            "kind",
-            "at_m",
-            "track",
-            "amplitude_m",
-            "wavelength_m",
-            "length_m",
-            "height_m",
-            "depth_m",
-        ],
-        prefix,
-    )?;
-    let kind = string(t, "kind")?.ok_or((format!("{prefix}kind"), "missing".to_string()))?;
-    let at_m = num(t, "at_m")?.ok_or((format!("{prefix}at_m"), "missing".to_string()))?;
-    let track = match string(t, "track")?.as_deref() {
-        None | Some("both") => Track::Both,
-        Some("left") => Track::Left,
-        Some("right") => Track::Right,
-        Some(o) => {
-            return Err((
-                format!("{prefix}track"),
-                format!("unknown track `{o}` (both, left, right)"),
-            ))
-        }
-    };
-    let need = |k: &str| -> FieldResult<f64> {
-        num(t, k)?.ok_or((
-            format!("{prefix}{k}"),
-            format!("missing (needed by kind = \"{kind}\")"),
-        ))
-    };
-    let shape = match kind.as_str() {
-        "sine" => Shape::Sine {
-            amplitude_m: need("amplitude_m")?,
-            wavelength_m: need("wavelength_m")?,
-            length_m: need("length_m")?,
-        },
-        "bump" => Shape::CosineBump {
-            height_m: need("height_m")?,
-            length_m: need("length_m")?,
-        },
-        "pothole" => Shape::Pothole {
-            depth_m: need("depth_m")?,
-            length_m: need("length_m")?,
-        },
-        "step" => Shape::Step {
-            height_m: need("height_m")?,
-        },
-        "ramp" => Shape::Ramp {
-            height_m: need("height_m")?,
-            length_m: need("length_m")?,
-        },
-        "washboard" => Shape::Washboard {
-            amplitude_m: need("amplitude_m")?,
-            wavelength_m: need("wavelength_m")?,
-            length_m: need("length_m")?,
-        },
-        o => {
-            return Err((
-                format!("{prefix}kind"),
-                format!("unknown feature `{o}` (sine, bump, pothole, step, ramp, washboard)"),
-            ))
-        }
-    };
-    shape
-        .check()
-        .map_err(|e| (format!("{prefix}{}", e.field), e.message))?;
-    Ok(Feature { shape, at_m, track })
+fn features(f: &Fields, list: &[FeatureToml]) -> Result<Vec<Feature>, FieldError> {
+    list.iter()
+        .enumerate()
+        .map(|(i, t)| t.validate(&f.table(&format!("feature[{i}]"))))
+        .collect()
 }
 
-fn features(t: &toml::Table, prefix: &str) -> FieldResult<Vec<Feature>> {
-    match t.get("feature") {
-        None => Ok(vec![]),
-        Some(toml::Value::Array(a)) => a
-            .iter()
-            .enumerate()
-            .map(|(i, v)| match v {
-                toml::Value::Table(ft) => feature(ft, &format!("{prefix}feature[{i}].")),
-                _ => Err((format!("{prefix}feature[{i}]"), "expected a table".into())),
-            })
-            .collect(),
-        Some(_) => Err((
-            format!("{prefix}feature"),
-            "expected an array of tables ([[feature]])".into(),
-        )),
+impl SectionToml {
+    fn validate(&self, f: &Fields, dx_m: f64) -> Result<Section, FieldError> {
+        if !(self.length_m > dx_m) {
+            return Err(f.err(
+                "length_m",
+                format!("must exceed dx_m = {dx_m} m, found {}", self.length_m),
+            ));
+        }
+        Ok(Section {
+            length_m: self.length_m,
+            roughness: roughness(
+                f,
+                &self.class,
+                self.gd_n0_m3,
+                [self.coherence_omega_p_radpm, self.coherence_p],
+            )?,
+            features: features(f, &self.feature)?,
+        })
     }
 }
 
-const KEYS: [&str; 15] = [
-    "preset",
-    "class",
-    "gd_n0_m3",
-    "file",
-    "length_m",
-    "dx_m",
-    "seed",
-    "band_cpm",
-    "waviness",
-    "track_width_m",
-    "run_in_m",
-    "width_m",
-    "dy_m",
-    "section",
-    "feature",
-];
+impl TerrainToml {
+    /// The generation grid: the presets' defaults with this table's keys.
+    fn grid(&self, f: &Fields) -> Result<RouteGrid, FieldError> {
+        let mut grid = presets::default_grid(self.seed.unwrap_or(1));
+        let pos = |k: &str, v: Option<f64>, d: f64| f.positive(k, v.unwrap_or(d));
+        grid.dx_m = pos("dx_m", self.dx_m, grid.dx_m)?;
+        grid.waviness = pos("waviness", self.waviness, grid.waviness)?;
+        grid.track_width_m = pos("track_width_m", self.track_width_m, grid.track_width_m)?;
+        grid.run_in_m = f.non_negative("run_in_m", self.run_in_m.unwrap_or(grid.run_in_m))?;
+        if let Some([lo, hi]) = self.band_cpm {
+            if !(lo > 0.0 && hi > lo && hi.is_finite()) {
+                return Err(f.err(
+                    "band_cpm",
+                    format!("needs 0 < low < high, found [{lo}, {hi}]"),
+                ));
+            }
+            grid.band_cpm = (lo, hi);
+        }
+        Ok(grid)
+    }
 
-impl TerrainSpec {
-    /// Read a terrain table; `base` resolves a relative `file`. Errors are `(key, message)`.
-    pub fn from_table(t: &toml::Table, base: &Path) -> Result<Self, (String, String)> {
-        only(t, &KEYS, "")?;
-        let seed = match t.get("seed") {
-            None => 1,
-            Some(toml::Value::Integer(i)) if *i >= 0 => *i as u64,
-            Some(v) => {
-                return Err((
-                    "seed".into(),
-                    format!("expected a non-negative integer, found {v}"),
+    /// The one source this table names: a preset, a file, sections, or one section's roughness
+    /// and features.
+    fn source(
+        &self,
+        f: &Fields,
+        grid: &RouteGrid,
+        base: &Path,
+    ) -> Result<TerrainSource, FieldError> {
+        let one_section = self.class.is_some() || self.gd_n0_m3.is_some() || self.feature.is_some();
+        let chosen = [
+            self.preset.is_some(),
+            self.file.is_some(),
+            one_section,
+            self.section.is_some(),
+        ];
+        match chosen.iter().filter(|b| **b).count() {
+            0 => {
+                return Err(f.err(
+                    "preset",
+                    "give one of preset, class, gd_n0_m3, feature, section or file",
                 ))
             }
-        };
-        let mut grid = presets::default_grid(seed);
-        let pos = |k: &str, v: Option<f64>, d: f64| -> FieldResult<f64> {
-            let x = v.unwrap_or(d);
-            if x > 0.0 {
-                Ok(x)
-            } else {
-                Err((k.to_string(), format!("must be > 0, found {x}")))
+            1 => {}
+            _ => {
+                return Err(f.err(
+                    "preset",
+                    "give only one of preset, file, class/gd_n0_m3/feature, section",
+                ))
             }
-        };
-        grid.dx_m = pos("dx_m", num(t, "dx_m")?, grid.dx_m)?;
-        grid.waviness = pos("waviness", num(t, "waviness")?, grid.waviness)?;
-        grid.track_width_m = pos(
-            "track_width_m",
-            num(t, "track_width_m")?,
-            grid.track_width_m,
-        )?;
-        grid.run_in_m = num(t, "run_in_m")?.unwrap_or(grid.run_in_m);
-        if grid.run_in_m < 0.0 {
-            return Err((
-                "run_in_m".into(),
-                format!("must be >= 0, found {}", grid.run_in_m),
-            ));
         }
-        if let Some(b) = t.get("band_cpm") {
-            let arr = b.as_array().filter(|a| a.len() == 2).ok_or((
-                "band_cpm".to_string(),
-                "expected [low, high] in cycle/m".to_string(),
-            ))?;
-            let v: Vec<f64> = arr
+        if let Some(p) = &self.preset {
+            presets::preset(p).map_err(|e| terrain_err(f, e))?;
+            return Ok(TerrainSource::Preset(p.clone()));
+        }
+        if let Some(file) = &self.file {
+            return Ok(TerrainSource::File(base.join(file)));
+        }
+        if let Some(sections) = &self.section {
+            return sections
                 .iter()
-                .map(|x| {
-                    x.as_float()
-                        .or(x.as_integer().map(|i| i as f64))
-                        .unwrap_or(f64::NAN)
-                })
-                .collect();
-            if !(v[0] > 0.0 && v[1] > v[0]) {
-                return Err((
-                    "band_cpm".into(),
-                    format!("needs 0 < low < high, found {v:?}"),
-                ));
-            }
-            grid.band_cpm = (v[0], v[1]);
+                .enumerate()
+                .map(|(i, s)| s.validate(&f.table(&format!("section[{i}]")), grid.dx_m))
+                .collect::<Result<_, _>>()
+                .map(TerrainSource::Sections);
         }
-        let width_m = pos("width_m", num(t, "width_m")?, 8.0)?;
-        let dy_m = pos("dy_m", num(t, "dy_m")?, 0.1)?;
-        let preset = string(t, "preset")?;
-        let file = string(t, "file")?;
-        let top_rough = roughness(t, "")?;
-        let sections_given = t.contains_key("section");
-        let chosen = [
-            preset.is_some(),
-            file.is_some(),
-            top_rough.is_some() || t.contains_key("feature"),
-            sections_given,
-        ]
-        .iter()
-        .filter(|b| **b)
-        .count();
-        if chosen == 0 {
-            return Err((
-                "preset".into(),
-                "give one of preset, class, gd_n0_m3, feature, section or file".into(),
+        let length_m = f.positive("length_m", f.required("length_m", self.length_m)?)?;
+        if grid.dx_m >= length_m {
+            return Err(f.err(
+                "dx_m",
+                format!("{} m is not below length_m = {length_m} m", grid.dx_m),
             ));
         }
-        if chosen > 1 {
-            return Err((
-                "preset".into(),
-                "give only one of preset, file, class/gd_n0_m3/feature, section".into(),
-            ));
-        }
-        let source = if let Some(p) = preset {
-            presets::preset(&p).map_err(|e| (e.field, e.message))?;
-            TerrainSource::Preset(p)
-        } else if let Some(f) = file {
-            TerrainSource::File(base.join(f))
-        } else if sections_given {
-            let arr = t.get("section").and_then(|v| v.as_array()).ok_or((
-                "section".to_string(),
-                "expected [[section]] tables".to_string(),
-            ))?;
-            let mut out = Vec::new();
-            for (i, v) in arr.iter().enumerate() {
-                let prefix = format!("section[{i}].");
-                let st = v
-                    .as_table()
-                    .ok_or((format!("section[{i}]"), "expected a table".to_string()))?;
-                only(st, &["length_m", "class", "gd_n0_m3", "feature"], &prefix)?;
-                let length_m = num(st, "length_m")?
-                    .ok_or((format!("{prefix}length_m"), "missing".to_string()))?;
-                if !(length_m > grid.dx_m) {
-                    return Err((
-                        format!("{prefix}length_m"),
-                        format!("must exceed dx_m = {} m, found {length_m}", grid.dx_m),
-                    ));
-                }
-                out.push(Section {
-                    length_m,
-                    roughness: roughness(st, &prefix)?,
-                    features: features(st, &prefix)?,
-                });
-            }
-            TerrainSource::Sections(out)
-        } else {
-            let length_m =
-                num(t, "length_m")?.ok_or(("length_m".to_string(), "missing".to_string()))?;
-            if !(length_m > 0.0) {
-                return Err(("length_m".into(), format!("must be > 0, found {length_m}")));
-            }
-            if grid.dx_m >= length_m {
-                return Err((
-                    "dx_m".into(),
-                    format!("{} m is not below length_m = {length_m} m", grid.dx_m),
-                ));
-            }
-            TerrainSource::Sections(vec![Section {
-                length_m,
-                roughness: top_rough,
-                features: features(t, "")?,
-            }])
-        };
+        Ok(TerrainSource::Sections(vec![Section {
+            length_m,
+            roughness: roughness(
+                f,
+                &self.class,
+                self.gd_n0_m3,
+                [self.coherence_omega_p_radpm, self.coherence_p],
+            )?,
+            features: features(f, self.feature.as_deref().unwrap_or_default())?,
+        }]))
+    }
+}
+
+impl TerrainSpec {
+    /// Check a terrain table; `f` says where it is (file and key prefix), `base` resolves a
+    /// relative `file`.
+    pub fn validate(raw: &TerrainToml, f: &Fields, base: &Path) -> Result<Self, FieldError> {
+        let grid = raw.grid(f)?;
+        let source = raw.source(f, &grid, base)?;
         let nyquist = 0.5 / grid.dx_m;
         if grid.band_cpm.1 > nyquist {
-            return Err((
-                "band_cpm".into(),
+            return Err(f.err(
+                "band_cpm",
                 format!(
                     "upper limit {} cycle/m is above the Nyquist limit {nyquist} cycle/m of dx_m = {} m",
                     grid.band_cpm.1, grid.dx_m
@@ -372,9 +381,22 @@ impl TerrainSpec {
         Ok(Self {
             source,
             grid,
-            width_m,
-            dy_m,
+            width_m: f.positive("width_m", raw.width_m.unwrap_or(8.0))?,
+            dy_m: f.positive("dy_m", raw.dy_m.unwrap_or(0.1))?,
         })
+    }
+
+    /// Read and check a terrain file's text (a features file); `file` names it in errors.
+    pub fn from_toml(file: &str, text: &str, base: &Path) -> Result<Self, FieldError> {
+        let raw: TerrainToml = fieldcheck::from_toml(file, text)?;
+        Self::validate(&raw, &Fields::new(file), base)
+    }
+
+    /// Check a terrain table built in code (the `honker terrain` flags); `file` names its origin.
+    pub fn from_table(t: &toml::Table, file: &str, base: &Path) -> Result<Self, FieldError> {
+        let raw = TerrainToml::deserialize(toml::Value::Table(t.clone()))
+            .map_err(|e| fieldcheck::message_error(file, e.message()))?;
+        Self::validate(&raw, &Fields::new(file), base)
     }
 
     /// The two-track profile this terrain describes.

@@ -165,9 +165,8 @@ fn png_heightmaps_keep_their_scale() {
 }
 
 fn spec_err(text: &str) -> String {
-    let t: toml::Table = text.parse().unwrap();
-    let (k, m) = TerrainSpec::from_table(&t, Path::new(".")).unwrap_err();
-    format!("{k}: {m}")
+    let e = TerrainSpec::from_toml("t.toml", text, Path::new(".")).unwrap_err();
+    format!("{}: {}", e.field, e.message)
 }
 
 #[test]
@@ -198,7 +197,7 @@ fn features_have_their_dimensions() {
     let t: toml::Table = "length_m = 50.0\nrun_in_m = 0.0\n[[feature]]\nkind = \"bump\"\nat_m = 10.0\nheight_m = 0.1\nlength_m = 1.0\ntrack = \"left\"\n[[feature]]\nkind = \"pothole\"\nat_m = 20.0\ndepth_m = 0.05\nlength_m = 0.8\n[[feature]]\nkind = \"step\"\nat_m = 30.0\nheight_m = 0.02\n[[feature]]\nkind = \"washboard\"\nat_m = 35.0\namplitude_m = 0.01\nwavelength_m = 0.5\nlength_m = 5.0\ntrack = \"right\""
         .parse()
         .unwrap();
-    let p = TerrainSpec::from_table(&t, Path::new("."))
+    let p = TerrainSpec::from_table(&t, "t.toml", Path::new("."))
         .unwrap()
         .profile()
         .unwrap();

@@ -98,7 +98,24 @@ pub fn toml_error(file: &str, text: &str, e: &toml::de::Error) -> FieldError {
         .map(|(k, _)| k.trim().trim_matches('"').to_string())
         .filter(|k| !k.is_empty() && !k.contains(char::is_whitespace))
         .unwrap_or_default();
-    FieldError::new(file, field, format!("line {line_no}: {msg}"))
+    let mut err = message_error(file, &msg);
+    if !field.is_empty() {
+        err.field = field;
+    }
+    err.message = format!("line {line_no}: {}", err.message);
+    err
+}
+
+/// A serde message without a place (`unknown field `x`, expected ...`, `missing field `x``) as
+/// a [`FieldError`] whose field is the key the message names.
+pub fn message_error(file: &str, message: &str) -> FieldError {
+    let field = ["unknown field `", "missing field `", "duplicate field `"]
+        .iter()
+        .find_map(|p| message.strip_prefix(p))
+        .and_then(|rest| rest.split_once('`'))
+        .map(|(k, _)| k.to_string())
+        .unwrap_or_default();
+    FieldError::new(file, field, message)
 }
 
 /// Where a validator is: the file and the dotted prefix of the table being checked. Its methods
