@@ -102,6 +102,22 @@ pub fn toml_error(file: &str, text: &str, e: &toml::de::Error) -> FieldError {
     if !field.is_empty() {
         err.field = field;
     }
+    // Inside a `[table]` or `[[array]]`: the key under that table's dotted name.
+    let table = text[..line_start]
+        .lines()
+        .rev()
+        .map(str::trim)
+        .find(|l| l.starts_with('['))
+        .map(|l| {
+            l.trim_start_matches('[')
+                .split(']')
+                .next()
+                .unwrap_or("")
+                .trim()
+        });
+    if let Some(t) = table.filter(|t| !t.is_empty() && !err.field.is_empty()) {
+        err.field = format!("{t}.{}", err.field);
+    }
     err.message = format!("line {line_no}: {}", err.message);
     err
 }
@@ -263,6 +279,24 @@ mod tests {
         assert!(
             e.to_string()
                 .starts_with("d.toml: not valid TOML: line 1: "),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn a_key_inside_a_table_is_named_with_the_table() {
+        #[derive(serde::Deserialize, Debug)]
+        #[serde(deny_unknown_fields)]
+        #[allow(dead_code)]
+        struct Outer {
+            dt_s: f64,
+            dampers: Raw,
+        }
+        let text = "dt_s = 0.001\n[dampers]\nname = \"a\"\nc_nspm = 1\ncolour = 3\n";
+        let e = from_toml::<Outer>("s.toml", text).unwrap_err();
+        assert_eq!(e.field, "dampers.colour", "{e}");
+        assert!(
+            e.message.starts_with("line 5: unknown field `colour`"),
             "{e}"
         );
     }
