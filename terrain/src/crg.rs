@@ -201,8 +201,68 @@ fn number(path: &Path, block: &str, key: &str, s: &str) -> Result<f64, TerrainEr
     Ok(v)
 }
 
-/// Parse an OpenCRG file's bytes; `path` names it in errors.
-pub fn parse(path: &Path, bytes: &[u8]) -> Result<Crg, TerrainError> {
+/// One `$KD_DEFINITION` line: the data format (`#:`), the u grid (`U:`) or a channel (`D:`).
+fn kd_definition(
+    path: &Path,
+    bname: &str,
+    content: &str,
+    h: &mut Header,
+) -> Result<(), TerrainError> {
+    let lower = content.to_ascii_lowercase();
+    if let Some(f) = content.strip_prefix("#:") {
+        h.format = Some(
+            CrgFormat::parse(f.trim())
+                .ok_or_else(|| err(path, bname, format!("unknown data format `#:{f}`")))?,
+        );
+    } else if let Some(rest) = lower.strip_prefix("u:") {
+        // U:reference line u,m,U0,DU
+        let parts: Vec<&str> = rest.split(',').collect();
+        if parts.len() >= 4 {
+            let u0 = number(path, bname, "U: u0", parts[2])?;
+            let du = number(path, bname, "U: increment", parts[3])?;
+            h.u_def = Some((u0, du));
+        }
+    } else if let Some(rest) = lower.strip_prefix("d:") {
+        let ch = if let Some(r) = rest.trim().strip_prefix("long section") {
+            let (what, unit) = r
+                .split_once(',')
+                .ok_or_else(|| err(path, bname, format!("`{content}`: no unit")))?;
+            if !unit.trim().starts_with('m') {
+                return Err(err(path, bname, format!("`{content}`: unit must be m")));
+            }
+            match what.trim().strip_prefix("at v") {
+                Some(v) => {
+                    let v = v.trim().trim_start_matches('=');
+                    Channel::Long(number(path, bname, "long section v", v)?)
+                }
+                None => Channel::LongIndex(number(path, bname, "long section", what)?),
+            }
+        } else if let Some(r) = rest.trim().strip_prefix("reference line") {
+            let name = r.split(',').next().unwrap_or("").trim();
+            match name {
+                "phi" => Channel::Phi,
+                "slope" => Channel::Slope,
+                "banking" => Channel::Bank,
+                "x" | "y" | "u" => Channel::Other,
+                other => {
+                    return Err(err(
+                        path,
+                        bname,
+                        format!("unknown reference line channel `{other}`"),
+                    ))
+                }
+            }
+        } else {
+            return Err(err(path, bname, format!("unknown channel `{content}`")));
+        };
+        h.channels.push(ch);
+    }
+
+    Ok(())
+}
+
+/// The header blocks up to the `$$$$` line: the header and where the data start.
+fn read_header(path: &Path, bytes: &[u8]) -> Result<(Header, usize), TerrainError> {
     let mut h = Header::default();
     let mut pos = 0usize;
     let mut block = String::new();
@@ -272,67 +332,16 @@ pub fn parse(path: &Path, bytes: &[u8]) -> Result<Crg, TerrainError> {
                     h.mods.push((key, v.trim().to_string()));
                 }
             }
-            "KD_DEFINITION" => {
-                let lower = content.to_ascii_lowercase();
-                if let Some(f) = content.strip_prefix("#:") {
-                    h.format = Some(CrgFormat::parse(f.trim()).ok_or_else(|| {
-                        err(path, &bname, format!("unknown data format `#:{f}`"))
-                    })?);
-                } else if let Some(rest) = lower.strip_prefix("u:") {
-                    // U:reference line u,m,U0,DU
-                    let parts: Vec<&str> = rest.split(',').collect();
-                    if parts.len() >= 4 {
-                        let u0 = number(path, &bname, "U: u0", parts[2])?;
-                        let du = number(path, &bname, "U: increment", parts[3])?;
-                        h.u_def = Some((u0, du));
-                    }
-                } else if let Some(rest) = lower.strip_prefix("d:") {
-                    let ch = if let Some(r) = rest.trim().strip_prefix("long section") {
-                        let (what, unit) = r
-                            .split_once(',')
-                            .ok_or_else(|| err(path, &bname, format!("`{content}`: no unit")))?;
-                        if !unit.trim().starts_with('m') {
-                            return Err(err(path, &bname, format!("`{content}`: unit must be m")));
-                        }
-                        match what.trim().strip_prefix("at v") {
-                            Some(v) => {
-                                let v = v.trim().trim_start_matches('=');
-                                Channel::Long(number(path, &bname, "long section v", v)?)
-                            }
-                            None => Channel::LongIndex(number(path, &bname, "long section", what)?),
-                        }
-                    } else if let Some(r) = rest.trim().strip_prefix("reference line") {
-                        let name = r.split(',').next().unwrap_or("").trim();
-                        match name {
-                            "phi" => Channel::Phi,
-                            "slope" => Channel::Slope,
-                            "banking" => Channel::Bank,
-                            "x" | "y" | "u" => Channel::Other,
-                            other => {
-                                return Err(err(
-                                    path,
-                                    &bname,
-                                    format!("unknown reference line channel `{other}`"),
-                                ))
-                            }
-                        }
-                    } else {
-                        return Err(err(path, &bname, format!("unknown channel `{content}`")));
-                    };
-                    h.channels.push(ch);
-                }
-            }
+            "KD_DEFINITION" => kd_definition(path, &bname, &content, &mut h)?,
             _ => {}
         }
     }
     let data_start = data_start.ok_or_else(|| err(path, "$$$$", "no data section"))?;
-    let (long, double, text) = h
-        .format
-        .ok_or_else(|| err(path, "$KD_DEFINITION", "block missing, or no `#:` format"))?;
-    let nch = h.channels.len();
-    if nch == 0 || nch > MAX_LONG_SECTIONS {
-        return Err(err(path, "$KD_DEFINITION", format!("{nch} data channels")));
-    }
+    Ok((h, data_start))
+}
+
+/// The long sections' channels and their v positions (m), sorted by v.
+fn long_sections(path: &Path, h: &Header) -> Result<Vec<(usize, f64)>, TerrainError> {
     // long sections' v positions
     let inc = h.road("long_section_v_increment");
     let right = h.road("long_section_v_right");
@@ -388,7 +397,11 @@ pub fn parse(path: &Path, bytes: &[u8]) -> Result<Crg, TerrainError> {
             "two long sections at the same v",
         ));
     }
-    // u grid
+    Ok(v_of)
+}
+
+/// The reference line's start and increment, m: the `U:` channel's or `$ROAD_CRG`'s.
+fn u_grid(path: &Path, h: &Header) -> Result<(f64, f64), TerrainError> {
     let (u0, du) = match h.u_def {
         Some(d) => d,
         None => (
@@ -409,7 +422,140 @@ pub fn parse(path: &Path, bytes: &[u8]) -> Result<Crg, TerrainError> {
             format!("reference line increment {du}: must be > 0"),
         ));
     }
-    // records
+    Ok((u0, du))
+}
+
+/// Text records: `width` characters a value, a record's values continuing across its lines
+/// (80 characters each when `long`); `**unused**` reads as 0, anything else not a number as NaN.
+fn text_records(
+    path: &Path,
+    data: &[u8],
+    nch: usize,
+    width: usize,
+    long: bool,
+) -> Result<Vec<f64>, TerrainError> {
+    let mut values: Vec<f64> = Vec::new();
+    // values are `width` characters each, continuing across the lines of a record
+    let mut cur: Vec<f64> = Vec::with_capacity(nch);
+    for line in data.split(|&b| b == b'\n' || b == b'\r') {
+        if line.is_empty() {
+            continue;
+        }
+        if line.first() == Some(&b'*') || line.first() == Some(&b'%') {
+            continue;
+        }
+        let per_line = if long { 80 / width } else { nch };
+        let mut off = 0;
+        let mut taken = 0;
+        while taken < per_line && cur.len() < nch {
+            let field: String = line
+                .get(off..(off + width).min(line.len()))
+                .unwrap_or(&[])
+                .iter()
+                .map(|&b| b as char)
+                .collect();
+            if field.is_empty() {
+                break;
+            }
+            let t = field.trim();
+            let v = if t.chars().all(|c| "0123456789+-.eEdD".contains(c)) && !t.is_empty() {
+                t.replace(['d', 'D'], "e")
+                    .parse::<f64>()
+                    .unwrap_or(f64::NAN)
+            } else if t == "**unused**" {
+                0.0
+            } else {
+                f64::NAN
+            };
+            cur.push(v);
+            off += width;
+            taken += 1;
+        }
+        if cur.len() == nch {
+            values.append(&mut cur);
+            if values.len() / nch > MAX_CROSS_SECTIONS {
+                return Err(err(path, "data", "more than 10 million cross sections"));
+            }
+        }
+    }
+    if !cur.is_empty() {
+        return Err(err(path, "data", "the last cross section is cut short"));
+    }
+    Ok(values)
+}
+
+/// Binary records of `rec` bytes, big-endian `f32` or `f64` values, as many as the u range asks
+/// for when the header gives it.
+#[allow(clippy::too_many_arguments)]
+fn binary_records(
+    path: &Path,
+    h: &Header,
+    data: &[u8],
+    nch: usize,
+    width: usize,
+    rec: usize,
+    double: bool,
+    du: f64,
+) -> Result<Vec<f64>, TerrainError> {
+    let mut values: Vec<f64> = Vec::new();
+    let n_rec = data.len() / rec;
+    if n_rec > MAX_CROSS_SECTIONS {
+        return Err(err(path, "data", "more than 10 million cross sections"));
+    }
+    if let (Some(s), Some(e)) = (
+        h.road("reference_line_start_u"),
+        h.road("reference_line_end_u"),
+    ) {
+        let want = ((e - s) / du + 0.5) as usize + 1;
+        if data.len() < want * rec {
+            return Err(err(
+                path,
+                "data",
+                format!(
+                    "truncated: {} bytes of binary data for {want} cross sections of {rec} bytes",
+                    data.len()
+                ),
+            ));
+        }
+    }
+    for r in 0..n_rec {
+        let base = r * rec;
+        for c in 0..nch {
+            let o = base + c * width;
+            let v = if double {
+                let mut b = [0u8; 8];
+                b.copy_from_slice(&data[o..o + 8]);
+                f64::from_be_bytes(b)
+            } else {
+                let mut b = [0u8; 4];
+                b.copy_from_slice(&data[o..o + 4]);
+                f32::from_be_bytes(b) as f64
+            };
+            values.push(v);
+        }
+    }
+    // the library reads as many records as the u range asks for
+    if let (Some(s), Some(e)) = (
+        h.road("reference_line_start_u"),
+        h.road("reference_line_end_u"),
+    ) {
+        let want = ((e - s) / du + 0.5) as usize + 1;
+        values.truncate(want * nch);
+    }
+
+    Ok(values)
+}
+
+/// The data records as values, `nch` per cross section, read as the reference library reads
+/// them (text or binary, single or double precision, 80-character lines when `long`).
+fn read_records(
+    path: &Path,
+    h: &Header,
+    data: &[u8],
+    (long, double, text): (bool, bool, bool),
+    du: f64,
+) -> Result<Vec<f64>, TerrainError> {
+    let nch = h.channels.len();
     let width = match (text, double) {
         (true, false) => 10,
         (true, true) => 20,
@@ -420,101 +566,11 @@ pub fn parse(path: &Path, bytes: &[u8]) -> Result<Crg, TerrainError> {
     if long {
         rec = rec.div_ceil(80) * 80;
     }
-    let data = &bytes[data_start..];
-    let mut values: Vec<f64> = Vec::new();
-    if text {
-        // values are `width` characters each, continuing across the lines of a record
-        let mut cur: Vec<f64> = Vec::with_capacity(nch);
-        for line in data.split(|&b| b == b'\n' || b == b'\r') {
-            if line.is_empty() {
-                continue;
-            }
-            if line.first() == Some(&b'*') || line.first() == Some(&b'%') {
-                continue;
-            }
-            let per_line = if long { 80 / width } else { nch };
-            let mut off = 0;
-            let mut taken = 0;
-            while taken < per_line && cur.len() < nch {
-                let field: String = line
-                    .get(off..(off + width).min(line.len()))
-                    .unwrap_or(&[])
-                    .iter()
-                    .map(|&b| b as char)
-                    .collect();
-                if field.is_empty() {
-                    break;
-                }
-                let t = field.trim();
-                let v = if t.chars().all(|c| "0123456789+-.eEdD".contains(c)) && !t.is_empty() {
-                    t.replace(['d', 'D'], "e")
-                        .parse::<f64>()
-                        .unwrap_or(f64::NAN)
-                } else if t == "**unused**" {
-                    0.0
-                } else {
-                    f64::NAN
-                };
-                cur.push(v);
-                off += width;
-                taken += 1;
-            }
-            if cur.len() == nch {
-                values.append(&mut cur);
-                if values.len() / nch > MAX_CROSS_SECTIONS {
-                    return Err(err(path, "data", "more than 10 million cross sections"));
-                }
-            }
-        }
-        if !cur.is_empty() {
-            return Err(err(path, "data", "the last cross section is cut short"));
-        }
+    let mut values = if text {
+        text_records(path, data, nch, width, long)?
     } else {
-        let n_rec = data.len() / rec;
-        if n_rec > MAX_CROSS_SECTIONS {
-            return Err(err(path, "data", "more than 10 million cross sections"));
-        }
-        if let (Some(s), Some(e)) = (
-            h.road("reference_line_start_u"),
-            h.road("reference_line_end_u"),
-        ) {
-            let want = ((e - s) / du + 0.5) as usize + 1;
-            if data.len() < want * rec {
-                return Err(err(
-                    path,
-                    "data",
-                    format!(
-                        "truncated: {} bytes of binary data for {want} cross sections of {rec} bytes",
-                        data.len()
-                    ),
-                ));
-            }
-        }
-        for r in 0..n_rec {
-            let base = r * rec;
-            for c in 0..nch {
-                let o = base + c * width;
-                let v = if double {
-                    let mut b = [0u8; 8];
-                    b.copy_from_slice(&data[o..o + 8]);
-                    f64::from_be_bytes(b)
-                } else {
-                    let mut b = [0u8; 4];
-                    b.copy_from_slice(&data[o..o + 4]);
-                    f32::from_be_bytes(b) as f64
-                };
-                values.push(v);
-            }
-        }
-        // the library reads as many records as the u range asks for
-        if let (Some(s), Some(e)) = (
-            h.road("reference_line_start_u"),
-            h.road("reference_line_end_u"),
-        ) {
-            let want = ((e - s) / du + 0.5) as usize + 1;
-            values.truncate(want * nch);
-        }
-    }
+        binary_records(path, h, data, nch, width, rec, double, du)?
+    };
     // A text file one cross section short of its u range (the handmade samples with reference
     // line channels): the reference library takes the records as the sections after the first,
     // which is all zero. So do we.
@@ -540,15 +596,19 @@ pub fn parse(path: &Path, bytes: &[u8]) -> Result<Crg, TerrainError> {
             }
         }
     }
-    let n = values.len() / nch;
-    if n < 2 {
-        return Err(err(
-            path,
-            "data",
-            format!("{n} cross sections: at least two are needed"),
-        ));
-    }
-    // heights, missing values filled from the nearest valid long section
+    Ok(values)
+}
+
+/// The heights, `n` cross sections of the long sections `v_of` (row-major, m), missing values
+/// filled from the nearest valid long section plus `grid_nan_offset`.
+fn heights(
+    path: &Path,
+    h: &Header,
+    values: &[f64],
+    v_of: &[(usize, f64)],
+    n: usize,
+) -> Result<Vec<f64>, TerrainError> {
+    let nch = h.channels.len();
     let nan_offset = h
         .mods
         .iter()
@@ -590,6 +650,13 @@ pub fn parse(path: &Path, bytes: &[u8]) -> Result<Crg, TerrainError> {
             }
         }
     }
+    Ok(z)
+}
+
+/// The reference line's heights (integrated slope, m), bank (rad) and whether it curves.
+fn reference_line(h: &Header, values: &[f64], n: usize, du: f64) -> (Vec<f64>, Vec<f64>, bool) {
+    let nch = h.channels.len();
+    let col = |c: usize| -> Vec<f64> { (0..n).map(|k| values[k * nch + c]).collect() };
     let channel = |want: Channel| h.channels.iter().position(|c| *c == want);
     let mut ref_z = vec![0.0; n];
     if let Some(c) = channel(Channel::Slope) {
@@ -620,6 +687,32 @@ pub fn parse(path: &Path, bytes: &[u8]) -> Result<Crg, TerrainError> {
             _ => false,
         },
     };
+    (ref_z, bank, curved)
+}
+
+/// Parse an OpenCRG file's bytes; `path` names it in errors.
+pub fn parse(path: &Path, bytes: &[u8]) -> Result<Crg, TerrainError> {
+    let (h, data_start) = read_header(path, bytes)?;
+    let format = h
+        .format
+        .ok_or_else(|| err(path, "$KD_DEFINITION", "block missing, or no `#:` format"))?;
+    let nch = h.channels.len();
+    if nch == 0 || nch > MAX_LONG_SECTIONS {
+        return Err(err(path, "$KD_DEFINITION", format!("{nch} data channels")));
+    }
+    let v_of = long_sections(path, &h)?;
+    let (u0, du) = u_grid(path, &h)?;
+    let values = read_records(path, &h, &bytes[data_start..], format, du)?;
+    let n = values.len() / nch;
+    if n < 2 {
+        return Err(err(
+            path,
+            "data",
+            format!("{n} cross sections: at least two are needed"),
+        ));
+    }
+    let z = heights(path, &h, &values, &v_of, n)?;
+    let (ref_z, bank, curved) = reference_line(&h, &values, n, du);
     let mut road = Crg {
         u0_m: u0,
         du_m: du,
