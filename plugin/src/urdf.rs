@@ -199,6 +199,10 @@ impl HonkerUrdf {
     }
 
     /// Check a URDF's text; `file` names it in errors. Damper files are not opened here.
+    ///
+    /// Three steps, as rapier3d-urdf reads a robot: the text into XML and into urdf-rs's
+    /// [`urdf_rs::Robot`], the `honker:` extension into an [`Extension`], then the vehicle from
+    /// both ([`HonkerUrdf::from_robot`]).
     pub fn parse(file: &str, text: &str) -> Result<Self, UrdfError> {
         let ctx = Ctx { file };
         let doc = roxmltree::Document::parse(text)
@@ -213,255 +217,31 @@ impl HonkerUrdf {
             )
         })?;
         let root = doc.root_element();
-        let link_node = |name: &str| {
-            root.children().find(|n| {
-                n.is_element() && n.tag_name().name() == "link" && n.attribute("name") == Some(name)
-            })
-        };
-        // Links with inertials, checked on the XML (urdf-rs fills a missing inertial with zeros).
-        let inertial = |name: &str| -> Result<(f64, [f64; 3]), UrdfError> {
-            let el = format!("<link name=\"{name}\">");
-            let node = link_node(name).ok_or_else(|| ctx.err(&el, "missing"))?;
-            let inn = node
-                .children()
-                .find(|n| n.tag_name().name() == "inertial")
-                .ok_or_else(|| ctx.err(&el, "missing <inertial>"))?;
-            let mass = inn
-                .children()
-                .find(|n| n.tag_name().name() == "mass")
-                .ok_or_else(|| ctx.err(&el, "<inertial> has no <mass>"))?;
-            let m = attr_num(&ctx, mass, &format!("{el} <mass>"), "value")?;
-            if !(MIN_MASS_KG..=MAX_MASS_KG).contains(&m) {
-                return Err(ctx.err(
-                    format!("{el} <mass>"),
-                    format!(
-                        "`value` must be positive, from {MIN_MASS_KG:?} to {MAX_MASS_KG:?} kg, \
-                         found {m:?}"
-                    ),
-                ));
-            }
-            let ine = inn
-                .children()
-                .find(|n| n.tag_name().name() == "inertia")
-                .ok_or_else(|| ctx.err(&el, "<inertial> has no <inertia>"))?;
-            let mut d = [0.0; 3];
-            for (k, a) in ["ixx", "iyy", "izz"].iter().enumerate() {
-                d[k] = attr_num(&ctx, ine, &format!("{el} <inertia>"), a)?;
-                if d[k] < 0.0 {
-                    return Err(ctx.err(
-                        format!("{el} <inertia>"),
-                        format!("`{a}` must be >= 0, found {}", d[k]),
-                    ));
-                }
-            }
-            Ok((m, d))
-        };
-        // Extension.
-        let ext: Vec<roxmltree::Node> = root
-            .children()
-            .filter(|n| n.is_element() && n.tag_name().namespace() == Some(NS))
-            .collect();
-        let joint_exists = |n: &str| robot.joints.iter().any(|j| j.name == n);
-        let mut joint_of: [[String; 2]; 4] = Default::default();
-        let mut spring = [None::<(f64, f64)>; 4];
-        let mut damper: [Option<DamperEntry>; 4] = Default::default();
-        let mut tyre = [None::<(f64, f64, f64)>; 4];
-        for n in &ext {
-            let tag = n.tag_name().name();
-            let corner = n.attribute("corner").unwrap_or("");
-            let el = format!("<honker:{tag} corner=\"{corner}\">");
-            let i = CORNERS
-                .iter()
-                .position(|c| *c == corner)
-                .ok_or_else(|| ctx.err(&el, "`corner` must be FL, FR, RL or RR"))?;
-            let jn = n
-                .attribute("joint")
-                .ok_or_else(|| ctx.err(&el, "attribute `joint` missing"))?;
-            if !joint_exists(jn) {
-                return Err(ctx.err(&el, format!("joint `{jn}` does not exist in this URDF")));
-            }
-            // A spring and a damper name their axle's heave joint, a tyre its wheel's spin joint.
-            let slot = &mut joint_of[i][(tag == "tyre") as usize];
-            if !slot.is_empty() && slot != jn {
-                return Err(ctx.err(
-                    &el,
-                    format!("joint `{jn}`: this corner's other element names `{slot}`"),
-                ));
-            }
-            *slot = jn.to_string();
-            let dup = |taken: bool| {
-                if taken {
-                    Err(ctx.err(&el, "given twice for this corner"))
-                } else {
-                    Ok(())
-                }
-            };
-            match tag {
-                "leaf_spring" => {
-                    dup(spring[i].is_some())?;
-                    let k = attr_num(&ctx, *n, &el, "rate_npm")?;
-                    if !(k > 0.0 && k <= MAX_RATE_NPM) {
-                        return Err(ctx.err(
-                            &el,
-                            format!("`rate_npm` must be positive, at most {MAX_RATE_NPM:?}, found {k:?}"),
-                        ));
-                    }
-                    let y = attr_num(&ctx, *n, &el, "seat_y_m")?;
-                    if y.abs() > 5.0 {
-                        return Err(ctx.err(
-                            &el,
-                            format!("`seat_y_m` {y:?} is more than 5 m off the axle's centre"),
-                        ));
-                    }
-                    spring[i] = Some((k, y));
-                }
-                "damper" => {
-                    dup(damper[i].is_some())?;
-                    let stock = n
-                        .attribute("stock")
-                        .ok_or_else(|| ctx.err(&el, "attribute `stock` missing"))?;
-                    damper[i] = Some((
-                        n.attribute("file").map(str::to_string),
-                        stock.to_string(),
-                        attr_vec3(&ctx, *n, &el, "body_mount")?,
-                        attr_vec3(&ctx, *n, &el, "axle_mount")?,
-                    ));
-                }
-                "tyre" => {
-                    dup(tyre[i].is_some())?;
-                    let r = attr_num(&ctx, *n, &el, "radius_m")?;
-                    let k = attr_num(&ctx, *n, &el, "rate_npm")?;
-                    let c = attr_num(&ctx, *n, &el, "damping_nspm")?;
-                    if r <= 0.0 || k <= 0.0 || c < 0.0 {
-                        return Err(ctx.err(&el, format!("radius_m and rate_npm must be positive, damping_nspm >= 0 (found {r}, {k}, {c})")));
-                    }
-                    if r > 3.0 || k > MAX_RATE_NPM || c > 1e7 {
-                        return Err(ctx.err(&el, format!("radius_m at most 3 m, rate_npm at most {MAX_RATE_NPM:?} N/m, damping_nspm at most 1e7 N s/m (found {r:?}, {k:?}, {c:?})")));
-                    }
-                    tyre[i] = Some((r, k, c));
-                }
-                other => {
-                    return Err(ctx.err(&el, format!("unknown extension element `honker:{other}`")))
-                }
-            }
-        }
-        let need = |what: &str, ok: bool, i: usize| {
-            if ok {
-                Ok(())
-            } else {
-                Err(ctx.err(
-                    format!("<honker:{what} corner=\"{}\">", CORNERS[i]),
-                    "missing",
-                ))
-            }
-        };
-        for i in 0..4 {
-            need("leaf_spring", spring[i].is_some(), i)?;
-            need("damper", damper[i].is_some(), i)?;
-            need("tyre", tyre[i].is_some(), i)?;
-        }
-        // The vehicle's links from the extension's joints: the body is the heave joints' parent,
-        // each axle the parent of its wheels' spin joints, each wheel a spin joint's child.
-        let joint = |name: &str, kind: urdf_rs::JointType| -> Result<&urdf_rs::Joint, UrdfError> {
-            let el = format!("<joint name=\"{name}\">");
-            let j = robot
-                .joints
-                .iter()
-                .find(|j| j.name == name)
-                .ok_or_else(|| ctx.err(&el, "missing"))?;
-            if std::mem::discriminant(&j.joint_type) != std::mem::discriminant(&kind) {
-                return Err(ctx.err(&el, format!("must be {kind:?}, found {:?}", j.joint_type)));
-            }
-            Ok(j)
-        };
-        use urdf_rs::JointType;
-        for (l, r) in [(0, 1), (2, 3)] {
-            if joint_of[l][0] != joint_of[r][0] {
-                return Err(ctx.err(
-                    format!("<honker:leaf_spring corner=\"{}\">", CORNERS[r]),
-                    format!(
-                        "names `{}` but {} names `{}`: a rigid axle has one heave joint",
-                        joint_of[r][0], CORNERS[l], joint_of[l][0]
-                    ),
-                ));
-            }
-        }
-        let fh = joint(&joint_of[0][0], JointType::Prismatic)?;
-        let rh = joint(&joint_of[2][0], JointType::Prismatic)?;
-        for j in [fh, rh] {
-            // The travel stops: rebound below the static position, bump above it.
-            let (lo, hi) = (j.limit.lower, j.limit.upper);
-            if !(lo.is_finite() && hi.is_finite() && lo < 0.0 && 0.0 < hi && hi - lo <= 2.0) {
-                return Err(ctx.err(
-                    format!("<joint name=\"{}\"> <limit>", j.name),
-                    format!(
-                        "`lower` must be below 0 and `upper` above it (the rebound and bump stops \
-                         about the static position, at most 2 m apart), found {lo:?} and {hi:?}"
-                    ),
-                ));
-            }
-        }
-        let body = fh.parent.link.as_str();
-        if rh.parent.link != body {
-            return Err(ctx.err(
-                format!("<joint name=\"{}\">", rh.name),
-                format!("parent must be `{body}`, the front heave joint's"),
-            ));
-        }
-        let mut spin = Vec::new();
-        for i in 0..4 {
-            spin.push(joint(&joint_of[i][1], JointType::Continuous)?);
-        }
-        let mut axle = ["", ""];
-        for (a, heave) in [(0, fh), (1, rh)] {
-            let (l, r) = (spin[2 * a], spin[2 * a + 1]);
-            if l.parent.link != r.parent.link {
-                return Err(ctx.err(
-                    format!("<joint name=\"{}\">", r.name),
-                    format!("parent must be `{}`, the other wheel's axle", l.parent.link),
-                ));
-            }
-            axle[a] = l.parent.link.as_str();
-            // Between the heave joint and the axle, the axle's roll: a revolute joint.
-            let mut link = heave.child.link.as_str();
-            let mut rolls = false;
-            for _ in 0..robot.joints.len() {
-                if link == axle[a] {
-                    break;
-                }
-                let Some(j) = robot.joints.iter().find(|j| j.parent.link == link) else {
-                    break;
-                };
-                rolls |= matches!(j.joint_type, JointType::Revolute);
-                link = j.child.link.as_str();
-            }
-            if link != axle[a] || !rolls {
-                return Err(ctx.err(
-                    format!("<joint name=\"{}\">", heave.name),
-                    format!(
-                        "the axle `{}` must hang from it through a revolute (roll) joint",
-                        axle[a]
-                    ),
-                ));
-            }
-        }
-        let body_link = body.to_string();
-        let (mb, jb) = inertial(body)?;
-        let (mfa, jfa) = inertial(axle[0])?;
-        let (mra, jra) = inertial(axle[1])?;
+        let ext = Extension::read(&ctx, root, &robot)?;
+        Self::from_robot(&ctx, root, robot, ext)
+    }
+
+    /// The vehicle from the standard part and the extension: its links found from the
+    /// extension's joints, their inertials lumped into the 7-DOF parameters.
+    fn from_robot(
+        ctx: &Ctx,
+        root: roxmltree::Node,
+        robot: urdf_rs::Robot,
+        ext: Extension,
+    ) -> Result<Self, UrdfError> {
+        let links = Links::find(ctx, &robot, &ext.joint_of)?;
+        let (fh, rh) = (links.front_heave, links.rear_heave);
+        let (mb, jb) = inertial(ctx, root, links.body)?;
+        let front_axle = inertial(ctx, root, links.axle[0])?;
+        let rear_axle = inertial(ctx, root, links.axle[1])?;
         let mut wheels = [(0.0, [0.0; 3]); 4];
         for i in 0..4 {
-            wheels[i] = inertial(&spin[i].child.link)?;
+            wheels[i] = inertial(ctx, root, &links.spin[i].child.link)?;
         }
-        let spring = spring.map(|s| s.unwrap());
-        let tyre = tyre.map(|t| t.unwrap());
-        let damper = damper.map(|d| d.unwrap());
         // Lump wheels into their axles (heave mass, roll inertia with the wheels at +-y).
-        let lump = |m_axle: f64, j_axle: [f64; 3], w: [usize; 2]| {
-            let mut m = m_axle;
-            let mut j = j_axle;
+        let lump = |(mut m, mut j): (f64, [f64; 3]), w: [usize; 2]| {
             for &k in &w {
-                let y = spin[k].origin.xyz.0[1];
+                let y = links.spin[k].origin.xyz.0[1];
                 let (mw, jw) = wheels[k];
                 m += mw;
                 j[0] += jw[0] + mw * y * y;
@@ -470,8 +250,9 @@ impl HonkerUrdf {
             }
             (m, j)
         };
-        let (m01, j01) = lump(mfa, jfa, [0, 1]);
-        let (m02, j02) = lump(mra, jra, [2, 3]);
+        let (m01, j01) = lump(front_axle, [0, 1]);
+        let (m02, j02) = lump(rear_axle, [2, 3]);
+        let (spring, tyre, damper) = (ext.spring, ext.tyre, ext.damper);
         let b = spring[0].1.abs();
         if spring.iter().any(|s| (s.1.abs() - b).abs() > 1e-9) {
             return Err(ctx.err(
@@ -479,7 +260,6 @@ impl HonkerUrdf {
                 "all seats must share one |seat_y_m| (the 7-DOF model's b)",
             ));
         }
-        let b0 = spin[0].origin.xyz.0[1].abs();
         let params = VehicleParams {
             body_mass_kg: mb,
             body_roll_inertia_kgm2: jb[0],
@@ -494,60 +274,32 @@ impl HonkerUrdf {
             front_axle_offset_m: fh.origin.xyz.0[0],
             rear_axle_offset_m: -rh.origin.xyz.0[0],
             seat_half_spacing_m: b,
-            half_track_m: b0,
+            half_track_m: links.spin[0].origin.xyz.0[1].abs(),
             gravity_mps2: crate::metrics::G_MPS2,
         };
         params
             .check()
             .map_err(|e| ctx.err("<robot>", format!("derived parameters: {e}")))?;
-        let mut visuals = Vec::new();
-        for link in &robot.links {
-            for v in &link.visual {
-                let geometry = match &v.geometry {
-                    urdf_rs::Geometry::Box { size } => Geometry::Box(size.0),
-                    urdf_rs::Geometry::Cylinder { radius, length } => {
-                        Geometry::Cylinder(*radius, *length)
-                    }
-                    urdf_rs::Geometry::Sphere { radius } => Geometry::Sphere(*radius),
-                    _ => continue,
-                };
-                let name = v
-                    .material
-                    .as_ref()
-                    .map(|m| m.name.clone())
-                    .unwrap_or_default();
-                let rgba = robot
-                    .materials
-                    .iter()
-                    .find(|m| m.name == name)
-                    .and_then(|m| m.color.as_ref())
-                    .map(|c| c.rgba.0)
-                    .unwrap_or([0.6, 0.6, 0.6, 1.0]);
-                visuals.push(VisualShape {
-                    link: link.name.clone(),
-                    origin: [v.origin.xyz.0, v.origin.rpy.0],
-                    geometry,
-                    rgba,
-                });
-            }
-        }
         let lim = |j: &urdf_rs::Joint| [j.limit.lower, j.limit.upper];
+        let (travel_limits_m, axle_z_m) =
+            ([lim(fh), lim(rh)], [fh.origin.xyz.0[2], rh.origin.xyz.0[2]]);
+        let body_link = links.body.to_string();
         Ok(HonkerUrdf {
-            file: file.to_string(),
+            file: ctx.file.to_string(),
             params,
             body_yaw_inertia_kgm2: jb[2],
             axle_pitch_yaw_inertia_kgm2: [[j01[1], j01[2]], [j02[1], j02[2]]],
-            axle_z_m: [fh.origin.xyz.0[2], rh.origin.xyz.0[2]],
+            axle_z_m,
             wheel_radius_m: tyre.map(|t| t.0),
-            travel_limits_m: [lim(fh), lim(rh)],
+            travel_limits_m,
             body_mount_m: damper.clone().map(|d| d.2),
             axle_mount_m: damper.clone().map(|d| d.3),
             damper_file: damper.clone().map(|d| d.0),
             stock_file: damper.map(|d| d.1),
-            visuals,
+            visuals: visuals(&robot),
             robot,
-            suspension_joint: joint_of.clone().map(|j| j[0].clone()),
-            tyre_joint: joint_of.map(|j| j[1].clone()),
+            suspension_joint: ext.joint_of.clone().map(|j| j[0].clone()),
+            tyre_joint: ext.joint_of.map(|j| j[1].clone()),
             seat_y_m: spring.map(|s| s.1),
             base_dir: None,
             body_link,
@@ -577,4 +329,339 @@ impl HonkerUrdf {
             None => Ok(Self::shipped()),
         }
     }
+}
+
+/// The `honker:` extension as read: per corner the joints it names (heave, spin), the leaf
+/// spring (rate N/m, seat y m), the damper and the tyre (radius m, rate N/m, damping N s/m).
+struct Extension {
+    joint_of: [[String; 2]; 4],
+    spring: [(f64, f64); 4],
+    damper: [DamperEntry; 4],
+    tyre: [(f64, f64, f64); 4],
+}
+
+impl Extension {
+    /// One spring, damper and tyre per corner, each naming a joint of the URDF; a spring and a
+    /// damper name their axle's heave joint, a tyre its wheel's spin joint.
+    fn read(ctx: &Ctx, root: roxmltree::Node, robot: &urdf_rs::Robot) -> Result<Self, UrdfError> {
+        let mut joint_of: [[String; 2]; 4] = Default::default();
+        let mut spring = [None::<(f64, f64)>; 4];
+        let mut damper: [Option<DamperEntry>; 4] = Default::default();
+        let mut tyre = [None::<(f64, f64, f64)>; 4];
+        let ext = root
+            .children()
+            .filter(|n| n.is_element() && n.tag_name().namespace() == Some(NS));
+        for n in ext {
+            let tag = n.tag_name().name();
+            let corner = n.attribute("corner").unwrap_or("");
+            let el = format!("<honker:{tag} corner=\"{corner}\">");
+            let i = CORNERS
+                .iter()
+                .position(|c| *c == corner)
+                .ok_or_else(|| ctx.err(&el, "`corner` must be FL, FR, RL or RR"))?;
+            let jn = n
+                .attribute("joint")
+                .ok_or_else(|| ctx.err(&el, "attribute `joint` missing"))?;
+            if !robot.joints.iter().any(|j| j.name == jn) {
+                return Err(ctx.err(&el, format!("joint `{jn}` does not exist in this URDF")));
+            }
+            let slot = &mut joint_of[i][(tag == "tyre") as usize];
+            if !slot.is_empty() && slot != jn {
+                return Err(ctx.err(
+                    &el,
+                    format!("joint `{jn}`: this corner's other element names `{slot}`"),
+                ));
+            }
+            *slot = jn.to_string();
+            let taken = match tag {
+                "leaf_spring" => spring[i].replace(leaf_spring(ctx, n, &el)?).is_some(),
+                "damper" => damper[i].replace(damper_entry(ctx, n, &el)?).is_some(),
+                "tyre" => tyre[i].replace(tyre_entry(ctx, n, &el)?).is_some(),
+                other => {
+                    return Err(ctx.err(&el, format!("unknown extension element `honker:{other}`")))
+                }
+            };
+            if taken {
+                return Err(ctx.err(&el, "given twice for this corner"));
+            }
+        }
+        for i in 0..4 {
+            for (what, given) in [
+                ("leaf_spring", spring[i].is_some()),
+                ("damper", damper[i].is_some()),
+                ("tyre", tyre[i].is_some()),
+            ] {
+                if !given {
+                    return Err(ctx.err(
+                        format!("<honker:{what} corner=\"{}\">", CORNERS[i]),
+                        "missing",
+                    ));
+                }
+            }
+        }
+        Ok(Self {
+            joint_of,
+            spring: spring.map(|s| s.expect("checked above")),
+            damper: damper.map(|d| d.expect("checked above")),
+            tyre: tyre.map(|t| t.expect("checked above")),
+        })
+    }
+}
+
+/// `<honker:leaf_spring rate_npm seat_y_m>`: a positive rate up to [`MAX_RATE_NPM`], the seat
+/// within 5 m of the axle's centre.
+fn leaf_spring(ctx: &Ctx, n: roxmltree::Node, el: &str) -> Result<(f64, f64), UrdfError> {
+    let k = attr_num(ctx, n, el, "rate_npm")?;
+    if !(k > 0.0 && k <= MAX_RATE_NPM) {
+        return Err(ctx.err(
+            el,
+            format!("`rate_npm` must be positive, at most {MAX_RATE_NPM:?}, found {k:?}"),
+        ));
+    }
+    let y = attr_num(ctx, n, el, "seat_y_m")?;
+    if y.abs() > 5.0 {
+        return Err(ctx.err(
+            el,
+            format!("`seat_y_m` {y:?} is more than 5 m off the axle's centre"),
+        ));
+    }
+    Ok((k, y))
+}
+
+/// `<honker:damper [file] stock body_mount axle_mount>`.
+fn damper_entry(ctx: &Ctx, n: roxmltree::Node, el: &str) -> Result<DamperEntry, UrdfError> {
+    let stock = n
+        .attribute("stock")
+        .ok_or_else(|| ctx.err(el, "attribute `stock` missing"))?;
+    Ok((
+        n.attribute("file").map(str::to_string),
+        stock.to_string(),
+        attr_vec3(ctx, n, el, "body_mount")?,
+        attr_vec3(ctx, n, el, "axle_mount")?,
+    ))
+}
+
+/// `<honker:tyre radius_m rate_npm damping_nspm>`: radius up to 3 m, rate up to
+/// [`MAX_RATE_NPM`], damping up to 1e7 N s/m.
+fn tyre_entry(ctx: &Ctx, n: roxmltree::Node, el: &str) -> Result<(f64, f64, f64), UrdfError> {
+    let r = attr_num(ctx, n, el, "radius_m")?;
+    let k = attr_num(ctx, n, el, "rate_npm")?;
+    let c = attr_num(ctx, n, el, "damping_nspm")?;
+    if r <= 0.0 || k <= 0.0 || c < 0.0 {
+        return Err(ctx.err(
+            el,
+            format!(
+                "radius_m and rate_npm must be positive, damping_nspm >= 0 (found {r}, {k}, {c})"
+            ),
+        ));
+    }
+    if r > 3.0 || k > MAX_RATE_NPM || c > 1e7 {
+        return Err(ctx.err(el, format!("radius_m at most 3 m, rate_npm at most {MAX_RATE_NPM:?} N/m, damping_nspm at most 1e7 N s/m (found {r:?}, {k:?}, {c:?})")));
+    }
+    Ok((r, k, c))
+}
+
+/// The vehicle's links, found from the extension's joints: the body is the heave joints'
+/// parent, each axle the parent of its wheels' spin joints, each wheel a spin joint's child.
+struct Links<'r> {
+    front_heave: &'r urdf_rs::Joint,
+    rear_heave: &'r urdf_rs::Joint,
+    /// Spin joints FL FR RL RR.
+    spin: [&'r urdf_rs::Joint; 4],
+    body: &'r str,
+    /// Front and rear axle links.
+    axle: [&'r str; 2],
+}
+
+impl<'r> Links<'r> {
+    fn find(
+        ctx: &Ctx,
+        robot: &'r urdf_rs::Robot,
+        joint_of: &[[String; 2]; 4],
+    ) -> Result<Self, UrdfError> {
+        use urdf_rs::JointType;
+        let joint = |name: &str, kind: JointType| -> Result<&'r urdf_rs::Joint, UrdfError> {
+            let el = format!("<joint name=\"{name}\">");
+            let j = robot
+                .joints
+                .iter()
+                .find(|j| j.name == name)
+                .ok_or_else(|| ctx.err(&el, "missing"))?;
+            if std::mem::discriminant(&j.joint_type) != std::mem::discriminant(&kind) {
+                return Err(ctx.err(&el, format!("must be {kind:?}, found {:?}", j.joint_type)));
+            }
+            Ok(j)
+        };
+        for (l, r) in [(0, 1), (2, 3)] {
+            if joint_of[l][0] != joint_of[r][0] {
+                return Err(ctx.err(
+                    format!("<honker:leaf_spring corner=\"{}\">", CORNERS[r]),
+                    format!(
+                        "names `{}` but {} names `{}`: a rigid axle has one heave joint",
+                        joint_of[r][0], CORNERS[l], joint_of[l][0]
+                    ),
+                ));
+            }
+        }
+        let fh = joint(&joint_of[0][0], JointType::Prismatic)?;
+        let rh = joint(&joint_of[2][0], JointType::Prismatic)?;
+        for j in [fh, rh] {
+            travel_stops(ctx, j)?;
+        }
+        let body = fh.parent.link.as_str();
+        if rh.parent.link != body {
+            return Err(ctx.err(
+                format!("<joint name=\"{}\">", rh.name),
+                format!("parent must be `{body}`, the front heave joint's"),
+            ));
+        }
+        let spin = [
+            joint(&joint_of[0][1], JointType::Continuous)?,
+            joint(&joint_of[1][1], JointType::Continuous)?,
+            joint(&joint_of[2][1], JointType::Continuous)?,
+            joint(&joint_of[3][1], JointType::Continuous)?,
+        ];
+        let mut axle = ["", ""];
+        for (a, heave) in [(0, fh), (1, rh)] {
+            let (l, r) = (spin[2 * a], spin[2 * a + 1]);
+            if l.parent.link != r.parent.link {
+                return Err(ctx.err(
+                    format!("<joint name=\"{}\">", r.name),
+                    format!("parent must be `{}`, the other wheel's axle", l.parent.link),
+                ));
+            }
+            axle[a] = l.parent.link.as_str();
+            hangs_by_roll(ctx, robot, heave, axle[a])?;
+        }
+        Ok(Self {
+            front_heave: fh,
+            rear_heave: rh,
+            spin,
+            body,
+            axle,
+        })
+    }
+}
+
+/// The travel stops of a heave joint: rebound below the static position, bump above it, at
+/// most 2 m apart.
+fn travel_stops(ctx: &Ctx, j: &urdf_rs::Joint) -> Result<(), UrdfError> {
+    let (lo, hi) = (j.limit.lower, j.limit.upper);
+    if !(lo.is_finite() && hi.is_finite() && lo < 0.0 && 0.0 < hi && hi - lo <= 2.0) {
+        return Err(ctx.err(
+            format!("<joint name=\"{}\"> <limit>", j.name),
+            format!(
+                "`lower` must be below 0 and `upper` above it (the rebound and bump stops \
+                 about the static position, at most 2 m apart), found {lo:?} and {hi:?}"
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// Between a heave joint and its axle, the axle's roll: a chain of joints with a revolute one.
+fn hangs_by_roll(
+    ctx: &Ctx,
+    robot: &urdf_rs::Robot,
+    heave: &urdf_rs::Joint,
+    axle: &str,
+) -> Result<(), UrdfError> {
+    let mut link = heave.child.link.as_str();
+    let mut rolls = false;
+    for _ in 0..robot.joints.len() {
+        if link == axle {
+            break;
+        }
+        let Some(j) = robot.joints.iter().find(|j| j.parent.link == link) else {
+            break;
+        };
+        rolls |= matches!(j.joint_type, urdf_rs::JointType::Revolute);
+        link = j.child.link.as_str();
+    }
+    if link != axle || !rolls {
+        return Err(ctx.err(
+            format!("<joint name=\"{}\">", heave.name),
+            format!("the axle `{axle}` must hang from it through a revolute (roll) joint"),
+        ));
+    }
+    Ok(())
+}
+
+/// The first child element of `n` called `tag`.
+fn child<'a, 'input>(
+    n: roxmltree::Node<'a, 'input>,
+    tag: &str,
+) -> Option<roxmltree::Node<'a, 'input>> {
+    n.children().find(|c| c.tag_name().name() == tag)
+}
+
+/// A link's mass (kg, from [`MIN_MASS_KG`] to [`MAX_MASS_KG`]) and principal inertias (kg m²,
+/// >= 0), checked on the XML (urdf-rs fills a missing inertial with zeros).
+fn inertial(ctx: &Ctx, root: roxmltree::Node, name: &str) -> Result<(f64, [f64; 3]), UrdfError> {
+    let el = format!("<link name=\"{name}\">");
+    let node = root
+        .children()
+        .find(|n| {
+            n.is_element() && n.tag_name().name() == "link" && n.attribute("name") == Some(name)
+        })
+        .ok_or_else(|| ctx.err(&el, "missing"))?;
+    let inn = child(node, "inertial").ok_or_else(|| ctx.err(&el, "missing <inertial>"))?;
+    let mass = child(inn, "mass").ok_or_else(|| ctx.err(&el, "<inertial> has no <mass>"))?;
+    let m = attr_num(ctx, mass, &format!("{el} <mass>"), "value")?;
+    if !(MIN_MASS_KG..=MAX_MASS_KG).contains(&m) {
+        return Err(ctx.err(
+            format!("{el} <mass>"),
+            format!(
+                "`value` must be positive, from {MIN_MASS_KG:?} to {MAX_MASS_KG:?} kg, found {m:?}"
+            ),
+        ));
+    }
+    let ine = child(inn, "inertia").ok_or_else(|| ctx.err(&el, "<inertial> has no <inertia>"))?;
+    let mut d = [0.0; 3];
+    for (k, a) in ["ixx", "iyy", "izz"].iter().enumerate() {
+        d[k] = attr_num(ctx, ine, &format!("{el} <inertia>"), a)?;
+        if d[k] < 0.0 {
+            return Err(ctx.err(
+                format!("{el} <inertia>"),
+                format!("`{a}` must be >= 0, found {}", d[k]),
+            ));
+        }
+    }
+    Ok((m, d))
+}
+
+/// The links' visual boxes, cylinders and spheres with their materials' colours (grey without).
+fn visuals(robot: &urdf_rs::Robot) -> Vec<VisualShape> {
+    let mut visuals = Vec::new();
+    for link in &robot.links {
+        for v in &link.visual {
+            let geometry = match &v.geometry {
+                urdf_rs::Geometry::Box { size } => Geometry::Box(size.0),
+                urdf_rs::Geometry::Cylinder { radius, length } => {
+                    Geometry::Cylinder(*radius, *length)
+                }
+                urdf_rs::Geometry::Sphere { radius } => Geometry::Sphere(*radius),
+                _ => continue,
+            };
+            let name = v
+                .material
+                .as_ref()
+                .map(|m| m.name.clone())
+                .unwrap_or_default();
+            let rgba = robot
+                .materials
+                .iter()
+                .find(|m| m.name == name)
+                .and_then(|m| m.color.as_ref())
+                .map(|c| c.rgba.0)
+                .unwrap_or([0.6, 0.6, 0.6, 1.0]);
+            visuals.push(VisualShape {
+                link: link.name.clone(),
+                origin: [v.origin.xyz.0, v.origin.rpy.0],
+                geometry,
+                rgba,
+            });
+        }
+    }
+    visuals
 }
