@@ -5,7 +5,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 use honker::scenario::Scenario;
-use honker::{jobs, terrain_cmd};
+use honker::{compare, jobs, paper, terrain_cmd};
 
 #[derive(Parser)]
 #[command(
@@ -302,7 +302,7 @@ fn main() -> ExitCode {
     let result = match cli.command.unwrap_or(Command::Paper {
         out: PathBuf::from("out"),
     }) {
-        Command::Paper { out } => jobs::paper_case(&out).map(|_| ()),
+        Command::Paper { out } => paper::paper_case(&out).map(|_| ()),
         Command::Run {
             scenario,
             controller,
@@ -385,7 +385,7 @@ fn main() -> ExitCode {
             no_bound,
         } => Scenario::load_with(&scenario, &set)
             .map_err(honker::Error::from)
-            .and_then(|s| jobs::compare(&s, &controllers, &model, &out, !no_bound))
+            .and_then(|s| compare::compare(&s, &controllers, &model, &out, !no_bound))
             .map(|_| {
                 println!(
                     "wrote {0}/w_bars.png, {0}/w.png, {0}/currents.png and per-controller runs",

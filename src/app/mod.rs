@@ -3,7 +3,9 @@
 
 pub mod bound;
 pub mod ci;
+pub mod compare;
 pub mod jobs;
+pub mod paper;
 pub mod plots;
 pub mod record;
 pub mod terrain_cmd;

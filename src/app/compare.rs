@@ -1,0 +1,172 @@
+//! `honker compare`: several controllers on one scenario, side by side, against the stock damper
+//! and the semi-active bound.
+
+use std::path::Path;
+
+use mrd::control::CORNER_NAMES;
+
+use crate::bound::Bound;
+use crate::jobs::{make_controller, print_table, run, vehicle_params};
+use crate::plots::{self, Series};
+use crate::scenario::Scenario;
+use crate::sim::{MemoryRecorder, Row, RunSummary};
+use crate::Error;
+
+/// Run several controllers on one scenario; write each run under `out/<controller>/`, print a
+/// table (with each controller's mean W as a fraction of passive's and, with `with_bound`, of the
+/// semi-active bound of [`crate::bound`]) and draw: mean and peak W as bars with passive and the
+/// bound marked (`w_bars`), W(t) smoothed over a second (`w`), the coil currents (`currents`).
+pub fn compare(
+    s: &Scenario,
+    controllers: &[String],
+    model: &str,
+    out: &Path,
+    with_bound: bool,
+) -> Result<Vec<RunSummary>, Error> {
+    let params = vehicle_params(s)?;
+    for c in controllers {
+        make_controller(c, s, &params)?;
+    }
+    let mut summaries = Vec::new();
+    let mut kept = Vec::new();
+    let every = ((0.005 / s.dt_s).round() as usize).max(1);
+    for c in controllers {
+        let mut mem = MemoryRecorder::new(every);
+        summaries.push(run(s, c, model, Some(&out.join(c)), Some(&mut mem))?);
+        kept.push(mem.rows);
+    }
+    let passive = match summaries.iter().find(|r| r.controller == "passive") {
+        Some(p) => p.ride.w_mean,
+        None => run(s, "passive", model, None, None)?.ride.w_mean,
+    };
+    let bound = if with_bound {
+        Some(crate::bound::bound(s, &params)?)
+    } else {
+        None
+    };
+    print_comparison(&summaries, passive, bound.as_ref());
+    draw(
+        s,
+        controllers,
+        &summaries,
+        &kept,
+        passive,
+        bound.as_ref(),
+        out,
+    )?;
+    let mut v = serde_json::json!({ "runs": summaries, "passive_w_mean": passive });
+    if let Some(b) = &bound {
+        v["bound"] = serde_json::to_value(b).map_err(|e| Error::Other(e.to_string()))?;
+    }
+    let json = serde_json::to_string_pretty(&v).map_err(|e| Error::Other(e.to_string()))?;
+    std::fs::write(out.join("compare.json"), json + "\n")?;
+    Ok(summaries)
+}
+
+/// The runs' table, then each controller's mean W against passive's and the bound's.
+fn print_comparison(summaries: &[RunSummary], passive: f64, bound: Option<&Bound>) {
+    print_table(summaries);
+    println!();
+    println!(
+        "{:<12} {:>8} {:>10} {:>10}",
+        "controller", "W mean", "x passive", "x bound"
+    );
+    for r in summaries {
+        let xb = bound.map_or("-".to_string(), |b| {
+            format!("{:.3}", r.ride.w_mean / b.semi_active_w_mean)
+        });
+        println!(
+            "{:<12} {:>8.4} {:>10.3} {:>10}",
+            r.controller,
+            r.ride.w_mean,
+            r.ride.w_mean / passive,
+            xb
+        );
+    }
+    if let Some(b) = bound {
+        println!(
+            "semi-active bound {:.4} ({:.3} x passive); active floor {:.4} ({:.3} x passive)",
+            b.semi_active_w_mean,
+            b.semi_active_w_mean / passive,
+            b.active_w_mean,
+            b.active_w_mean / passive
+        );
+    }
+}
+
+/// `w_bars`, `w` and `currents`, as PNG and SVG in `out`.
+fn draw(
+    s: &Scenario,
+    controllers: &[String],
+    summaries: &[RunSummary],
+    kept: &[Vec<Row>],
+    passive: f64,
+    bound: Option<&Bound>,
+    out: &Path,
+) -> Result<(), Error> {
+    let bars: Vec<plots::Bar> = summaries
+        .iter()
+        .map(|r| plots::Bar {
+            label: r.controller.clone(),
+            left: r.ride.w_mean,
+            right: r.ride.w_peak,
+        })
+        .collect();
+    let mut marks = vec![("passive".to_string(), passive)];
+    if let Some(b) = bound {
+        marks.push(("semi-active bound".to_string(), b.semi_active_w_mean));
+    }
+    plots::bars(
+        &out.join("w_bars"),
+        [&format!("mean W: {}", s.name), "peak W"],
+        &bars,
+        &marks,
+    )
+    .map_err(Error::Other)?;
+    let w: Vec<Vec<(f64, f64)>> = kept
+        .iter()
+        .map(|r| plots::moving_mean(&plots::w_points(r, s.settle_s), 1.0))
+        .collect();
+    let series: Vec<Series> = controllers
+        .iter()
+        .zip(&w)
+        .map(|(c, p)| Series {
+            label: c.clone(),
+            points: p,
+        })
+        .collect();
+    plots::line_chart(
+        &out.join("w"),
+        &format!("W(t), moving mean over 1 s: {}", s.name),
+        "t [s]",
+        "W [-]",
+        &series,
+        false,
+    )
+    .map_err(Error::Other)?;
+    let currents: Vec<Vec<Vec<(f64, f64)>>> = kept
+        .iter()
+        .map(|r| {
+            (0..4)
+                .map(|i| plots::current_points(r, i, s.settle_s))
+                .collect()
+        })
+        .collect();
+    let groups: Vec<Vec<Series>> = currents
+        .iter()
+        .map(|per| {
+            per.iter()
+                .enumerate()
+                .map(|(i, p)| Series {
+                    label: CORNER_NAMES[i].to_string(),
+                    points: p,
+                })
+                .collect()
+        })
+        .collect();
+    let titles: Vec<String> = controllers
+        .iter()
+        .map(|c| format!("coil currents: {c}"))
+        .collect();
+    plots::panels(&out.join("currents"), &titles, "t [s]", "I [A]", &groups).map_err(Error::Other)
+}
