@@ -276,32 +276,46 @@ fn sweep(
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    if let Some(Command::Ci {
-        suite,
-        baseline,
-        junit,
-        summary,
-        update_baseline,
-    }) = &cli.command
-    {
-        return match honker::ci::main(
-            suite,
-            baseline,
-            junit.as_ref(),
-            summary.as_ref(),
-            *update_baseline,
-        ) {
-            Ok(true) => ExitCode::SUCCESS,
-            Ok(false) => ExitCode::from(1),
-            Err(e) => {
-                eprintln!("error: {e}");
-                ExitCode::from(2)
-            }
-        };
-    }
     let result = match cli.command.unwrap_or(Command::Paper {
         out: PathBuf::from("out"),
     }) {
+        Command::Ci {
+            suite,
+            baseline,
+            junit,
+            summary,
+            update_baseline,
+        } => {
+            // A suite's verdict is its exit code: 0 all pass, 1 a gate failed, 2 bad input.
+            return match honker::ci::main(
+                &suite,
+                &baseline,
+                junit.as_ref(),
+                summary.as_ref(),
+                update_baseline,
+            ) {
+                Ok(true) => ExitCode::SUCCESS,
+                Ok(false) => ExitCode::from(1),
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    ExitCode::from(2)
+                }
+            };
+        }
+        command => dispatch(command),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(e.exit_code())
+        }
+    }
+}
+
+/// Every command but `ci`.
+fn dispatch(command: Command) -> Result<(), honker::Error> {
+    match command {
         Command::Paper { out } => paper::paper_case(&out).map(|_| ()),
         Command::Run {
             scenario,
@@ -314,23 +328,12 @@ fn main() -> ExitCode {
             no_timeseries,
         } => {
             let ts = jobs::TimeSeriesOptions {
-                path: timeseries.clone(),
+                path: timeseries,
                 every: record_every,
                 off: no_timeseries,
                 progress: true,
             };
-            Scenario::load_with(&scenario, &set)
-                .map_err(honker::Error::from)
-                .and_then(|s| jobs::run_with(&s, &controller, &model, Some(&out), &ts, None))
-                .map(|summary| {
-                    jobs::print_table(std::slice::from_ref(&summary));
-                    let series = match (no_timeseries, &timeseries) {
-                        (true, _) => String::new(),
-                        (false, Some(p)) => format!(" and {}", p.display()),
-                        (false, None) => format!(" and {}/timeseries.csv", out.display()),
-                    };
-                    println!("wrote {}/summary.json{series}", out.display());
-                })
+            run(&scenario, &set, &controller, &model, &out, &ts)
         }
         Command::Terrain {
             class,
@@ -349,7 +352,7 @@ fn main() -> ExitCode {
             length_m,
             dx_m,
             seed,
-            out: out.clone(),
+            out,
             plot,
             crg_format,
         }),
@@ -366,16 +369,16 @@ fn main() -> ExitCode {
             threads,
             timeseries,
         } => sweep(file, out, shard, threads, timeseries),
-        Command::Ci { .. } => unreachable!("handled above"),
+        Command::Ci { .. } => unreachable!("main runs suites itself"),
         Command::Tune {
             file,
             out,
             objective,
             threads,
         } => tune(&file, &out, &objective, threads),
-        Command::Bound { scenario, out, set } => Scenario::load_with(&scenario, &set)
-            .map_err(honker::Error::from)
-            .and_then(|s| jobs::bound(&s, &out)),
+        Command::Bound { scenario, out, set } => {
+            jobs::bound(&Scenario::load_with(&scenario, &set)?, &out)
+        }
         Command::Compare {
             scenario,
             controllers,
@@ -383,21 +386,35 @@ fn main() -> ExitCode {
             out,
             set,
             no_bound,
-        } => Scenario::load_with(&scenario, &set)
-            .map_err(honker::Error::from)
-            .and_then(|s| compare::compare(&s, &controllers, &model, &out, !no_bound))
-            .map(|_| {
-                println!(
-                    "wrote {0}/w_bars.png, {0}/w.png, {0}/currents.png and per-controller runs",
-                    out.display()
-                )
-            }),
-    };
-    match result {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("error: {e}");
-            ExitCode::from(e.exit_code())
+        } => {
+            let s = Scenario::load_with(&scenario, &set)?;
+            compare::compare(&s, &controllers, &model, &out, !no_bound)?;
+            println!(
+                "wrote {0}/w_bars.png, {0}/w.png, {0}/currents.png and per-controller runs",
+                out.display()
+            );
+            Ok(())
         }
     }
+}
+
+/// `honker run`: one run, its summary printed and written.
+fn run(
+    scenario: &std::path::Path,
+    set: &[(String, toml::Value)],
+    controller: &str,
+    model: &str,
+    out: &std::path::Path,
+    ts: &jobs::TimeSeriesOptions,
+) -> Result<(), honker::Error> {
+    let s = Scenario::load_with(scenario, set)?;
+    let summary = jobs::run_with(&s, controller, model, Some(out), ts, None)?;
+    jobs::print_table(std::slice::from_ref(&summary));
+    let series = match (ts.off, &ts.path) {
+        (true, _) => String::new(),
+        (false, Some(p)) => format!(" and {}", p.display()),
+        (false, None) => format!(" and {}/timeseries.csv", out.display()),
+    };
+    println!("wrote {}/summary.json{series}", out.display());
+    Ok(())
 }
