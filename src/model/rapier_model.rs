@@ -157,6 +157,92 @@ fn v3(a: [f64; 3]) -> Vector {
     Vector::new(a[0] as f32, a[1] as f32, a[2] as f32)
 }
 
+/// The ground the tyres meet: a profile road as its heightfield collider (the y-up shape turned
+/// +90 deg about x), any other road as the rig's four posts under the wheels at `start` (m).
+fn ground_for(
+    road: &Road,
+    heightfield: Option<&terrain::HeightField>,
+    p: &VehicleParams,
+    start: f64,
+) -> Ground {
+    match road {
+        Road::Profile { .. } => {
+            let hf = heightfield.expect("a profile road comes with its heightfield");
+            // The y-up shape turned +90 deg about x: local y is world z, local z world -y.
+            let (shape, c) = hf.shape();
+            Ground::Terrain {
+                shape,
+                pose: Pose::from_parts(
+                    Vector::new(c[0], -c[2], c[1]),
+                    Rotation::from_rotation_x(FRAC_PI_2),
+                ),
+            }
+        }
+        other => {
+            let xy = p.wheel_xy_m(start).map(|[x, y]| [x as f32, y as f32]);
+            Ground::Rig {
+                post: SharedShape::cuboid(0.4, 0.3, POST_HALF_HEIGHT),
+                xy,
+                road: other.clone(),
+            }
+        }
+    }
+}
+
+/// Where an axle starts: centre x and z (m), roll (rad).
+struct AxleAt {
+    x_m: f64,
+    z_m: f64,
+    roll_rad: f64,
+}
+
+/// Axle `a` (0 front, 1 rear) as a rigid body with the URDF's mass and inertias (wheels lumped
+/// in), hung from the body at `body_xz` (m) by a joint free in heave and roll, its heave limited
+/// by the travel stops.
+fn insert_axle(
+    world: &mut PhysicsWorld,
+    u: &HonkerUrdf,
+    a: usize,
+    body: RigidBodyHandle,
+    [body_x, body_z]: [f64; 2],
+    at: AxleAt,
+    linvel: Vector,
+) -> RigidBodyHandle {
+    let p = &u.params;
+    let (m, jx) = if a == 0 {
+        (p.front_axle_mass_kg, p.front_axle_roll_inertia_kgm2)
+    } else {
+        (p.rear_axle_mass_kg, p.rear_axle_roll_inertia_kgm2)
+    };
+    let [jy, jz] = u.axle_pitch_yaw_inertia_kgm2[a];
+    let h = world.insert_body(
+        RigidBodyBuilder::dynamic()
+            .translation(Vector::new(at.x_m as f32, 0.0, at.z_m as f32))
+            .rotation(Vector::new(at.roll_rad as f32, 0.0, 0.0))
+            .linvel(linvel)
+            .can_sleep(false)
+            .additional_mass_properties(MassProperties::new(
+                Vector::ZERO,
+                m as f32,
+                Vector::new(jx as f32, jy as f32, jz as f32),
+            )),
+    );
+    let lim = u.travel_limits_m[a];
+    let joint = GenericJointBuilder::new(
+        JointAxesMask::LIN_X | JointAxesMask::LIN_Y | JointAxesMask::ANG_Y | JointAxesMask::ANG_Z,
+    )
+    .local_frame1(Pose::from_translation(Vector::new(
+        (at.x_m - body_x) as f32,
+        0.0,
+        (at.z_m - body_z) as f32,
+    )))
+    .local_frame2(Pose::IDENTITY)
+    .limits(JointAxis::LinZ, [lim[0] as f32, lim[1] as f32])
+    .build();
+    world.insert_impulse_joint(body, h, joint);
+    h
+}
+
 impl RapierHonker {
     /// Build the vehicle at static equilibrium on `road`, starting with the rear axle at x = 0.
     /// A profile road is laid as a heightfield `width_m` wide (`dy_m` lateral spacing).
@@ -209,68 +295,16 @@ impl RapierHonker {
         );
         // Static spring loads (compression), N.
         let sag = p.static_spring_load_n();
-        let mut axles = [body; 2];
-        for a in 0..2 {
-            let (m, jx) = if a == 0 {
-                (p.front_axle_mass_kg, p.front_axle_roll_inertia_kgm2)
-            } else {
-                (p.rear_axle_mass_kg, p.rear_axle_roll_inertia_kgm2)
-            };
-            let [jy, jz] = u.axle_pitch_yaw_inertia_kgm2[a];
+        let axles = [0, 1].map(|a| {
             let roll0 = (z0[2 * a] - z0[2 * a + 1]) / (2.0 * p.half_track_m);
-            let h = world.insert_body(
-                RigidBodyBuilder::dynamic()
-                    .translation(Vector::new(axle_x[a] as f32, 0.0, axle_z[a] as f32))
-                    .rotation(Vector::new(roll0 as f32, 0.0, 0.0))
-                    .linvel(linvel)
-                    .can_sleep(false)
-                    .additional_mass_properties(MassProperties::new(
-                        Vector::ZERO,
-                        m as f32,
-                        Vector::new(jx as f32, jy as f32, jz as f32),
-                    )),
-            );
-            axles[a] = h;
-            let dz = (axle_z[a] - body_z) as f32;
-            let lim = u.travel_limits_m[a];
-            let joint = GenericJointBuilder::new(
-                JointAxesMask::LIN_X
-                    | JointAxesMask::LIN_Y
-                    | JointAxesMask::ANG_Y
-                    | JointAxesMask::ANG_Z,
-            )
-            .local_frame1(Pose::from_translation(Vector::new(
-                (axle_x[a] - body_x) as f32,
-                0.0,
-                dz,
-            )))
-            .local_frame2(Pose::IDENTITY)
-            .limits(JointAxis::LinZ, [lim[0] as f32, lim[1] as f32])
-            .build();
-            world.insert_impulse_joint(body, h, joint);
-        }
-        let ground = match &road {
-            Road::Profile { .. } => {
-                let hf = heightfield.expect("a profile road comes with its heightfield");
-                // The y-up shape turned +90 deg about x: local y is world z, local z world -y.
-                let (shape, c) = hf.shape();
-                Ground::Terrain {
-                    shape,
-                    pose: Pose::from_parts(
-                        Vector::new(c[0], -c[2], c[1]),
-                        Rotation::from_rotation_x(FRAC_PI_2),
-                    ),
-                }
-            }
-            other => {
-                let xy = p.wheel_xy_m(start).map(|[x, y]| [x as f32, y as f32]);
-                Ground::Rig {
-                    post: SharedShape::cuboid(0.4, 0.3, POST_HALF_HEIGHT),
-                    xy,
-                    road: other.clone(),
-                }
-            }
-        };
+            let at = AxleAt {
+                x_m: axle_x[a],
+                z_m: axle_z[a],
+                roll_rad: roll0,
+            };
+            insert_axle(&mut world, u, a, body, [body_x, body_z], at, linvel)
+        });
+        let ground = ground_for(&road, heightfield, &p, start);
         let b = p.seat_half_spacing_m;
         let seat_y = [b, -b, b, -b];
         // The springs act on the body at its centre-of-mass height, as in the 7-DOF model, where
