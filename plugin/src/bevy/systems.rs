@@ -290,6 +290,123 @@ fn build_controller(
     try_controller_by_name(&v.controller, &cfg)
 }
 
+/// What the suspension step needs from a vehicle's corners: their sensors, damper laws and
+/// unsprung masses (kg), and the coil lag (s); `None` while a corner entity is missing.
+struct CornerInputs {
+    sensors: Sensors,
+    laws: [AnyDamper; CORNERS],
+    unsprung: [f32; CORNERS],
+    tau: f64,
+}
+
+type CornerQuery<'w, 's> = Query<
+    'w,
+    's,
+    (
+        &'static SuspensionCorner,
+        &'static MrDamper,
+        &'static mut CornerState,
+        Option<&'static TyreLoad>,
+    ),
+>;
+
+fn corner_inputs(v: &MrdVehicle, dt: f64, corners: &CornerQuery) -> Option<CornerInputs> {
+    let mut inputs = CornerInputs {
+        sensors: Sensors {
+            dt_s: dt,
+            corners: [CornerSensors::default(); CORNERS],
+            road_ahead_m: None,
+        },
+        laws: [0; CORNERS].map(|_| AnyDamper::stock()),
+        unsprung: [0.0; CORNERS],
+        tau: 0.0,
+    };
+    for (i, &c) in v.corners.iter().enumerate() {
+        let (corner, damper, st, _) = corners.get(c).ok()?;
+        inputs.sensors.corners[i] = st.sensors;
+        inputs.unsprung[i] = corner.unsprung_mass_kg;
+        if let Some(l) = &damper.law {
+            inputs.laws[i] = l.clone();
+        }
+        if i == 0 {
+            inputs.tau = damper.lag_tau_s as f64;
+        }
+    }
+    Some(inputs)
+}
+
+/// The vehicle's suspension step, built on its first tick: the wheel-load estimator from the
+/// controller options (or the corners' unsprung masses), the coil lag, the sensor noise.
+fn new_suspension(
+    options: Option<&ControllerOptions>,
+    noise: Option<&VehicleSensorNoise>,
+    unsprung: [f32; CORNERS],
+    laws: &[AnyDamper; CORNERS],
+    tau: f64,
+    ctrl: &dyn crate::control::Controller,
+) -> Suspension {
+    let wl = match options {
+        Some(o) => o.0.wheel_load,
+        None => {
+            let mut w = ControllerConfig::default().wheel_load;
+            w.front_axle_mass_kg = (unsprung[0] + unsprung[1]) as f64;
+            w.rear_axle_mass_kg = (unsprung[2] + unsprung[3]) as f64;
+            w
+        }
+    };
+    let [f, _, r, _] = laws;
+    let mut s = Suspension::new(corner_laws(f, r, ctrl), tau, tau > 0.0, wl);
+    if let Some(n) = noise {
+        s = s.with_noise(n.0);
+    }
+    s
+}
+
+/// The step's forces and currents to the corners, and the telemetry: per-corner values, W from
+/// the tyre loads (NaN while a corner has none) and W_hat from the estimate.
+fn write_outputs(
+    v: &MrdVehicle,
+    out: &crate::suspension::StepOutput,
+    sensors: &Sensors,
+    corners: &mut CornerQuery,
+    tele: &mut VehicleTelemetry,
+) {
+    let mut all_loads = true;
+    for (i, &c) in v.corners.iter().enumerate() {
+        let Ok((corner, _, mut st, load)) = corners.get_mut(c) else {
+            continue;
+        };
+        st.force_n = out.force_n[i] as f32;
+        st.current_a = out.current_a[i] as f32;
+        tele.fault[i] = out.fault[i];
+        if out.fault[i] {
+            tele.faults[i] += 1;
+        }
+        match load {
+            Some(l) => {
+                tele.dn_n[i] = l.0 as f64 - corner.static_load_n as f64;
+                tele.airborne[i] = l.0 <= 0.0;
+            }
+            None => {
+                tele.dn_n[i] = f64::NAN;
+                all_loads = false;
+            }
+        }
+        tele.dn_hat_n[i] = out.dn_hat_n[i];
+        tele.damper_velocity_mps[i] = sensors.corners[i].damper_velocity_mps;
+        tele.travel_m[i] = sensors.corners[i].spring_deflection_m;
+        tele.currents_a[i] = out.current_a[i];
+        tele.forces_n[i] = out.force_n[i];
+    }
+    let q = v.q_st_n as f64;
+    tele.w_hat = wheel_load_variation(&out.dn_hat_n, q);
+    tele.w = if all_loads {
+        wheel_load_variation(&tele.dn_n, q)
+    } else {
+        f64::NAN
+    };
+}
+
 /// [`super::MrdSet::Control`]: the shared suspension step per vehicle (controller, coil lag,
 /// damper law, wheel-load estimate), and the telemetry.
 #[allow(clippy::type_complexity)]
@@ -306,12 +423,7 @@ pub fn control(
         Option<&ControllerOptions>,
         Option<&VehicleSensorNoise>,
     )>,
-    mut corners: Query<(
-        &SuspensionCorner,
-        &MrDamper,
-        &mut CornerState,
-        Option<&TyreLoad>,
-    )>,
+    mut corners: CornerQuery,
     mut messages: MessageWriter<super::TelemetryMessage>,
 ) {
     let dt = time.delta_secs_f64();
@@ -319,33 +431,15 @@ pub fn control(
         if rt.failed {
             continue;
         }
-        let mut sensors = Sensors {
-            dt_s: dt,
-            corners: [CornerSensors::default(); CORNERS],
-            road_ahead_m: None,
-        };
-        let mut laws: [AnyDamper; CORNERS] = [0; CORNERS].map(|_| AnyDamper::stock());
-        let mut unsprung = [0.0f32; CORNERS];
-        let mut tau = 0.0;
-        let mut complete = true;
-        for (i, &c) in v.corners.iter().enumerate() {
-            match corners.get(c) {
-                Ok((corner, damper, st, _)) => {
-                    sensors.corners[i] = st.sensors;
-                    unsprung[i] = corner.unsprung_mass_kg;
-                    if let Some(l) = &damper.law {
-                        laws[i] = l.clone();
-                    }
-                    if i == 0 {
-                        tau = damper.lag_tau_s as f64;
-                    }
-                }
-                Err(_) => complete = false,
-            }
-        }
-        if !complete {
+        let Some(CornerInputs {
+            sensors,
+            laws,
+            unsprung,
+            tau,
+        }) = corner_inputs(v, dt, &corners)
+        else {
             continue;
-        }
+        };
         let rt = &mut *rt;
         if user_ctrl.is_none() && rt.controller.is_none() {
             match build_controller(v, options, model, unsprung, tau, dt) {
@@ -361,59 +455,12 @@ pub fn control(
             Some(c) => &mut *c.0,
             None => rt.controller.as_deref_mut().expect("built above"),
         };
-        let suspension = rt.suspension.get_or_insert_with(|| {
-            let wl = match options {
-                Some(o) => o.0.wheel_load,
-                None => {
-                    let mut w = ControllerConfig::default().wheel_load;
-                    w.front_axle_mass_kg = (unsprung[0] + unsprung[1]) as f64;
-                    w.rear_axle_mass_kg = (unsprung[2] + unsprung[3]) as f64;
-                    w
-                }
-            };
-            let [f, _, r, _] = &laws;
-            let mut s = Suspension::new(corner_laws(f, r, &*ctrl), tau, tau > 0.0, wl);
-            if let Some(n) = noise {
-                s = s.with_noise(n.0);
-            }
-            s
-        });
+        let suspension = rt
+            .suspension
+            .get_or_insert_with(|| new_suspension(options, noise, unsprung, &laws, tau, &*ctrl));
         let t = tele.ticks as f64 * dt;
         let out = suspension.step(ctrl, t, &sensors);
-        let mut all_loads = true;
-        for (i, &c) in v.corners.iter().enumerate() {
-            let Ok((corner, _, mut st, load)) = corners.get_mut(c) else {
-                continue;
-            };
-            st.force_n = out.force_n[i] as f32;
-            st.current_a = out.current_a[i] as f32;
-            tele.fault[i] = out.fault[i];
-            if out.fault[i] {
-                tele.faults[i] += 1;
-            }
-            match load {
-                Some(l) => {
-                    tele.dn_n[i] = l.0 as f64 - corner.static_load_n as f64;
-                    tele.airborne[i] = l.0 <= 0.0;
-                }
-                None => {
-                    tele.dn_n[i] = f64::NAN;
-                    all_loads = false;
-                }
-            }
-            tele.dn_hat_n[i] = out.dn_hat_n[i];
-            tele.damper_velocity_mps[i] = sensors.corners[i].damper_velocity_mps;
-            tele.travel_m[i] = sensors.corners[i].spring_deflection_m;
-            tele.currents_a[i] = out.current_a[i];
-            tele.forces_n[i] = out.force_n[i];
-        }
-        let q = v.q_st_n as f64;
-        tele.w_hat = wheel_load_variation(&out.dn_hat_n, q);
-        tele.w = if all_loads {
-            wheel_load_variation(&tele.dn_n, q)
-        } else {
-            f64::NAN
-        };
+        write_outputs(v, &out, &sensors, &mut corners, &mut tele);
         tele.ticks += 1;
         if settings.telemetry {
             messages.write(super::TelemetryMessage {
