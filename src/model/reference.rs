@@ -779,3 +779,63 @@ impl Plant for ReferenceModel {
         self.body_accel = acc;
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::van_loan;
+    use nalgebra::DMatrix;
+
+    /// A first-order lag `x' = a x + b T + b r`, `T` held and `r` a ramp from `r0` to `r1` over
+    /// the step: the step's matrices against their closed forms,
+    /// `Phi = e^(a dt)`, `G_T = b (e^(a dt) - 1) / a`, `G_r1 = b (e^(a dt) - 1 - a dt) / (a^2 dt)`,
+    /// `G_r0 = G_T - G_r1`.
+    #[test]
+    fn a_scalar_lag_matches_its_closed_form() {
+        let (a, b, dt) = (-3.0, 2.0, 0.1);
+        let m = van_loan(
+            &DMatrix::from_element(1, 1, a),
+            &DMatrix::from_row_slice(1, 2, &[b, b]),
+            dt,
+        );
+        let e = f64::exp(a * dt);
+        let g_t = b * (e - 1.0) / a;
+        let g_r1 = b * (e - 1.0 - a * dt) / (a * a * dt);
+        let want = [e, g_t, g_t - g_r1, g_r1];
+        for (k, w) in want.iter().enumerate() {
+            // The matrix exponential's Pade approximation is good to a few ulps here.
+            assert!(
+                (m[(0, k)] - w).abs() < 1e-13,
+                "column {k}: {} against the closed form {w}",
+                m[(0, k)]
+            );
+        }
+    }
+
+    /// An undamped oscillator `x'' = -w^2 x`: `Phi` is the rotation
+    /// `[[cos w dt, sin w dt / w], [-w sin w dt, cos w dt]]`.
+    #[test]
+    fn an_oscillator_turns_by_its_frequency_times_the_step() {
+        let (w, dt) = (2.0 * std::f64::consts::PI * 1.5, 0.01);
+        let a = DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -w * w, 0.0]);
+        let b = DMatrix::from_row_slice(2, 2, &[0.0, 0.0, 1.0, 1.0]);
+        let m = van_loan(&a, &b, dt);
+        let (c, s) = ((w * dt).cos(), (w * dt).sin());
+        let want = [[c, s / w], [-w * s, c]];
+        for i in 0..2 {
+            for j in 0..2 {
+                assert!(
+                    (m[(i, j)] - want[i][j]).abs() < 1e-12,
+                    "Phi[{i}][{j}] = {} against {}",
+                    m[(i, j)],
+                    want[i][j]
+                );
+            }
+        }
+        // A force held over the step moves the mass by (1 - cos w dt) / w^2.
+        assert!(
+            (m[(0, 2)] - (1.0 - c) / (w * w)).abs() < 1e-15,
+            "{}",
+            m[(0, 2)]
+        );
+    }
+}

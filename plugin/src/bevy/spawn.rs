@@ -329,11 +329,6 @@ fn mask(axis: JointAxis) -> JointAxesMask {
 fn plan(v: &UrdfVehicle) -> Result<Plan, UrdfError> {
     let robot = &v.urdf.robot;
     let file = v.urdf.file.as_str();
-    let err = |el: String, m: String| UrdfError {
-        file: file.into(),
-        element: el,
-        message: m,
-    };
     let poses = link_poses(robot);
     let tyre_links: Vec<&str> = v
         .urdf
@@ -345,125 +340,163 @@ fn plan(v: &UrdfVehicle) -> Result<Plan, UrdfError> {
     let mut index = BTreeMap::new();
     for l in robot.links.iter().filter(|l| is_massive(l)) {
         let pose = *poses.get(l.name.as_str()).ok_or_else(|| {
-            err(
+            urdf_err(
+                file,
                 format!("<link name=\"{}\">", l.name),
-                "not connected to the root link".into(),
+                "not connected to the root link",
             )
         })?;
-        let i = &l.inertial;
-        let (com, rot) = origin_pose(&i.origin);
-        let m = &i.inertia;
-        if [m.ixy, m.ixz, m.iyz].iter().any(|x| x.abs() > 1e-9) {
-            return Err(err(
-                format!("<link name=\"{}\"> <inertia>", l.name),
-                "give the inertia in its principal frame (ixy = ixz = iyz = 0; turn the \
-                 inertial's origin instead)"
-                    .into(),
-            ));
-        }
-        let mass = MassProperties {
-            local_center_of_mass: com,
-            mass: i.mass.value as f32,
-            principal_inertia_local_frame: rot,
-            principal_inertia: Vec3::new(m.ixx as f32, m.iyy as f32, m.izz as f32),
-        };
-        let colliders = if tyre_links.contains(&l.name.as_str()) {
-            vec![]
-        } else {
-            l.collision
-                .iter()
-                .filter_map(|c| shape(&c.geometry).map(|s| (s, origin_pose(&c.origin))))
-                .collect()
-        };
         index.insert(l.name.as_str(), bodies.len());
-        bodies.push(BodyPlan {
-            link: l.name.clone(),
+        bodies.push(body_plan(
+            file,
+            l,
             pose,
-            mass,
-            colliders,
-        });
+            tyre_links.contains(&l.name.as_str()),
+        )?);
     }
-    // Joints: from each massive link, follow joints through massless carriers to the next
-    // massive link; the chain becomes one generic joint.
     let mut joints = Vec::new();
     for j0 in &robot.joints {
-        let Some(&parent) = index.get(j0.parent.link.as_str()) else {
-            continue;
-        };
-        let mut chain = vec![j0];
-        let mut link = j0.child.link.as_str();
-        while !index.contains_key(link) {
-            let next: Vec<&urdf_rs::Joint> = robot
-                .joints
-                .iter()
-                .filter(|j| j.parent.link == link)
-                .collect();
-            match next.as_slice() {
-                [] => break, // a massless leaf frame: nothing to simulate
-                [j] => {
-                    let (t, r) = origin_pose(&j.origin);
-                    if t.length() > 1e-6 || r.angle_between(Quat::IDENTITY) > 1e-6 {
-                        return Err(err(
-                            format!("<joint name=\"{}\">", j.name),
-                            format!(
-                                "follows the link `{link}`, which has no inertial: give it a zero \
-                                 origin (it is combined with `{}` into one joint) or give \
-                                 `{link}` an inertial",
-                                chain[0].name
-                            ),
-                        ));
-                    }
-                    chain.push(j);
-                    link = j.child.link.as_str();
-                }
-                _ => {
-                    return Err(err(
-                        format!("<link name=\"{link}\">"),
-                        "has no inertial and several child joints: give it an inertial".into(),
-                    ))
-                }
-            }
+        if let Some(j) = joint_plan(file, robot, j0, &index)? {
+            joints.push(j);
         }
-        let Some(&child) = index.get(link) else {
-            continue;
-        };
-        let mut locked = JointAxesMask::LOCKED_FIXED_AXES;
-        let mut limits = Vec::new();
-        for j in &chain {
-            for (axis, lim) in free_axes(file, j)? {
-                locked &= !mask(axis);
-                if let Some(l) = lim {
-                    limits.push((axis, l));
-                }
-            }
-        }
-        let (t, r) = origin_pose(&j0.origin);
-        let mut b = GenericJointBuilder::new(locked)
-            .local_anchor1(t)
-            .local_basis1(r)
-            .local_anchor2(Vec3::ZERO)
-            .local_basis2(Quat::IDENTITY);
-        for (axis, l) in limits {
-            b = b.limits(axis, l);
-        }
-        joints.push(JointPlan {
-            parent,
-            child,
-            joint: b.build(),
-        });
     }
     Ok(Plan { bodies, joints })
 }
 
-fn spawn_plan(
+fn urdf_err(file: &str, element: String, message: impl Into<String>) -> UrdfError {
+    UrdfError {
+        file: file.into(),
+        element,
+        message: message.into(),
+    }
+}
+
+/// A massive link as a rigid body: its inertial (in its principal frame) and, unless it is a
+/// tyre's wheel (the tyre is a ray cast), its collision shapes.
+fn body_plan(
+    file: &str,
+    l: &urdf_rs::Link,
+    pose: Pose,
+    is_wheel: bool,
+) -> Result<BodyPlan, UrdfError> {
+    let i = &l.inertial;
+    let (com, rot) = origin_pose(&i.origin);
+    let m = &i.inertia;
+    if [m.ixy, m.ixz, m.iyz].iter().any(|x| x.abs() > 1e-9) {
+        return Err(urdf_err(
+            file,
+            format!("<link name=\"{}\"> <inertia>", l.name),
+            "give the inertia in its principal frame (ixy = ixz = iyz = 0; turn the \
+             inertial's origin instead)",
+        ));
+    }
+    let mass = MassProperties {
+        local_center_of_mass: com,
+        mass: i.mass.value as f32,
+        principal_inertia_local_frame: rot,
+        principal_inertia: Vec3::new(m.ixx as f32, m.iyy as f32, m.izz as f32),
+    };
+    let colliders = if is_wheel {
+        vec![]
+    } else {
+        l.collision
+            .iter()
+            .filter_map(|c| shape(&c.geometry).map(|s| (s, origin_pose(&c.origin))))
+            .collect()
+    };
+    Ok(BodyPlan {
+        link: l.name.clone(),
+        pose,
+        mass,
+        colliders,
+    })
+}
+
+/// The joint from the massive link `j0` leaves to the next massive link, through massless
+/// carriers (each with a zero origin): one generic joint free in every axis of the chain, with
+/// its limits. `None` when `j0` does not start at a massive link or ends at a massless leaf.
+fn joint_plan(
+    file: &str,
+    robot: &urdf_rs::Robot,
+    j0: &urdf_rs::Joint,
+    index: &BTreeMap<&str, usize>,
+) -> Result<Option<JointPlan>, UrdfError> {
+    let Some(&parent) = index.get(j0.parent.link.as_str()) else {
+        return Ok(None);
+    };
+    let mut chain = vec![j0];
+    let mut link = j0.child.link.as_str();
+    while !index.contains_key(link) {
+        let next: Vec<&urdf_rs::Joint> = robot
+            .joints
+            .iter()
+            .filter(|j| j.parent.link == link)
+            .collect();
+        match next.as_slice() {
+            [] => break, // a massless leaf frame: nothing to simulate
+            [j] => {
+                let (t, r) = origin_pose(&j.origin);
+                if t.length() > 1e-6 || r.angle_between(Quat::IDENTITY) > 1e-6 {
+                    return Err(urdf_err(
+                        file,
+                        format!("<joint name=\"{}\">", j.name),
+                        format!(
+                            "follows the link `{link}`, which has no inertial: give it a zero \
+                             origin (it is combined with `{}` into one joint) or give \
+                             `{link}` an inertial",
+                            chain[0].name
+                        ),
+                    ));
+                }
+                chain.push(j);
+                link = j.child.link.as_str();
+            }
+            _ => {
+                return Err(urdf_err(
+                    file,
+                    format!("<link name=\"{link}\">"),
+                    "has no inertial and several child joints: give it an inertial",
+                ))
+            }
+        }
+    }
+    let Some(&child) = index.get(link) else {
+        return Ok(None);
+    };
+    let mut locked = JointAxesMask::LOCKED_FIXED_AXES;
+    let mut limits = Vec::new();
+    for j in &chain {
+        for (axis, lim) in free_axes(file, j)? {
+            locked &= !mask(axis);
+            if let Some(l) = lim {
+                limits.push((axis, l));
+            }
+        }
+    }
+    let (t, r) = origin_pose(&j0.origin);
+    let mut b = GenericJointBuilder::new(locked)
+        .local_anchor1(t)
+        .local_basis1(r)
+        .local_anchor2(Vec3::ZERO)
+        .local_basis2(Quat::IDENTITY);
+    for (axis, l) in limits {
+        b = b.limits(axis, l);
+    }
+    Ok(Some(JointPlan {
+        parent,
+        child,
+        joint: b.build(),
+    }))
+}
+
+/// The plan's bodies, colliders and joints as entities at `world`; the entities in plan order
+/// and by link name.
+fn spawn_bodies(
     commands: &mut Commands,
     v: &UrdfVehicle,
     plan: &Plan,
-    pose: Transform,
-) -> SpawnedVehicle {
-    let u = &v.urdf;
-    let p = u.params;
-    let world = (pose.translation, pose.rotation * URDF_TO_BEVY);
+    world: Pose,
+) -> (Vec<Entity>, BTreeMap<String, Entity>) {
     let mut entities = Vec::with_capacity(plan.bodies.len());
     let mut links = BTreeMap::new();
     for b in &plan.bodies {
@@ -498,105 +531,63 @@ fn spawn_plan(
             TypedJoint::GenericJoint(j.joint),
         ));
     }
-    // The suspension, per corner of the extension.
-    let poses: BTreeMap<String, Pose> = plan
-        .bodies
+    (entities, links)
+}
+
+/// A joint's parent (or child) massive link and its pose in the URDF frame, walking through
+/// massless carriers.
+fn massive_link(plan: &Plan, robot: &urdf_rs::Robot, joint: &str, parent: bool) -> (String, Pose) {
+    let pose_of = |link: &str| plan.bodies.iter().find(|b| b.link == link).map(|b| b.pose);
+    let mut link = robot
+        .joints
         .iter()
-        .map(|b| (b.link.clone(), b.pose))
-        .collect();
-    let body_of = |joint: &str, parent: bool| -> (String, Pose) {
-        // A joint's parent (or child) massive link: walk through massless carriers.
-        let robot = &u.robot;
-        let mut link = robot
-            .joints
-            .iter()
-            .find(|j| j.name == joint)
-            .map(|j| {
-                if parent {
-                    j.parent.link.clone()
-                } else {
-                    j.child.link.clone()
-                }
-            })
-            .unwrap_or_default();
-        for _ in 0..robot.joints.len() {
-            if poses.contains_key(&link) {
-                break;
+        .find(|j| j.name == joint)
+        .map(|j| {
+            if parent {
+                j.parent.link.clone()
+            } else {
+                j.child.link.clone()
             }
-            let next = robot.joints.iter().find(|j| {
-                if parent {
-                    j.child.link == link
-                } else {
-                    j.parent.link == link
-                }
-            });
-            match next {
-                Some(j) if parent => link = j.parent.link.clone(),
-                Some(j) => link = j.child.link.clone(),
-                None => break,
-            }
+        })
+        .unwrap_or_default();
+    for _ in 0..robot.joints.len() {
+        if pose_of(&link).is_some() {
+            break;
         }
-        let pose = poses
-            .get(&link)
-            .copied()
-            .unwrap_or((Vec3::ZERO, Quat::IDENTITY));
-        (link, pose)
-    };
-    let preload = p.static_spring_load_n();
-    let n_static = p.static_tyre_load_n();
-    let axle_mass = [p.front_axle_mass_kg, p.rear_axle_mass_kg];
+        let next = robot.joints.iter().find(|j| {
+            if parent {
+                j.child.link == link
+            } else {
+                j.parent.link == link
+            }
+        });
+        match next {
+            Some(j) if parent => link = j.parent.link.clone(),
+            Some(j) => link = j.child.link.clone(),
+            None => break,
+        }
+    }
+    let pose = pose_of(&link).unwrap_or((Vec3::ZERO, Quat::IDENTITY));
+    (link, pose)
+}
+
+fn spawn_plan(
+    commands: &mut Commands,
+    v: &UrdfVehicle,
+    plan: &Plan,
+    pose: Transform,
+) -> SpawnedVehicle {
+    let u = &v.urdf;
+    let p = u.params;
+    let (_, links) = spawn_bodies(
+        commands,
+        v,
+        plan,
+        (pose.translation, pose.rotation * URDF_TO_BEVY),
+    );
     let mut corners = [Entity::PLACEHOLDER; 4];
-    for i in 0..4 {
-        let (sprung, sp) = body_of(&u.suspension_joint[i], true);
-        let (unsprung, up) = body_of(&u.suspension_joint[i], false);
-        let (wheel, _) = body_of(&u.tyre_joint[i], false);
-        // The spring seats: on the axle at y = seat_y; on the body above it at the body's
-        // centre-of-mass height (the 7-DOF model's attachment).
-        let unsprung_seat = Vec3::new(0.0, u.seat_y_m[i] as f32, 0.0);
-        let seat_world = compose(up, (unsprung_seat, Quat::IDENTITY)).0;
-        let mut sprung_seat = compose(inverse(sp), (seat_world, Quat::IDENTITY)).0;
-        let body_com = plan
-            .bodies
-            .iter()
-            .find(|b| b.link == sprung)
-            .map(|b| b.mass.local_center_of_mass)
-            .unwrap_or(Vec3::ZERO);
-        sprung_seat.z = body_com.z;
-        let gap = (compose(sp, (sprung_seat, Quat::IDENTITY)).0 - seat_world).z;
-        let law = v.dampers.as_ref().map(|d| d[i].clone());
-        corners[i] = commands
-            .spawn((
-                Name::new(format!("corner {}", crate::control::CORNER_NAMES[i])),
-                SuspensionCorner {
-                    sprung: links[&sprung],
-                    unsprung: links[&unsprung],
-                    sprung_seat,
-                    unsprung_seat,
-                    spring_rate_npm: p.spring_rate_npm[i] as f32,
-                    unsprung_mass_kg: 0.5 * axle_mass[i / 2] as f32,
-                    static_load_n: n_static[i] as f32,
-                },
-                SuspensionSpring {
-                    rate_npm: p.spring_rate_npm[i] as f32,
-                    preload_n: preload[i] as f32,
-                    static_gap_m: Some(gap),
-                },
-                MrDamper {
-                    sprung_mount: vec3(u.body_mount_m[i]),
-                    unsprung_mount: vec3(u.axle_mount_m[i]),
-                    damper: u.damper_spec(i),
-                    lag_tau_s: v.lag_tau_s,
-                    law,
-                },
-                Tyre {
-                    wheel: links[&wheel],
-                    centre: Vec3::ZERO,
-                    radius_m: u.wheel_radius_m[i] as f32,
-                    rate_npm: p.tyre_rate_npm[i] as f32,
-                    damping_nspm: p.tyre_damping_nspm[i] as f32,
-                },
-            ))
-            .id();
+    for (i, corner) in corners.iter_mut().enumerate() {
+        *corner = commands.spawn(corner_bundle(v, plan, &links, i)).id();
     }
     let up = (pose.rotation * URDF_TO_BEVY) * Vec3::Z;
     let vehicle = commands
@@ -616,6 +607,66 @@ fn spawn_plan(
         corners,
         links,
     }
+}
+
+/// Corner `i` of the extension: the suspension corner, its leaf spring preloaded for the URDF's
+/// ride height, its MR damper and its tyre.
+fn corner_bundle(
+    v: &UrdfVehicle,
+    plan: &Plan,
+    links: &BTreeMap<String, Entity>,
+    i: usize,
+) -> impl Bundle {
+    let u = &v.urdf;
+    let p = u.params;
+    let (sprung, sp) = massive_link(plan, &u.robot, &u.suspension_joint[i], true);
+    let (unsprung, up) = massive_link(plan, &u.robot, &u.suspension_joint[i], false);
+    let (wheel, _) = massive_link(plan, &u.robot, &u.tyre_joint[i], false);
+    // The spring seats: on the axle at y = seat_y; on the body above it at the body's
+    // centre-of-mass height (the 7-DOF model's attachment).
+    let unsprung_seat = Vec3::new(0.0, u.seat_y_m[i] as f32, 0.0);
+    let seat_world = compose(up, (unsprung_seat, Quat::IDENTITY)).0;
+    let mut sprung_seat = compose(inverse(sp), (seat_world, Quat::IDENTITY)).0;
+    let body_com = plan
+        .bodies
+        .iter()
+        .find(|b| b.link == sprung)
+        .map(|b| b.mass.local_center_of_mass)
+        .unwrap_or(Vec3::ZERO);
+    sprung_seat.z = body_com.z;
+    let gap = (compose(sp, (sprung_seat, Quat::IDENTITY)).0 - seat_world).z;
+    let axle_mass = [p.front_axle_mass_kg, p.rear_axle_mass_kg];
+    (
+        Name::new(format!("corner {}", crate::control::CORNER_NAMES[i])),
+        SuspensionCorner {
+            sprung: links[&sprung],
+            unsprung: links[&unsprung],
+            sprung_seat,
+            unsprung_seat,
+            spring_rate_npm: p.spring_rate_npm[i] as f32,
+            unsprung_mass_kg: 0.5 * axle_mass[i / 2] as f32,
+            static_load_n: p.static_tyre_load_n()[i] as f32,
+        },
+        SuspensionSpring {
+            rate_npm: p.spring_rate_npm[i] as f32,
+            preload_n: p.static_spring_load_n()[i] as f32,
+            static_gap_m: Some(gap),
+        },
+        MrDamper {
+            sprung_mount: vec3(u.body_mount_m[i]),
+            unsprung_mount: vec3(u.axle_mount_m[i]),
+            damper: u.damper_spec(i),
+            lag_tau_s: v.lag_tau_s,
+            law: v.dampers.as_ref().map(|d| d[i].clone()),
+        },
+        Tyre {
+            wheel: links[&wheel],
+            centre: Vec3::ZERO,
+            radius_m: u.wheel_radius_m[i] as f32,
+            rate_npm: p.tyre_rate_npm[i] as f32,
+            damping_nspm: p.tyre_damping_nspm[i] as f32,
+        },
+    )
 }
 
 fn vec3(a: [f64; 3]) -> Vec3 {

@@ -195,3 +195,39 @@ impl DamperLaw for TwoParameterLaw {
         hi
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::CurrentTable;
+
+    /// Three tabulated currents, values chosen so that each interpolation is exact in binary.
+    fn table() -> CurrentTable {
+        CurrentTable::from_columns(
+            &[0.0, 0.5, 2.0],
+            &[100.0, 300.0, 900.0],
+            &[1000.0, 2000.0, 5000.0],
+            &[-50.0, -150.0, -450.0],
+            &[500.0, 1000.0, 2500.0],
+        )
+    }
+
+    #[test]
+    fn the_lookup_interpolates_linearly_between_tabulated_currents() {
+        let t = table();
+        // rebound at 0.25 A: halfway between the first two rows
+        assert_eq!(t.branch(0.1, 0.25), (200.0, 1500.0));
+        // compression at 1.25 A: halfway between the last two rows
+        assert_eq!(t.branch(-0.1, 1.25), (-300.0, 1750.0));
+        // at a tabulated current, the row itself
+        assert_eq!(t.branch(0.1, 0.5), (300.0, 2000.0));
+        assert_eq!(t.locate(0.5), (0, 1.0));
+    }
+
+    #[test]
+    fn currents_outside_the_table_are_clipped_to_its_ends() {
+        let t = table();
+        assert_eq!(t.branch(0.1, -1.0), (100.0, 1000.0));
+        assert_eq!(t.branch(0.1, 3.0), (900.0, 5000.0));
+        assert_eq!(t.branch(-0.1, 3.0), (-450.0, 2500.0));
+    }
+}
