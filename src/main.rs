@@ -55,35 +55,7 @@ enum Command {
         no_timeseries: bool,
     },
     /// Generate a road and write it as CSV, OpenCRG or 16-bit PNG (by the output's extension).
-    Terrain {
-        /// ISO 8608 class, A to H.
-        #[arg(long, conflicts_with_all = ["preset", "features"])]
-        class: Option<String>,
-        /// A preset: offroad-1, offroad-2.
-        #[arg(long, conflicts_with = "features")]
-        preset: Option<String>,
-        /// A TOML file with a terrain table (the keys of a scenario's [excitation.terrain]).
-        #[arg(long)]
-        features: Option<PathBuf>,
-        /// Length of a class road, m.
-        #[arg(long, default_value_t = 1000.0, allow_negative_numbers = true)]
-        length_m: f64,
-        /// Sample spacing, m.
-        #[arg(long, default_value_t = 0.05, allow_negative_numbers = true)]
-        dx_m: f64,
-        /// Seed of the random phases.
-        #[arg(long, default_value_t = 1)]
-        seed: u64,
-        /// Output file: .csv, .crg or .png.
-        #[arg(long)]
-        out: PathBuf,
-        /// Also draw the profile's PSD against the ISO class band (PNG and SVG beside --out).
-        #[arg(long)]
-        plot: bool,
-        /// OpenCRG data format of a .crg output: lrfi (text) or krbi (binary).
-        #[arg(long, default_value = "lrfi")]
-        crg_format: String,
-    },
+    Terrain(terrain_cmd::TerrainArgs),
     /// Run a sweep file in parallel (`honker sweep FILE --out DIR`), or merge shards
     /// (`honker sweep merge DIR... --out DIR`).
     #[command(args_conflicts_with_subcommands = true)]
@@ -335,27 +307,7 @@ fn dispatch(command: Command) -> Result<(), honker::Error> {
             };
             run(&scenario, &set, &controller, &model, &out, &ts)
         }
-        Command::Terrain {
-            class,
-            preset,
-            features,
-            length_m,
-            dx_m,
-            seed,
-            out,
-            plot,
-            crg_format,
-        } => terrain_cmd::terrain(&terrain_cmd::TerrainArgs {
-            class,
-            preset,
-            features,
-            length_m,
-            dx_m,
-            seed,
-            out,
-            plot,
-            crg_format,
-        }),
+        Command::Terrain(args) => terrain_cmd::terrain(&args),
         Command::Sweep {
             merge: Some(SweepCommand::Merge { dirs, out }),
             ..

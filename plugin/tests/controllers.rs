@@ -63,27 +63,20 @@ fn wheel_load_gives_the_zeroing_force_inside_omega_and_the_nearer_bound_outside(
         );
         assert!(!c.fault);
     }
-    // Above Omega: the largest force, 2 A.
-    let out = run(&mut wl, &sensors(v, -30_000.0, 0.0), &d);
-    for c in out.corners {
-        assert!(
-            (c.force_n - omega.max_n).abs() < 1e-9,
-            "force {} N, max {} N",
-            c.force_n,
-            omega.max_n
-        );
-        assert_eq!(c.current_a, 2.0);
-    }
-    // Below Omega: the smallest force, 0 A.
-    let out = run(&mut wl, &sensors(v, 2_000.0, 0.0), &d);
-    for c in out.corners {
-        assert!(
-            (c.force_n - omega.min_n).abs() < 1e-9,
-            "force {} N, min {} N",
-            c.force_n,
-            omega.min_n
-        );
-        assert_eq!(c.current_a, 0.0);
+    // Above Omega: the largest force, 2 A; below it: the smallest force, 0 A.
+    for (reading, edge, force, current) in [
+        (-30_000.0, "max", omega.max_n, 2.0),
+        (2_000.0, "min", omega.min_n, 0.0),
+    ] {
+        let out = run(&mut wl, &sensors(v, reading, 0.0), &d);
+        for c in out.corners {
+            assert!(
+                (c.force_n - force).abs() < 1e-9,
+                "force {} N, {edge} {force} N",
+                c.force_n,
+            );
+            assert_eq!(c.current_a, current);
+        }
     }
 }
 

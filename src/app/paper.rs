@@ -29,20 +29,17 @@ pub fn paper_case(out: &Path) -> Result<(RunSummary, RunSummary), Error> {
     let every = ((0.002 / s.dt_s).round() as usize).max(1);
     let mut m_p = MemoryRecorder::new(every);
     let mut m_c = MemoryRecorder::new(every);
-    let passive = run(
-        &s,
-        "passive",
-        "reference",
-        Some(&out.join("passive")),
-        Some(&mut m_p),
-    )?;
-    let control = run(
-        &s,
-        "wheel-load",
-        "reference",
-        Some(&out.join("wheel-load")),
-        Some(&mut m_c),
-    )?;
+    let case = |controller: &str, mem: &mut MemoryRecorder| {
+        run(
+            &s,
+            controller,
+            "reference",
+            Some(&out.join(controller)),
+            Some(mem),
+        )
+    };
+    let passive = case("passive", &mut m_p)?;
+    let control = case("wheel-load", &mut m_c)?;
     println!(
         "Honker 2000, paper case: sine {} (reference 7-DOF model)",
         s.description
@@ -51,22 +48,23 @@ pub fn paper_case(out: &Path) -> Result<(RunSummary, RunSummary), Error> {
         "{:<28} {:>10} {:>10} {:>10} {:>10}",
         "", "W mean", "paper", "W peak", "paper"
     );
-    println!(
-        "{:<28} {:>10.4} {:>10.4} {:>10.4} {:>10.4}",
-        "stock dampers (passive)",
-        passive.ride.w_mean,
-        W_MEAN_STOCK,
-        passive.ride.w_peak,
-        W_PEAK_STOCK
-    );
-    println!(
-        "{:<28} {:>10.4} {:>10.4} {:>10.4} {:>10.4}",
-        "controlled MRD (wheel-load)",
-        control.ride.w_mean,
-        W_MEAN_CONTROLLED,
-        control.ride.w_peak,
-        W_PEAK_CONTROLLED
-    );
+    for (label, r, paper) in [
+        (
+            "stock dampers (passive)",
+            &passive,
+            [W_MEAN_STOCK, W_PEAK_STOCK],
+        ),
+        (
+            "controlled MRD (wheel-load)",
+            &control,
+            [W_MEAN_CONTROLLED, W_PEAK_CONTROLLED],
+        ),
+    ] {
+        println!(
+            "{label:<28} {:>10.4} {:>10.4} {:>10.4} {:>10.4}",
+            r.ride.w_mean, paper[0], r.ride.w_peak, paper[1]
+        );
+    }
     let ours = 100.0 * (1.0 - control.ride.w_mean / passive.ride.w_mean);
     let theirs = 100.0 * (1.0 - W_MEAN_CONTROLLED / W_MEAN_STOCK);
     println!("mean W reduction: {ours:.1} % (paper {theirs:.1} %)");

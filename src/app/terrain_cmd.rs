@@ -10,24 +10,34 @@ use crate::plots::{self, Series};
 use crate::Error;
 
 /// Arguments of `honker terrain`.
+#[derive(clap::Args, Clone, Debug)]
 pub struct TerrainArgs {
-    /// ISO class.
+    /// ISO 8608 class, A to H.
+    #[arg(long, conflicts_with_all = ["preset", "features"])]
     pub class: Option<String>,
-    /// Preset name.
+    /// A preset: offroad-1, offroad-2.
+    #[arg(long, conflicts_with = "features")]
     pub preset: Option<String>,
-    /// Terrain table file.
+    /// A TOML file with a terrain table (the keys of a scenario's [excitation.terrain]).
+    #[arg(long)]
     pub features: Option<PathBuf>,
-    /// Length, m.
+    /// Length of a class road, m.
+    #[arg(long, default_value_t = 1000.0, allow_negative_numbers = true)]
     pub length_m: f64,
-    /// Spacing, m.
+    /// Sample spacing, m.
+    #[arg(long, default_value_t = 0.05, allow_negative_numbers = true)]
     pub dx_m: f64,
-    /// Seed.
+    /// Seed of the random phases.
+    #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Output file.
+    /// Output file: .csv, .crg or .png.
+    #[arg(long)]
     pub out: PathBuf,
-    /// Draw the PSD.
+    /// Also draw the profile's PSD against the ISO class band (PNG and SVG beside --out).
+    #[arg(long)]
     pub plot: bool,
-    /// OpenCRG data format for a `.crg` output: `lrfi` or `krbi`.
+    /// OpenCRG data format of a .crg output: lrfi (text) or krbi (binary).
+    #[arg(long, default_value = "lrfi")]
     pub crg_format: String,
 }
 

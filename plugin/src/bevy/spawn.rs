@@ -166,8 +166,7 @@ impl SpawnUrdfVehicle for World {
         v: &UrdfVehicle,
         pose: Transform,
     ) -> Result<SpawnedVehicle, UrdfError> {
-        let plan = plan(v)?;
-        let out = spawn_plan(&mut self.commands(), v, &plan, pose);
+        let out = self.commands().spawn_urdf_vehicle(v, pose)?;
         self.flush();
         Ok(out)
     }

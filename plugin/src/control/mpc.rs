@@ -32,7 +32,7 @@ use nalgebra::DMatrix;
 
 use super::lq::design::ZETA;
 use super::lq::{rear_delay_steps, riccati, FrontRoadLine, LqConfig, ModelFront, Regulator, NS};
-use super::{apply_demands, healthy_corners, Command, Controller, Demand, Sensors, CORNERS};
+use super::{Command, Controller, Demand, Sensors, CORNERS};
 use crate::damper::DamperLaw;
 
 /// Options of `mpc`. Units in each field.
@@ -426,7 +426,6 @@ impl Controller for Mpc {
     }
 
     fn step(&mut self, sensors: &Sensors, dampers: [&dyn DamperLaw; CORNERS], out: &mut Command) {
-        let healthy = healthy_corners(sensors);
         let st = self.front.sense(sensors);
         if let Some(line) = self.line.as_mut() {
             line.push([st[ZETA], st[ZETA + 1]]);
@@ -435,13 +434,12 @@ impl Controller for Mpc {
         let boxes = [0, 1, 2, 3]
             .map(|i| omega_box(dampers[i], sensors.corners[i].damper_velocity_mps, q_st));
         let u = self.plan(&st, &boxes);
-        let demands = u.map(|f| Demand::Force(f * q_st));
-        apply_demands(sensors, dampers, &healthy, &demands, out);
-        self.front.applied(sensors, dampers, out);
+        self.front
+            .command(sensors, dampers, &u.map(|f| Demand::Force(f * q_st)), out);
     }
 
     fn tyre_load_estimate_n(&self) -> Option<[f64; CORNERS]> {
-        Some(self.front.estimator.tyre_load_change_n())
+        self.front.tyre_load_estimate_n()
     }
 
     fn reset(&mut self) {

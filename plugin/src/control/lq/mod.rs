@@ -358,6 +358,24 @@ impl ModelFront {
         self.applied.update(s, dampers, out);
     }
 
+    /// The demands made forces inside each corner's allowed set (the healthy corners'; the
+    /// others fail safe), and the forces applied remembered for the next estimate.
+    pub fn command(
+        &mut self,
+        s: &Sensors,
+        dampers: [&dyn DamperLaw; CORNERS],
+        demands: &[Demand; CORNERS],
+        out: &mut Command,
+    ) {
+        apply_demands(s, dampers, &healthy_corners(s), demands, out);
+        self.applied(s, dampers, out);
+    }
+
+    /// The estimated change of each tyre load, N.
+    pub fn tyre_load_estimate_n(&self) -> Option<[f64; CORNERS]> {
+        Some(self.estimator.tyre_load_change_n())
+    }
+
     pub fn reset(&mut self) {
         self.estimator.reset();
         self.applied.reset();
@@ -576,15 +594,13 @@ impl Controller for ClippedLq {
     }
 
     fn step(&mut self, sensors: &Sensors, dampers: [&dyn DamperLaw; CORNERS], out: &mut Command) {
-        let healthy = healthy_corners(sensors);
         let mut demands = [Demand::Min; CORNERS];
-        self.demand(sensors, &healthy, &mut demands);
-        apply_demands(sensors, dampers, &healthy, &demands, out);
-        self.front.applied(sensors, dampers, out);
+        self.demand(sensors, &healthy_corners(sensors), &mut demands);
+        self.front.command(sensors, dampers, &demands, out);
     }
 
     fn tyre_load_estimate_n(&self) -> Option<[f64; CORNERS]> {
-        Some(self.front.estimator.tyre_load_change_n())
+        self.front.tyre_load_estimate_n()
     }
 
     fn reset(&mut self) {
