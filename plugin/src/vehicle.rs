@@ -1,4 +1,4 @@
-//! The vehicle of the 7-DOF model (MODEL.md §1): its parameters, shared by the reference model,
+//! The vehicle of the 7-DOF model (docs/MODEL.md §1): its parameters, shared by the reference model,
 //! the rapier Honker and the model-based controllers (all read them from `assets/honker.urdf`),
 //! and its linear equations of motion about static equilibrium ([`VehicleParams::linear`]).
 //!
@@ -16,7 +16,7 @@
 use crate::metrics::G_MPS2;
 use nalgebra::{DMatrix, DVector};
 
-/// The Honker 2000's parameters. Defaults: MODEL.md §1 (the paper's values).
+/// The Honker 2000's parameters. Defaults: docs/MODEL.md §1 (the paper's values).
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
 pub struct VehicleParams {
     /// Sprung mass (body on frame), kg.

@@ -1,4 +1,4 @@
-//! The 7-DOF reference model of MODEL.md §1: the analytic twin of the rapier Honker.
+//! The 7-DOF reference model of docs/MODEL.md §1: the analytic twin of the rapier Honker.
 //!
 //! Coordinates `q = [z, phi, theta, z01, phi01, z02, phi02]` (body heave, roll, pitch; front axle
 //! heave and roll; rear axle heave and roll), about static equilibrium:

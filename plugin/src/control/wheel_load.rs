@@ -3,7 +3,7 @@ use super::{Controller, Demand, Sensors, CORNERS};
 /// The lumped axle mass at the spring seats, `M_s`, in the wheel-load estimate.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum SeatMass {
-    /// `M_s = diag(m01/2, m01/2, m02/2, m02/2)`: half the axle at each seat (MODEL.md §3,
+    /// `M_s = diag(m01/2, m01/2, m02/2, m02/2)`: half the axle at each seat (docs/MODEL.md §3,
     /// reconstructed; the default).
     Diagonal,
     /// The axle's heave mass and roll inertia mapped exactly onto its two seats at `y = ±b`:
@@ -44,7 +44,7 @@ impl Default for WheelLoadConfig {
     }
 }
 
-/// The paper's controller (Makowski & Knap 2018; MODEL.md §3): at every step, choose each damper's
+/// The paper's controller (Makowski & Knap 2018; docs/MODEL.md §3): at every step, choose each damper's
 /// force inside what it can give so that the estimated variation of the vertical wheel loads,
 /// `W_hat = sqrt(sum dN_i²) / Q_st`, is smallest.
 ///

@@ -193,7 +193,7 @@ impl DamperLaw for AnyDamper {
 }
 
 impl AnyDamper {
-    /// The stock passive damper of the Honker 2000: 6645 N s/m (damping ratio 0.3), MODEL.md §1.
+    /// The stock passive damper of the Honker 2000: 6645 N s/m (damping ratio 0.3), docs/MODEL.md §1.
     pub fn stock() -> Self {
         AnyDamper::Linear(LinearDamper::new(6645.0))
     }

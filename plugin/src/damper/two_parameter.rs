@@ -86,7 +86,7 @@ impl CurrentTable {
     }
 }
 
-/// The paper's two-parameter MR damper law (MODEL.md §2):
+/// The paper's two-parameter MR damper law (docs/MODEL.md §2):
 ///
 /// ```text
 /// F = T0+(I) + C+(I) v   for v >  Vgr+ (rebound)
