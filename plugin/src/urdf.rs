@@ -201,8 +201,8 @@ impl HonkerUrdf {
     /// Check a URDF's text; `file` names it in errors. Damper files are not opened here.
     ///
     /// Three steps, as rapier3d-urdf reads a robot: the text into XML and into urdf-rs's
-    /// [`urdf_rs::Robot`], the `honker:` extension into an [`Extension`], then the vehicle from
-    /// both ([`HonkerUrdf::from_robot`]).
+    /// [`urdf_rs::Robot`], the `honker:` extension into an `Extension`, then the vehicle from
+    /// both (`from_robot`).
     pub fn parse(file: &str, text: &str) -> Result<Self, UrdfError> {
         let ctx = Ctx { file };
         let doc = roxmltree::Document::parse(text)
