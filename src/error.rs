@@ -16,9 +16,17 @@ pub enum Error {
     /// A URDF file.
     #[error(transparent)]
     Urdf(#[from] urdf::UrdfError),
-    /// Anything else, already one line.
+    /// A command-line flag or a combination of inputs that cannot be used, already one line
+    /// naming the flag or file.
     #[error("{0}")]
-    Other(String),
+    Usage(String),
+    /// Writing an output (a summary, a table, a figure, a time series) failed.
+    #[error("{0}")]
+    Output(String),
+    /// A computation that could not be carried out (a design that did not converge, a tuning
+    /// with no successful evaluation).
+    #[error("{0}")]
+    Failed(String),
     /// Writing outputs.
     #[error("{0}")]
     Io(#[from] std::io::Error),
@@ -28,12 +36,17 @@ pub enum Error {
 }
 
 impl Error {
+    /// An error about `key` of the input file `file`.
+    pub fn field(file: &str, key: &str, message: impl Into<String>) -> Self {
+        Error::Input(fieldcheck::FieldError::new(file, key, message))
+    }
+
     /// The process exit code for this error: 2 for bad input or usage, 1 for a failure while
-    /// running (writing outputs, a run that diverged).
+    /// running (writing outputs, a computation that failed, a run that diverged).
     pub fn exit_code(&self) -> u8 {
         match self {
-            Error::Io(_) | Error::Diverged(_) => 1,
-            _ => 2,
+            Error::Io(_) | Error::Output(_) | Error::Failed(_) | Error::Diverged(_) => 1,
+            Error::Input(_) | Error::Terrain(_) | Error::Urdf(_) | Error::Usage(_) => 2,
         }
     }
 }

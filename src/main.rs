@@ -174,7 +174,7 @@ fn tune(
         rayon::ThreadPoolBuilder::new()
             .num_threads(n.max(1))
             .build_global()
-            .map_err(|e| honker::Error::Other(format!("--threads: {e}")))?;
+            .map_err(|e| honker::Error::Usage(format!("--threads: {e}")))?;
     }
     let objective = honker::tune::Objective::parse(objective)?;
     let t = honker::tune::Tune::load(file)?;
@@ -204,7 +204,7 @@ fn parse_set_arg(s: &str) -> Result<(String, toml::Value), String> {
 
 fn parse_shard(s: &str) -> Result<(usize, usize), honker::Error> {
     let bad = || {
-        honker::Error::Other(format!(
+        honker::Error::Usage(format!(
             "--shard: expected I/N with 1 <= I <= N, found `{s}`"
         ))
     };
@@ -227,13 +227,13 @@ fn sweep(
     timeseries: bool,
 ) -> Result<(), honker::Error> {
     let file =
-        file.ok_or_else(|| honker::Error::Other("honker sweep: give a sweep file".into()))?;
+        file.ok_or_else(|| honker::Error::Usage("honker sweep: give a sweep file".into()))?;
     let shard = shard.as_deref().map(parse_shard).transpose()?;
     if let Some(t) = threads {
         rayon::ThreadPoolBuilder::new()
             .num_threads(t.max(1))
             .build_global()
-            .map_err(|e| honker::Error::Other(e.to_string()))?;
+            .map_err(|e| honker::Error::Failed(e.to_string()))?;
     }
     let s = honker::sweep::Sweep::load(&file)?;
     let start = std::time::Instant::now();

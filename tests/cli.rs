@@ -248,3 +248,41 @@ fn out_of_range_numbers_exit_2_before_any_output() {
         assert!(!out.exists(), "{set}: output written before the error");
     }
 }
+
+/// An output that cannot be written is a failure while running (exit 1), one line naming the
+/// path; bad input stays exit 2. The output folder here sits under a regular file.
+#[test]
+fn an_output_that_cannot_be_written_exits_1_naming_the_path() {
+    let d = tmp("unwritable");
+    let scenario = d.join("good.toml");
+    std::fs::write(&scenario, GOOD).unwrap();
+    let blocker = d.join("a-file");
+    std::fs::write(&blocker, "").unwrap();
+    let out = blocker.join("out");
+    let args = [
+        "run",
+        "--scenario",
+        scenario.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--no-timeseries",
+    ];
+    expect_one_line_error("unwritable", &args, &["a-file"]);
+    let code = honker().args(args).output().unwrap().status.code();
+    assert_eq!(code, Some(1), "an unwritable output folder: exit code");
+    let terrain = [
+        "terrain",
+        "--class",
+        "C",
+        "--length-m",
+        "50",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    let code = honker().args(terrain).output().unwrap().status.code();
+    assert_eq!(
+        code,
+        Some(2),
+        "an unknown --out extension is bad usage: exit code"
+    );
+}

@@ -182,7 +182,7 @@ pub fn semi_active(
     };
     let mut lq = s.controller.lq;
     lq.vehicle = *p;
-    let planner = Planner::new(&lq, BLOCK_STEPS, horizon, 4, 1).map_err(Error::Other)?;
+    let planner = Planner::new(&lq, BLOCK_STEPS, horizon, 4, 1).map_err(Error::Failed)?;
     let mut oracle = Clairvoyant {
         shared,
         planner,
@@ -213,7 +213,7 @@ pub fn active(s: &Scenario, p: &VehicleParams, preview_s: f64) -> Result<BoundRu
     let mut lq = s.controller.lq;
     lq.vehicle = *p;
     let n = (preview_s / s.dt_s).round() as usize;
-    let law = ActiveLq::new(&lq, n).map_err(Error::Other)?;
+    let law = ActiveLq::new(&lq, n).map_err(Error::Failed)?;
     let mut metrics = RideMetrics::new(p.q_st_n(), p.static_tyre_load_n(), s.settle_s, s.dt_s);
     // the road under the wheels now and over the next n steps, kept as a ring
     let mut ahead: std::collections::VecDeque<[f64; 4]> =

@@ -107,20 +107,16 @@ pub const GATED: [&str; 10] = [
 /// Fields of a summary that depend on the machine: never in a baseline, never gated.
 const MACHINE: [&str; 4] = ["wall_s", "real_time_factor", "peak_rss_mb", "version"];
 
-fn err(file: &str, key: &str, msg: impl Into<String>) -> Error {
-    Error::Other(format!("{file}: `{key}`: {}", msg.into()))
-}
-
 fn check_gate(file: &str, key: &str, metric: &str, g: &Gate) -> Result<(), Error> {
     if MACHINE.contains(&metric) {
-        return Err(err(
+        return Err(Error::field(
             file,
             key,
             "wall time, real-time factor and memory are never gated",
         ));
     }
     if !GATED.contains(&metric) {
-        return Err(err(
+        return Err(Error::field(
             file,
             key,
             format!("unknown metric `{metric}` (known: {})", GATED.join(", ")),
@@ -128,16 +124,20 @@ fn check_gate(file: &str, key: &str, metric: &str, g: &Gate) -> Result<(), Error
     }
     let all = [g.relative, g.absolute, g.max, g.min];
     if all.iter().all(|v| v.is_none()) {
-        return Err(err(file, key, "needs one of relative, absolute, max, min"));
+        return Err(Error::field(
+            file,
+            key,
+            "needs one of relative, absolute, max, min",
+        ));
     }
     for v in all.into_iter().flatten() {
         if !v.is_finite() {
-            return Err(err(file, key, format!("not a finite number: {v}")));
+            return Err(Error::field(file, key, format!("not a finite number: {v}")));
         }
     }
     for v in [g.relative, g.absolute].into_iter().flatten() {
         if v < 0.0 {
-            return Err(err(
+            return Err(Error::field(
                 file,
                 key,
                 format!("a tolerance must be >= 0, found {v}"),
@@ -161,7 +161,7 @@ pub fn load(path: &Path) -> Result<Vec<Case>, Error> {
     for (i, c) in raw.case.iter().enumerate() {
         let at = |k: &str| format!("case[{i}].{k}");
         if c.name.trim().is_empty() || c.name.contains(['\\', '\0']) {
-            return Err(err(&file, &at("name"), "needs a name"));
+            return Err(Error::field(&file, &at("name"), "needs a name"));
         }
         let mut gate = raw.gate.clone();
         for (m, g) in &c.gate {
@@ -173,22 +173,22 @@ pub fn load(path: &Path) -> Result<Vec<Case>, Error> {
                 let controller = c
                     .controller
                     .clone()
-                    .ok_or_else(|| err(&file, &at("controller"), "missing"))?;
+                    .ok_or_else(|| Error::field(&file, &at("controller"), "missing"))?;
                 let model = c.model.clone().unwrap_or_else(|| "reference".into());
                 let sc = Scenario::load(dir.join(s))
-                    .map_err(|e| err(&file, &at("scenario"), e.to_string()))?;
+                    .map_err(|e| Error::field(&file, &at("scenario"), e.to_string()))?;
                 vec![(c.name.clone(), sc, controller, model)]
             }
             (None, Some(sw)) => {
                 if c.controller.is_some() || c.model.is_some() {
-                    return Err(err(
+                    return Err(Error::field(
                         &file,
                         &at("sweep"),
                         "a sweep names its own controllers and model",
                     ));
                 }
                 let sweep = crate::sweep::Sweep::load(&dir.join(sw))
-                    .map_err(|e| err(&file, &at("sweep"), e.to_string()))?;
+                    .map_err(|e| Error::field(&file, &at("sweep"), e.to_string()))?;
                 sweep
                     .runs()
                     .iter()
@@ -203,7 +203,7 @@ pub fn load(path: &Path) -> Result<Vec<Case>, Error> {
                     .collect::<Result<_, Error>>()?
             }
             _ => {
-                return Err(err(
+                return Err(Error::field(
                     &file,
                     &at("scenario"),
                     "needs `scenario` or `sweep`, not both",
@@ -212,13 +212,17 @@ pub fn load(path: &Path) -> Result<Vec<Case>, Error> {
         };
         for (name, sc, controller, model) in runs {
             if !crate::jobs::MODELS.contains(&model.as_str()) {
-                return Err(err(&file, &at("model"), format!("unknown model `{model}`")));
+                return Err(Error::field(
+                    &file,
+                    &at("model"),
+                    format!("unknown model `{model}`"),
+                ));
             }
             let p = crate::jobs::vehicle_params(&sc)?;
             crate::jobs::make_controller(&controller, &sc, &p)
-                .map_err(|e| err(&file, &at("controller"), e.to_string()))?;
+                .map_err(|e| Error::field(&file, &at("controller"), e.to_string()))?;
             if !names.insert(name.clone()) {
-                return Err(err(&file, &at("name"), format!("`{name}` twice")));
+                return Err(Error::field(&file, &at("name"), format!("`{name}` twice")));
             }
             cases.push(Case {
                 name,
@@ -230,7 +234,7 @@ pub fn load(path: &Path) -> Result<Vec<Case>, Error> {
         }
     }
     if cases.is_empty() {
-        return Err(err(&file, "case", "no case"));
+        return Err(Error::field(&file, "case", "no case"));
     }
     Ok(cases)
 }
@@ -252,7 +256,7 @@ pub fn baseline_file(name: &str) -> String {
 
 /// A summary as the baseline keeps it: keys sorted, machine-dependent fields out.
 fn baseline_value(s: &crate::sim::RunSummary) -> Result<serde_json::Value, Error> {
-    let v = serde_json::to_value(s).map_err(|e| Error::Other(e.to_string()))?;
+    let v = serde_json::to_value(s).map_err(|e| Error::Output(e.to_string()))?;
     let mut m: BTreeMap<String, serde_json::Value> = BTreeMap::new();
     if let serde_json::Value::Object(o) = v {
         for (k, v) in o {
@@ -261,7 +265,7 @@ fn baseline_value(s: &crate::sim::RunSummary) -> Result<serde_json::Value, Error
             }
         }
     }
-    serde_json::to_value(m).map_err(|e| Error::Other(e.to_string()))
+    serde_json::to_value(m).map_err(|e| Error::Output(e.to_string()))
 }
 
 /// The values of a metric in a summary (one, or one per corner).
@@ -341,7 +345,7 @@ pub fn run(cases: &[Case], baseline: &Path, update: bool) -> Result<Vec<Outcome>
         for c in cases {
             let f = baseline.join(baseline_file(&c.name));
             if !f.exists() {
-                return Err(Error::Other(format!(
+                return Err(Error::Usage(format!(
                     "{}: no baseline for case `{}` (run with --update-baseline to write it)",
                     f.display(),
                     c.name
@@ -366,23 +370,24 @@ pub fn run(cases: &[Case], baseline: &Path, update: bool) -> Result<Vec<Outcome>
     bar.finish_and_clear();
     if update {
         std::fs::create_dir_all(baseline)
-            .map_err(|e| Error::Other(format!("{}: {e}", baseline.display())))?;
+            .map_err(|e| Error::Output(format!("{}: {e}", baseline.display())))?;
     }
     let mut out = Vec::new();
     for (c, r) in cases.iter().zip(runs) {
         let (v, time_s) = r?;
         let f = baseline.join(baseline_file(&c.name));
         let base = if update {
-            let text = serde_json::to_string_pretty(&v).map_err(|e| Error::Other(e.to_string()))?;
+            let text =
+                serde_json::to_string_pretty(&v).map_err(|e| Error::Output(e.to_string()))?;
             std::fs::write(&f, text + "\n")
-                .map_err(|e| Error::Other(format!("{}: {e}", f.display())))?;
+                .map_err(|e| Error::Output(format!("{}: {e}", f.display())))?;
             Some(v.clone())
         } else {
             let text = std::fs::read_to_string(&f)
-                .map_err(|e| Error::Other(format!("{}: {e}", f.display())))?;
+                .map_err(|e| Error::Usage(format!("{}: {e}", f.display())))?;
             Some(
                 serde_json::from_str(&text)
-                    .map_err(|e| Error::Other(format!("{}: not a summary: {e}", f.display())))?,
+                    .map_err(|e| Error::Usage(format!("{}: not a summary: {e}", f.display())))?,
             )
         };
         out.push(Outcome {
@@ -496,10 +501,10 @@ pub fn main(
         if let Some(d) = p.parent() {
             if !d.as_os_str().is_empty() {
                 std::fs::create_dir_all(d)
-                    .map_err(|e| Error::Other(format!("{}: {e}", d.display())))?;
+                    .map_err(|e| Error::Output(format!("{}: {e}", d.display())))?;
             }
         }
-        std::fs::write(p, text).map_err(|e| Error::Other(format!("{}: {e}", p.display())))
+        std::fs::write(p, text).map_err(|e| Error::Output(format!("{}: {e}", p.display())))
     };
     if let Some(p) = junit_path {
         write(p, junit(&name, &outcomes))?;

@@ -56,9 +56,9 @@ pub fn compare(
     )?;
     let mut v = serde_json::json!({ "runs": summaries, "passive_w_mean": passive });
     if let Some(b) = &bound {
-        v["bound"] = serde_json::to_value(b).map_err(|e| Error::Other(e.to_string()))?;
+        v["bound"] = serde_json::to_value(b).map_err(|e| Error::Output(e.to_string()))?;
     }
-    let json = serde_json::to_string_pretty(&v).map_err(|e| Error::Other(e.to_string()))?;
+    let json = serde_json::to_string_pretty(&v).map_err(|e| Error::Output(e.to_string()))?;
     std::fs::write(out.join("compare.json"), json + "\n")?;
     Ok(summaries)
 }
@@ -122,7 +122,7 @@ fn draw(
         &bars,
         &marks,
     )
-    .map_err(Error::Other)?;
+    .map_err(Error::Output)?;
     let w: Vec<Vec<(f64, f64)>> = kept
         .iter()
         .map(|r| plots::moving_mean(&plots::w_points(r, s.settle_s), 1.0))
@@ -143,7 +143,7 @@ fn draw(
         &series,
         false,
     )
-    .map_err(Error::Other)?;
+    .map_err(Error::Output)?;
     let currents: Vec<Vec<Vec<(f64, f64)>>> = kept
         .iter()
         .map(|r| {
@@ -168,5 +168,5 @@ fn draw(
         .iter()
         .map(|c| format!("coil currents: {c}"))
         .collect();
-    plots::panels(&out.join("currents"), &titles, "t [s]", "I [A]", &groups).map_err(Error::Other)
+    plots::panels(&out.join("currents"), &titles, "t [s]", "I [A]", &groups).map_err(Error::Output)
 }

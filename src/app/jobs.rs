@@ -23,7 +23,7 @@ pub fn make_controller(
 ) -> Result<Box<dyn Controller>, Error> {
     let mut cfg = s.controller;
     cfg.lq.vehicle = *vehicle;
-    try_controller_by_name(name, &cfg).map_err(|e| Error::Other(format!("--controller: {e}")))
+    try_controller_by_name(name, &cfg).map_err(|e| Error::Usage(format!("--controller: {e}")))
 }
 
 /// Vehicle parameters for a scenario (its URDF, or the shipped `assets/honker.urdf`).
@@ -91,7 +91,7 @@ pub fn run_with(
     let params = vehicle_params(s)?;
     params
         .check()
-        .map_err(|e| Error::Other(format!("vehicle: {e}")))?;
+        .map_err(|e| Error::Usage(format!("vehicle: {e}")))?;
     let ctrl = make_controller(controller, s, &params)?;
     let steps = (s.duration_s / s.dt_s).round() as u64;
     let mut file = timeseries_file(s, out, ts, steps)?;
@@ -130,7 +130,7 @@ pub fn run_with(
     check_finite(s, controller, model, &summary)?;
     if let Some(dir) = out {
         let json =
-            serde_json::to_string_pretty(&summary).map_err(|e| Error::Other(e.to_string()))?;
+            serde_json::to_string_pretty(&summary).map_err(|e| Error::Output(e.to_string()))?;
         std::fs::write(dir.join("summary.json"), json + "\n")?;
     }
     Ok(summary)
@@ -146,7 +146,7 @@ fn timeseries_file(
     steps: u64,
 ) -> Result<Option<crate::record::Decimate<Box<dyn Recorder>>>, Error> {
     if ts.every == 0 {
-        return Err(Error::Other("--record-every: must be at least 1".into()));
+        return Err(Error::Usage("--record-every: must be at least 1".into()));
     }
     let ts_path = match (out, ts.off) {
         (Some(dir), false) => Some(
@@ -157,11 +157,11 @@ fn timeseries_file(
         _ => None,
     };
     if let Some(p) = &ts_path {
-        crate::record::check_timeseries_path(p).map_err(Error::Other)?;
+        crate::record::check_timeseries_path(p).map_err(Error::Usage)?;
         let rows = steps.div_ceil(ts.every as u64);
         let bytes = rows.saturating_mul(crate::record::row_bytes(p));
         if bytes > MAX_TIMESERIES_BYTES {
-            return Err(Error::Other(format!(
+            return Err(Error::Usage(format!(
                 "{}: `duration_s`: {steps} steps would write a time series of about {:.1} GB \
                  (limit {} GB): give --record-every N (N >= {}) or --no-timeseries",
                 s.source,
@@ -173,12 +173,12 @@ fn timeseries_file(
     }
     if let Some(dir) = out {
         std::fs::create_dir_all(dir)
-            .map_err(|e| Error::Other(format!("{}: {e}", dir.display())))?;
+            .map_err(|e| Error::Output(format!("{}: {e}", dir.display())))?;
     }
     match &ts_path {
         Some(p) => Ok(Some(crate::record::Decimate::new(
             ts.every,
-            crate::record::create_timeseries(p).map_err(Error::Other)?,
+            crate::record::create_timeseries(p).map_err(Error::Output)?,
         ))),
         None => Ok(None),
     }
@@ -234,7 +234,7 @@ fn simulate(
             .0)
         }
         "bevy" => crate::bevy_model::run(s, ctrl, rec),
-        other => Err(Error::Other(format!(
+        other => Err(Error::Usage(format!(
             "--model: unknown model `{other}` (known: {})",
             MODELS.join(", ")
         ))),
@@ -272,7 +272,7 @@ pub fn bound(s: &Scenario, out: &Path) -> Result<(), Error> {
     let params = vehicle_params(s)?;
     params
         .check()
-        .map_err(|e| Error::Other(format!("vehicle: {e}")))?;
+        .map_err(|e| Error::Usage(format!("vehicle: {e}")))?;
     let passive = run(s, "passive", "reference", None, None)?;
     let b = crate::bound::bound(s, &params)?;
     let p = passive.ride.w_mean;
@@ -300,13 +300,13 @@ pub fn bound(s: &Scenario, out: &Path) -> Result<(), Error> {
         b.active_w_mean,
         b.active_w_mean / p
     );
-    std::fs::create_dir_all(out).map_err(|e| Error::Other(format!("{}: {e}", out.display())))?;
-    let mut v = serde_json::to_value(&b).map_err(|e| Error::Other(e.to_string()))?;
+    std::fs::create_dir_all(out).map_err(|e| Error::Output(format!("{}: {e}", out.display())))?;
+    let mut v = serde_json::to_value(&b).map_err(|e| Error::Output(e.to_string()))?;
     v["passive_w_mean"] = serde_json::json!(p);
-    let json = serde_json::to_string_pretty(&v).map_err(|e| Error::Other(e.to_string()))?;
+    let json = serde_json::to_string_pretty(&v).map_err(|e| Error::Output(e.to_string()))?;
     let file = out.join("bound.json");
     std::fs::write(&file, json + "\n")
-        .map_err(|e| Error::Other(format!("{}: {e}", file.display())))?;
+        .map_err(|e| Error::Output(format!("{}: {e}", file.display())))?;
     Ok(())
 }
 

@@ -91,7 +91,7 @@ pub fn paper_case(out: &Path) -> Result<(RunSummary, RunSummary), Error> {
         ],
         false,
     )
-    .map_err(Error::Other)?;
+    .map_err(Error::Output)?;
     // The last two seconds, so that the four currents can be told apart.
     let from = (s.duration_s - 2.0).max(s.settle_s);
     let cur: Vec<Vec<(f64, f64)>> = (0..4)
@@ -113,7 +113,7 @@ pub fn paper_case(out: &Path) -> Result<(RunSummary, RunSummary), Error> {
         &series,
         false,
     )
-    .map_err(Error::Other)?;
+    .map_err(Error::Output)?;
     println!(
         "figures: {0}/fig6_w.png, {0}/fig7_currents.png (and .svg)",
         out.display()

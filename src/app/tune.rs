@@ -86,7 +86,7 @@ impl Objective {
     /// `w` or `w+aw=L`.
     pub fn parse(s: &str) -> Result<Self, Error> {
         let bad = || {
-            Error::Other(format!(
+            Error::Usage(format!(
                 "--objective: `{s}` (expected `w`, or `w+aw=L` with L >= 0)"
             ))
         };
@@ -105,10 +105,6 @@ impl Objective {
     }
 }
 
-fn err(file: &str, key: &str, msg: impl Into<String>) -> Error {
-    Error::Other(format!("{file}: `{key}`: {}", msg.into()))
-}
-
 impl Tune {
     /// Read and check a tune file (every scenario loaded, the controller built once).
     pub fn load(path: &Path) -> Result<Self, Error> {
@@ -117,12 +113,12 @@ impl Tune {
         let raw: TuneToml = fieldcheck::from_toml(&file, &text)?;
         let dir = path.parent().unwrap_or(Path::new("."));
         if raw.train.is_empty() {
-            return Err(err(&file, "train", "needs at least one scenario"));
+            return Err(Error::field(&file, "train", "needs at least one scenario"));
         }
         let mut parameters = Vec::new();
         for (k, v) in &raw.parameters {
             let r: Range = v.clone().try_into().map_err(|e: toml::de::Error| {
-                err(&file, &format!("parameters.{k}"), e.message())
+                Error::field(&file, &format!("parameters.{k}"), e.message())
             })?;
             let ok = r.min.is_finite()
                 && r.max.is_finite()
@@ -130,7 +126,7 @@ impl Tune {
                 && r.max >= r.min
                 && (r.min..=r.max).contains(&r.start);
             if !ok {
-                return Err(err(
+                return Err(Error::field(
                     &file,
                     &format!("parameters.{k}"),
                     format!(
@@ -142,11 +138,15 @@ impl Tune {
             parameters.push((k.clone(), r));
         }
         if parameters.is_empty() {
-            return Err(err(&file, "parameters", "needs at least one parameter"));
+            return Err(Error::field(
+                &file,
+                "parameters",
+                "needs at least one parameter",
+            ));
         }
         let max_evaluations = raw.max_evaluations.unwrap_or(30);
         if !(2..=10_000).contains(&max_evaluations) {
-            return Err(err(
+            return Err(Error::field(
                 &file,
                 "max_evaluations",
                 format!("must be between 2 and 10000, found {max_evaluations}"),
@@ -167,14 +167,18 @@ impl Tune {
             for p in set {
                 let s = t
                     .scenario(p, Some(&start))
-                    .map_err(|e| err(&file, key, e.to_string()))?;
+                    .map_err(|e| Error::field(&file, key, e.to_string()))?;
                 let params = crate::jobs::vehicle_params(&s)?;
                 crate::jobs::make_controller(&t.controller, &s, &params)
-                    .map_err(|e| err(&file, "controller", e.to_string()))?;
+                    .map_err(|e| Error::field(&file, "controller", e.to_string()))?;
             }
         }
         if !crate::jobs::MODELS.contains(&t.model.as_str()) {
-            return Err(err(&file, "model", format!("unknown model `{}`", t.model)));
+            return Err(Error::field(
+                &file,
+                "model",
+                format!("unknown model `{}`", t.model),
+            ));
         }
         Ok(t)
     }
@@ -299,7 +303,7 @@ pub struct TuneResult {
 
 /// Run the tuning, write `tuned.toml`, `tune.json` and `evaluations.csv` to `out`.
 pub fn run(tune: &Tune, objective: Objective, out: &Path) -> Result<TuneResult, Error> {
-    std::fs::create_dir_all(out).map_err(|e| Error::Other(format!("{}: {e}", out.display())))?;
+    std::fs::create_dir_all(out).map_err(|e| Error::Output(format!("{}: {e}", out.display())))?;
     let train_passive = passive(tune, &tune.train)?;
     let val_passive = passive(tune, &tune.validate)?;
     let bar = indicatif::ProgressBar::new(tune.max_evaluations);
@@ -331,7 +335,7 @@ pub fn run(tune: &Tune, objective: Objective, out: &Path) -> Result<TuneResult, 
     }
     let solver = NelderMead::new(simplex)
         .with_sd_tolerance(1e-4)
-        .map_err(|e| Error::Other(format!("tune: {e}")))?;
+        .map_err(|e| Error::Failed(format!("tune: {e}")))?;
     let iters = tune
         .max_evaluations
         .saturating_sub(x0.len() as u64 + 1)
@@ -340,13 +344,13 @@ pub fn run(tune: &Tune, objective: Objective, out: &Path) -> Result<TuneResult, 
     let res = Executor::new(problem, solver)
         .configure(|state| state.max_iters(iters.max(1)))
         .run()
-        .map_err(|e| Error::Other(format!("tune: {e}")))?;
+        .map_err(|e| Error::Failed(format!("tune: {e}")))?;
     bar.finish_and_clear();
     let best = res
         .state()
         .best_param
         .clone()
-        .ok_or_else(|| Error::Other("tune: no evaluation succeeded".into()))?;
+        .ok_or_else(|| Error::Failed("tune: no evaluation succeeded".into()))?;
     let values = values(tune, &best);
     let train_tuned = evaluate(tune, &tune.train, &train_passive, Some(&values))?;
     let train_default = evaluate(tune, &tune.train, &train_passive, None)?;
@@ -388,10 +392,10 @@ pub fn run(tune: &Tune, objective: Objective, out: &Path) -> Result<TuneResult, 
     }
     let write = |name: &str, text: String| -> Result<(), Error> {
         let f = out.join(name);
-        std::fs::write(&f, text).map_err(|e| Error::Other(format!("{}: {e}", f.display())))
+        std::fs::write(&f, text).map_err(|e| Error::Output(format!("{}: {e}", f.display())))
     };
     write("tuned.toml", toml_out)?;
-    let json = serde_json::to_string_pretty(&result).map_err(|e| Error::Other(e.to_string()))?;
+    let json = serde_json::to_string_pretty(&result).map_err(|e| Error::Output(e.to_string()))?;
     write("tune.json", json + "\n")?;
     let mut csv = String::from("evaluation");
     for (k, _) in &tune.parameters {

@@ -51,10 +51,6 @@ pub struct RunSpec {
     pub controller: String,
 }
 
-fn err(file: &str, key: &str, msg: impl Into<String>) -> Error {
-    Error::Input(FieldError::new(file, key, msg))
-}
-
 use crate::scenario::set_path;
 
 /// The most runs a sweep may have (the product of its values times its controllers): each is
@@ -175,10 +171,11 @@ impl Sweep {
         for (k, values) in &self.vary {
             for v in values {
                 let mut t = self.base_text.clone();
-                set_path(&mut t, k, v.clone()).map_err(|m| err(file, &format!("vary.{k}"), m))?;
-                let text = toml::to_string(&t).map_err(|e| Error::Other(e.to_string()))?;
+                set_path(&mut t, k, v.clone())
+                    .map_err(|m| Error::field(file, &format!("vary.{k}"), m))?;
+                let text = toml::to_string(&t).map_err(|e| Error::Failed(e.to_string()))?;
                 Scenario::parse(&self.base_file, &text, &self.base_dir).map_err(|e| {
-                    err(
+                    Error::field(
                         file,
                         &format!("vary.{k}"),
                         format!("value {v} does not make a valid scenario: {e}"),
@@ -193,7 +190,7 @@ impl Sweep {
                 .filter(|r| r.controller == self.controllers[0])
             {
                 self.scenario(r).map_err(|e| {
-                    err(
+                    Error::field(
                         file,
                         "vary",
                         format!(
@@ -213,7 +210,7 @@ impl Sweep {
         let params = crate::jobs::vehicle_params(&probe)?;
         for c in &self.controllers {
             crate::jobs::make_controller(c, &probe, &params)
-                .map_err(|e| err(file, "controllers", e.to_string()))?;
+                .map_err(|e| Error::field(file, "controllers", e.to_string()))?;
         }
         Ok(())
     }
@@ -260,9 +257,9 @@ impl Sweep {
     pub fn scenario(&self, r: &RunSpec) -> Result<Scenario, Error> {
         let mut t = self.base_text.clone();
         for ((k, _), v) in self.vary.iter().zip(&r.values) {
-            set_path(&mut t, k, v.clone()).map_err(|m| err(&self.file, k, m))?;
+            set_path(&mut t, k, v.clone()).map_err(|m| Error::field(&self.file, k, m))?;
         }
-        let text = toml::to_string(&t).map_err(|e| Error::Other(e.to_string()))?;
+        let text = toml::to_string(&t).map_err(|e| Error::Failed(e.to_string()))?;
         Ok(Scenario::parse(&self.base_file, &text, &self.base_dir)?)
     }
 
@@ -383,26 +380,26 @@ pub fn run(
         .collect();
     bar.finish_and_clear();
     let mut w =
-        csv::Writer::from_path(out.join("runs.csv")).map_err(|e| Error::Other(e.to_string()))?;
+        csv::Writer::from_path(out.join("runs.csv")).map_err(|e| Error::Output(e.to_string()))?;
     let mut timing =
-        csv::Writer::from_path(out.join("timing.csv")).map_err(|e| Error::Other(e.to_string()))?;
+        csv::Writer::from_path(out.join("timing.csv")).map_err(|e| Error::Output(e.to_string()))?;
     w.write_record(sweep.header())
-        .map_err(|e| Error::Other(e.to_string()))?;
+        .map_err(|e| Error::Output(e.to_string()))?;
     timing
         .write_record(["run", "wall_s", "real_time_factor"])
-        .map_err(|e| Error::Other(e.to_string()))?;
+        .map_err(|e| Error::Output(e.to_string()))?;
     let mut ok = Vec::new();
     for r in results {
         let (spec, s) = r?;
         w.write_record(row(&spec, &s))
-            .map_err(|e| Error::Other(e.to_string()))?;
+            .map_err(|e| Error::Output(e.to_string()))?;
         timing
             .write_record([
                 spec.index.to_string(),
                 format!("{:.6}", s.wall_s),
                 format!("{:.1}", s.real_time_factor),
             ])
-            .map_err(|e| Error::Other(e.to_string()))?;
+            .map_err(|e| Error::Output(e.to_string()))?;
         ok.push((spec, s));
     }
     w.flush()?;
@@ -473,7 +470,7 @@ fn plot(sweep: &Sweep, runs: &[(RunSpec, RunSummary)], out: &Path) -> Result<(),
             })
             .collect();
         crate::plots::line_chart(&out.join(stem), &title, x_label, y_label, &series, false)
-            .map_err(Error::Other)?;
+            .map_err(Error::Output)?;
     }
     Ok(())
 }
@@ -485,15 +482,15 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<usize, Error> {
     for d in dirs {
         let f = d.join("runs.csv");
         let mut r = csv::Reader::from_path(&f)
-            .map_err(|e| Error::Other(format!("{}: {e}", f.display())))?;
+            .map_err(|e| Error::Usage(format!("{}: {e}", f.display())))?;
         let h = r
             .headers()
-            .map_err(|e| Error::Other(format!("{}: {e}", f.display())))?
+            .map_err(|e| Error::Usage(format!("{}: {e}", f.display())))?
             .clone();
         match &header {
             None => header = Some(h),
             Some(h0) if *h0 != h => {
-                return Err(Error::Other(format!(
+                return Err(Error::Usage(format!(
                     "{}: header differs from the first shard's",
                     f.display()
                 )))
@@ -501,19 +498,19 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<usize, Error> {
             _ => {}
         }
         for rec in r.records() {
-            let rec = rec.map_err(|e| Error::Other(format!("{}: {e}", f.display())))?;
+            let rec = rec.map_err(|e| Error::Usage(format!("{}: {e}", f.display())))?;
             let idx: usize = rec
                 .get(0)
                 .unwrap_or("")
                 .parse()
-                .map_err(|_| Error::Other(format!("{}: bad `run` index", f.display())))?;
+                .map_err(|_| Error::Usage(format!("{}: bad `run` index", f.display())))?;
             rows.push((idx, rec));
         }
     }
     rows.sort_by_key(|(i, _)| *i);
     for (k, (i, _)) in rows.iter().enumerate() {
         if *i != k {
-            return Err(Error::Other(format!(
+            return Err(Error::Usage(format!(
                 "merge: run {k} is {} (missing or duplicated shard)",
                 if *i > k { "missing" } else { "duplicated" }
             )));
@@ -521,13 +518,14 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<usize, Error> {
     }
     std::fs::create_dir_all(out)?;
     let mut w =
-        csv::Writer::from_path(out.join("runs.csv")).map_err(|e| Error::Other(e.to_string()))?;
+        csv::Writer::from_path(out.join("runs.csv")).map_err(|e| Error::Output(e.to_string()))?;
     if let Some(h) = header {
         w.write_record(&h)
-            .map_err(|e| Error::Other(e.to_string()))?;
+            .map_err(|e| Error::Output(e.to_string()))?;
     }
     for (_, r) in &rows {
-        w.write_record(r).map_err(|e| Error::Other(e.to_string()))?;
+        w.write_record(r)
+            .map_err(|e| Error::Output(e.to_string()))?;
     }
     w.flush()?;
     Ok(rows.len())

@@ -229,7 +229,7 @@ pub fn populate(
     keep_rows: bool,
 ) -> Result<Lane, Error> {
     if s.noise.look_ahead_m > 0.0 {
-        return Err(Error::Other(format!(
+        return Err(Error::Usage(format!(
             "{}: `sensors.look_ahead_m`: the bevy model has no look-ahead road sensor (use \
              --model reference or rapier)",
             s.source
