@@ -49,16 +49,13 @@ impl CurrentTable {
         t
     }
 
-    /// Segment index `k` and fraction `s` in [0, 1] with `I = I_k + s (I_{k+1} - I_k)`, clipped.
+    /// Segment index `k` and fraction `s` in [0, 1] with `I = I_k + s (I_{k+1} - I_k)`, for a
+    /// current strictly inside the table (the caller takes the end rows as they are). A linear
+    /// search: a branch-free count of the inner currents below `I` measured no faster on the
+    /// paper case (3 % more instructions, the same wall time within the machine's scatter).
     #[inline]
     fn locate(&self, current_a: f64) -> (usize, f64) {
         let n = self.len;
-        if n < 2 || current_a <= self.current_a[0] {
-            return (0, 0.0);
-        }
-        if current_a >= self.current_a[n - 1] {
-            return (n - 2, 1.0);
-        }
         let mut k = 0;
         while k + 2 < n && current_a > self.current_a[k + 1] {
             k += 1;
@@ -67,7 +64,8 @@ impl CurrentTable {
         (k, s)
     }
 
-    /// (T0, C) of the branch for the sign of `v_mps` at `current_a` (A): N and N s/m.
+    /// (T0, C) of the branch for the sign of `v_mps` at `current_a` (A): N and N s/m; at and
+    /// beyond the table's ends, its first or last row.
     #[inline]
     fn branch(&self, v_mps: f64, current_a: f64) -> (f64, f64) {
         let (t0, c) = if v_mps >= 0.0 {
@@ -75,8 +73,12 @@ impl CurrentTable {
         } else {
             (&self.t0_compression_n, &self.c_compression_nspm)
         };
-        if self.len < 2 {
+        let n = self.len;
+        if n < 2 || current_a <= self.current_a[0] {
             return (t0[0], c[0]);
+        }
+        if current_a >= self.current_a[n - 1] {
+            return (t0[n - 1], c[n - 1]);
         }
         let (k, s) = self.locate(current_a);
         (
@@ -221,6 +223,7 @@ mod tests {
         // at a tabulated current, the row itself
         assert_eq!(t.branch(0.1, 0.5), (300.0, 2000.0));
         assert_eq!(t.locate(0.5), (0, 1.0));
+        assert_eq!(t.locate(0.75), (1, 1.0 / 6.0));
     }
 
     #[test]
