@@ -233,3 +233,93 @@ fn reference_written_opencrg_files_drive_runs_like_their_csv() {
         }
     }
 }
+
+/// Terrains too large for memory are refused before any work or output, with the figure and the
+/// key that lifts it: a route of 1e12 m or at 1e-9 m spacing (2e13 and 7e11 samples against the
+/// 2e7 limit), a heightfield a thousand kilometres wide for rapier (1.6e11 points against 1e8), a
+/// feature 1e300 m high, a CSV road with heights of 1e300 m. Each was an abort on a failed
+/// allocation or a run with NaN metrics.
+#[test]
+fn terrains_beyond_memory_or_reason_are_refused_before_any_output() {
+    let d = std::env::temp_dir().join(format!("honker-roads-big-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    let base = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenarios/class-c-60kmh.toml"),
+    )
+    .unwrap();
+    let csv = d.join("tall.csv");
+    std::fs::write(&csv, "x_m,z_left_m,z_right_m\n0,0,0\n1,1e300,0\n2,0,0\n").unwrap();
+    let road_file = base.replace(
+        "class = \"C\"\nlength_m = 720.0",
+        &format!("file = \"{}\"", csv.display()),
+    );
+    assert_ne!(
+        road_file, base,
+        "test fixture lacks the class and length lines"
+    );
+    for (tag, text, model, needles) in [
+        (
+            "long",
+            base.replace("length_m = 720.0", "length_m = 1e12"),
+            "reference",
+            vec!["excitation.terrain.length_m", "2e7"],
+        ),
+        (
+            "fine",
+            base.replace("seed = 3", "seed = 3\ndx_m = 1e-9"),
+            "reference",
+            vec!["excitation.terrain", "dx_m"],
+        ),
+        (
+            "wide",
+            base.replace("seed = 3", "seed = 3\nwidth_m = 1e6"),
+            "rapier",
+            vec!["excitation.terrain.width_m", "1e8"],
+        ),
+        (
+            "feature",
+            base.replace(
+                "seed = 3",
+                "seed = 3\n[[excitation.terrain.feature]]\nkind = \"step\"\nat_m = 10.0\nheight_m = 1e300",
+            ),
+            "reference",
+            vec!["excitation.terrain.feature[0].height_m"],
+        ),
+        ("csv", road_file, "reference", vec!["tall.csv", "row 3", "10 km"]),
+    ] {
+        let f = d.join(format!("{tag}.toml"));
+        std::fs::write(&f, text).unwrap();
+        let out = d.join(format!("out-{tag}"));
+        let args = [
+            "run",
+            "--scenario",
+            f.to_str().unwrap(),
+            "--model",
+            model,
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        common::expect_one_line_error(tag, &args, &needles);
+        let code = common::honker().args(args).output().unwrap().status.code();
+        assert_eq!(code, Some(2), "{tag}: exit code");
+        assert!(!out.exists(), "{tag}: {} was written before the error", out.display());
+    }
+    common::expect_one_line_error(
+        "terrain command",
+        &[
+            "terrain",
+            "--class",
+            "C",
+            "--length-m",
+            "1e12",
+            "--out",
+            d.join("t.csv").to_str().unwrap(),
+        ],
+        &["--length-m", "2e7"],
+    );
+    assert!(
+        !d.join("t.csv").exists(),
+        "the terrain command wrote its output"
+    );
+}

@@ -94,6 +94,8 @@ pub fn run_with(
         .map_err(|e| Error::Usage(format!("vehicle: {e}")))?;
     let ctrl = make_controller(controller, s, &params)?;
     let steps = (s.duration_s / s.dt_s).round() as u64;
+    // The vehicle, its road and ground are built (and a bad terrain refused) before any output.
+    let plant = build(s, model, &params)?;
     let mut file = timeseries_file(s, out, ts, steps)?;
     let mut sinks: Vec<&mut dyn Recorder> = Vec::new();
     if let Some(c) = file.as_mut() {
@@ -124,7 +126,7 @@ pub fn run_with(
         }
         bar.set_position(done);
     };
-    let summary = simulate(s, model, &params, ctrl, rec, &mut progress)?;
+    let summary = simulate(s, plant, &params, ctrl, rec, &mut progress)?;
     drop(tee);
     bar.finish_and_clear();
     check_finite(s, controller, model, &summary)?;
@@ -184,60 +186,82 @@ fn timeseries_file(
     }
 }
 
-/// One run of the scenario on `model` with the controller, rows to `rec`.
+/// A vehicle model built for a scenario, ready to run.
+enum Built {
+    Reference(Box<ReferenceModel>),
+    Rapier(Box<crate::rapier_model::RapierHonker>),
+    /// The bevy model builds its App in [`crate::bevy_model::run`]; its road was checked.
+    Bevy,
+}
+
+/// The scenario's vehicle on `model`, with its road and ground.
+fn build(s: &Scenario, model: &str, params: &VehicleParams) -> Result<Built, Error> {
+    match model {
+        "reference" => {
+            let road = crate::road_for(s, params)?;
+            Ok(Built::Reference(Box::new(
+                ReferenceModel::new(*params, road, [s.seat_x_m, s.seat_y_m])
+                    .with_integrator(s.reference_integrator),
+            )))
+        }
+        "rapier" => {
+            let urdf = crate::urdf::HonkerUrdf::for_scenario(s.urdf.as_ref())?;
+            let (road, hf) = crate::road_and_ground(s, params, true)?;
+            Ok(Built::Rapier(Box::new(
+                crate::rapier_model::RapierHonker::new(
+                    &urdf,
+                    road,
+                    s.dt_s,
+                    [s.seat_x_m, s.seat_y_m],
+                    crate::rapier_model::RapierOptions {
+                        solver_iterations: s.rapier_solver_iterations,
+                    },
+                    hf.as_ref(),
+                ),
+            )))
+        }
+        "bevy" => {
+            crate::road_and_ground(s, params, true)?;
+            Ok(Built::Bevy)
+        }
+        other => Err(Error::Usage(format!(
+            "--model: unknown model `{other}` (known: {})",
+            MODELS.join(", ")
+        ))),
+    }
+}
+
+/// One run of the built model with the controller, rows to `rec`.
 fn simulate(
     s: &Scenario,
-    model: &str,
+    plant: Built,
     params: &VehicleParams,
     mut ctrl: Box<dyn Controller>,
     rec: Option<&mut dyn Recorder>,
     progress: &mut dyn FnMut(u64),
 ) -> Result<RunSummary, Error> {
-    match model {
-        "reference" => {
-            let road = crate::road_for(s, params)?;
-            let mut plant = ReferenceModel::new(*params, road, [s.seat_x_m, s.seat_y_m])
-                .with_integrator(s.reference_integrator);
-            Ok(sim::run_with_progress(
-                &mut plant,
-                params,
-                s,
-                ctrl.as_mut(),
-                "reference",
-                rec,
-                progress,
-            )?
-            .0)
-        }
-        "rapier" => {
-            let urdf = crate::urdf::HonkerUrdf::for_scenario(s.urdf.as_ref())?;
-            let (road, hf) = crate::road_and_ground(s, params, true)?;
-            let mut plant = crate::rapier_model::RapierHonker::new(
-                &urdf,
-                road,
-                s.dt_s,
-                [s.seat_x_m, s.seat_y_m],
-                crate::rapier_model::RapierOptions {
-                    solver_iterations: s.rapier_solver_iterations,
-                },
-                hf.as_ref(),
-            );
-            Ok(sim::run_with_progress(
-                &mut plant,
-                params,
-                s,
-                ctrl.as_mut(),
-                "rapier",
-                rec,
-                progress,
-            )?
-            .0)
-        }
-        "bevy" => crate::bevy_model::run(s, ctrl, rec),
-        other => Err(Error::Usage(format!(
-            "--model: unknown model `{other}` (known: {})",
-            MODELS.join(", ")
-        ))),
+    match plant {
+        Built::Reference(mut plant) => Ok(sim::run_with_progress(
+            plant.as_mut(),
+            params,
+            s,
+            ctrl.as_mut(),
+            "reference",
+            rec,
+            progress,
+        )?
+        .0),
+        Built::Rapier(mut plant) => Ok(sim::run_with_progress(
+            plant.as_mut(),
+            params,
+            s,
+            ctrl.as_mut(),
+            "rapier",
+            rec,
+            progress,
+        )?
+        .0),
+        Built::Bevy => crate::bevy_model::run(s, ctrl, rec),
     }
 }
 

@@ -134,16 +134,28 @@ impl Shape {
         }
     }
 
-    /// Check the dimensions; errors name the field.
+    /// Check the dimensions; errors name the field. Heights, depths and amplitudes are finite
+    /// and at most [`MAX_FEATURE_HEIGHT_M`] in magnitude, lengths and wavelengths positive and at
+    /// most [`MAX_FEATURE_LENGTH_M`].
     pub fn check(&self) -> Result<(), TerrainError> {
-        let pos = TerrainError::check_positive;
-        let fin = |f: &str, v: f64| {
-            if v.is_finite() {
+        let height = |f: &str, v: f64| {
+            if v.is_finite() && v.abs() <= MAX_FEATURE_HEIGHT_M {
                 Ok(())
             } else {
                 Err(TerrainError::new(
                     f,
-                    format!("must be a finite number, found {v}"),
+                    format!("must be a finite number within {MAX_FEATURE_HEIGHT_M} m, found {v}"),
+                ))
+            }
+        };
+        let length = |f: &str, v: f64| {
+            TerrainError::check_positive(f, v)?;
+            if v <= MAX_FEATURE_LENGTH_M {
+                Ok(())
+            } else {
+                Err(TerrainError::new(
+                    f,
+                    format!("{v:?} m is above {MAX_FEATURE_LENGTH_M:?} m"),
                 ))
             }
         };
@@ -158,21 +170,46 @@ impl Shape {
                 wavelength_m,
                 length_m,
             } => {
-                fin("amplitude_m", amplitude_m)?;
-                pos("wavelength_m", wavelength_m)?;
-                pos("length_m", length_m)
+                height("amplitude_m", amplitude_m)?;
+                length("wavelength_m", wavelength_m)?;
+                length("length_m", length_m)
             }
             Shape::CosineBump { height_m, length_m } | Shape::Ramp { height_m, length_m } => {
-                fin("height_m", height_m)?;
-                pos("length_m", length_m)
+                height("height_m", height_m)?;
+                length("length_m", length_m)
             }
             Shape::Pothole { depth_m, length_m } => {
-                fin("depth_m", depth_m)?;
-                pos("length_m", length_m)
+                height("depth_m", depth_m)?;
+                length("length_m", length_m)
             }
-            Shape::Step { height_m } => fin("height_m", height_m),
+            Shape::Step { height_m } => height("height_m", height_m),
         }
     }
+}
+
+/// The largest height, depth or amplitude of a feature, m: a vehicle's wheel meets nothing
+/// taller (a step of 10 m is a wall).
+pub const MAX_FEATURE_HEIGHT_M: f64 = 10.0;
+/// The longest feature, m.
+pub const MAX_FEATURE_LENGTH_M: f64 = 1e5;
+/// The most samples a generated profile may have (two tracks of 8-byte heights: 320 MB; a
+/// 1000 km route at 5 cm).
+pub const MAX_PROFILE_SAMPLES: f64 = 2e7;
+
+/// The number of samples of a route of `total_m` (m) at `dx_m` (m), or an error naming `field`
+/// past [`MAX_PROFILE_SAMPLES`].
+pub fn route_samples(total_m: f64, dx_m: f64, field: &str) -> Result<usize, TerrainError> {
+    let n = (total_m / dx_m).round() + 1.0;
+    if !(n <= MAX_PROFILE_SAMPLES) {
+        return Err(TerrainError::new(
+            field,
+            format!(
+                "{total_m:?} m at dx_m = {dx_m:?} m is {n:.3e} samples, above the limit of \
+                 {MAX_PROFILE_SAMPLES:.0e} (320 MB); shorten the route or lengthen dx_m"
+            ),
+        ));
+    }
+    Ok(n as usize)
 }
 
 /// Roughness of a section.
@@ -231,7 +268,7 @@ pub fn build_route(sections: &[Section], grid: &RouteGrid) -> Result<Profile, Te
         ));
     }
     let total: f64 = grid.run_in_m + sections.iter().map(|s| s.length_m).sum::<f64>();
-    let n = (total / grid.dx_m).round() as usize + 1;
+    let n = route_samples(total, grid.dx_m, "length_m")?;
     let mut p = Profile::flat(n, grid.dx_m, grid.track_width_m);
     let mut start = grid.run_in_m;
     for (i, sec) in sections.iter().enumerate() {

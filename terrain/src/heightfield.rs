@@ -11,6 +11,10 @@ use rustfft::FftPlanner;
 use crate::iso::IsoProfile;
 use crate::{Profile, TerrainError};
 
+/// The most points a heightfield may have (8-byte heights: 800 MB), for every way one is made:
+/// from a profile, an ISO spectrum or a PNG.
+pub const MAX_POINTS: usize = 100_000_000;
+
 /// A regular grid of heights over x (driving direction, `nx` samples every `dx_m`) and y
 /// (lateral, `ny` samples every `dy_m`, centred on y = 0). Heights in metres, z up.
 #[derive(Clone, Debug, PartialEq)]
@@ -104,6 +108,17 @@ impl HeightField {
         let half_rows = ((0.5 * width_m / dy).round() as usize).max(k as usize);
         let ny = 2 * half_rows + 1;
         let nx = p.len();
+        if (nx as f64) * (ny as f64) > MAX_POINTS as f64 {
+            return Err(TerrainError::new(
+                "width_m",
+                format!(
+                    "a heightfield {width_m:?} m wide at dy_m = {dy:?} m over {nx} samples is \
+                     {:.3e} points, above the limit of {MAX_POINTS:.0e} (800 MB); narrow width_m, \
+                     lengthen dy_m or shorten the route",
+                    nx as f64 * ny as f64
+                ),
+            ));
+        }
         let mut h = vec![0.0; nx * ny];
         for iy in 0..ny {
             let y = (iy as f64 - half_rows as f64) * dy;
@@ -134,8 +149,22 @@ impl HeightField {
     pub fn iso(iso: &IsoProfile, width_m: f64, dy_m: f64) -> Result<Self, TerrainError> {
         iso.check()?;
         check_grid(width_m, dy_m)?;
-        let nx = (iso.length_m / iso.dx_m).round() as usize + 1;
-        let ny = (width_m / dy_m).round() as usize + 1;
+        let (nx_f, ny_f) = (
+            (iso.length_m / iso.dx_m).round() + 1.0,
+            (width_m / dy_m).round() + 1.0,
+        );
+        // Complex 16-byte cells for the spectrum: half the points of a profile's heightfield.
+        if !(nx_f * ny_f <= (MAX_POINTS / 2) as f64) {
+            return Err(TerrainError::new(
+                "width_m",
+                format!(
+                    "{:.3e} points, above the limit of {:.0e} for a spectral heightfield",
+                    nx_f * ny_f,
+                    (MAX_POINTS / 2) as f64
+                ),
+            ));
+        }
+        let (nx, ny) = (nx_f as usize, ny_f as usize);
         let (dnx, dny) = (1.0 / (nx as f64 * iso.dx_m), 1.0 / (ny as f64 * dy_m));
         let mut rng = ChaCha8Rng::seed_from_u64(iso.seed);
         let mut grid = vec![Complex::new(0.0, 0.0); nx * ny];

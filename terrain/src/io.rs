@@ -61,8 +61,15 @@ pub fn read_csv(path: &Path, track_width_m: f64) -> Result<Profile, TerrainError
                     format!("not a number: `{}`", rec.get(c).unwrap_or("")),
                 )
             })?;
-            if v.is_finite() {
+            // Positions and heights within 10 km, as the OpenCRG reader takes them.
+            if v.is_finite() && (c == 0 || v.abs() <= 1e4) {
                 Ok(v)
+            } else if v.is_finite() {
+                Err(file_err(
+                    path,
+                    &format!("row {} `{}`", i + 2, want[c]),
+                    format!("a height beyond 10 km: {v:?}"),
+                ))
             } else {
                 Err(file_err(
                     path,
@@ -202,8 +209,17 @@ pub fn read_png(path: &Path) -> Result<HeightField, TerrainError> {
             ),
         ));
     }
-    if (info.width as u64) * (info.height as u64) > 200_000_000 {
-        return Err(file_err(path, "size", "more than 200 million pixels"));
+    if (info.width as u64) * (info.height as u64) > crate::heightfield::MAX_POINTS as u64 {
+        return Err(file_err(
+            path,
+            "size",
+            format!(
+                "{} x {} pixels, above the limit of {} points",
+                info.width,
+                info.height,
+                crate::heightfield::MAX_POINTS
+            ),
+        ));
     }
     let mut buf = vec![0; reader.output_buffer_size()];
     reader

@@ -32,7 +32,9 @@ use std::path::{Path, PathBuf};
 use fieldcheck::{FieldError, Fields};
 use serde::Deserialize;
 
-use crate::features::{build_route, Feature, Roughness, RouteGrid, Section, Shape, Track};
+use crate::features::{
+    build_route, route_samples, Feature, Roughness, RouteGrid, Section, Shape, Track,
+};
 use crate::iso::RoadClass;
 use crate::{presets, HeightField, Profile, TerrainError};
 
@@ -368,6 +370,16 @@ impl TerrainSpec {
     pub fn validate(raw: &TerrainToml, f: &Fields, base: &Path) -> Result<Self, FieldError> {
         let grid = raw.grid(f)?;
         let source = raw.source(f, &grid, base)?;
+        // The route's size, before any of it is generated.
+        if let TerrainSource::Sections(sections) = &source {
+            let total = grid.run_in_m + sections.iter().map(|s| s.length_m).sum::<f64>();
+            let field = if raw.section.is_some() {
+                "section"
+            } else {
+                "length_m"
+            };
+            route_samples(total, grid.dx_m, field).map_err(|e| terrain_err(f, e))?;
+        }
         let nyquist = 0.5 / grid.dx_m;
         if grid.band_cpm.1 > nyquist {
             return Err(f.err(
