@@ -10,6 +10,8 @@
 //!   baselines (passive, soft, firm, skyhook, groundhook, hybrid), and the model-based
 //!   `clipped-lq` (Kalman estimator, the coil lag in the design, rear preview) and `mpc`;
 //! - [`metrics`]: W and W_hat, DLC, ISO 2631-1 Wk and a_w, suspension travel;
+//! - [`monitor`]: damper-failure detection from the body's momentum balance (a coil that gives no
+//!   field, a damper without oil), and failures to inject;
 //! - [`suspension`]: one suspension step (sensor model, controller, coil lag, damper law,
 //!   wheel-load estimate), called by every vehicle model and by the plugin;
 //! - [`urdf`]: vehicles from URDF with the `honker:` suspension extension;
@@ -28,6 +30,7 @@
 pub mod control;
 pub mod damper;
 pub mod metrics;
+pub mod monitor;
 pub mod suspension;
 pub mod urdf;
 pub mod vehicle;

@@ -25,6 +25,8 @@ use crate::control::{
     Command, Controller, CornerSensors, Sensors, WheelLoad, WheelLoadConfig, CORNERS,
 };
 use crate::damper::{AnyDamper, DamperLaw, FieldLag, LinearDamper};
+use crate::monitor::{DamperFailure, DamperMonitor, InjectedFailure};
+use crate::vehicle::VehicleParams;
 
 /// Measurement noise (standard deviations) and fault injection of the sensors.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -121,6 +123,9 @@ pub struct StepOutput {
     pub fault: [bool; CORNERS],
     /// The controller's estimate of the tyre-load changes, N, compression positive.
     pub dn_hat_n: [f64; CORNERS],
+    /// A damper failure the monitor has declared per corner (that corner then sits at its
+    /// fail-safe current and counts as faulted).
+    pub damper_failure: [Option<DamperFailure>; CORNERS],
 }
 
 /// The four corners' dampers, coil lags and wheel-load estimate of one vehicle, stepped with its
@@ -133,6 +138,8 @@ pub struct Suspension {
     cmd: Command,
     noise: Option<Noise>,
     faults: [u64; CORNERS],
+    monitor: Option<DamperMonitor>,
+    injected: Option<InjectedFailure>,
 }
 
 impl Suspension {
@@ -161,7 +168,31 @@ impl Suspension {
             cmd,
             noise: None,
             faults: [0; CORNERS],
+            monitor: None,
+            injected: None,
         }
+    }
+
+    /// With the damper-failure monitor of [`crate::monitor`] on the vehicle `p`, stepped every
+    /// `dt_s` (s); its floor follows the velocity noise of [`Self::with_noise`] (give that first).
+    pub fn with_monitor(mut self, p: &VehicleParams, dt_s: f64) -> Self {
+        let sigma = self.noise.as_ref().map_or(0.0, |n| n.cfg.velocity_mps);
+        self.monitor = Some(DamperMonitor::new(p, dt_s, sigma));
+        self
+    }
+
+    /// With a damper failure injected: from `f.from_s` on, corner `f.corner`'s damper gives the
+    /// failed force whatever its current.
+    pub fn with_injected_failure(mut self, f: Option<InjectedFailure>) -> Self {
+        self.injected = f.filter(|f| f.corner < CORNERS);
+        self
+    }
+
+    /// The damper failures declared so far: kind and time (s) per corner.
+    pub fn damper_failures(&self) -> [Option<(DamperFailure, f64)>; CORNERS] {
+        self.monitor
+            .as_ref()
+            .map_or([None; CORNERS], DamperMonitor::failed)
     }
 
     /// With measurement noise and fault injection (a model with no noise and no fault is left
@@ -204,18 +235,49 @@ impl Suspension {
             let refs: [&dyn DamperLaw; CORNERS] = [&l[0], &l[1], &l[2], &l[3]];
             ctrl.step(sensors, refs, &mut self.cmd);
         }
-        let mut out = StepOutput::default();
+        let failed = self.damper_failures();
+        for (i, f) in failed.iter().enumerate() {
+            if f.is_some() {
+                // A failed damper: its fail-safe current, the other corners keep control.
+                self.cmd.corners[i].current_a = self.laws[i].fail_safe_current();
+                self.cmd.corners[i].fault = true;
+            }
+        }
+        let mut out = StepOutput {
+            damper_failure: failed.map(|f| f.map(|(k, _)| k)),
+            ..StepOutput::default()
+        };
+        let mut expected = [0.0; CORNERS];
+        let mut v_read = [0.0; CORNERS];
         for i in 0..CORNERS {
             let v = truth.corners[i].damper_velocity_mps;
             // A true velocity that is not finite (a broken plant) gives no force rather than NaN.
             let v = if v.is_finite() { v } else { 0.0 };
             let current = self.lags[i].step(self.cmd.corners[i].current_a, dt);
             out.current_a[i] = current;
-            out.force_n[i] = self.laws[i].force(v, current);
+            out.force_n[i] = match self.injected {
+                Some(f) if f.corner == i && t_s + 1e-12 >= f.from_s => {
+                    f.kind.force(&self.laws[i], v)
+                }
+                _ => self.laws[i].force(v, current),
+            };
+            if self.monitor.is_some() {
+                v_read[i] = sensors.corners[i].damper_velocity_mps;
+                expected[i] = self.laws[i].force(v_read[i], current);
+            }
             self.laws[i].advance(dt, v, current);
             out.fault[i] = self.cmd.corners[i].fault;
             if out.fault[i] {
                 self.faults[i] += 1;
+            }
+        }
+        if let Some(m) = self.monitor.as_mut() {
+            if let Some((i, kind)) = m.step(t_s, sensors, &expected, &self.laws, &v_read) {
+                log::warn!(
+                    "mrd: {} damper failed ({kind:?}) at {t_s:.3} s: it goes to its fail-safe \
+                     current, the other corners keep control",
+                    crate::control::CORNER_NAMES[i]
+                );
             }
         }
         out.dn_hat_n = match ctrl.tyre_load_estimate_n() {

@@ -24,6 +24,11 @@
 //! [metrics]
 //! seat_x_m = 0.3         # seat point for a_w, ahead of the body's centre of mass
 //! seat_y_m = 0.35        # and to the left
+//! [damper_faults]        # damper-failure detection (mrd::monitor; all optional)
+//! monitor = true         # watch the body's momentum balance for a failed damper
+//! inject_corner = "FL"   # and make one fail: "coil" (no field) or "oil" (no force)
+//! inject_kind = "coil"
+//! inject_from_s = 20.0
 //! ```
 //!
 //! A road run has `kind = "road"`, `speed_mps` and an `[excitation.terrain]` table (see
@@ -63,6 +68,56 @@ struct ScenarioToml {
     rapier: RapierToml,
     #[serde(default)]
     reference: ReferenceToml,
+    #[serde(default)]
+    damper_faults: DamperFaultsToml,
+}
+
+#[derive(Deserialize, Debug, Clone, Default)]
+#[serde(deny_unknown_fields)]
+struct DamperFaultsToml {
+    monitor: Option<bool>,
+    inject_corner: Option<String>,
+    inject_kind: Option<String>,
+    inject_from_s: Option<f64>,
+}
+
+impl DamperFaultsToml {
+    /// The monitor switch and an injected failure: a corner, a kind and a time inside the run,
+    /// all three or none.
+    fn validate(
+        &self,
+        f: &Fields,
+        duration_s: f64,
+    ) -> Result<(bool, Option<mrd::monitor::InjectedFailure>), ScenarioError> {
+        let injected = match (&self.inject_corner, &self.inject_kind, self.inject_from_s) {
+            (None, None, None) => None,
+            (Some(c), Some(k), Some(t)) => {
+                let corner = f.one_of("inject_corner", "corner", c, &mrd::control::CORNER_NAMES)?;
+                let kind = match f.one_of(
+                    "inject_kind",
+                    "failure",
+                    k,
+                    &mrd::monitor::DamperFailure::NAMES,
+                )? {
+                    0 => mrd::monitor::DamperFailure::Coil,
+                    _ => mrd::monitor::DamperFailure::Oil,
+                };
+                let from_s = f.within("inject_from_s", t, 0.0, duration_s, "s")?;
+                Some(mrd::monitor::InjectedFailure {
+                    corner,
+                    kind,
+                    from_s,
+                })
+            }
+            _ => {
+                return Err(f.err(
+                    "inject_corner",
+                    "an injected failure needs inject_corner, inject_kind and inject_from_s",
+                ))
+            }
+        };
+        Ok((self.monitor.unwrap_or(false), injected))
+    }
 }
 
 #[derive(Deserialize, Debug, Clone, Default)]
@@ -238,6 +293,11 @@ pub struct Scenario {
     /// How the reference model steps (`[reference] integrator`, `"exact"` or `"rk4"`, default
     /// exact).
     pub reference_integrator: crate::reference::Integrator,
+    /// The damper-failure monitor on (`[damper_faults] monitor`, default off).
+    pub damper_monitor: bool,
+    /// A damper failure injected into the run (`[damper_faults] inject_corner`, `inject_kind` =
+    /// `"coil"` or `"oil"`, `inject_from_s`).
+    pub injected_failure: Option<mrd::monitor::InjectedFailure>,
 }
 
 /// The paper's case, embedded so that the main job needs no file.
@@ -403,6 +463,9 @@ impl ScenarioToml {
         };
         let noise = self.sensors.validate(&f.table("sensors"), &excitation)?;
         let (seat_x_m, seat_y_m) = self.metrics.validate(&f.table("metrics"))?;
+        let (damper_monitor, injected_failure) = self
+            .damper_faults
+            .validate(&f.table("damper_faults"), duration_s)?;
         let mut controller = self.controller.validate(&f.table("controller"))?;
         // clipped-lq: designed for this scenario's step, lag, speed, seat and sensors (the
         // vehicle is filled in when the controller is built, from the URDF).
@@ -441,6 +504,8 @@ impl ScenarioToml {
             noise,
             seat_x_m,
             seat_y_m,
+            damper_monitor,
+            injected_failure,
             rapier_solver_iterations: match self.rapier.solver_iterations {
                 Some(0) => return Err(f.err("rapier.solver_iterations", "must be at least 1")),
                 Some(n) => n,

@@ -228,6 +228,13 @@ pub fn populate(
     offset: Vec3,
     keep_rows: bool,
 ) -> Result<Lane, Error> {
+    if s.damper_monitor || s.injected_failure.is_some() {
+        return Err(Error::Usage(format!(
+            "{}: `damper_faults`: the bevy model has no damper-failure monitor or injection (use \
+             --model reference or rapier)",
+            s.source
+        )));
+    }
     if s.noise.look_ahead_m > 0.0 {
         return Err(Error::Usage(format!(
             "{}: `sensors.look_ahead_m`: the bevy model has no look-ahead road sensor (use \
@@ -438,6 +445,8 @@ pub fn run(
         ride: rec.ride(),
         faults: faults.iter().sum(),
         faults_per_corner: faults,
+        damper_failures: [None; 4],
+        damper_failure_detected_s: [None; 4],
         sim_s,
         wall_s,
         real_time_factor: sim_s / wall_s,

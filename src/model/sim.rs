@@ -47,6 +47,10 @@ pub struct RunSummary {
     pub faults: u64,
     /// Faulted steps per corner.
     pub faults_per_corner: [u64; 4],
+    /// A damper failure the monitor declared per corner (`coil`, `oil`, or none).
+    pub damper_failures: [Option<mrd::monitor::DamperFailure>; 4],
+    /// When each was declared, s.
+    pub damper_failure_detected_s: [Option<f64>; 4],
     /// Simulated time, s.
     pub sim_s: f64,
     /// Wall time of the simulation loop alone (time spent writing the time series left out), s.
@@ -124,7 +128,13 @@ impl<P: Plant, C: std::ops::DerefMut<Target = dyn Controller>> Runner<P, C> {
             scenario.lag,
             scenario.controller.wheel_load,
         )
-        .with_noise(scenario.noise);
+        .with_noise(scenario.noise)
+        .with_injected_failure(scenario.injected_failure);
+        let suspension = if scenario.damper_monitor {
+            suspension.with_monitor(params, dt)
+        } else {
+            suspension
+        };
         Self {
             plant,
             dt,
@@ -218,6 +228,8 @@ impl<P: Plant, C: std::ops::DerefMut<Target = dyn Controller>> Runner<P, C> {
             ride: m,
             faults: faults.iter().sum(),
             faults_per_corner: faults,
+            damper_failures: self.suspension.damper_failures().map(|f| f.map(|x| x.0)),
+            damper_failure_detected_s: self.suspension.damper_failures().map(|f| f.map(|x| x.1)),
             sim_s,
             wall_s,
             real_time_factor: sim_s / wall_s,
