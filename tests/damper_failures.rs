@@ -144,8 +144,8 @@ fn with_nothing_injected_the_monitor_declares_nothing() {
             "soft",
             "firm",
         ] {
-            for model in ["reference", "rapier"] {
-                if model == "rapier" && c != "wheel-load" {
+            for model in ["reference", "rapier", "bevy"] {
+                if model != "reference" && c != "wheel-load" {
                     continue;
                 }
                 let r = honker::jobs::run(&s, c, model, None, None).unwrap();
@@ -179,6 +179,6 @@ fn an_incomplete_injection_or_the_bevy_model_is_a_one_line_error() {
     assert!(e.to_string().contains("damper_faults.inject_kind"), "{e}");
     let s = scenario(&injected("FL", "coil"));
     let e = honker::jobs::run(&s, "wheel-load", "bevy", None, None).unwrap_err();
-    assert!(e.to_string().contains("damper_faults"), "{e}");
+    assert!(e.to_string().contains("damper_faults.inject_corner"), "{e}");
     assert_eq!(e.exit_code(), 2, "{e}");
 }

@@ -228,10 +228,10 @@ pub fn populate(
     offset: Vec3,
     keep_rows: bool,
 ) -> Result<Lane, Error> {
-    if s.damper_monitor || s.injected_failure.is_some() {
+    if s.injected_failure.is_some() {
         return Err(Error::Usage(format!(
-            "{}: `damper_faults`: the bevy model has no damper-failure monitor or injection (use \
-             --model reference or rapier)",
+            "{}: `damper_faults.inject_corner`: the bevy model injects no damper failures (use \
+             --model reference or rapier; its monitor runs with `monitor = true`)",
             s.source
         )));
     }
@@ -297,6 +297,9 @@ pub fn populate(
         .copied()
         .unwrap_or(Entity::PLACEHOLDER);
     let mut e = world.entity_mut(vehicle.vehicle);
+    if s.damper_monitor {
+        e.insert(mrd::bevy::DamperMonitoring);
+    }
     e.insert((
         VehicleController(controller),
         ControllerOptions(s.controller),
@@ -445,7 +448,8 @@ pub fn run(
         ride: rec.ride(),
         faults: faults.iter().sum(),
         faults_per_corner: faults,
-        damper_failures: [None; 4],
+        damper_failures: tele.damper_failure,
+        // the telemetry keeps which corners failed, not when
         damper_failure_detected_s: [None; 4],
         sim_s,
         wall_s,

@@ -188,6 +188,16 @@ pub struct VehicleTelemetry {
     pub fault: [bool; CORNERS],
     /// Ticks on which each corner faulted, counted.
     pub faults: [u32; CORNERS],
+    /// A damper failure the monitor declared per corner (with [`DamperMonitoring`] on the
+    /// vehicle).
+    #[reflect(ignore)]
+    pub damper_failure: [Option<crate::monitor::DamperFailure>; CORNERS],
     /// Ticks run.
     pub ticks: u64,
 }
+
+/// Put on an [`MrdVehicle`] with a [`VehicleModel`]: the suspension watches the body's momentum
+/// balance for a failed damper ([`crate::monitor`]), sends that corner to its fail-safe current
+/// and reports it in [`VehicleTelemetry::damper_failure`].
+#[derive(Component, Clone, Copy, Debug, Default)]
+pub struct DamperMonitoring;

@@ -80,9 +80,9 @@ mod systems;
 mod telemetry;
 
 pub use components::{
-    ControllerOptions, CornerState, MrDamper, MrdVehicle, SuspensionCorner, SuspensionSpring, Tyre,
-    TyreLoad, VehicleController, VehicleModel, VehicleRuntime, VehicleSensorNoise,
-    VehicleTelemetry,
+    ControllerOptions, CornerState, DamperMonitoring, MrDamper, MrdVehicle, SuspensionCorner,
+    SuspensionSpring, Tyre, TyreLoad, VehicleController, VehicleModel, VehicleRuntime,
+    VehicleSensorNoise, VehicleTelemetry,
 };
 pub use spawn::{SpawnUrdfVehicle, SpawnedVehicle, UrdfVehicle, URDF_TO_BEVY};
 pub use systems::{apply, control, load_damper, release_orphan_shares, sense, MrdForceShare};

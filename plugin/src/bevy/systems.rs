@@ -393,6 +393,7 @@ fn write_outputs(
             }
         }
         tele.dn_hat_n[i] = out.dn_hat_n[i];
+        tele.damper_failure[i] = out.damper_failure[i];
         tele.damper_velocity_mps[i] = sensors.corners[i].damper_velocity_mps;
         tele.travel_m[i] = sensors.corners[i].spring_deflection_m;
         tele.currents_a[i] = out.current_a[i];
@@ -422,12 +423,15 @@ pub fn control(
         Option<&VehicleModel>,
         Option<&ControllerOptions>,
         Option<&VehicleSensorNoise>,
+        Has<DamperMonitoring>,
     )>,
     mut corners: CornerQuery,
     mut messages: MessageWriter<super::TelemetryMessage>,
 ) {
     let dt = time.delta_secs_f64();
-    for (entity, v, mut rt, mut user_ctrl, mut tele, model, options, noise) in &mut vehicles {
+    for (entity, v, mut rt, mut user_ctrl, mut tele, model, options, noise, monitored) in
+        &mut vehicles
+    {
         if rt.failed {
             continue;
         }
@@ -455,9 +459,20 @@ pub fn control(
             Some(c) => &mut *c.0,
             None => rt.controller.as_deref_mut().expect("built above"),
         };
-        let suspension = rt
-            .suspension
-            .get_or_insert_with(|| new_suspension(options, noise, unsprung, &laws, tau, &*ctrl));
+        let suspension = rt.suspension.get_or_insert_with(|| {
+            let s = new_suspension(options, noise, unsprung, &laws, tau, &*ctrl);
+            match (monitored, model) {
+                (true, Some(m)) => s.with_monitor(&m.0, dt),
+                (true, None) => {
+                    log::warn!(
+                        "mrd: MrdVehicle {entity:?}: DamperMonitoring needs a VehicleModel; \
+                         no monitor"
+                    );
+                    s
+                }
+                _ => s,
+            }
+        });
         let t = tele.ticks as f64 * dt;
         let out = suspension.step(ctrl, t, &sensors);
         write_outputs(v, &out, &sensors, &mut corners, &mut tele);
