@@ -235,28 +235,34 @@ fn shipped(dir: &str) -> Vec<(PathBuf, String)> {
         .collect()
 }
 
+/// [`fuzz`] on the shipped TOML files of `dir`, mutated, handed to `check` as text.
+fn fuzz_shipped_toml(target: &str, dir: &str, check: impl Fn(&str) -> Result<(), String>) {
+    let files = shipped(dir);
+    fuzz(
+        target,
+        |rng| mutate_toml(&files[rng.random_range(0..files.len())].1, rng).into_bytes(),
+        |input| check(std::str::from_utf8(input).unwrap_or("")),
+    );
+}
+
 #[test]
 fn mutated_scenarios_parse_or_fail_in_one_line_and_what_parses_builds() {
-    let files = shipped("assets/scenarios");
     let base = root().join("assets/scenarios");
-    fuzz(
+    fuzz_shipped_toml(
         "scenario",
-        |rng| mutate_toml(&files[rng.random_range(0..files.len())].1, rng).into_bytes(),
-        |input| {
-            let text = std::str::from_utf8(input).unwrap_or("");
-            match honker::scenario::Scenario::parse("fuzz.toml", text, &base) {
-                Err(e) => one_line(e),
-                Ok(s) => {
-                    let params = honker::jobs::vehicle_params(&s).map_err(|e| e.to_string())?;
-                    for c in ["passive", "wheel-load", "clipped-lq"] {
-                        if let Err(e) = honker::jobs::make_controller(c, &s, &params) {
-                            one_line(e)?;
-                        }
+        "assets/scenarios",
+        |text| match honker::scenario::Scenario::parse("fuzz.toml", text, &base) {
+            Err(e) => one_line(e),
+            Ok(s) => {
+                let params = honker::jobs::vehicle_params(&s).map_err(|e| e.to_string())?;
+                for c in ["passive", "wheel-load", "clipped-lq"] {
+                    if let Err(e) = honker::jobs::make_controller(c, &s, &params) {
+                        one_line(e)?;
                     }
-                    match honker::road_for(&s, &params) {
-                        Err(e) => one_line(e),
-                        Ok(_) => Ok(()),
-                    }
+                }
+                match honker::road_for(&s, &params) {
+                    Err(e) => one_line(e),
+                    Ok(_) => Ok(()),
                 }
             }
         },
@@ -265,25 +271,21 @@ fn mutated_scenarios_parse_or_fail_in_one_line_and_what_parses_builds() {
 
 #[test]
 fn mutated_damper_files_parse_or_fail_in_one_line() {
-    let files = shipped("assets/dampers");
-    fuzz(
+    fuzz_shipped_toml(
         "damper",
-        |rng| mutate_toml(&files[rng.random_range(0..files.len())].1, rng).into_bytes(),
-        |input| {
-            let text = std::str::from_utf8(input).unwrap_or("");
-            match mrd::damper::DamperFile::parse(Path::new("fuzz.toml"), text) {
-                Err(e) => one_line(e),
-                Ok(d) => {
-                    use mrd::damper::DamperLaw;
-                    let [lo, hi] = d.law.current_range();
-                    for v in [-1.0, -0.01, 0.0, 0.01, 1.0] {
-                        let f = d.law.force(v, 0.5 * (lo + hi));
-                        if !f.is_finite() {
-                            return Err(format!("a checked law gives {f} N at {v} m/s"));
-                        }
+        "assets/dampers",
+        |text| match mrd::damper::DamperFile::parse(Path::new("fuzz.toml"), text) {
+            Err(e) => one_line(e),
+            Ok(d) => {
+                use mrd::damper::DamperLaw;
+                let [lo, hi] = d.law.current_range();
+                for v in [-1.0, -0.01, 0.0, 0.01, 1.0] {
+                    let f = d.law.force(v, 0.5 * (lo + hi));
+                    if !f.is_finite() {
+                        return Err(format!("a checked law gives {f} N at {v} m/s"));
                     }
-                    Ok(())
                 }
+                Ok(())
             }
         },
     );
@@ -291,20 +293,16 @@ fn mutated_damper_files_parse_or_fail_in_one_line() {
 
 #[test]
 fn mutated_terrain_files_parse_or_fail_in_one_line_and_what_parses_generates() {
-    let files = shipped("assets/terrain");
-    fuzz(
+    fuzz_shipped_toml(
         "terrain",
-        |rng| mutate_toml(&files[rng.random_range(0..files.len())].1, rng).into_bytes(),
-        |input| {
-            let text = std::str::from_utf8(input).unwrap_or("");
-            match terrain::TerrainSpec::from_toml("fuzz.toml", text, Path::new(".")) {
+        "assets/terrain",
+        |text| match terrain::TerrainSpec::from_toml("fuzz.toml", text, Path::new(".")) {
+            Err(e) => one_line(e),
+            Ok(spec) => match spec.profile() {
                 Err(e) => one_line(e),
-                Ok(spec) => match spec.profile() {
-                    Err(e) => one_line(e),
-                    Ok(p) if p.left_m.iter().chain(&p.right_m).all(|z| z.is_finite()) => Ok(()),
-                    Ok(_) => Err("a checked terrain has heights that are not finite".into()),
-                },
-            }
+                Ok(p) if p.left_m.iter().chain(&p.right_m).all(|z| z.is_finite()) => Ok(()),
+                Ok(_) => Err("a checked terrain has heights that are not finite".into()),
+            },
         },
     );
 }

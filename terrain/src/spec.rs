@@ -62,85 +62,55 @@ pub struct TerrainSpec {
     pub dy_m: f64,
 }
 
-/// A terrain table as written (every key optional; [`TerrainSpec::validate`] checks them).
+/// A terrain table as written, every key optional (the keys and their units are in the module
+/// documentation; [`TerrainSpec::validate`] checks them).
 #[derive(Deserialize, Clone, Debug, Default)]
 #[serde(deny_unknown_fields)]
 pub struct TerrainToml {
-    /// A preset's name.
-    pub preset: Option<String>,
-    /// A file's path, relative to the file that names it.
-    pub file: Option<String>,
-    /// ISO class of a one-section route (A-H).
-    pub class: Option<String>,
-    /// Gd(n0) of a one-section route, m³.
-    pub gd_n0_m3: Option<f64>,
-    /// Coherence `Omega_p` of a one-section route, rad/m.
-    pub coherence_omega_p_radpm: Option<f64>,
-    /// Coherence exponent `p` of a one-section route.
-    pub coherence_p: Option<f64>,
-    /// Length of a one-section route, m.
-    pub length_m: Option<f64>,
-    /// Sample spacing, m.
-    pub dx_m: Option<f64>,
-    /// Random seed.
-    pub seed: Option<u64>,
-    /// Roughness band `[low, high]`, cycle/m.
-    pub band_cpm: Option<[f64; 2]>,
-    /// PSD waviness `w`.
-    pub waviness: Option<f64>,
-    /// Distance between the wheel tracks, m.
-    pub track_width_m: Option<f64>,
-    /// Flat start, m.
-    pub run_in_m: Option<f64>,
-    /// Heightfield width, m.
-    pub width_m: Option<f64>,
-    /// Heightfield lateral spacing, m.
-    pub dy_m: Option<f64>,
-    /// Sections of a route.
-    pub section: Option<Vec<SectionToml>>,
-    /// Features of a one-section route.
-    pub feature: Option<Vec<FeatureToml>>,
+    preset: Option<String>,
+    file: Option<String>,
+    class: Option<String>,
+    gd_n0_m3: Option<f64>,
+    coherence_omega_p_radpm: Option<f64>,
+    coherence_p: Option<f64>,
+    length_m: Option<f64>,
+    dx_m: Option<f64>,
+    seed: Option<u64>,
+    band_cpm: Option<[f64; 2]>,
+    waviness: Option<f64>,
+    track_width_m: Option<f64>,
+    run_in_m: Option<f64>,
+    width_m: Option<f64>,
+    dy_m: Option<f64>,
+    section: Option<Vec<SectionToml>>,
+    feature: Option<Vec<FeatureToml>>,
 }
 
 /// A `[[section]]` as written.
 #[derive(Deserialize, Clone, Debug)]
 #[serde(deny_unknown_fields)]
-pub struct SectionToml {
-    /// Length, m.
-    pub length_m: f64,
-    /// ISO class (A-H).
-    pub class: Option<String>,
-    /// Gd(n0), m³.
-    pub gd_n0_m3: Option<f64>,
-    /// Coherence `Omega_p`, rad/m.
-    pub coherence_omega_p_radpm: Option<f64>,
-    /// Coherence exponent `p`.
-    pub coherence_p: Option<f64>,
-    /// Features, from the section's start.
+struct SectionToml {
+    length_m: f64,
+    class: Option<String>,
+    gd_n0_m3: Option<f64>,
+    coherence_omega_p_radpm: Option<f64>,
+    coherence_p: Option<f64>,
     #[serde(default)]
-    pub feature: Vec<FeatureToml>,
+    feature: Vec<FeatureToml>,
 }
 
 /// A `[[feature]]` as written: `kind` says which dimensions it needs.
 #[derive(Deserialize, Clone, Debug)]
 #[serde(deny_unknown_fields)]
-pub struct FeatureToml {
-    /// sine, bump, pothole, step, ramp or washboard.
-    pub kind: String,
-    /// Start, m from the section's start.
-    pub at_m: f64,
-    /// both (default), left or right.
-    pub track: Option<String>,
-    /// Amplitude (sine, washboard), m.
-    pub amplitude_m: Option<f64>,
-    /// Wavelength (sine, washboard), m.
-    pub wavelength_m: Option<f64>,
-    /// Length along the route, m.
-    pub length_m: Option<f64>,
-    /// Height (bump, step, ramp), m.
-    pub height_m: Option<f64>,
-    /// Depth (pothole), m.
-    pub depth_m: Option<f64>,
+struct FeatureToml {
+    kind: String,
+    at_m: f64,
+    track: Option<String>,
+    amplitude_m: Option<f64>,
+    wavelength_m: Option<f64>,
+    length_m: Option<f64>,
+    height_m: Option<f64>,
+    depth_m: Option<f64>,
 }
 
 /// The feature kinds, as `kind` names them.
