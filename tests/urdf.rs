@@ -170,3 +170,19 @@ fn out_of_range_urdf_numbers_name_the_element() {
         &["<joint name=\"front_suspension_heave\"> <limit>", "`lower`"],
     );
 }
+
+/// A standard attribute that is not a number names its element and attribute (urdf-rs would say
+/// only "invalid float literal").
+#[test]
+fn a_word_where_a_number_belongs_names_the_element() {
+    let text = mrd::urdf::HONKER_URDF.replacen("<mass value=\"", "<mass value=\"heavy", 1);
+    let e = mrd::urdf::HonkerUrdf::parse("heavy.urdf", &text).unwrap_err();
+    let s = e.to_string();
+    assert!(
+        s.contains("<mass>")
+            && s.contains("`value`")
+            && s.contains("heavy")
+            && s.contains("<link name="),
+        "{s}"
+    );
+}

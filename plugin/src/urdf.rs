@@ -207,6 +207,11 @@ impl HonkerUrdf {
         let ctx = Ctx { file };
         let doc = roxmltree::Document::parse(text)
             .map_err(|e| ctx.err("-", format!("not valid XML: {e}")))?;
+        let root = doc.root_element();
+        // urdf-rs names no element for a number it cannot read: find it first.
+        if let Some((el, attr, value)) = first_bad_number(root) {
+            return Err(ctx.err(el, format!("`{attr}` is not a number: `{value}`")));
+        }
         let robot = urdf_rs::read_from_string(text).map_err(|e| {
             ctx.err(
                 "<robot>",
@@ -216,7 +221,6 @@ impl HonkerUrdf {
                     .join(" "),
             )
         })?;
-        let root = doc.root_element();
         let ext = Extension::read(&ctx, root, &robot)?;
         Self::from_robot(&ctx, root, robot, ext)
     }
@@ -585,6 +589,49 @@ fn hangs_by_roll(
         ));
     }
     Ok(())
+}
+
+/// The standard URDF attributes that hold numbers (one or several, space-separated).
+const NUMERIC_ATTRIBUTES: [&str; 17] = [
+    "value", "ixx", "ixy", "ixz", "iyy", "iyz", "izz", "xyz", "rpy", "lower", "upper", "effort",
+    "velocity", "size", "radius", "length", "rgba",
+];
+
+/// The first standard element with a numeric attribute that does not read as numbers: the
+/// element (named by its link or joint), the attribute and its text.
+fn first_bad_number(root: roxmltree::Node) -> Option<(String, &'static str, String)> {
+    for n in root.descendants().filter(|n| n.is_element()) {
+        if n.tag_name().namespace().is_some() {
+            continue; // the extension is checked with its own messages
+        }
+        for attr in NUMERIC_ATTRIBUTES {
+            let Some(v) = n.attribute(attr) else { continue };
+            if v.split_whitespace().all(|t| t.parse::<f64>().is_ok()) && !v.trim().is_empty() {
+                continue;
+            }
+            let owner = n
+                .ancestors()
+                .find(|a| matches!(a.tag_name().name(), "link" | "joint" | "material"))
+                .map(|a| {
+                    format!(
+                        "<{} name=\"{}\">",
+                        a.tag_name().name(),
+                        a.attribute("name").unwrap_or("")
+                    )
+                })
+                .unwrap_or_default();
+            let el = if owner.is_empty()
+                || n.tag_name().name() == "link"
+                || n.tag_name().name() == "joint"
+            {
+                format!("<{}>", n.tag_name().name())
+            } else {
+                format!("{owner} <{}>", n.tag_name().name())
+            };
+            return Some((el, attr, v.to_string()));
+        }
+    }
+    None
 }
 
 /// The first child element of `n` called `tag`.
