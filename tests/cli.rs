@@ -231,6 +231,10 @@ fn out_of_range_numbers_exit_2_before_any_output() {
             "sensors.noise_velocity_mps=inf",
             "sensors.noise_velocity_mps",
         ),
+        (
+            "rapier.solver_iterations=1000000000",
+            "rapier.solver_iterations",
+        ),
     ] {
         let out = d.join("o");
         let args = [

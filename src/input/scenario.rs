@@ -250,6 +250,8 @@ pub enum Excitation {
 pub const MAX_STEPS: f64 = 1e10;
 /// The finest step a scenario may ask for, s.
 pub const MIN_DT_S: f64 = 1e-6;
+/// The most rapier solver iterations a scenario may ask for.
+pub const MAX_SOLVER_ITERATIONS: usize = 100;
 
 pub use mrd::suspension::SensorNoise;
 
@@ -506,9 +508,16 @@ impl ScenarioToml {
             seat_y_m,
             damper_monitor,
             injected_failure,
+            // One iteration matches the reference model best (benches/README.md); a hundred
+            // already makes the rapier step a hundred times dearer.
             rapier_solver_iterations: match self.rapier.solver_iterations {
-                Some(0) => return Err(f.err("rapier.solver_iterations", "must be at least 1")),
-                Some(n) => n,
+                Some(n @ 1..=MAX_SOLVER_ITERATIONS) => n,
+                Some(n) => {
+                    return Err(f.err(
+                        "rapier.solver_iterations",
+                        format!("must be from 1 to {MAX_SOLVER_ITERATIONS}, found {n}"),
+                    ))
+                }
                 None => 1,
             },
             reference_integrator: match self.reference.integrator.as_deref() {
