@@ -169,7 +169,13 @@ fn attr_vec3(
 impl HonkerUrdf {
     /// The shipped `assets/honker.urdf`.
     pub fn shipped() -> Self {
-        Self::parse("assets/honker.urdf", HONKER_URDF).expect("the shipped URDF is valid")
+        // Read once per process: a sweep asks for it once per run.
+        static SHIPPED: std::sync::OnceLock<HonkerUrdf> = std::sync::OnceLock::new();
+        SHIPPED
+            .get_or_init(|| {
+                Self::parse("assets/honker.urdf", HONKER_URDF).expect("the shipped URDF is valid")
+            })
+            .clone()
     }
 
     /// Read and check a URDF file.

@@ -71,12 +71,16 @@ pub fn read_text(path: &Path) -> Result<String, FieldError> {
 /// of that line when the error points at a value.
 /// Text that is not TOML at all says so ("not valid TOML").
 pub fn from_toml<T: DeserializeOwned>(file: &str, text: &str) -> Result<T, FieldError> {
-    if let Err(e) = text.parse::<toml::Table>() {
-        let mut err = toml_error(file, text, &e);
-        err.message = format!("not valid TOML: {}", err.message);
-        return Err(err);
-    }
-    toml::from_str(text).map_err(|e| toml_error(file, text, &e))
+    toml::from_str(text).map_err(|e| {
+        // Only a failed text is parsed again, to tell bad syntax from a bad value.
+        if let Err(syntax) = text.parse::<toml::Table>() {
+            let mut err = toml_error(file, text, &syntax);
+            err.message = format!("not valid TOML: {}", err.message);
+            err
+        } else {
+            toml_error(file, text, &e)
+        }
+    })
 }
 
 /// A TOML error as a [`FieldError`]: `line N: message`, the field being the key written on that

@@ -413,8 +413,17 @@ impl DamperFile {
     /// A shipped damper by name (`paper-sim`, `hardware-like`, `stock`, `bingham`,
     /// `spencer-bouc-wen`), or a file at that path.
     pub fn named_or_file(spec: &str) -> Result<Self, DamperFileError> {
-        match SHIPPED.iter().find(|(n, _)| *n == spec) {
-            Some((n, text)) => Self::parse(Path::new(&format!("assets/dampers/{n}.toml")), text),
+        // The shipped files are read once per process: a sweep asks for them once per run.
+        static READ: std::sync::OnceLock<Vec<Result<DamperFile, DamperFileError>>> =
+            std::sync::OnceLock::new();
+        let read = READ.get_or_init(|| {
+            SHIPPED
+                .iter()
+                .map(|(n, text)| Self::parse(Path::new(&format!("assets/dampers/{n}.toml")), text))
+                .collect()
+        });
+        match SHIPPED.iter().position(|(n, _)| *n == spec) {
+            Some(i) => read[i].clone(),
             None => Self::load(spec),
         }
     }
