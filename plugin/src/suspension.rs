@@ -248,16 +248,19 @@ impl Suspension {
         }
         let mut expected = [0.0; CORNERS];
         let mut v_read = [0.0; CORNERS];
+        // The corner whose damper has failed by injection at this time, if any.
+        let injected = match self.injected {
+            Some(f) if t_s + 1e-12 >= f.from_s => Some(f),
+            _ => None,
+        };
         for i in 0..CORNERS {
             let v = truth.corners[i].damper_velocity_mps;
             // A true velocity that is not finite (a broken plant) gives no force rather than NaN.
             let v = if v.is_finite() { v } else { 0.0 };
             let current = self.lags[i].step(self.cmd.corners[i].current_a, dt);
             out.current_a[i] = current;
-            out.force_n[i] = match self.injected {
-                Some(f) if f.corner == i && t_s + 1e-12 >= f.from_s => {
-                    f.kind.force(&self.laws[i], v)
-                }
+            out.force_n[i] = match injected {
+                Some(f) if f.corner == i => f.kind.force(&self.laws[i], v),
                 _ => self.laws[i].force(v, current),
             };
             if self.monitor.is_some() {

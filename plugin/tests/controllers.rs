@@ -171,7 +171,7 @@ fn nan_in_any_sensor_field_gives_fail_safe_current_and_a_fault_on_that_corner_on
     let cfg = ControllerConfig::default();
     for name in CONTROLLER_NAMES {
         for field in 0..6 {
-            for bad in [f64::NAN, f64::INFINITY] {
+            for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
                 let mut ctrl = controller_by_name(name, &cfg).unwrap();
                 let mut s = sensors(0.3, -4000.0, 5.0);
                 let c = &mut s.corners[1];
@@ -205,6 +205,40 @@ fn nan_in_any_sensor_field_gives_fail_safe_current_and_a_fault_on_that_corner_on
             }
         }
     }
+}
+
+/// Finite readings however large or small are readings, not faults: only NaN and the infinities
+/// are (`f64::MAX - f64::MAX` is 0, the test the sensors' check rests on).
+#[test]
+fn extreme_finite_sensor_values_are_not_faults() {
+    use mrd::control::CornerSensors;
+    for x in [f64::MAX, -f64::MAX, f64::MIN_POSITIVE, 5e-324, -0.0, 1e300] {
+        for field in 0..6 {
+            let mut c = CornerSensors::default();
+            let f = match field {
+                0 => &mut c.damper_velocity_mps,
+                1 => &mut c.spring_deflection_m,
+                2 => &mut c.spring_force_n,
+                3 => &mut c.seat_accel_mps2,
+                4 => &mut c.body_velocity_mps,
+                _ => &mut c.axle_velocity_mps,
+            };
+            *f = x;
+            assert!(c.is_finite(), "field {field} = {x:e} taken for a fault");
+        }
+    }
+    let all_max = CornerSensors {
+        damper_velocity_mps: f64::MAX,
+        spring_deflection_m: f64::MAX,
+        spring_force_n: f64::MAX,
+        seat_accel_mps2: f64::MAX,
+        body_velocity_mps: f64::MAX,
+        axle_velocity_mps: f64::MAX,
+    };
+    assert!(
+        all_max.is_finite(),
+        "six f64::MAX readings taken for a fault"
+    );
 }
 
 #[test]

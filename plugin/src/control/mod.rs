@@ -53,12 +53,16 @@ impl CornerSensors {
     /// Whether every field is a finite number.
     #[inline]
     pub fn is_finite(&self) -> bool {
-        self.damper_velocity_mps.is_finite()
-            && self.spring_deflection_m.is_finite()
-            && self.spring_force_n.is_finite()
-            && self.seat_accel_mps2.is_finite()
-            && self.body_velocity_mps.is_finite()
-            && self.axle_velocity_mps.is_finite()
+        // `x - x` is 0 for a finite x and NaN for an infinite or NaN one, so the sum is 0 exactly
+        // when all six are finite: one test without a branch per field.
+        let zero = |x: f64| x - x;
+        (zero(self.damper_velocity_mps)
+            + zero(self.spring_deflection_m)
+            + zero(self.spring_force_n)
+            + zero(self.seat_accel_mps2)
+            + zero(self.body_velocity_mps)
+            + zero(self.axle_velocity_mps))
+            == 0.0
     }
 
     /// Relative velocity body minus axle at the corner, m/s (extension positive).

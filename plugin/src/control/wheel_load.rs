@@ -112,21 +112,23 @@ impl Controller for WheelLoad {
     }
 
     fn demand(&mut self, s: &Sensors, healthy: &[bool; CORNERS], out: &mut [Demand; CORNERS]) {
-        let mut a = [0.0; CORNERS];
-        let alpha = if self.cfg.accel_filter_hz > 0.0 && s.dt_s > 0.0 {
-            1.0 - (-2.0 * std::f64::consts::PI * self.cfg.accel_filter_hz * s.dt_s).exp()
-        } else {
-            1.0
-        };
+        let alpha = (self.cfg.accel_filter_hz > 0.0 && s.dt_s > 0.0 && self.primed)
+            .then(|| 1.0 - (-2.0 * std::f64::consts::PI * self.cfg.accel_filter_hz * s.dt_s).exp());
         for i in 0..CORNERS {
             if healthy[i] {
                 let raw = s.corners[i].seat_accel_mps2;
-                let prev = if self.primed { self.filtered[i] } else { raw };
-                self.filtered[i] = prev + alpha * (raw - prev);
+                self.filtered[i] = match alpha {
+                    Some(alpha) => {
+                        let prev = self.filtered[i];
+                        prev + alpha * (raw - prev)
+                    }
+                    // No filter (or its first sample): the measured acceleration itself.
+                    None => raw,
+                };
             }
-            a[i] = self.filtered[i];
         }
         self.primed = true;
+        let a = self.filtered;
         let fs = self.seat_inertial_forces(&a, healthy);
         for i in 0..CORNERS {
             out[i] = Demand::Force(-s.corners[i].spring_force_n + fs[i]);
