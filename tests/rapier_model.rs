@@ -227,3 +227,75 @@ fn on_a_long_rough_road_the_vehicle_keeps_its_heading_and_its_line() {
         "heading off by up to {worst_yaw:.2e} rad, an axle {worst_y:.4} m off the centre line"
     );
 }
+
+/// Far along a road the vehicle still drives at its speed and sees the road the reference model
+/// sees. rapier's positions are f32: 9 km from the origin they step by 1 mm, and a 1 ms step's
+/// 4.2 mm of travel at 15 km/h rounds to 3.9 mm (the vehicle 6 % slow, the road passing under
+/// it as much more slowly); the model keeps its bodies near the world's origin instead. Started
+/// 9 km along a class D road, 20 s with the stock damper: the distance driven within 0.1 % of
+/// speed times time (the body's pitch moves its centre by millimetres; 6 % slow would be 5 m
+/// short), and mean W within 2 % of the reference model's on the same stretch (the hour's
+/// five-minute windows agree within 0.5 %).
+#[test]
+fn far_along_a_road_the_vehicle_drives_at_its_speed() {
+    // (The scenario's duration lays the heightfield as far as 9.2 km; 20 s of it are run.)
+    let s = common::scenario_of(&common::road_at_15_kmh(
+        2200.0,
+        "[[excitation.terrain.section]]\nlength_m = 9200.0\nclass = \"D\"",
+    ));
+    let p = honker::jobs::vehicle_params(&s).unwrap();
+    let (road, hf) = honker::road_and_ground(&s, &p, true).unwrap();
+    let Road::Profile {
+        profile, speed_mps, ..
+    } = road
+    else {
+        panic!("a road scenario gives a profile")
+    };
+    let road = Road::Profile {
+        profile,
+        speed_mps,
+        start_m: 9000.0,
+    };
+    let u = HonkerUrdf::shipped();
+    let mut m = RapierHonker::new(
+        &u,
+        road.clone(),
+        s.dt_s,
+        [0.3, 0.35],
+        RapierOptions::default(),
+        hf.as_ref(),
+    );
+    let mut r = ReferenceModel::new(u.params, road, [0.3, 0.35]);
+    let q_st = u.params.q_st_n();
+    let w_of = |dn: [f64; 4]| dn.iter().map(|x| x * x).sum::<f64>().sqrt() / q_st;
+    let (x0, _) = m.body_pose();
+    let steps = (20.0 / s.dt_s).round() as usize;
+    let settle = (2.0 / s.dt_s) as usize;
+    let (mut w_rapier, mut w_reference) = (0.0, 0.0);
+    for k in 0..steps {
+        if k >= settle {
+            w_rapier += w_of(m.truth().dn_n);
+            w_reference += w_of(r.truth().dn_n);
+        }
+        let f = m.truth().damper_velocity_mps.map(|v| 6645.0 * v);
+        m.step(&f, s.dt_s);
+        let f = r.truth().damper_velocity_mps.map(|v| 6645.0 * v);
+        r.step(&f, s.dt_s);
+    }
+    let (x1, _) = m.body_pose();
+    let driven = x1[0] - x0[0];
+    let want = speed_mps * steps as f64 * s.dt_s;
+    assert!(
+        (driven / want - 1.0).abs() < 1e-3,
+        "drove {driven:.3} m in 20 s at {speed_mps} m/s: want {want:.3} m"
+    );
+    let n = (steps - settle) as f64;
+    let (w_rapier, w_reference) = (w_rapier / n, w_reference / n);
+    assert!(
+        (w_rapier / w_reference - 1.0).abs() < 0.02,
+        "9 km along the road: mean W {w_rapier:.5} on rapier, {w_reference:.5} on the reference"
+    );
+    eprintln!(
+        "drove {driven:.3} m (want {want:.3}); mean W {w_rapier:.5} rapier, {w_reference:.5} reference"
+    );
+}

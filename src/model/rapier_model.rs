@@ -123,8 +123,13 @@ enum Ground {
         xy: [[f32; 2]; 4],
         road: Road,
     },
-    /// A fixed heightfield at a pose.
-    Terrain { shape: SharedShape, pose: Pose },
+    /// A fixed heightfield at a pose (in the world as it is now, see
+    /// [`RapierHonker::recentre`]), its centre at `centre_x_m` along the road (m).
+    Terrain {
+        shape: SharedShape,
+        pose: Pose,
+        centre_x_m: f64,
+    },
 }
 
 /// Half height of a rig post, m.
@@ -156,7 +161,13 @@ pub struct RapierHonker {
     prev_seat_point_v: f64,
     /// The body's and the axles' kinematics as `refresh` read them, for the next step's forces.
     kin: (BodyKin, [BodyKin; 2]),
+    /// Where along the road the world's origin is now, m (see [`Self::recentre`]).
+    origin_x_m: f64,
 }
+
+/// How far the body may drive from the world's origin before the world is moved back under it,
+/// m: a power of two, so that the move is exact in f32 for the body and both axles.
+const RECENTRE_M: f32 = 64.0;
 
 /// One body's pose and velocities, read once per step.
 #[derive(Clone, Copy)]
@@ -218,21 +229,26 @@ fn v3(a: [f64; 3]) -> Vector {
 }
 
 /// The ground the tyres meet: a profile road as its heightfield collider (the y-up shape turned
-/// +90 deg about x), any other road as the rig's four posts under the wheels at `start` (m).
+/// +90 deg about x, centred on the road's origin: see `RapierHonker::new`), any other road as
+/// the rig's four posts under the wheels with the rear axle at `rear_x_m` (world x, m).
 fn ground_for(
     road: &Road,
     heightfield: Option<&terrain::HeightField>,
     p: &VehicleParams,
-    start: f64,
+    rear_x_m: f64,
 ) -> Ground {
     match road {
         Road::Profile { .. } => {
             let hf = heightfield.expect("a profile road comes with its heightfield");
             let (shape, pose) = terrain_shape(hf);
-            Ground::Terrain { shape, pose }
+            Ground::Terrain {
+                shape,
+                pose,
+                centre_x_m: hf.centre_m()[0],
+            }
         }
         other => {
-            let xy = p.wheel_xy_m(start).map(|[x, y]| [x as f32, y as f32]);
+            let xy = p.wheel_xy_m(rear_x_m).map(|[x, y]| [x as f32, y as f32]);
             Ground::Rig {
                 post: SharedShape::cuboid(0.4, 0.3, POST_HALF_HEIGHT),
                 xy,
@@ -317,8 +333,11 @@ impl RapierHonker {
         let tyre_sag = p.static_tyre_sag_m();
         let (speed, start) = road.speed_and_start();
         let (z0, _) = road.at(0.0, &p);
+        // The world's origin at the rear axle's start (see `recentre`): rapier's f32 positions
+        // are finest near it.
+        let origin_x_m = start;
         // Axle centres at static ride height over the road as it is at t = 0.
-        let axle_x = [start + p.wheelbase_m(), start];
+        let axle_x = [start + p.wheelbase_m() - origin_x_m, start - origin_x_m];
         let mut axle_z = [0.0; 2];
         for a in 0..2 {
             let (l, r) = (2 * a, 2 * a + 1);
@@ -328,7 +347,7 @@ impl RapierHonker {
         }
         // Body centre of mass: the URDF gives the axles' offsets below it at static ride height.
         let body_z = 0.5 * ((axle_z[0] - u.axle_z_m[0]) + (axle_z[1] - u.axle_z_m[1]));
-        let body_x = start + p.rear_axle_offset_m;
+        let body_x = start - origin_x_m + p.rear_axle_offset_m;
         let linvel = Vector::new(speed as f32, 0.0, 0.0);
         let body = world.insert_body(
             RigidBodyBuilder::dynamic()
@@ -357,7 +376,13 @@ impl RapierHonker {
             };
             insert_axle(&mut world, u, a, body, [body_x, body_z], at, linvel)
         });
-        let ground = ground_for(&road, heightfield, &p, start);
+        let mut ground = ground_for(&road, heightfield, &p, start - origin_x_m);
+        if let Ground::Terrain {
+            pose, centre_x_m, ..
+        } = &mut ground
+        {
+            pose.translation.x = (*centre_x_m - origin_x_m) as f32;
+        }
         let b = p.seat_half_spacing_m;
         let seat_y = [b, -b, b, -b];
         // The springs act on the body at its centre-of-mass height, as in the 7-DOF model, where
@@ -402,6 +427,7 @@ impl RapierHonker {
             tyre_point: [Vector::ZERO; 4],
             prev_seat_v: [0.0; 4],
             prev_seat_point_v: 0.0,
+            origin_x_m,
         };
         m.refresh(0.0);
         m
@@ -457,7 +483,7 @@ impl RapierHonker {
                         road_zd[i],
                     )
                 }
-                Ground::Terrain { shape, pose } => {
+                Ground::Terrain { shape, pose, .. } => {
                     (cast_by_cells(shape, pose, &ray, max_toi), f64::NAN)
                 }
             };
@@ -547,7 +573,37 @@ impl RapierHonker {
         }
     }
 
-    /// Body centre-of-mass height and pitch/roll angles (m, rad), for tests and drawing.
+    /// Keep the vehicle near the world's origin: once the body is [`RECENTRE_M`] along x from
+    /// it, the three bodies and the terrain move back by that much (the road's frame keeps the
+    /// distance in `origin_x_m`, f64). rapier's positions are f32: 10 km out they step by 1 mm,
+    /// and a step's 4.2 mm of travel at 15 km/h rounds to 3.9 mm, the vehicle driving 6 %
+    /// slower than its speed (4-8 km out, 5 % faster) and the road passing under it the more
+    /// slowly; built 9 km out, its bodies placed to the millimetre, it was thrown off the road
+    /// in the first steps. Within 64 m of the origin a step rounds by under 2 um (0.05 % of the
+    /// step's travel at 15 km/h). A rig, which does not travel, is left as it is.
+    fn recentre(&mut self) {
+        let Ground::Terrain {
+            pose, centre_x_m, ..
+        } = &mut self.ground
+        else {
+            return;
+        };
+        let x = self.world.bodies[self.body].translation().x;
+        if x.abs() < RECENTRE_M {
+            return;
+        }
+        let dx = RECENTRE_M.copysign(x);
+        for h in [self.body, self.axles[0], self.axles[1]] {
+            let rb = &mut self.world.bodies[h];
+            let t = rb.translation();
+            rb.set_translation(Vector::new(t.x - dx, t.y, t.z), false);
+        }
+        self.origin_x_m += dx as f64;
+        pose.translation.x = (*centre_x_m - self.origin_x_m) as f32;
+    }
+
+    /// Body centre-of-mass position along the road (x from the road's origin, y, z) and its
+    /// roll, pitch and yaw (m, rad), for tests and drawing.
     pub fn body_pose(&self) -> ([f64; 3], [f64; 3]) {
         let rb = &self.world.bodies[self.body];
         let t = rb.translation();
@@ -555,7 +611,7 @@ impl RapierHonker {
             .rotation()
             .to_euler(bevy_rapier3d::rapier::math::glamx::EulerRot::XYZ);
         (
-            [t.x as f64, t.y as f64, t.z as f64],
+            [t.x as f64 + self.origin_x_m, t.y as f64, t.z as f64],
             [r as f64, pch as f64, y as f64],
         )
     }
@@ -581,13 +637,18 @@ impl RapierHonker {
         self.tyre_force
     }
 
-    /// Poses of body and axles (translation m, rotation quaternion xyzw), for drawing.
+    /// Poses of body and axles (translation m, x along the road; rotation quaternion xyzw), for
+    /// drawing.
     pub fn poses(&self) -> [([f32; 3], [f32; 4]); 3] {
         [self.body, self.axles[0], self.axles[1]].map(|h| {
             let pose = self.world.bodies[h].position();
             let q = pose.rotation;
             (
-                [pose.translation.x, pose.translation.y, pose.translation.z],
+                [
+                    (pose.translation.x as f64 + self.origin_x_m) as f32,
+                    pose.translation.y,
+                    pose.translation.z,
+                ],
                 [q.x, q.y, q.z, q.w],
             )
         })
@@ -645,6 +706,7 @@ impl Plant for RapierHonker {
         self.world.integration_parameters.dt = dt as f32;
         self.world.step();
         self.hold_heading();
+        self.recentre();
         self.t_s += dt;
         self.refresh(dt);
     }

@@ -50,6 +50,17 @@ impl HeightField {
         (self.ny - 1) as f64 * self.dy_m
     }
 
+    /// The centre of the grid's extent, x and y (z up, the field's own frame; z is 0), m: where
+    /// [`HeightField::shape`] puts the shape's origin.
+    pub fn centre_m(&self) -> [f64; 3] {
+        let len_x = (self.nx.max(1) - 1) as f64 * self.dx_m;
+        [
+            self.x0_m + 0.5 * len_x,
+            self.y_of(0) + 0.5 * self.width_m(),
+            0.0,
+        ]
+    }
+
     /// y of row `iy`, m.
     pub fn y_of(&self, iy: usize) -> f64 {
         iy as f64 * self.dy_m - 0.5 * self.width_m()
@@ -285,10 +296,10 @@ impl HeightField {
         let heights = Array2::from_fn(ny, nx, |i, j| self.at(j, ny - 1 - i) as f32);
         let len_x = (nx - 1) as f64 * self.dx_m;
         let scale = Vector::new(len_x as f32, 1.0, self.width_m() as f32);
-        let centre_y = self.y_of(0) + 0.5 * self.width_m();
+        let [x, y, _] = self.centre_m();
         (
             SharedShape::heightfield(heights, scale),
-            [(self.x0_m + 0.5 * len_x) as f32, 0.0, -centre_y as f32],
+            [x as f32, 0.0, -y as f32],
         )
     }
 

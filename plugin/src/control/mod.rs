@@ -55,6 +55,7 @@ impl CornerSensors {
     pub fn is_finite(&self) -> bool {
         // `x - x` is 0 for a finite x and NaN for an infinite or NaN one, so the sum is 0 exactly
         // when all six are finite: one test without a branch per field.
+        #[allow(clippy::eq_op)] // x - x on purpose: it is 0 or NaN, never anything else
         let zero = |x: f64| x - x;
         (zero(self.damper_velocity_mps)
             + zero(self.spring_deflection_m)
