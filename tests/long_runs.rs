@@ -129,7 +129,10 @@ fn lift_s(s: &serde_json::Value) -> f64 {
 /// heading was held), and the stock and the paper's controllers give the reference model's
 /// mean W within 3 % (as on the paper case, tests/rapier_model.rs: rapier steps in f32 and
 /// holds its joints by impulses). `clipped-lq`'s observer and gains are the 7-DOF model's, so
-/// on rapier it runs on a plant unlike its own: its W is checked for sense only.
+/// on rapier it runs on a plant unlike its own: its W is checked for sense only. (The hour's
+/// mean hides how far out the vehicle is: with f32 positions rounding its travel it drove 5 %
+/// fast 4-8 km out and 6 % slow beyond, and the two halves' W errors nearly cancelled; the
+/// distance is checked 9 km out in tests/rapier_model.rs.)
 #[test]
 fn an_hour_off_road_on_rapier() {
     for c in ["passive", "wheel-load", "clipped-lq"] {
@@ -160,6 +163,16 @@ fn an_hour_off_road_on_bevy_with_flat_memory() {
     // rays slip through a heightfield's cell edge): the wheels stay on the road.
     let lift = lift_s(&s);
     assert!(lift < 0.5, "bevy: wheels off the road {lift} s of the hour");
+    // The reference model's mean W within 2 %: measured 0.2 %, and within 0.3 % in every five
+    // minutes of the hour. Without the world's origin following the vehicle (f32 positions 9 km
+    // out round its travel; `mrd::bevy::FloatingOrigin`) it drove 6 % slow in the hour's second
+    // half and its W was 6.5 % low over the hour, 15 % low in its last third.
+    let r = run("reference", 3600.0, "wheel-load", "reference");
+    let (w, w_ref) = (s["w_mean"].as_f64().unwrap(), r["w_mean"].as_f64().unwrap());
+    assert!(
+        (w - w_ref).abs() / w_ref < 0.02,
+        "wheel-load: mean W {w:.4} on bevy against {w_ref:.4} on the reference model"
+    );
     let minute = run("bevy", 60.0, "wheel-load", "bevy");
     let (h, m) = (peak_mb(&s), peak_mb(&minute));
     assert!(

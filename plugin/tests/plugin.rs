@@ -423,3 +423,54 @@ fn the_plugin_steps_the_cores_suspension() {
         "{compared} ticks compared, currents moved: {moved}"
     );
 }
+
+/// A [`mrd::bevy::FloatingOrigin`] keeps a body's travel true far from the origin. Two balls 9 km
+/// out, 10 m apart, coasting at 15 km/h without gravity for 5 s at 500 Hz: a step's 8.3 mm of
+/// travel rounds, in f32 9 km out, to a whole number of 0.98 mm (measured: 6 % short). With the
+/// origin following the first ball the distance driven is within 0.1 % of speed times time
+/// (measured 0.07 % short: the app's first update runs no physics tick, 1.6 ticks of travel) and
+/// the balls stay 10 m apart to the millimetre; without it, the same run is more than 1 % off
+/// (so the run does show what the origin is for).
+#[test]
+fn the_floating_origin_keeps_travel_true_far_out() {
+    let speed = 4.1667f32;
+    let ticks = 2500;
+    let drive = |origin: bool| -> (f64, f64) {
+        let mut app = app();
+        let ball = |x: f32| {
+            (
+                RigidBody::Dynamic,
+                Collider::ball(0.2),
+                GravityScale(0.0),
+                Velocity::linear(Vec3::X * speed),
+                Transform::from_xyz(x, 5.0, 0.0),
+            )
+        };
+        let a = app.world_mut().spawn(ball(9000.0)).id();
+        let b = app.world_mut().spawn(ball(9010.0)).id();
+        if origin {
+            app.insert_resource(mrd::bevy::FloatingOrigin::following(a));
+        }
+        run(&mut app, ticks, |_| {});
+        let moved = app
+            .world()
+            .get_resource::<mrd::bevy::FloatingOrigin>()
+            .map_or(0.0, |o| o.moved_m.x);
+        let x = |e: Entity| app.world().get::<Transform>(e).unwrap().translation.x as f64;
+        (x(a) + moved - 9000.0, x(b) - x(a))
+    };
+    let want = speed as f64 * ticks as f64 / HZ;
+    let (driven, gap) = drive(true);
+    assert!(
+        (driven / want - 1.0).abs() < 1e-3 && (gap - 10.0).abs() < 1e-3,
+        "with the origin following: drove {driven:.4} m (want {want:.4}), the balls {gap:.4} m apart"
+    );
+    let (driven_f32, _) = drive(false);
+    eprintln!(
+        "drove {driven:.4} m with the origin following, {driven_f32:.4} m without (want {want:.4})"
+    );
+    assert!(
+        (driven_f32 / want - 1.0).abs() > 0.01,
+        "without it: drove {driven_f32:.4} m (want {want:.4}): f32 9 km out did not round the travel"
+    );
+}

@@ -305,12 +305,20 @@ fn spawn_visuals(world: &mut World, u: &HonkerUrdf, s: &Scenario, lane: &Lane, o
                 .and_then(|p| terrain.heightfield(&p).ok());
             if let Some(hf) = hf {
                 let mesh = world.resource_mut::<Assets<Mesh>>().add(terrain_mesh(&hf));
-                world.spawn((
+                // On the terrain's collider, so that it moves with it when the world's origin
+                // follows the vehicle (the collider sits at the field's centre).
+                let [x, y, z] = hf.collider_translation();
+                let mut e = world.spawn((
                     Mesh3d(mesh),
                     MeshMaterial3d(ground_mat),
-                    Transform::from_translation(offset),
+                    Transform::from_translation(-Vec3::new(x, y, z)),
                     LaneVisual,
                 ));
+                if let Some(collider) = lane.terrain {
+                    e.insert(ChildOf(collider));
+                } else {
+                    e.insert(Transform::from_translation(offset));
+                }
             }
         }
         _ => {

@@ -592,7 +592,8 @@ impl RapierHonker {
         if x.abs() < RECENTRE_M {
             return;
         }
-        let dx = RECENTRE_M.copysign(x);
+        // Whole steps (one, at the vehicle's speeds; exact in f32).
+        let dx = (x / RECENTRE_M).trunc() * RECENTRE_M;
         for h in [self.body, self.axles[0], self.axles[1]] {
             let rb = &mut self.world.bodies[h];
             let t = rb.translation();

@@ -296,11 +296,17 @@ impl HeightField {
         let heights = Array2::from_fn(ny, nx, |i, j| self.at(j, ny - 1 - i) as f32);
         let len_x = (nx - 1) as f64 * self.dx_m;
         let scale = Vector::new(len_x as f32, 1.0, self.width_m() as f32);
-        let [x, y, _] = self.centre_m();
         (
             SharedShape::heightfield(heights, scale),
-            [x as f32, 0.0, -y as f32],
+            self.collider_translation(),
         )
+    }
+
+    /// Where [`HeightField::shape`]'s collider goes in bevy's y-up world (x forward, y up, z
+    /// right): the field's centre, m.
+    pub fn collider_translation(&self) -> [f32; 3] {
+        let [x, y, _] = self.centre_m();
+        [x as f32, 0.0, -y as f32]
     }
 
     /// A bevy_rapier collider of [`HeightField::shape`], and its translation in bevy's y-up

@@ -55,6 +55,13 @@
 //!
 //! `MrdSet::First` and `MrdSet::Last` are empty hooks to order your own systems against.
 //!
+//! # Long drives
+//!
+//! Positions are f32: beyond a few kilometres from the origin a vehicle's travel over a step
+//! rounds to the millimetre and it drives at the wrong speed (6 % slow at 15 km/h, 10 km out).
+//! Insert a [`FloatingOrigin`] following the vehicle's body and the world moves back under it
+//! every 64 m (after [`MrdSet::Last`], before bevy_rapier's sync).
+//!
 //! # Forces and rates
 //!
 //! bevy_rapier holds an `ExternalForce` as the body's **total** user force and applies it,
@@ -75,6 +82,7 @@ use bevy::prelude::*;
 use bevy_rapier3d::prelude::PhysicsSet;
 
 mod components;
+mod origin;
 pub mod spawn;
 mod systems;
 mod telemetry;
@@ -84,6 +92,7 @@ pub use components::{
     SuspensionSpring, Tyre, TyreLoad, VehicleController, VehicleModel, VehicleRuntime,
     VehicleSensorNoise, VehicleTelemetry,
 };
+pub use origin::{keep_origin_near, FloatingOrigin};
 pub use spawn::{SpawnUrdfVehicle, SpawnedVehicle, UrdfVehicle, URDF_TO_BEVY};
 pub use systems::{apply, control, load_damper, release_orphan_shares, sense, MrdForceShare};
 pub use telemetry::{record_csv, TelemetryCsv, TelemetryMessage};
@@ -201,6 +210,12 @@ impl Plugin for MrdPlugin {
         .add_systems(
             s,
             (apply, release_orphan_shares).chain().in_set(MrdSet::Apply),
+        )
+        .add_systems(
+            s,
+            keep_origin_near
+                .after(MrdSet::Last)
+                .before(PhysicsSet::SyncBackend),
         );
         if let Some(path) = &self.csv {
             match TelemetryCsv::create(path) {

@@ -1,0 +1,88 @@
+//! A floating origin for drives of more than a few kilometres.
+//!
+//! bevy and rapier keep positions in f32. 8 to 16 km from the origin a position steps by about
+//! 1 mm, and a body's travel over a physics step rounds to a whole number of such steps: at
+//! 15 km/h and 1 kHz a step's 4.2 mm of travel becomes 3.9 mm, the vehicle drives 6 % slower
+//! than its velocity says (4 to 8 km out, 5 % faster), and the road passes under its tyres as
+//! much more slowly (the Honker's mean W on class D then 15 % below the reference model's). With a [`FloatingOrigin`] resource the world's origin follows a rigid body: once that
+//! body is [`FloatingOrigin::step_m`] from the origin along bevy's x or z, every physics root (a
+//! root entity with a `RigidBody` or a `Collider`: the vehicles' bodies, the terrain) moves back
+//! by that much, between the plugin's [`MrdSet::Last`](super::MrdSet::Last) and bevy_rapier's
+//! `PhysicsSet::SyncBackend`, which hands the move to rapier (a body that starts further out
+//! moves back by as many steps at once). Joints, velocities and forces are
+//! relative and do not change; a move by a power of two is exact in f32 for bodies within a
+//! factor of two of it from the origin.
+//!
+//! Other root entities (cameras, lights) are the app's to move: [`FloatingOrigin::moved_m`] says
+//! how far the world has moved back so far.
+//!
+//! ```no_run
+//! # use bevy::prelude::*;
+//! # fn spawn(mut commands: Commands, body: Entity) {
+//! commands.insert_resource(mrd::bevy::FloatingOrigin::following(body));
+//! # }
+//! ```
+
+use bevy::math::DVec3;
+use bevy::prelude::*;
+use bevy_rapier3d::prelude::{Collider, RigidBody};
+
+/// Keep the world's origin near a rigid body (see the [module](self)). Units in each field.
+#[derive(Resource, Clone, Copy, Debug, PartialEq)]
+pub struct FloatingOrigin {
+    /// The rigid body the origin follows (a vehicle's body: a root entity).
+    pub follow: Entity,
+    /// How far the followed body may get from the origin along bevy's x or z before the world
+    /// moves back by this much, m (default 64; a power of two keeps the move exact).
+    pub step_m: f32,
+    /// How far the world has moved back so far, m (bevy axes, f64): a physics root's translation
+    /// plus this is where it is in the world as it was spawned.
+    pub moved_m: DVec3,
+}
+
+impl FloatingOrigin {
+    /// Follow `body`, moving the world back 64 m at a time.
+    pub fn following(body: Entity) -> Self {
+        Self {
+            follow: body,
+            step_m: 64.0,
+            moved_m: DVec3::ZERO,
+        }
+    }
+}
+
+/// The physics roots: root entities in rapier's world (a body, or a collider of none).
+type PhysicsRoots<'w, 's> = Query<
+    'w,
+    's,
+    (&'static mut Transform, &'static mut GlobalTransform),
+    (Without<ChildOf>, Or<(With<RigidBody>, With<Collider>)>),
+>;
+
+/// Move every physics root back by whole [`FloatingOrigin::step_m`] along x and z where the
+/// followed body is that far from the origin (at once, however far). Their `GlobalTransform` is set with their `Transform` (a
+/// root's is its own), so that bevy_rapier's sync sees the move in the same tick.
+pub fn keep_origin_near(origin: Option<ResMut<FloatingOrigin>>, mut roots: PhysicsRoots) {
+    let Some(mut origin) = origin else {
+        return;
+    };
+    let Ok((followed, _)) = roots.get(origin.follow) else {
+        return;
+    };
+    let step = origin.step_m.abs();
+    if !(step > 0.0 && step.is_finite()) {
+        return;
+    }
+    // Whole steps back towards the origin (exact for a power of two).
+    let back = |x: f32| (x / step).trunc() * step;
+    let t = followed.translation;
+    let shift = Vec3::new(back(t.x), 0.0, back(t.z));
+    if shift == Vec3::ZERO {
+        return;
+    }
+    for (mut tf, mut gt) in &mut roots {
+        tf.translation -= shift;
+        *gt = GlobalTransform::from(*tf);
+    }
+    origin.moved_m += shift.as_dvec3();
+}
