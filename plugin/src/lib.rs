@@ -31,6 +31,7 @@ pub mod control;
 pub mod damper;
 pub mod metrics;
 pub mod monitor;
+pub mod origin;
 pub mod suspension;
 pub mod urdf;
 pub mod vehicle;

@@ -165,10 +165,6 @@ pub struct RapierHonker {
     origin_x_m: f64,
 }
 
-/// How far the body may drive from the world's origin before the world is moved back under it,
-/// m: a power of two, so that the move is exact in f32 for the body and both axles.
-const RECENTRE_M: f32 = 64.0;
-
 /// One body's pose and velocities, read once per step.
 #[derive(Clone, Copy)]
 struct BodyKin {
@@ -573,14 +569,12 @@ impl RapierHonker {
         }
     }
 
-    /// Keep the vehicle near the world's origin: once the body is [`RECENTRE_M`] along x from
-    /// it, the three bodies and the terrain move back by that much (the road's frame keeps the
-    /// distance in `origin_x_m`, f64). rapier's positions are f32: 10 km out they step by 1 mm,
-    /// and a step's 4.2 mm of travel at 15 km/h rounds to 3.9 mm, the vehicle driving 6 %
-    /// slower than its speed (4-8 km out, 5 % faster) and the road passing under it the more
-    /// slowly; built 9 km out, its bodies placed to the millimetre, it was thrown off the road
-    /// in the first steps. Within 64 m of the origin a step rounds by under 2 um (0.05 % of the
-    /// step's travel at 15 km/h). A rig, which does not travel, is left as it is.
+    /// Keep the vehicle near the world's origin ([`mrd::origin`]): once the body is
+    /// [`mrd::origin::ORIGIN_STEP_M`] along x from it, the three bodies and the terrain move back
+    /// by whole steps (the road's frame keeps the distance in `origin_x_m`, f64). Without it the
+    /// vehicle drove 6 % slow 9 km out, its W 4 % low; built 9 km out, its bodies placed to the
+    /// millimetre, it was thrown off the road in the first steps. A rig, which does not travel,
+    /// is left as it is.
     fn recentre(&mut self) {
         let Ground::Terrain {
             pose, centre_x_m, ..
@@ -589,11 +583,10 @@ impl RapierHonker {
             return;
         };
         let x = self.world.bodies[self.body].translation().x;
-        if x.abs() < RECENTRE_M {
+        let dx = mrd::origin::origin_shift(x, mrd::origin::ORIGIN_STEP_M);
+        if dx == 0.0 {
             return;
         }
-        // Whole steps (one, at the vehicle's speeds; exact in f32).
-        let dx = (x / RECENTRE_M).trunc() * RECENTRE_M;
         for h in [self.body, self.axles[0], self.axles[1]] {
             let rb = &mut self.world.bodies[h];
             let t = rb.translation();

@@ -1,17 +1,13 @@
-//! A floating origin for drives of more than a few kilometres.
+//! A floating origin for drives of more than a few kilometres (see [`crate::origin`] for why).
 //!
-//! bevy and rapier keep positions in f32. 8 to 16 km from the origin a position steps by about
-//! 1 mm, and a body's travel over a physics step rounds to a whole number of such steps: at
-//! 15 km/h and 1 kHz a step's 4.2 mm of travel becomes 3.9 mm, the vehicle drives 6 % slower
-//! than its velocity says (4 to 8 km out, 5 % faster), and the road passes under its tyres as
-//! much more slowly (the Honker's mean W on class D then 15 % below the reference model's). With a [`FloatingOrigin`] resource the world's origin follows a rigid body: once that
-//! body is [`FloatingOrigin::step_m`] from the origin along bevy's x or z, every physics root (a
-//! root entity with a `RigidBody` or a `Collider`: the vehicles' bodies, the terrain) moves back
-//! by that much, between the plugin's [`MrdSet::Last`](super::MrdSet::Last) and bevy_rapier's
-//! `PhysicsSet::SyncBackend`, which hands the move to rapier (a body that starts further out
-//! moves back by as many steps at once). Joints, velocities and forces are
-//! relative and do not change; a move by a power of two is exact in f32 for bodies within a
-//! factor of two of it from the origin.
+//! With a [`FloatingOrigin`] resource the world's origin follows a rigid body: once that body is
+//! [`FloatingOrigin::step_m`] from the origin along bevy's x or z, every physics root (a root
+//! entity with a `RigidBody` or a `Collider`: the vehicles' bodies, the terrain) moves back by
+//! whole steps ([`crate::origin::origin_shift`]), between the plugin's
+//! [`MrdSet::Last`](super::MrdSet::Last) and bevy_rapier's `PhysicsSet::SyncBackend`, which hands
+//! the move to rapier. Joints, velocities and forces are relative and do not change. On the
+//! Honker's class D hour the bevy model's mean W was 15 % below the reference model's in its last
+//! third without it, and within 0.3 % in every five minutes with it.
 //!
 //! Other root entities (cameras, lights) are the app's to move: [`FloatingOrigin::moved_m`] says
 //! how far the world has moved back so far.
@@ -33,7 +29,7 @@ pub struct FloatingOrigin {
     /// The rigid body the origin follows (a vehicle's body: a root entity).
     pub follow: Entity,
     /// How far the followed body may get from the origin along bevy's x or z before the world
-    /// moves back by this much, m (default 64; a power of two keeps the move exact).
+    /// moves back by this much, m (default [`crate::origin::ORIGIN_STEP_M`]).
     pub step_m: f32,
     /// How far the world has moved back so far, m (bevy axes, f64): a physics root's translation
     /// plus this is where it is in the world as it was spawned.
@@ -41,11 +37,11 @@ pub struct FloatingOrigin {
 }
 
 impl FloatingOrigin {
-    /// Follow `body`, moving the world back 64 m at a time.
+    /// Follow `body`, moving the world back [`crate::origin::ORIGIN_STEP_M`] at a time.
     pub fn following(body: Entity) -> Self {
         Self {
             follow: body,
-            step_m: 64.0,
+            step_m: crate::origin::ORIGIN_STEP_M,
             moved_m: DVec3::ZERO,
         }
     }
@@ -69,12 +65,7 @@ pub fn keep_origin_near(origin: Option<ResMut<FloatingOrigin>>, mut roots: Physi
     let Ok((followed, _)) = roots.get(origin.follow) else {
         return;
     };
-    let step = origin.step_m.abs();
-    if !(step > 0.0 && step.is_finite()) {
-        return;
-    }
-    // Whole steps back towards the origin (exact for a power of two).
-    let back = |x: f32| (x / step).trunc() * step;
+    let back = |x: f32| crate::origin::origin_shift(x, origin.step_m);
     let t = followed.translation;
     let shift = Vec3::new(back(t.x), 0.0, back(t.z));
     if shift == Vec3::ZERO {
