@@ -95,7 +95,7 @@ pub fn run_with(
     let ctrl = make_controller(controller, s, &params)?;
     let steps = (s.duration_s / s.dt_s).round() as u64;
     // The vehicle, its road and ground are built (and a bad terrain refused) before any output.
-    let plant = build(s, model, &params)?;
+    let plant = build(s, model, &params, ctrl)?;
     let mut file = timeseries_file(s, out, ts, steps)?;
     let mut sinks: Vec<&mut dyn Recorder> = Vec::new();
     if let Some(c) = file.as_mut() {
@@ -126,7 +126,7 @@ pub fn run_with(
         }
         bar.set_position(done);
     };
-    let summary = simulate(s, plant, &params, ctrl, rec, &mut progress)?;
+    let summary = simulate(s, plant, &params, rec, &mut progress)?;
     drop(tee);
     bar.finish_and_clear();
     check_finite(s, controller, model, &summary)?;
@@ -186,62 +186,67 @@ fn timeseries_file(
     }
 }
 
-/// A vehicle model built for a scenario, ready to run.
+/// A vehicle model built for a scenario with its controller, ready to run.
 enum Built {
-    Reference(Box<ReferenceModel>),
-    Rapier(Box<crate::rapier_model::RapierHonker>),
-    /// The bevy model builds its App in [`crate::bevy_model::run`]; its road was checked.
-    Bevy,
+    Reference(Box<ReferenceModel>, Box<dyn Controller>),
+    Rapier(Box<crate::rapier_model::RapierHonker>, Box<dyn Controller>),
+    /// The bevy App with the vehicle on its ground, its controller inside it (the plugin runs
+    /// it).
+    Bevy(Box<crate::bevy_model::BevyHonker>),
 }
 
-/// The scenario's vehicle on `model`, with its road and ground.
-fn build(s: &Scenario, model: &str, params: &VehicleParams) -> Result<Built, Error> {
-    match model {
+/// The scenario's vehicle on `model`, with its road and ground, and `ctrl`.
+fn build(
+    s: &Scenario,
+    model: &str,
+    params: &VehicleParams,
+    ctrl: Box<dyn Controller>,
+) -> Result<Built, Error> {
+    Ok(match model {
         "reference" => {
             let road = crate::road_for(s, params)?;
-            Ok(Built::Reference(Box::new(
-                ReferenceModel::new(*params, road, [s.seat_x_m, s.seat_y_m])
-                    .with_integrator(s.reference_integrator),
-            )))
+            let plant = ReferenceModel::new(*params, road, [s.seat_x_m, s.seat_y_m])
+                .with_integrator(s.reference_integrator);
+            Built::Reference(Box::new(plant), ctrl)
         }
         "rapier" => {
             let urdf = crate::urdf::HonkerUrdf::for_scenario(s.urdf.as_ref())?;
             let (road, hf) = crate::road_and_ground(s, params, true)?;
-            Ok(Built::Rapier(Box::new(
-                crate::rapier_model::RapierHonker::new(
-                    &urdf,
-                    road,
-                    s.dt_s,
-                    [s.seat_x_m, s.seat_y_m],
-                    crate::rapier_model::RapierOptions {
-                        solver_iterations: s.rapier_solver_iterations,
-                    },
-                    hf.as_ref(),
-                ),
-            )))
+            let plant = crate::rapier_model::RapierHonker::new(
+                &urdf,
+                road,
+                s.dt_s,
+                [s.seat_x_m, s.seat_y_m],
+                crate::rapier_model::RapierOptions {
+                    solver_iterations: s.rapier_solver_iterations,
+                },
+                hf.as_ref(),
+            );
+            Built::Rapier(Box::new(plant), ctrl)
         }
         "bevy" => {
-            crate::road_and_ground(s, params, true)?;
-            Ok(Built::Bevy)
+            let plant = crate::bevy_model::BevyHonker::new(s, ctrl, false)?;
+            Built::Bevy(Box::new(plant))
         }
-        other => Err(Error::Usage(format!(
-            "--model: unknown model `{other}` (known: {})",
-            MODELS.join(", ")
-        ))),
-    }
+        other => {
+            return Err(Error::Usage(format!(
+                "--model: unknown model `{other}` (known: {})",
+                MODELS.join(", ")
+            )))
+        }
+    })
 }
 
-/// One run of the built model with the controller, rows to `rec`.
+/// One run of the built model, rows to `rec`.
 fn simulate(
     s: &Scenario,
     plant: Built,
     params: &VehicleParams,
-    mut ctrl: Box<dyn Controller>,
     rec: Option<&mut dyn Recorder>,
     progress: &mut dyn FnMut(u64),
 ) -> Result<RunSummary, Error> {
     match plant {
-        Built::Reference(mut plant) => Ok(sim::run_with_progress(
+        Built::Reference(mut plant, mut ctrl) => Ok(sim::run_with_progress(
             plant.as_mut(),
             params,
             s,
@@ -251,7 +256,7 @@ fn simulate(
             progress,
         )?
         .0),
-        Built::Rapier(mut plant) => Ok(sim::run_with_progress(
+        Built::Rapier(mut plant, mut ctrl) => Ok(sim::run_with_progress(
             plant.as_mut(),
             params,
             s,
@@ -261,7 +266,7 @@ fn simulate(
             progress,
         )?
         .0),
-        Built::Bevy => crate::bevy_model::run(s, ctrl, rec),
+        Built::Bevy(m) => crate::bevy_model::run(s, *m, rec),
     }
 }
 

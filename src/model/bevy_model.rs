@@ -415,6 +415,18 @@ impl BevyHonker {
         self.steps
     }
 
+    /// Keep every step's row in the vehicle's [`RunRecord`] from now on (for a time series), or
+    /// stop keeping them.
+    pub fn keep_rows(&mut self, keep: bool) {
+        if let Some(mut rec) = self
+            .app
+            .world_mut()
+            .get_mut::<RunRecord>(self.vehicle.vehicle)
+        {
+            rec.keep_rows = keep;
+        }
+    }
+
     /// The vehicle's record so far.
     pub fn record(&self) -> &RunRecord {
         self.app
@@ -424,15 +436,21 @@ impl BevyHonker {
     }
 }
 
-/// Run a scenario on the bevy model; `recorder` gets every step's row.
+/// Run a scenario on its bevy model `m` ([`BevyHonker::new`], not yet stepped); `recorder` gets
+/// every step's row.
 pub fn run(
     s: &Scenario,
-    controller: Box<dyn Controller>,
+    mut m: BevyHonker,
     recorder: Option<&mut dyn Recorder>,
 ) -> Result<RunSummary, Error> {
-    let name = controller.name().to_string();
+    let name = m
+        .app
+        .world()
+        .get::<mrd::bevy::MrdVehicle>(m.vehicle.vehicle)
+        .map(|v| v.controller.clone())
+        .unwrap_or_default();
     let p = crate::jobs::vehicle_params(s)?;
-    let mut m = BevyHonker::new(s, controller, recorder.is_some())?;
+    m.keep_rows(recorder.is_some());
     let steps = (s.duration_s / s.dt_s).round() as u64;
     let start = Instant::now();
     // Many fixed ticks per app update: the plugin and bevy_rapier run in `FixedUpdate`, once per
