@@ -6,8 +6,8 @@
 //! whole steps ([`crate::origin::origin_shift`]), between the plugin's
 //! [`MrdSet::Last`](super::MrdSet::Last) and bevy_rapier's `PhysicsSet::SyncBackend`, which hands
 //! the move to rapier. Joints, velocities and forces are relative and do not change. On the
-//! Honker's class D hour the bevy model's mean W was 15 % below the reference model's in its last
-//! third without it, and within 0.3 % in every five minutes with it.
+//! Honker's class D hour the bevy model's mean W was 13-15 % below the reference model's in its
+//! last third without it, and within 0.3 % in every five minutes with it.
 //!
 //! Other root entities (cameras, lights) are the app's to move: [`FloatingOrigin::moved_m`] says
 //! how far the world has moved back so far.
@@ -56,8 +56,9 @@ type PhysicsRoots<'w, 's> = Query<
 >;
 
 /// Move every physics root back by whole [`FloatingOrigin::step_m`] along x and z where the
-/// followed body is that far from the origin (at once, however far). Their `GlobalTransform` is set with their `Transform` (a
-/// root's is its own), so that bevy_rapier's sync sees the move in the same tick.
+/// followed body is that far from the origin (at once, however far). Their `GlobalTransform` is
+/// set with their `Transform` (a root's is its own), so that bevy_rapier's sync sees the move in
+/// the same tick.
 pub fn keep_origin_near(origin: Option<ResMut<FloatingOrigin>>, mut roots: PhysicsRoots) {
     let Some(mut origin) = origin else {
         return;
