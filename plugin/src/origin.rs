@@ -6,8 +6,8 @@
 //! becomes 3.9 mm, the vehicle drives 6 % slower than its velocity says (4 to 8 km out, 5 %
 //! faster), and the road passes under its tyres as much more slowly. Moving the world back
 //! under the vehicle by whole [`ORIGIN_STEP_M`] keeps its positions within that of the origin,
-//! where a step rounds by under 2 um. The rapier Honker and [`crate::bevy::FloatingOrigin`] both
-//! move by [`origin_shift`].
+//! where a step rounds by under 2 um. The rapier Honker and the plugin's `bevy::FloatingOrigin`
+//! both move by [`origin_shift`].
 
 /// How far a followed body may get from the origin along a horizontal axis before the world
 /// moves back under it, m: a power of two, so that the move is exact in f32 for every body

@@ -23,7 +23,8 @@ use bevy::math::DVec3;
 use bevy::prelude::*;
 use bevy_rapier3d::prelude::{Collider, RigidBody};
 
-/// Keep the world's origin near a rigid body (see the [module](self)). Units in each field.
+/// Keep the world's origin near a rigid body: the physics roots move back under it by whole
+/// `step_m` (see [`crate::origin`] for why, and [`keep_origin_near`]). Units in each field.
 #[derive(Resource, Clone, Copy, Debug, PartialEq)]
 pub struct FloatingOrigin {
     /// The rigid body the origin follows (a vehicle's body: a root entity).
