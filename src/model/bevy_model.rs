@@ -427,6 +427,15 @@ impl BevyHonker {
         }
     }
 
+    /// The rows kept since the last call (see [`Self::keep_rows`]), taken out of the record.
+    pub fn take_rows(&mut self) -> Vec<Row> {
+        self.app
+            .world_mut()
+            .get_mut::<RunRecord>(self.vehicle.vehicle)
+            .map(|mut rec| std::mem::take(&mut rec.rows))
+            .unwrap_or_default()
+    }
+
     /// The vehicle's record so far.
     pub fn record(&self) -> &RunRecord {
         self.app
@@ -450,9 +459,11 @@ pub fn run(
         .map(|v| v.controller.clone())
         .unwrap_or_default();
     let p = crate::jobs::vehicle_params(s)?;
+    let mut recorder = recorder;
     m.keep_rows(recorder.is_some());
     let steps = (s.duration_s / s.dt_s).round() as u64;
     let start = Instant::now();
+    let mut recording_s = 0.0;
     // Many fixed ticks per app update: the plugin and bevy_rapier run in `FixedUpdate`, once per
     // physics step, whatever the frame; fewer frames spare the main schedule's own work.
     const PER_UPDATE: u64 = 100;
@@ -461,20 +472,27 @@ pub fn run(
         let n = left.min(PER_UPDATE);
         m.step_many(n);
         left -= n;
+        if let Some(r) = recorder.as_deref_mut() {
+            // The rows go to the recorder as they come (a long run keeps none of them), the
+            // time it takes left out of the run's own, as in the run loop.
+            let rec_start = Instant::now();
+            let rows = m.take_rows();
+            r.record_batch(&rows)?;
+            recording_s += rec_start.elapsed().as_secs_f64();
+        }
     }
-    let wall_s = start.elapsed().as_secs_f64().max(1e-9);
+    if let Some(r) = recorder {
+        let rec_start = Instant::now();
+        r.finish()?;
+        recording_s += rec_start.elapsed().as_secs_f64();
+    }
+    let wall_s = (start.elapsed().as_secs_f64() - recording_s).max(1e-9);
     let world = m.app.world();
     let rec = m.record();
     let tele = world
         .get::<VehicleTelemetry>(m.vehicle.vehicle)
         .cloned()
         .unwrap_or_default();
-    if let Some(r) = recorder {
-        for row in &rec.rows {
-            r.record(row)?;
-        }
-        r.finish()?;
-    }
     let faults = tele.faults.map(|f| f as u64);
     let sim_s = steps as f64 * s.dt_s;
     Ok(RunSummary {
