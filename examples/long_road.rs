@@ -53,8 +53,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     println!("| minutes | reference | rapier | bevy |");
     println!("|---|---|---|---|");
-    for k in 0..windows[0].len() {
-        let reference = windows[0][k].1;
+    for (k, &(_, reference)) in windows[0].iter().enumerate() {
         let cell = |m: usize| {
             let w = windows[m][k].1;
             format!("{w:.4} ({:+.1} %)", 100.0 * (w / reference - 1.0))
