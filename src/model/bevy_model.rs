@@ -296,6 +296,14 @@ pub fn populate(
         .get(&spec.urdf.body_link)
         .copied()
         .unwrap_or(Entity::PLACEHOLDER);
+    if posts.is_none() {
+        // On a road the world's origin follows the vehicle (the last spawned, of several lanes
+        // driving together): f32 positions 10 km out would round its travel (see
+        // `mrd::bevy::FloatingOrigin`).
+        world.insert_resource(mrd::bevy::FloatingOrigin::following(body));
+    } else {
+        world.remove_resource::<mrd::bevy::FloatingOrigin>();
+    }
     let mut e = world.entity_mut(vehicle.vehicle);
     if s.damper_monitor {
         e.insert(mrd::bevy::DamperMonitoring);
@@ -316,15 +324,6 @@ pub fn populate(
             last_w: 0.0,
         },
     ));
-    if posts.is_none() {
-        // On a road the world's origin follows the vehicle (the last spawned, of several lanes
-        // driving together): f32 positions 10 km out would round its travel (see
-        // `mrd::bevy::FloatingOrigin`).
-        world.insert_resource(mrd::bevy::FloatingOrigin::following(body));
-    } else {
-        world.remove_resource::<mrd::bevy::FloatingOrigin>();
-    }
-    let mut e = world.entity_mut(vehicle.vehicle);
     if let Some(posts) = posts {
         e.insert(Rig {
             road,
