@@ -474,3 +474,38 @@ fn the_floating_origin_keeps_travel_true_far_out() {
         "without it: drove {driven_f32:.4} m (want {want:.4}): f32 9 km out did not round the travel"
     );
 }
+
+/// A floating origin that cannot follow (an entity that is not a physics root, a step that is
+/// not a positive number) moves nothing: the app runs on, the body where rapier put it.
+#[test]
+fn a_floating_origin_that_cannot_follow_moves_nothing() {
+    for bad in 0..2 {
+        let mut app = app();
+        let body = app
+            .world_mut()
+            .spawn((
+                RigidBody::Dynamic,
+                GravityScale(0.0),
+                Velocity::linear(Vec3::X * 10.0),
+                Transform::from_xyz(100.0, 5.0, 0.0),
+            ))
+            .id();
+        let child = app
+            .world_mut()
+            .spawn((Collider::ball(0.2), Transform::default(), ChildOf(body)))
+            .id();
+        let mut origin = mrd::bevy::FloatingOrigin::following(body);
+        match bad {
+            0 => origin.follow = child,
+            _ => origin.step_m = f32::NAN,
+        }
+        app.insert_resource(origin);
+        run(&mut app, 50, |_| {});
+        let x = app.world().get::<Transform>(body).unwrap().translation.x;
+        let moved = app.world().resource::<mrd::bevy::FloatingOrigin>().moved_m;
+        assert!(
+            moved == bevy::math::DVec3::ZERO && (x - 101.0).abs() < 0.05,
+            "case {bad}: the world moved by {moved:?}, the body is at x = {x} m (100 m + 50 ticks of 20 mm)"
+        );
+    }
+}

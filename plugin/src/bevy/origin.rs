@@ -60,15 +60,41 @@ type PhysicsRoots<'w, 's> = Query<
 /// followed body is that far from the origin (at once, however far). Their `GlobalTransform` is
 /// set with their `Transform` (a root's is its own), so that bevy_rapier's sync sees the move in
 /// the same tick.
-pub fn keep_origin_near(origin: Option<ResMut<FloatingOrigin>>, mut roots: PhysicsRoots) {
+///
+/// A followed entity that is not a physics root, or a step that is not a positive number, moves
+/// nothing and is logged once.
+pub fn keep_origin_near(
+    origin: Option<ResMut<FloatingOrigin>>,
+    mut roots: PhysicsRoots,
+    mut warned: Local<bool>,
+) {
     let Some(mut origin) = origin else {
         return;
     };
-    let Ok((followed, _)) = roots.get(origin.follow) else {
+    let step_ok = origin.step_m > 0.0 && origin.step_m.is_finite();
+    let Ok(t) = roots.get(origin.follow).map(|(tf, _)| tf.translation) else {
+        if !*warned {
+            log::warn!(
+                "mrd: FloatingOrigin follows {:?}, which is not a root entity with a RigidBody or \
+                 Collider: the world's origin stays where it is",
+                origin.follow
+            );
+            *warned = true;
+        }
         return;
     };
+    if !step_ok {
+        if !*warned {
+            log::warn!(
+                "mrd: FloatingOrigin::step_m is {} m (it must be a positive number of metres): \
+                 the world's origin stays where it is",
+                origin.step_m
+            );
+            *warned = true;
+        }
+        return;
+    }
     let back = |x: f32| crate::origin::origin_shift(x, origin.step_m);
-    let t = followed.translation;
     let shift = Vec3::new(back(t.x), 0.0, back(t.z));
     if shift == Vec3::ZERO {
         return;
