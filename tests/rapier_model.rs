@@ -183,6 +183,30 @@ fn offroad_section_for_a_minute_stays_finite_and_on_the_ground_where_the_referen
     );
 }
 
+/// A class D road of `length_m` (m) at 15 km/h for `duration_s` (s): the scenario, its road and
+/// its heightfield.
+fn class_d(duration_s: f64, length_m: f64) -> (Scenario, Road, Option<terrain::HeightField>) {
+    let s = common::scenario_of(&common::road_at_15_kmh(
+        duration_s,
+        &format!("[[excitation.terrain.section]]\nlength_m = {length_m:?}\nclass = \"D\""),
+    ));
+    let p = honker::jobs::vehicle_params(&s).unwrap();
+    let (road, hf) = honker::road_and_ground(&s, &p, true).unwrap();
+    (s, road, hf)
+}
+
+/// The shipped Honker in rapier on `road` and its heightfield, at the scenario's step.
+fn on_road(s: &Scenario, road: Road, hf: Option<&terrain::HeightField>) -> RapierHonker {
+    RapierHonker::new(
+        &HonkerUrdf::shipped(),
+        road,
+        s.dt_s,
+        [0.3, 0.35],
+        RapierOptions::default(),
+        hf,
+    )
+}
+
 /// The 7-DOF model has no yaw: its vehicle runs straight down the road. In rapier nothing but
 /// the held heading keeps it so (the tyres push vertically only, and roll and pitch oscillating
 /// together turn a free body about the vertical: 1.2 rad after 200 s of this road before the
@@ -191,21 +215,8 @@ fn offroad_section_for_a_minute_stays_finite_and_on_the_ground_where_the_referen
 /// joints' lateral lock is held by impulses, not exactly).
 #[test]
 fn on_a_long_rough_road_the_vehicle_keeps_its_heading_and_its_line() {
-    let s = common::scenario_of(&common::road_at_15_kmh(
-        200.0,
-        "[[excitation.terrain.section]]\nlength_m = 900.0\nclass = \"D\"",
-    ));
-    let p = honker::jobs::vehicle_params(&s).unwrap();
-    let (road, hf) = honker::road_and_ground(&s, &p, true).unwrap();
-    let u = HonkerUrdf::shipped();
-    let mut m = RapierHonker::new(
-        &u,
-        road,
-        s.dt_s,
-        [0.3, 0.35],
-        RapierOptions::default(),
-        hf.as_ref(),
-    );
+    let (s, road, hf) = class_d(200.0, 900.0);
+    let mut m = on_road(&s, road, hf.as_ref());
     let (mut worst_yaw, mut worst_y) = (0.0f64, 0.0f64);
     for k in 0..200_000 {
         if k % 1000 == 0 {
@@ -239,12 +250,7 @@ fn on_a_long_rough_road_the_vehicle_keeps_its_heading_and_its_line() {
 #[test]
 fn far_along_a_road_the_vehicle_drives_at_its_speed() {
     // (The scenario's duration lays the heightfield as far as 9.2 km; 20 s of it are run.)
-    let s = common::scenario_of(&common::road_at_15_kmh(
-        2200.0,
-        "[[excitation.terrain.section]]\nlength_m = 9200.0\nclass = \"D\"",
-    ));
-    let p = honker::jobs::vehicle_params(&s).unwrap();
-    let (road, hf) = honker::road_and_ground(&s, &p, true).unwrap();
+    let (s, road, hf) = class_d(2200.0, 9200.0);
     let Road::Profile {
         profile, speed_mps, ..
     } = road
@@ -256,17 +262,10 @@ fn far_along_a_road_the_vehicle_drives_at_its_speed() {
         speed_mps,
         start_m: 9000.0,
     };
-    let u = HonkerUrdf::shipped();
-    let mut m = RapierHonker::new(
-        &u,
-        road.clone(),
-        s.dt_s,
-        [0.3, 0.35],
-        RapierOptions::default(),
-        hf.as_ref(),
-    );
-    let mut r = ReferenceModel::new(u.params, road, [0.3, 0.35]);
-    let q_st = u.params.q_st_n();
+    let mut m = on_road(&s, road.clone(), hf.as_ref());
+    let p = HonkerUrdf::shipped().params;
+    let mut r = ReferenceModel::new(p, road, [0.3, 0.35]);
+    let q_st = p.q_st_n();
     let w_of = |dn: [f64; 4]| dn.iter().map(|x| x * x).sum::<f64>().sqrt() / q_st;
     let (x0, _) = m.body_pose();
     let steps = (20.0 / s.dt_s).round() as usize;
