@@ -1,4 +1,5 @@
 use super::{DamperLaw, HOLD_VELOCITY_MPS};
+use crate::select::{larger, smaller, within};
 
 /// Most tabulated currents a [`CurrentTable`] holds (fixed so that a law never allocates).
 pub const MAX_TABLE_POINTS: usize = 16;
@@ -160,9 +161,9 @@ impl DamperLaw for TwoParameterLaw {
         let steep = self.c0_nspm * v_mps;
         let outer = t0 + c * v_mps;
         if v_mps >= 0.0 {
-            steep.min(outer)
+            smaller(steep, outer)
         } else {
-            steep.max(outer)
+            larger(steep, outer)
         }
     }
 
@@ -182,7 +183,7 @@ impl DamperLaw for TwoParameterLaw {
         self.inverse(v_mps, wanted_n, hold_a).0
     }
 
-    #[inline]
+    #[inline(always)]
     fn current_and_force_for(&self, v_mps: f64, wanted_n: f64, hold_a: f64) -> (f64, f64) {
         self.inverse(v_mps, wanted_n, hold_a)
     }
@@ -192,17 +193,18 @@ impl TwoParameterLaw {
     /// The inverse characteristic and the force it gives: `(current A, force N)` for `wanted_n`
     /// (N) at `v_mps` (m/s), holding `hold_a` (A) where the velocity is too small to tell. The
     /// force is the wanted one inside Omega(v) and the nearer bound outside it.
-    #[inline]
+    #[inline(always)]
     fn inverse(&self, v_mps: f64, wanted_n: f64, hold_a: f64) -> (f64, f64) {
         let t = &self.table;
         let n = t.len.min(MAX_TABLE_POINTS);
         let (lo, hi) = (t.current_a[0], t.current_a[n.max(1) - 1]);
-        let hold = hold_a.clamp(lo, hi);
+        let hold = within(hold_a, lo, hi);
         if v_mps.abs() < HOLD_VELOCITY_MPS || !wanted_n.is_finite() || n < 2 {
             return (hold, self.force(v_mps, hold));
         }
         // Work with magnitudes: |F| = min(C0 |v|, g(I)), g = s (T0 + C v), increasing in current.
-        let s = v_mps.signum();
+        // (|v| >= HOLD_VELOCITY_MPS here: the sign by one compare, not `signum`'s NaN handling)
+        let s = if v_mps >= 0.0 { 1.0 } else { -1.0 };
         let target = s * wanted_n;
         let steep = self.c0_nspm * v_mps.abs();
         let (t0, c) = if v_mps >= 0.0 {
@@ -212,8 +214,8 @@ impl TwoParameterLaw {
         };
         let g = |k: usize| s * (t0[k] + c[k] * v_mps);
         let mut g0 = g(0);
-        let f_lo = steep.min(g0);
-        let f_hi = steep.min(g(n - 1));
+        let f_lo = smaller(steep, g0);
+        let f_hi = smaller(steep, g(n - 1));
         if f_hi - f_lo < 1e-9 {
             return (hold, self.force(v_mps, hold));
         }
@@ -232,7 +234,7 @@ impl TwoParameterLaw {
                 if g1 - g0 <= 1e-12 {
                     return (i0, s * g0);
                 }
-                let frac = ((target - g0) / (g1 - g0)).clamp(0.0, 1.0);
+                let frac = within((target - g0) / (g1 - g0), 0.0, 1.0);
                 return (i0 + frac * (i1 - i0), wanted_n);
             }
             g0 = g1;

@@ -46,14 +46,15 @@ impl RunningStats {
     /// Take one sample.
     #[inline]
     pub fn push(&mut self, x: f64) {
-        if self.n == 0 {
+        // (a NaN first sample gives way to the next, as `max` would have it)
+        if self.n == 0 || self.max.is_nan() {
             self.max = x;
         }
         self.n += 1;
         self.sum += x;
         self.sum_sq += x * x;
-        self.peak_abs = self.peak_abs.max(x.abs());
-        self.max = self.max.max(x);
+        self.peak_abs = crate::select::larger(self.peak_abs, x.abs());
+        self.max = crate::select::larger(self.max, x);
     }
     /// Mean (0 when empty).
     pub fn mean(&self) -> f64 {

@@ -54,7 +54,7 @@ impl CornerStats {
         self.n += 1;
         for i in 0..4 {
             self.sum_sq[i] += x[i] * x[i];
-            self.peak_abs[i] = self.peak_abs[i].max(x[i].abs());
+            self.peak_abs[i] = crate::select::larger(self.peak_abs[i], x[i].abs());
         }
     }
 
