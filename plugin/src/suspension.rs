@@ -232,7 +232,8 @@ impl Suspension {
         let sensors = noisy.as_ref().unwrap_or(truth);
         {
             let l = &self.laws;
-            let refs: [&dyn DamperLaw; CORNERS] = [&l[0], &l[1], &l[2], &l[3]];
+            let refs: [&dyn DamperLaw; CORNERS] =
+                [l[0].as_law(), l[1].as_law(), l[2].as_law(), l[3].as_law()];
             ctrl.step(sensors, refs, &mut self.cmd);
         }
         let mut out = StepOutput::default();
