@@ -82,16 +82,21 @@ fn floats(r: &Row) -> [f64; 23] {
 
 /// Streams rows to a CSV file: each number in the shortest decimal that reads back to the same
 /// `f64` (`zmij`, Zverovich's algorithm: the digits ryu gives, about twice as fast), no per-row
-/// allocation. A batch is formatted in blocks of rows on the rayon pool and written in order, so
-/// the file is the same whatever the threads.
+/// allocation. Rows are gathered until [`CSV_PENDING_ROWS`] are waiting (the run loop hands
+/// over small batches, which stay in its core's cache), then formatted in blocks of rows on the
+/// rayon pool and written in order, so the file is the same whatever the threads and batches.
 pub struct CsvRecorder {
     w: std::io::BufWriter<std::fs::File>,
-    /// One text buffer per block of a batch, kept from batch to batch.
+    /// Rows handed over and not yet formatted.
+    pending: Vec<Row>,
+    /// One text buffer per block of the pending rows, kept from one formatting to the next.
     blocks: Vec<Vec<u8>>,
 }
 
-/// Rows a formatting block holds (a 4096-row batch gives four, for two or more threads).
+/// Rows a formatting block holds (the pending rows give four, for two or more threads).
 const CSV_BLOCK_ROWS: usize = 1024;
+/// Rows gathered before they are formatted.
+const CSV_PENDING_ROWS: usize = 4 * CSV_BLOCK_ROWS;
 
 impl CsvRecorder {
     /// Create (truncate) a CSV file and write its header.
@@ -102,8 +107,41 @@ impl CsvRecorder {
         w.write_all(b"\n")?;
         Ok(Self {
             w,
+            pending: Vec::with_capacity(CSV_PENDING_ROWS),
             blocks: Vec::new(),
         })
+    }
+
+    /// Format the pending rows (in blocks on the rayon pool) and write them in order.
+    fn write_pending(&mut self) -> std::io::Result<()> {
+        use rayon::prelude::*;
+        let rows = &self.pending;
+        let n = rows.len().div_ceil(CSV_BLOCK_ROWS);
+        if self.blocks.len() < n {
+            self.blocks.resize_with(n, Vec::new);
+        }
+        let blocks = &mut self.blocks[..n];
+        if n == 1 {
+            blocks[0].clear();
+            for r in rows {
+                csv_line(r, &mut blocks[0]);
+            }
+        } else {
+            blocks
+                .par_iter_mut()
+                .zip(rows.par_chunks(CSV_BLOCK_ROWS))
+                .for_each(|(text, rows)| {
+                    text.clear();
+                    for r in rows {
+                        csv_line(r, text);
+                    }
+                });
+        }
+        for text in blocks.iter() {
+            self.w.write_all(text)?;
+        }
+        self.pending.clear();
+        Ok(())
     }
 }
 
@@ -134,36 +172,22 @@ impl Recorder for CsvRecorder {
         self.record_batch(std::slice::from_ref(r))
     }
 
-    fn record_batch(&mut self, rows: &[Row]) -> std::io::Result<()> {
-        use rayon::prelude::*;
-        let n = rows.len().div_ceil(CSV_BLOCK_ROWS);
-        if self.blocks.len() < n {
-            self.blocks.resize_with(n, Vec::new);
-        }
-        let blocks = &mut self.blocks[..n];
-        if n == 1 {
-            blocks[0].clear();
-            for r in rows {
-                csv_line(r, &mut blocks[0]);
+    fn record_batch(&mut self, mut rows: &[Row]) -> std::io::Result<()> {
+        while !rows.is_empty() {
+            let take = (CSV_PENDING_ROWS - self.pending.len()).min(rows.len());
+            self.pending.extend_from_slice(&rows[..take]);
+            rows = &rows[take..];
+            if self.pending.len() == CSV_PENDING_ROWS {
+                self.write_pending()?;
             }
-        } else {
-            blocks
-                .par_iter_mut()
-                .zip(rows.par_chunks(CSV_BLOCK_ROWS))
-                .for_each(|(text, rows)| {
-                    text.clear();
-                    for r in rows {
-                        csv_line(r, text);
-                    }
-                });
-        }
-        for text in blocks.iter() {
-            self.w.write_all(text)?;
         }
         Ok(())
     }
 
     fn finish(&mut self) -> std::io::Result<()> {
+        if !self.pending.is_empty() {
+            self.write_pending()?;
+        }
         self.w.flush()
     }
 }

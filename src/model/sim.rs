@@ -248,8 +248,12 @@ impl<P: Plant, C: std::ops::DerefMut<Target = dyn Controller>> Runner<P, C> {
 }
 
 /// Rows buffered between two hand-overs to the recorder: the clock is read once per batch, not
-/// per step.
-const BATCH: usize = 4096;
+/// per step, and the batch (256 rows of 188 bytes, 48 kB) stays in the stepping core's cache. A
+/// batch of 4096 rows (770 kB) was evicted by the recorder's formatting between two batches, so
+/// that every step's row missed the cache where it was stored: the loop with a time series ran
+/// at about 2 500x real time against 3 000x without (the paper case); the recorders gather
+/// rows into batches of their own size.
+const BATCH: usize = 256;
 
 /// Run a scenario on a plant with a controller. `recorder` gets every step's row (and `finish`
 /// at the end); `progress`, if given, is told the steps done after each batch.
