@@ -126,3 +126,37 @@ fn a_series_that_would_fill_the_disk_is_refused_before_any_output() {
     );
     assert!(!out.exists(), "output written before the error");
 }
+
+/// A disk that fills while the time series is written (Linux's `/dev/full`, behind a `.csv`
+/// name) stops the run with one line naming the file, exit 1, and no summary: on the reference
+/// model (whose rows are written in the loop's thread) and the rapier Honker (whose rows are
+/// written on a thread of their own beside the loop).
+#[test]
+fn a_disk_that_fills_while_the_series_is_written_stops_the_run_naming_the_file() {
+    let full = std::path::Path::new("/dev/full");
+    assert!(full.exists(), "this test needs Linux's /dev/full");
+    let d = tmp("full");
+    std::fs::create_dir_all(&d).unwrap();
+    let ts = d.join("ts.csv");
+    std::os::unix::fs::symlink(full, &ts).unwrap();
+    for model in ["reference", "rapier"] {
+        let out = d.join(model);
+        let args = [
+            "run",
+            "--scenario",
+            PAPER,
+            "--model",
+            model,
+            "--out",
+            out.to_str().unwrap(),
+            "--timeseries",
+            ts.to_str().unwrap(),
+        ];
+        expect_one_line_error(model, &args, &["ts.csv", "time series", "No space left"]);
+        assert!(
+            !out.join("summary.json").exists(),
+            "{model}: a summary written for a run whose series failed"
+        );
+    }
+    std::fs::remove_dir_all(&d).ok();
+}

@@ -1,7 +1,7 @@
 //! A run: one scenario, one controller, one model, its summary and time series; the controllers
 //! by name; the `bound` command.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use mrd::control::{try_controller_by_name, Controller};
 
@@ -97,8 +97,9 @@ pub fn run_with(
     // The vehicle, its road and ground are built (and a bad terrain refused) before any output.
     let plant = build(s, model, &params, ctrl)?;
     let mut file = timeseries_file(s, out, ts, steps)?;
+    let ts_path = file.as_ref().map(|(_, p)| p.display().to_string());
     let mut sinks: Vec<&mut dyn Recorder> = Vec::new();
-    if let Some(c) = file.as_mut() {
+    if let Some((c, _)) = file.as_mut() {
         sinks.push(c);
     }
     if let Some(m) = memory {
@@ -126,7 +127,12 @@ pub fn run_with(
         }
         bar.set_position(done);
     };
-    let summary = simulate(s, plant, &params, rec, &mut progress)?;
+    // (the run loop's only writes are the time series')
+    let summary =
+        simulate(s, plant, &params, rec, &mut progress).map_err(|e| match (e, &ts_path) {
+            (Error::Io(e), Some(p)) => Error::Output(format!("{p}: writing the time series: {e}")),
+            (e, _) => e,
+        })?;
     drop(tee);
     bar.finish_and_clear();
     check_finite(s, controller, model, &summary)?;
@@ -138,15 +144,18 @@ pub fn run_with(
     Ok(summary)
 }
 
+/// The time series' recorder (one row in `--record-every`), written to its path.
+type TimeSeriesFile = crate::record::Decimate<Box<dyn Recorder>>;
+
 /// The time-series file of a run, decimated: checked (its extension, and a size that would not
 /// fill the disk) before any output is written, then created with the output directory. `None`
-/// without an output directory or with `--no-timeseries`.
+/// without an output directory or with `--no-timeseries`; with its path.
 fn timeseries_file(
     s: &Scenario,
     out: Option<&Path>,
     ts: &TimeSeriesOptions,
     steps: u64,
-) -> Result<Option<crate::record::Decimate<Box<dyn Recorder>>>, Error> {
+) -> Result<Option<(TimeSeriesFile, PathBuf)>, Error> {
     if ts.every == 0 {
         return Err(Error::Usage("--record-every: must be at least 1".into()));
     }
@@ -177,10 +186,13 @@ fn timeseries_file(
         std::fs::create_dir_all(dir)
             .map_err(|e| Error::Output(format!("{}: {e}", dir.display())))?;
     }
-    match &ts_path {
-        Some(p) => Ok(Some(crate::record::Decimate::new(
-            ts.every,
-            crate::record::create_timeseries(p).map_err(Error::Output)?,
+    match ts_path {
+        Some(p) => Ok(Some((
+            crate::record::Decimate::new(
+                ts.every,
+                crate::record::create_timeseries(&p).map_err(Error::Output)?,
+            ),
+            p,
         ))),
         None => Ok(None),
     }

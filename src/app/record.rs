@@ -14,8 +14,8 @@ use parquet::schema::parser::parse_message_type;
 
 use crate::sim::Row;
 
-/// Where rows go.
-pub trait Recorder {
+/// Where rows go (on a thread of their own: the run loop hands them over as it goes on).
+pub trait Recorder: Send {
     /// Take one row.
     fn record(&mut self, row: &Row) -> std::io::Result<()>;
     /// Take consecutive rows (the run loop hands them over in batches); the default takes them
@@ -30,6 +30,10 @@ pub trait Recorder {
     fn finish(&mut self) -> std::io::Result<()> {
         Ok(())
     }
+    /// Whether the recorder may spread its work over the rayon pool (it may, unless told
+    /// otherwise): a recorder on a thread of its own beside the run loop is told not to, so that
+    /// the loop keeps its core.
+    fn set_parallel(&mut self, _parallel: bool) {}
 }
 
 /// The time series' columns, in order (units in the names: s, N, m/s, A; `fault_*` 0 or 1,
@@ -89,6 +93,8 @@ pub struct CsvRecorder {
     w: std::io::BufWriter<std::fs::File>,
     /// Rows handed over and not yet formatted.
     pending: Vec<Row>,
+    /// Whether the pending rows are formatted on the rayon pool ([`Recorder::set_parallel`]).
+    parallel: bool,
     /// One text buffer per block of the pending rows, kept from one formatting to the next.
     blocks: Vec<Vec<u8>>,
 }
@@ -108,11 +114,13 @@ impl CsvRecorder {
         Ok(Self {
             w,
             pending: Vec::with_capacity(CSV_PENDING_ROWS),
+            parallel: true,
             blocks: Vec::new(),
         })
     }
 
-    /// Format the pending rows (in blocks on the rayon pool) and write them in order.
+    /// Format the pending rows (in blocks on the rayon pool, unless told to stay on its thread)
+    /// and write them in order.
     fn write_pending(&mut self) -> std::io::Result<()> {
         use rayon::prelude::*;
         let rows = &self.pending;
@@ -121,8 +129,10 @@ impl CsvRecorder {
             self.blocks.resize_with(n, Vec::new);
         }
         let blocks = &mut self.blocks[..n];
-        if n == 1 {
-            blocks[0].clear();
+        if n == 1 || !self.parallel {
+            for b in blocks.iter_mut() {
+                b.clear();
+            }
             for r in rows {
                 csv_line(r, &mut blocks[0]);
             }
@@ -189,6 +199,10 @@ impl Recorder for CsvRecorder {
             self.write_pending()?;
         }
         self.w.flush()
+    }
+
+    fn set_parallel(&mut self, parallel: bool) {
+        self.parallel = parallel;
     }
 }
 
@@ -383,6 +397,9 @@ impl<R: Recorder> Recorder for Decimate<R> {
     fn finish(&mut self) -> std::io::Result<()> {
         self.inner.finish()
     }
+    fn set_parallel(&mut self, parallel: bool) {
+        self.inner.set_parallel(parallel)
+    }
 }
 
 impl Recorder for Box<dyn Recorder> {
@@ -394,6 +411,9 @@ impl Recorder for Box<dyn Recorder> {
     }
     fn finish(&mut self) -> std::io::Result<()> {
         (**self).finish()
+    }
+    fn set_parallel(&mut self, parallel: bool) {
+        (**self).set_parallel(parallel)
     }
 }
 
@@ -449,6 +469,11 @@ impl Recorder for Tee<'_> {
             r.finish()?;
         }
         Ok(())
+    }
+    fn set_parallel(&mut self, parallel: bool) {
+        for r in self.0.iter_mut() {
+            r.set_parallel(parallel);
+        }
     }
 }
 

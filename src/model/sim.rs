@@ -283,41 +283,223 @@ pub fn run_with_progress<P: Plant>(
     scenario: &Scenario,
     controller: &mut (dyn Controller + 'static),
     model: &str,
-    mut recorder: Option<&mut dyn Recorder>,
+    recorder: Option<&mut dyn Recorder>,
     progress: &mut dyn FnMut(u64),
 ) -> std::io::Result<(RunSummary, P)> {
     let steps = (scenario.duration_s / scenario.dt_s).round() as u64;
     let mut r = Runner::new(plant, params, scenario, controller, model);
-    let mut rows: Vec<Row> = Vec::with_capacity(if recorder.is_some() { BATCH } else { 0 });
     let start = Instant::now();
-    let mut done = 0u64;
-    while done < steps {
-        let n = (steps - done).min(BATCH as u64);
-        match recorder.as_deref_mut() {
-            Some(rec) => {
-                rows.clear();
-                for _ in 0..n {
-                    rows.push(r.step());
-                }
-                // The simulation's own time: recording (CSV, Parquet, memory) is left out.
-                let rec_start = Instant::now();
-                rec.record_batch(&rows)?;
-                r.recording_s += rec_start.elapsed().as_secs_f64();
-            }
-            None => {
+    match recorder {
+        Some(rec) => record(&mut r, steps, rec, progress)?,
+        None => {
+            let mut done = 0u64;
+            while done < steps {
+                let n = (steps - done).min(BATCH as u64);
                 for _ in 0..n {
                     r.step();
                 }
+                done += n;
+                progress(done);
             }
         }
-        done += n;
-        progress(done);
-    }
-    if let Some(rec) = recorder {
-        let rec_start = Instant::now();
-        rec.finish()?;
-        r.recording_s += rec_start.elapsed().as_secs_f64();
     }
     r.wall_s = start.elapsed().as_secs_f64();
     Ok((r.summary(), r.plant))
+}
+
+/// A step slower than this (s) runs with its recorder on a thread of its own; a faster one hands
+/// its rows over in the loop's own thread. A CSV row costs about 0.8 us to format and write
+/// (the paper case's 24 000 rows in 20 ms on one core): beside a slower step (the rapier Honker's,
+/// 3-4 us) the recorder's thread keeps up and its whole cost is hidden; beside the reference
+/// model's step (0.17 us) the loop would wait for it all the same, and its rows crossing to
+/// the other core slow the step by a sixth (the paper case's loop with its CSV: 2 850x real
+/// time in the loop's thread, 2 500x beside a recorder's thread).
+const STEP_S_FOR_A_RECORDER_THREAD: f64 = 1e-6;
+
+/// Step `r` for `steps` steps handing every row to `rec`: the first two batches in the loop's
+/// thread, timing the step on the second, then the rest there too or, for a step slower than
+/// [`STEP_S_FOR_A_RECORDER_THREAD`], with the recorder on a thread of its own
+/// ([`record_alongside`]). The rows, and so the files, are the same either way.
+fn record<P: Plant, C: std::ops::DerefMut<Target = dyn Controller>>(
+    r: &mut Runner<P, C>,
+    steps: u64,
+    rec: &mut dyn Recorder,
+    progress: &mut dyn FnMut(u64),
+) -> std::io::Result<()> {
+    let mut rows: Vec<Row> = Vec::with_capacity(BATCH);
+    let mut done = 0u64;
+    let mut alongside = false;
+    while done < steps {
+        let n = (steps - done).min(BATCH as u64);
+        rows.clear();
+        // (the step is timed on the second batch only: the first builds the model's step
+        // matrices and warms the caches, 0.6-0.9 us a step against 0.17 warm for the
+        // reference model)
+        let t0 = (done == BATCH as u64).then(Instant::now);
+        for _ in 0..n {
+            rows.push(r.step());
+        }
+        let loop_s = t0.map(|t| t.elapsed().as_secs_f64());
+        // The simulation's own time: recording (CSV, Parquet, memory) is left out.
+        let rec_start = Instant::now();
+        rec.record_batch(&rows)?;
+        r.recording_s += rec_start.elapsed().as_secs_f64();
+        done += n;
+        progress(done);
+        if loop_s.is_some_and(|s| s > STEP_S_FOR_A_RECORDER_THREAD * n as f64) {
+            alongside = true;
+            break;
+        }
+    }
+    if alongside {
+        rec.set_parallel(false);
+        record_alongside(r, steps - done, done, rec, progress)
+    } else {
+        let rec_start = Instant::now();
+        rec.finish()?;
+        r.recording_s += rec_start.elapsed().as_secs_f64();
+        Ok(())
+    }
+}
+
+/// Batches of rows on their way between the run loop and the recorder's thread.
+const IN_FLIGHT: usize = 4;
+
+/// Step `r` for `steps` more steps (`done` taken so far) while `rec` takes the rows on a thread
+/// of its own (formatting and writing the time series on the other core as the loop goes on),
+/// and finish `rec`. The loop waits only when
+/// [`IN_FLIGHT`] batches are waiting for the recorder; that wait, and the recorder's finishing
+/// after the last step, count as recording time, not the simulation's. A recorder's error stops
+/// the run and is returned.
+fn record_alongside<P: Plant, C: std::ops::DerefMut<Target = dyn Controller>>(
+    r: &mut Runner<P, C>,
+    steps: u64,
+    mut done: u64,
+    rec: &mut dyn Recorder,
+    progress: &mut dyn FnMut(u64),
+) -> std::io::Result<()> {
+    use std::sync::mpsc::sync_channel;
+    let (full_tx, full_rx) = sync_channel::<Vec<Row>>(IN_FLIGHT);
+    // Every batch there is fits in the channel back, so the recorder never waits on it.
+    let (empty_tx, empty_rx) = sync_channel::<Vec<Row>>(IN_FLIGHT + 1);
+    for _ in 0..=IN_FLIGHT {
+        empty_tx
+            .send(Vec::with_capacity(BATCH))
+            .expect("the channel holds every batch");
+    }
+    std::thread::scope(|scope| {
+        let recorder = scope.spawn(move || -> std::io::Result<()> {
+            for mut batch in full_rx {
+                rec.record_batch(&batch)?;
+                batch.clear();
+                // (the loop may have stopped: then the batch is not needed)
+                let _ = empty_tx.send(batch);
+            }
+            rec.finish()
+        });
+        let mut waited_s = 0.0;
+        let end = done + steps;
+        while done < end {
+            let n = (end - done).min(BATCH as u64);
+            let t0 = Instant::now();
+            let Ok(mut batch) = empty_rx.recv() else {
+                break; // the recorder stopped on an error: it is returned below
+            };
+            waited_s += t0.elapsed().as_secs_f64();
+            for _ in 0..n {
+                batch.push(r.step());
+            }
+            let t1 = Instant::now();
+            if full_tx.send(batch).is_err() {
+                break;
+            }
+            waited_s += t1.elapsed().as_secs_f64();
+            done += n;
+            progress(done);
+        }
+        drop(full_tx);
+        let t2 = Instant::now();
+        let result = recorder
+            .join()
+            .unwrap_or_else(|_| Err(std::io::Error::other("the time-series recorder panicked")));
+        r.recording_s += waited_s + t2.elapsed().as_secs_f64();
+        result
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::reference::ReferenceModel;
+
+    /// The paper case on the reference model with `wheel-load`, ready to step.
+    fn runner() -> Runner<ReferenceModel, Box<dyn Controller>> {
+        let s = Scenario::load(
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenarios/paper.toml"),
+        )
+        .unwrap();
+        let p = crate::jobs::vehicle_params(&s).unwrap();
+        let road = crate::road_for(&s, &p).unwrap();
+        let plant = ReferenceModel::new(p, road, [s.seat_x_m, s.seat_y_m]);
+        let ctrl = crate::jobs::make_controller("wheel-load", &s, &p).unwrap();
+        Runner::new(plant, &p, &s, ctrl, "reference")
+    }
+
+    /// A recorder whose disk fills after `room` rows.
+    struct FillsUp {
+        room: usize,
+        finished: bool,
+    }
+
+    impl Recorder for FillsUp {
+        fn record(&mut self, _: &Row) -> std::io::Result<()> {
+            if self.room == 0 {
+                return Err(std::io::Error::other("disk full"));
+            }
+            self.room -= 1;
+            Ok(())
+        }
+        fn finish(&mut self) -> std::io::Result<()> {
+            self.finished = true;
+            Ok(())
+        }
+    }
+
+    /// A recorder on its own thread gets every row the loop makes, in order, and the loop's
+    /// progress reaches the last step (three batches and a part one).
+    #[test]
+    fn rows_recorded_beside_the_loop_are_the_loops_rows_in_order() {
+        let steps = 3 * BATCH as u64 + 17;
+        let mut by_hand = runner();
+        let want: Vec<Row> = (0..steps).map(|_| by_hand.step()).collect();
+        let mut r = runner();
+        let mut mem = MemoryRecorder::new(1);
+        let mut last = 0;
+        record_alongside(&mut r, steps, 0, &mut mem, &mut |d| last = d).unwrap();
+        assert_eq!(r.steps(), steps);
+        assert_eq!(last, steps);
+        assert_eq!(mem.rows.len(), want.len());
+        assert!(mem.rows == want, "the rows differ from the loop's");
+    }
+
+    /// A recorder that fails stops the run with its error, soon after, without finishing.
+    #[test]
+    fn a_recorder_that_fails_beside_the_loop_stops_it_with_its_error() {
+        let steps = 100 * BATCH as u64;
+        let mut r = runner();
+        let mut rec = FillsUp {
+            room: 2 * BATCH,
+            finished: false,
+        };
+        let e = record_alongside(&mut r, steps, 0, &mut rec, &mut |_| {}).unwrap_err();
+        assert_eq!(e.to_string(), "disk full");
+        assert!(!rec.finished);
+        // the loop runs on by at most the batches in flight (and the one it is filling)
+        assert!(
+            r.steps() <= (3 + IN_FLIGHT as u64 + 1) * BATCH as u64,
+            "{} steps taken after the recorder failed at step {}",
+            r.steps(),
+            2 * BATCH
+        );
+    }
 }
