@@ -86,7 +86,7 @@ fn floats(r: &Row) -> [f64; 23] {
 
 /// Streams rows to a CSV file: each number in the shortest decimal that reads back to the same
 /// `f64` (`zmij`, Zverovich's algorithm: the digits ryu gives, about twice as fast), no per-row
-/// allocation. Rows are gathered until [`CSV_PENDING_ROWS`] are waiting (the run loop hands
+/// allocation. Rows are gathered until 4 096 are waiting (the run loop hands
 /// over small batches, which stay in its core's cache), then formatted in blocks of rows on the
 /// rayon pool and written in order, so the file is the same whatever the threads and batches.
 pub struct CsvRecorder {

@@ -106,19 +106,29 @@ pub fn toml_error(file: &str, text: &str, e: &toml::de::Error) -> FieldError {
     if !field.is_empty() {
         err.field = field;
     }
-    // Inside a `[table]` or `[[array]]`: the key under that table's dotted name.
-    let table = text[..line_start]
-        .lines()
-        .rev()
-        .map(str::trim)
-        .find(|l| l.starts_with('['))
-        .map(|l| {
-            l.trim_start_matches('[')
-                .split(']')
-                .next()
-                .unwrap_or("")
-                .trim()
-        });
+    let header_name = |l: &str| {
+        l.trim_start_matches('[')
+            .split(']')
+            .next()
+            .unwrap_or("")
+            .trim()
+            .to_string()
+    };
+    let table = if line.trim_start().starts_with('[') {
+        // The error's line is a table's own header (`[a.b]` where `b` is unknown): the key under
+        // the header's parent, not under the table before it.
+        let name = header_name(line.trim_start());
+        let parent = name.rsplit_once('.').map_or("", |(p, _)| p).to_string();
+        Some(parent)
+    } else {
+        // Inside a `[table]` or `[[array]]`: the key under that table's dotted name.
+        text[..line_start]
+            .lines()
+            .rev()
+            .map(str::trim)
+            .find(|l| l.starts_with('['))
+            .map(header_name)
+    };
     if let Some(t) = table.filter(|t| !t.is_empty() && !err.field.is_empty()) {
         err.field = format!("{t}.{}", err.field);
     }
@@ -303,6 +313,22 @@ mod tests {
             e.message.starts_with("line 5: unknown field `colour`"),
             "{e}"
         );
+    }
+
+    /// An unknown table is named from its own header, not under the table before it.
+    #[test]
+    fn an_unknown_table_is_named_by_its_header() {
+        #[derive(serde::Deserialize, Debug)]
+        #[serde(deny_unknown_fields)]
+        #[allow(dead_code)]
+        struct Outer {
+            dt_s: f64,
+            dampers: Raw,
+        }
+        let text = "dt_s = 0.001\n[dampers]\nname = \"a\"\nc_nspm = 1\n[noise]\nsigma = 3\n";
+        let e = from_toml::<Outer>("s.toml", text).unwrap_err();
+        assert_eq!(e.field, "noise", "{e}");
+        assert!(e.message.contains("unknown field `noise`"), "{e}");
     }
 
     #[test]
