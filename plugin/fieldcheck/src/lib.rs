@@ -265,6 +265,15 @@ mod tests {
         c_nspm: f64,
     }
 
+    /// A file with a key and a table.
+    #[derive(serde::Deserialize, Debug)]
+    #[serde(deny_unknown_fields)]
+    #[allow(dead_code)]
+    struct Outer {
+        dt_s: f64,
+        dampers: Raw,
+    }
+
     #[test]
     fn a_value_of_the_wrong_type_names_its_line_and_key() {
         let text = "name = \"a\"\nc_nspm = \"fast\"\n";
@@ -299,13 +308,6 @@ mod tests {
 
     #[test]
     fn a_key_inside_a_table_is_named_with_the_table() {
-        #[derive(serde::Deserialize, Debug)]
-        #[serde(deny_unknown_fields)]
-        #[allow(dead_code)]
-        struct Outer {
-            dt_s: f64,
-            dampers: Raw,
-        }
         let text = "dt_s = 0.001\n[dampers]\nname = \"a\"\nc_nspm = 1\ncolour = 3\n";
         let e = from_toml::<Outer>("s.toml", text).unwrap_err();
         assert_eq!(e.field, "dampers.colour", "{e}");
@@ -318,13 +320,6 @@ mod tests {
     /// An unknown table is named from its own header, not under the table before it.
     #[test]
     fn an_unknown_table_is_named_by_its_header() {
-        #[derive(serde::Deserialize, Debug)]
-        #[serde(deny_unknown_fields)]
-        #[allow(dead_code)]
-        struct Outer {
-            dt_s: f64,
-            dampers: Raw,
-        }
         let text = "dt_s = 0.001\n[dampers]\nname = \"a\"\nc_nspm = 1\n[noise]\nsigma = 3\n";
         let e = from_toml::<Outer>("s.toml", text).unwrap_err();
         assert_eq!(e.field, "noise", "{e}");
