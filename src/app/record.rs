@@ -14,7 +14,8 @@ use parquet::schema::parser::parse_message_type;
 
 use crate::sim::Row;
 
-/// Where rows go (on a thread of their own: the run loop hands them over as it goes on).
+/// Where rows go. `Send`: a run loop whose step is slow hands its rows to the recorder on a
+/// thread of its own as it goes on.
 pub trait Recorder: Send {
     /// Take one row.
     fn record(&mut self, row: &Row) -> std::io::Result<()>;
@@ -498,8 +499,8 @@ mod tests {
             .collect()
     }
 
-    /// Batches of any size, decimated or not, keep the rows and bytes a row-at-a-time recorder
-    /// keeps (the file may be written from several threads: its bytes must not depend on them).
+    /// Batches of any size, decimated or not, formatted on the rayon pool or on one thread, keep
+    /// the rows and bytes a row-at-a-time recorder keeps (its bytes must not depend on threads).
     #[test]
     fn batches_write_what_rows_one_at_a_time_write() {
         let all = rows(5000);
@@ -528,9 +529,21 @@ mod tests {
                 }
             }
             b.finish().unwrap();
+            // and formatted on this thread alone, as beside a run loop
+            let serial = dir.join("serial.csv");
+            let mut c = Decimate::new(every, CsvRecorder::create(&serial).unwrap());
+            c.set_parallel(false);
+            for chunk in all.chunks(256) {
+                c.record_batch(chunk).unwrap();
+            }
+            c.finish().unwrap();
             let (ta, tb) = (
                 std::fs::read(&one).unwrap(),
                 std::fs::read(&batched).unwrap(),
+            );
+            assert!(
+                std::fs::read(&serial).unwrap() == ta,
+                "every {every}: formatted on one thread, other bytes"
             );
             assert!(
                 ta == tb,

@@ -290,7 +290,7 @@ pub fn run_with_progress<P: Plant>(
     let mut r = Runner::new(plant, params, scenario, controller, model);
     let start = Instant::now();
     match recorder {
-        Some(rec) => record(&mut r, steps, rec, progress)?,
+        Some(rec) => run_recorded(&mut r, steps, rec, progress)?,
         None => {
             let mut done = 0u64;
             while done < steps {
@@ -320,7 +320,7 @@ const STEP_S_FOR_A_RECORDER_THREAD: f64 = 1e-6;
 /// thread, timing the step on the second, then the rest there too or, for a step slower than
 /// [`STEP_S_FOR_A_RECORDER_THREAD`], with the recorder on a thread of its own
 /// ([`record_alongside`]). The rows, and so the files, are the same either way.
-fn record<P: Plant, C: std::ops::DerefMut<Target = dyn Controller>>(
+fn run_recorded<P: Plant, C: std::ops::DerefMut<Target = dyn Controller>>(
     r: &mut Runner<P, C>,
     steps: u64,
     rec: &mut dyn Recorder,
@@ -367,10 +367,9 @@ const IN_FLIGHT: usize = 4;
 
 /// Step `r` for `steps` more steps (`done` taken so far) while `rec` takes the rows on a thread
 /// of its own (formatting and writing the time series on the other core as the loop goes on),
-/// and finish `rec`. The loop waits only when
-/// [`IN_FLIGHT`] batches are waiting for the recorder; that wait, and the recorder's finishing
-/// after the last step, count as recording time, not the simulation's. A recorder's error stops
-/// the run and is returned.
+/// and finish `rec`. The loop waits only when [`IN_FLIGHT`] batches are waiting for the
+/// recorder; that wait, and the recorder's finishing after the last step, count as recording
+/// time, not the simulation's. A recorder's error stops the run and is returned.
 fn record_alongside<P: Plant, C: std::ops::DerefMut<Target = dyn Controller>>(
     r: &mut Runner<P, C>,
     steps: u64,
