@@ -129,8 +129,8 @@ fn a_series_that_would_fill_the_disk_is_refused_before_any_output() {
 
 /// A disk that fills while the time series is written (Linux's `/dev/full`, behind a `.csv`
 /// name) stops the run with one line naming the file, exit 1, and no summary: on the reference
-/// model (whose rows are written in the loop's thread) and the rapier Honker (whose rows are
-/// written on a thread of their own beside the loop).
+/// model (whose rows are written in the loop's thread), the rapier Honker and the bevy model
+/// (whose rows are written on a thread of their own beside the loop).
 #[test]
 fn a_disk_that_fills_while_the_series_is_written_stops_the_run_naming_the_file() {
     let full = std::path::Path::new("/dev/full");
@@ -139,7 +139,7 @@ fn a_disk_that_fills_while_the_series_is_written_stops_the_run_naming_the_file()
     std::fs::create_dir_all(&d).unwrap();
     let ts = d.join("ts.csv");
     std::os::unix::fs::symlink(full, &ts).unwrap();
-    for model in ["reference", "rapier"] {
+    for model in ["reference", "rapier", "bevy"] {
         let out = d.join(model);
         let args = [
             "run",

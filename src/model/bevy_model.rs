@@ -458,33 +458,37 @@ pub fn run(
         .map(|v| v.controller.clone())
         .unwrap_or_default();
     let p = crate::jobs::vehicle_params(s)?;
-    let mut recorder = recorder;
     m.keep_rows(recorder.is_some());
     let steps = (s.duration_s / s.dt_s).round() as u64;
     let start = Instant::now();
-    let mut recording_s = 0.0;
     // Many fixed ticks per app update: the plugin and bevy_rapier run in `FixedUpdate`, once per
     // physics step, whatever the frame; fewer frames spare the main schedule's own work.
     const PER_UPDATE: u64 = 100;
     let mut left = steps;
-    while left > 0 {
-        let n = left.min(PER_UPDATE);
-        m.step_many(n);
-        left -= n;
-        if let Some(r) = recorder.as_deref_mut() {
-            // The rows go to the recorder as they come (a long run keeps none of them), the
-            // time it takes left out of the run's own, as in the run loop.
-            let rec_start = Instant::now();
-            let rows = m.take_rows();
-            r.record_batch(&rows)?;
-            recording_s += rec_start.elapsed().as_secs_f64();
+    let recording_s = match recorder {
+        // The rows go to the recorder, on a thread of its own, as they come (a long run keeps
+        // none of them); the time the app waits for it is left out of the run's own, as in the
+        // run loop.
+        Some(rec) => {
+            let (result, waited_s) = crate::sim::record_beside(rec, |batch| {
+                let n = left.min(PER_UPDATE);
+                m.step_many(n);
+                left -= n;
+                batch.extend_from_slice(&m.take_rows());
+                left > 0
+            });
+            result?;
+            waited_s
         }
-    }
-    if let Some(r) = recorder {
-        let rec_start = Instant::now();
-        r.finish()?;
-        recording_s += rec_start.elapsed().as_secs_f64();
-    }
+        None => {
+            while left > 0 {
+                let n = left.min(PER_UPDATE);
+                m.step_many(n);
+                left -= n;
+            }
+            0.0
+        }
+    };
     let wall_s = (start.elapsed().as_secs_f64() - recording_s).max(1e-9);
     let world = m.app.world();
     let rec = m.record();

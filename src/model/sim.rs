@@ -352,7 +352,6 @@ fn run_recorded<P: Plant, C: std::ops::DerefMut<Target = dyn Controller>>(
         }
     }
     if alongside {
-        rec.set_parallel(false);
         record_alongside(r, steps - done, done, rec, progress)
     } else {
         let rec_start = Instant::now();
@@ -366,10 +365,7 @@ fn run_recorded<P: Plant, C: std::ops::DerefMut<Target = dyn Controller>>(
 const IN_FLIGHT: usize = 4;
 
 /// Step `r` for `steps` more steps (`done` taken so far) while `rec` takes the rows on a thread
-/// of its own (formatting and writing the time series on the other core as the loop goes on),
-/// and finish `rec`. The loop waits only when [`IN_FLIGHT`] batches are waiting for the
-/// recorder; that wait, and the recorder's finishing after the last step, count as recording
-/// time, not the simulation's. A recorder's error stops the run and is returned.
+/// of its own ([`record_beside`]), and finish `rec`.
 fn record_alongside<P: Plant, C: std::ops::DerefMut<Target = dyn Controller>>(
     r: &mut Runner<P, C>,
     steps: u64,
@@ -377,7 +373,32 @@ fn record_alongside<P: Plant, C: std::ops::DerefMut<Target = dyn Controller>>(
     rec: &mut dyn Recorder,
     progress: &mut dyn FnMut(u64),
 ) -> std::io::Result<()> {
+    let end = done + steps;
+    let (result, waited_s) = record_beside(rec, |batch| {
+        let n = (end - done).min(BATCH as u64);
+        for _ in 0..n {
+            batch.push(r.step());
+        }
+        done += n;
+        progress(done);
+        done < end
+    });
+    r.recording_s += waited_s;
+    result
+}
+
+/// Rows made by `fill` go to `rec` on a thread of its own (formatting and writing the time
+/// series on the other core as the loop goes on), then `rec` is finished. `fill` adds the next
+/// batch of rows to the (empty) batch it is given and says whether more are to come. The loop
+/// waits only when [`IN_FLIGHT`] batches are waiting for the recorder; that wait, and the
+/// recorder's finishing after the last batch, are returned as the recording's time (s), not the
+/// simulation's. A recorder's error stops the loop and is returned.
+pub(crate) fn record_beside(
+    rec: &mut dyn Recorder,
+    mut fill: impl FnMut(&mut Vec<Row>) -> bool,
+) -> (std::io::Result<()>, f64) {
     use std::sync::mpsc::sync_channel;
+    rec.set_parallel(false);
     let (full_tx, full_rx) = sync_channel::<Vec<Row>>(IN_FLIGHT);
     // Every batch there is fits in the channel back, so the recorder never waits on it.
     let (empty_tx, empty_rx) = sync_channel::<Vec<Row>>(IN_FLIGHT + 1);
@@ -397,32 +418,28 @@ fn record_alongside<P: Plant, C: std::ops::DerefMut<Target = dyn Controller>>(
             rec.finish()
         });
         let mut waited_s = 0.0;
-        let end = done + steps;
-        while done < end {
-            let n = (end - done).min(BATCH as u64);
+        loop {
             let t0 = Instant::now();
             let Ok(mut batch) = empty_rx.recv() else {
                 break; // the recorder stopped on an error: it is returned below
             };
             waited_s += t0.elapsed().as_secs_f64();
-            for _ in 0..n {
-                batch.push(r.step());
-            }
+            let more = fill(&mut batch);
             let t1 = Instant::now();
             if full_tx.send(batch).is_err() {
                 break;
             }
             waited_s += t1.elapsed().as_secs_f64();
-            done += n;
-            progress(done);
+            if !more {
+                break;
+            }
         }
         drop(full_tx);
         let t2 = Instant::now();
         let result = recorder
             .join()
             .unwrap_or_else(|_| Err(std::io::Error::other("the time-series recorder panicked")));
-        r.recording_s += waited_s + t2.elapsed().as_secs_f64();
-        result
+        (result, waited_s + t2.elapsed().as_secs_f64())
     })
 }
 
