@@ -125,15 +125,18 @@ impl CsvRecorder {
     fn write_pending(&mut self) -> std::io::Result<()> {
         use rayon::prelude::*;
         let rows = &self.pending;
-        let n = rows.len().div_ceil(CSV_BLOCK_ROWS);
+        // (on one thread: one block holds them all)
+        let n = if self.parallel {
+            rows.len().div_ceil(CSV_BLOCK_ROWS)
+        } else {
+            1
+        };
         if self.blocks.len() < n {
             self.blocks.resize_with(n, Vec::new);
         }
         let blocks = &mut self.blocks[..n];
-        if n == 1 || !self.parallel {
-            for b in blocks.iter_mut() {
-                b.clear();
-            }
+        if n == 1 {
+            blocks[0].clear();
             for r in rows {
                 csv_line(r, &mut blocks[0]);
             }
