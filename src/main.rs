@@ -31,10 +31,12 @@ enum Command {
         /// Scenario file (TOML).
         #[arg(long)]
         scenario: PathBuf,
-        /// Controller: passive, wheel-load, clipped-lq, soft, firm, skyhook, groundhook, hybrid.
+        /// Controller: passive, wheel-load, clipped-lq, mpc, soft, firm, skyhook, groundhook,
+        /// hybrid.
         #[arg(long, default_value = "wheel-load")]
         controller: String,
-        /// Vehicle model: reference (7-DOF) or rapier.
+        /// Vehicle model: reference (7-DOF), rapier (the URDF Honker stepped by rapier) or bevy
+        /// (the same through MrdPlugin in a headless bevy app).
         #[arg(long, default_value = "reference")]
         model: String,
         /// Output folder for summary.json and timeseries.csv.

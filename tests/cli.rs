@@ -290,3 +290,22 @@ fn an_output_that_cannot_be_written_exits_1_naming_the_path() {
         "an unknown --out extension is bad usage: exit code"
     );
 }
+
+/// `honker run --help` names every controller and vehicle model the command accepts, so that
+/// the help is the list a user chooses from (the names from the crates' own lists).
+#[test]
+fn the_run_help_names_every_controller_and_model() {
+    let out = honker().args(["run", "--help"]).output().unwrap();
+    assert!(out.status.success());
+    let help = String::from_utf8_lossy(&out.stdout).replace(char::is_whitespace, " ");
+    let missing: Vec<&str> = mrd::control::CONTROLLER_NAMES
+        .iter()
+        .chain(honker::jobs::MODELS.iter())
+        .copied()
+        .filter(|n| !help.contains(n))
+        .collect();
+    assert!(
+        missing.is_empty(),
+        "not in `run --help`: {missing:?}\n{help}"
+    );
+}
