@@ -309,3 +309,63 @@ fn the_run_help_names_every_controller_and_model() {
         "not in `run --help`: {missing:?}\n{help}"
     );
 }
+
+/// Extreme numbers keep their error on one short line, the number in exponent form (a `{}` of
+/// `1e300` alone is 301 digits), and a key that a preset terrain would ignore is refused.
+#[test]
+fn extreme_values_give_short_one_line_errors() {
+    let cases: [(&str, &str, &[&str]); 7] = [
+        ("paper", "dt_s=1e300", &["`dt_s`", "1e300 s"]),
+        ("paper", "duration_s=-1e300", &["`duration_s`", "-1e300"]),
+        (
+            "paper",
+            "excitation.frequency_hz=1e300",
+            &["1e300 Hz", "2.5e-301 s"],
+        ),
+        (
+            "paper",
+            "metrics.seat_x_m=1e300",
+            &["`metrics.seat_x_m`", "1e300"],
+        ),
+        (
+            "offroad-1",
+            "excitation.speed_mps=1e300",
+            &["`excitation.speed_mps`", "1e300"],
+        ),
+        (
+            "offroad-1",
+            "excitation.terrain.seed=1e300",
+            &["`excitation.terrain.seed`", "`1e300`"],
+        ),
+        (
+            "offroad-1",
+            "excitation.terrain.length_m=5.0",
+            &["`excitation.terrain.length_m`", "preset"],
+        ),
+    ];
+    let out = tmp("extreme");
+    for (scenario, set, needles) in cases {
+        let file = format!(
+            "{}/assets/scenarios/{scenario}.toml",
+            env!("CARGO_MANIFEST_DIR")
+        );
+        let args = [
+            "run",
+            "--scenario",
+            &file,
+            "--set",
+            set,
+            "--no-timeseries",
+            "--out",
+        ];
+        let mut args = args.to_vec();
+        args.push(out.to_str().unwrap());
+        expect_one_line_error(set, &args, needles);
+        let (_, err) = honker_cli(&args);
+        assert!(err.len() < 200, "{set}: {} characters: {err}", err.len());
+        assert!(
+            !out.join("summary.json").exists(),
+            "{set}: a summary was written"
+        );
+    }
+}

@@ -21,6 +21,7 @@
 use std::path::{Path, PathBuf};
 
 use crate::vehicle::VehicleParams;
+use fieldcheck::check::num;
 
 /// The shipped URDF, embedded so that runs need no file.
 pub const HONKER_URDF: &str = include_str!("../../assets/honker.urdf");
@@ -461,7 +462,10 @@ fn tyre_entry(ctx: &Ctx, n: roxmltree::Node, el: &str) -> Result<(f64, f64, f64)
         return Err(ctx.err(
             el,
             format!(
-                "radius_m and rate_npm must be positive, damping_nspm >= 0 (found {r}, {k}, {c})"
+                "radius_m and rate_npm must be positive, damping_nspm >= 0 (found {}, {}, {})",
+                num(r),
+                num(k),
+                num(c)
             ),
         ));
     }
@@ -676,7 +680,7 @@ fn inertial(ctx: &Ctx, root: roxmltree::Node, name: &str) -> Result<(f64, [f64; 
         if d[k] < 0.0 {
             return Err(ctx.err(
                 format!("{el} <inertia>"),
-                format!("`{a}` must be >= 0, found {}", d[k]),
+                format!("`{a}` must be >= 0, found {}", num(d[k])),
             ));
         }
     }

@@ -14,6 +14,7 @@
 //! positive: `dN_j = -(kt_j (Ht_j q - zeta_j) + ct_j (Ht_j q' - zeta_j'))`.
 
 use crate::metrics::G_MPS2;
+use fieldcheck::check::num;
 use nalgebra::{DMatrix, DVector};
 
 /// The Honker 2000's parameters. Defaults: docs/MODEL.md §1 (the paper's values).
@@ -158,7 +159,10 @@ impl VehicleParams {
         ];
         for (name, v) in scalars {
             if !(v.is_finite() && v > 0.0) {
-                return Err(format!("`{name}` must be a positive number, found {v}"));
+                return Err(format!(
+                    "`{name}` must be a positive number, found {}",
+                    num(v)
+                ));
             }
         }
         for (name, arr) in [
@@ -166,7 +170,7 @@ impl VehicleParams {
             ("tyre_rate_npm", self.tyre_rate_npm),
         ] {
             if let Some(v) = arr.iter().find(|v| !(v.is_finite() && **v > 0.0)) {
-                return Err(format!("`{name}` must be positive, found {v}"));
+                return Err(format!("`{name}` must be positive, found {}", num(*v)));
             }
         }
         if let Some(v) = self
@@ -174,7 +178,10 @@ impl VehicleParams {
             .iter()
             .find(|v| !(v.is_finite() && **v >= 0.0))
         {
-            return Err(format!("`tyre_damping_nspm` must be >= 0, found {v}"));
+            return Err(format!(
+                "`tyre_damping_nspm` must be >= 0, found {}",
+                num(*v)
+            ));
         }
         Ok(())
     }

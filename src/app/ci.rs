@@ -40,6 +40,7 @@ use serde::Deserialize;
 
 use crate::scenario::Scenario;
 use crate::Error;
+use fieldcheck::check::num;
 
 /// One metric's gate. Units: the metric's.
 #[derive(Deserialize, Debug, Clone, Copy, Default, PartialEq)]
@@ -140,7 +141,7 @@ fn check_gate(file: &str, key: &str, metric: &str, g: &Gate) -> Result<(), Error
             return Err(Error::field(
                 file,
                 key,
-                format!("a tolerance must be >= 0, found {v}"),
+                format!("a tolerance must be >= 0, found {}", num(v)),
             ));
         }
     }

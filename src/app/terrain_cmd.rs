@@ -21,8 +21,13 @@ pub struct TerrainArgs {
     /// A TOML file with a terrain table (the keys of a scenario's [excitation.terrain]).
     #[arg(long)]
     pub features: Option<PathBuf>,
-    /// Length of a class road, m.
-    #[arg(long, default_value_t = 1000.0, allow_negative_numbers = true)]
+    /// Length of a class road, m (a preset and a terrain file set their own).
+    #[arg(
+        long,
+        default_value_t = 1000.0,
+        allow_negative_numbers = true,
+        conflicts_with_all = ["preset", "features"]
+    )]
     pub length_m: f64,
     /// Sample spacing, m.
     #[arg(long, default_value_t = 0.05, allow_negative_numbers = true)]

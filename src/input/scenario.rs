@@ -36,6 +36,7 @@
 
 use std::path::{Path, PathBuf};
 
+use fieldcheck::check::num;
 use fieldcheck::{FieldError, Fields};
 use mrd::control::{ControllerConfig, SeatMass, SkyhookMode};
 use mrd::damper::{AnyDamper, DamperFile};
@@ -559,20 +560,31 @@ impl ScenarioToml {
         if dt_s > 0.01 {
             return Err(f.err(
                 "dt_s",
-                format!("{dt_s} s is too coarse for the tyre mode (at most 0.01 s)"),
+                format!(
+                    "{} s is too coarse for the tyre mode (at most 0.01 s)",
+                    num(dt_s)
+                ),
             ));
         }
         if dt_s >= duration_s {
             return Err(f.err(
                 "dt_s",
-                format!("{dt_s} s is not below duration_s = {duration_s} s"),
+                format!(
+                    "{} s is not below duration_s = {} s",
+                    num(dt_s),
+                    num(duration_s)
+                ),
             ));
         }
         let settle_s = f.non_negative("settle_s", self.settle_s)?;
         if settle_s >= duration_s {
             return Err(f.err(
                 "settle_s",
-                format!("{settle_s} s is not before duration_s = {duration_s} s"),
+                format!(
+                    "{} s is not before duration_s = {} s",
+                    num(settle_s),
+                    num(duration_s)
+                ),
             ));
         }
         Ok(Timing {
@@ -611,6 +623,7 @@ impl ExcitationToml {
         }
         if kind == 1 {
             let speed_mps = f.positive("speed_mps", f.required("speed_mps", self.speed_mps)?)?;
+            let speed_mps = f.at_most("speed_mps", speed_mps, 100.0, "m/s: 360 km/h")?;
             let table = self
                 .terrain
                 .as_ref()
@@ -629,8 +642,9 @@ impl ExcitationToml {
             return Err(f.err(
                 "frequency_hz",
                 format!(
-                    "{frequency_hz} Hz needs a step below {} s",
-                    0.25 / frequency_hz
+                    "{} Hz needs a step below {} s",
+                    num(frequency_hz),
+                    num(0.25 / frequency_hz)
                 ),
             ));
         }
@@ -771,7 +785,7 @@ impl SensorsToml {
         if look_ahead_m > 100.0 {
             return Err(f.err(
                 "look_ahead_m",
-                format!("must be at most 100 m, found {look_ahead_m}"),
+                format!("must be at most 100 m, found {}", num(look_ahead_m)),
             ));
         }
         Ok(SensorNoise {

@@ -178,7 +178,13 @@ impl Sweep {
                     Error::field(
                         file,
                         &format!("vary.{k}"),
-                        format!("value {v} does not make a valid scenario: {e}"),
+                        format!(
+                            "value {} does not make a valid scenario: {e}",
+                            match v {
+                                toml::Value::Float(x) => fieldcheck::check::num(*x).to_string(),
+                                other => other.to_string(),
+                            }
+                        ),
                     )
                 })?;
             }

@@ -49,8 +49,10 @@ pub fn road_and_ground(
             let end = profile.x0_m + profile.length_m();
             if driven > end {
                 return Err(Error::Terrain(format!(
-                    "{}: `excitation.terrain`: the route ends at {end:.1} m but the run drives {driven:.1} m (shorten duration_s or lengthen the route)",
-                    s.source
+                    "{}: `excitation.terrain`: the route ends at {:.1} m but the run drives {} m (shorten duration_s or lengthen the route)",
+                    s.source,
+                    end,
+                    fieldcheck::check::num((driven * 10.0).round() / 10.0)
                 )));
             }
             if heightfield {

@@ -2,6 +2,7 @@
 
 use crate::iso::{IsoProfile, RoadClass};
 use crate::{Profile, TerrainError};
+use fieldcheck::check::num;
 
 /// Which wheel track a feature lies on.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -144,7 +145,10 @@ impl Shape {
             } else {
                 Err(TerrainError::new(
                     f,
-                    format!("must be a finite number within {MAX_FEATURE_HEIGHT_M} m, found {v}"),
+                    format!(
+                        "must be a finite number within {MAX_FEATURE_HEIGHT_M} m, found {}",
+                        num(v)
+                    ),
                 ))
             }
         };
@@ -275,7 +279,11 @@ pub fn build_route(sections: &[Section], grid: &RouteGrid) -> Result<Profile, Te
         if !(sec.length_m.is_finite() && sec.length_m > grid.dx_m) {
             return Err(TerrainError::new(
                 format!("section[{i}].length_m"),
-                format!("must exceed dx_m = {} m, found {}", grid.dx_m, sec.length_m),
+                format!(
+                    "must exceed dx_m = {} m, found {}",
+                    num(grid.dx_m),
+                    num(sec.length_m)
+                ),
             ));
         }
         let k0 = (start / grid.dx_m).round() as usize;

@@ -10,6 +10,7 @@ use rustfft::FftPlanner;
 
 use crate::iso::IsoProfile;
 use crate::{Profile, TerrainError};
+use fieldcheck::check::num;
 
 /// The most points a heightfield may have (8-byte heights: 800 MB), for every way one is made:
 /// from a profile, an ISO spectrum or a PNG.
@@ -270,13 +271,17 @@ fn check_grid(width_m: f64, dy_m: f64) -> Result<(), TerrainError> {
     if !(dy_m.is_finite() && dy_m > 0.0) {
         return Err(TerrainError::new(
             "dy_m",
-            format!("must be a positive number, found {dy_m}"),
+            format!("must be a positive number, found {}", num(dy_m)),
         ));
     }
     if !(width_m.is_finite() && width_m >= dy_m) {
         return Err(TerrainError::new(
             "width_m",
-            format!("must be at least dy_m = {dy_m} m, found {width_m}"),
+            format!(
+                "must be at least dy_m = {} m, found {}",
+                num(dy_m),
+                num(width_m)
+            ),
         ));
     }
     Ok(())

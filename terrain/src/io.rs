@@ -9,6 +9,7 @@
 use std::path::Path;
 
 use crate::{HeightField, Profile, TerrainError};
+use fieldcheck::check::num;
 
 fn file_err(path: &Path, field: &str, msg: impl Into<String>) -> TerrainError {
     TerrainError::new(format!("{}: {field}", path.display()), msg)
@@ -179,7 +180,7 @@ pub fn read_png(path: &Path) -> Result<HeightField, TerrainError> {
             return Err(file_err(
                 path,
                 k,
-                format!("must be a finite number within 1e6 m, found {v}"),
+                format!("must be a finite number within 1e6 m, found {}", num(v)),
             ));
         }
     }
@@ -188,7 +189,7 @@ pub fn read_png(path: &Path) -> Result<HeightField, TerrainError> {
             return Err(file_err(
                 path,
                 k,
-                format!("must be above 0 and at most 100 m, found {v}"),
+                format!("must be above 0 and at most 100 m, found {}", num(v)),
             ));
         }
     }

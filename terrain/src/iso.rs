@@ -8,6 +8,7 @@ use rustfft::num_complex::Complex;
 use rustfft::FftPlanner;
 
 use crate::{Profile, TerrainError};
+use fieldcheck::check::num;
 
 /// Reference spatial frequency of ISO 8608, cycle/m.
 pub const N0_CPM: f64 = 0.1;
@@ -153,7 +154,8 @@ impl IsoProfile {
                 "dx_m",
                 format!(
                     "{} m is not below length_m = {} m",
-                    self.dx_m, self.length_m
+                    num(self.dx_m),
+                    num(self.length_m)
                 ),
             ));
         }
@@ -172,7 +174,9 @@ impl IsoProfile {
                 "band_cpm",
                 format!(
                     "upper limit {} cycle/m is above the Nyquist limit {} cycle/m of dx_m = {} m",
-                    self.n_max_cpm, nyquist, self.dx_m
+                    num(self.n_max_cpm),
+                    num(nyquist),
+                    num(self.dx_m)
                 ),
             ));
         }

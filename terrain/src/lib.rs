@@ -28,6 +28,8 @@ pub mod profile;
 pub mod psd;
 pub mod spec;
 
+use fieldcheck::check::num;
+
 pub use heightfield::HeightField;
 pub use iso::{IsoProfile, RoadClass};
 pub use profile::Profile;
@@ -59,7 +61,7 @@ impl TerrainError {
         } else {
             Err(TerrainError::new(
                 field,
-                format!("must be a positive number, found {v}"),
+                format!("must be a positive number, found {}", num(v)),
             ))
         }
     }

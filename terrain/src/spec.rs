@@ -37,6 +37,7 @@ use crate::features::{
 };
 use crate::iso::RoadClass;
 use crate::{presets, HeightField, Profile, TerrainError};
+use fieldcheck::check::num;
 
 /// Where a terrain's heights come from.
 #[derive(Clone, Debug, PartialEq)]
@@ -232,7 +233,11 @@ impl SectionToml {
         if !(self.length_m > dx_m) {
             return Err(f.err(
                 "length_m",
-                format!("must exceed dx_m = {dx_m} m, found {}", self.length_m),
+                format!(
+                    "must exceed dx_m = {} m, found {}",
+                    num(dx_m),
+                    num(self.length_m)
+                ),
             ));
         }
         Ok(Section {
@@ -299,6 +304,28 @@ impl TerrainToml {
                 ))
             }
         }
+        if !one_section {
+            // Keys of a one-section terrain would be silently ignored beside the other sources.
+            let given = [
+                ("length_m", self.length_m.is_some()),
+                (
+                    "coherence_omega_p_radpm",
+                    self.coherence_omega_p_radpm.is_some(),
+                ),
+                ("coherence_p", self.coherence_p.is_some()),
+            ];
+            if let Some((key, _)) = given.iter().find(|(_, g)| *g) {
+                let source =
+                    ["preset", "file", "", "section"][chosen.iter().position(|b| *b).unwrap_or(0)];
+                return Err(f.err(
+                    key,
+                    format!(
+                        "belongs to a one-section terrain (class, gd_n0_m3 or feature), not to \
+                         `{source}` (which sets its own)"
+                    ),
+                ));
+            }
+        }
         if let Some(p) = &self.preset {
             presets::preset(p).map_err(|e| terrain_err(f, e))?;
             return Ok(TerrainSource::Preset(p.clone()));
@@ -318,7 +345,11 @@ impl TerrainToml {
         if grid.dx_m >= length_m {
             return Err(f.err(
                 "dx_m",
-                format!("{} m is not below length_m = {length_m} m", grid.dx_m),
+                format!(
+                    "{} m is not below length_m = {} m",
+                    num(grid.dx_m),
+                    num(length_m)
+                ),
             ));
         }
         Ok(TerrainSource::Sections(vec![Section {
@@ -355,8 +386,10 @@ impl TerrainSpec {
             return Err(f.err(
                 "band_cpm",
                 format!(
-                    "upper limit {} cycle/m is above the Nyquist limit {nyquist} cycle/m of dx_m = {} m",
-                    grid.band_cpm.1, grid.dx_m
+                    "upper limit {} cycle/m is above the Nyquist limit {} cycle/m of dx_m = {} m",
+                    num(grid.band_cpm.1),
+                    num(nyquist),
+                    num(grid.dx_m)
                 ),
             ));
         }

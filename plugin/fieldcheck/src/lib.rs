@@ -145,7 +145,29 @@ pub fn message_error(file: &str, message: &str) -> FieldError {
         .and_then(|rest| rest.split_once('`'))
         .map(|(k, _)| k.to_string())
         .unwrap_or_default();
-    FieldError::new(file, field, message)
+    FieldError::new(file, field, short_numbers(message))
+}
+
+/// `message` with every number longer than 20 characters (serde writes a float it refuses in
+/// full: 301 digits for `1e300`) in [`check::Num`]'s short form.
+fn short_numbers(message: &str) -> String {
+    let is_part = |c: char| c.is_ascii_digit() || matches!(c, '.' | '-' | '+' | 'e' | 'E');
+    let mut out = String::with_capacity(message.len());
+    let mut rest = message;
+    while let Some(start) = rest.find(|c: char| c.is_ascii_digit() || c == '-') {
+        let len = rest[start..]
+            .find(|c: char| !is_part(c))
+            .unwrap_or(rest.len() - start);
+        let token = &rest[start..start + len];
+        out.push_str(&rest[..start]);
+        match token.parse::<f64>() {
+            Ok(v) if len > 20 => out.push_str(&check::num(v).to_string()),
+            _ => out.push_str(token),
+        }
+        rest = &rest[start + len..];
+    }
+    out.push_str(rest);
+    out
 }
 
 /// Where a validator is: the file and the dotted prefix of the table being checked. Its methods
@@ -314,6 +336,29 @@ mod tests {
         assert!(
             e.message.starts_with("line 5: unknown field `colour`"),
             "{e}"
+        );
+    }
+
+    /// A float where an integer belongs is refused in a short line: serde writes `1e300` out in
+    /// full, 301 digits.
+    #[test]
+    fn a_huge_float_of_the_wrong_type_stays_on_a_short_line() {
+        #[derive(serde::Deserialize, Debug)]
+        #[allow(dead_code)]
+        struct Seeded {
+            seed: u64,
+        }
+        let e = from_toml::<Seeded>("s.toml", "seed = -1e300\n").unwrap_err();
+        assert_eq!(e.field, "seed", "{e}");
+        assert!(e.message.contains("`-1e300`"), "{e}");
+        assert!(
+            e.to_string().len() < 100,
+            "{} characters: {e}",
+            e.to_string().len()
+        );
+        assert_eq!(
+            short_numbers("at 2026-12-15, 12.5 m"),
+            "at 2026-12-15, 12.5 m"
         );
     }
 

@@ -26,6 +26,7 @@ use super::two_parameter::MAX_TABLE_POINTS;
 use super::{
     AnyDamper, Bingham, BoucWen, BoucWenParams, CurrentTable, LinearDamper, TwoParameterLaw,
 };
+use fieldcheck::check::num;
 
 /// A damper data file that could not be read or did not pass its checks: one line naming the
 /// file and the field.
@@ -172,7 +173,7 @@ fn current_range(f: &Fields, v: Option<f64>, default: f64) -> Result<f64, FieldE
     if !(x > 0.0 && x <= 100.0) {
         return Err(f.err(
             "max_current_a",
-            format!("must be above 0 and at most 100 A, found {x}"),
+            format!("must be above 0 and at most 100 A, found {}", num(x)),
         ));
     }
     Ok(x)
@@ -221,7 +222,10 @@ impl RawTwoParameter {
                 };
                 if bad_sign {
                     let want = if compression_friction { "<= 0" } else { ">= 0" };
-                    return Err(f.err(&format!("{key}[{i}]"), format!("must be {want}, found {x}")));
+                    return Err(f.err(
+                        &format!("{key}[{i}]"),
+                        format!("must be {want}, found {}", num(x)),
+                    ));
                 }
                 if i > 0 && x.abs() < col[i - 1].abs() {
                     return Err(f.err(
@@ -239,7 +243,11 @@ impl RawTwoParameter {
             if let Some((i, &c)) = col.iter().enumerate().find(|(_, &c)| c >= c0) {
                 return Err(f.err(
                     "c0_nspm",
-                    format!("must exceed every C; {key}[{i}] = {c} >= c0_nspm = {c0}"),
+                    format!(
+                        "must exceed every C; {key}[{i}] = {} >= c0_nspm = {}",
+                        num(c),
+                        num(c0)
+                    ),
                 ));
             }
         }
@@ -305,13 +313,16 @@ impl RawBoucWen {
             return Err(f.err("c0a_nspm", "c0a_nspm + c1a_nspm must be > 0"));
         }
         if p.n < 1.0 {
-            return Err(f.err("n", format!("must be >= 1, found {}", p.n)));
+            return Err(f.err("n", format!("must be >= 1, found {}", num(p.n))));
         }
         // below a microsecond a run of any length would take hours of substeps
         if !(1e-6..=1e-2).contains(&p.max_substep_s) {
             return Err(f.err(
                 "max_substep_s",
-                format!("must be between 1e-6 and 0.01 s, found {}", p.max_substep_s),
+                format!(
+                    "must be between 1e-6 and 0.01 s, found {}",
+                    num(p.max_substep_s)
+                ),
             ));
         }
         Ok(AnyDamper::BoucWen(BoucWen::new(p)))

@@ -31,6 +31,7 @@ use self::estimator::{Estimator, EstimatorNoise, NY};
 use super::{apply_demands, healthy_corners, Command, Controller, Demand, Sensors, CORNERS};
 use crate::damper::{DamperLaw, FieldLag};
 use crate::vehicle::VehicleParams;
+use fieldcheck::check::num;
 
 /// Options of `clipped-lq`. Units in each field.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -100,7 +101,7 @@ impl LqConfig {
         ];
         for (k, v) in pos {
             if !(v.is_finite() && v > 0.0) {
-                return Err(format!("`{k}` must be a positive number, found {v}"));
+                return Err(format!("`{k}` must be a positive number, found {}", num(v)));
             }
         }
         for (k, v) in [
@@ -110,7 +111,7 @@ impl LqConfig {
             ("look_ahead_m", self.look_ahead_m),
         ] {
             if !(v.is_finite() && v >= 0.0) {
-                return Err(format!("`{k}` must be >= 0, found {v}"));
+                return Err(format!("`{k}` must be >= 0, found {}", num(v)));
             }
         }
         if self.dt_s > 0.01 {
