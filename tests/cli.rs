@@ -311,10 +311,11 @@ fn the_run_help_names_every_controller_and_model() {
 }
 
 /// Extreme numbers keep their error on one short line, the number in exponent form (a `{}` of
-/// `1e300` alone is 301 digits), and a key that a preset terrain would ignore is refused.
+/// `1e300` alone is 301 digits); a key that a preset terrain would ignore is refused, and so
+/// is an `mpc` plan too large to solve at every block.
 #[test]
 fn extreme_values_give_short_one_line_errors() {
-    let cases: [(&str, &str, &[&str]); 7] = [
+    let cases: [(&str, &str, &[&str]); 8] = [
         ("paper", "dt_s=1e300", &["`dt_s`", "1e300 s"]),
         ("paper", "duration_s=-1e300", &["`duration_s`", "-1e300"]),
         (
@@ -341,6 +342,11 @@ fn extreme_values_give_short_one_line_errors() {
             "offroad-1",
             "excitation.terrain.length_m=5.0",
             &["`excitation.terrain.length_m`", "preset"],
+        ),
+        (
+            "paper",
+            "controller.mpc_constrained_blocks=21",
+            &["`controller.mpc_constrained_blocks`", "at most 20"],
         ),
     ];
     let out = tmp("extreme");

@@ -96,5 +96,20 @@ fn bench(c: &mut Criterion) {
     }
 }
 
-criterion_group!(benches, bench);
+/// The `mpc` design (estimator, condensed problem, solver set-up) at the default horizon and at
+/// a long one: the free blocks' elimination is a recursion, so the set-up grows with the horizon.
+fn design(c: &mut Criterion) {
+    let mut g = c.benchmark_group("mpc design");
+    g.sample_size(10);
+    for horizon in [10, 100, 1000] {
+        let mut cfg = ControllerConfig::default();
+        cfg.mpc_horizon = horizon;
+        g.bench_function(format!("{horizon} blocks"), |b| {
+            b.iter(|| black_box(controller_by_name("mpc", black_box(&cfg)).unwrap()))
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench, design);
 criterion_main!(benches);

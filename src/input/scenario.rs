@@ -759,6 +759,17 @@ impl ControllerToml {
                 *slot = v;
             }
         }
+        let most = mrd::control::mpc::MAX_CONSTRAINED_BLOCKS;
+        if c.mpc_constrained_blocks > most {
+            return Err(f.err(
+                "mpc_constrained_blocks",
+                format!(
+                    "must be at most {most} (each plan's QP grows with the cube of its boxed \
+                     blocks: 20 take about 10 ms a plan), found {}",
+                    c.mpc_constrained_blocks
+                ),
+            ));
+        }
         Ok(c)
     }
 }

@@ -28,12 +28,20 @@ use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
     DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus,
 };
+use std::ops::AddAssign;
+
 use nalgebra::DMatrix;
 
 use super::lq::design::ZETA;
 use super::lq::{rear_delay_steps, riccati, FrontRoadLine, LqConfig, ModelFront, Regulator, NS};
 use super::{Command, Controller, Demand, Sensors, CORNERS};
 use crate::damper::DamperLaw;
+
+/// Most boxed blocks a plan may have: each plan solves a QP of four variables a boxed block, and
+/// its cost grows with about the cube of their number (on the project's machine a plan with 1
+/// boxed block takes some 20 us, with 8 about 2 ms, with 20 about 10 ms, with 100 over a
+/// second: a 4 s run did not end in five minutes).
+pub const MAX_CONSTRAINED_BLOCKS: usize = 20;
 
 /// Options of `mpc`. Units in each field.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -87,6 +95,12 @@ pub(crate) struct Condensed {
 impl Condensed {
     /// Condense the regulator's problem at block step `h` for `n` blocks, the road increments of
     /// `wheels` wheels (the last `wheels` of FL FR RL RR) known over the horizon.
+    ///
+    /// The free blocks are eliminated by a backward Riccati recursion from the horizon's end to
+    /// the last boxed block (the value of the state there, `s'P s + 2 s'p(w)`, the exact minimum
+    /// over the free forces), and only the boxed blocks are condensed densely against it: the
+    /// set-up grows with the horizon, not with its cube (a horizon of 700 blocks took 46 s and
+    /// 256 MB condensed whole and its free part inverted).
     pub fn new(
         cfg: &LqConfig,
         h: f64,
@@ -96,26 +110,49 @@ impl Condensed {
     ) -> Result<Self, String> {
         let reg = Regulator::new(cfg, h);
         let (a, b, q, r) = (&reg.a, &reg.b, &reg.q, &reg.r);
-        let p = riccati::dare(a, b, q, r).map_err(|e| format!("mpc: {e}"))?;
-        let nu = CORNERS * n;
+        let p_f = riccati::dare(a, b, q, r).map_err(|e| format!("mpc: {e}"))?;
+        let c = constrained_blocks.clamp(1, n);
+        let nu = CORNERS * c;
         let nw = wheels * n;
         let mut e = DMatrix::zeros(NS, wheels);
         for w in 0..wheels {
             e[(ZETA + 4 - wheels + w, w)] = 1.0;
         }
-        // s_b = A^b s0 + sum_{j<b} A^{b-1-j} (B u_j + E w_j), b = 1..n
+        // The state's weight after block b - 1 (at s_b): P_f at the horizon's end.
+        let q_at = |bk: usize| if bk == n { &p_f } else { q };
+        let sym = |m: DMatrix<f64>| (&m + m.transpose()) * 0.5;
+        // Free blocks b = n-1 .. c: V_b(s) = s'P_b s + 2 s'p_b, p_b = A'(M~ E w_b) + Phi_b p_{b+1},
+        // M = Q_{b+1} + P_{b+1}, M~ = M - M B S^-1 B'M, Phi_b = A'(I - M B S^-1 B'), S = R + B'M B.
+        let mut p_b = DMatrix::<f64>::zeros(NS, NS);
+        let mut phi = vec![DMatrix::<f64>::zeros(0, 0); n];
+        let mut lw = vec![DMatrix::<f64>::zeros(0, 0); n];
+        for bk in (c..n).rev() {
+            let m = q_at(bk + 1) + &p_b;
+            let mb = &m * b;
+            let chol = (r + b.transpose() * &mb)
+                .cholesky()
+                .ok_or("mpc: the free blocks' stage Hessian is not positive definite")?;
+            let m_tilde = sym(&m - &mb * chol.solve(&mb.transpose()));
+            let pass = DMatrix::<f64>::identity(NS, NS) - &mb * chol.solve(&b.transpose());
+            phi[bk] = a.transpose() * pass;
+            lw[bk] = a.transpose() * &m_tilde * &e;
+            p_b = sym(a.transpose() * &m_tilde * a);
+        }
+        // The boxed blocks 0..c, the value of s_c as their terminal cost: s_c'(Q_c + P_c)s_c
+        // plus 2 s_c' sum_k L_k w_k, L_k = Phi_c .. Phi_{k-1} (A' M~_k E).
+        let terminal = q_at(c) + &p_b;
         let mut powers = vec![DMatrix::<f64>::identity(NS, NS)];
-        for k in 1..=n {
+        for k in 1..=c {
             let next = a * &powers[k - 1];
             powers.push(next);
         }
         let mut hm = DMatrix::<f64>::zeros(nu, nu);
         let mut f_s = DMatrix::<f64>::zeros(nu, NS);
         let mut f_w = DMatrix::<f64>::zeros(nu, nw);
-        for bk in 1..=n {
-            let qb = if bk == n { &p } else { q };
+        let mut gu = DMatrix::<f64>::zeros(NS, nu);
+        for bk in 1..=c {
+            let qb = if bk == c { &terminal } else { q };
             // the block rows of s_b's input maps
-            let mut gu = DMatrix::<f64>::zeros(NS, nu);
             let mut gw = DMatrix::<f64>::zeros(NS, nw);
             for j in 0..bk {
                 let m = &powers[bk - 1 - j];
@@ -129,31 +166,20 @@ impl Condensed {
             f_s += &guq * &powers[bk];
             f_w += &guq * &gw;
         }
-        for j in 0..n {
+        // (gu is now s_c's map of the boxed forces.)
+        let gut = gu.transpose();
+        let mut chain = DMatrix::<f64>::identity(NS, NS);
+        for k in c..n {
+            let l_k = &chain * &lw[k];
+            f_w.view_mut((0, wheels * k), (nu, wheels))
+                .add_assign(&(&gut * l_k));
+            chain = &chain * &phi[k];
+        }
+        for j in 0..c {
             let mut blk = hm.view_mut((CORNERS * j, CORNERS * j), (CORNERS, CORNERS));
             blk += r;
         }
-        let hm = (&hm + hm.transpose()) * 0.5;
-        // The free blocks (after the constrained ones) are eliminated exactly: minimising over
-        // them leaves the Schur complement on the constrained blocks.
-        let nc = CORNERS * constrained_blocks.clamp(1, n);
-        let (hm, f_s, f_w) = if nc < nu {
-            let nf = nu - nc;
-            let hff_inv = hm
-                .view((nc, nc), (nf, nf))
-                .into_owned()
-                .try_inverse()
-                .ok_or("mpc: singular Hessian of the free blocks")?;
-            let hcf = hm.view((0, nc), (nc, nf)).into_owned();
-            let k = &hcf * &hff_inv;
-            let hcc = hm.view((0, 0), (nc, nc)) - &k * hcf.transpose();
-            let fs = f_s.rows(0, nc) - &k * f_s.rows(nc, nf);
-            let fw = f_w.rows(0, nc) - &k * f_w.rows(nc, nf);
-            ((&hcc + hcc.transpose()) * 0.5, fs, fw)
-        } else {
-            (hm, f_s, f_w)
-        };
-        let nu = nc;
+        let hm = sym(hm);
         let h_inv = hm
             .clone()
             .try_inverse()
@@ -371,6 +397,13 @@ impl Mpc {
                 cfg.block_steps, cfg.horizon
             ));
         }
+        if !(1..=MAX_CONSTRAINED_BLOCKS).contains(&cfg.constrained_blocks) {
+            return Err(format!(
+                "mpc: `constrained_blocks` must be from 1 to {MAX_CONSTRAINED_BLOCKS} (each \
+                 plan's QP grows with the cube of its boxed blocks), found {}",
+                cfg.constrained_blocks
+            ));
+        }
         let lq = &cfg.lq;
         let delay = rear_delay_steps(lq);
         let preview = lq.rear_preview && delay >= cfg.block_steps * cfg.horizon;
@@ -446,6 +479,129 @@ impl Controller for Mpc {
         self.front.reset();
         if let Some(l) = self.line.as_mut() {
             l.reset();
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The condensed problem from its definition: every block's state stacked,
+    /// `S = Phi s0 + Gamma U + Psi w`, cost `S' Qbar S + U' Rbar U` over all `n` blocks' forces,
+    /// then the free blocks minimised out by the Schur complement of their Hessian (dense, with
+    /// an inverse: what the recursion replaces). Returns `(H, F_s, F_w)` of the boxed blocks.
+    fn by_definition(
+        cfg: &LqConfig,
+        h: f64,
+        n: usize,
+        wheels: usize,
+        c: usize,
+    ) -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>) {
+        let reg = Regulator::new(cfg, h);
+        let (a, b, q, r) = (&reg.a, &reg.b, &reg.q, &reg.r);
+        let p_f = riccati::dare(a, b, q, r).unwrap();
+        let (nu, nw) = (CORNERS * n, wheels * n);
+        let mut e = DMatrix::zeros(NS, wheels);
+        for w in 0..wheels {
+            e[(ZETA + 4 - wheels + w, w)] = 1.0;
+        }
+        let mut phi = DMatrix::zeros(NS * n, NS);
+        let mut gamma = DMatrix::zeros(NS * n, nu);
+        let mut psi = DMatrix::zeros(NS * n, nw);
+        let mut qbar = DMatrix::zeros(NS * n, NS * n);
+        let mut rbar = DMatrix::zeros(nu, nu);
+        let mut ak = DMatrix::<f64>::identity(NS, NS);
+        let mut powers = vec![ak.clone()];
+        for bk in 1..=n {
+            ak = a * &ak;
+            powers.push(ak.clone());
+            phi.view_mut((NS * (bk - 1), 0), (NS, NS)).copy_from(&ak);
+            for j in 0..bk {
+                let m = &powers[bk - 1 - j];
+                gamma
+                    .view_mut((NS * (bk - 1), CORNERS * j), (NS, CORNERS))
+                    .copy_from(&(m * b));
+                psi.view_mut((NS * (bk - 1), wheels * j), (NS, wheels))
+                    .copy_from(&(m * &e));
+            }
+            let qb = if bk == n { &p_f } else { q };
+            qbar.view_mut((NS * (bk - 1), NS * (bk - 1)), (NS, NS))
+                .copy_from(qb);
+            rbar.view_mut((CORNERS * (bk - 1), CORNERS * (bk - 1)), (CORNERS, CORNERS))
+                .copy_from(r);
+        }
+        let gq = gamma.transpose() * &qbar;
+        let hm = &gq * &gamma + rbar;
+        let (fs, fw) = (&gq * phi, &gq * psi);
+        let nc = CORNERS * c;
+        if nc == nu {
+            return (hm, fs, fw);
+        }
+        let nf = nu - nc;
+        let hff_inv = hm
+            .view((nc, nc), (nf, nf))
+            .into_owned()
+            .try_inverse()
+            .unwrap();
+        let k = hm.view((0, nc), (nc, nf)) * hff_inv;
+        (
+            hm.view((0, 0), (nc, nc)) - &k * hm.view((nc, 0), (nf, nc)),
+            fs.rows(0, nc) - &k * fs.rows(nc, nf),
+            fw.rows(0, nc) - &k * fw.rows(nc, nf),
+        )
+    }
+
+    fn worst(got: &[f64], want: &DMatrix<f64>) -> (f64, f64) {
+        let scale = want.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        let want_rows: Vec<f64> = (0..want.nrows())
+            .flat_map(|i| (0..want.ncols()).map(move |j| want[(i, j)]))
+            .collect();
+        assert_eq!(got.len(), want_rows.len());
+        let err = got
+            .iter()
+            .zip(want_rows.iter())
+            .fold(0.0f64, |m, (g, w)| m.max((g - w).abs()));
+        (err, scale)
+    }
+
+    /// The recursion's condensed problem equals the definition's, for a horizon wholly boxed,
+    /// mostly free, and between, with no road, the rear roads and all four given. The two differ
+    /// in rounding only: a relative 1e-9 of each matrix's largest entry (the free blocks' Hessian
+    /// the definition inverts has a condition number of some 1e4 here).
+    #[test]
+    fn the_recursion_condenses_as_the_definition_does() {
+        let cfg = LqConfig::default();
+        let h = 5.0 * cfg.dt_s;
+        let n = 8;
+        for wheels in [0, 2, 4] {
+            for c in [1, 3, n] {
+                let plan = Condensed::new(&cfg, h, n, wheels, c).unwrap();
+                let (hm, fs, fw) = by_definition(&cfg, h, n, wheels, c);
+                let mut h_got = DMatrix::<f64>::zeros(plan.nu, plan.nu);
+                for col in 0..plan.nu {
+                    for k in plan.h.colptr[col]..plan.h.colptr[col + 1] {
+                        let row = plan.h.rowval[k];
+                        h_got[(row, col)] = plan.h.nzval[k];
+                        h_got[(col, row)] = plan.h.nzval[k];
+                    }
+                }
+                for (what, got, want) in [
+                    ("H", h_got.transpose().as_slice().to_vec(), &hm),
+                    ("F_s", plan.f_s.clone(), &fs),
+                    ("F_w", plan.f_w.clone(), &fw),
+                ] {
+                    if want.is_empty() {
+                        continue;
+                    }
+                    let (err, scale) = worst(&got, want);
+                    assert!(
+                        err <= 1e-9 * scale,
+                        "{what}, {wheels} wheels, {c} of {n} blocks boxed: off by {err:e} \
+                         against a largest entry of {scale:e}"
+                    );
+                }
+            }
         }
     }
 }
