@@ -368,7 +368,9 @@ fn extreme_values_give_short_one_line_errors() {
         args.push(out.to_str().unwrap());
         expect_one_line_error(set, &args, needles);
         let (_, err) = honker_cli(&args);
-        assert!(err.len() < 200, "{set}: {} characters: {err}", err.len());
+        // The message beside the file's path, which depends on where the project is.
+        let len = err.len() - file.len();
+        assert!(len < 180, "{set}: {len} characters beside the path: {err}");
         assert!(
             !out.join("summary.json").exists(),
             "{set}: a summary was written"
