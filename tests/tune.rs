@@ -120,6 +120,15 @@ fn bad_tune_files_are_one_line_errors() {
             good.replace(&train.display().to_string(), "nope.toml"),
             "train",
         ),
+        (
+            // a range past the key's own (hybrid_alpha is a weight in [0, 1])
+            "range-end",
+            good.replace("clipped-lq", "hybrid").replace(
+                "lq_force_weight = { min = 1e-3, max = 1.0, start = 0.03 }",
+                "hybrid_alpha = { min = 0.1, max = 7.0, start = 0.5 }",
+            ),
+            "parameters.hybrid_alpha.max",
+        ),
     ] {
         let f = d.join(format!("{tag}.toml"));
         std::fs::write(&f, text).unwrap();

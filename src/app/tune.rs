@@ -32,6 +32,7 @@ use serde::Deserialize;
 
 use crate::scenario::Scenario;
 use crate::Error;
+use fieldcheck::check::num;
 
 /// One tuned parameter's range.
 #[derive(Deserialize, Debug, Clone, Copy)]
@@ -131,7 +132,9 @@ impl Tune {
                     &format!("parameters.{k}"),
                     format!(
                         "needs 0 < min <= start <= max, found min {} start {} max {}",
-                        r.min, r.start, r.max
+                        num(r.min),
+                        num(r.start),
+                        num(r.max)
                     ),
                 ));
             }
@@ -163,6 +166,19 @@ impl Tune {
         };
         // every scenario, with every parameter at its start, must load and build the controller
         let start: Vec<f64> = t.parameters.iter().map(|(_, r)| r.start).collect();
+        // and each parameter's range must be the key's own at both ends (the search clamps to
+        // the range, so a range inside the key's is one the search cannot leave)
+        for (i, (k, r)) in t.parameters.iter().enumerate() {
+            for (end, v) in [("min", r.min), ("max", r.max)] {
+                let mut at = start.clone();
+                at[i] = v;
+                if let Some(p) = t.train.first() {
+                    t.scenario(p, Some(&at)).map_err(|e| {
+                        Error::field(&file, &format!("parameters.{k}.{end}"), e.to_string())
+                    })?;
+                }
+            }
+        }
         for (set, key) in [(&t.train, "train"), (&t.validate, "validate")] {
             for p in set {
                 let s = t
@@ -254,6 +270,9 @@ struct Problem<'a> {
     passive: Vec<(f64, f64)>,
     history: History,
     bar: indicatif::ProgressBar,
+    /// The first evaluation that failed: the search goes on past it (as the worst point, since
+    /// argmin's Nelder-Mead panics on a failed first simplex), the tuning then stops with it.
+    failed: Arc<Mutex<Option<String>>>,
 }
 
 /// The parameter values of a point of the search (log scale), clamped to their ranges.
@@ -271,8 +290,15 @@ impl CostFunction for Problem<'_> {
 
     fn cost(&self, x: &Self::Param) -> Result<f64, argmin::core::Error> {
         let v = values(self.tune, x);
-        let (w, aw) = evaluate(self.tune, &self.tune.train, &self.passive, Some(&v))
-            .map_err(|e| argmin::core::Error::msg(e.to_string()))?;
+        let (w, aw) = match evaluate(self.tune, &self.tune.train, &self.passive, Some(&v)) {
+            Ok(x) => x,
+            Err(e) => {
+                if let Ok(mut f) = self.failed.lock() {
+                    f.get_or_insert_with(|| e.to_string());
+                }
+                return Ok(f64::INFINITY);
+            }
+        };
         let j = w + self.objective.comfort * aw;
         if let Ok(mut h) = self.history.lock() {
             h.push((v, w, aw, j));
@@ -312,12 +338,14 @@ pub fn run(tune: &Tune, objective: Objective, out: &Path) -> Result<TuneResult, 
             .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
     let history = Arc::new(Mutex::new(Vec::new()));
+    let failed = Arc::new(Mutex::new(None));
     let problem = Problem {
         tune,
         objective,
         passive: train_passive.clone(),
         history: history.clone(),
         bar: bar.clone(),
+        failed: failed.clone(),
     };
 
     let x0: Vec<f64> = tune.parameters.iter().map(|(_, r)| r.start.ln()).collect();
@@ -346,6 +374,9 @@ pub fn run(tune: &Tune, objective: Objective, out: &Path) -> Result<TuneResult, 
         .run()
         .map_err(|e| Error::Failed(format!("tune: {e}")))?;
     bar.finish_and_clear();
+    if let Some(e) = failed.lock().ok().and_then(|mut f| f.take()) {
+        return Err(Error::Failed(format!("tune: an evaluation failed: {e}")));
+    }
     let best = res
         .state()
         .best_param
@@ -412,4 +443,43 @@ pub fn run(tune: &Tune, objective: Objective, out: &Path) -> Result<TuneResult, 
     }
     write("evaluations.csv", csv)?;
     Ok(result)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// An evaluation that fails inside the search (here every one: the controller cannot be
+    /// built) ends the tuning with that failure on one line, before any output; argmin's
+    /// Nelder-Mead unwraps the cost of its first simplex, so a failure returned to it panicked.
+    #[test]
+    fn a_failed_evaluation_stops_the_tuning_with_its_error() {
+        let dir = std::env::temp_dir().join(format!("honker-tune-fail-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let train = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/tune/train-e-10kmh.toml");
+        let file = dir.join("t.toml");
+        std::fs::write(
+            &file,
+            format!(
+                "controller = \"hybrid\"\ntrain = [\"{}\"]\nvalidate = []\nmax_evaluations = 4\n\
+                 [parameters]\nhybrid_alpha = {{ min = 0.1, max = 0.9, start = 0.5 }}\n",
+                train.display()
+            ),
+        )
+        .unwrap();
+        let mut t = Tune::load(&file).unwrap();
+        t.controller = "clairvoyant".into();
+        let out = dir.join("out");
+        let e = run(&t, Objective::parse("w").unwrap(), &out)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("an evaluation failed") && e.contains("clairvoyant") && !e.contains('\n'),
+            "{e}"
+        );
+        assert!(
+            !out.join("tuned.toml").exists(),
+            "a tuned table was written: {e}"
+        );
+    }
 }
