@@ -102,8 +102,10 @@ fn design(c: &mut Criterion) {
     let mut g = c.benchmark_group("mpc design");
     g.sample_size(10);
     for horizon in [10, 100, 1000] {
-        let mut cfg = ControllerConfig::default();
-        cfg.mpc_horizon = horizon;
+        let cfg = ControllerConfig {
+            mpc_horizon: horizon,
+            ..Default::default()
+        };
         g.bench_function(format!("{horizon} blocks"), |b| {
             b.iter(|| black_box(controller_by_name("mpc", black_box(&cfg)).unwrap()))
         });
