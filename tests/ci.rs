@@ -116,6 +116,20 @@ fn bad_input_exits_2_before_running() {
             suite_text().replace("relative = 0.03", "relative = -1.0"),
             ">= 0",
         ),
+        (
+            // no run has fewer than zero faults: a gate every case would fail
+            "bound",
+            suite_text().replace("faults = { max = 0 }", "faults = { max = -1 }"),
+            "`gate.faults`",
+        ),
+        (
+            // one baseline file for two cases
+            "same file",
+            suite_text()
+                .replace("name = \"paper-passive\"", "name = \"paper-wheel/load\"")
+                .replace("name = \"paper-wheel-load\"", "name = \"paper-wheel_load\""),
+            "share the baseline file",
+        ),
     ] {
         let f = d.join(format!("{}.toml", tag.replace(' ', "-")));
         std::fs::write(&f, text).unwrap();

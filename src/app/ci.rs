@@ -136,12 +136,14 @@ fn check_gate(file: &str, key: &str, metric: &str, g: &Gate) -> Result<(), Error
             return Err(Error::field(file, key, format!("not a finite number: {v}")));
         }
     }
-    for v in [g.relative, g.absolute].into_iter().flatten() {
+    // Every gated metric is a magnitude, a duration or a count: a negative bound is a gate no
+    // run can pass (or every run passes), and so is a tolerance below zero.
+    for v in [g.relative, g.absolute, g.max, g.min].into_iter().flatten() {
         if v < 0.0 {
             return Err(Error::field(
                 file,
                 key,
-                format!("a tolerance must be >= 0, found {}", num(v)),
+                format!("a tolerance or bound must be >= 0, found {}", num(v)),
             ));
         }
     }
@@ -159,6 +161,7 @@ pub fn load(path: &Path) -> Result<Vec<Case>, Error> {
     }
     let mut cases = Vec::new();
     let mut names = std::collections::BTreeSet::new();
+    let mut files = std::collections::BTreeMap::<String, String>::new();
     for (i, c) in raw.case.iter().enumerate() {
         let at = |k: &str| format!("case[{i}].{k}");
         if c.name.trim().is_empty() || c.name.contains(['\\', '\0']) {
@@ -225,6 +228,19 @@ pub fn load(path: &Path) -> Result<Vec<Case>, Error> {
             if !names.insert(name.clone()) {
                 return Err(Error::field(&file, &at("name"), format!("`{name}` twice")));
             }
+            // Two names that differ only where the baseline's file name has `_` would share
+            // one baseline file.
+            if let Some((other, _)) = files.get_key_value(&baseline_file(&name)) {
+                return Err(Error::field(
+                    &file,
+                    &at("name"),
+                    format!(
+                        "`{name}` and `{}` share the baseline file {other}",
+                        files[other]
+                    ),
+                ));
+            }
+            files.insert(baseline_file(&name), name.clone());
             cases.push(Case {
                 name,
                 scenario: sc,
