@@ -249,6 +249,9 @@ fn sweep(
 }
 
 fn main() -> ExitCode {
+    // `honker ... | head`: the reader's end closing stops the process quietly, as it stops any
+    // Unix tool, instead of `println!` panicking on the broken pipe.
+    sigpipe::reset();
     let cli = Cli::parse();
     let result = match cli.command.unwrap_or(Command::Paper {
         out: PathBuf::from("out"),

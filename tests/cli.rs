@@ -377,3 +377,33 @@ fn extreme_values_give_short_one_line_errors() {
         );
     }
 }
+
+/// `honker ... | head`: a reader that closes its end stops the run quietly (the process ends on
+/// SIGPIPE, as `cat` does), without a panic's message.
+#[test]
+fn a_closed_stdout_pipe_ends_the_run_without_a_panic() {
+    use std::process::Stdio;
+    let file = format!("{}/assets/scenarios/paper.toml", env!("CARGO_MANIFEST_DIR"));
+    let out = tmp("pipe");
+    let mut child = honker()
+        .args(["run", "--scenario", &file, "--no-timeseries", "--out"])
+        .arg(&out)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Close the reading end before the run prints its table.
+    drop(child.stdout.take());
+    let done = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&done.stderr);
+    assert!(!err.contains("panicked"), "{err}");
+    #[cfg(unix)]
+    {
+        use std::os::unix::process::ExitStatusExt;
+        assert!(
+            done.status.success() || done.status.signal() == Some(13),
+            "status {:?}: {err}",
+            done.status
+        );
+    }
+}

@@ -40,10 +40,7 @@ pub fn paper_case(out: &Path) -> Result<(RunSummary, RunSummary), Error> {
     };
     let passive = case("passive", &mut m_p)?;
     let control = case("wheel-load", &mut m_c)?;
-    println!(
-        "Honker 2000, paper case: sine {} (reference 7-DOF model)",
-        s.description
-    );
+    println!("Honker 2000: {} (reference 7-DOF model)", s.description);
     println!(
         "{:<28} {:>10} {:>10} {:>10} {:>10}",
         "", "W mean", "paper", "W peak", "paper"

@@ -75,6 +75,7 @@ fn die(e: impl std::fmt::Display) -> ! {
 }
 
 fn main() {
+    sigpipe::reset();
     let args = Args::parse();
     let scenario = Scenario::load(&args.scenario).unwrap_or_else(|e| die(e));
     let urdf = HonkerUrdf::for_scenario(scenario.urdf.as_ref()).unwrap_or_else(|e| die(e));
