@@ -30,6 +30,7 @@
 use std::path::Path;
 
 use crate::{Profile, TerrainError};
+use fieldcheck::check::num;
 
 /// Data formats.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -419,7 +420,7 @@ fn u_grid(path: &Path, h: &Header) -> Result<(f64, f64), TerrainError> {
         return Err(err(
             path,
             "$ROAD_CRG",
-            format!("reference line increment {du}: must be > 0"),
+            format!("reference line increment {}: must be > 0", num(du)),
         ));
     }
     Ok((u0, du))
@@ -590,7 +591,10 @@ fn read_records(
                     path,
                     "data",
                     format!(
-                        "{have} cross sections, but the u range {s0} .. {e} m at {du} m has {want}"
+                        "{have} cross sections, but the u range {} .. {} m at {} m has {want}",
+                        num(s0),
+                        num(e),
+                        num(du)
                     ),
                 ));
             }

@@ -95,7 +95,7 @@ pub fn read_csv(path: &Path, track_width_m: f64) -> Result<Profile, TerrainError
             return Err(file_err(
                 path,
                 &format!("row {} `x_m`", i + 3),
-                format!("samples must be evenly spaced ({dx} m)"),
+                format!("samples must be evenly spaced ({} m)", num(dx)),
             ));
         }
     }
