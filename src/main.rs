@@ -72,7 +72,7 @@ enum Command {
         /// Run only the I-th of N disjoint parts, as `I/N` (1-based).
         #[arg(long)]
         shard: Option<String>,
-        /// Worker threads (default: all cores).
+        /// Worker threads, 1 to 1024 (default: all cores).
         #[arg(long)]
         threads: Option<usize>,
         /// Keep each run's time series under OUT/runs/.
@@ -121,7 +121,7 @@ enum Command {
         /// `w` (mean W) or `w+aw=L` (mean W + L a_w, both as fractions of passive's).
         #[arg(long, default_value = "w")]
         objective: String,
-        /// Worker threads (default: all cores).
+        /// Worker threads, 1 to 1024 (default: all cores).
         #[arg(long)]
         threads: Option<usize>,
     },
@@ -166,18 +166,34 @@ enum SweepCommand {
     },
 }
 
+/// Most worker threads `--threads` may ask for: far above any machine's cores that a sweep uses
+/// well, and below what starting them would cost (100 000 threads did not start in a minute).
+const MAX_THREADS: usize = 1024;
+
+/// The worker pool of `sweep` and `tune`: `--threads` if given (1 to [`MAX_THREADS`]), else one
+/// thread a core.
+fn worker_threads(threads: Option<usize>) -> Result<(), honker::Error> {
+    if let Some(n) = threads {
+        if !(1..=MAX_THREADS).contains(&n) {
+            return Err(honker::Error::Usage(format!(
+                "--threads: must be from 1 to {MAX_THREADS}, found {n}"
+            )));
+        }
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build_global()
+            .map_err(|e| honker::Error::Usage(format!("--threads: {e}")))?;
+    }
+    Ok(())
+}
+
 fn tune(
     file: &std::path::Path,
     out: &std::path::Path,
     objective: &str,
     threads: Option<usize>,
 ) -> Result<(), honker::Error> {
-    if let Some(n) = threads {
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(n.max(1))
-            .build_global()
-            .map_err(|e| honker::Error::Usage(format!("--threads: {e}")))?;
-    }
+    worker_threads(threads)?;
     let objective = honker::tune::Objective::parse(objective)?;
     let t = honker::tune::Tune::load(file)?;
     let r = honker::tune::run(&t, objective, out)?;
@@ -231,12 +247,7 @@ fn sweep(
     let file =
         file.ok_or_else(|| honker::Error::Usage("honker sweep: give a sweep file".into()))?;
     let shard = shard.as_deref().map(parse_shard).transpose()?;
-    if let Some(t) = threads {
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(t.max(1))
-            .build_global()
-            .map_err(|e| honker::Error::Failed(e.to_string()))?;
-    }
+    worker_threads(threads)?;
     let s = honker::sweep::Sweep::load(&file)?;
     let start = std::time::Instant::now();
     let n = honker::sweep::run(&s, &out, shard, timeseries)?;

@@ -108,4 +108,23 @@ fn bad_sweep_files_get_one_line_errors() {
     }
     let (ok, err) = honker(&["sweep", "x.toml", "--shard", "3/2"]);
     assert!(!ok && err.contains("--shard"), "{err}");
+    // No pool at all, and one whose threads would not start in a minute (100 000 did not).
+    let d = dir("threads");
+    let f = write_sweep(&d, "\"excitation.frequency_hz\" = [1.0]");
+    for n in ["0", "100000"] {
+        let o = d.join(format!("o{n}"));
+        common::expect_one_line_error(
+            n,
+            &[
+                "sweep",
+                f.to_str().unwrap(),
+                "--threads",
+                n,
+                "--out",
+                o.to_str().unwrap(),
+            ],
+            &["--threads", "1 to 1024"],
+        );
+        assert!(!o.exists(), "--threads {n}: wrote {}", o.display());
+    }
 }
