@@ -407,3 +407,31 @@ fn a_closed_stdout_pipe_ends_the_run_without_a_panic() {
         );
     }
 }
+
+/// `compare` names its own flag in its errors, and refuses a controller listed twice (the second
+/// run would overwrite the first's folder and draw its bar twice).
+#[test]
+fn compare_refuses_a_controller_twice_and_names_its_flag() {
+    let file = format!("{}/assets/scenarios/paper.toml", env!("CARGO_MANIFEST_DIR"));
+    let out = tmp("compare-bad");
+    for (list, needle) in [("passive,passive", "twice"), ("passive,zz", "`zz`")] {
+        let o = out.join(list.replace(',', "-"));
+        expect_one_line_error(
+            list,
+            &[
+                "compare",
+                "--scenario",
+                &file,
+                "--controllers",
+                list,
+                "--no-bound",
+                "--out",
+            ]
+            .into_iter()
+            .chain([o.to_str().unwrap()])
+            .collect::<Vec<_>>(),
+            &["--controllers:", needle],
+        );
+        assert!(!o.exists(), "{list}: wrote {}", o.display());
+    }
+}

@@ -24,8 +24,13 @@ pub fn compare(
     with_bound: bool,
 ) -> Result<Vec<RunSummary>, Error> {
     let params = vehicle_params(s)?;
-    for c in controllers {
-        make_controller(c, s, &params)?;
+    for (i, c) in controllers.iter().enumerate() {
+        make_controller(c, s, &params).map_err(|e| Error::Usage(format!("--controllers: {e}")))?;
+        if controllers[..i].contains(c) {
+            return Err(Error::Usage(format!(
+                "--controllers: `{c}` twice (each controller's runs go to OUT/<controller>/)"
+            )));
+        }
     }
     let mut summaries = Vec::new();
     let mut kept = Vec::new();

@@ -23,7 +23,7 @@ pub fn make_controller(
 ) -> Result<Box<dyn Controller>, Error> {
     let mut cfg = s.controller;
     cfg.lq.vehicle = *vehicle;
-    try_controller_by_name(name, &cfg).map_err(|e| Error::Usage(format!("--controller: {e}")))
+    try_controller_by_name(name, &cfg).map_err(Error::Usage)
 }
 
 /// Vehicle parameters for a scenario (its URDF, or the shipped `assets/honker.urdf`).
@@ -92,7 +92,8 @@ pub fn run_with(
     params
         .check()
         .map_err(|e| Error::Usage(format!("vehicle: {e}")))?;
-    let ctrl = make_controller(controller, s, &params)?;
+    let ctrl = make_controller(controller, s, &params)
+        .map_err(|e| Error::Usage(format!("--controller: {e}")))?;
     let steps = (s.duration_s / s.dt_s).round() as u64;
     // The vehicle, its road and ground are built (and a bad terrain refused) before any output.
     let plant = build(s, model, &params, ctrl)?;
