@@ -14,7 +14,7 @@
 //! positive: `dN_j = -(kt_j (Ht_j q - zeta_j) + ct_j (Ht_j q' - zeta_j'))`.
 
 use crate::metrics::G_MPS2;
-use fieldcheck::check::num;
+use fieldcheck::check;
 use nalgebra::{DMatrix, DVector};
 
 /// The Honker 2000's parameters. Defaults: docs/MODEL.md §1 (the paper's values).
@@ -157,31 +157,20 @@ impl VehicleParams {
             ("seat_half_spacing_m", self.seat_half_spacing_m),
             ("half_track_m", self.half_track_m),
         ];
+        let named = |name: &str, r: Result<f64, String>| r.map_err(|m| format!("`{name}` {m}"));
         for (name, v) in scalars {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(format!(
-                    "`{name}` must be a positive number, found {}",
-                    num(v)
-                ));
-            }
+            named(name, check::positive(v))?;
         }
         for (name, arr) in [
             ("spring_rate_npm", self.spring_rate_npm),
             ("tyre_rate_npm", self.tyre_rate_npm),
         ] {
-            if let Some(v) = arr.iter().find(|v| !(v.is_finite() && **v > 0.0)) {
-                return Err(format!("`{name}` must be positive, found {}", num(*v)));
+            for v in arr {
+                named(name, check::positive(v))?;
             }
         }
-        if let Some(v) = self
-            .tyre_damping_nspm
-            .iter()
-            .find(|v| !(v.is_finite() && **v >= 0.0))
-        {
-            return Err(format!(
-                "`tyre_damping_nspm` must be >= 0, found {}",
-                num(*v)
-            ));
+        for v in self.tyre_damping_nspm {
+            named("tyre_damping_nspm", check::non_negative(v))?;
         }
         Ok(())
     }

@@ -28,8 +28,6 @@ pub mod profile;
 pub mod psd;
 pub mod spec;
 
-use fieldcheck::check::num;
-
 pub use heightfield::HeightField;
 pub use iso::{IsoProfile, RoadClass};
 pub use profile::Profile;
@@ -56,13 +54,8 @@ impl TerrainError {
 
     /// `Ok` when `v` is a finite positive number, else an error naming `field`.
     pub fn check_positive(field: &str, v: f64) -> Result<(), TerrainError> {
-        if v.is_finite() && v > 0.0 {
-            Ok(())
-        } else {
-            Err(TerrainError::new(
-                field,
-                format!("must be a positive number, found {}", num(v)),
-            ))
-        }
+        fieldcheck::check::positive(v)
+            .map(|_| ())
+            .map_err(|m| TerrainError::new(field, m))
     }
 }

@@ -31,7 +31,7 @@ use self::estimator::{Estimator, EstimatorNoise, NY};
 use super::{apply_demands, healthy_corners, Command, Controller, Demand, Sensors, CORNERS};
 use crate::damper::{DamperLaw, FieldLag};
 use crate::vehicle::VehicleParams;
-use fieldcheck::check::num;
+use fieldcheck::check;
 
 /// Options of `clipped-lq`. Units in each field.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -99,10 +99,9 @@ impl LqConfig {
             ("noise.force_n", self.noise.force_n),
             ("noise.road_gd_n0_m3", self.noise.road_gd_n0_m3),
         ];
+        let named = |k: &str, r: Result<f64, String>| r.map_err(|m| format!("`{k}` {m}"));
         for (k, v) in pos {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(format!("`{k}` must be a positive number, found {}", num(v)));
-            }
+            named(k, check::positive(v))?;
         }
         for (k, v) in [
             ("lag_tau_s", self.lag_tau_s),
@@ -110,14 +109,12 @@ impl LqConfig {
             ("comfort_weight", self.comfort_weight),
             ("look_ahead_m", self.look_ahead_m),
         ] {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(format!("`{k}` must be >= 0, found {}", num(v)));
-            }
+            named(k, check::non_negative(v))?;
         }
         if self.dt_s > 0.01 {
             return Err(format!(
                 "`dt_s` must be at most 0.01 s, found {}",
-                self.dt_s
+                check::num(self.dt_s)
             ));
         }
         self.vehicle.check()
