@@ -25,6 +25,14 @@ echo "== building the viewer"
 cargo build --release --features render --bin view
 bin="$CARGO_TARGET_DIR/release/view"
 rm -f "$out"
+echo "== without a display: one line and exit 2, not winit's panic"
+set +e
+nodisp=$(env -u DISPLAY -u WAYLAND_DISPLAY -u WAYLAND_SOCKET "$bin" --frames 1 2>&1)
+code=$?
+set -e
+if [ "$code" != 2 ] || [ "$(printf '%s\n' "$nodisp" | wc -l)" != 1 ] || ! printf '%s' "$nodisp" | grep -q "no display"; then
+  echo "render-smoke: without a display the viewer gave exit $code and: $nodisp" >&2; exit 1
+fi
 echo "== running under Xvfb"
 timeout 600 xvfb-run -a -s "-screen 0 1280x720x24" "$bin" \
   --scenario assets/scenarios/offroad-1.toml --screenshot "$out" --frames 90

@@ -80,7 +80,19 @@ fn main() {
     let scenario = Scenario::load(&args.scenario).unwrap_or_else(|e| die(e));
     let urdf = HonkerUrdf::for_scenario(scenario.urdf.as_ref()).unwrap_or_else(|e| die(e));
     for c in &args.controllers {
-        honker::jobs::make_controller(c, &scenario, &urdf.params).unwrap_or_else(|e| die(e));
+        honker::jobs::make_controller(c, &scenario, &urdf.params)
+            .unwrap_or_else(|e| die(format!("--controllers: {e}")));
+    }
+    // winit panics when it finds no display to open a window on: say so in one line instead.
+    #[cfg(target_os = "linux")]
+    if ["DISPLAY", "WAYLAND_DISPLAY", "WAYLAND_SOCKET"]
+        .iter()
+        .all(|v| std::env::var_os(v).is_none_or(|x| x.is_empty()))
+    {
+        die(
+            "no display to draw on (DISPLAY and WAYLAND_DISPLAY are unset): run under \
+             `xvfb-run -a` for screenshots, or headless with `honker run`",
+        );
     }
     let dt = scenario.dt_s;
     let mut app = App::new();
