@@ -79,11 +79,19 @@ fn fuzz(
     assert!(done > 0, "{target}: no case ran");
 }
 
-/// An error must be one line.
+/// An error must be one line, and a readable one: no number of more than 24 digits in it (a
+/// `{}` of `1e300` is 301).
 fn one_line(e: impl std::fmt::Display) -> Result<(), String> {
     let s = e.to_string();
+    let longest = s
+        .split(|c: char| !c.is_ascii_digit())
+        .map(str::len)
+        .max()
+        .unwrap_or(0);
     if s.contains('\n') || s.trim().is_empty() {
         Err(format!("error is not one line: {s:?}"))
+    } else if longest > 24 {
+        Err(format!("a number of {longest} digits in the error: {s:?}"))
     } else {
         Ok(())
     }

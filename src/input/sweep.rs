@@ -15,6 +15,7 @@
 //! `timing.csv`: so the same file gives the same `runs.csv`, byte for byte, whatever the thread
 //! count or the sharding.
 
+use fieldcheck::check::num;
 use std::path::{Path, PathBuf};
 
 use fieldcheck::{FieldError, Fields};
@@ -90,7 +91,11 @@ impl RangeToml {
         if to < from {
             return Err(f.err(
                 key,
-                format!("empty range: to = {to} is below from = {from}"),
+                format!(
+                    "empty range: to = {} is below from = {}",
+                    num(to),
+                    num(from)
+                ),
             ));
         }
         let n = ((to - from) / step + 1e-9).floor() + 1.0;
@@ -180,10 +185,7 @@ impl Sweep {
                         &format!("vary.{k}"),
                         format!(
                             "value {} does not make a valid scenario: {e}",
-                            match v {
-                                toml::Value::Float(x) => fieldcheck::check::num(*x).to_string(),
-                                other => other.to_string(),
-                            }
+                            value_text(v)
                         ),
                     )
                 })?;
@@ -226,7 +228,7 @@ impl Sweep {
         self.vary
             .iter()
             .zip(&r.values)
-            .map(|((k, _), v)| format!("{k} = {v}"))
+            .map(|((k, _), v)| format!("{k} = {}", value_text(v)))
             .collect::<Vec<_>>()
             .join(", ")
     }
@@ -311,10 +313,16 @@ pub const SUMMARY_COLUMNS: [&str; 28] = [
     "version",
 ];
 
+/// A varied value as labels and messages show it (a string without its quotes, a number in
+/// [`num`]'s form).
 fn value_text(v: &toml::Value) -> String {
     match v {
         toml::Value::String(s) => s.clone(),
-        toml::Value::Float(f) => format!("{f}"),
+        toml::Value::Float(f) => num(*f).to_string(),
+        toml::Value::Array(a) => format!(
+            "[{}]",
+            a.iter().map(value_text).collect::<Vec<_>>().join(", ")
+        ),
         other => other.to_string(),
     }
 }

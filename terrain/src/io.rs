@@ -197,7 +197,7 @@ pub fn read_png(path: &Path) -> Result<HeightField, TerrainError> {
         return Err(file_err(
             path,
             "z_max_m",
-            format!("below z_min_m ({zmax} < {zmin})"),
+            format!("below z_min_m ({} < {})", num(zmax), num(zmin)),
         ));
     }
     if info.width < 2 || info.height < 2 {

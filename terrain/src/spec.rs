@@ -266,7 +266,7 @@ impl TerrainToml {
             if !(lo > 0.0 && hi > lo && hi.is_finite()) {
                 return Err(f.err(
                     "band_cpm",
-                    format!("needs 0 < low < high, found [{lo}, {hi}]"),
+                    format!("needs 0 < low < high, found [{}, {}]", num(lo), num(hi)),
                 ));
             }
             grid.band_cpm = (lo, hi);

@@ -232,8 +232,8 @@ impl RawTwoParameter {
                         &format!("{key}[{i}]"),
                         format!(
                             "must not decrease in magnitude with current ({} after {})",
-                            x,
-                            col[i - 1]
+                            num(x),
+                            num(col[i - 1])
                         ),
                     ));
                 }
