@@ -230,17 +230,16 @@ pub fn load(path: &Path) -> Result<Vec<Case>, Error> {
             }
             // Two names that differ only where the baseline's file name has `_` would share
             // one baseline file.
-            if let Some((other, _)) = files.get_key_value(&baseline_file(&name)) {
+            if let Some(earlier) = files.insert(baseline_file(&name), name.clone()) {
                 return Err(Error::field(
                     &file,
                     &at("name"),
                     format!(
-                        "`{name}` and `{}` share the baseline file {other}",
-                        files[other]
+                        "`{name}` and `{earlier}` share the baseline file {}",
+                        baseline_file(&name)
                     ),
                 ));
             }
-            files.insert(baseline_file(&name), name.clone());
             cases.push(Case {
                 name,
                 scenario: sc,
