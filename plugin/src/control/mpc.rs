@@ -28,8 +28,6 @@ use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
     DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus,
 };
-use std::ops::AddAssign;
-
 use nalgebra::DMatrix;
 
 use super::lq::design::ZETA;
@@ -170,9 +168,8 @@ impl Condensed {
         let gut = gu.transpose();
         let mut chain = DMatrix::<f64>::identity(NS, NS);
         for k in c..n {
-            let l_k = &chain * &lw[k];
-            f_w.view_mut((0, wheels * k), (nu, wheels))
-                .add_assign(&(&gut * l_k));
+            let mut block = f_w.view_mut((0, wheels * k), (nu, wheels));
+            block += &gut * (&chain * &lw[k]);
             chain = &chain * &phi[k];
         }
         for j in 0..c {
