@@ -19,7 +19,7 @@ mod error;
 pub mod input;
 pub mod model;
 
-pub use app::{bound, ci, compare, jobs, paper, plots, record, terrain_cmd, tune};
+pub use app::{bound, ci, compare, jobs, paper, plots, progress, record, terrain_cmd, tune};
 pub use error::Error;
 pub use input::{scenario, sweep, urdf};
 pub use model::{

@@ -264,6 +264,11 @@ fn main() -> ExitCode {
     // Unix tool, instead of `println!` panicking on the broken pipe.
     sigpipe::reset();
     let cli = Cli::parse();
+    // A bad progress interval is refused before any work, as a bad flag is.
+    if let Err(e) = honker::progress::interval_from_env() {
+        eprintln!("error: {e}");
+        return ExitCode::from(2);
+    }
     let result = match cli.command.unwrap_or(Command::Paper {
         out: PathBuf::from("out"),
     }) {

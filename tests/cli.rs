@@ -435,3 +435,51 @@ fn compare_refuses_a_controller_twice_and_names_its_flag() {
         assert!(!o.exists(), "{list}: wrote {}", o.display());
     }
 }
+
+/// A long run whose stderr is a log, not a terminal (as in CI), says how far it is in plain
+/// lines and that it is done; an interval that is not a number of seconds is refused in one
+/// line, exit 2, before anything is written.
+#[test]
+fn a_long_run_in_a_log_says_how_far_it_is() {
+    let file = format!("{}/assets/scenarios/paper.toml", env!("CARGO_MANIFEST_DIR"));
+    let out = tmp("progress");
+    // 24 million steps: some 4 s of the loop, past the 2 s before which nothing is shown.
+    let done = honker()
+        .env("HONKER_PROGRESS_EVERY_S", "0.5")
+        .args(["run", "--scenario", &file, "--no-timeseries"])
+        .args(["--set", "duration_s=12000", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&done.stderr);
+    assert!(done.status.success(), "{err}");
+    let lines: Vec<&str> = err.lines().collect();
+    let (last, during) = lines.split_last().expect("progress lines");
+    assert!(
+        !during.is_empty()
+            && during
+                .iter()
+                .all(|l| l.starts_with("paper wheel-load reference: ")
+                    && l.contains("/24000000 steps (")),
+        "progress lines: {err}"
+    );
+    assert!(
+        last.contains("24000000/24000000 steps done in"),
+        "last line: {err}"
+    );
+
+    let bad = tmp("progress-bad").join("out");
+    for v in ["ten", "-1", "nan"] {
+        let o = honker()
+            .env("HONKER_PROGRESS_EVERY_S", v)
+            .args(["run", "--scenario", &file, "--out"])
+            .arg(&bad)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{v}: {err}");
+        assert_eq!(err.trim_end().lines().count(), 1, "{v}: {err}");
+        assert!(err.contains("HONKER_PROGRESS_EVERY_S"), "{v}: {err}");
+        assert!(!bad.exists(), "{v}: wrote {}", bad.display());
+    }
+}

@@ -369,11 +369,7 @@ pub fn run(cases: &[Case], baseline: &Path, update: bool) -> Result<Vec<Outcome>
             }
         }
     }
-    let bar = indicatif::ProgressBar::new(cases.len() as u64);
-    bar.set_style(
-        indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} cases, {elapsed}")
-            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-    );
+    let bar = crate::progress::Progress::new(cases.len() as u64, "cases", "ci");
     let runs: Vec<Result<(serde_json::Value, f64), Error>> = cases
         .par_iter()
         .map(|c| {
@@ -383,7 +379,7 @@ pub fn run(cases: &[Case], baseline: &Path, update: bool) -> Result<Vec<Outcome>
             Ok((baseline_value(&s)?, start.elapsed().as_secs_f64()))
         })
         .collect();
-    bar.finish_and_clear();
+    bar.finish();
     if update {
         std::fs::create_dir_all(baseline)
             .map_err(|e| Error::Output(format!("{}: {e}", baseline.display())))?;

@@ -112,21 +112,12 @@ pub fn run_with(
     } else {
         Some(&mut tee)
     };
-    let bar = indicatif::ProgressBar::hidden();
-    bar.set_length(steps);
-    bar.set_style(
-        indicatif::ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} steps, {eta} left")
-            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-    );
-    bar.set_message(format!("{} {controller} {model}", s.name));
-    let started = std::time::Instant::now();
-    let mut shown = false;
+    let bar =
+        crate::progress::Progress::new(steps, "steps", format!("{} {controller} {model}", s.name));
     let mut progress = |done: u64| {
-        if ts.progress && !shown && started.elapsed().as_secs_f64() > 2.0 {
-            bar.set_draw_target(indicatif::ProgressDrawTarget::stderr());
-            shown = true;
+        if ts.progress {
+            bar.set_position(done);
         }
-        bar.set_position(done);
     };
     // (the run loop's only writes are the time series')
     let summary =
@@ -135,7 +126,7 @@ pub fn run_with(
             (e, _) => e,
         })?;
     drop(tee);
-    bar.finish_and_clear();
+    bar.finish();
     check_finite(s, controller, model, &summary)?;
     if let Some(dir) = out {
         let json =

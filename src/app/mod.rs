@@ -7,6 +7,7 @@ pub mod compare;
 pub mod jobs;
 pub mod paper;
 pub mod plots;
+pub mod progress;
 pub mod record;
 pub mod terrain_cmd;
 pub mod tune;

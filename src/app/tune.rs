@@ -269,7 +269,7 @@ struct Problem<'a> {
     objective: Objective,
     passive: Vec<(f64, f64)>,
     history: History,
-    bar: indicatif::ProgressBar,
+    bar: Arc<crate::progress::Progress>,
     /// The first evaluation that failed: the search goes on past it (as the worst point, since
     /// argmin's Nelder-Mead panics on a failed first simplex), the tuning then stops with it.
     failed: Arc<Mutex<Option<String>>>,
@@ -332,11 +332,11 @@ pub fn run(tune: &Tune, objective: Objective, out: &Path) -> Result<TuneResult, 
     std::fs::create_dir_all(out).map_err(|e| Error::Output(format!("{}: {e}", out.display())))?;
     let train_passive = passive(tune, &tune.train)?;
     let val_passive = passive(tune, &tune.validate)?;
-    let bar = indicatif::ProgressBar::new(tune.max_evaluations);
-    bar.set_style(
-        indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} evaluations, {elapsed}")
-            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-    );
+    let bar = Arc::new(crate::progress::Progress::new(
+        tune.max_evaluations,
+        "evaluations",
+        "tune",
+    ));
     let history = Arc::new(Mutex::new(Vec::new()));
     let failed = Arc::new(Mutex::new(None));
     let problem = Problem {
@@ -373,7 +373,7 @@ pub fn run(tune: &Tune, objective: Objective, out: &Path) -> Result<TuneResult, 
         .configure(|state| state.max_iters(iters.max(1)))
         .run()
         .map_err(|e| Error::Failed(format!("tune: {e}")))?;
-    bar.finish_and_clear();
+    bar.finish();
     if let Some(e) = failed.lock().ok().and_then(|mut f| f.take()) {
         return Err(Error::Failed(format!("tune: an evaluation failed: {e}")));
     }

@@ -369,13 +369,7 @@ pub fn run(
     if timeseries {
         std::fs::create_dir_all(out.join("runs"))?;
     }
-    let bar = indicatif::ProgressBar::new(mine.len() as u64);
-    bar.set_style(
-        indicatif::ProgressStyle::with_template(
-            "{bar:40} {pos}/{len} runs, {elapsed} elapsed, eta {eta}",
-        )
-        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-    );
+    let bar = crate::progress::Progress::new(mine.len() as u64, "runs", "sweep");
     let results: Vec<Result<(RunSpec, RunSummary), Error>> = mine
         .par_iter()
         .map(|spec| {
@@ -392,7 +386,7 @@ pub fn run(
             Ok((spec.clone(), summary))
         })
         .collect();
-    bar.finish_and_clear();
+    bar.finish();
     let mut w =
         csv::Writer::from_path(out.join("runs.csv")).map_err(|e| Error::Output(e.to_string()))?;
     let mut timing =
