@@ -325,6 +325,10 @@ impl RapierHonker {
         world.gravity = Vector::new(0.0, 0.0, -g as f32);
         world.integration_parameters.dt = dt_s as f32;
         world.integration_parameters.num_solver_iterations = opts.solver_iterations;
+        // No continuous collision detection: the world holds no colliders (the tyres cast rays
+        // against the ground outside it), and its per-body test for fast motion was 5 % of the
+        // step's instructions (cachegrind, the paper case), for no change of a bit.
+        world.integration_parameters.max_ccd_substeps = 0;
         let n_static = p.static_tyre_load_n();
         let tyre_sag = p.static_tyre_sag_m();
         let (speed, start) = road.speed_and_start();
