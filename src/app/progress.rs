@@ -66,10 +66,10 @@ fn shown(v: &str) -> String {
 
 /// One piece of long work's progress, shared by the threads that do it.
 pub struct Progress {
-    bar: indicatif::ProgressBar,
+    /// The bar on a terminal, once shown.
+    bar: OnceLock<indicatif::ProgressBar>,
     /// Whether stderr is a terminal (a bar) or not (plain lines).
     terminal: bool,
-    shown: AtomicBool,
     len: u64,
     pos: AtomicU64,
     unit: &'static str,
@@ -86,35 +86,43 @@ impl Progress {
     /// Progress over `len` pieces of work called `unit` (`steps`, `runs`, ...), labelled `label`
     /// (empty for none).
     pub fn new(len: u64, unit: &'static str, label: impl Into<String>) -> Self {
-        let label = label.into();
-        let terminal = std::io::stderr().is_terminal();
-        let bar = indicatif::ProgressBar::hidden();
-        bar.set_length(len);
-        let template = format!(
-            "{}[{{bar:40}}] {{pos}}/{{len}} {unit}, {{elapsed}} elapsed, {{eta}} left",
-            if label.is_empty() {
-                String::new()
-            } else {
-                format!("{label} ")
-            }
-        );
-        bar.set_style(
-            indicatif::ProgressStyle::with_template(&template)
-                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-        );
         Self {
-            bar,
-            terminal,
-            shown: AtomicBool::new(false),
+            bar: OnceLock::new(),
+            terminal: std::io::stderr().is_terminal(),
             len,
             pos: AtomicU64::new(0),
             unit,
-            label,
+            label: label.into(),
             start: Instant::now(),
             every_s: EVERY_S.get().copied().unwrap_or(DEFAULT_EVERY_S),
             last_line_s: Mutex::new(0.0),
             printed: AtomicBool::new(false),
         }
+    }
+
+    /// The terminal's bar, made when it is first shown at `pos` (a run that ends sooner makes
+    /// none).
+    fn bar(&self, pos: u64) -> &indicatif::ProgressBar {
+        self.bar.get_or_init(|| {
+            // (its clock from the work's start, as the time left below)
+            let bar = indicatif::ProgressBar::new(self.len)
+                .with_elapsed(self.start.elapsed())
+                .with_position(pos);
+            let label = if self.label.is_empty() {
+                String::new()
+            } else {
+                format!("{} ", self.label)
+            };
+            let template = format!(
+                "{label}[{{bar:40}}] {{pos}}/{{len}} {}, {{elapsed}} elapsed{{msg}}",
+                self.unit
+            );
+            bar.set_style(
+                indicatif::ProgressStyle::with_template(&template)
+                    .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+            );
+            bar
+        })
     }
 
     /// `n` more pieces done.
@@ -132,11 +140,11 @@ impl Progress {
     fn show(&self, pos: u64) {
         let elapsed = self.start.elapsed().as_secs_f64();
         if self.terminal {
-            if elapsed > DELAY_S && !self.shown.swap(true, Ordering::Relaxed) {
-                self.bar
-                    .set_draw_target(indicatif::ProgressDrawTarget::stderr());
+            if elapsed > DELAY_S || self.bar.get().is_some() {
+                let bar = self.bar(pos);
+                bar.set_message(self.left(pos, elapsed));
+                bar.set_position(pos);
             }
-            self.bar.set_position(pos);
             return;
         }
         if self.every_s <= 0.0 || elapsed < self.every_s.max(DELAY_S) {
@@ -154,6 +162,18 @@ impl Progress {
         let _ = writeln!(std::io::stderr(), "{}", self.line(pos, elapsed));
     }
 
+    /// `, about N s left` at the pace so far (empty before the first piece is done).
+    fn left(&self, pos: u64, elapsed: f64) -> String {
+        if pos == 0 || self.len == 0 {
+            return String::new();
+        }
+        let frac = pos as f64 / self.len as f64;
+        format!(
+            ", about {:.0} s left",
+            elapsed * (1.0 - frac).max(0.0) / frac
+        )
+    }
+
     /// The plain line for `pos` pieces done after `elapsed` seconds.
     fn line(&self, pos: u64, elapsed: f64) -> String {
         let frac = if self.len == 0 {
@@ -161,14 +181,7 @@ impl Progress {
         } else {
             pos as f64 / self.len as f64
         };
-        let left = if pos == 0 {
-            String::new()
-        } else {
-            format!(
-                ", about {:.0} s left",
-                elapsed * (1.0 - frac).max(0.0) / frac
-            )
-        };
+        let left = self.left(pos, elapsed);
         format!(
             "{}{pos}/{} {} ({:.0} %), {elapsed:.0} s elapsed{left}",
             if self.label.is_empty() {
@@ -184,7 +197,9 @@ impl Progress {
 
     /// The work is over: the bar is cleared; after plain lines, one last line says it is done.
     pub fn finish(&self) {
-        self.bar.finish_and_clear();
+        if let Some(bar) = self.bar.get() {
+            bar.finish_and_clear();
+        }
         if self.printed.load(Ordering::Relaxed) {
             let _ = writeln!(
                 std::io::stderr(),
