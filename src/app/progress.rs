@@ -79,12 +79,14 @@ pub struct Progress {
     every_s: f64,
     /// When the last plain line was written, s after `start`.
     last_line_s: Mutex<f64>,
+    /// When the bar's time left was last set, ms after `start`.
+    last_message_ms: AtomicU64,
     printed: AtomicBool,
 }
 
 impl Progress {
     /// Progress over `len` pieces of work called `unit` (`steps`, `runs`, ...), labelled `label`
-    /// (empty for none).
+    /// (what the work is: `sweep`, or a run's scenario, controller and model).
     pub fn new(len: u64, unit: &'static str, label: impl Into<String>) -> Self {
         Self {
             bar: OnceLock::new(),
@@ -96,6 +98,7 @@ impl Progress {
             start: Instant::now(),
             every_s: EVERY_S.get().copied().unwrap_or(DEFAULT_EVERY_S),
             last_line_s: Mutex::new(0.0),
+            last_message_ms: AtomicU64::new(0),
             printed: AtomicBool::new(false),
         }
     }
@@ -108,14 +111,9 @@ impl Progress {
             let bar = indicatif::ProgressBar::new(self.len)
                 .with_elapsed(self.start.elapsed())
                 .with_position(pos);
-            let label = if self.label.is_empty() {
-                String::new()
-            } else {
-                format!("{} ", self.label)
-            };
             let template = format!(
-                "{label}[{{bar:40}}] {{pos}}/{{len}} {}, {{elapsed}} elapsed{{msg}}",
-                self.unit
+                "{} [{{bar:40}}] {{pos}}/{{len}} {}, {{elapsed}} elapsed{{msg}}",
+                self.label, self.unit
             );
             bar.set_style(
                 indicatif::ProgressStyle::with_template(&template)
@@ -142,7 +140,12 @@ impl Progress {
         if self.terminal {
             if elapsed > DELAY_S || self.bar.get().is_some() {
                 let bar = self.bar(pos);
-                bar.set_message(self.left(pos, elapsed));
+                // (the time left at most four times a second: a run reports every batch)
+                let ms = (elapsed * 1000.0) as u64;
+                if ms >= self.last_message_ms.load(Ordering::Relaxed) + 250 {
+                    self.last_message_ms.store(ms, Ordering::Relaxed);
+                    bar.set_message(self.left(pos, elapsed));
+                }
                 bar.set_position(pos);
             }
             return;
@@ -183,12 +186,8 @@ impl Progress {
         };
         let left = self.left(pos, elapsed);
         format!(
-            "{}{pos}/{} {} ({:.0} %), {elapsed:.0} s elapsed{left}",
-            if self.label.is_empty() {
-                String::new()
-            } else {
-                format!("{}: ", self.label)
-            },
+            "{}: {pos}/{} {} ({:.0} %), {elapsed:.0} s elapsed{left}",
+            self.label,
             self.len,
             self.unit,
             100.0 * frac,
@@ -203,12 +202,8 @@ impl Progress {
         if self.printed.load(Ordering::Relaxed) {
             let _ = writeln!(
                 std::io::stderr(),
-                "{}{}/{} {} done in {:.1} s",
-                if self.label.is_empty() {
-                    String::new()
-                } else {
-                    format!("{}: ", self.label)
-                },
+                "{}: {}/{} {} done in {:.1} s",
+                self.label,
                 self.pos.load(Ordering::Relaxed),
                 self.len,
                 self.unit,
