@@ -128,3 +128,48 @@ fn bad_sweep_files_get_one_line_errors() {
         assert!(!o.exists(), "--threads {n}: wrote {}", o.display());
     }
 }
+
+/// Time series kept for a sweep whose runs together would write more than the 2 GB one run may:
+/// refused in one line naming the flag, before any output; the same runs without time series,
+/// or fewer of them with, go ahead.
+#[test]
+fn a_sweep_whose_time_series_would_fill_the_disk_is_refused() {
+    let d = dir("ts-size");
+    // 20 runs of 4 hours at 0.5 ms: 28.8 M steps of some 500 bytes a run, 290 GB in all.
+    let f = write_sweep(
+        &d,
+        "\"excitation.frequency_hz\" = { from = 1.0, to = 10.0, step = 1.0 }\n\"duration_s\" = [14400.0]",
+    );
+    let o = d.join("o");
+    common::expect_one_line_error(
+        "20 x 4 h",
+        &[
+            "sweep",
+            f.to_str().unwrap(),
+            "--timeseries",
+            "--out",
+            o.to_str().unwrap(),
+        ],
+        &["sweep.toml", "--timeseries", "20 runs", "GB", "limit 2 GB"],
+    );
+    assert!(!o.exists(), "wrote {}", o.display());
+    // Two runs of 6 s with their time series: 12 000 steps each, well inside the limit.
+    let f = write_sweep(
+        &d,
+        "\"excitation.frequency_hz\" = [1.0]\n\"duration_s\" = [6.0]",
+    );
+    let (ok, err) = honker(&[
+        "sweep",
+        f.to_str().unwrap(),
+        "--timeseries",
+        "--out",
+        o.to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+    assert!(
+        o.join("runs/00000/timeseries.csv").exists()
+            && o.join("runs/00001/timeseries.csv").exists(),
+        "no time series under {}",
+        o.display()
+    );
+}
