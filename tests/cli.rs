@@ -483,3 +483,28 @@ fn a_long_run_in_a_log_says_how_far_it_is() {
         assert!(!bad.exists(), "{v}: wrote {}", bad.display());
     }
 }
+
+/// `compare` writes one time series per controller: runs each inside the 2 GB a run may write
+/// (1500 s at 0.5 ms, 3 M steps, some 1.5 GB) but past it together are refused before any run.
+#[test]
+fn compare_refuses_time_series_that_together_would_fill_the_disk() {
+    let file = format!("{}/assets/scenarios/paper.toml", env!("CARGO_MANIFEST_DIR"));
+    let out = tmp("compare-big").join("out");
+    expect_one_line_error(
+        "2 x 1500 s",
+        &[
+            "compare",
+            "--scenario",
+            &file,
+            "--controllers",
+            "passive,wheel-load",
+            "--set",
+            "duration_s=1500",
+            "--no-bound",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        &["--controllers", "2 runs", "limit 2 GB", "duration_s"],
+    );
+    assert!(!out.exists(), "wrote {}", out.display());
+}

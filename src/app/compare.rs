@@ -32,6 +32,12 @@ pub fn compare(
             )));
         }
     }
+    let steps = (s.duration_s / s.dt_s).round() as u64;
+    crate::jobs::check_total_timeseries(
+        &format!("{}: --controllers", s.source),
+        &vec![steps; controllers.len()],
+        "compare fewer controllers at once or shorten `duration_s`",
+    )?;
     let mut summaries = Vec::new();
     let mut kept = Vec::new();
     let every = ((0.005 / s.dt_s).round() as usize).max(1);

@@ -137,6 +137,27 @@ pub fn run_with(
 }
 
 /// The time series' recorder (one row in `--record-every`), written to its path.
+/// Several runs' time series (CSV, every step), `steps` steps each, refused when together they
+/// would pass [`MAX_TIMESERIES_BYTES`] (each run alone is checked as it starts; many runs inside
+/// the limit could still fill the disk one after another). `what` names the input and the flag,
+/// `advice` what to do instead.
+pub fn check_total_timeseries(what: &str, steps: &[u64], advice: &str) -> Result<(), Error> {
+    let row = crate::record::row_bytes(Path::new("timeseries.csv"));
+    let bytes = steps
+        .iter()
+        .fold(0u64, |b, &n| b.saturating_add(n.saturating_mul(row)));
+    if bytes > MAX_TIMESERIES_BYTES {
+        return Err(Error::Usage(format!(
+            "{what}: {} runs would write about {:.1} GB of time series (limit {} GB in all): \
+             {advice}",
+            steps.len(),
+            bytes as f64 / 1e9,
+            MAX_TIMESERIES_BYTES >> 30
+        )));
+    }
+    Ok(())
+}
+
 type TimeSeriesFile = crate::record::Decimate<Box<dyn Recorder>>;
 
 /// The time-series file of a run, decimated: checked (its extension, and a size that would not

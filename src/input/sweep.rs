@@ -353,31 +353,6 @@ fn row(spec: &RunSpec, s: &RunSummary) -> Vec<String> {
     r
 }
 
-/// The time series of `runs` together (each a `timeseries.csv` of every step) must stay within
-/// the limit a single run has ([`crate::jobs::MAX_TIMESERIES_BYTES`]): a sweep of many long runs
-/// would otherwise fill the disk run after run.
-fn check_timeseries_size(sweep: &Sweep, runs: &[RunSpec]) -> Result<(), Error> {
-    let row = crate::record::row_bytes(Path::new("timeseries.csv"));
-    let mut bytes = 0u64;
-    for spec in runs {
-        let s = sweep.scenario(spec)?;
-        let steps = (s.duration_s / s.dt_s).round() as u64;
-        bytes = bytes.saturating_add(steps.saturating_mul(row));
-    }
-    let limit = crate::jobs::MAX_TIMESERIES_BYTES;
-    if bytes > limit {
-        return Err(Error::Usage(format!(
-            "{}: --timeseries: {} runs would write about {:.1} GB of time series (limit {} GB \
-             in all): leave --timeseries off, shorten `duration_s` or sweep fewer runs",
-            sweep.file,
-            runs.len(),
-            bytes as f64 / 1e9,
-            limit >> 30
-        )));
-    }
-    Ok(())
-}
-
 /// Run a sweep (or shard `(i, n)` of it, 1-based) into `out`: runs.csv, timing.csv, the plot.
 pub fn run(
     sweep: &Sweep,
@@ -391,7 +366,18 @@ pub fn run(
         None => all,
     };
     if timeseries {
-        check_timeseries_size(sweep, &mine)?;
+        let steps = mine
+            .iter()
+            .map(|spec| {
+                let s = sweep.scenario(spec)?;
+                Ok((s.duration_s / s.dt_s).round() as u64)
+            })
+            .collect::<Result<Vec<u64>, Error>>()?;
+        crate::jobs::check_total_timeseries(
+            &format!("{}: --timeseries", sweep.file),
+            &steps,
+            "leave --timeseries off, shorten `duration_s` or sweep fewer runs",
+        )?;
     }
     std::fs::create_dir_all(out)?;
     if timeseries {
