@@ -136,7 +136,6 @@ pub fn run_with(
     Ok(summary)
 }
 
-/// The time series' recorder (one row in `--record-every`), written to its path.
 /// Several runs' time series (CSV, every step), `steps` steps each, refused when together they
 /// would pass [`MAX_TIMESERIES_BYTES`] (each run alone is checked as it starts; many runs inside
 /// the limit could still fill the disk one after another). `what` names the input and the flag,
@@ -158,6 +157,7 @@ pub fn check_total_timeseries(what: &str, steps: &[u64], advice: &str) -> Result
     Ok(())
 }
 
+/// The time series' recorder (one row in `--record-every`), written to its path.
 type TimeSeriesFile = crate::record::Decimate<Box<dyn Recorder>>;
 
 /// The time-series file of a run, decimated: checked (its extension, and a size that would not
