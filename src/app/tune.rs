@@ -269,7 +269,7 @@ struct Problem<'a> {
     objective: Objective,
     passive: Vec<(f64, f64)>,
     history: History,
-    bar: Arc<crate::progress::Progress>,
+    bar: &'a crate::progress::Progress,
     /// The first evaluation that failed: the search goes on past it (as the worst point, since
     /// argmin's Nelder-Mead panics on a failed first simplex), the tuning then stops with it.
     failed: Arc<Mutex<Option<String>>>,
@@ -332,11 +332,7 @@ pub fn run(tune: &Tune, objective: Objective, out: &Path) -> Result<TuneResult, 
     std::fs::create_dir_all(out).map_err(|e| Error::Output(format!("{}: {e}", out.display())))?;
     let train_passive = passive(tune, &tune.train)?;
     let val_passive = passive(tune, &tune.validate)?;
-    let bar = Arc::new(crate::progress::Progress::new(
-        tune.max_evaluations,
-        "evaluations",
-        "tune",
-    ));
+    let bar = crate::progress::Progress::new(tune.max_evaluations, "evaluations", "tune");
     let history = Arc::new(Mutex::new(Vec::new()));
     let failed = Arc::new(Mutex::new(None));
     let problem = Problem {
@@ -344,7 +340,7 @@ pub fn run(tune: &Tune, objective: Objective, out: &Path) -> Result<TuneResult, 
         objective,
         passive: train_passive.clone(),
         history: history.clone(),
-        bar: bar.clone(),
+        bar: &bar,
         failed: failed.clone(),
     };
 
