@@ -129,6 +129,51 @@ fn bad_sweep_files_get_one_line_errors() {
     }
 }
 
+/// Varied values are judged by the runs they make: a `duration_s` shorter than the base case's
+/// `settle_s` is valid beside a `settle_s` shorter still (the paper case settles for 4 s), a
+/// combination that is not valid is named by its run's values, and a value invalid in every run
+/// (it fails alone as in the run) by its key.
+#[test]
+fn varied_values_are_checked_together_not_alone() {
+    let d = dir("together");
+    let f = write_sweep(&d, "\"duration_s\" = [0.05]\n\"settle_s\" = [0.01]");
+    let out = d.join("o");
+    let (ok, err) = honker(&["sweep", f.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    assert!(
+        ok,
+        "a short run with a shorter settling time was refused: {err}"
+    );
+    let runs = std::fs::read_to_string(out.join("runs.csv")).unwrap();
+    assert_eq!(runs.lines().count(), 1 + 2, "one row a controller: {runs}");
+    for (tag, vary, needles) in [
+        (
+            "combination",
+            "\"duration_s\" = [0.05, 6.0]\n\"settle_s\" = [0.01, 5.0]",
+            &[
+                "vary",
+                "run 2",
+                "duration_s = 0.05, settle_s = 5",
+                "settle_s",
+            ][..],
+        ),
+        (
+            "value",
+            "\"excitation.frequency_hz\" = [1.0, -2.0]\n\"duration_s\" = [6.0, 8.0]",
+            &["vary.excitation.frequency_hz", "value -2"][..],
+        ),
+    ] {
+        let d = dir(tag);
+        let f = write_sweep(&d, vary);
+        let o = d.join("o");
+        common::expect_one_line_error(
+            tag,
+            &["sweep", f.to_str().unwrap(), "--out", o.to_str().unwrap()],
+            needles,
+        );
+        assert!(!o.exists(), "{tag}: wrote {}", o.display());
+    }
+}
+
 /// Time series kept for a sweep whose runs together would write more than the 2 GB one run may:
 /// refused in one line naming the flag, before any output; the same runs without time series,
 /// or fewer of them with, go ahead.

@@ -169,45 +169,76 @@ impl Sweep {
         Ok(s)
     }
 
-    /// Every varied value alone (so that an error names the key), then every run's scenario
-    /// (values that are valid alone may not be together), and every controller on the base case.
+    /// Every varied value alone and every run's scenario, and every controller on the base case.
+    /// A value that is invalid in every run it is part of (it gives the same error alone, on the
+    /// base case, as in the run) is named by its key; a run whose values are valid alone but not
+    /// together is named by its values. Values that are invalid alone may be valid together (a
+    /// short `duration_s` with a short `settle_s`): only the runs decide.
     fn check_every_run(&self) -> Result<(), Error> {
         let file = &self.file;
+        let mut alone: Vec<Vec<Option<String>>> = Vec::with_capacity(self.vary.len());
         for (k, values) in &self.vary {
+            let mut errors = Vec::with_capacity(values.len());
             for v in values {
                 let mut t = self.base_text.clone();
                 set_path(&mut t, k, v.clone())
                     .map_err(|m| Error::field(file, &format!("vary.{k}"), m))?;
                 let text = toml::to_string(&t).map_err(|e| Error::Failed(e.to_string()))?;
-                Scenario::parse(&self.base_file, &text, &self.base_dir).map_err(|e| {
-                    Error::field(
-                        file,
-                        &format!("vary.{k}"),
-                        format!(
-                            "value {} does not make a valid scenario: {e}",
-                            value_text(v)
-                        ),
-                    )
-                })?;
+                errors.push(
+                    Scenario::parse(&self.base_file, &text, &self.base_dir)
+                        .err()
+                        .map(|e| e.to_string()),
+                );
             }
+            alone.push(errors);
         }
-        if self.vary.len() > 1 {
+        let value_error = |key: usize, value: &toml::Value, e: &str| {
+            Error::field(
+                file,
+                &format!("vary.{}", self.vary[key].0),
+                format!(
+                    "value {} does not make a valid scenario: {e}",
+                    value_text(value)
+                ),
+            )
+        };
+        if self.vary.len() == 1 {
+            if let Some((j, e)) = alone[0]
+                .iter()
+                .enumerate()
+                .find_map(|(j, e)| e.as_ref().map(|e| (j, e)))
+            {
+                return Err(value_error(0, &self.vary[0].1[j], e));
+            }
+        } else {
             for r in self
                 .runs()
                 .iter()
                 .filter(|r| r.controller == self.controllers[0])
             {
-                self.scenario(r).map_err(|e| {
-                    Error::field(
-                        file,
-                        "vary",
-                        format!(
-                            "run {} ({}) is not a valid scenario: {e}",
-                            r.index,
-                            self.label(r)
-                        ),
-                    )
-                })?;
+                let Err(e) = self.scenario(r) else { continue };
+                let e = e.to_string();
+                // The run's value index for each key: the product's digits, first key slowest.
+                let mut rest = r.index / self.controllers.len();
+                let mut at = vec![0; self.vary.len()];
+                for (key, (_, values)) in self.vary.iter().enumerate().rev() {
+                    at[key] = rest % values.len();
+                    rest /= values.len();
+                }
+                for (key, &j) in at.iter().enumerate() {
+                    if alone[key][j].as_deref() == Some(e.as_str()) {
+                        return Err(value_error(key, &r.values[key], &e));
+                    }
+                }
+                return Err(Error::field(
+                    file,
+                    "vary",
+                    format!(
+                        "run {} ({}) is not a valid scenario: {e}",
+                        r.index,
+                        self.label(r)
+                    ),
+                ));
             }
         }
         let probe = Scenario::parse(
