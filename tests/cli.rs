@@ -484,6 +484,60 @@ fn a_long_run_in_a_log_says_how_far_it_is() {
     }
 }
 
+/// `compare` and `bound` are several runs each (the bound's horizons, force weights and active
+/// floor): in a log, one progress over all of them, named by the command and the scenario, whose
+/// last line has every step it finally counted done (the bound needs fewer horizons than it
+/// allows for at first, so that total may shrink, never grow).
+#[test]
+fn compare_and_bound_in_a_log_say_how_far_they_are() {
+    let file = format!("{}/assets/scenarios/paper.toml", env!("CARGO_MANIFEST_DIR"));
+    for (cmd, extra) in [
+        ("compare", &["--controllers", "wheel-load"][..]),
+        ("bound", &[][..]),
+    ] {
+        let out = tmp(&format!("progress-{cmd}"));
+        // 30 s simulated: some 5 s of runs here, past the 2 s before which nothing is shown.
+        let done = honker()
+            .env("HONKER_PROGRESS_EVERY_S", "0.5")
+            .args([cmd, "--scenario", &file])
+            .args(extra)
+            .args(["--set", "duration_s=30", "--out"])
+            .arg(&out)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&done.stderr);
+        assert!(done.status.success(), "{cmd}: {err}");
+        let lines: Vec<&str> = err.lines().collect();
+        let (last, during) = lines.split_last().expect("progress lines");
+        let label = format!("{cmd} paper: ");
+        let totals: Vec<u64> = during
+            .iter()
+            .map(|l| {
+                assert!(
+                    l.starts_with(&label) && l.contains(" steps ("),
+                    "{cmd}: {err}"
+                );
+                let of = l[label.len()..].split(' ').next().unwrap();
+                of.split('/').nth(1).unwrap().parse().unwrap()
+            })
+            .collect();
+        assert!(!totals.is_empty(), "{cmd}: no progress lines: {err}");
+        assert!(
+            totals.windows(2).all(|w| w[1] <= w[0]),
+            "{cmd}: the total grew: {err}"
+        );
+        // `N/N steps done in T s`, N at most the last line's total
+        let end = last.strip_prefix(label.as_str()).unwrap_or_default();
+        let (pos, total) = end.split(' ').next().unwrap().split_once('/').unwrap();
+        assert!(
+            pos == total
+                && total.parse::<u64>().unwrap() <= *totals.last().unwrap()
+                && end.contains(" steps done in "),
+            "{cmd}: last line: {err}"
+        );
+    }
+}
+
 /// `compare` writes one time series per controller: runs each inside the 2 GB a run may write
 /// (1500 s at 0.5 ms, 3 M steps, some 1.5 GB) but past it together are refused before any run.
 #[test]

@@ -35,6 +35,16 @@ pub const CONVERGED: f64 = 0.005;
 /// Steps per block of the bound's planner (2.5 ms at the usual 0.5 ms step).
 const BLOCK_STEPS: usize = 5;
 
+/// The planner's first and longest horizons, blocks (25 ms and 0.8 s at 0.5 ms a step).
+const FIRST_HORIZON: usize = 10;
+const LAST_HORIZON: usize = 320;
+
+/// The bound's search after its horizons: the force weight a third and three times the
+/// scenario's `r0`.
+fn force_weights(r0: f64) -> [f64; 2] {
+    [r0 / 3.0, r0 * 3.0]
+}
+
 /// The active floor's weight on force: small, so that the floor is low (an actuator of any
 /// force); a thirtieth of `clipped-lq`'s default.
 pub const ACTIVE_FORCE_WEIGHT: f64 = 1e-3;
@@ -168,6 +178,7 @@ pub fn semi_active(
     p: &VehicleParams,
     horizon: usize,
     force_weight: f64,
+    progress: &mut dyn FnMut(u64),
 ) -> Result<BoundRun, Error> {
     let mut s = oracle_scenario(s);
     s.controller.lq.force_weight = force_weight;
@@ -194,7 +205,8 @@ pub fn semi_active(
         w: vec![0.0; 4 * horizon],
         q_st_n: p.q_st_n(),
     };
-    let (summary, _) = crate::sim::run(plant, p, &s, &mut oracle, "reference", None)?;
+    let (summary, _) =
+        crate::sim::run_with_progress(plant, p, &s, &mut oracle, "reference", None, progress)?;
     Ok(BoundRun {
         kind: "semi-active".into(),
         horizon_s: horizon as f64 * BLOCK_STEPS as f64 * s.dt_s,
@@ -204,7 +216,12 @@ pub fn semi_active(
 }
 
 /// The active floor: the reference model driven by the active LQ law's forces.
-pub fn active(s: &Scenario, p: &VehicleParams, preview_s: f64) -> Result<BoundRun, Error> {
+pub fn active(
+    s: &Scenario,
+    p: &VehicleParams,
+    preview_s: f64,
+    progress: &mut dyn FnMut(u64),
+) -> Result<BoundRun, Error> {
     let mut s = oracle_scenario(s);
     s.controller.lq.force_weight = ACTIVE_FORCE_WEIGHT;
     let road = crate::road_for(&s, p)?;
@@ -239,6 +256,9 @@ pub fn active(s: &Scenario, p: &VehicleParams, preview_s: f64) -> Result<BoundRu
         plant.step(&force, s.dt_s);
         ahead.pop_front();
         ahead.push_back(road.at((k + 1 + n as u64) as f64 * s.dt_s, p).0);
+        if (k + 1) % crate::sim::BATCH as u64 == 0 || k + 1 == steps {
+            progress(k + 1);
+        }
     }
     Ok(BoundRun {
         kind: "active".into(),
@@ -248,52 +268,86 @@ pub fn active(s: &Scenario, p: &VehicleParams, preview_s: f64) -> Result<BoundRu
     })
 }
 
+/// The most runs [`bound`] makes for `s` (it makes fewer when its horizons converge early):
+/// every horizon, the two force weights, on roads the look-ahead `clipped-lq`, the active floor.
+pub fn most_runs(s: &Scenario) -> u64 {
+    let horizons = (LAST_HORIZON / FIRST_HORIZON).ilog2() as u64 + 1;
+    let road = matches!(s.excitation, crate::scenario::Excitation::Road { .. });
+    horizons + force_weights(1.0).len() as u64 + road as u64 + 1
+}
+
 /// The bound: semi-active horizons from 25 ms, doubled until mean W improves by less than
 /// [`CONVERGED`] (at most 0.8 s); at the last horizon, the force weight a third and three times
 /// the scenario's; the lowest mean W of these. Then the active floor with 0.5 s of preview.
 pub fn bound(s: &Scenario, p: &VehicleParams) -> Result<Bound, Error> {
+    bound_reporting(s, p, &crate::progress::Progress::quiet(), 0)
+}
+
+/// [`bound`], each run's steps told to `bar` from `base` on (the steps of the work before it);
+/// once the horizons have converged, `bar`'s length is set to `base` and the steps of the runs
+/// made and still to make (at first, it should allow for [`most_runs`]).
+pub fn bound_reporting(
+    s: &Scenario,
+    p: &VehicleParams,
+    bar: &crate::progress::Progress,
+    base: u64,
+) -> Result<Bound, Error> {
+    let steps = (s.duration_s / s.dt_s).round() as u64;
+    let mut done = base;
     let mut runs: Vec<BoundRun> = Vec::new();
-    let mut horizon = 10;
+    let mut horizon = FIRST_HORIZON;
     let r0 = s.controller.lq.force_weight;
     loop {
-        let r = semi_active(s, p, horizon, r0)?;
+        let r = semi_active(s, p, horizon, r0, &mut bar.from(done))?;
         let better = runs
             .last()
             .map(|last| (last.ride.w_mean - r.ride.w_mean) / last.ride.w_mean);
         runs.push(r);
+        done += steps;
         match better {
             Some(b) if b < CONVERGED => break,
-            _ if horizon >= 320 => break,
+            _ if horizon >= LAST_HORIZON => break,
             _ => horizon *= 2,
         }
     }
+    let skipped = (LAST_HORIZON / horizon).ilog2() as u64;
+    bar.set_len(base + (most_runs(s) - skipped) * steps);
     let best = runs
         .iter()
         .min_by(|a, b| a.ride.w_mean.total_cmp(&b.ride.w_mean))
         .map_or(horizon, |r| {
             (r.horizon_s / (BLOCK_STEPS as f64 * s.dt_s)).round() as usize
         });
-    for r in [r0 / 3.0, r0 * 3.0] {
-        runs.push(semi_active(s, p, best, r)?);
+    for r in force_weights(r0) {
+        runs.push(semi_active(s, p, best, r, &mut bar.from(done))?);
+        done += steps;
     }
     if let crate::scenario::Excitation::Road { speed_mps, .. } = &s.excitation {
         // clipped-lq with a perfect look-ahead sensor: every wheel's road ahead over its preview
         let mut o = oracle_scenario(s);
         o.noise.look_ahead_m = (o.controller.lq.preview_s * speed_mps).max(0.5);
         o.controller.lq.look_ahead_m = o.noise.look_ahead_m;
-        let r = crate::jobs::run(&o, "clipped-lq", "reference", None, None)?;
+        let r = crate::jobs::run_reporting(
+            &o,
+            "clipped-lq",
+            "reference",
+            None,
+            None,
+            &mut bar.from(done),
+        )?;
         runs.push(BoundRun {
             kind: "clipped-lq, perfect look-ahead".into(),
             horizon_s: o.controller.lq.preview_s,
             force_weight: o.controller.lq.force_weight,
             ride: r.ride,
         });
+        done += steps;
     }
     let semi = runs
         .iter()
         .map(|r| r.ride.w_mean)
         .fold(f64::INFINITY, f64::min);
-    let act = active(s, p, 0.5)?;
+    let act = active(s, p, 0.5, &mut bar.from(done))?;
     let active_w_mean = act.ride.w_mean;
     runs.push(act);
     Ok(Bound {

@@ -6,7 +6,7 @@ use std::path::Path;
 use mrd::control::CORNER_NAMES;
 
 use crate::bound::Bound;
-use crate::jobs::{make_controller, print_table, run, vehicle_params};
+use crate::jobs::{make_controller, print_table, run_reporting, vehicle_params};
 use crate::plots::{self, Series};
 use crate::scenario::Scenario;
 use crate::sim::{MemoryRecorder, Row, RunSummary};
@@ -41,20 +41,39 @@ pub fn compare(
     let mut summaries = Vec::new();
     let mut kept = Vec::new();
     let every = ((0.005 / s.dt_s).round() as usize).max(1);
+    // One progress over every run: the controllers', passive's if not among them, the bound's.
+    let with_passive = !controllers.iter().any(|c| c == "passive");
+    let runs = controllers.len() as u64
+        + with_passive as u64
+        + if with_bound {
+            crate::bound::most_runs(s)
+        } else {
+            0
+        };
+    let bar = crate::progress::Progress::new(runs * steps, "steps", format!("compare {}", s.name));
+    let mut done = 0;
     for c in controllers {
         let mut mem = MemoryRecorder::new(every);
-        summaries.push(run(s, c, model, Some(&out.join(c)), Some(&mut mem))?);
+        let dir = out.join(c);
+        let r = run_reporting(s, c, model, Some(&dir), Some(&mut mem), &mut bar.from(done))?;
+        summaries.push(r);
         kept.push(mem.rows);
+        done += steps;
     }
     let passive = match summaries.iter().find(|r| r.controller == "passive") {
         Some(p) => p.ride.w_mean,
-        None => run(s, "passive", model, None, None)?.ride.w_mean,
+        None => {
+            let r = run_reporting(s, "passive", model, None, None, &mut bar.from(done))?;
+            done += steps;
+            r.ride.w_mean
+        }
     };
     let bound = if with_bound {
-        Some(crate::bound::bound(s, &params)?)
+        Some(crate::bound::bound_reporting(s, &params, &bar, done)?)
     } else {
         None
     };
+    bar.finish();
     print_comparison(&summaries, passive, bound.as_ref());
     draw(
         s,

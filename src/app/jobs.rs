@@ -79,6 +79,27 @@ pub fn run(
     )
 }
 
+/// [`run`] telling `progress` the steps done (after each batch of steps): one of several runs
+/// that share a piece of work's [`Progress`](crate::progress::Progress).
+pub fn run_reporting(
+    s: &Scenario,
+    controller: &str,
+    model: &str,
+    out: Option<&Path>,
+    memory: Option<&mut MemoryRecorder>,
+    progress: &mut dyn FnMut(u64),
+) -> Result<RunSummary, Error> {
+    run_inner(
+        s,
+        controller,
+        model,
+        out,
+        &TimeSeriesOptions::default(),
+        memory,
+        Some(progress),
+    )
+}
+
 /// [`run`] with the time series' options.
 pub fn run_with(
     s: &Scenario,
@@ -87,6 +108,19 @@ pub fn run_with(
     out: Option<&Path>,
     ts: &TimeSeriesOptions,
     memory: Option<&mut MemoryRecorder>,
+) -> Result<RunSummary, Error> {
+    run_inner(s, controller, model, out, ts, memory, None)
+}
+
+/// A run whose progress goes to `told`, or else (with `ts.progress`) to a bar of its own.
+fn run_inner(
+    s: &Scenario,
+    controller: &str,
+    model: &str,
+    out: Option<&Path>,
+    ts: &TimeSeriesOptions,
+    memory: Option<&mut MemoryRecorder>,
+    told: Option<&mut dyn FnMut(u64)>,
 ) -> Result<RunSummary, Error> {
     let params = vehicle_params(s)?;
     params
@@ -114,17 +148,20 @@ pub fn run_with(
     };
     let bar =
         crate::progress::Progress::new(steps, "steps", format!("{} {controller} {model}", s.name));
-    let mut progress = |done: u64| {
+    let mut own = |done: u64| {
         if ts.progress {
             bar.set_position(done);
         }
     };
+    let progress: &mut dyn FnMut(u64) = match told {
+        Some(p) => p,
+        None => &mut own,
+    };
     // (the run loop's only writes are the time series')
-    let summary =
-        simulate(s, plant, &params, rec, &mut progress).map_err(|e| match (e, &ts_path) {
-            (Error::Io(e), Some(p)) => Error::Output(format!("{p}: writing the time series: {e}")),
-            (e, _) => e,
-        })?;
+    let summary = simulate(s, plant, &params, rec, progress).map_err(|e| match (e, &ts_path) {
+        (Error::Io(e), Some(p)) => Error::Output(format!("{p}: writing the time series: {e}")),
+        (e, _) => e,
+    })?;
     drop(tee);
     bar.finish();
     check_finite(s, controller, model, &summary)?;
@@ -327,8 +364,15 @@ pub fn bound(s: &Scenario, out: &Path) -> Result<(), Error> {
     params
         .check()
         .map_err(|e| Error::Usage(format!("vehicle: {e}")))?;
-    let passive = run(s, "passive", "reference", None, None)?;
-    let b = crate::bound::bound(s, &params)?;
+    let steps = (s.duration_s / s.dt_s).round() as u64;
+    let bar = crate::progress::Progress::new(
+        (1 + crate::bound::most_runs(s)) * steps,
+        "steps",
+        format!("bound {}", s.name),
+    );
+    let passive = run_reporting(s, "passive", "reference", None, None, &mut bar.from(0))?;
+    let b = crate::bound::bound_reporting(s, &params, &bar, steps)?;
+    bar.finish();
     let p = passive.ride.w_mean;
     println!("{:<38} {:>9} {:>10}", "", "W mean", "x passive");
     println!("{:<38} {:>9.4} {:>10.3}", "stock dampers (passive)", p, 1.0);

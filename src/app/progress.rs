@@ -70,7 +70,8 @@ pub struct Progress {
     bar: OnceLock<indicatif::ProgressBar>,
     /// Whether stderr is a terminal (a bar) or not (plain lines).
     terminal: bool,
-    len: u64,
+    /// Pieces of work in all (the work may learn it has less to do: [`Self::set_len`]).
+    len: AtomicU64,
     pos: AtomicU64,
     unit: &'static str,
     label: String,
@@ -91,7 +92,7 @@ impl Progress {
         Self {
             bar: OnceLock::new(),
             terminal: std::io::stderr().is_terminal(),
-            len,
+            len: AtomicU64::new(len),
             pos: AtomicU64::new(0),
             unit,
             label: label.into(),
@@ -103,12 +104,20 @@ impl Progress {
         }
     }
 
+    /// Progress that is never shown (for work whose caller wants no output).
+    pub fn quiet() -> Self {
+        let mut p = Self::new(0, "steps", "");
+        p.terminal = false;
+        p.every_s = 0.0;
+        p
+    }
+
     /// The terminal's bar, made when it is first shown at `pos` (a run that ends sooner makes
     /// none).
     fn bar(&self, pos: u64) -> &indicatif::ProgressBar {
         self.bar.get_or_init(|| {
             // (its clock from the work's start, as the time left below)
-            let bar = indicatif::ProgressBar::new(self.len)
+            let bar = indicatif::ProgressBar::new(self.len())
                 .with_elapsed(self.start.elapsed())
                 .with_position(pos);
             let template = format!(
@@ -121,6 +130,24 @@ impl Progress {
             );
             bar
         })
+    }
+
+    fn len(&self) -> u64 {
+        self.len.load(Ordering::Relaxed)
+    }
+
+    /// The work now comes to `len` pieces in all (a search that ends before its last round).
+    pub fn set_len(&self, len: u64) {
+        self.len.store(len, Ordering::Relaxed);
+        if let Some(bar) = self.bar.get() {
+            bar.set_length(len);
+        }
+    }
+
+    /// A run's progress callback for this work, the run's steps counted from `base` (the
+    /// pieces done before it).
+    pub fn from(&self, base: u64) -> impl FnMut(u64) + '_ {
+        move |done| self.set_position(base + done)
     }
 
     /// `n` more pieces done.
@@ -167,10 +194,11 @@ impl Progress {
 
     /// `, about N s left` at the pace so far (empty before the first piece is done).
     fn left(&self, pos: u64, elapsed: f64) -> String {
-        if pos == 0 || self.len == 0 {
+        let len = self.len();
+        if pos == 0 || len == 0 {
             return String::new();
         }
-        let frac = pos as f64 / self.len as f64;
+        let frac = pos as f64 / len as f64;
         format!(
             ", about {:.0} s left",
             elapsed * (1.0 - frac).max(0.0) / frac
@@ -179,16 +207,16 @@ impl Progress {
 
     /// The plain line for `pos` pieces done after `elapsed` seconds.
     fn line(&self, pos: u64, elapsed: f64) -> String {
-        let frac = if self.len == 0 {
+        let len = self.len();
+        let frac = if len == 0 {
             1.0
         } else {
-            pos as f64 / self.len as f64
+            pos as f64 / len as f64
         };
         let left = self.left(pos, elapsed);
         format!(
-            "{}: {pos}/{} {} ({:.0} %), {elapsed:.0} s elapsed{left}",
+            "{}: {pos}/{len} {} ({:.0} %), {elapsed:.0} s elapsed{left}",
             self.label,
-            self.len,
             self.unit,
             100.0 * frac,
         )
@@ -205,7 +233,7 @@ impl Progress {
                 "{}: {}/{} {} done in {:.1} s",
                 self.label,
                 self.pos.load(Ordering::Relaxed),
-                self.len,
+                self.len(),
                 self.unit,
                 self.start.elapsed().as_secs_f64()
             );
@@ -240,5 +268,20 @@ mod tests {
             "sweep: 250/1000 runs (25 %), 10 s elapsed, about 30 s left"
         );
         assert_eq!(p.line(0, 10.0), "sweep: 0/1000 runs (0 %), 10 s elapsed");
+    }
+
+    /// Work that learns it has less to do: the share and the time left from the new length; a
+    /// run's callback counts from the pieces before it.
+    #[test]
+    fn a_shorter_total_and_a_later_run_move_the_share() {
+        let p = Progress::quiet();
+        p.set_len(1000);
+        p.from(600)(150);
+        p.set_len(800);
+        assert_eq!(p.pos.load(Ordering::Relaxed), 750);
+        assert_eq!(
+            p.line(750, 30.0),
+            ": 750/800 steps (94 %), 30 s elapsed, about 2 s left"
+        );
     }
 }

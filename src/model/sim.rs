@@ -253,7 +253,7 @@ impl<P: Plant, C: std::ops::DerefMut<Target = dyn Controller>> Runner<P, C> {
 /// that every step's row missed the cache where it was stored: the loop with a time series ran
 /// at about 2 500x real time against 3 000x without (the paper case); the recorders gather
 /// rows into batches of their own size.
-const BATCH: usize = 256;
+pub(crate) const BATCH: usize = 256;
 
 /// Run a scenario on a plant with a controller. `recorder` gets every step's row (and `finish`
 /// at the end); `progress`, if given, is told the steps done after each batch.
