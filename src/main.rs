@@ -216,6 +216,19 @@ fn tune(
     Ok(())
 }
 
+/// The scenario file with the `--set` keys written in; an error in one of them says so.
+fn load_with_set(
+    path: &std::path::Path,
+    set: &[(String, toml::Value)],
+) -> Result<Scenario, honker::scenario::ScenarioError> {
+    Scenario::load_with(path, set).map_err(|mut e| {
+        if set.iter().any(|(k, _)| *k == e.field) {
+            e.message = format!("{} (set by --set)", e.message);
+        }
+        e
+    })
+}
+
 fn parse_set_arg(s: &str) -> Result<(String, toml::Value), String> {
     honker::scenario::parse_set(s)
 }
@@ -350,7 +363,7 @@ fn dispatch(command: Command) -> Result<(), honker::Error> {
             threads,
         } => tune(&file, &out, &objective, threads),
         Command::Bound { scenario, out, set } => {
-            jobs::bound(&Scenario::load_with(&scenario, &set)?, &out)
+            jobs::bound(&load_with_set(&scenario, &set)?, &out)
         }
         Command::Compare {
             scenario,
@@ -360,7 +373,7 @@ fn dispatch(command: Command) -> Result<(), honker::Error> {
             set,
             no_bound,
         } => {
-            let s = Scenario::load_with(&scenario, &set)?;
+            let s = load_with_set(&scenario, &set)?;
             compare::compare(&s, &controllers, &model, &out, !no_bound)?;
             println!(
                 "wrote {0}/w_bars.png, {0}/w.png, {0}/currents.png and per-controller runs",
@@ -380,7 +393,7 @@ fn run(
     out: &std::path::Path,
     ts: &jobs::TimeSeriesOptions,
 ) -> Result<(), honker::Error> {
-    let s = Scenario::load_with(scenario, set)?;
+    let s = load_with_set(scenario, set)?;
     let summary = jobs::run_with(&s, controller, model, Some(out), ts, None)?;
     jobs::print_table(std::slice::from_ref(&summary));
     let series = match (ts.off, &ts.path) {

@@ -253,6 +253,31 @@ fn out_of_range_numbers_exit_2_before_any_output() {
     }
 }
 
+/// A key given by `--set` that the scenario refuses is said to come from `--set`, and the
+/// error names no line: the lines would be those of the file with the keys written in, not the
+/// user's.
+#[test]
+fn a_bad_set_key_is_named_as_set_without_a_line() {
+    let d = tmp("set-keys");
+    let paper = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/scenarios/paper.toml");
+    for (set, key) in [
+        ("speed_mps=8", "field `speed_mps`: unknown field"),
+        ("excitation.kind=\"bump\"", "field `excitation.kind`"),
+        (
+            "excitation.amplitude_m=-1",
+            "field `excitation.amplitude_m`",
+        ),
+    ] {
+        let out = d.join("o");
+        let args = ["run", "--scenario", paper, "--out", out.to_str().unwrap()];
+        let args = [&args[..], &["--set", set]].concat();
+        expect_one_line_error(set, &args, &["paper.toml", key, "(set by --set)"]);
+        let (_, err) = honker_cli(&args);
+        assert!(!err.contains("line "), "{set}: {err}");
+        assert!(!out.exists(), "{set}: output written before the error");
+    }
+}
+
 /// An output that cannot be written is a failure while running (exit 1), one line naming the
 /// path; bad input stays exit 2. The output folder here sits under a regular file.
 #[test]

@@ -412,8 +412,28 @@ impl Scenario {
             set_path(&mut table, k, v.clone()).map_err(|e| FieldError::new(&shown, k, e))?;
         }
         let base = path.parent().unwrap_or(Path::new(".")).to_path_buf();
-        let text = toml::to_string(&table).map_err(|e| FieldError::whole(&shown, e.to_string()))?;
-        Self::parse(&shown, &text, &base)
+        Self::parse_edited(&shown, &table, &base)
+    }
+
+    /// Check a scenario's table as edited (by `--set` or a sweep's varied keys) from the file
+    /// `file`: its errors name no line, as the edited text's lines are not the file's.
+    pub fn parse_edited(
+        file: &str,
+        table: &toml::Table,
+        base: &Path,
+    ) -> Result<Self, ScenarioError> {
+        let text = toml::to_string(table).map_err(|e| FieldError::whole(file, e.to_string()))?;
+        Self::parse(file, &text, base).map_err(|mut e| {
+            let line = e
+                .message
+                .strip_prefix("line ")
+                .and_then(|r| r.split_once(": "))
+                .filter(|(n, _)| n.chars().all(|c| c.is_ascii_digit()));
+            if let Some((_, rest)) = line {
+                e.message = rest.to_string();
+            }
+            e
+        })
     }
 
     /// Read and check a scenario file.

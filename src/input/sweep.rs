@@ -183,9 +183,8 @@ impl Sweep {
                 let mut t = self.base_text.clone();
                 set_path(&mut t, k, v.clone())
                     .map_err(|m| Error::field(file, &format!("vary.{k}"), m))?;
-                let text = toml::to_string(&t).map_err(|e| Error::Failed(e.to_string()))?;
                 errors.push(
-                    Scenario::parse(&self.base_file, &text, &self.base_dir)
+                    Scenario::parse_edited(&self.base_file, &t, &self.base_dir)
                         .err()
                         .map(|e| e.to_string()),
                 );
@@ -241,11 +240,7 @@ impl Sweep {
                 ));
             }
         }
-        let probe = Scenario::parse(
-            &self.base_file,
-            &toml::to_string(&self.base_text).unwrap_or_default(),
-            &self.base_dir,
-        )?;
+        let probe = Scenario::parse_edited(&self.base_file, &self.base_text, &self.base_dir)?;
         let params = crate::jobs::vehicle_params(&probe)?;
         for c in &self.controllers {
             crate::jobs::make_controller(c, &probe, &params)
@@ -298,8 +293,7 @@ impl Sweep {
         for ((k, _), v) in self.vary.iter().zip(&r.values) {
             set_path(&mut t, k, v.clone()).map_err(|m| Error::field(&self.file, k, m))?;
         }
-        let text = toml::to_string(&t).map_err(|e| Error::Failed(e.to_string()))?;
-        Ok(Scenario::parse(&self.base_file, &text, &self.base_dir)?)
+        Ok(Scenario::parse_edited(&self.base_file, &t, &self.base_dir)?)
     }
 
     /// The CSV header of runs.csv.
