@@ -492,6 +492,30 @@ fn a_long_run_in_a_log_says_how_far_it_is() {
         last.contains("24000000/24000000 steps done in"),
         "last line: {err}"
     );
+    // The Honker in a bevy app (some 35x real time): 150 s simulated, 4 s or so.
+    let done = honker()
+        .env("HONKER_PROGRESS_EVERY_S", "0.5")
+        .args([
+            "run",
+            "--scenario",
+            &file,
+            "--no-timeseries",
+            "--model",
+            "bevy",
+        ])
+        .args(["--set", "duration_s=150", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&done.stderr);
+    assert!(done.status.success(), "{err}");
+    assert!(
+        err.lines()
+            .any(|l| l.starts_with("paper wheel-load bevy: ") && l.contains("/300000 steps ("))
+            && err.trim_end().ends_with(" s")
+            && err.contains("300000/300000 steps done in"),
+        "bevy progress lines: {err}"
+    );
 
     let bad = tmp("progress-bad").join("out");
     for v in ["ten", "-1", "nan"] {

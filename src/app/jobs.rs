@@ -328,7 +328,7 @@ fn simulate(
             progress,
         )?
         .0),
-        Built::Bevy(m) => crate::bevy_model::run(s, *m, rec),
+        Built::Bevy(m) => crate::bevy_model::run(s, *m, rec, progress),
     }
 }
 

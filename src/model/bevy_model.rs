@@ -446,10 +446,12 @@ impl BevyHonker {
 
 /// Run a scenario on its bevy model `m` ([`BevyHonker::new`], not yet stepped); `recorder` gets
 /// every step's row.
+/// `progress` is told the steps done after each app update.
 pub fn run(
     s: &Scenario,
     mut m: BevyHonker,
     recorder: Option<&mut dyn Recorder>,
+    progress: &mut dyn FnMut(u64),
 ) -> Result<RunSummary, Error> {
     let name = m
         .app
@@ -474,6 +476,7 @@ pub fn run(
                 let n = left.min(PER_UPDATE);
                 m.step_many(n);
                 left -= n;
+                progress(steps - left);
                 batch.extend_from_slice(&m.take_rows());
                 left > 0
             });
@@ -485,6 +488,7 @@ pub fn run(
                 let n = left.min(PER_UPDATE);
                 m.step_many(n);
                 left -= n;
+                progress(steps - left);
             }
             0.0
         }
