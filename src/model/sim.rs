@@ -170,6 +170,12 @@ impl<P: Plant, C: std::ops::DerefMut<Target = dyn Controller>> Runner<P, C> {
     }
 
     /// One physics step: sense, the shared suspension step, plant step, metrics. Returns the row.
+    ///
+    /// Always inlined into the loops that call it: left to itself the compiler kept it apart
+    /// once the loop took a progress callback, and the row then went through memory every step
+    /// (the paper case's loop, cachegrind: 2 454 instructions a step apart, 2 383 inlined; the
+    /// loop figure some 5 % lower; the same bits).
+    #[inline(always)]
     pub fn step(&mut self) -> Row {
         let dt = self.dt;
         let t = self.plant.time_s();
