@@ -784,8 +784,8 @@ impl ControllerToml {
             return Err(f.err(
                 "mpc_constrained_blocks",
                 format!(
-                    "must be at most {most} (each plan's QP grows with the cube of its boxed \
-                     blocks: 20 take about 10 ms a plan), found {}",
+                    "must be at most {most} (a plan's QP grows with the cube of its boxed \
+                     blocks: {most} take 10 ms), found {}",
                     c.mpc_constrained_blocks
                 ),
             ));
