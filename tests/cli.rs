@@ -461,6 +461,21 @@ fn compare_refuses_a_controller_twice_and_names_its_flag() {
     }
 }
 
+/// `honker ARGS --out OUT` with a progress line every half second: its stderr, once it has
+/// succeeded.
+fn stderr_of_a_logged_run(args: &[&str], out: &Path) -> String {
+    let done = honker()
+        .env("HONKER_PROGRESS_EVERY_S", "0.5")
+        .args(args)
+        .arg("--out")
+        .arg(out)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&done.stderr).into_owned();
+    assert!(done.status.success(), "{args:?}: {err}");
+    err
+}
+
 /// A long run whose stderr is a log, not a terminal (as in CI), says how far it is in plain
 /// lines and that it is done; an interval that is not a number of seconds is refused in one
 /// line, exit 2, before anything is written.
@@ -469,15 +484,8 @@ fn a_long_run_in_a_log_says_how_far_it_is() {
     let file = format!("{}/assets/scenarios/paper.toml", env!("CARGO_MANIFEST_DIR"));
     let out = tmp("progress");
     // 24 million steps: some 4 s of the loop, past the 2 s before which nothing is shown.
-    let done = honker()
-        .env("HONKER_PROGRESS_EVERY_S", "0.5")
-        .args(["run", "--scenario", &file, "--no-timeseries"])
-        .args(["--set", "duration_s=12000", "--out"])
-        .arg(&out)
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&done.stderr);
-    assert!(done.status.success(), "{err}");
+    let run = ["run", "--scenario", &file, "--no-timeseries"];
+    let err = stderr_of_a_logged_run(&[&run[..], &["--set", "duration_s=12000"]].concat(), &out);
     let lines: Vec<&str> = err.lines().collect();
     let (last, during) = lines.split_last().expect("progress lines");
     assert!(
@@ -493,22 +501,8 @@ fn a_long_run_in_a_log_says_how_far_it_is() {
         "last line: {err}"
     );
     // The Honker in a bevy app (some 35x real time): 150 s simulated, 4 s or so.
-    let done = honker()
-        .env("HONKER_PROGRESS_EVERY_S", "0.5")
-        .args([
-            "run",
-            "--scenario",
-            &file,
-            "--no-timeseries",
-            "--model",
-            "bevy",
-        ])
-        .args(["--set", "duration_s=150", "--out"])
-        .arg(&out)
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&done.stderr);
-    assert!(done.status.success(), "{err}");
+    let bevy = ["--model", "bevy", "--set", "duration_s=150"];
+    let err = stderr_of_a_logged_run(&[&run[..], &bevy].concat(), &out);
     assert!(
         err.lines()
             .any(|l| l.starts_with("paper wheel-load bevy: ") && l.contains("/300000 steps ("))
@@ -546,16 +540,13 @@ fn compare_and_bound_in_a_log_say_how_far_they_are() {
     ] {
         let out = tmp(&format!("progress-{cmd}"));
         // 30 s simulated: some 5 s of runs here, past the 2 s before which nothing is shown.
-        let done = honker()
-            .env("HONKER_PROGRESS_EVERY_S", "0.5")
-            .args([cmd, "--scenario", &file])
-            .args(extra)
-            .args(["--set", "duration_s=30", "--out"])
-            .arg(&out)
-            .output()
-            .unwrap();
-        let err = String::from_utf8_lossy(&done.stderr);
-        assert!(done.status.success(), "{cmd}: {err}");
+        let args = [
+            &[cmd, "--scenario", &file],
+            extra,
+            &["--set", "duration_s=30"],
+        ]
+        .concat();
+        let err = stderr_of_a_logged_run(&args, &out);
         let lines: Vec<&str> = err.lines().collect();
         let (last, during) = lines.split_last().expect("progress lines");
         let label = format!("{cmd} paper: ");

@@ -69,14 +69,7 @@ pub fn run(
     out: Option<&Path>,
     memory: Option<&mut MemoryRecorder>,
 ) -> Result<RunSummary, Error> {
-    run_with(
-        s,
-        controller,
-        model,
-        out,
-        &TimeSeriesOptions::default(),
-        memory,
-    )
+    run_reporting(s, controller, model, out, memory, &mut |_| {})
 }
 
 /// [`run`] telling `progress` the steps done (after each batch of steps): one of several runs
