@@ -372,6 +372,8 @@ pub fn run(cases: &[Case], baseline: &Path, update: bool) -> Result<Vec<Outcome>
     let bar = crate::progress::Progress::new(cases.len() as u64, "cases", "ci");
     let runs: Vec<Result<(serde_json::Value, f64), Error>> = cases
         .par_iter()
+        // one case a job, as a sweep's runs: their lengths differ
+        .with_max_len(1)
         .map(|c| {
             let start = std::time::Instant::now();
             let s = crate::jobs::run(&c.scenario, &c.controller, &c.model, None, None)?;

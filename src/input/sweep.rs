@@ -411,6 +411,9 @@ pub fn run(
     let bar = crate::progress::Progress::new(mine.len() as u64, "runs", "sweep");
     let results: Vec<Result<(RunSpec, RunSummary), Error>> = mine
         .par_iter()
+        // One run a job: the runs' costs differ (a sweep's high frequencies make the wheels
+        // hop), and halves split by index left one core idle for the last 5-10 % of the sweep.
+        .with_max_len(1)
         .map(|spec| {
             let s = sweep.scenario(spec)?;
             let dir = out.join("runs").join(format!("{:05}", spec.index));
