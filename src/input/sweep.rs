@@ -348,6 +348,13 @@ fn value_text(v: &toml::Value) -> String {
             "[{}]",
             a.iter().map(value_text).collect::<Vec<_>>().join(", ")
         ),
+        toml::Value::Table(t) => format!(
+            "{{ {} }}",
+            t.iter()
+                .map(|(k, v)| format!("{k} = {}", value_text(v)))
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
         other => other.to_string(),
     }
 }
@@ -579,4 +586,23 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<usize, Error> {
     }
     w.flush()?;
     Ok(rows.len())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::value_text;
+
+    /// A varied value is printed with its numbers in their short form, inside lists and tables
+    /// too (a table in a list is a value a run would set, and an error names it).
+    #[test]
+    fn values_print_their_numbers_short() {
+        let v: toml::Value =
+            toml::from_str::<toml::Table>("v = [0.01, { from = 5, to = 1e-300, step = 0.5 }]")
+                .unwrap()["v"]
+                .clone();
+        assert_eq!(
+            value_text(&v),
+            "[0.01, { from = 5, to = 1e-300, step = 0.5 }]"
+        );
+    }
 }
