@@ -22,15 +22,20 @@
 //!   centre: the rig's four posts (cuboids moving with the excitation) or the terrain's
 //!   heightfield (cast against the cells under the wheel one by one: a ray through the whole
 //!   field's traversal can slip through a cell edge); a tyre cannot pull, its force is applied at the contact point;
-//! - the heading is held, as the 7-DOF model has no yaw: after each step the three bodies are
-//!   turned back about the vertical by the yaw the step left (with vertical tyre forces only,
-//!   roll and pitch together turn a free body about the vertical).
+//! - the heading is held, as the 7-DOF model has no yaw: once the yaw passes 0.1 mrad the three
+//!   bodies are turned back about the vertical by it (with vertical tyre forces only, roll and
+//!   pitch together turn a free body about the vertical).
 //!
 //! The wheels' spin does not change the vertical dynamics; it is left to the drawing (the wheel
 //! angle is the distance driven over the radius), which keeps the physics at three bodies.
 //! The vehicle starts at its static equilibrium: the sag of springs and tyres is computed and the
 //! bodies placed accordingly, so there is no settling transient.
 
+
+/// The yaw the heading is let drift by before it is turned back, rad: 0.1 mrad (a tyre 1.5 m
+/// from the body's centre then 0.15 mm off its line). Turning the bodies marks them changed for
+/// rapier, whose handling of the change cost 6 % of a step when it was done at every step.
+const HEADING_TOLERANCE_RAD: f32 = 1e-4;
 use std::f32::consts::FRAC_PI_2;
 
 use bevy_rapier3d::rapier::math::{Pose, Rotation, Vector};
@@ -545,8 +550,8 @@ impl RapierHonker {
     }
 
     /// Turn the three bodies back about the vertical through the body's centre of mass by the
-    /// yaw the last step left (the velocities are left as they are: the vehicle keeps its
-    /// course along x). The 7-DOF model has no yaw, and
+    /// yaw the last steps left, once it passes [`HEADING_TOLERANCE_RAD`] (the velocities are
+    /// left as they are: the vehicle keeps its course along x). The 7-DOF model has no yaw, and
     /// nothing here holds the heading (the tyres push vertically only): with the body's vertical
     /// rotation locked, roll and pitch oscillating together still turn it about the vertical
     /// (coning: 1.2 rad after 200 s of class D at 15 km/h, the axles then 1.2 m off the road's
@@ -555,7 +560,7 @@ impl RapierHonker {
         let rb = &self.world.bodies[self.body];
         let q = rb.rotation();
         let yaw = (2.0 * (q.w * q.z + q.x * q.y)).atan2(1.0 - 2.0 * (q.y * q.y + q.z * q.z));
-        if yaw == 0.0 {
+        if yaw.abs() < HEADING_TOLERANCE_RAD {
             return;
         }
         let undo = Rotation::from_rotation_z(-yaw);
