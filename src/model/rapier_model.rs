@@ -31,11 +31,6 @@
 //! The vehicle starts at its static equilibrium: the sag of springs and tyres is computed and the
 //! bodies placed accordingly, so there is no settling transient.
 
-
-/// The yaw the heading is let drift by before it is turned back, rad: 0.1 mrad (a tyre 1.5 m
-/// from the body's centre then 0.15 mm off its line). Turning the bodies marks them changed for
-/// rapier, whose handling of the change cost 6 % of a step when it was done at every step.
-const HEADING_TOLERANCE_RAD: f32 = 1e-4;
 use std::f32::consts::FRAC_PI_2;
 
 use bevy_rapier3d::rapier::math::{Pose, Rotation, Vector};
@@ -46,6 +41,11 @@ use bevy_rapier3d::rapier::prelude::*;
 use crate::params::VehicleParams;
 use crate::plant::{Plant, PlantTruth, Road};
 use crate::urdf::HonkerUrdf;
+
+/// The yaw the heading is let drift by before it is turned back, rad: 0.1 mrad (a tyre 1.5 m
+/// from the body's centre then 0.15 mm off its line). Turning the bodies marks them changed for
+/// rapier, whose handling of the change cost 6 % of a step when it was done at every step.
+const HEADING_TOLERANCE_RAD: f32 = 1e-4;
 
 /// The terrain as a parry shape in this z-up world and where it lies: the y-up shape turned
 /// +90 deg about x (its local y is world z, its local z world -y).
