@@ -423,17 +423,7 @@ impl Scenario {
         base: &Path,
     ) -> Result<Self, ScenarioError> {
         let text = toml::to_string(table).map_err(|e| FieldError::whole(file, e.to_string()))?;
-        Self::parse(file, &text, base).map_err(|mut e| {
-            let line = e
-                .message
-                .strip_prefix("line ")
-                .and_then(|r| r.split_once(": "))
-                .filter(|(n, _)| n.chars().all(|c| c.is_ascii_digit()));
-            if let Some((_, rest)) = line {
-                e.message = rest.to_string();
-            }
-            e
-        })
+        Self::parse(file, &text, base).map_err(fieldcheck::without_line)
     }
 
     /// Read and check a scenario file.

@@ -83,6 +83,22 @@ pub fn from_toml<T: DeserializeOwned>(file: &str, text: &str) -> Result<T, Field
     })
 }
 
+/// `err` without the `line N: ` that [`toml_error`] puts before its message: for a text that
+/// is not the user's as it stands (a file rebuilt with keys set from outside it), whose line
+/// numbers would point at lines the user never wrote.
+pub fn without_line(mut err: FieldError) -> FieldError {
+    let rest = err
+        .message
+        .strip_prefix("line ")
+        .and_then(|r| r.split_once(": "))
+        .filter(|(n, _)| !n.is_empty() && n.chars().all(|c| c.is_ascii_digit()))
+        .map(|(_, rest)| rest.to_string());
+    if let Some(rest) = rest {
+        err.message = rest;
+    }
+    err
+}
+
 /// A TOML error as a [`FieldError`]: `line N: message`, the field being the key written on that
 /// line when the error's span starts at its value.
 pub fn toml_error(file: &str, text: &str, e: &toml::de::Error) -> FieldError {
@@ -306,6 +322,23 @@ mod tests {
                 .starts_with("d.toml: field `c_nspm`: line 2: "),
             "{e}"
         );
+    }
+
+    /// The line taken off, the key and the message kept; a message that only starts with
+    /// `line` is left as it is.
+    #[test]
+    fn an_error_without_its_line_keeps_its_key_and_message() {
+        let text = "name = \"a\"\nc_nspm = \"fast\"\n";
+        let with = from_toml::<Raw>("d.toml", text).unwrap_err();
+        let e = without_line(with.clone());
+        assert_eq!(e.field, "c_nspm", "{e}");
+        assert_eq!(
+            format!("line 2: {}", e.message),
+            with.message,
+            "{with} / {e}"
+        );
+        let kept = without_line(FieldError::new("d.toml", "x", "line up: the posts"));
+        assert_eq!(kept.message, "line up: the posts");
     }
 
     #[test]
