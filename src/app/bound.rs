@@ -235,7 +235,7 @@ pub fn active(
     // the road under the wheels now and over the next n steps, kept as a ring
     let mut ahead: std::collections::VecDeque<[f64; 4]> =
         (0..=n).map(|j| road.at(j as f64 * s.dt_s, p).0).collect();
-    let steps = (s.duration_s / s.dt_s).round() as u64;
+    let steps = s.steps();
     let mut window = vec![[0.0; 4]; n + 1];
     for k in 0..steps {
         let t = plant.time_s();
@@ -292,7 +292,7 @@ pub fn bound_reporting(
     bar: &crate::progress::Progress,
     base: u64,
 ) -> Result<Bound, Error> {
-    let steps = (s.duration_s / s.dt_s).round() as u64;
+    let steps = s.steps();
     let mut done = base;
     let mut runs: Vec<BoundRun> = Vec::new();
     let mut horizon = FIRST_HORIZON;

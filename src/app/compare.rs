@@ -32,7 +32,7 @@ pub fn compare(
             )));
         }
     }
-    let steps = (s.duration_s / s.dt_s).round() as u64;
+    let steps = s.steps();
     crate::jobs::check_total_timeseries(
         &format!("{}: --controllers", s.source),
         &vec![steps; controllers.len()],

@@ -121,7 +121,7 @@ fn run_inner(
         .map_err(|e| Error::Usage(format!("vehicle: {e}")))?;
     let ctrl = make_controller(controller, s, &params)
         .map_err(|e| Error::Usage(format!("--controller: {e}")))?;
-    let steps = (s.duration_s / s.dt_s).round() as u64;
+    let steps = s.steps();
     // The vehicle, its road and ground are built (and a bad terrain refused) before any output.
     let plant = build(s, model, &params, ctrl)?;
     let mut file = timeseries_file(s, out, ts, steps)?;
@@ -357,7 +357,7 @@ pub fn bound(s: &Scenario, out: &Path) -> Result<(), Error> {
     params
         .check()
         .map_err(|e| Error::Usage(format!("vehicle: {e}")))?;
-    let steps = (s.duration_s / s.dt_s).round() as u64;
+    let steps = s.steps();
     let bar = crate::progress::Progress::new(
         (1 + crate::bound::most_runs(s)) * steps,
         "steps",

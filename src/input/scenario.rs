@@ -434,6 +434,11 @@ impl Scenario {
         Self::parse(&path.display().to_string(), &text, &base)
     }
 
+    /// The physics steps a run of this scenario takes: `duration_s / dt_s`, rounded.
+    pub fn steps(&self) -> u64 {
+        (self.duration_s / self.dt_s).round() as u64
+    }
+
     /// The paper's case (embedded `assets/scenarios/paper.toml`).
     pub fn paper() -> Self {
         let base = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenarios");

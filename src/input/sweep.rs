@@ -402,7 +402,7 @@ pub fn run(
             .iter()
             .map(|spec| {
                 let s = sweep.scenario(spec)?;
-                Ok((s.duration_s / s.dt_s).round() as u64)
+                Ok(s.steps())
             })
             .collect::<Result<Vec<u64>, Error>>()?;
         crate::jobs::check_total_timeseries(

@@ -461,7 +461,7 @@ pub fn run(
         .unwrap_or_default();
     let p = crate::jobs::vehicle_params(s)?;
     m.keep_rows(recorder.is_some());
-    let steps = (s.duration_s / s.dt_s).round() as u64;
+    let steps = s.steps();
     let start = Instant::now();
     // Many fixed ticks per app update: the plugin and bevy_rapier run in `FixedUpdate`, once per
     // physics step, whatever the frame; fewer frames spare the main schedule's own work.

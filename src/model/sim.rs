@@ -292,7 +292,7 @@ pub fn run_with_progress<P: Plant>(
     recorder: Option<&mut dyn Recorder>,
     progress: &mut dyn FnMut(u64),
 ) -> std::io::Result<(RunSummary, P)> {
-    let steps = (scenario.duration_s / scenario.dt_s).round() as u64;
+    let steps = scenario.steps();
     let mut r = Runner::new(plant, params, scenario, controller, model);
     let start = Instant::now();
     match recorder {
