@@ -144,8 +144,9 @@ pub struct Suspension {
 
 impl Suspension {
     /// Dampers `laws` (FL FR RL RR), coil lags of time constant `lag_tau_s` (s; `0` or
-    /// `lag = false` for none) starting at each damper's fail-safe current, and the spring-seat
-    /// wheel-load estimate of `wheel_load` for controllers without their own estimator.
+    /// `lag = false` for none; none either for a passive law, whose force no current moves)
+    /// starting at each damper's fail-safe current, and the spring-seat wheel-load estimate of
+    /// `wheel_load` for controllers without their own estimator.
     pub fn new(
         laws: [AnyDamper; CORNERS],
         lag_tau_s: f64,
@@ -153,7 +154,7 @@ impl Suspension {
         wheel_load: WheelLoadConfig,
     ) -> Self {
         let lags = [0, 1, 2, 3].map(|i| {
-            let mut l = FieldLag::new(lag_tau_s, lag);
+            let mut l = FieldLag::new(lag_tau_s, lag && !laws[i].is_passive());
             l.reset(laws[i].fail_safe_current());
             l
         });

@@ -41,6 +41,44 @@ fn w_of_a_hand_computed_series() {
     assert_eq!(s.w_hat_mean, 0.0);
 }
 
+/// A run shorter than its settling time has no window: every figure is zero, none NaN. A
+/// window whose W samples are all NaN (a plant gone wrong) reports NaN for its mean and peak,
+/// not a zero that would read as a perfect suspension.
+#[test]
+fn an_empty_window_reads_zero_and_a_nan_window_reads_nan() {
+    let mut m = RideMetrics::new(25_016.0, [6000.0; 4], 10.0, 0.5);
+    for k in 0..4 {
+        m.push(&RideSample {
+            t_s: 0.5 * k as f64,
+            dn_n: [1000.0; 4],
+            travel_m: [0.01; 4],
+            airborne: [true; 4],
+            ..Default::default()
+        });
+    }
+    let s = m.summary();
+    assert_eq!(
+        (s.w_mean, s.w_peak, s.dlc, s.travel_peak_m, s.lift_off_s),
+        (0.0, 0.0, [0.0; 4], [0.0; 4], [0.0; 4]),
+        "before the window: {s:?}"
+    );
+    let mut m = RideMetrics::new(25_016.0, [6000.0; 4], 0.0, 0.5);
+    for k in 0..3 {
+        m.push(&RideSample {
+            t_s: 0.5 * k as f64,
+            dn_n: [f64::NAN; 4],
+            ..Default::default()
+        });
+    }
+    let s = m.summary();
+    assert!(
+        s.w_mean.is_nan() && s.w_peak.is_nan(),
+        "NaN loads: mean W {}, peak W {}",
+        s.w_mean,
+        s.w_peak
+    );
+}
+
 #[test]
 fn wk_magnitude_matches_the_standard_table() {
     for (f, want) in [(1.0, 0.482), (6.3, 1.05), (0.5, 0.418), (16.0, 0.768)] {

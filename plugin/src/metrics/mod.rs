@@ -2,7 +2,6 @@
 //!
 //! - [`wheel_load_variation`]: W(t) = sqrt(sum dN_i²) / Q_st (the paper's eq. 15), for the true
 //!   tyre loads (W) and the controller's estimate (W_hat);
-//! - [`RunningStats`]: mean, RMS and peak after a settling time;
 //! - [`WkFilter`]: the ISO 2631-1 Wk frequency weighting for vertical whole-body vibration, from
 //!   the standard's transfer functions, and [`wk_magnitude`] for its analogue gain;
 //! - [`RideMetrics`]: all of them for one run (W, W_hat, DLC per corner, a_w, travel per corner,
@@ -27,49 +26,4 @@ pub fn wheel_load_variation(dn_n: &[f64; 4], q_st_n: f64) -> f64 {
 #[inline]
 pub fn wheel_load_norm(dn_n: &[f64; 4]) -> f64 {
     (dn_n[0] * dn_n[0] + dn_n[1] * dn_n[1] + dn_n[2] * dn_n[2] + dn_n[3] * dn_n[3]).sqrt()
-}
-
-/// Streaming mean, RMS and peak (of the absolute value) of a signal.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct RunningStats {
-    /// Samples taken.
-    pub n: u64,
-    sum: f64,
-    sum_sq: f64,
-    /// Largest absolute value seen.
-    pub peak_abs: f64,
-    /// Largest value seen.
-    pub max: f64,
-}
-
-impl RunningStats {
-    /// Take one sample.
-    #[inline]
-    pub fn push(&mut self, x: f64) {
-        // (a NaN first sample gives way to the next, as `max` would have it)
-        if self.n == 0 || self.max.is_nan() {
-            self.max = x;
-        }
-        self.n += 1;
-        self.sum += x;
-        self.sum_sq += x * x;
-        self.peak_abs = crate::select::larger(self.peak_abs, x.abs());
-        self.max = crate::select::larger(self.max, x);
-    }
-    /// Mean (0 when empty).
-    pub fn mean(&self) -> f64 {
-        if self.n == 0 {
-            0.0
-        } else {
-            self.sum / self.n as f64
-        }
-    }
-    /// Root mean square (0 when empty).
-    pub fn rms(&self) -> f64 {
-        if self.n == 0 {
-            0.0
-        } else {
-            (self.sum_sq / self.n as f64).sqrt()
-        }
-    }
 }

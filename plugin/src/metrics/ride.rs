@@ -1,4 +1,5 @@
-use super::{wheel_load_norm, RunningStats, WkFilter};
+use super::{wheel_load_norm, WkFilter};
+use crate::select::larger;
 
 /// What a plant reports of one step for the metrics. Units in each field.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -40,35 +41,6 @@ pub struct RideSummary {
     pub lift_off_s: [f64; 4],
 }
 
-/// Streaming RMS and peak of the absolute value of four corners' signals, taken together.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-struct CornerStats {
-    n: u64,
-    sum_sq: [f64; 4],
-    peak_abs: [f64; 4],
-}
-
-impl CornerStats {
-    #[inline]
-    fn push(&mut self, x: &[f64; 4]) {
-        self.n += 1;
-        for i in 0..4 {
-            self.sum_sq[i] += x[i] * x[i];
-            self.peak_abs[i] = crate::select::larger(self.peak_abs[i], x[i].abs());
-        }
-    }
-
-    /// RMS per corner (0 when empty).
-    fn rms(&self) -> [f64; 4] {
-        let n = self.n.max(1) as f64;
-        let mut r = [0.0; 4];
-        for i in 0..4 {
-            r[i] = (self.sum_sq[i] / n).sqrt();
-        }
-        r
-    }
-}
-
 /// Streaming ride metrics of one run.
 #[derive(Clone, Debug)]
 pub struct RideMetrics {
@@ -77,12 +49,25 @@ pub struct RideMetrics {
     n_static_n: [f64; 4],
     settle_s: f64,
     dt_s: f64,
-    w: RunningStats,
-    w_hat: RunningStats,
-    dn: CornerStats,
-    travel: CornerStats,
-    a_w: RunningStats,
     wk: WkFilter,
+    /// Samples taken in the window (from `settle_s` on).
+    n: u64,
+    /// Sums of W and W_hat over the window.
+    w_sum: f64,
+    w_hat_sum: f64,
+    /// Largest W and W_hat in the window (`-inf` before the first sample; a NaN sample is
+    /// passed over).
+    w_max: f64,
+    w_hat_max: f64,
+    /// Sum of the squared Wk-weighted seat acceleration, m²/s⁴.
+    a_w_sum_sq: f64,
+    /// Sums of the squared tyre-load changes per wheel, N².
+    dn_sum_sq: [f64; 4],
+    /// Sums of the squared suspension travel per corner, m².
+    travel_sum_sq: [f64; 4],
+    /// Largest absolute suspension travel per corner, m.
+    travel_peak_m: [f64; 4],
+    /// Time each wheel spent off the ground, s.
     lift_off_s: [f64; 4],
 }
 
@@ -95,12 +80,16 @@ impl RideMetrics {
             n_static_n,
             settle_s,
             dt_s,
-            w: RunningStats::default(),
-            w_hat: RunningStats::default(),
-            dn: CornerStats::default(),
-            travel: CornerStats::default(),
-            a_w: RunningStats::default(),
             wk: WkFilter::new(dt_s),
+            n: 0,
+            w_sum: 0.0,
+            w_hat_sum: 0.0,
+            w_max: f64::NEG_INFINITY,
+            w_hat_max: f64::NEG_INFINITY,
+            a_w_sum_sq: 0.0,
+            dn_sum_sq: [0.0; 4],
+            travel_sum_sq: [0.0; 4],
+            travel_peak_m: [0.0; 4],
             lift_off_s: [0.0; 4],
         }
     }
@@ -113,12 +102,18 @@ impl RideMetrics {
         // The Wk filter runs from the start so that it has settled when the window opens.
         let aw = self.wk.run(s.seat_accel_mps2);
         if s.t_s + 1e-12 >= self.settle_s {
-            self.w.push(w);
-            self.w_hat.push(w_hat);
-            self.a_w.push(aw);
-            self.dn.push(&s.dn_n);
-            self.travel.push(&s.travel_m);
+            // Only what the summary reports is kept: sums for the means and RMS values, the
+            // largest W and W_hat, the travel's peaks.
+            self.n += 1;
+            self.w_sum += w;
+            self.w_hat_sum += w_hat;
+            self.w_max = larger(self.w_max, w);
+            self.w_hat_max = larger(self.w_hat_max, w_hat);
+            self.a_w_sum_sq += aw * aw;
             for i in 0..4 {
+                self.dn_sum_sq[i] += s.dn_n[i] * s.dn_n[i];
+                self.travel_sum_sq[i] += s.travel_m[i] * s.travel_m[i];
+                self.travel_peak_m[i] = larger(self.travel_peak_m[i], s.travel_m[i].abs());
                 if s.airborne[i] {
                     self.lift_off_s[i] += self.dt_s;
                 }
@@ -127,23 +122,30 @@ impl RideMetrics {
         (w, w_hat)
     }
 
-    /// The summary so far.
+    /// The summary so far (all zero before the window opens).
     pub fn summary(&self) -> RideSummary {
+        if self.n == 0 {
+            return RideSummary::default();
+        }
+        let n = self.n as f64;
+        let rms = |sum_sq: f64| (sum_sq / n).sqrt();
+        // A window of NaN samples only leaves the maxima at -inf: reported as NaN, not as a
+        // number that looks measured.
+        let peak = |m: f64| if m == f64::NEG_INFINITY { f64::NAN } else { m };
         let mut out = RideSummary {
-            w_mean: self.w.mean(),
-            w_peak: self.w.max,
-            w_hat_mean: self.w_hat.mean(),
-            w_hat_peak: self.w_hat.max,
-            a_w_mps2: self.a_w.rms(),
+            w_mean: self.w_sum / n,
+            w_peak: peak(self.w_max),
+            w_hat_mean: self.w_hat_sum / n,
+            w_hat_peak: peak(self.w_hat_max),
+            a_w_mps2: rms(self.a_w_sum_sq),
             lift_off_s: self.lift_off_s,
+            travel_peak_m: self.travel_peak_m,
             ..Default::default()
         };
-        let dn_rms = self.dn.rms();
         for i in 0..4 {
-            out.dlc[i] = dn_rms[i] / self.n_static_n[i];
+            out.dlc[i] = rms(self.dn_sum_sq[i]) / self.n_static_n[i];
+            out.travel_rms_m[i] = rms(self.travel_sum_sq[i]);
         }
-        out.travel_rms_m = self.travel.rms();
-        out.travel_peak_m = self.travel.peak_abs;
         out
     }
 }
