@@ -306,12 +306,9 @@ impl ReferenceModel {
         let mut air = [false; 4];
         for j in 0..4 {
             let f = self.p.tyre_rate_npm[j] * u[j] + self.p.tyre_damping_nspm[j] * v[j] - road_n[j];
-            if CLAMP && f >= self.n_static[j] {
-                out[j] = self.n_static[j];
-                air[j] = true;
-            } else {
-                out[j] = f;
-            }
+            // (a select, not a branch: the wheels of a hopping run cross the clamp often)
+            air[j] = CLAMP && f >= self.n_static[j];
+            out[j] = if air[j] { self.n_static[j] } else { f };
         }
         (out, air)
     }

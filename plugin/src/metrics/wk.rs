@@ -63,28 +63,12 @@ pub fn wk_magnitude(f_hz: f64) -> f64 {
         .product()
 }
 
+/// One second-order section's coefficients: `y0 = b0 x0 + b1 x1 + b2 x2 - a1 y1 - a2 y2`
+/// (stored as `b: [b0, b1, b2]`, `a: [a1, a2]`).
 #[derive(Clone, Copy, Debug, Default)]
-struct Biquad {
+struct Section {
     b: [f64; 3],
     a: [f64; 2],
-    x: [f64; 2],
-    y: [f64; 2],
-}
-
-impl Biquad {
-    /// One sample. The terms of past samples are summed first and the new input's added last,
-    /// so that a sample waits for the previous section by one multiply and one add only (the
-    /// four sections are a serial chain).
-    #[inline]
-    fn run(&mut self, x0: f64) -> f64 {
-        let past = self.b[1] * self.x[0] + self.b[2] * self.x[1]
-            - self.a[0] * self.y[0]
-            - self.a[1] * self.y[1];
-        let y0 = past + self.b[0] * x0;
-        self.x = [x0, self.x[0]];
-        self.y = [y0, self.y[0]];
-        y0
-    }
 }
 
 /// The ISO 2631-1 Wk weighting as a discrete filter: each analogue section through the bilinear
@@ -92,15 +76,19 @@ impl Biquad {
 /// fixed step; the output is the weighted acceleration (m/s²).
 #[derive(Clone, Copy, Debug)]
 pub struct WkFilter {
-    stages: [Biquad; 4],
+    sections: [Section; 4],
+    /// The last two samples into each section and out of the last, newest first, m/s²: the
+    /// output of section `k` is the input of section `k + 1`, so the chain keeps one history
+    /// per link (`history[0]` the filter's input, `history[4]` its output).
+    history: [[f64; 2]; 5],
 }
 
 impl WkFilter {
     /// A filter for samples every `dt_s` (s). Above a 2.5 kHz sample rate... any rate works, but
     /// the 100 Hz band limit needs `dt_s` well below 5 ms to mean anything.
     pub fn new(dt_s: f64) -> Self {
-        let mut stages = [Biquad::default(); 4];
-        for (st, s) in stages.iter_mut().zip(wk_sections().iter()) {
+        let mut sections = [Section::default(); 4];
+        for (st, s) in sections.iter_mut().zip(wk_sections().iter()) {
             let nyq = PI / dt_s;
             let w = s.w_warp.min(0.9 * nyq);
             let k = w / (w * dt_s / 2.0).tan();
@@ -111,22 +99,36 @@ impl WkFilter {
             let a0 = a[0] + a[1] * k + a[2] * k2;
             let a1 = 2.0 * a[0] - 2.0 * a[2] * k2;
             let a2 = a[0] - a[1] * k + a[2] * k2;
-            *st = Biquad {
+            *st = Section {
                 b: [b0 / a0, b1 / a0, b2 / a0],
                 a: [a1 / a0, a2 / a0],
-                ..Default::default()
             };
         }
-        Self { stages }
+        Self {
+            sections,
+            history: [[0.0; 2]; 5],
+        }
     }
 
     /// Filter one sample (m/s²), returning the weighted sample (m/s²).
     #[inline]
+    ///
+    /// In each section the terms of past samples are summed first and the new input's added
+    /// last, so that a sample waits for the previous section by one multiply and one add only
+    /// (the four sections are a serial chain).
     pub fn run(&mut self, accel_mps2: f64) -> f64 {
-        let mut x = accel_mps2;
-        for s in self.stages.iter_mut() {
-            x = s.run(x);
+        let mut x0 = accel_mps2;
+        for k in 0..4 {
+            let (s, [x1, x2], [y1, y2]) = (
+                &self.sections[k],
+                self.history[k],
+                self.history[k + 1],
+            );
+            let past = s.b[1] * x1 + s.b[2] * x2 - s.a[0] * y1 - s.a[1] * y2;
+            self.history[k] = [x0, x1];
+            x0 = past + s.b[0] * x0;
         }
-        x
+        self.history[4] = [x0, self.history[4][0]];
+        x0
     }
 }
