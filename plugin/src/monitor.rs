@@ -45,7 +45,7 @@ impl DamperFailure {
 
     /// The force (N) a damper failed this way gives at `v_mps` (m/s).
     #[inline]
-    pub fn force(self, law: &AnyDamper, v_mps: f64) -> f64 {
+    pub fn force<L: DamperLaw + ?Sized>(self, law: &L, v_mps: f64) -> f64 {
         match self {
             DamperFailure::Coil => law.force(v_mps, law.current_range()[0]),
             DamperFailure::Oil => 0.0,

@@ -255,25 +255,28 @@ impl Suspension {
             Some(f) if t_s + 1e-12 >= f.from_s => Some(f),
             _ => None,
         };
-        for i in 0..CORNERS {
-            let v = truth.corners[i].damper_velocity_mps;
-            // A true velocity that is not finite (a broken plant) gives no force rather than NaN.
-            let v = if v.is_finite() { v } else { 0.0 };
-            let current = self.lags[i].step(self.cmd.corners[i].current_a, dt);
-            out.current_a[i] = current;
-            out.force_n[i] = match injected {
-                Some(f) if f.corner == i => f.kind.force(&self.laws[i], v),
-                _ => self.laws[i].force(v, current),
-            };
-            if self.monitor.is_some() {
-                v_read[i] = sensors.corners[i].damper_velocity_mps;
-                expected[i] = self.laws[i].force(v_read[i], current);
+        let mut corners = Corners {
+            truth,
+            sensors,
+            cmd: &self.cmd,
+            injected,
+            monitored: self.monitor.is_some(),
+            lags: &mut self.lags,
+            faults: &mut self.faults,
+            out: &mut out,
+            expected: &mut expected,
+            v_read: &mut v_read,
+        };
+        // The laws' kind matched once a step, not at every corner: four of the paper's law or
+        // four stock dampers (every vehicle the command line builds) step without it.
+        match &mut self.laws {
+            [AnyDamper::TwoParameter(a), AnyDamper::TwoParameter(b), AnyDamper::TwoParameter(c), AnyDamper::TwoParameter(d)] => {
+                corners.step([a, b, c, d], dt)
             }
-            self.laws[i].advance(dt, v, current);
-            out.fault[i] = self.cmd.corners[i].fault;
-            if out.fault[i] {
-                self.faults[i] += 1;
+            [AnyDamper::Linear(a), AnyDamper::Linear(b), AnyDamper::Linear(c), AnyDamper::Linear(d)] => {
+                corners.step([a, b, c, d], dt)
             }
+            laws => corners.step(laws.each_mut(), dt),
         }
         if let Some(m) = self.monitor.as_mut() {
             if let Some((i, kind)) = m.step(t_s, sensors, &expected, &self.laws, &v_read) {
@@ -310,6 +313,49 @@ impl Suspension {
             dn[i] = -(sf + force_n[i]) + fs[i];
         }
         dn
+    }
+}
+
+/// What the corner loop of [`Suspension::step`] reads and writes besides the laws.
+struct Corners<'a> {
+    truth: &'a Sensors,
+    sensors: &'a Sensors,
+    cmd: &'a Command,
+    injected: Option<InjectedFailure>,
+    monitored: bool,
+    lags: &'a mut [FieldLag; CORNERS],
+    faults: &'a mut [u64; CORNERS],
+    out: &'a mut StepOutput,
+    expected: &'a mut [f64; CORNERS],
+    v_read: &'a mut [f64; CORNERS],
+}
+
+impl Corners<'_> {
+    /// The four corners over `dt` (s) with laws `laws` of one type: coil lag, damper force at
+    /// the true velocity and the effective current, the law's internal state advanced, faults
+    /// counted.
+    #[inline(always)]
+    fn step<L: DamperLaw>(&mut self, laws: [&mut L; CORNERS], dt: f64) {
+        for (i, law) in laws.into_iter().enumerate() {
+            let v = self.truth.corners[i].damper_velocity_mps;
+            // A true velocity that is not finite (a broken plant) gives no force rather than NaN.
+            let v = if v.is_finite() { v } else { 0.0 };
+            let current = self.lags[i].step(self.cmd.corners[i].current_a, dt);
+            self.out.current_a[i] = current;
+            self.out.force_n[i] = match self.injected {
+                Some(f) if f.corner == i => f.kind.force(&*law, v),
+                _ => law.force(v, current),
+            };
+            if self.monitored {
+                self.v_read[i] = self.sensors.corners[i].damper_velocity_mps;
+                self.expected[i] = law.force(self.v_read[i], current);
+            }
+            law.advance(dt, v, current);
+            self.out.fault[i] = self.cmd.corners[i].fault;
+            if self.out.fault[i] {
+                self.faults[i] += 1;
+            }
+        }
     }
 }
 

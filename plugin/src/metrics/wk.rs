@@ -119,11 +119,7 @@ impl WkFilter {
     pub fn run(&mut self, accel_mps2: f64) -> f64 {
         let mut x0 = accel_mps2;
         for k in 0..4 {
-            let (s, [x1, x2], [y1, y2]) = (
-                &self.sections[k],
-                self.history[k],
-                self.history[k + 1],
-            );
+            let (s, [x1, x2], [y1, y2]) = (&self.sections[k], self.history[k], self.history[k + 1]);
             let past = s.b[1] * x1 + s.b[2] * x2 - s.a[0] * y1 - s.a[1] * y2;
             self.history[k] = [x0, x1];
             x0 = past + s.b[0] * x0;
