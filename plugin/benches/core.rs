@@ -34,6 +34,7 @@ fn bench(c: &mut Criterion) {
     let cfg = ControllerConfig::default();
     for damper in ["paper-sim", "hardware-like"] {
         let d = law(damper);
+        let corners = [d.clone(), d.clone(), d.clone(), d.clone()];
         for name in ["wheel-load", "clipped-lq", "skyhook", "passive"] {
             let mut ctrl = controller_by_name(name, &cfg).unwrap();
             let mut out = Command::default();
@@ -44,7 +45,7 @@ fn bench(c: &mut Criterion) {
                 |b| {
                     b.iter(|| {
                         k = (k + 1) & 1023;
-                        ctrl.step(black_box(&table[k]), [&d, &d, &d, &d], &mut out);
+                        ctrl.step(black_box(&table[k]), &corners, &mut out);
                         black_box(&out);
                     })
                 },
@@ -62,7 +63,7 @@ fn bench(c: &mut Criterion) {
             |b| {
                 b.iter(|| {
                     k = (k + 1) & 1023;
-                    ctrl.step(black_box(&table[k]), [&d, &d, &d, &d], &mut out);
+                    ctrl.step(black_box(&table[k]), &corners, &mut out);
                     black_box(&out);
                 })
             },
@@ -73,7 +74,7 @@ fn bench(c: &mut Criterion) {
             |b| {
                 b.iter(|| {
                     k = (k + 1) & 1023;
-                    ctrl.step(black_box(&table[k]), [&d, &d, &d, &d], &mut out);
+                    ctrl.step(black_box(&table[k]), &corners, &mut out);
                     black_box(&out);
                 })
             },

@@ -231,12 +231,7 @@ impl Suspension {
         let dt = truth.dt_s;
         let noisy = self.noise.as_mut().map(|n| n.measure(t_s, truth));
         let sensors = noisy.as_ref().unwrap_or(truth);
-        {
-            let l = &self.laws;
-            let refs: [&dyn DamperLaw; CORNERS] =
-                [l[0].as_law(), l[1].as_law(), l[2].as_law(), l[3].as_law()];
-            ctrl.step(sensors, refs, &mut self.cmd);
-        }
+        ctrl.step(sensors, &self.laws, &mut self.cmd);
         let mut out = StepOutput::default();
         if let Some(m) = self.monitor.as_ref() {
             for (i, f) in m.failed().iter().enumerate() {

@@ -33,7 +33,7 @@ fn sensors(v: f64, spring_n: f64, accel: f64) -> Sensors {
 
 fn run(ctrl: &mut dyn Controller, s: &Sensors, d: &AnyDamper) -> Command {
     let mut out = Command::default();
-    ctrl.step(s, [d, d, d, d], &mut out);
+    ctrl.step(s, &[d.clone(), d.clone(), d.clone(), d.clone()], &mut out);
     out
 }
 
@@ -185,7 +185,7 @@ fn nan_in_any_sensor_field_gives_fail_safe_current_and_a_fault_on_that_corner_on
                 }
                 let mut out = Command::default();
                 out.corners[1].current_a = 1.5;
-                ctrl.step(&s, [&d, &d, &d, &d], &mut out);
+                ctrl.step(&s, &[d.clone(), d.clone(), d.clone(), d.clone()], &mut out);
                 let c1 = out.corners[1];
                 assert!(c1.fault, "{name}: field {field} = {bad} not flagged");
                 assert_eq!(

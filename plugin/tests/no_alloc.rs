@@ -8,7 +8,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use mrd::control::{
     controller_by_name, Command, ControllerConfig, CornerSensors, Sensors, CONTROLLER_NAMES,
 };
-use mrd::damper::{DamperFile, DamperLaw};
+use mrd::damper::DamperFile;
 
 struct Counting;
 static ALLOCS: AtomicUsize = AtomicUsize::new(0);
@@ -45,7 +45,7 @@ fn a_controller_step_does_not_allocate() {
         for name in CONTROLLER_NAMES {
             let mut ctrl = controller_by_name(name, &cfg).unwrap();
             let mut out = Command::default();
-            let d: &dyn DamperLaw = law;
+            let d = [law.clone(), law.clone(), law.clone(), law.clone()];
             let sensors: Vec<Sensors> = (0..1000)
                 .map(|k| {
                     let x = k as f64 * 0.001;
@@ -71,7 +71,7 @@ fn a_controller_step_does_not_allocate() {
             let before = ALLOCS.load(Ordering::SeqCst);
             COUNTING.with(|c| c.set(true));
             for s in &sensors {
-                ctrl.step(s, [d, d, d, d], &mut out);
+                ctrl.step(s, &d, &mut out);
             }
             COUNTING.with(|c| c.set(false));
             let after = ALLOCS.load(Ordering::SeqCst);

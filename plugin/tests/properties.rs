@@ -103,7 +103,7 @@ fn corner() -> impl Strategy<Value = CornerSensors> {
 fn controllers_stay_in_omega_and_fail_safe_on_bad_readings() {
     let cfg = ControllerConfig::default();
     let l = law("paper-sim");
-    let dampers: [&dyn DamperLaw; 4] = [&l, &l, &l, &l];
+    let dampers = [l.clone(), l.clone(), l.clone(), l.clone()];
     for name in CONTROLLER_NAMES {
         if name == "mpc" {
             continue; // a quadratic program per step: covered by its own tests, too slow here
@@ -139,7 +139,7 @@ fn controllers_stay_in_omega_and_fail_safe_on_bad_readings() {
                     ][field] = value;
                 }
                 let mut out = out.borrow_mut();
-                ctrl.borrow_mut().step(&s, dampers, &mut out);
+                ctrl.borrow_mut().step(&s, &dampers, &mut out);
                 for i in 0..4 {
                     let c = out.corners[i];
                     let [lo, hi] = l.current_range();

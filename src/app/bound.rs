@@ -20,7 +20,7 @@ use std::sync::{Arc, Mutex};
 use mrd::control::lq::{design::NX, ActiveLq, AppliedForces};
 use mrd::control::mpc::{omega_box, Planner};
 use mrd::control::{apply_demands, healthy_corners, Command, Controller, Demand, Sensors};
-use mrd::damper::DamperLaw;
+use mrd::damper::AnyDamper;
 use mrd::metrics::{RideMetrics, RideSample, RideSummary};
 
 use crate::params::VehicleParams;
@@ -105,7 +105,7 @@ impl Controller for Clairvoyant {
 
     fn demand(&mut self, _s: &Sensors, _h: &[bool; 4], _out: &mut [Demand; 4]) {}
 
-    fn step(&mut self, sensors: &Sensors, dampers: [&dyn DamperLaw; 4], out: &mut Command) {
+    fn step(&mut self, sensors: &Sensors, dampers: &[AnyDamper; 4], out: &mut Command) {
         let (t, x) = *self
             .shared
             .lock()
@@ -125,7 +125,7 @@ impl Controller for Clairvoyant {
         }
         let boxes = [0, 1, 2, 3].map(|i| {
             omega_box(
-                dampers[i],
+                &dampers[i],
                 sensors.corners[i].damper_velocity_mps,
                 self.q_st_n,
             )

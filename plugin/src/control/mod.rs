@@ -24,7 +24,7 @@ pub use lq::{ClippedLq, LqConfig};
 pub use mpc::{Mpc, MpcConfig};
 pub use wheel_load::{SeatMass, WheelLoad, WheelLoadConfig};
 
-use crate::damper::DamperLaw;
+use crate::damper::{AnyDamper, DamperLaw};
 
 /// Number of suspension corners: FL, FR, RL, RR.
 pub const CORNERS: usize = 4;
@@ -151,7 +151,7 @@ pub trait Controller: Send + Sync {
     /// One control step: demand, fault handling, projection onto Omega, inverse characteristic.
     /// `out` holds the previous step's command on entry (its currents are the ones held at low
     /// velocity) and this step's on return.
-    fn step(&mut self, sensors: &Sensors, dampers: [&dyn DamperLaw; CORNERS], out: &mut Command) {
+    fn step(&mut self, sensors: &Sensors, dampers: &[AnyDamper; CORNERS], out: &mut Command) {
         let healthy = healthy_corners(sensors);
         let mut demands = [Demand::Min; CORNERS];
         self.demand(sensors, &healthy, &mut demands);
@@ -173,9 +173,33 @@ pub fn healthy_corners(sensors: &Sensors) -> [bool; CORNERS] {
 /// damper's fail-safe current and counts a fault; a force demand is projected onto Omega(v)
 /// through the clipped inverse characteristic, holding the last current (`out`'s on entry) where
 /// the velocity is too small to tell; a current demand is clipped to the damper's range.
+///
+/// The laws' kind is matched once a step, not at every corner: four of the paper's law or four
+/// stock dampers (every vehicle the command line builds) are projected without it.
 pub fn apply_demands(
     sensors: &Sensors,
-    dampers: [&dyn DamperLaw; CORNERS],
+    dampers: &[AnyDamper; CORNERS],
+    healthy: &[bool; CORNERS],
+    demands: &[Demand; CORNERS],
+    out: &mut Command,
+) {
+    use AnyDamper::{Linear, TwoParameter};
+    match dampers {
+        [TwoParameter(a), TwoParameter(b), TwoParameter(c), TwoParameter(d)] => {
+            project([a, b, c, d], sensors, healthy, demands, out)
+        }
+        [Linear(a), Linear(b), Linear(c), Linear(d)] => {
+            project([a, b, c, d], sensors, healthy, demands, out)
+        }
+        laws => project(laws.each_ref(), sensors, healthy, demands, out),
+    }
+}
+
+/// [`apply_demands`] with laws of one type.
+#[inline(always)]
+fn project<L: DamperLaw>(
+    dampers: [&L; CORNERS],
+    sensors: &Sensors,
     healthy: &[bool; CORNERS],
     demands: &[Demand; CORNERS],
     out: &mut Command,

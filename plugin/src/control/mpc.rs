@@ -33,7 +33,7 @@ use nalgebra::DMatrix;
 use super::lq::design::ZETA;
 use super::lq::{rear_delay_steps, riccati, FrontRoadLine, LqConfig, ModelFront, Regulator, NS};
 use super::{Command, Controller, Demand, Sensors, CORNERS};
-use crate::damper::DamperLaw;
+use crate::damper::{AnyDamper, DamperLaw};
 
 /// Most boxed blocks a plan may have: each plan solves a QP of four variables a boxed block, and
 /// its cost grows with about the cube of their number (on the project's machine a plan with 1
@@ -455,14 +455,14 @@ impl Controller for Mpc {
         // `step` needs the damper laws for the boxes; it does the whole step itself.
     }
 
-    fn step(&mut self, sensors: &Sensors, dampers: [&dyn DamperLaw; CORNERS], out: &mut Command) {
+    fn step(&mut self, sensors: &Sensors, dampers: &[AnyDamper; CORNERS], out: &mut Command) {
         let st = self.front.sense(sensors);
         if let Some(line) = self.line.as_mut() {
             line.push([st[ZETA], st[ZETA + 1]]);
         }
         let q_st = self.front.q_st_n;
         let boxes = [0, 1, 2, 3]
-            .map(|i| omega_box(dampers[i], sensors.corners[i].damper_velocity_mps, q_st));
+            .map(|i| omega_box(&dampers[i], sensors.corners[i].damper_velocity_mps, q_st));
         let u = self.plan(&st, &boxes);
         self.front
             .command(sensors, dampers, &u.map(|f| Demand::Force(f * q_st)), out);

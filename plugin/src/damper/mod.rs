@@ -207,13 +207,6 @@ impl DamperLaw for AnyDamper {
 }
 
 impl AnyDamper {
-    /// The law inside, as a trait object whose calls go straight to it (no match on the kind
-    /// at every call, as calls through `&AnyDamper as &dyn DamperLaw` have).
-    #[inline]
-    pub fn as_law(&self) -> &dyn DamperLaw {
-        dispatch!(self, d => d)
-    }
-
     /// The stock passive damper of the Honker 2000: 6645 N s/m (damping ratio 0.3), docs/MODEL.md §1.
     pub fn stock() -> Self {
         AnyDamper::Linear(LinearDamper::new(6645.0))

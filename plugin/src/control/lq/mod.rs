@@ -29,7 +29,7 @@ use nalgebra::DMatrix;
 use self::design::{DesignModel, NX, ZETA};
 use self::estimator::{Estimator, EstimatorNoise, NY};
 use super::{apply_demands, healthy_corners, Command, Controller, Demand, Sensors, CORNERS};
-use crate::damper::{DamperLaw, FieldLag};
+use crate::damper::{AnyDamper, DamperLaw, FieldLag};
 use crate::vehicle::VehicleParams;
 use fieldcheck::check;
 
@@ -287,7 +287,7 @@ impl AppliedForces {
 
     /// After the currents of this step are chosen (`out`): the force each damper gives over it.
     #[inline]
-    pub fn update(&mut self, s: &Sensors, dampers: [&dyn DamperLaw; CORNERS], out: &Command) {
+    pub fn update(&mut self, s: &Sensors, dampers: &[AnyDamper; CORNERS], out: &Command) {
         for i in 0..CORNERS {
             let current = self.lag[i].step(out.corners[i].current_a, s.dt_s);
             let v = s.corners[i].damper_velocity_mps;
@@ -352,7 +352,7 @@ impl ModelFront {
     }
 
     #[inline]
-    pub fn applied(&mut self, s: &Sensors, dampers: [&dyn DamperLaw; CORNERS], out: &Command) {
+    pub fn applied(&mut self, s: &Sensors, dampers: &[AnyDamper; CORNERS], out: &Command) {
         self.applied.update(s, dampers, out);
     }
 
@@ -361,7 +361,7 @@ impl ModelFront {
     pub fn command(
         &mut self,
         s: &Sensors,
-        dampers: [&dyn DamperLaw; CORNERS],
+        dampers: &[AnyDamper; CORNERS],
         demands: &[Demand; CORNERS],
         out: &mut Command,
     ) {
@@ -591,7 +591,7 @@ impl Controller for ClippedLq {
         }
     }
 
-    fn step(&mut self, sensors: &Sensors, dampers: [&dyn DamperLaw; CORNERS], out: &mut Command) {
+    fn step(&mut self, sensors: &Sensors, dampers: &[AnyDamper; CORNERS], out: &mut Command) {
         let mut demands = [Demand::Min; CORNERS];
         self.demand(sensors, &healthy_corners(sensors), &mut demands);
         self.front.command(sensors, dampers, &demands, out);
