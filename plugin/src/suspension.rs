@@ -313,15 +313,23 @@ impl Suspension {
 
 /// What the corner loop of [`Suspension::step`] reads and writes besides the laws.
 struct Corners<'a> {
+    /// The true sensor values (the damper forces are those of the true velocities).
     truth: &'a Sensors,
+    /// What the sensors read (noise and faults on the truth).
     sensors: &'a Sensors,
+    /// This step's command (currents commanded, faults).
     cmd: &'a Command,
+    /// The damper failure injected at this time, if any.
     injected: Option<InjectedFailure>,
+    /// Whether the damper monitor is on (it then wants the forces expected of the readings).
     monitored: bool,
     lags: &'a mut [FieldLag; CORNERS],
+    /// Faulted steps per corner so far.
     faults: &'a mut [u64; CORNERS],
     out: &'a mut StepOutput,
+    /// The force each damper should give at its measured velocity, N (for the monitor).
     expected: &'a mut [f64; CORNERS],
+    /// The measured damper velocities, m/s (for the monitor).
     v_read: &'a mut [f64; CORNERS],
 }
 
