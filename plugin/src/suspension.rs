@@ -427,6 +427,41 @@ mod tests {
         );
     }
 
+    /// A stock damper has no coil: on a vehicle with MR dampers in front and stock ones at the
+    /// rear (offroad-1's), `firm` commands the top of each range; the MR corners' current
+    /// follows the first-order lag (`I_max (1 - exp(-dt / tau))` after one step), the stock
+    /// corners report the command at once, and their force is `c v` whatever it is.
+    #[test]
+    fn a_stock_damper_has_no_coil_lag() {
+        let cfg = ControllerConfig::default();
+        let mut c = controller_by_name("firm", &cfg).unwrap();
+        let mr = DamperFile::named_or_file("paper-sim").unwrap().law;
+        let stock = AnyDamper::stock();
+        let (tau, dt) = (0.0075, 1e-4);
+        let laws = [mr.clone(), mr.clone(), stock.clone(), stock.clone()];
+        let mut s = Suspension::new(laws, tau, true, cfg.wheel_load);
+        let out = s.step(&mut *c, 0.0, &sensors_from(dt, [corner(0.3); 4]));
+        let lagged = mr.current_range()[1] * (1.0 - (-dt / tau).exp());
+        assert!(
+            (out.current_a[0] - lagged).abs() < 1e-12,
+            "MR corner after one step: {} A, the lag gives {lagged} A",
+            out.current_a[0]
+        );
+        assert_eq!(
+            out.current_a[2],
+            stock.current_range()[1],
+            "stock corner: {} A, commanded {} A",
+            out.current_a[2],
+            stock.current_range()[1]
+        );
+        assert!(
+            (out.force_n[2] - 6645.0 * 0.3).abs() < 1e-9,
+            "stock force {} N, c v = {} N",
+            out.force_n[2],
+            6645.0 * 0.3
+        );
+    }
+
     /// An injected fault sends its corner to the fail-safe current and counts it.
     #[test]
     fn an_injected_fault_fails_safe() {
