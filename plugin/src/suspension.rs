@@ -262,8 +262,10 @@ impl Suspension {
             expected: &mut expected,
             v_read: &mut v_read,
         };
-        // The laws' kind matched once a step, not at every corner: four of the paper's law or
-        // four stock dampers (every vehicle the command line builds) step without it.
+        // The laws' kind matched once a step, not at every corner, where the four are alike: the
+        // paper's law at every corner (the shipped MR dampers) or stock dampers at every corner
+        // (`passive`). Any other set (MR in front and stock at the rear, the Bingham and
+        // Bouc-Wen laws) matches it at each corner.
         match &mut self.laws {
             [AnyDamper::TwoParameter(a), AnyDamper::TwoParameter(b), AnyDamper::TwoParameter(c), AnyDamper::TwoParameter(d)] => {
                 corners.step([a, b, c, d], dt)

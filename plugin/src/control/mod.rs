@@ -174,8 +174,8 @@ pub fn healthy_corners(sensors: &Sensors) -> [bool; CORNERS] {
 /// through the clipped inverse characteristic, holding the last current (`out`'s on entry) where
 /// the velocity is too small to tell; a current demand is clipped to the damper's range.
 ///
-/// The laws' kind is matched once a step, not at every corner: four of the paper's law or four
-/// stock dampers (every vehicle the command line builds) are projected without it.
+/// The laws' kind is matched once a step where the four are alike (the paper's law at every
+/// corner, or stock dampers at every corner); any other set matches it at each corner.
 pub fn apply_demands(
     sensors: &Sensors,
     dampers: &[AnyDamper; CORNERS],
