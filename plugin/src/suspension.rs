@@ -341,25 +341,33 @@ impl Corners<'_> {
     /// counted.
     #[inline(always)]
     fn step<L: DamperLaw>(&mut self, laws: [&mut L; CORNERS], dt: f64) {
-        for (i, law) in laws.into_iter().enumerate() {
-            let v = self.truth.corners[i].damper_velocity_mps;
+        let mut v = [0.0; CORNERS];
+        for i in 0..CORNERS {
+            let x = self.truth.corners[i].damper_velocity_mps;
             // A true velocity that is not finite (a broken plant) gives no force rather than NaN.
-            let v = if v.is_finite() { v } else { 0.0 };
-            let current = self.lags[i].step(self.cmd.corners[i].current_a, dt);
-            self.out.current_a[i] = current;
-            self.out.force_n[i] = match self.injected {
-                Some(f) if f.corner == i => f.kind.force(&*law, v),
-                _ => law.force(v, current),
-            };
-            if self.monitored {
+            v[i] = if x.is_finite() { x } else { 0.0 };
+            self.out.current_a[i] = self.lags[i].step(self.cmd.corners[i].current_a, dt);
+        }
+        let current = self.out.current_a;
+        for i in 0..CORNERS {
+            self.out.force_n[i] = laws[i].force(v[i], current[i]);
+        }
+        if let Some(f) = self.injected {
+            if f.corner < CORNERS {
+                self.out.force_n[f.corner] = f.kind.force(&*laws[f.corner], v[f.corner]);
+            }
+        }
+        if self.monitored {
+            for i in 0..CORNERS {
                 self.v_read[i] = self.sensors.corners[i].damper_velocity_mps;
-                self.expected[i] = law.force(self.v_read[i], current);
+                self.expected[i] = laws[i].force(self.v_read[i], current[i]);
             }
-            law.advance(dt, v, current);
-            self.out.fault[i] = self.cmd.corners[i].fault;
-            if self.out.fault[i] {
-                self.faults[i] += 1;
-            }
+        }
+        for i in 0..CORNERS {
+            laws[i].advance(dt, v[i], current[i]);
+            let fault = self.cmd.corners[i].fault;
+            self.out.fault[i] = fault;
+            self.faults[i] += u64::from(fault);
         }
     }
 }
