@@ -342,16 +342,20 @@ impl Corners<'_> {
     #[inline(always)]
     fn step<L: DamperLaw>(&mut self, laws: [&mut L; CORNERS], dt: f64) {
         let mut v = [0.0; CORNERS];
+        // (The currents kept in registers, stored into the output once: read back from the
+        // output after four separate stores, the copy stalled on them, and the paper case's
+        // loop ran 6 % slower for 3 % fewer instructions.)
+        let mut current = [0.0; CORNERS];
         for i in 0..CORNERS {
             let x = self.truth.corners[i].damper_velocity_mps;
             // A true velocity that is not finite (a broken plant) gives no force rather than NaN.
             v[i] = if x.is_finite() { x } else { 0.0 };
-            self.out.current_a[i] = self.lags[i].step(self.cmd.corners[i].current_a, dt);
+            current[i] = self.lags[i].step(self.cmd.corners[i].current_a, dt);
         }
-        let current = self.out.current_a;
         for i in 0..CORNERS {
             self.out.force_n[i] = laws[i].force(v[i], current[i]);
         }
+        self.out.current_a = current;
         if let Some(f) = self.injected {
             if f.corner < CORNERS {
                 self.out.force_n[f.corner] = f.kind.force(&*laws[f.corner], v[f.corner]);
