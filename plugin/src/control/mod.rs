@@ -53,17 +53,19 @@ impl CornerSensors {
     /// Whether every field is a finite number.
     #[inline]
     pub fn is_finite(&self) -> bool {
-        // `x - x` is 0 for a finite x and NaN for an infinite or NaN one, so the sum is 0 exactly
-        // when all six are finite: one test without a branch per field.
-        #[allow(clippy::eq_op)] // x - x on purpose: it is 0 or NaN, never anything else
-        let zero = |x: f64| x - x;
-        (zero(self.damper_velocity_mps)
-            + zero(self.spring_deflection_m)
-            + zero(self.spring_force_n)
-            + zero(self.seat_accel_mps2)
-            + zero(self.body_velocity_mps)
-            + zero(self.axle_velocity_mps))
-            == 0.0
+        // A number is finite when its exponent bits are not all set: six integer tests joined
+        // without a branch, one field at a time. (Summed as `x - x`, the six were read two
+        // fields at once, and such a read of a corner the caller has just stored field by field
+        // waits for the stores to complete, a failed store-to-load forward: the paper case's
+        // loop ran 3 % slower that way, for 3 % fewer instructions.)
+        const EXPONENT: u64 = 0x7ff0_0000_0000_0000;
+        let finite = |x: f64| x.to_bits() & EXPONENT != EXPONENT;
+        finite(self.damper_velocity_mps)
+            & finite(self.spring_deflection_m)
+            & finite(self.spring_force_n)
+            & finite(self.seat_accel_mps2)
+            & finite(self.body_velocity_mps)
+            & finite(self.axle_velocity_mps)
     }
 
     /// Relative velocity body minus axle at the corner, m/s (extension positive).
@@ -371,4 +373,51 @@ pub fn try_controller_by_name(
             ))
         }
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::CornerSensors;
+
+    /// A corner is finite exactly when each of its six readings is, by `f64::is_finite`, with the
+    /// odd one out in every field: numbers at the ends of the range (the largest, the smallest
+    /// subnormal, both zeros) pass; infinities and NaNs (quiet, signalling, negative) fail.
+    #[test]
+    fn a_corner_is_finite_when_each_reading_is() {
+        let odd = [
+            0.0,
+            -0.0,
+            f64::MAX,
+            f64::MIN,
+            f64::MIN_POSITIVE,
+            5e-324,
+            -5e-324,
+            1.5,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+            -f64::NAN,
+            f64::from_bits(0x7ff0_0000_0000_0001),
+        ];
+        for field in 0..6 {
+            for &x in &odd {
+                let mut v = [0.25; 6];
+                v[field] = x;
+                let c = CornerSensors {
+                    damper_velocity_mps: v[0],
+                    spring_deflection_m: v[1],
+                    spring_force_n: v[2],
+                    seat_accel_mps2: v[3],
+                    body_velocity_mps: v[4],
+                    axle_velocity_mps: v[5],
+                };
+                assert_eq!(
+                    c.is_finite(),
+                    x.is_finite(),
+                    "field {field} = {x:e} ({:#018x})",
+                    x.to_bits()
+                );
+            }
+        }
+    }
 }
