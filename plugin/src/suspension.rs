@@ -356,10 +356,9 @@ impl Corners<'_> {
             self.out.force_n[i] = laws[i].force(v[i], current[i]);
         }
         self.out.current_a = current;
+        // (`with_injected_failure` keeps only a corner below `CORNERS`.)
         if let Some(f) = self.injected {
-            if f.corner < CORNERS {
-                self.out.force_n[f.corner] = f.kind.force(&*laws[f.corner], v[f.corner]);
-            }
+            self.out.force_n[f.corner] = f.kind.force(&*laws[f.corner], v[f.corner]);
         }
         if self.monitored {
             for i in 0..CORNERS {
