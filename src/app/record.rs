@@ -159,26 +159,61 @@ impl CsvRecorder {
     }
 }
 
-/// One row as a CSV line (with its newline), appended to `line`.
-fn csv_line(r: &Row, line: &mut Vec<u8>) {
+/// The longest line a row gives, bytes: 23 numbers of at most 24 characters (zmij's longest)
+/// with their commas, four fault flags with theirs, the count and the newline.
+const CSV_LINE_MAX: usize = 23 * 25 + 4 * 2 + 2;
+
+/// `src` (at most 24 bytes) written into `line` at `at`; returns where it ends. Two fixed-size
+/// copies that overlap instead of one of `src.len()` bytes: a number's few bytes copied by a
+/// call to `memcpy` cost more than formatting them (a third of the CSV recorder's time).
+#[inline(always)]
+fn put(line: &mut [u8; CSV_LINE_MAX], at: usize, src: &[u8]) -> usize {
+    #[inline(always)]
+    fn two<const K: usize>(dst: &mut [u8], src: &[u8]) {
+        let n = src.len();
+        let head: [u8; K] = src[..K].try_into().expect("K bytes");
+        let tail: [u8; K] = src[n - K..].try_into().expect("K bytes");
+        dst[..K].copy_from_slice(&head);
+        dst[n - K..n].copy_from_slice(&tail);
+    }
+    let n = src.len();
+    let dst = &mut line[at..at + 24];
+    match n {
+        16.. => two::<16>(dst, src),
+        8..=15 => two::<8>(dst, src),
+        4..=7 => two::<4>(dst, src),
+        _ => dst[..n].copy_from_slice(src),
+    }
+    at + n
+}
+
+/// One row as a CSV line (with its newline), appended to `out`.
+fn csv_line(r: &Row, out: &mut Vec<u8>) {
+    let mut line = [0u8; CSV_LINE_MAX];
     let mut buf = zmij::Buffer::new();
+    let mut at = 0;
     for x in floats(r) {
-        if x.is_finite() {
-            line.extend_from_slice(buf.format_finite(x).as_bytes());
+        let text: &[u8] = if x.is_finite() {
+            buf.format_finite(x).as_bytes()
         } else if x.is_nan() {
-            line.extend_from_slice(b"NaN");
+            b"NaN"
         } else if x > 0.0 {
-            line.extend_from_slice(b"inf");
+            b"inf"
         } else {
-            line.extend_from_slice(b"-inf");
-        }
-        line.push(b',');
+            b"-inf"
+        };
+        at = put(&mut line, at, text);
+        line[at] = b',';
+        at += 1;
     }
     for f in r.fault {
-        line.extend_from_slice(if f { b"1," } else { b"0," });
+        line[at] = if f { b'1' } else { b'0' };
+        line[at + 1] = b',';
+        at += 2;
     }
-    line.push(b'0' + r.fault.iter().filter(|&&f| f).count() as u8);
-    line.push(b'\n');
+    line[at] = b'0' + r.fault.iter().filter(|&&f| f).count() as u8;
+    line[at + 1] = b'\n';
+    out.extend_from_slice(&line[..at + 2]);
 }
 
 impl Recorder for CsvRecorder {
@@ -581,5 +616,92 @@ mod tests {
             );
         }
         assert_eq!(&cells[23..], ["0", "0", "0", "1", "1"], "{text}");
+    }
+
+    /// The longest numbers (24 characters, as `-2.2250738585072014e-308`) in all 23 columns and
+    /// every fault set give the longest line, which fits; numbers of every length from 3 to 24
+    /// characters come out whole, each reading back to its `f64` and written as std writes it.
+    #[test]
+    fn csv_lines_of_every_number_length_are_whole() {
+        let x = -f64::MIN_POSITIVE;
+        let longest = Row {
+            t_s: x,
+            w: x,
+            w_hat: x,
+            dn_n: [x; 4],
+            dn_hat_n: [x; 4],
+            v_mps: [x; 4],
+            force_n: [x; 4],
+            current_a: [x; 4],
+            fault: [true; 4],
+        };
+        let mut line = Vec::new();
+        csv_line(&longest, &mut line);
+        let want = format!("{}1,1,1,1,4\n", format!("{x:e},").repeat(23));
+        assert_eq!(
+            line.len(),
+            CSV_LINE_MAX,
+            "{}",
+            String::from_utf8_lossy(&line)
+        );
+        let cells: Vec<f64> = String::from_utf8(line.clone())
+            .unwrap()
+            .split(',')
+            .take(23)
+            .map(|c| c.parse().unwrap())
+            .collect();
+        assert!(
+            cells.iter().all(|c| c.to_bits() == x.to_bits()),
+            "{cells:?}"
+        );
+        assert_eq!(line, want.as_bytes(), "std writes {x:e}");
+        // 1 to 24 characters: 1, 12, 123, ... then fractions and exponents
+        let mut numbers: Vec<f64> = (0..17).map(|k| 10f64.powi(k).floor() + 0.0).collect();
+        numbers.extend([
+            0.5,
+            -0.25,
+            1.0 / 3.0,
+            -2.0 / 3.0,
+            1e-7,
+            -1.5e-300,
+            123.456,
+            x,
+        ]);
+        let mut seen = std::collections::BTreeSet::new();
+        for &n in &numbers {
+            let r = Row {
+                w: n,
+                dn_n: [n, -n, n * 7.0, n / 7.0],
+                ..Default::default()
+            };
+            let mut line = Vec::new();
+            csv_line(&r, &mut line);
+            let text = String::from_utf8(line).unwrap();
+            let cells: Vec<&str> = text.trim_end().split(',').collect();
+            assert_eq!(cells.len(), CSV_HEADER.len(), "{text}");
+            for (c, v) in cells.iter().zip(floats(&r)) {
+                seen.insert(c.len());
+                let y: f64 = c.parse().unwrap();
+                assert_eq!(y.to_bits(), v.to_bits(), "`{c}` reads {y}, was {v}");
+            }
+        }
+        // (zmij writes no number shorter than 3 characters: `1.0`, `0.0`)
+        assert!(
+            (3..=24).all(|n| seen.contains(&n)),
+            "number lengths met: {seen:?}"
+        );
+        // and `put` itself, for every length it may be given, at the start and the end of a line
+        let src: Vec<u8> = (b'a'..=b'x').collect();
+        for n in 0..=24 {
+            for at in [0, CSV_LINE_MAX - 24] {
+                let mut line = [b'.'; CSV_LINE_MAX];
+                assert_eq!(put(&mut line, at, &src[..n]), at + n);
+                assert_eq!(&line[at..at + n], &src[..n], "{n} bytes at {at}");
+                assert!(line[..at]
+                    .iter()
+                    .chain(&line[at + 24..])
+                    .all(|&c| c == b'.'));
+            }
+        }
     }
 }
