@@ -279,3 +279,37 @@ fn a_failed_accelerometer_falls_back_on_its_corner_only() {
     );
     assert!(r.ride.w_mean.is_finite());
 }
+
+/// The exact step built before the run (`Plant::prepare`, outside the run's clock) is the one
+/// the first step would build: a prepared model, one prepared for another step size, and one
+/// that builds its step in its first step take the same steps to the bit, on a rig that lifts
+/// a wheel (other contact configurations built as they are met).
+#[test]
+fn a_model_prepared_before_its_run_steps_as_one_that_is_not() {
+    let p = VehicleParams::default();
+    let dt = 0.0005;
+    let road = || Road::sine(0.08, 2.0 * PI * 9.0, [0.0, PI, PI / 2.0, 1.5 * PI], 0.2);
+    let mut lazy = ReferenceModel::new(p, road(), [0.3, 0.35]);
+    let mut prepared = ReferenceModel::new(p, road(), [0.3, 0.35]);
+    prepared.prepare(dt);
+    let mut stale = ReferenceModel::new(p, road(), [0.3, 0.35]);
+    stale.prepare(2.0 * dt);
+    let mut airborne_steps = 0;
+    for k in 0..4000 {
+        let f = [300.0 * (k as f64 * 0.01).sin(), -150.0, 80.0, 0.0];
+        for m in [&mut lazy, &mut prepared, &mut stale] {
+            m.step(&f, dt);
+        }
+        let bits = |m: &ReferenceModel| {
+            let (q, qd) = (m.q(), m.qd());
+            q.iter().chain(&qd).map(|x| x.to_bits()).collect::<Vec<_>>()
+        };
+        assert_eq!(bits(&prepared), bits(&lazy), "prepared, step {k}");
+        assert_eq!(bits(&stale), bits(&lazy), "prepared for 2 dt, step {k}");
+        airborne_steps += lazy.truth().airborne.iter().any(|&a| a) as usize;
+    }
+    assert!(
+        airborne_steps > 0,
+        "the rig lifted no wheel: the test needs one"
+    );
+}

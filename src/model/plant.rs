@@ -55,6 +55,9 @@ pub trait Plant {
     fn truth(&self) -> PlantTruth;
     /// Advance by `dt` (s) with the damper forces `damper_n` (N, tension positive) held.
     fn step(&mut self, damper_n: &[f64; 4], dt: f64);
+    /// Get ready to step by `dt` (s): set-up a plant would otherwise do in its first step.
+    /// The run loop calls it before its clock starts; the steps are the same without it.
+    fn prepare(&mut self, _dt: f64) {}
 }
 
 /// A road profile sampled by distance along two tracks.

@@ -434,9 +434,7 @@ impl ReferenceModel {
         } else {
             contact_index(&off)
         };
-        if self.exact[c].as_ref().is_none_or(|e| e.dt_s() != dt) {
-            self.exact[c] = Some(Box::new(self.discretise(dt, &off)));
-        }
+        self.ensure_exact(c, &off, dt);
         let (mut ra, mut rb) = ([0.0; 4], [0.0; 4]);
         for j in 0..4 {
             let (k, c) = (self.p.tyre_rate_npm[j], self.p.tyre_damping_nspm[j]);
@@ -465,6 +463,14 @@ impl ReferenceModel {
         self.x = x1;
         self.tyres_now = tyres;
         true
+    }
+
+    /// Build the exact step of contact configuration `c` (tyres `off` the road) for step `dt`
+    /// (s), unless it is built for that step already.
+    fn ensure_exact(&mut self, c: usize, off: &[bool; 4], dt: f64) {
+        if self.exact[c].as_ref().is_none_or(|e| e.dt_s() != dt) {
+            self.exact[c] = Some(Box::new(self.discretise(dt, off)));
+        }
     }
 
     /// The linear model of a contact configuration as `x' = A x + B u`, `x = [q, q']`,
@@ -743,6 +749,15 @@ fn road_force(p: &VehicleParams, road: &([f64; 4], [f64; 4])) -> [f64; 4] {
 impl Plant for ReferenceModel {
     fn time_s(&self) -> f64 {
         self.t_s
+    }
+
+    /// The exact step of the contact configuration the model is in (all four tyres on the road,
+    /// at rest), built before the run as its first step would build it.
+    fn prepare(&mut self, dt: f64) {
+        if self.integrator == Integrator::Exact {
+            let off = self.tyres_now.1;
+            self.ensure_exact(contact_index(&off), &off, dt);
+        }
     }
 
     fn truth(&self) -> PlantTruth {

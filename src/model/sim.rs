@@ -122,6 +122,8 @@ impl<P: Plant, C: std::ops::DerefMut<Target = dyn Controller>> Runner<P, C> {
         model: &str,
     ) -> Self {
         let dt = scenario.dt_s;
+        let mut plant = plant;
+        plant.prepare(dt);
         let suspension = Suspension::new(
             corner_dampers(scenario, &*controller),
             scenario.lag_tau_s,
