@@ -85,6 +85,77 @@ fn floats(r: &Row) -> [f64; 23] {
     v
 }
 
+/// An earlier run's time series renamed aside by [`create_fresh`], removed on a thread of its own
+/// once the run is done ([`OldFile::remove`]): freeing its pages beside the run loop slowed the
+/// loop by some 5 % (the paper case's loop figure, 21 runs each alternated twice: median 3 243x
+/// against 3 419x). Dropping it waits for the removal (or removes the file, if never asked).
+#[derive(Default)]
+struct OldFile {
+    aside: Option<std::path::PathBuf>,
+    removal: Option<std::thread::JoinHandle<()>>,
+}
+
+impl OldFile {
+    /// Start removing the old file on a thread of its own.
+    fn remove(&mut self) {
+        if let Some(aside) = self.aside.take() {
+            self.removal = Some(std::thread::spawn(move || {
+                let _ = std::fs::remove_file(aside);
+            }));
+        }
+    }
+}
+
+impl Drop for OldFile {
+    fn drop(&mut self) {
+        // (a removal that fails leaves a hidden file beside the new one, nothing worse)
+        if let Some(aside) = self.aside.take() {
+            let _ = std::fs::remove_file(aside);
+        }
+        if let Some(t) = self.removal.take() {
+            let _ = t.join();
+        }
+    }
+}
+
+/// Create (truncate) a time series' file. An earlier run's file of the same name that could be
+/// truncated (a regular file, writable, with no other links) is renamed aside instead, to be
+/// removed once the run is done ([`OldFile`]): truncating it frees its pages in the run's
+/// thread, and ext4 then
+/// writes the new file out as it is closed (its `auto_da_alloc` for a file rewritten in
+/// place), together some 8 ms of the paper case's 26 ms (the whole process with its CSV,
+/// 11 runs each: 34.1 ms into the folder of the run before, 26.3 ms into a fresh one).
+fn create_fresh(path: &Path) -> std::io::Result<(std::fs::File, OldFile)> {
+    use std::sync::atomic::{AtomicU64, Ordering};
+    static ASIDE: AtomicU64 = AtomicU64::new(0);
+    let replaceable = std::fs::symlink_metadata(path).is_ok_and(|m| {
+        #[cfg(unix)]
+        let single = std::os::unix::fs::MetadataExt::nlink(&m) == 1;
+        #[cfg(not(unix))]
+        let single = false;
+        m.file_type().is_file() && single
+    }) && std::fs::OpenOptions::new().write(true).open(path).is_ok();
+    let mut old = OldFile::default();
+    if replaceable {
+        let name = path.file_name().unwrap_or_default().to_string_lossy();
+        let aside = path.with_file_name(format!(
+            ".{name}.old-{}-{}",
+            std::process::id(),
+            ASIDE.fetch_add(1, Ordering::Relaxed)
+        ));
+        let perms = std::fs::metadata(path).map(|m| m.permissions());
+        if std::fs::rename(path, &aside).is_ok() {
+            let f = std::fs::File::create(path)?;
+            if let Ok(p) = perms {
+                f.set_permissions(p)?;
+            }
+            old.aside = Some(aside);
+            return Ok((f, old));
+        }
+    }
+    Ok((std::fs::File::create(path)?, old))
+}
+
 /// Streams rows to a CSV file: each number in the shortest decimal that reads back to the same
 /// `f64` (`zmij`, Zverovich's algorithm: the digits ryu gives, about twice as fast), no per-row
 /// allocation. Rows are gathered until 4 096 are waiting (the run loop hands
@@ -92,6 +163,8 @@ fn floats(r: &Row) -> [f64; 23] {
 /// rayon pool and written in order, so the file is the same whatever the threads and batches.
 pub struct CsvRecorder {
     w: std::io::BufWriter<std::fs::File>,
+    /// The run before's file of this name, being removed.
+    old: OldFile,
     /// Rows handed over and not yet formatted.
     pending: Vec<Row>,
     /// Whether the pending rows are formatted on the rayon pool ([`Recorder::set_parallel`]).
@@ -108,12 +181,13 @@ const CSV_PENDING_ROWS: usize = 4 * CSV_BLOCK_ROWS;
 impl CsvRecorder {
     /// Create (truncate) a CSV file and write its header.
     pub fn create(path: &Path) -> std::io::Result<Self> {
-        let f = std::fs::File::create(path)?;
+        let (f, old) = create_fresh(path)?;
         let mut w = std::io::BufWriter::with_capacity(1 << 16, f);
         w.write_all(CSV_HEADER.join(",").as_bytes())?;
         w.write_all(b"\n")?;
         Ok(Self {
             w,
+            old,
             pending: Vec::with_capacity(CSV_PENDING_ROWS),
             parallel: true,
             blocks: Vec::new(),
@@ -234,6 +308,7 @@ impl Recorder for CsvRecorder {
     }
 
     fn finish(&mut self) -> std::io::Result<()> {
+        self.old.remove();
         if !self.pending.is_empty() {
             self.write_pending()?;
         }
@@ -253,6 +328,8 @@ const ROW_GROUP: usize = 1 << 16;
 /// plain encoding (the reader needs no codec).
 pub struct ParquetRecorder {
     w: Option<SerializedFileWriter<std::fs::File>>,
+    /// The run before's file of this name, being removed.
+    old: OldFile,
     floats: Vec<Vec<f64>>,
     faults: [Vec<bool>; 4],
     count: Vec<i32>,
@@ -284,10 +361,11 @@ impl ParquetRecorder {
                 .set_created_by(format!("honker {}", env!("CARGO_PKG_VERSION")))
                 .build(),
         );
-        let f = std::fs::File::create(path)?;
+        let (f, old) = create_fresh(path)?;
         let w = SerializedFileWriter::new(f, schema, props).map_err(io)?;
         Ok(Self {
             w: Some(w),
+            old,
             floats: (0..23).map(|_| Vec::with_capacity(ROW_GROUP)).collect(),
             faults: Default::default(),
             count: Vec::with_capacity(ROW_GROUP),
@@ -349,6 +427,7 @@ impl Recorder for ParquetRecorder {
     }
 
     fn finish(&mut self) -> std::io::Result<()> {
+        self.old.remove();
         self.flush_group()?;
         if let Some(w) = self.w.take() {
             w.close().map_err(io)?;
@@ -535,6 +614,66 @@ mod tests {
                 }
             })
             .collect()
+    }
+
+    /// A run into the folder of the run before replaces its time series as truncating it would:
+    /// the new rows and only those, the old file's permissions, no file left beside it (when
+    /// the run ends, or when it stops on an error); a symlink is written through and a file
+    /// with a second link is truncated in place, both as before.
+    #[cfg(unix)]
+    #[test]
+    fn a_time_series_written_over_the_run_befores_replaces_it() {
+        use std::os::unix::fs::PermissionsExt;
+        let dir = std::env::temp_dir().join(format!("honker-over-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let entries = |d: &Path| {
+            let mut v: Vec<String> = std::fs::read_dir(d)
+                .unwrap()
+                .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+                .collect();
+            v.sort();
+            v
+        };
+        let write = |path: &Path, n: usize, finish: bool| {
+            let mut rec = CsvRecorder::create(path).unwrap();
+            rec.record_batch(&rows(n)).unwrap();
+            if finish {
+                rec.finish().unwrap();
+            }
+        };
+        let lines = |path: &Path| std::fs::read_to_string(path).unwrap().lines().count();
+        let ts = dir.join("timeseries.csv");
+        write(&ts, 5000, true);
+        std::fs::set_permissions(&ts, std::fs::Permissions::from_mode(0o640)).unwrap();
+        write(&ts, 10, true);
+        assert_eq!(lines(&ts), 11, "the shorter run's rows and header only");
+        let mode = std::fs::metadata(&ts).unwrap().permissions().mode() & 0o777;
+        assert_eq!(mode, 0o640, "the old file's permissions: {mode:o}");
+        assert_eq!(entries(&dir), ["timeseries.csv"], "nothing left beside it");
+        // a run that stops before its end (the recorder dropped unfinished)
+        write(&ts, 5000, false);
+        assert_eq!(
+            entries(&dir),
+            ["timeseries.csv"],
+            "nothing left after an error"
+        );
+        // through a symlink: the link stays, its target gets the rows
+        let target = dir.join("target.csv");
+        write(&target, 5000, true);
+        let link = dir.join("link.csv");
+        std::os::unix::fs::symlink(&target, &link).unwrap();
+        write(&link, 3, true);
+        assert!(std::fs::symlink_metadata(&link)
+            .unwrap()
+            .file_type()
+            .is_symlink());
+        assert_eq!(lines(&target), 4, "the symlink's target rewritten");
+        // a second link to the file sees the new rows, as truncation in place gives
+        let second = dir.join("second.csv");
+        std::fs::hard_link(&ts, &second).unwrap();
+        write(&ts, 7, true);
+        assert_eq!((lines(&ts), lines(&second)), (8, 8), "both links' rows");
+        std::fs::remove_dir_all(&dir).ok();
     }
 
     /// Batches of any size, decimated or not, formatted on the rayon pool or on one thread, keep
