@@ -412,16 +412,43 @@ impl ParquetRecorder {
 
 impl Recorder for ParquetRecorder {
     fn record(&mut self, r: &Row) -> std::io::Result<()> {
-        for (c, x) in self.floats.iter_mut().zip(floats(r)) {
-            c.push(x);
-        }
-        for (c, f) in self.faults.iter_mut().zip(r.fault) {
-            c.push(f);
-        }
-        self.count
-            .push(r.fault.iter().filter(|&&f| f).count() as i32);
-        if self.count.len() >= ROW_GROUP {
-            self.flush_group()?;
+        self.record_batch(std::slice::from_ref(r))
+    }
+
+    /// Column by column, each read where it lies in the rows (not gathered a row at a time
+    /// into [`floats`]' array: its copy was a tenth of a Parquet run's time).
+    fn record_batch(&mut self, mut rows: &[Row]) -> std::io::Result<()> {
+        while !rows.is_empty() {
+            let take = (ROW_GROUP - self.count.len()).min(rows.len());
+            let (now, rest) = rows.split_at(take);
+            let [t, w, w_hat, columns @ ..] = &mut self.floats[..] else {
+                unreachable!("23 columns")
+            };
+            t.extend(now.iter().map(|r| r.t_s));
+            w.extend(now.iter().map(|r| r.w));
+            w_hat.extend(now.iter().map(|r| r.w_hat));
+            let fields: [fn(&Row) -> &[f64; 4]; 5] = [
+                |r| &r.dn_n,
+                |r| &r.dn_hat_n,
+                |r| &r.v_mps,
+                |r| &r.force_n,
+                |r| &r.current_a,
+            ];
+            for (k, c) in columns.iter_mut().enumerate() {
+                let (field, corner) = (fields[k / 4], k % 4);
+                c.extend(now.iter().map(|r| field(r)[corner]));
+            }
+            for (j, c) in self.faults.iter_mut().enumerate() {
+                c.extend(now.iter().map(|r| r.fault[j]));
+            }
+            self.count.extend(
+                now.iter()
+                    .map(|r| r.fault.iter().filter(|&&f| f).count() as i32),
+            );
+            if self.count.len() >= ROW_GROUP {
+                self.flush_group()?;
+            }
+            rows = rest;
         }
         Ok(())
     }
