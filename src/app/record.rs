@@ -121,39 +121,40 @@ impl Drop for OldFile {
 /// Create (truncate) a time series' file. An earlier run's file of the same name that could be
 /// truncated (a regular file, writable, with no other links) is renamed aside instead, to be
 /// removed once the run is done ([`OldFile`]): truncating it frees its pages in the run's
-/// thread, and ext4 then
-/// writes the new file out as it is closed (its `auto_da_alloc` for a file rewritten in
-/// place), together some 8 ms of the paper case's 26 ms (the whole process with its CSV,
-/// 11 runs each: 34.1 ms into the folder of the run before, 26.3 ms into a fresh one).
+/// thread, and ext4 then writes the new file out as it is closed (its `auto_da_alloc` for a
+/// file rewritten in place), together some 8 ms of the paper case's 26 ms (the whole process
+/// with its CSV, 11 runs each: 34.1 ms into the folder of the run before, 26.3 ms into a fresh
+/// one). The new file has the old one's permissions.
 fn create_fresh(path: &Path) -> std::io::Result<(std::fs::File, OldFile)> {
     use std::sync::atomic::{AtomicU64, Ordering};
     static ASIDE: AtomicU64 = AtomicU64::new(0);
-    let replaceable = std::fs::symlink_metadata(path).is_ok_and(|m| {
+    let replaceable = std::fs::symlink_metadata(path).ok().filter(|m| {
         #[cfg(unix)]
-        let single = std::os::unix::fs::MetadataExt::nlink(&m) == 1;
+        let single = std::os::unix::fs::MetadataExt::nlink(m) == 1;
         #[cfg(not(unix))]
         let single = false;
-        m.file_type().is_file() && single
-    }) && std::fs::OpenOptions::new().write(true).open(path).is_ok();
-    let mut old = OldFile::default();
-    if replaceable {
+        m.file_type().is_file()
+            && single
+            && std::fs::OpenOptions::new().write(true).open(path).is_ok()
+    });
+    if let Some(m) = replaceable {
         let name = path.file_name().unwrap_or_default().to_string_lossy();
         let aside = path.with_file_name(format!(
             ".{name}.old-{}-{}",
             std::process::id(),
             ASIDE.fetch_add(1, Ordering::Relaxed)
         ));
-        let perms = std::fs::metadata(path).map(|m| m.permissions());
         if std::fs::rename(path, &aside).is_ok() {
+            let old = OldFile {
+                aside: Some(aside),
+                removal: None,
+            };
             let f = std::fs::File::create(path)?;
-            if let Ok(p) = perms {
-                f.set_permissions(p)?;
-            }
-            old.aside = Some(aside);
+            f.set_permissions(m.permissions())?;
             return Ok((f, old));
         }
     }
-    Ok((std::fs::File::create(path)?, old))
+    Ok((std::fs::File::create(path)?, OldFile::default()))
 }
 
 /// Streams rows to a CSV file: each number in the shortest decimal that reads back to the same
@@ -239,7 +240,7 @@ const CSV_LINE_MAX: usize = 23 * 25 + 4 * 2 + 2;
 
 /// `src` (at most 24 bytes) written into `line` at `at`; returns where it ends. Two fixed-size
 /// copies that overlap instead of one of `src.len()` bytes: a number's few bytes copied by a
-/// call to `memcpy` cost more than formatting them (a third of the CSV recorder's time).
+/// call to the C library's `memcpy` took about a quarter of the formatting's time.
 #[inline(always)]
 fn put(line: &mut [u8; CSV_LINE_MAX], at: usize, src: &[u8]) -> usize {
     #[inline(always)]
@@ -821,8 +822,8 @@ mod tests {
             "{cells:?}"
         );
         assert_eq!(line, want.as_bytes(), "std writes {x:e}");
-        // 1 to 24 characters: 1, 12, 123, ... then fractions and exponents
-        let mut numbers: Vec<f64> = (0..17).map(|k| 10f64.powi(k).floor() + 0.0).collect();
+        // powers of ten (`1.0` to `1e16`), then fractions and exponents
+        let mut numbers: Vec<f64> = (0..17).map(|k| 10f64.powi(k)).collect();
         numbers.extend([
             0.5,
             -0.25,
