@@ -417,7 +417,7 @@ impl Recorder for ParquetRecorder {
     }
 
     /// Column by column, each read where it lies in the rows (not gathered a row at a time
-    /// into [`floats`]' array: its copy was a tenth of a Parquet run's time).
+    /// into the array of `floats`: its copy was a tenth of a Parquet run's time).
     fn record_batch(&mut self, mut rows: &[Row]) -> std::io::Result<()> {
         while !rows.is_empty() {
             let take = (ROW_GROUP - self.count.len()).min(rows.len());
