@@ -86,22 +86,42 @@ fn floats(r: &Row) -> [f64; 23] {
 }
 
 /// An earlier run's time series renamed aside by [`create_fresh`], removed on a thread of its own
-/// once the run is done ([`OldFile::remove`]): freeing its pages beside the run loop slowed the
-/// loop by some 5 % (the paper case's loop figure, 21 runs each alternated twice: median 3 243x
-/// against 3 419x). Dropping it waits for the removal (or removes the file, if never asked).
+/// at the end of a short run or once a long one has gone on for [`OldFile::REMOVE_AFTER`]
+/// ([`OldFile::remove_once_long`]): freeing its pages beside the paper case's 3 ms loop slowed
+/// it by some 5 % (its loop figure, 21 runs each alternated twice: median 3 243x against
+/// 3 419x), beside a long run's it is nothing, and a long run stopped by the user (Ctrl-C, which
+/// runs no destructor) leaves no old file behind. Dropping it waits for the removal (or removes
+/// the file, if never asked).
 #[derive(Default)]
 struct OldFile {
     aside: Option<std::path::PathBuf>,
+    /// When the run began (the file was created).
+    since: Option<std::time::Instant>,
     removal: Option<std::thread::JoinHandle<()>>,
 }
 
 impl OldFile {
+    /// How long a run goes on before the old file is removed beside it, s.
+    const REMOVE_AFTER: std::time::Duration = std::time::Duration::from_millis(100);
+
     /// Start removing the old file on a thread of its own.
     fn remove(&mut self) {
         if let Some(aside) = self.aside.take() {
             self.removal = Some(std::thread::spawn(move || {
                 let _ = std::fs::remove_file(aside);
             }));
+        }
+    }
+
+    /// [`Self::remove`] once the run has gone on for [`Self::REMOVE_AFTER`] (a clock read a
+    /// call until then).
+    fn remove_once_long(&mut self) {
+        if self.aside.is_some()
+            && self
+                .since
+                .is_some_and(|t| t.elapsed() >= Self::REMOVE_AFTER)
+        {
+            self.remove();
         }
     }
 }
@@ -120,7 +140,7 @@ impl Drop for OldFile {
 
 /// Create (truncate) a time series' file. An earlier run's file of the same name that could be
 /// truncated (a regular file, writable, with no other links) is renamed aside instead, to be
-/// removed once the run is done ([`OldFile`]): truncating it frees its pages in the run's
+/// removed later ([`OldFile`]): truncating it frees its pages in the run's
 /// thread, and ext4 then writes the new file out as it is closed (its `auto_da_alloc` for a
 /// file rewritten in place), together some 8 ms of the paper case's 26 ms (the whole process
 /// with its CSV, 11 runs each: 34.1 ms into the folder of the run before, 26.3 ms into a fresh
@@ -147,6 +167,7 @@ fn create_fresh(path: &Path) -> std::io::Result<(std::fs::File, OldFile)> {
         if std::fs::rename(path, &aside).is_ok() {
             let old = OldFile {
                 aside: Some(aside),
+                since: Some(std::time::Instant::now()),
                 removal: None,
             };
             let f = std::fs::File::create(path)?;
@@ -297,6 +318,7 @@ impl Recorder for CsvRecorder {
     }
 
     fn record_batch(&mut self, mut rows: &[Row]) -> std::io::Result<()> {
+        self.old.remove_once_long();
         while !rows.is_empty() {
             let take = (CSV_PENDING_ROWS - self.pending.len()).min(rows.len());
             self.pending.extend_from_slice(&rows[..take]);
@@ -419,6 +441,7 @@ impl Recorder for ParquetRecorder {
     /// Column by column, each read where it lies in the rows (not gathered a row at a time
     /// into the array of `floats`: its copy was a tenth of a Parquet run's time).
     fn record_batch(&mut self, mut rows: &[Row]) -> std::io::Result<()> {
+        self.old.remove_once_long();
         while !rows.is_empty() {
             let take = (ROW_GROUP - self.count.len()).min(rows.len());
             let (now, rest) = rows.split_at(take);
@@ -646,8 +669,8 @@ mod tests {
 
     /// A run into the folder of the run before replaces its time series as truncating it would:
     /// the new rows and only those, the old file's permissions, no file left beside it (when
-    /// the run ends, or when it stops on an error); a symlink is written through and a file
-    /// with a second link is truncated in place, both as before.
+    /// the run ends, when it stops on an error, and while a long run goes on); a symlink is
+    /// written through and a file with a second link is truncated in place, both as before.
     #[cfg(unix)]
     #[test]
     fn a_time_series_written_over_the_run_befores_replaces_it() {
@@ -685,6 +708,23 @@ mod tests {
             ["timeseries.csv"],
             "nothing left after an error"
         );
+        // a long run: the old file goes while the run goes on (a run stopped by Ctrl-C, which
+        // runs no destructor, leaves nothing behind once it has run that long)
+        let mut rec = CsvRecorder::create(&ts).unwrap();
+        assert_eq!(
+            entries(&dir).len(),
+            2,
+            "the old file aside: {:?}",
+            entries(&dir)
+        );
+        std::thread::sleep(OldFile::REMOVE_AFTER);
+        rec.record_batch(&rows(10)).unwrap();
+        let gone = (0..200).any(|_| {
+            std::thread::sleep(std::time::Duration::from_millis(5));
+            entries(&dir) == ["timeseries.csv"]
+        });
+        assert!(gone, "still beside the running one: {:?}", entries(&dir));
+        drop(rec);
         // through a symlink: the link stays, its target gets the rows
         let target = dir.join("target.csv");
         write(&target, 5000, true);
