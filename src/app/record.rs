@@ -89,7 +89,7 @@ fn floats(r: &Row) -> [f64; 23] {
 /// at the end of a short run or once a long one has gone on for [`OldFile::REMOVE_AFTER`]
 /// ([`OldFile::remove_once_long`]): freeing its pages beside the paper case's 3 ms loop slowed
 /// it by some 5 % (its loop figure, 21 runs each alternated twice: median 3 243x against
-/// 3 419x), beside a long run's it is nothing, and a long run stopped by the user (Ctrl-C, which
+/// 3 419x), beside a long run's it is nothing, and a long run stopped by a signal (Ctrl-C, which
 /// runs no destructor) leaves no old file behind. Dropping it waits for the removal (or removes
 /// the file, if never asked).
 #[derive(Default)]
@@ -101,7 +101,7 @@ struct OldFile {
 }
 
 impl OldFile {
-    /// How long a run goes on before the old file is removed beside it, s.
+    /// How long a run goes on before the old file is removed beside it.
     const REMOVE_AFTER: std::time::Duration = std::time::Duration::from_millis(100);
 
     /// Start removing the old file on a thread of its own.
@@ -140,11 +140,11 @@ impl Drop for OldFile {
 
 /// Create (truncate) a time series' file. An earlier run's file of the same name that could be
 /// truncated (a regular file, writable, with no other links) is renamed aside instead, to be
-/// removed later ([`OldFile`]): truncating it frees its pages in the run's
-/// thread, and ext4 then writes the new file out as it is closed (its `auto_da_alloc` for a
-/// file rewritten in place), together some 8 ms of the paper case's 26 ms (the whole process
-/// with its CSV, 11 runs each: 34.1 ms into the folder of the run before, 26.3 ms into a fresh
-/// one). The new file has the old one's permissions.
+/// removed later ([`OldFile`]): truncating it frees its pages in the run's thread, and ext4
+/// then writes the new file out as it is closed (its `auto_da_alloc` for a file rewritten in
+/// place), together some 8 ms of the paper case's 26 ms (the whole process with its CSV, 11
+/// runs each: 34.1 ms into the folder of the run before, 26.3 ms into a fresh one). The new
+/// file has the old one's permissions.
 fn create_fresh(path: &Path) -> std::io::Result<(std::fs::File, OldFile)> {
     use std::sync::atomic::{AtomicU64, Ordering};
     static ASIDE: AtomicU64 = AtomicU64::new(0);
@@ -165,12 +165,19 @@ fn create_fresh(path: &Path) -> std::io::Result<(std::fs::File, OldFile)> {
             ASIDE.fetch_add(1, Ordering::Relaxed)
         ));
         if std::fs::rename(path, &aside).is_ok() {
+            let f = match std::fs::File::create(path) {
+                Ok(f) => f,
+                Err(e) => {
+                    // (the old file back where it was, as a failed truncation leaves it)
+                    let _ = std::fs::rename(&aside, path);
+                    return Err(e);
+                }
+            };
             let old = OldFile {
                 aside: Some(aside),
                 since: Some(std::time::Instant::now()),
                 removal: None,
             };
-            let f = std::fs::File::create(path)?;
             f.set_permissions(m.permissions())?;
             return Ok((f, old));
         }
