@@ -70,17 +70,27 @@ pub const CSV_HEADER: [&str; 28] = [
     "faults",
 ];
 
+/// A row's first three floating-point columns (`t_s`, `w`, `w_hat`), in [`CSV_HEADER`] order.
+const SCALAR_COLUMNS: [fn(&Row) -> f64; 3] = [|r| r.t_s, |r| r.w, |r| r.w_hat];
+
+/// The per-corner columns that follow them, four each (front left, front right, rear left,
+/// rear right), in [`CSV_HEADER`] order.
+const CORNER_COLUMNS: [fn(&Row) -> &[f64; 4]; 5] = [
+    |r| &r.dn_n,
+    |r| &r.dn_hat_n,
+    |r| &r.v_mps,
+    |r| &r.force_n,
+    |r| &r.current_a,
+];
+
 /// The 23 floating-point columns of a row, in [`CSV_HEADER`] order.
 fn floats(r: &Row) -> [f64; 23] {
     let mut v = [0.0; 23];
-    v[0] = r.t_s;
-    v[1] = r.w;
-    v[2] = r.w_hat;
-    for (k, a) in [r.dn_n, r.dn_hat_n, r.v_mps, r.force_n, r.current_a]
-        .iter()
-        .enumerate()
-    {
-        v[3 + 4 * k..7 + 4 * k].copy_from_slice(a);
+    for (k, column) in SCALAR_COLUMNS.iter().enumerate() {
+        v[k] = column(r);
+    }
+    for (k, field) in CORNER_COLUMNS.iter().enumerate() {
+        v[3 + 4 * k..7 + 4 * k].copy_from_slice(field(r));
     }
     v
 }
@@ -452,21 +462,12 @@ impl Recorder for ParquetRecorder {
         while !rows.is_empty() {
             let take = (ROW_GROUP - self.count.len()).min(rows.len());
             let (now, rest) = rows.split_at(take);
-            let [t, w, w_hat, columns @ ..] = &mut self.floats[..] else {
-                unreachable!("23 columns")
-            };
-            t.extend(now.iter().map(|r| r.t_s));
-            w.extend(now.iter().map(|r| r.w));
-            w_hat.extend(now.iter().map(|r| r.w_hat));
-            let fields: [fn(&Row) -> &[f64; 4]; 5] = [
-                |r| &r.dn_n,
-                |r| &r.dn_hat_n,
-                |r| &r.v_mps,
-                |r| &r.force_n,
-                |r| &r.current_a,
-            ];
-            for (k, c) in columns.iter_mut().enumerate() {
-                let (field, corner) = (fields[k / 4], k % 4);
+            let (scalars, corners) = self.floats.split_at_mut(SCALAR_COLUMNS.len());
+            for (c, column) in scalars.iter_mut().zip(SCALAR_COLUMNS) {
+                c.extend(now.iter().map(column));
+            }
+            for (k, c) in corners.iter_mut().enumerate() {
+                let (field, corner) = (CORNER_COLUMNS[k / 4], k % 4);
                 c.extend(now.iter().map(|r| field(r)[corner]));
             }
             for (j, c) in self.faults.iter_mut().enumerate() {
