@@ -153,6 +153,9 @@ impl Plant for Watched {
         self.m.step(f, dt);
         self.energy.push(self.m.energy_j());
     }
+    fn prepare(&mut self, dt: f64) {
+        self.m.prepare(dt)
+    }
 }
 
 #[test]
@@ -278,6 +281,31 @@ fn a_failed_accelerometer_falls_back_on_its_corner_only() {
         r.faults_per_corner
     );
     assert!(r.ride.w_mean.is_finite());
+}
+
+/// The run loop prepares a model it is handed by reference (`&mut`, as the command line hands
+/// its boxed model): the exact step of the starting contact is there before the first step,
+/// outside the run's clock, not built in that step.
+#[test]
+fn the_run_loop_prepares_a_model_handed_to_it_by_reference() {
+    let s =
+        Scenario::load(Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenarios/paper.toml"))
+            .unwrap();
+    let p = honker::jobs::vehicle_params(&s).unwrap();
+    let road = honker::road_for(&s, &p).unwrap();
+    let mut boxed = Box::new(ReferenceModel::new(p, road, [s.seat_x_m, s.seat_y_m]));
+    assert_eq!(
+        boxed.exact_form(),
+        None,
+        "a new model has no exact step yet"
+    );
+    let ctrl = honker::jobs::make_controller("wheel-load", &s, &p).unwrap();
+    let r = honker::sim::Runner::new(boxed.as_mut(), &p, &s, ctrl, "reference");
+    assert_eq!(
+        r.plant.exact_form(),
+        Some(honker::reference::ExactForm::Split),
+        "the run loop's model before its first step: no exact step built"
+    );
 }
 
 /// The exact step built before the run (`Plant::prepare`, outside the run's clock) is the one

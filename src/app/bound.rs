@@ -83,6 +83,9 @@ impl Plant for TellingPlant {
     fn step(&mut self, damper_n: &[f64; 4], dt: f64) {
         self.inner.step(damper_n, dt)
     }
+    fn prepare(&mut self, dt: f64) {
+        self.inner.prepare(dt)
+    }
 }
 
 /// The semi-active oracle: the `mpc` planner on the true state and the whole road.

@@ -57,7 +57,10 @@ pub trait Plant {
     fn step(&mut self, damper_n: &[f64; 4], dt: f64);
     /// Get ready to step by `dt` (s): set-up a plant would otherwise do in its first step.
     /// The run loop calls it before its clock starts; the steps are the same without it.
-    fn prepare(&mut self, _dt: f64) {}
+    ///
+    /// No default: a plant that wraps another must pass it on, or the wrapped plant's set-up
+    /// falls back into its first step, inside the run's clock.
+    fn prepare(&mut self, dt: f64);
 }
 
 /// A road profile sampled by distance along two tracks.
@@ -256,5 +259,8 @@ impl<T: Plant + ?Sized> Plant for &mut T {
     }
     fn step(&mut self, damper_n: &[f64; 4], dt: f64) {
         (**self).step(damper_n, dt)
+    }
+    fn prepare(&mut self, dt: f64) {
+        (**self).prepare(dt)
     }
 }

@@ -663,6 +663,9 @@ impl Plant for RapierHonker {
         self.t_s
     }
 
+    /// Nothing to build ahead: rapier builds its solver from the bodies and joints every step.
+    fn prepare(&mut self, _dt: f64) {}
+
     fn truth(&self) -> PlantTruth {
         self.truth
     }
