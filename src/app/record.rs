@@ -175,7 +175,9 @@ fn create_fresh(path: &Path) -> std::io::Result<(std::fs::File, OldFile)> {
             ASIDE.fetch_add(1, Ordering::Relaxed)
         ));
         if std::fs::rename(path, &aside).is_ok() {
-            let f = match std::fs::File::create(path) {
+            let created = std::fs::File::create(path)
+                .and_then(|f| f.set_permissions(m.permissions()).map(|()| f));
+            let f = match created {
                 Ok(f) => f,
                 Err(e) => {
                     // (the old file back where it was, as a failed truncation leaves it)
@@ -188,7 +190,6 @@ fn create_fresh(path: &Path) -> std::io::Result<(std::fs::File, OldFile)> {
                 since: Some(std::time::Instant::now()),
                 removal: None,
             };
-            f.set_permissions(m.permissions())?;
             return Ok((f, old));
         }
     }
