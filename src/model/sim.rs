@@ -115,14 +115,13 @@ pub struct Runner<P: Plant, C: std::ops::DerefMut<Target = dyn Controller>> {
 impl<P: Plant, C: std::ops::DerefMut<Target = dyn Controller>> Runner<P, C> {
     /// A runner at the plant's current state.
     pub fn new(
-        plant: P,
+        mut plant: P,
         params: &VehicleParams,
         scenario: &Scenario,
         controller: C,
         model: &str,
     ) -> Self {
         let dt = scenario.dt_s;
-        let mut plant = plant;
         plant.prepare(dt);
         let suspension = Suspension::new(
             corner_dampers(scenario, &*controller),
