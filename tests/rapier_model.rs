@@ -298,3 +298,50 @@ fn far_along_a_road_the_vehicle_drives_at_its_speed() {
         "drove {driven:.3} m (want {want:.3}); mean W {w_rapier:.5} rapier, {w_reference:.5} reference"
     );
 }
+
+/// Driven hard near the body's heave and pitch modes (the four posts in phase, 0.12 m at 1.5 Hz)
+/// with a light damper (2 000 N s/m at each corner, about a third of the stock dampers'), each
+/// axle runs into its joint's stops and no further: the URDF's heave limits, -0.10 m in rebound
+/// and +0.08 m in bump. The limits are on the joints only near the stops (the rapier model's
+/// `Stops`): this shows they are on when needed. Past a stop by no more than 3 mm: the limit's
+/// row pushes back only once the axle is past it, so an axle meeting the stop at 1-2 m/s goes
+/// a step's travel (0.5-1 mm) beyond, and the row's bias then brings it back over a few steps.
+#[test]
+fn driven_into_its_stops_the_axle_stops_at_them() {
+    let u = HonkerUrdf::shipped();
+    let dt = 0.0005;
+    let c = 2000.0;
+    let road = Road::sine(0.12, 2.0 * std::f64::consts::PI * 1.5, [0.0; 4], 1.0);
+    let mut m = RapierHonker::new(&u, road, dt, [0.3, 0.35], RapierOptions::default(), None);
+    let mut lo = [f64::INFINITY; 2];
+    let mut hi = [f64::NEG_INFINITY; 2];
+    for _ in 0..(8.0 / dt) as usize {
+        // a linear damper: tension c v for an extending damper
+        let v = m.truth().damper_velocity_mps;
+        m.step(&v.map(|v| c * v), dt);
+        let d = m.axle_travel_m();
+        for a in 0..2 {
+            lo[a] = lo[a].min(d[a]);
+            hi[a] = hi[a].max(d[a]);
+        }
+    }
+    for a in 0..2 {
+        let [rebound, bump] = u.travel_limits_m[a];
+        eprintln!(
+            "axle {a}: travel {:.4} .. {:.4} m, stops at {rebound:.3} (rebound) and {bump:.3} (bump)",
+            lo[a], hi[a]
+        );
+        assert!(
+            lo[a] >= rebound - 3e-3 && hi[a] <= bump + 3e-3,
+            "axle {a} past a stop: travel {} .. {} m, stops {rebound} .. {bump}",
+            lo[a],
+            hi[a]
+        );
+        assert!(
+            lo[a] <= rebound + 1e-3 || hi[a] >= bump - 1e-3,
+            "axle {a} never reached a stop ({} .. {} m): the case does not test them",
+            lo[a],
+            hi[a]
+        );
+    }
+}

@@ -146,6 +146,8 @@ pub struct RapierHonker {
     p: VehicleParams,
     body: RigidBodyHandle,
     axles: [RigidBodyHandle; 2],
+    /// The axles' travel stops.
+    stops: [Stops; 2],
     ground: Ground,
     /// Seat points in the body frame and the axle frames, m.
     body_seat: [Vector; 4],
@@ -266,9 +268,59 @@ struct AxleAt {
     roll_rad: f64,
 }
 
+/// How near a travel stop (m) the axle comes before the stop's joint limit is put on the joint:
+/// 1 mm, a thousand times the f32 positions' rounding here, so the limit is on whenever rapier,
+/// reading the same poses at the start of its step, finds the axle at or past the stop.
+const STOP_MARGIN_M: f32 = 1e-3;
+
+/// An axle's bump and rebound stops: the heave limits of its joint to the body.
+///
+/// rapier builds and solves a limit's constraint row at every step whether or not the joint is
+/// at its limit (a fifth of the paper case's step, cachegrind); inside the limits the row's
+/// impulse is bounded to zero and moves nothing. So the limit is on the joint only while the
+/// axle is within [`STOP_MARGIN_M`] of a stop: the same impulses, to the bit, for the row's
+/// cost on the rare steps near a stop.
+#[derive(Clone, Copy)]
+struct Stops {
+    joint: ImpulseJointHandle,
+    /// The joint's anchor on the body, body frame, m.
+    anchor: Vector,
+    /// Heave travel from the anchor at the rebound and the bump stop, m.
+    limits_m: [f32; 2],
+    /// Whether the limits are on the joint now.
+    on: bool,
+}
+
+impl Stops {
+    /// The axle's heave travel from its static place for an axle at `axle` hung from a body at
+    /// `body` (m, up positive), as the joint's limit reads it: the axle's centre from the anchor
+    /// along the anchor frame's z (the body's).
+    fn travel_m(&self, body: &Pose, axle: &Pose) -> f32 {
+        (axle.translation - body.transform_point(self.anchor)).dot(body.rotation * Vector::Z)
+    }
+
+    /// Put the limits on or take them off for an axle at `axle` hung from a body at `body`.
+    fn update(&mut self, joints: &mut ImpulseJointSet, body: &Pose, axle: &Pose) {
+        let travel = self.travel_m(body, axle);
+        let [rebound, bump] = self.limits_m;
+        let near = travel <= rebound + STOP_MARGIN_M || travel >= bump - STOP_MARGIN_M;
+        if near == self.on {
+            return;
+        }
+        self.on = near;
+        if let Some(j) = joints.get_mut(self.joint, false) {
+            if near {
+                j.data.set_limits(JointAxis::LinZ, self.limits_m);
+            } else {
+                j.data.limit_axes.remove(JointAxesMask::LIN_Z);
+            }
+        }
+    }
+}
+
 /// Axle `a` (0 front, 1 rear) as a rigid body with the URDF's mass and inertias (wheels lumped
 /// in), hung from the body at `body_xz` (m) by a joint free in heave and roll, its heave limited
-/// by the travel stops.
+/// by the travel stops ([`Stops`], on when near).
 fn insert_axle(
     world: &mut PhysicsWorld,
     u: &HonkerUrdf,
@@ -277,7 +329,7 @@ fn insert_axle(
     [body_x, body_z]: [f64; 2],
     at: AxleAt,
     linvel: Vector,
-) -> RigidBodyHandle {
+) -> (RigidBodyHandle, Stops) {
     let p = &u.params;
     let (m, jx) = if a == 0 {
         (p.front_axle_mass_kg, p.front_axle_roll_inertia_kgm2)
@@ -298,19 +350,23 @@ fn insert_axle(
             )),
     );
     let lim = u.travel_limits_m[a];
+    let anchor = Vector::new((at.x_m - body_x) as f32, 0.0, (at.z_m - body_z) as f32);
     let joint = GenericJointBuilder::new(
         JointAxesMask::LIN_X | JointAxesMask::LIN_Y | JointAxesMask::ANG_Y | JointAxesMask::ANG_Z,
     )
-    .local_frame1(Pose::from_translation(Vector::new(
-        (at.x_m - body_x) as f32,
-        0.0,
-        (at.z_m - body_z) as f32,
-    )))
+    .local_frame1(Pose::from_translation(anchor))
     .local_frame2(Pose::IDENTITY)
-    .limits(JointAxis::LinZ, [lim[0] as f32, lim[1] as f32])
     .build();
-    world.insert_impulse_joint(body, h, joint);
-    h
+    let joint = world.insert_impulse_joint(body, h, joint);
+    let mut stops = Stops {
+        joint,
+        anchor,
+        limits_m: [lim[0] as f32, lim[1] as f32],
+        on: false,
+    };
+    let (pb, pa) = (*world.bodies[body].position(), *world.bodies[h].position());
+    stops.update(&mut world.impulse_joints, &pb, &pa);
+    (h, stops)
 }
 
 impl RapierHonker {
@@ -381,6 +437,7 @@ impl RapierHonker {
             };
             insert_axle(&mut world, u, a, body, [body_x, body_z], at, linvel)
         });
+        let (axles, stops) = ([axles[0].0, axles[1].0], [axles[0].1, axles[1].1]);
         let mut ground = ground_for(&road, heightfield, &p, start - origin_x_m);
         if let Ground::Terrain {
             pose, centre_x_m, ..
@@ -416,6 +473,7 @@ impl RapierHonker {
             p,
             body,
             axles,
+            stops,
             ground,
             body_seat,
             axle_seat,
@@ -619,6 +677,13 @@ impl RapierHonker {
         )
     }
 
+    /// Each axle's heave travel from its static place along the body's vertical (m, up, towards
+    /// the bump stop, positive): what its joint's travel limits act on.
+    pub fn axle_travel_m(&self) -> [f64; 2] {
+        let (body, axles) = self.kin;
+        [0, 1].map(|a| self.stops[a].travel_m(&body.pose, &axles[a].pose) as f64)
+    }
+
     /// Give the body a heave velocity (m/s) and a pitch rate about +y (rad/s; positive lowers
     /// the front, as the 7-DOF model's theta), for free-decay tests.
     pub fn kick_body(&mut self, heave_mps: f64, pitch_rps: f64) {
@@ -708,6 +773,9 @@ impl Plant for RapierHonker {
             rb.reset_torques(false);
             rb.add_force(w.force, false);
             rb.add_torque(w.torque, false);
+        }
+        for (stops, axle) in self.stops.iter_mut().zip(&axles) {
+            stops.update(&mut self.world.impulse_joints, &body.pose, &axle.pose);
         }
         self.world.integration_parameters.dt = dt as f32;
         self.world.step();
