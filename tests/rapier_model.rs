@@ -304,8 +304,9 @@ fn far_along_a_road_the_vehicle_drives_at_its_speed() {
 /// axle runs into its joint's stops and no further: the URDF's heave limits, -0.10 m in rebound
 /// and +0.08 m in bump. The limits are on the joints only near the stops (the rapier model's
 /// `Stops`): this shows they are on when needed. Past a stop by no more than 3 mm: the limit's
-/// row pushes back only once the axle is past it, so an axle meeting the stop at 1-2 m/s goes
-/// a step's travel (0.5-1 mm) beyond, and the row's bias then brings it back over a few steps.
+/// row acts only once the axle is past it, a step's travel (0.5-1 mm at 1-2 m/s), and the one
+/// solver iteration, the row sharing the body with the other joint's rows, stops the axle over
+/// a few steps rather than at once (measured here: 1-2 mm; taken off the joints, 150 mm).
 #[test]
 fn driven_into_its_stops_the_axle_stops_at_them() {
     let u = HonkerUrdf::shipped();

@@ -274,6 +274,7 @@ fn build(
                 [s.seat_x_m, s.seat_y_m],
                 crate::rapier_model::RapierOptions {
                     solver_iterations: s.rapier_solver_iterations,
+                    ..Default::default()
                 },
                 hf.as_ref(),
             );

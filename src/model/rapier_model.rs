@@ -109,12 +109,21 @@ pub struct RapierOptions {
     /// Solver iterations per step (default 1: against the reference model it agrees as well as
     /// 4 or better, measured on the paper case: mean W within 0.2 % at 1 kHz, and it costs less).
     pub solver_iterations: usize,
+    /// rapier's passes without bias after each iteration's position update (its
+    /// `num_internal_stabilization_iterations`; rapier's own default 1, here 0). The pass takes
+    /// the joints' error-correcting velocity back out of the bodies; the Honker's joints keep
+    /// their errors at the f32 rounding's level, and without the pass its mean W moves by
+    /// 7e-7 (the paper case), 3e-5 to 5e-4 (offroad-1, offroad-2, class-c-60kmh; wheel-load),
+    /// against 1-1.5 % between one solver iteration and eight on the same roads, for 5 % of the
+    /// step's instructions (benches/README.md).
+    pub stabilization_iterations: usize,
 }
 
 impl Default for RapierOptions {
     fn default() -> Self {
         Self {
             solver_iterations: 1,
+            stabilization_iterations: 0,
         }
     }
 }
@@ -386,6 +395,9 @@ impl RapierHonker {
         world.gravity = Vector::new(0.0, 0.0, -g as f32);
         world.integration_parameters.dt = dt_s as f32;
         world.integration_parameters.num_solver_iterations = opts.solver_iterations;
+        world
+            .integration_parameters
+            .num_internal_stabilization_iterations = opts.stabilization_iterations;
         // No continuous collision detection: the world holds no colliders (the tyres cast rays
         // against the ground outside it), and its per-body test for fast motion was 5 % of the
         // step's instructions (cachegrind, the paper case), for no change of a bit.
