@@ -7,7 +7,8 @@
 //!   are dynamic rigid bodies;
 //! - each axle hangs from the body on a generic joint that locks longitudinal and lateral
 //!   translation, pitch and yaw, and leaves heave (z) and roll (x) free, the two freedoms the leaf
-//!   springs leave an axle; the bump and rebound stops are the heave axis's joint limits;
+//!   springs leave an axle; the bump and rebound stops are the heave axis's joint limits (on
+//!   the joint only near a stop);
 //! - the leaf springs are equal and opposite forces `P_st + k U` between the body and the axle,
 //!   applied at the body's centre-of-mass height above each spring seat, as in the 7-DOF model
 //!   (attached at axle height, the preload tilting with the body lowered the pitch frequency by
@@ -18,10 +19,12 @@
 //!   controller (the MR damper's force depends on a current the solver knows nothing of);
 //! - the forces on each body are summed, with their moments about its centre of mass, and handed
 //!   to rapier once per body and step (user forces and torques persist in rapier until cleared);
-//! - the tyres are vertical spring-dampers to the ground found by parry ray casts from each wheel
-//!   centre: the rig's four posts (cuboids moving with the excitation) or the terrain's
+//! - the tyres are vertical spring-dampers to the ground found by ray casts straight down from
+//!   each wheel centre: onto the rig's four posts (cuboids moving with the excitation, their top
+//!   face found in closed form as parry's cuboid cast finds it) or by parry onto the terrain's
 //!   heightfield (cast against the cells under the wheel one by one: a ray through the whole
-//!   field's traversal can slip through a cell edge); a tyre cannot pull, its force is applied at the contact point;
+//!   field's traversal can slip through a cell edge); a tyre cannot pull, its force is applied
+//!   at the contact point;
 //! - the heading is held, as the 7-DOF model has no yaw: once the yaw passes 0.1 mrad the three
 //!   bodies are turned back about the vertical by it (with vertical tyre forces only, roll and
 //!   pitch together turn a free body about the vertical).
@@ -103,6 +106,22 @@ fn cast_by_cells(
         .map(|h| h.transform_by(pose))
 }
 
+/// Where a ray straight down from `origin` (world, m) meets a rig post standing upright with its
+/// centre at `centre` and half extents `half` (m): the time of impact along the ray (m), zero
+/// for a ray that starts inside the post, `None` for one that passes beside it, starts below it
+/// or would reach it only past `max_toi`. It is parry's solid ray cast on the cuboid (its slab
+/// test: the top face at `(origin - centre).z - half.z`, to the bit), without the pose's
+/// transforms and the two other axes' slabs: the four casts were a twentieth of the rapier
+/// step (cachegrind, the paper case).
+fn post_top_hit(centre: Vector, half: Vector, origin: Vector, max_toi: f32) -> Option<f32> {
+    let local = origin - centre;
+    if local.x.abs() > half.x || local.y.abs() > half.y || local.z < -half.z {
+        return None;
+    }
+    let toi = (local.z - half.z).max(0.0);
+    (toi <= max_toi).then_some(toi)
+}
+
 /// Options of the rapier model.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RapierOptions {
@@ -133,7 +152,8 @@ impl Default for RapierOptions {
 enum Ground {
     /// Four posts (cuboids, top face at the road height), one under each wheel, moved with the road.
     Rig {
-        post: SharedShape,
+        /// A post's half extents, m.
+        post: Vector,
         xy: [[f32; 2]; 4],
         road: Road,
     },
@@ -262,7 +282,7 @@ fn ground_for(
         other => {
             let xy = p.wheel_xy_m(rear_x_m).map(|[x, y]| [x as f32, y as f32]);
             Ground::Rig {
-                post: SharedShape::cuboid(0.4, 0.3, POST_HALF_HEIGHT),
+                post: Vector::new(0.4, 0.3, POST_HALF_HEIGHT),
                 xy,
                 road: other.clone(),
             }
@@ -538,8 +558,7 @@ impl RapierHonker {
             };
             let (centre, v_centre) = axles[a].point(Vector::new(0.0, y as f32, 0.0));
             let vz = v_centre.z as f64;
-            // Down from half a metre above the wheel centre: onto the rig's post (a cuboid, one
-            // ray), or onto the terrain cell by cell (see `cast_by_cells`: the grid lines run
+            // Down from half a metre above the wheel centre: onto the rig's post's top face, or onto the terrain cell by cell (see `cast_by_cells`: the grid lines run
             // exactly under the wheel tracks, where a ray through the whole field slips through).
             let max_toi = 0.5 + self.radius[i] as f32 + 1.0;
             let ray = Ray::new(
@@ -548,13 +567,11 @@ impl RapierHonker {
             );
             let (hit, ground_vz) = match &self.ground {
                 Ground::Rig { post, xy, .. } => {
-                    let pose = Pose::from_translation(Vector::new(
-                        xy[i][0],
-                        xy[i][1],
-                        road_z[i] as f32 - POST_HALF_HEIGHT,
-                    ));
+                    let centre =
+                        Vector::new(xy[i][0], xy[i][1], road_z[i] as f32 - POST_HALF_HEIGHT);
                     (
-                        post.cast_ray_and_get_normal(&pose, &ray, max_toi, true),
+                        post_top_hit(centre, *post, ray.origin, max_toi)
+                            .map(|toi| RayIntersection::new(toi, Vector::Z, FeatureId::Unknown)),
                         road_zd[i],
                     )
                 }
@@ -801,6 +818,54 @@ impl Plant for RapierHonker {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The rig post's hit against parry's solid ray cast on the same cuboid (the reference it
+    /// stands in for): rays straight down from above, inside and below the post, beside it, on
+    /// its edges and a rounding off them, near and past the longest cast. Every time of impact
+    /// the same to the bit, every miss a miss.
+    #[test]
+    fn a_rays_hit_on_a_rig_post_is_parrys() {
+        let half = Vector::new(0.4, 0.3, POST_HALF_HEIGHT);
+        let shape = SharedShape::cuboid(half.x, half.y, half.z);
+        let (mut hits, mut misses) = (0, 0);
+        let offs = [
+            0.0, 0.1, 0.3999999, 0.4, 0.4000001, 0.29999998, 0.3, 0.30000001, -0.4, -0.3, -0.41,
+            1.0,
+        ];
+        for k in 0..20_000u32 {
+            // a post's centre at a road height, a wheel centre over it at some height
+            let c = Vector::new(
+                -1.2 + 0.37 * (k % 7) as f32,
+                0.8 * ((k % 2) as f32 * 2.0 - 1.0),
+                0.05 * ((k as f32) * 0.013).sin() - POST_HALF_HEIGHT,
+            );
+            let dx = offs[(k % 12) as usize];
+            let dy = offs[((k / 12) % 12) as usize];
+            let dz = -0.2 + 2.0 * ((k / 144) as f32 / 139.0);
+            let origin = c + Vector::new(dx, dy, dz);
+            let max_toi = 0.5 + 0.4 + (k % 3) as f32 * 0.4;
+            let ray = Ray::new(origin, Vector::new(0.0, 0.0, -1.0));
+            let want = shape
+                .cast_ray_and_get_normal(&Pose::from_translation(c), &ray, max_toi, true)
+                .map(|h| h.time_of_impact);
+            let got = post_top_hit(c, half, origin, max_toi);
+            assert_eq!(
+                got.map(f32::to_bits),
+                want.map(f32::to_bits),
+                "ray from {origin:?} over a post at {c:?}, longest cast {max_toi}: \
+                 post_top_hit {got:?}, parry {want:?}"
+            );
+            if got.is_some() {
+                hits += 1;
+            } else {
+                misses += 1;
+            }
+        }
+        assert!(
+            hits > 5_000 && misses > 5_000,
+            "{hits} hits, {misses} misses"
+        );
+    }
 
     /// Vertical rays over a 15 km field at its far end, on cell edges and corners and just off
     /// them: where parry's traversal of the whole field misses, the cell-by-cell cast finds the
