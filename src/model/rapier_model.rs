@@ -828,8 +828,19 @@ mod tests {
         let half = Vector::new(0.4, 0.3, POST_HALF_HEIGHT);
         let shape = SharedShape::cuboid(half.x, half.y, half.z);
         let (mut hits, mut misses) = (0, 0);
+        // the edges (x 0.4, y 0.3) and a rounding either side of them
         let offs = [
-            0.0, 0.1, 0.3999999, 0.4, 0.4000001, 0.29999998, 0.3, 0.30000001, -0.4, -0.3, -0.41,
+            0.0,
+            0.1,
+            0.4f32.next_down(),
+            0.4,
+            0.4f32.next_up(),
+            0.3f32.next_down(),
+            0.3,
+            0.3f32.next_up(),
+            -0.4,
+            -0.3,
+            -0.41,
             1.0,
         ];
         for k in 0..20_000u32 {
