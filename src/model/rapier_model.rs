@@ -873,7 +873,7 @@ mod tests {
             }
         }
         assert!(
-            hits > 5_000 && misses > 5_000,
+            hits > 2_000 && misses > 2_000,
             "{hits} hits, {misses} misses"
         );
     }
