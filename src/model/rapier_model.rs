@@ -6,9 +6,12 @@
 //! - the body and the two axles (each with its wheels lumped in, as the URDF's inertials give)
 //!   are dynamic rigid bodies;
 //! - each axle hangs from the body on a generic joint that locks longitudinal and lateral
-//!   translation, pitch and yaw, and leaves heave (z) and roll (x) free, the two freedoms the leaf
-//!   springs leave an axle; the bump and rebound stops are the heave axis's joint limits (on
-//!   the joint only near a stop);
+//!   translation and leaves heave (z) and roll (x) free, the two freedoms the leaf springs leave
+//!   an axle; the axle's pitch and yaw are locked in the world (its rigid body's locked
+//!   rotations), as the 7-DOF model's axles heave and roll only (locked by the joint instead,
+//!   the axle pitching with the body, its pitch inertia added to the body's and the pitch
+//!   frequency 0.30 % from the linear model's against 0.26 %); the bump and rebound stops are
+//!   the heave axis's joint limits (on the joint only near a stop);
 //! - the leaf springs are equal and opposite forces `P_st + k U` between the body and the axle,
 //!   applied at the body's centre-of-mass height above each spring seat, as in the 7-DOF model
 //!   (attached at axle height, the preload tilting with the body lowered the pitch frequency by
@@ -348,8 +351,9 @@ impl Stops {
 }
 
 /// Axle `a` (0 front, 1 rear) as a rigid body with the URDF's mass and inertias (wheels lumped
-/// in), hung from the body at `body_xz` (m) by a joint free in heave and roll, its heave limited
-/// by the travel stops ([`Stops`], on when near).
+/// in), hung from the body at `body_xz` (m) by a joint that holds it under its anchor along and
+/// across the body, free in heave and roll (the axle's pitch and yaw locked on the axle itself),
+/// its heave limited by the travel stops ([`Stops`], on when near).
 fn insert_axle(
     world: &mut PhysicsWorld,
     u: &HonkerUrdf,
@@ -372,6 +376,7 @@ fn insert_axle(
             .rotation(Vector::new(at.roll_rad as f32, 0.0, 0.0))
             .linvel(linvel)
             .can_sleep(false)
+            .locked_axes(LockedAxes::ROTATION_LOCKED_Y | LockedAxes::ROTATION_LOCKED_Z)
             .additional_mass_properties(MassProperties::new(
                 Vector::ZERO,
                 m as f32,
@@ -380,12 +385,13 @@ fn insert_axle(
     );
     let lim = u.travel_limits_m[a];
     let anchor = Vector::new((at.x_m - body_x) as f32, 0.0, (at.z_m - body_z) as f32);
-    let joint = GenericJointBuilder::new(
-        JointAxesMask::LIN_X | JointAxesMask::LIN_Y | JointAxesMask::ANG_Y | JointAxesMask::ANG_Z,
-    )
-    .local_frame1(Pose::from_translation(anchor))
-    .local_frame2(Pose::IDENTITY)
-    .build();
+    // The joint holds the axle under its anchor along and across the body; its pitch and yaw
+    // are held by the axle's own locked rotations instead (two rows fewer for rapier to build
+    // and solve, 8 % of its step).
+    let joint = GenericJointBuilder::new(JointAxesMask::LIN_X | JointAxesMask::LIN_Y)
+        .local_frame1(Pose::from_translation(anchor))
+        .local_frame2(Pose::IDENTITY)
+        .build();
     let joint = world.insert_impulse_joint(body, h, joint);
     let mut stops = Stops {
         joint,
