@@ -200,8 +200,19 @@ pub struct RapierHonker {
     prev_seat_point_v: f64,
     /// The body's and the axles' kinematics as `refresh` read them, for the next step's forces.
     kin: (BodyKin, [BodyKin; 2]),
+    /// Where each corner's forces act, in the world, as `refresh` found them.
+    at_w: [ForcePoints; 4],
     /// Where along the road the world's origin is now, m (see [`Self::recentre`]).
     origin_x_m: f64,
+}
+
+/// A corner's damper mounts and spring seats on the body and the axle, in the world (m).
+#[derive(Clone, Copy, Default)]
+struct ForcePoints {
+    body_mount: Vector,
+    axle_mount: Vector,
+    body_seat: Vector,
+    axle_seat: Vector,
 }
 
 /// One body's pose and velocities, read once per step.
@@ -507,6 +518,7 @@ impl RapierHonker {
         );
         let mut m = Self {
             kin,
+            at_w: [ForcePoints::default(); 4],
             world,
             p,
             body,
@@ -616,8 +628,14 @@ impl RapierHonker {
             let a = i / 2;
             let (pb, vb) = body.point_vz(self.body_seat[i]);
             let (pa, va) = axles[a].point_vz(self.axle_seat[i]);
-            let (_, vmb) = body.point_vz(self.body_mount[i]);
-            let (_, vma) = axles[a].point_vz(self.axle_mount[i]);
+            let (mb, vmb) = body.point_vz(self.body_mount[i]);
+            let (ma, vma) = axles[a].point_vz(self.axle_mount[i]);
+            self.at_w[i] = ForcePoints {
+                body_mount: mb,
+                axle_mount: ma,
+                body_seat: pb,
+                axle_seat: pa,
+            };
             t.spring_deflection_m[i] = (pb.z - pa.z) as f64 - self.seat_gap[i];
             t.spring_force_n[i] = p.spring_rate_npm[i] * t.spring_deflection_m[i];
             t.damper_velocity_mps[i] = vmb - vma;
@@ -779,20 +797,17 @@ impl Plant for RapierHonker {
             let a = i / 2;
             // Damper: tension F pulls the mounts together along the vertical.
             let f = Vector::new(0.0, 0.0, damper_n[i] as f32);
-            let pb = body.pose.transform_point(self.body_mount[i]);
-            let pa = axles[a].pose.transform_point(self.axle_mount[i]);
-            on_body.add_at(-f, pb, body.com);
-            on_axle[a].add_at(f, pa, axles[a].com);
+            let at = &self.at_w[i];
+            on_body.add_at(-f, at.body_mount, body.com);
+            on_axle[a].add_at(f, at.axle_mount, axles[a].com);
             // Leaf spring at its seat: static preload plus k U (tension positive).
             let fs = Vector::new(
                 0.0,
                 0.0,
                 (self.truth.spring_force_n[i] - self.spring_preload[i]) as f32,
             );
-            let sb = body.pose.transform_point(self.body_seat[i]);
-            let sa = axles[a].pose.transform_point(self.axle_seat[i]);
-            on_body.add_at(-fs, sb, body.com);
-            on_axle[a].add_at(fs, sa, axles[a].com);
+            on_body.add_at(-fs, at.body_seat, body.com);
+            on_axle[a].add_at(fs, at.axle_seat, axles[a].com);
             // Tyre: the ground pushes the axle up at the contact point.
             let ft = Vector::new(0.0, 0.0, self.tyre_force[i] as f32);
             on_axle[a].add_at(ft, self.tyre_point[i], axles[a].com);
