@@ -211,8 +211,9 @@ fn on_road(s: &Scenario, road: Road, hf: Option<&terrain::HeightField>) -> Rapie
 /// the held heading keeps it so (the tyres push vertically only, and roll and pitch oscillating
 /// together turn a free body about the vertical: 1.2 rad after 200 s of this road before the
 /// heading was held, the axles 1.2 m off the centre line). 200 s of class D at 15 km/h: the
-/// heading within a milliradian, the axles' centres within a centimetre of the centre line (the
-/// joints' lateral lock is held by impulses, not exactly).
+/// body's heading and each axle's within a milliradian (an axle turned with the body at each
+/// turn of its heading kept the yaw: 24 mrad here), the axles' centres within a centimetre of
+/// the centre line (the joints' lateral lock is held by impulses, not exactly).
 #[test]
 fn on_a_long_rough_road_the_vehicle_keeps_its_heading_and_its_line() {
     let (s, road, hf) = class_d(200.0, 900.0);
@@ -220,13 +221,15 @@ fn on_a_long_rough_road_the_vehicle_keeps_its_heading_and_its_line() {
     let (mut worst_yaw, mut worst_y) = (0.0f64, 0.0f64);
     for k in 0..200_000 {
         if k % 1000 == 0 {
-            let poses = m.poses();
-            let q = poses[0].1;
-            let yaw = (2.0 * (q[3] * q[2] + q[0] * q[1]))
-                .atan2(1.0 - 2.0 * (q[1] * q[1] + q[2] * q[2])) as f64;
-            worst_yaw = worst_yaw.max(yaw.abs());
-            for (t, _) in &poses[1..] {
-                worst_y = worst_y.max((t[1] as f64).abs());
+            // the body's and the two axles' yaw, the axles' places across the road
+            for (i, (t, q)) in m.poses().iter().enumerate() {
+                let yaw = (2.0 * (q[3] * q[2] + q[0] * q[1]))
+                    .atan2(1.0 - 2.0 * (q[1] * q[1] + q[2] * q[2]))
+                    as f64;
+                worst_yaw = worst_yaw.max(yaw.abs());
+                if i > 0 {
+                    worst_y = worst_y.max((t[1] as f64).abs());
+                }
             }
         }
         // the stock damper

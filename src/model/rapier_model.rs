@@ -660,8 +660,8 @@ impl RapierHonker {
         self.truth = t;
     }
 
-    /// Turn the three bodies back about the vertical through the body's centre of mass by the
-    /// yaw the last steps left, once it passes [`HEADING_TOLERANCE_RAD`] (the velocities are
+    /// Turn the body back about the vertical through its centre of mass by the yaw the last steps
+    /// left, the axles' places with it, once it passes [`HEADING_TOLERANCE_RAD`] (the velocities are
     /// left as they are: the vehicle keeps its course along x). The 7-DOF model has no yaw, and
     /// nothing here holds the heading (the tyres push vertically only): with the body's vertical
     /// rotation locked, roll and pitch oscillating together still turn it about the vertical
@@ -679,11 +679,16 @@ impl RapierHonker {
         for h in [self.body, self.axles[0], self.axles[1]] {
             let rb = &mut self.world.bodies[h];
             let pose = *rb.position();
+            // The axles' own rotations are left: their yaw is locked and stays nought; turned
+            // with the body's they took on its yaw at every turn and kept it (the wheels then
+            // off square, mean W 11 % low over an hour of class D).
+            let rotation = if h == self.body {
+                undo * pose.rotation
+            } else {
+                pose.rotation
+            };
             rb.set_position(
-                Pose::from_parts(
-                    centre + undo * (pose.translation - centre),
-                    undo * pose.rotation,
-                ),
+                Pose::from_parts(centre + undo * (pose.translation - centre), rotation),
                 false,
             );
         }
