@@ -8,10 +8,10 @@
 //! - each axle hangs from the body on a generic joint that locks longitudinal and lateral
 //!   translation and leaves heave (z) and roll (x) free, the two freedoms the leaf springs leave
 //!   an axle; the axle's pitch and yaw are locked in the world (its rigid body's locked
-//!   rotations), as the 7-DOF model's axles heave and roll only (locked by the joint instead,
-//!   the axle pitching with the body, its pitch inertia added to the body's and the pitch
-//!   frequency 0.30 % from the linear model's against 0.26 %); the bump and rebound stops are
-//!   the heave axis's joint limits (on the joint only near a stop);
+//!   rotations), as the 7-DOF model's axles heave and roll only (locked by the joint, the axle
+//!   would pitch with the body and add its pitch inertia to the body's: the pitch frequency is
+//!   0.26 % from the linear model's so, 0.30 % that way); the bump and rebound stops are the
+//!   heave axis's joint limits (on the joint only near a stop);
 //! - the leaf springs are equal and opposite forces `P_st + k U` between the body and the axle,
 //!   applied at the body's centre-of-mass height above each spring seat, as in the 7-DOF model
 //!   (attached at axle height, the preload tilting with the body lowered the pitch frequency by
@@ -28,9 +28,9 @@
 //!   heightfield (cast against the cells under the wheel one by one: a ray through the whole
 //!   field's traversal can slip through a cell edge); a tyre cannot pull, its force is applied
 //!   at the contact point;
-//! - the heading is held, as the 7-DOF model has no yaw: once the yaw passes 0.1 mrad the three
-//!   bodies are turned back about the vertical by it (with vertical tyre forces only, roll and
-//!   pitch together turn a free body about the vertical).
+//! - the heading is held, as the 7-DOF model has no yaw: once the body's yaw passes 0.1 mrad it
+//!   is turned back about the vertical by it, the axles' places with it (with vertical tyre
+//!   forces only, roll and pitch together turn a free body about the vertical).
 //!
 //! The wheels' spin does not change the vertical dynamics; it is left to the drawing (the wheel
 //! angle is the distance driven over the radius), which keeps the physics at three bodies.
@@ -319,7 +319,7 @@ const STOP_MARGIN_M: f32 = 1e-3;
 /// An axle's bump and rebound stops: the heave limits of its joint to the body.
 ///
 /// rapier builds and solves a limit's constraint row at every step whether or not the joint is
-/// at its limit (a fifth of the paper case's step, cachegrind); inside the limits the row's
+/// at its limit (a twentieth of the paper case's step, cachegrind); inside the limits the row's
 /// impulse is bounded to zero and moves nothing. So the limit is on the joint only while the
 /// axle is within [`STOP_MARGIN_M`] of a stop: the same impulses, to the bit, for the row's
 /// cost on the rare steps near a stop.
@@ -576,8 +576,9 @@ impl RapierHonker {
             };
             let (centre, v_centre) = axles[a].point(Vector::new(0.0, y as f32, 0.0));
             let vz = v_centre.z as f64;
-            // Down from half a metre above the wheel centre: onto the rig's post's top face, or onto the terrain cell by cell (see `cast_by_cells`: the grid lines run
-            // exactly under the wheel tracks, where a ray through the whole field slips through).
+            // Down from half a metre above the wheel centre: onto the rig's post's top face, or
+            // onto the terrain cell by cell (see `cast_by_cells`: the grid lines run exactly
+            // under the wheel tracks, where a ray through the whole field slips through).
             let max_toi = 0.5 + self.radius[i] as f32 + 1.0;
             let ray = Ray::new(
                 centre + Vector::new(0.0, 0.0, 0.5),
