@@ -71,6 +71,12 @@ fn period(x: &[f64], dt: f64) -> f64 {
     (ups[ups.len() - 1] - ups[0]) as f64 * dt / (ups.len() - 1) as f64
 }
 
+/// Kicked in heave or pitch with no damper force, the rapier body rings at the 7-DOF linear
+/// model's frequencies: within 0.1 %. The periods are read off zero crossings to a step (0.5 ms
+/// over some five periods: 0.01 %), and rapier agrees to 0.01 % in heave and to the fourth digit
+/// in pitch; an axle made to follow the body's pitch (turning with it and swung along the road
+/// by it, as a joint locking them together does) adds to the body's pitch inertia and put the
+/// pitch 0.26-0.30 % low, which this catches.
 #[test]
 fn heave_and_pitch_free_decay_frequencies_match_the_linear_model() {
     let dt = 0.0005;
@@ -93,8 +99,8 @@ fn heave_and_pitch_free_decay_frequencies_match_the_linear_model() {
         let (tr, tl) = (period(&xr, dt), period(&xl, dt));
         let err = (tr - tl).abs() / tl;
         assert!(
-            err < 0.02,
-            "{label}: rapier {:.4} Hz, linear model {:.4} Hz ({:.2} %)",
+            err < 1e-3,
+            "{label}: rapier {:.4} Hz, linear model {:.4} Hz ({:.3} %)",
             1.0 / tr,
             1.0 / tl,
             err * 100.0
@@ -306,10 +312,11 @@ fn far_along_a_road_the_vehicle_drives_at_its_speed() {
 /// with a light damper (2 000 N s/m at each corner, about a third of the stock dampers'), each
 /// axle runs into its joint's stops and no further: the URDF's heave limits, -0.10 m in rebound
 /// and +0.08 m in bump. The limits are on the joints only near the stops (the rapier model's
-/// `Stops`): this shows they are on when needed. Past a stop by no more than 3 mm: the limit's
-/// row acts only once the axle is past it, a step's travel (0.5-1 mm at 1-2 m/s), and the one
-/// solver iteration, the row sharing the body with the other joint's rows, stops the axle over
-/// a few steps rather than at once (measured here: 1-2 mm; taken off the joints, 150 mm).
+/// `Stops`): this shows they are on when needed. A limit's row acts from the first step that
+/// starts past the stop, so an axle meeting it at v goes up to one step's travel, v dt, beyond
+/// (here up to 7 m/s, 3.5 mm); 0.5 mm more for the one solver iteration, which shares the body
+/// with the other joint's rows and need not stop the axle in that step. Taken off the joints,
+/// the axles went 150 mm past.
 #[test]
 fn driven_into_its_stops_the_axle_stops_at_them() {
     let u = HonkerUrdf::shipped();
@@ -317,35 +324,51 @@ fn driven_into_its_stops_the_axle_stops_at_them() {
     let c = 2000.0;
     let road = Road::sine(0.12, 2.0 * std::f64::consts::PI * 1.5, [0.0; 4], 1.0);
     let mut m = RapierHonker::new(&u, road, dt, [0.3, 0.35], RapierOptions::default(), None);
-    let mut lo = [f64::INFINITY; 2];
-    let mut hi = [f64::NEG_INFINITY; 2];
+    // per axle: the furthest past the rebound and the bump stop (m), the fastest crossing of
+    // each (m/s)
+    let mut past = [[0.0f64; 2]; 2];
+    let mut speed = [[0.0f64; 2]; 2];
+    let mut prev = m.axle_travel_m();
     for _ in 0..(8.0 / dt) as usize {
         // a linear damper: tension c v for an extending damper
         let v = m.truth().damper_velocity_mps;
         m.step(&v.map(|v| c * v), dt);
         let d = m.axle_travel_m();
         for a in 0..2 {
-            lo[a] = lo[a].min(d[a]);
-            hi[a] = hi[a].max(d[a]);
+            let [rebound, bump] = u.travel_limits_m[a];
+            let rate = (d[a] - prev[a]) / dt;
+            if prev[a] > rebound && d[a] <= rebound {
+                speed[a][0] = speed[a][0].max(-rate);
+            }
+            if prev[a] < bump && d[a] >= bump {
+                speed[a][1] = speed[a][1].max(rate);
+            }
+            past[a][0] = past[a][0].max(rebound - d[a]);
+            past[a][1] = past[a][1].max(d[a] - bump);
         }
+        prev = d;
     }
     for a in 0..2 {
-        let [rebound, bump] = u.travel_limits_m[a];
-        eprintln!(
-            "axle {a}: travel {:.4} .. {:.4} m, stops at {rebound:.3} (rebound) and {bump:.3} (bump)",
-            lo[a], hi[a]
-        );
-        assert!(
-            lo[a] >= rebound - 3e-3 && hi[a] <= bump + 3e-3,
-            "axle {a} past a stop: travel {} .. {} m, stops {rebound} .. {bump}",
-            lo[a],
-            hi[a]
-        );
-        assert!(
-            lo[a] <= rebound + 1e-3 || hi[a] >= bump - 1e-3,
-            "axle {a} never reached a stop ({} .. {} m): the case does not test them",
-            lo[a],
-            hi[a]
-        );
+        for (k, stop) in ["rebound", "bump"].iter().enumerate() {
+            let allowed = speed[a][k] * dt + 5e-4;
+            eprintln!(
+                "axle {a}, {stop} stop: met at up to {:.2} m/s, {:.2} mm past it (allowed {:.2})",
+                speed[a][k],
+                past[a][k] * 1e3,
+                allowed * 1e3
+            );
+            assert!(
+                speed[a][k] > 0.5,
+                "axle {a} met its {stop} stop at no more than {} m/s: the case does not test it",
+                speed[a][k]
+            );
+            assert!(
+                past[a][k] <= allowed,
+                "axle {a} {} mm past its {stop} stop, met at {} m/s (one step's travel {} mm)",
+                past[a][k] * 1e3,
+                speed[a][k],
+                speed[a][k] * dt * 1e3
+            );
+        }
     }
 }
