@@ -72,11 +72,13 @@ fn period(x: &[f64], dt: f64) -> f64 {
 }
 
 /// Kicked in heave or pitch with no damper force, the rapier body rings at the 7-DOF linear
-/// model's frequencies: within 0.1 %. The periods are read off zero crossings to a step (0.5 ms
-/// over some five periods: 0.01 %), and rapier agrees to 0.01 % in heave and to the fourth digit
-/// in pitch; an axle made to follow the body's pitch (turning with it and swung along the road
-/// by it, as a joint locking them together does) adds to the body's pitch inertia and put the
-/// pitch 0.26-0.30 % low, which this catches.
+/// model's frequencies: within 0.1 % in heave, 0.28 % in pitch. The periods are read off zero
+/// crossings to a step (0.5 ms over some five periods: 0.01 %); rapier agrees to 0.01 % in
+/// heave. In pitch the axles, held along the road by their joints, are swung by the body's
+/// pitch and add their mass times their height below its centre of mass squared to its pitch
+/// inertia, which the 7-DOF model leaves out: 0.26 % low (the axles locked along the road on
+/// themselves: 0.00 %); turning with the body's pitch too they added their pitch inertia,
+/// 0.30 % low, which this catches.
 #[test]
 fn heave_and_pitch_free_decay_frequencies_match_the_linear_model() {
     let dt = 0.0005;
@@ -98,8 +100,9 @@ fn heave_and_pitch_free_decay_frequencies_match_the_linear_model() {
         }
         let (tr, tl) = (period(&xr, dt), period(&xl, dt));
         let err = (tr - tl).abs() / tl;
+        let allowed = if heave != 0.0 { 1e-3 } else { 2.8e-3 };
         assert!(
-            err < 1e-3,
+            err < allowed,
             "{label}: rapier {:.4} Hz, linear model {:.4} Hz ({:.3} %)",
             1.0 / tr,
             1.0 / tl,
@@ -219,16 +222,26 @@ fn on_road(s: &Scenario, road: Road, hf: Option<&terrain::HeightField>) -> Rapie
 /// heading was held, the axles 1.2 m off the centre line). 200 s of class D at 15 km/h: the
 /// body's heading and each axle's within a milliradian (an axle turned with the body at each
 /// turn of its heading kept the yaw: 24 mrad here), the axles' centres within a centimetre of
-/// the centre line (the joints' lateral lock is held by impulses, not exactly).
+/// the centre line and the wheelbase within a millimetre (the joints' locks are held by
+/// impulses, not exactly; an axle locked along the road on itself rather than by its joint ran
+/// on by its own f32 steps, the wheelbase 9 mm short after 900 m).
 #[test]
 fn on_a_long_rough_road_the_vehicle_keeps_its_heading_and_its_line() {
     let (s, road, hf) = class_d(200.0, 900.0);
     let mut m = on_road(&s, road, hf.as_ref());
-    let (mut worst_yaw, mut worst_y) = (0.0f64, 0.0f64);
+    let (mut worst_yaw, mut worst_y, mut worst_wb) = (0.0f64, 0.0f64, 0.0f64);
+    let wheelbase0 = {
+        let p = m.poses();
+        (p[1].0[0] - p[2].0[0]) as f64
+    };
     for k in 0..200_000 {
         if k % 1000 == 0 {
-            // the body's and the two axles' yaw, the axles' places across the road
-            for (i, (t, q)) in m.poses().iter().enumerate() {
+            // the body's and the two axles' yaw, the axles' places across the road and the
+            // wheelbase
+            let poses = m.poses();
+            let wheelbase = (poses[1].0[0] - poses[2].0[0]) as f64;
+            worst_wb = worst_wb.max((wheelbase - wheelbase0).abs());
+            for (i, (t, q)) in poses.iter().enumerate() {
                 let yaw = (2.0 * (q[3] * q[2] + q[0] * q[1]))
                     .atan2(1.0 - 2.0 * (q[1] * q[1] + q[2] * q[2]))
                     as f64;
@@ -243,8 +256,9 @@ fn on_a_long_rough_road_the_vehicle_keeps_its_heading_and_its_line() {
         m.step(&f, s.dt_s);
     }
     assert!(
-        worst_yaw < 1e-3 && worst_y < 0.01,
-        "heading off by up to {worst_yaw:.2e} rad, an axle {worst_y:.4} m off the centre line"
+        worst_yaw < 1e-3 && worst_y < 0.01 && worst_wb < 1e-3,
+        "heading off by up to {worst_yaw:.2e} rad, an axle {worst_y:.4} m off the centre line, \
+         the wheelbase off by {worst_wb:.5} m"
     );
 }
 

@@ -5,16 +5,16 @@
 //!
 //! - the body and the two axles (each with its wheels lumped in, as the URDF's inertials give)
 //!   are dynamic rigid bodies;
-//! - each axle hangs from the body on a generic joint that locks its lateral translation and
-//!   leaves heave (z) and roll (x) free, the two freedoms the leaf springs leave an axle; its
-//!   travel along the road (at the vehicle's speed), pitch and yaw are locked in the world (its
-//!   rigid body's locked axes), as the 7-DOF model's axles heave and roll only. Held by the
-//!   joint instead, an axle follows the body's pitch, turning with it and swung along the road
-//!   by it, and so adds its pitch inertia and its mass times the height below the body's centre
-//!   of mass squared to the body's pitch inertia: the pitch frequency was 0.30 % below the
-//!   linear model's that way, 0.26 % with the rotations locked on the axle, and is the linear
-//!   model's to the fourth digit so. The bump and rebound stops are the heave axis's joint
-//!   limits (on the joint only near a stop);
+//! - each axle hangs from the body on a generic joint that locks its longitudinal and lateral
+//!   translation and leaves heave (z) and roll (x) free, the two freedoms the leaf springs leave
+//!   an axle; its pitch and yaw are locked in the world (its rigid body's locked rotations), as
+//!   the 7-DOF model's axles heave and roll only. Turning with the body's pitch, an axle added
+//!   its pitch inertia to the body's (the pitch frequency 0.30 % below the linear model's; 0.26 %
+//!   so). The rest is the axle swung along the road by the body's pitch (its mass times its
+//!   height below the body's centre of mass squared): locked along the road on the axle
+//!   instead, the frequency was the linear model's to the fourth digit, but each axle then ran
+//!   on by its own f32 steps and the wheelbase drifted. The bump and rebound stops are the
+//!   heave axis's joint limits (on the joint only near a stop);
 //! - the leaf springs are equal and opposite forces `P_st + k U` between the body and the axle,
 //!   applied at the body's centre-of-mass height above each spring seat, as in the 7-DOF model
 //!   (attached at axle height, the preload tilting with the body lowered the pitch frequency by
@@ -365,9 +365,9 @@ impl Stops {
 }
 
 /// Axle `a` (0 front, 1 rear) as a rigid body with the URDF's mass and inertias (wheels lumped
-/// in), hung from the body at `body_xz` (m) by a joint that holds it under its anchor across
-/// the body, free in heave and roll (the axle's travel along the road, pitch and yaw locked on
-/// the axle itself), its heave limited by the travel stops ([`Stops`], on when near).
+/// in), hung from the body at `body_xz` (m) by a joint that holds it under its anchor along and
+/// across the body, free in heave and roll (the axle's pitch and yaw locked on the axle itself),
+/// its heave limited by the travel stops ([`Stops`], on when near).
 fn insert_axle(
     world: &mut PhysicsWorld,
     u: &HonkerUrdf,
@@ -390,11 +390,7 @@ fn insert_axle(
             .rotation(Vector::new(at.roll_rad as f32, 0.0, 0.0))
             .linvel(linvel)
             .can_sleep(false)
-            .locked_axes(
-                LockedAxes::TRANSLATION_LOCKED_X
-                    | LockedAxes::ROTATION_LOCKED_Y
-                    | LockedAxes::ROTATION_LOCKED_Z,
-            )
+            .locked_axes(LockedAxes::ROTATION_LOCKED_Y | LockedAxes::ROTATION_LOCKED_Z)
             .additional_mass_properties(MassProperties::new(
                 Vector::ZERO,
                 m as f32,
@@ -403,10 +399,11 @@ fn insert_axle(
     );
     let lim = u.travel_limits_m[a];
     let anchor = Vector::new((at.x_m - body_x) as f32, 0.0, (at.z_m - body_z) as f32);
-    // The joint holds the axle under its anchor across the body; its travel along the road and
-    // its pitch and yaw are held by the axle's own locked axes instead (three rows fewer for
-    // rapier to build and solve, 12 % of its step).
-    let joint = GenericJointBuilder::new(JointAxesMask::LIN_Y)
+    // The joint holds the axle under its anchor along and across the body; its pitch and yaw
+    // are held by the axle's own locked rotations instead (two rows fewer for rapier to build
+    // and solve, 8 % of its step). Its travel along the road stays the joint's: locked on the
+    // axle, each axle ran on by its own f32 steps and the wheelbase shrank by 9 mm in 900 m.
+    let joint = GenericJointBuilder::new(JointAxesMask::LIN_X | JointAxesMask::LIN_Y)
         .local_frame1(Pose::from_translation(anchor))
         .local_frame2(Pose::IDENTITY)
         .build();
