@@ -7,6 +7,10 @@ use honker::plant::Plant;
 use honker::reference::{Integrator, ReferenceModel};
 use honker::scenario::Scenario;
 
+/// The command line's allocator, so that the figures are the ones `honker run` sees.
+#[global_allocator]
+static ALLOCATOR: honker::allocator::Allocator = honker::allocator::Allocator;
+
 fn bench(c: &mut Criterion) {
     let s = Scenario::paper();
     let p = VehicleParams::default();

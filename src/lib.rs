@@ -14,6 +14,7 @@
 #![warn(missing_docs)]
 #![allow(clippy::needless_range_loop)]
 
+pub mod allocator;
 pub mod app;
 mod error;
 pub mod input;

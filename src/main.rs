@@ -272,6 +272,10 @@ fn sweep(
     Ok(())
 }
 
+/// The system's allocator, but mimalloc's for over-aligned blocks ([`honker::allocator`]).
+#[global_allocator]
+static ALLOCATOR: honker::allocator::Allocator = honker::allocator::Allocator;
+
 fn main() -> ExitCode {
     // `honker ... | head`: the reader's end closing stops the process quietly, as it stops any
     // Unix tool, instead of `println!` panicking on the broken pipe.

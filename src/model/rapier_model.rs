@@ -48,7 +48,7 @@ use bevy_rapier3d::rapier::parry::shape::SharedShape;
 use bevy_rapier3d::rapier::prelude::*;
 
 use crate::params::VehicleParams;
-use crate::plant::{Plant, PlantTruth, Road};
+use crate::plant::{Plant, PlantTruth, Road, RoadClock};
 use crate::urdf::HonkerUrdf;
 
 /// The yaw the heading is let drift by before it is turned back, rad: 0.1 mrad (a tyre 1.5 m
@@ -162,6 +162,8 @@ enum Ground {
         post: Vector,
         xy: [[f32; 2]; 4],
         road: Road,
+        /// The road's clock, as the reference model keeps it ([`Road::at_next`]).
+        clock: RoadClock,
     },
     /// A fixed heightfield at a pose (in the world as it is now, see
     /// [`RapierHonker::recentre`]), its centre at `centre_x_m` along the road (m).
@@ -302,6 +304,7 @@ fn ground_for(
                 post: Vector::new(0.4, 0.3, POST_HALF_HEIGHT),
                 xy,
                 road: other.clone(),
+                clock: RoadClock::default(),
             }
         }
     }
@@ -565,8 +568,8 @@ impl RapierHonker {
     /// Tyre forces and every measured quantity at the current state; `dt` for the accelerations.
     fn refresh(&mut self, dt: f64) {
         let p = self.p;
-        let (road_z, road_zd) = match &self.ground {
-            Ground::Rig { road, .. } => road.at(self.t_s, &p),
+        let (road_z, road_zd) = match &mut self.ground {
+            Ground::Rig { road, clock, .. } => road.at_next(clock, self.t_s, &p),
             Ground::Terrain { .. } => ([0.0; 4], [0.0; 4]),
         };
         let (body, axles) = self.kinematics();
