@@ -24,11 +24,11 @@ use honker::bevy_model::{self, Lane, RunRecord};
 use honker::scenario::{Excitation, Scenario};
 use honker::urdf::{Geometry, HonkerUrdf};
 use mrd::bevy::VehicleTelemetry;
+use mrd::control::{CONTROLLER_NAMES, CORNER_NAMES};
 
 /// The command line's allocator ([`honker::allocator`]).
 #[global_allocator]
 static ALLOCATOR: honker::allocator::Allocator = honker::allocator::Allocator;
-use mrd::control::{CONTROLLER_NAMES, CORNER_NAMES};
 
 #[derive(Parser, Clone)]
 struct Args {
