@@ -534,18 +534,19 @@ fn a_long_run_in_a_log_says_how_far_it_is() {
 #[test]
 fn compare_and_bound_in_a_log_say_how_far_they_are() {
     let file = format!("{}/assets/scenarios/paper.toml", env!("CARGO_MANIFEST_DIR"));
-    for (cmd, extra) in [
-        ("compare", &["--controllers", "wheel-load"][..]),
-        ("bound", &[][..]),
+    // Some 3 to 4 s of runs each here, past the 2 s before which nothing is shown: 90 s
+    // simulated for `compare` (its bound included), 120 s for `bound` (0.3 s for the 12 s case:
+    // its planner settles most steps by the last step's active set).
+    for (cmd, extra, duration) in [
+        (
+            "compare",
+            &["--controllers", "wheel-load"][..],
+            "duration_s=90",
+        ),
+        ("bound", &[][..], "duration_s=120"),
     ] {
         let out = tmp(&format!("progress-{cmd}"));
-        // 30 s simulated: some 5 s of runs here, past the 2 s before which nothing is shown.
-        let args = [
-            &[cmd, "--scenario", &file],
-            extra,
-            &["--set", "duration_s=30"],
-        ]
-        .concat();
+        let args = [&[cmd, "--scenario", &file], extra, &["--set", duration]].concat();
         let err = stderr_of_a_logged_run(&args, &out);
         let lines: Vec<&str> = err.lines().collect();
         let (last, during) = lines.split_last().expect("progress lines");

@@ -1,6 +1,7 @@
-//! A controller step allocates nothing: counted with a global allocator. The one exception is
-//! `mpc`, whose QP solver (Clarabel) re-creates the map of its own sub-timers at every solve: one
-//! small allocation a step, freed in the same step.
+//! A controller step allocates nothing: counted with a global allocator. `mpc` included: its
+//! plans here all settle by an active set (`mrd::control::mpc`); its interior-point solver
+//! (Clarabel), called only when no active set it tries passes, would re-create the map of its
+//! own sub-timers at each solve, one small allocation freed in the same step.
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -75,8 +76,7 @@ fn a_controller_step_does_not_allocate() {
             }
             COUNTING.with(|c| c.set(false));
             let after = ALLOCS.load(Ordering::SeqCst);
-            // one a solve, and the first solve's own few
-            let allowed = if name == "mpc" { 1000 + 16 } else { 0 };
+            let allowed = 0;
             assert!(
                 after - before <= allowed,
                 "{name} allocated {} times in 1000 steps (at most {allowed})",

@@ -235,14 +235,59 @@ impl Condensed {
     }
 }
 
-/// The box-constrained QP and its solver, kept from step to step.
+/// The box-constrained QP `min 1/2 U'HU + f'U, lo <= U <= hi` and its solvers, kept from step to
+/// step.
+///
+/// A strictly convex QP has one minimum, and a point is it exactly when it meets the KKT
+/// conditions: each variable between its bounds with no gradient, or at a bound with the
+/// gradient pushing outwards. So a step first guesses which variables sit at which bound (the
+/// last plan's, then the primal-dual active-set update of Hintermüller, Ito and Kunisch (2002) on
+/// what the guess left wrong, a few times), solves the free variables' equations exactly
+/// (Cholesky) and checks the conditions; only when no guess passes does the Clarabel
+/// interior-point solver solve it, and its answer is then polished the same way (the bounds it
+/// ends near taken as the guess, and updated as before). Plans move little from one step to the next, so the guess of
+/// the last plan mostly holds: a plan then costs a few hundred instructions instead of the
+/// interior-point method's iterations (about 20 us), and the plan is the exact minimum (to
+/// rounding) rather than one to the solver's tolerance, whichever path found it.
 pub(crate) struct BoxQp {
     solver: DefaultSolver<f64>,
+    /// `H`, whole and dense (nu x nu, row-major).
+    h: Vec<f64>,
     f: Vec<f64>,
+    /// `[hi; -lo]`, the solver's form of the boxes.
     bounds: Vec<f64>,
+    lo: Vec<f64>,
+    hi: Vec<f64>,
+    /// Each variable's place in the guess: -1 at its lower bound, 1 at its upper, 0 between.
+    side: Vec<i8>,
+    /// The guess's point, and scratch for its free variables' equations.
+    x: Vec<f64>,
+    free: Vec<usize>,
+    m: Vec<f64>,
+    rhs: Vec<f64>,
+    /// Whether a plan starts from the last plan's guess (else straight from the interior-point
+    /// solver's point: for tests of its polishing).
+    guess: bool,
     /// Solves that did not converge (the unconstrained first move was used).
     pub failures: u64,
+    /// Plans the interior-point solver was called for.
+    pub interior_point_solves: u64,
 }
+
+/// Primal-dual active-set updates tried after the last plan's guess before the interior-point
+/// solver is called.
+const ACTIVE_SET_UPDATES: usize = 4;
+
+/// How near a bound (a fraction of its box's width) a variable of the interior-point solution
+/// is taken to sit on it, for the guess that polishes it (the active-set updates then mend a
+/// wrong one): the solver stops at a duality gap of 1e-6 relative, its point inside the box by
+/// about the square root of that.
+const AT_BOUND: f64 = 1e-3;
+
+/// The relative rounding allowed in a KKT check (of the gradient against the terms that make it,
+/// of a free variable against its box's width): some 1e6 times the f64 epsilon, the Cholesky
+/// solution of a system with a condition number up to about 1e6 rounded.
+const KKT_ROUNDING: f64 = 1e-9;
 
 impl BoxQp {
     pub fn new(c: &Condensed) -> Result<Self, String> {
@@ -270,33 +315,218 @@ impl BoxQp {
         let cones = [NonnegativeConeT(2 * nc)];
         let solver = DefaultSolver::new(&c.h, &f, &a, &bounds, &cones, settings)
             .map_err(|e| format!("mpc: solver: {e:?}"))?;
+        let mut h = vec![0.0; nu * nu];
+        for col in 0..nu {
+            for k in c.h.colptr[col]..c.h.colptr[col + 1] {
+                let row = c.h.rowval[k];
+                h[row * nu + col] = c.h.nzval[k];
+                h[col * nu + row] = c.h.nzval[k];
+            }
+        }
         Ok(Self {
             solver,
+            h,
             f,
             bounds,
+            lo: vec![0.0; nu],
+            hi: vec![0.0; nu],
+            side: vec![0; nu],
+            x: vec![0.0; nu],
+            free: Vec::with_capacity(nu),
+            m: vec![0.0; nu * nu],
+            rhs: vec![0.0; nu],
+            guess: true,
             failures: 0,
+            interior_point_solves: 0,
         })
     }
 
     /// Solve with linear term `self.f` (filled by the caller) and per-corner boxes `[lo, hi]`
     /// held over the horizon; the first block's forces, or `None` if it did not converge.
     pub fn solve(&mut self, boxes: &[[f64; 2]; CORNERS]) -> Option<[f64; CORNERS]> {
-        let nc = self.bounds.len() / 2;
+        let nc = self.lo.len();
         for k in 0..nc {
             let [lo, hi] = boxes[k % CORNERS];
+            self.lo[k] = lo;
+            self.hi[k] = hi;
             self.bounds[k] = hi;
             self.bounds[nc + k] = -lo;
         }
+        if self.guess && self.settle() {
+            return Some(self.first_block());
+        }
+        self.interior_point_solves += 1;
         self.solver.update_q(&self.f).ok()?;
         self.solver.update_b(&self.bounds).ok()?;
         self.solver.solve();
         match self.solver.solution.status {
             SolverStatus::Solved | SolverStatus::AlmostSolved => {
                 let x = &self.solver.solution.x;
-                Some([x[0], x[1], x[2], x[3]])
+                let found = [x[0], x[1], x[2], x[3]];
+                for k in 0..nc {
+                    let (lo, hi) = (self.lo[k], self.hi[k]);
+                    let near = AT_BOUND * (hi - lo);
+                    self.side[k] = if x[k] - lo <= near {
+                        -1
+                    } else if hi - x[k] <= near {
+                        1
+                    } else {
+                        0
+                    };
+                }
+                if self.settle() {
+                    Some(self.first_block())
+                } else {
+                    // (polishing failed: the solver's point, to its tolerance, as it is)
+                    self.side.fill(0);
+                    Some(found)
+                }
             }
-            _ => None,
+            _ => {
+                self.side.fill(0);
+                None
+            }
         }
+    }
+
+    fn first_block(&self) -> [f64; CORNERS] {
+        [self.x[0], self.x[1], self.x[2], self.x[3]]
+    }
+
+    /// The exact minimum from the last plan's guess and a few active-set updates, if one of them
+    /// meets the KKT conditions (then in `self.x`, the guess in `self.side`).
+    fn settle(&mut self) -> bool {
+        for _ in 0..=ACTIVE_SET_UPDATES {
+            if self.kkt_point() {
+                return true;
+            }
+            if !self.update_guess() {
+                return false;
+            }
+        }
+        false
+    }
+
+    /// The primal-dual active-set update of the guess from its point in `self.x` (a variable
+    /// past a bound goes to it; one at a bound whose gradient pulls it inwards is freed);
+    /// false when it changes nothing or the point could not be formed.
+    fn update_guess(&mut self) -> bool {
+        let nu = self.lo.len();
+        if !self.x.iter().all(|x| x.is_finite()) {
+            return false;
+        }
+        let mut changed = false;
+        for i in 0..nu {
+            let g = self.gradient(i);
+            let side = match self.side[i] {
+                0 if self.x[i] < self.lo[i] => -1,
+                0 if self.x[i] > self.hi[i] => 1,
+                -1 if g < 0.0 => 0,
+                1 if g > 0.0 => 0,
+                s => s,
+            };
+            changed |= side != self.side[i];
+            self.side[i] = side;
+        }
+        changed
+    }
+
+    /// Component `i` of the gradient `H x + f` at `self.x`.
+    fn gradient(&self, i: usize) -> f64 {
+        let nu = self.lo.len();
+        let row = &self.h[i * nu..(i + 1) * nu];
+        row.iter().zip(&self.x).map(|(h, x)| h * x).sum::<f64>() + self.f[i]
+    }
+
+    /// Form the guess's point in `self.x` (bound variables at their bounds, the free ones solving
+    /// their equations `H_FF x_F = -(f_F + H_FB x_B)`) and say whether it meets the KKT
+    /// conditions (to [`KKT_ROUNDING`]).
+    fn kkt_point(&mut self) -> bool {
+        let nu = self.lo.len();
+        self.free.clear();
+        for i in 0..nu {
+            match self.side[i] {
+                -1 => self.x[i] = self.lo[i],
+                1 => self.x[i] = self.hi[i],
+                _ => self.free.push(i),
+            }
+        }
+        let nf = self.free.len();
+        for (a, &i) in self.free.iter().enumerate() {
+            let row = &self.h[i * nu..(i + 1) * nu];
+            let mut r = -self.f[i];
+            for j in 0..nu {
+                if self.side[j] != 0 {
+                    r -= row[j] * self.x[j];
+                }
+            }
+            self.rhs[a] = r;
+            for (b, &j) in self.free.iter().enumerate() {
+                self.m[a * nf + b] = row[j];
+            }
+        }
+        // Cholesky, L in the lower triangle of `m`.
+        for a in 0..nf {
+            for b in 0..=a {
+                let mut s = self.m[a * nf + b];
+                for k in 0..b {
+                    s -= self.m[a * nf + k] * self.m[b * nf + k];
+                }
+                if a == b {
+                    // (not positive, or NaN: no Cholesky factor)
+                    if s.is_nan() || s <= 0.0 {
+                        return false;
+                    }
+                    self.m[a * nf + a] = s.sqrt();
+                } else {
+                    self.m[a * nf + b] = s / self.m[b * nf + b];
+                }
+            }
+        }
+        for a in 0..nf {
+            let mut s = self.rhs[a];
+            for k in 0..a {
+                s -= self.m[a * nf + k] * self.rhs[k];
+            }
+            self.rhs[a] = s / self.m[a * nf + a];
+        }
+        for a in (0..nf).rev() {
+            let mut s = self.rhs[a];
+            for k in a + 1..nf {
+                s -= self.m[k * nf + a] * self.rhs[k];
+            }
+            self.rhs[a] = s / self.m[a * nf + a];
+        }
+        for (a, &i) in self.free.iter().enumerate() {
+            self.x[i] = self.rhs[a];
+        }
+        let mut ok = true;
+        for i in 0..nu {
+            let (lo, hi) = (self.lo[i], self.hi[i]);
+            match self.side[i] {
+                0 => {
+                    let slack = KKT_ROUNDING * (hi - lo);
+                    if !(self.x[i] >= lo - slack && self.x[i] <= hi + slack) {
+                        ok = false;
+                    }
+                }
+                s => {
+                    let row = &self.h[i * nu..(i + 1) * nu];
+                    let size: f64 = row.iter().zip(&self.x).map(|(h, x)| (h * x).abs()).sum();
+                    let slack = KKT_ROUNDING * (size + self.f[i].abs());
+                    // at the lower bound the gradient may not be negative, at the upper positive
+                    if f64::from(s) * self.gradient(i) > slack {
+                        ok = false;
+                    }
+                }
+            }
+        }
+        if ok {
+            for i in 0..nu {
+                self.x[i] = self.x[i].clamp(self.lo[i], self.hi[i]);
+            }
+        }
+        ok
     }
 
     pub fn f_mut(&mut self) -> &mut [f64] {
@@ -560,6 +790,126 @@ mod tests {
             .zip(want_rows.iter())
             .fold(0.0f64, |m, (g, w)| m.max((g - w).abs()));
         (err, scale)
+    }
+
+    /// A box QP `min 1/2 x'Hx + f'x, lo <= x <= hi` by its definition: every way of holding
+    /// some variables at a bound and solving the others' equations, the feasible point of least
+    /// cost (the minimum's own active set is among them). Returns the point and its cost.
+    fn by_enumeration(h: &DMatrix<f64>, f: &[f64], lo: &[f64], hi: &[f64]) -> (Vec<f64>, f64) {
+        let n = f.len();
+        let cost = |x: &[f64]| {
+            let xv = nalgebra::DVector::from_column_slice(x);
+            0.5 * (xv.transpose() * h * &xv)[0] + f.iter().zip(x).map(|(a, b)| a * b).sum::<f64>()
+        };
+        let mut best: Option<(Vec<f64>, f64)> = None;
+        for code in 0..3usize.pow(n as u32) {
+            let side: Vec<usize> = (0..n).map(|i| code / 3usize.pow(i as u32) % 3).collect();
+            let mut x = vec![0.0; n];
+            let free: Vec<usize> = (0..n).filter(|&i| side[i] == 0).collect();
+            for i in 0..n {
+                x[i] = match side[i] {
+                    1 => lo[i],
+                    2 => hi[i],
+                    _ => 0.0,
+                };
+            }
+            if !free.is_empty() {
+                let hff = DMatrix::from_fn(free.len(), free.len(), |a, b| h[(free[a], free[b])]);
+                let r = nalgebra::DVector::from_fn(free.len(), |a, _| {
+                    -f[free[a]]
+                        - (0..n)
+                            .filter(|&j| side[j] != 0)
+                            .map(|j| h[(free[a], j)] * x[j])
+                            .sum::<f64>()
+                });
+                let xf = hff.lu().solve(&r).unwrap();
+                for (a, &i) in free.iter().enumerate() {
+                    x[i] = xf[a];
+                }
+            }
+            if (0..n).all(|i| x[i] >= lo[i] - 1e-12 && x[i] <= hi[i] + 1e-12) {
+                let c = cost(&x);
+                if best.as_ref().is_none_or(|(_, b)| c < *b) {
+                    best = Some((x, c));
+                }
+            }
+        }
+        best.unwrap()
+    }
+
+    /// The QP's exact path (the last plan's guess, active-set updates, the interior-point
+    /// solver's answer polished) against the definition's minimum, on the condensed problems of
+    /// one and two boxed blocks (4 and 8 variables) with linear terms and boxes drawn at random
+    /// from one plan to the next, some boxes cutting the unconstrained plan and some not. Every
+    /// plan's first block within 1e-9 of the largest bound's size of the enumeration's (the
+    /// Cholesky and LU solutions of systems conditioned up to about 1e4, rounded), and most
+    /// plans settled without the interior-point solver (the boxes drift slowly, as a run's do).
+    #[test]
+    fn the_box_qp_finds_the_minimum_the_enumeration_finds() {
+        use rand::{Rng, SeedableRng};
+        let cfg = LqConfig::default();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        for (c, polished) in [(1, false), (2, false), (1, true), (2, true)] {
+            let plan = Condensed::new(&cfg, 5.0 * cfg.dt_s, 10, 0, c).unwrap();
+            let mut qp = BoxQp::new(&plan).unwrap();
+            if polished {
+                // no guess but the interior-point solver's: every plan by the solver, polished
+                qp.guess = false;
+            }
+            let nu = plan.nu;
+            let mut at_bounds = 0u64;
+            let h = DMatrix::from_fn(nu, nu, |i, j| qp.h[i * nu + j]);
+            let mut centre = [0.0; CORNERS];
+            // the unconstrained minimum, -H^-1 f
+            let mut free_min = vec![0.0; nu];
+            let plans = 400;
+            let mut worst: f64 = 0.0;
+            for k in 0..plans {
+                // a random walk of the unconstrained minimum and of the boxes' centres
+                for v in free_min.iter_mut() {
+                    *v = 0.98 * *v + 0.05 * rng.random_range(-1.0..1.0);
+                }
+                let f = -(&h * nalgebra::DVector::from_column_slice(&free_min));
+                qp.f.copy_from_slice(f.as_slice());
+                for m in centre.iter_mut() {
+                    *m = 0.95 * *m + 0.1 * rng.random_range(-1.0..1.0);
+                }
+                let boxes = centre.map(|m| [m - 0.2, m + 0.3]);
+                let got = qp.solve(&boxes).expect("solved");
+                let lo: Vec<f64> = (0..nu).map(|i| boxes[i % CORNERS][0]).collect();
+                let hi: Vec<f64> = (0..nu).map(|i| boxes[i % CORNERS][1]).collect();
+                let (want, _) = by_enumeration(&h, &qp.f, &lo, &hi);
+                at_bounds += u64::from((0..nu).any(|i| want[i] == lo[i] || want[i] == hi[i]));
+                let scale = lo.iter().chain(&hi).fold(0.0f64, |m, x| m.max(x.abs()));
+                for i in 0..CORNERS {
+                    let err = (got[i] - want[i]).abs();
+                    worst = worst.max(err / scale);
+                    assert!(
+                        err <= 1e-9 * scale,
+                        "{nu} variables, plan {k}, corner {i}: {} against the enumeration's {} \
+                         (boxes {boxes:?})",
+                        got[i],
+                        want[i]
+                    );
+                }
+            }
+            assert!(
+                polished || qp.interior_point_solves * 10 < plans,
+                "{nu} variables: the interior-point solver was called for {} of {plans} plans",
+                qp.interior_point_solves
+            );
+            assert!(
+                at_bounds > plans / 4 && at_bounds < plans,
+                "{nu} variables: {at_bounds} of {plans} minima at a bound: the boxes should cut \
+                 some plans and not others"
+            );
+            eprintln!(
+                "{nu} variables{}: worst {worst:.1e} of the bounds' size, {at_bounds} of {plans} \
+                 minima at a bound, {} plans by the interior-point solver",
+                if polished { ", polished" } else { "" },
+                qp.interior_point_solves
+            );
+        }
     }
 
     /// The recursion's condensed problem equals the definition's, for a horizon wholly boxed,
