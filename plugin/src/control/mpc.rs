@@ -12,17 +12,19 @@
 //! step, so that with no constraint active the plan is the LQ law's), with the commanded forces
 //! held over each block and kept inside each damper's allowed set Omega(v) linearised at the
 //! damper velocities now (a box per corner). The quadratic programme (`4 horizon` variables,
-//! their boxes) is condensed once; a step forms its linear term and its boxes and solves it with
-//! the Clarabel interior-point solver, keeping the solver's factorisation's structure from step to
-//! step. The first block's forces are the demand. With rear preview (roads), the front road
-//! estimate a wheelbase ago gives the rear wheels' road over the horizon. If the solver does not
-//! converge, the unconstrained plan's first move stands in (projected onto Omega, as always).
+//! their boxes) is condensed once; a step forms its linear term and its boxes and solves it
+//! exactly (`BoxQp`: the last step's active set checked against the KKT conditions and mended
+//! by active-set updates, the Clarabel interior-point solver where none passes). The first
+//! block's forces are the demand. With rear preview (roads), the front road estimate a wheelbase
+//! ago gives the rear wheels' road over the horizon. If the solver does not converge, the
+//! unconstrained plan's first move stands in (projected onto Omega, as always).
 //!
 //! The forces of the blocks after the first `constrained_blocks` are free (the velocities, and so
 //! the allowed sets, change over the horizon): they are eliminated exactly when the problem is
-//! condensed, leaving a QP in the boxed blocks' forces alone (4 variables by default). An
-//! interior-point method does not start from the last plan as an active-set method would; at this
-//! size it needs no start (about 20 us a step, see the benchmarks' README).
+//! condensed, leaving a QP in the boxed blocks' forces alone (4 variables by default). Plans
+//! move little from one step to the next, so the last plan's active set mostly holds: a step
+//! takes about 0.35 us, against some 18 us with the interior-point solver at every step (see the
+//! benchmarks' README).
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
