@@ -534,16 +534,16 @@ fn a_long_run_in_a_log_says_how_far_it_is() {
 #[test]
 fn compare_and_bound_in_a_log_say_how_far_they_are() {
     let file = format!("{}/assets/scenarios/paper.toml", env!("CARGO_MANIFEST_DIR"));
-    // Some 3 to 4 s of runs each here, past the 2 s before which nothing is shown: 90 s
-    // simulated for `compare` (its bound included), 120 s for `bound` (0.3 s for the 12 s case:
+    // Some 3 to 4 s of runs each here, past the 2 s before which nothing is shown: 240 s
+    // simulated for `compare` (its bound included), 300 s for `bound` (0.18 s for the 12 s case:
     // its planner settles most steps by the last step's active set).
     for (cmd, extra, duration) in [
         (
             "compare",
             &["--controllers", "wheel-load"][..],
-            "duration_s=90",
+            "duration_s=240",
         ),
-        ("bound", &[][..], "duration_s=120"),
+        ("bound", &[][..], "duration_s=300"),
     ] {
         let out = tmp(&format!("progress-{cmd}"));
         let args = [&[cmd, "--scenario", &file], extra, &["--set", duration]].concat();

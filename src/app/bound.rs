@@ -96,9 +96,66 @@ struct Clairvoyant {
     road: Road,
     params: VehicleParams,
     horizon: usize,
-    block_s: f64,
+    /// The road from now to the horizon's end, step by step (made at the first step).
+    ahead: Option<RoadAhead>,
+    dt_s: f64,
     w: Vec<f64>,
     q_st_n: f64,
+}
+
+/// The road under the four wheels at the next `n + 1` steps from a time on (m), one new sample
+/// a step: a ring kept twice over, so that the samples in order are always one slice.
+struct RoadAhead {
+    ring: Vec<[f64; 4]>,
+    /// Where the window starts.
+    head: usize,
+    /// The time of the window's first sample, s.
+    t0_s: f64,
+    dt_s: f64,
+    /// Steps the window spans after its first sample (its length less one).
+    n: usize,
+    /// Steps advanced since the window started at `start_s` (the next sample's time is
+    /// `start_s + (advanced + n + 1) dt`, not a sum of steps).
+    advanced: u64,
+    start_s: f64,
+}
+
+impl RoadAhead {
+    fn new(road: &Road, p: &VehicleParams, t0_s: f64, dt_s: f64, n: usize) -> Self {
+        let len = n + 1;
+        let mut ring = vec![[0.0; 4]; 2 * len];
+        for j in 0..len {
+            let z = road.at(t0_s + j as f64 * dt_s, p).0;
+            ring[j] = z;
+            ring[j + len] = z;
+        }
+        Self {
+            ring,
+            head: 0,
+            t0_s,
+            dt_s,
+            n,
+            advanced: 0,
+            start_s: t0_s,
+        }
+    }
+
+    /// The road now and at each of the next `n` steps.
+    fn window(&self) -> &[[f64; 4]] {
+        &self.ring[self.head..self.head + self.n + 1]
+    }
+
+    /// One step on: the oldest sample dropped, the next one past the end added.
+    fn advance(&mut self, road: &Road, p: &VehicleParams) {
+        let len = self.n + 1;
+        self.advanced += 1;
+        let t = self.start_s + (self.advanced + self.n as u64) as f64 * self.dt_s;
+        let z = road.at(t, p).0;
+        self.ring[self.head] = z;
+        self.ring[self.head + len] = z;
+        self.head = (self.head + 1) % len;
+        self.t0_s = self.start_s + self.advanced as f64 * self.dt_s;
+    }
 }
 
 impl Controller for Clairvoyant {
@@ -115,16 +172,24 @@ impl Controller for Clairvoyant {
             .expect("the plant does not panic holding it");
         let s0 = self.applied.regulator_state(&x, self.q_st_n);
         let a = self.planner.a_road();
-        let mut z0 = self.road.at(t, &self.params).0;
+        let n = self.horizon * BLOCK_STEPS;
+        // the road from now on, step by step: made at the first step, then one sample a step on
+        // (made afresh should the plant's clock and the window's part by more than a rounding)
+        let ahead = match self.ahead.as_mut() {
+            Some(r) if (r.t0_s + r.dt_s - t).abs() <= 1e-9 * r.dt_s.max(t.abs()) => {
+                r.advance(&self.road, &self.params);
+                r
+            }
+            _ => self
+                .ahead
+                .insert(RoadAhead::new(&self.road, &self.params, t, self.dt_s, n)),
+        };
+        let window = ahead.window();
         for b in 0..self.horizon {
-            let z1 = self
-                .road
-                .at(t + (b + 1) as f64 * self.block_s, &self.params)
-                .0;
+            let (z0, z1) = (window[b * BLOCK_STEPS], window[(b + 1) * BLOCK_STEPS]);
             for j in 0..4 {
                 self.w[4 * b + j] = z1[j] - a * z0[j];
             }
-            z0 = z1;
         }
         let boxes = [0, 1, 2, 3].map(|i| {
             omega_box(
@@ -204,7 +269,8 @@ pub fn semi_active(
         road,
         params: *p,
         horizon,
-        block_s: s.dt_s * BLOCK_STEPS as f64,
+        ahead: None,
+        dt_s: s.dt_s,
         w: vec![0.0; 4 * horizon],
         q_st_n: p.q_st_n(),
     };
@@ -235,19 +301,14 @@ pub fn active(
     let n = (preview_s / s.dt_s).round() as usize;
     let law = ActiveLq::new(&lq, n).map_err(Error::Failed)?;
     let mut metrics = RideMetrics::new(p.q_st_n(), p.static_tyre_load_n(), s.settle_s, s.dt_s);
-    // the road under the wheels now and over the next n steps, kept as a ring
-    let mut ahead: std::collections::VecDeque<[f64; 4]> =
-        (0..=n).map(|j| road.at(j as f64 * s.dt_s, p).0).collect();
+    // the road under the wheels now and over the next n steps
+    let mut ahead = RoadAhead::new(&road, p, 0.0, s.dt_s, n);
     let steps = s.steps();
-    let mut window = vec![[0.0; 4]; n + 1];
     for k in 0..steps {
         let t = plant.time_s();
         let truth = plant.truth();
         let x = design_state(&plant, &road, p);
-        for (w, a) in window.iter_mut().zip(ahead.iter()) {
-            *w = *a;
-        }
-        let force = law.force_n(&x, &window);
+        let force = law.force_n(&x, ahead.window());
         metrics.push(&RideSample {
             t_s: t,
             dn_n: truth.dn_n,
@@ -257,8 +318,7 @@ pub fn active(
             airborne: truth.airborne,
         });
         plant.step(&force, s.dt_s);
-        ahead.pop_front();
-        ahead.push_back(road.at((k + 1 + n as u64) as f64 * s.dt_s, p).0);
+        ahead.advance(&road, p);
         if (k + 1) % crate::sim::BATCH as u64 == 0 || k + 1 == steps {
             progress(k + 1);
         }
@@ -359,4 +419,33 @@ pub fn bound_reporting(
         active_w_mean,
         runs,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The road ahead, one sample added a step, is the road at each of the window's times as
+    /// `Road::at` gives it, read afresh (the times `t0 + k dt` formed, not summed): to the bit on
+    /// the rig's sine, from its first window through several turns of the ring.
+    #[test]
+    fn the_road_ahead_is_the_road_at_its_times() {
+        let p = VehicleParams::default();
+        let road = Road::sine(
+            0.05,
+            2.0 * std::f64::consts::PI * 2.25,
+            [0.0, 1.0, 2.0, 3.0],
+            0.5,
+        );
+        let (t0, dt, n) = (0.25, 0.0005, 7);
+        let mut ahead = RoadAhead::new(&road, &p, t0, dt, n);
+        for k in 0..30u64 {
+            for (j, z) in ahead.window().iter().enumerate() {
+                let want = road.at(t0 + (k + j as u64) as f64 * dt, &p).0;
+                assert_eq!(*z, want, "after {k} steps, sample {j}");
+            }
+            assert_eq!(ahead.window().len(), n + 1);
+            ahead.advance(&road, &p);
+        }
+    }
 }

@@ -419,7 +419,7 @@ pub(crate) fn preview_gains(
 pub struct ActiveLq {
     gain: Vec<f64>,
     /// `[j][output * 4 + wheel]` on the road increments `j` steps ahead.
-    preview: Vec<Vec<f64>>,
+    preview: Vec<[f64; 16]>,
     a_road: f64,
     q_st_n: f64,
 }
@@ -439,7 +439,10 @@ impl ActiveLq {
             .collect();
         Ok(Self {
             gain,
-            preview: preview_gains(&reg, &p, &k, 0, 4, preview_steps)?,
+            preview: preview_gains(&reg, &p, &k, 0, 4, preview_steps)?
+                .into_iter()
+                .map(|row| row.try_into().expect("4 outputs x 4 wheels"))
+                .collect(),
             a_road: (-reg.model.omega_c_rps * cfg.dt_s).exp(),
             q_st_n: cfg.vehicle.q_st_n(),
         })
@@ -460,12 +463,26 @@ impl ActiveLq {
             let row = &self.gain[o * NS..(o + 1) * NS];
             *uo = -row.iter().zip(st.iter()).map(|(g, v)| g * v).sum::<f64>();
         }
+        // (each output's and wheel's terms summed apart, as `Preview::feed_forward` sums them:
+        // sixteen independent sums, which the compiler keeps in vectors)
+        let a = self.a_road;
+        let mut acc = [0.0; 16];
         for (g, w) in self.preview.iter().zip(road_ahead.windows(2)) {
-            for (o, uo) in u.iter_mut().enumerate() {
+            let (z0, z1) = (&w[0], &w[1]);
+            let d = [
+                z1[0] - a * z0[0],
+                z1[1] - a * z0[1],
+                z1[2] - a * z0[2],
+                z1[3] - a * z0[3],
+            ];
+            for o in 0..4 {
                 for j in 0..4 {
-                    *uo -= g[o * 4 + j] * (w[1][j] - self.a_road * w[0][j]);
+                    acc[4 * o + j] += g[4 * o + j] * d[j];
                 }
             }
+        }
+        for (o, uo) in u.iter_mut().enumerate() {
+            *uo -= (acc[4 * o] + acc[4 * o + 1]) + (acc[4 * o + 2] + acc[4 * o + 3]);
         }
         u.map(|f| f * self.q_st_n)
     }
