@@ -127,6 +127,12 @@ impl LqConfig {
 pub(crate) struct FrontRoadLine {
     /// Front-left and front-right road heights, m.
     line: Vec<[f64; 2]>,
+    /// With [`Self::with_increments`]: at `k`, the increment `z_{k+1} - a z_k` from the height at
+    /// `k` to the next one (m), each formed once, as the next height comes in; written twice as
+    /// the heights are.
+    increments: Vec<[f64; 2]>,
+    /// The road filter's factor `a` over one step, for the increments.
+    a_road: f64,
     head: usize,
     filled: usize,
     /// Steps from the front wheels to the rear wheels.
@@ -137,18 +143,48 @@ impl FrontRoadLine {
     pub fn new(delay: usize) -> Self {
         Self {
             line: vec![[0.0; 2]; 2 * (delay + 1)],
+            increments: Vec::new(),
+            a_road: 0.0,
             head: 0,
             filled: 0,
             delay,
         }
     }
 
+    /// A line that keeps the increments `z_{k+1} - a z_k` of its heights too
+    /// ([`Self::rear_increments`]), `a` the road filter's factor over one step.
+    pub fn with_increments(delay: usize, a_road: f64) -> Self {
+        Self {
+            increments: vec![[0.0; 2]; 2 * (delay + 1)],
+            a_road,
+            ..Self::new(delay)
+        }
+    }
+
     pub fn push(&mut self, z: [f64; 2]) {
         let len = self.delay + 1;
+        let last = self.head;
         self.head = (self.head + 1) % len;
         self.line[self.head] = z;
         self.line[self.head + len] = z;
+        if !self.increments.is_empty() {
+            let (a, z0) = (self.a_road, self.line[last]);
+            let d = [z[0] - a * z0[0], z[1] - a * z0[1]];
+            self.increments[last] = d;
+            self.increments[last + len] = d;
+        }
         self.filled += 1;
+    }
+
+    /// The increments of [`Self::rear_ahead`]`(n)`'s heights, `d_j = z_{j+1} - a z_j` for `j`
+    /// from 0 to `n - 1` (m), once the line is full; a line made by [`Self::new`] has none.
+    #[inline]
+    pub fn rear_increments(&self, n: usize) -> Option<&[[f64; 2]]> {
+        if self.filled <= self.delay || self.increments.is_empty() {
+            return None;
+        }
+        let start = self.head + 1;
+        Some(&self.increments[start..start + n])
     }
 
     /// The rear road heights now and over the next `n` steps (`n <= delay`), once the line is
@@ -181,8 +217,6 @@ struct Preview {
     /// Gains per preview step on the rear road increments, `[j] = [output][rear wheel]`
     /// flattened, nearest step first.
     gains: Vec<[f64; 8]>,
-    /// The road filter's factor over one step.
-    a_road: f64,
 }
 
 impl Preview {
@@ -190,22 +224,32 @@ impl Preview {
     /// `d_j = z_{j+1} - a z_j`.
     #[inline]
     fn feed_forward(&self, out: &mut [f64; 4]) {
-        let Some(h) = self.line.rear_ahead(self.gains.len()) else {
+        // (the increments formed once, as each height came into the line, not at every step it
+        // is previewed: the same numbers)
+        let Some(inc) = self.line.rear_increments(self.gains.len()) else {
             return;
         };
-        let a = self.a_road;
-        let mut acc = [0.0; 8];
-        for (g, w) in self.gains.iter().zip(h.windows(2)) {
-            let d = [w[1][0] - a * w[0][0], w[1][1] - a * w[0][1]];
-            for o in 0..4 {
-                acc[2 * o] += g[2 * o] * d[0];
-                acc[2 * o + 1] += g[2 * o + 1] * d[1];
-            }
-        }
+        let acc = preview_sums(&self.gains, inc);
         for o in 0..4 {
             out[o] -= acc[2 * o] + acc[2 * o + 1];
         }
     }
+}
+
+/// The preview's sums `acc[2 o + w] = sum_j g_j[2 o + w] d_j[w]` (output `o`, wheel `w`) over
+/// the preview steps `j`. Compiled for the vector units found at run time, as the exact step is
+/// (the same additions in the same order in each: the same bits; four sums a vector with AVX
+/// against two, half the instructions of the loop that is half a `clipped-lq` step).
+#[multiversion::multiversion(targets("x86_64+avx2", "x86_64+avx"))]
+fn preview_sums(gains: &[[f64; 8]], inc: &[[f64; 2]]) -> [f64; 8] {
+    let mut acc = [0.0; 8];
+    for (g, d) in gains.iter().zip(inc) {
+        for o in 0..4 {
+            acc[2 * o] += g[2 * o] * d[0];
+            acc[2 * o + 1] += g[2 * o + 1] * d[1];
+        }
+    }
+    acc
 }
 
 /// The regulator's problem over a step `h`: state `s = [x, T_prev / Q_st]` (the design model and
@@ -535,9 +579,8 @@ impl ClippedLq {
                 })
                 .collect();
             Ok(Some(Preview {
-                line: FrontRoadLine::new(delay),
+                line: FrontRoadLine::with_increments(delay, (-reg.model.omega_c_rps * dt).exp()),
                 gains,
-                a_road: (-reg.model.omega_c_rps * dt).exp(),
             }))
         };
         let preview = if cfg.rear_preview {
@@ -626,5 +669,38 @@ impl Controller for ClippedLq {
         {
             p.line.reset();
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::FrontRoadLine;
+
+    /// The increments a line forms as each height comes in are those of its window's heights,
+    /// `d_j = z_{j+1} - a z_j`, formed from the window at the step they are read (as the
+    /// preview formed them before): to the bit, at every step once the line is full, through
+    /// several turns of the ring, and again after a reset.
+    #[test]
+    fn the_line_keeps_the_increments_of_its_window() {
+        let (delay, n, a) = (11, 7, 0.987_654_321);
+        let mut line = FrontRoadLine::with_increments(delay, a);
+        let mut z = [0.01, -0.02];
+        for round in 0..2 {
+            for k in 0..60 {
+                z = [z[0] * 0.9 + 0.003 * (k as f64).sin(), z[1] * 0.8 - 0.001 * k as f64];
+                line.push(z);
+                let (Some(h), Some(d)) = (line.rear_ahead(n), line.rear_increments(n)) else {
+                    assert!(k < delay, "round {round}, step {k}: the line is full");
+                    continue;
+                };
+                assert_eq!(d.len(), n);
+                for j in 0..n {
+                    let want = [h[j + 1][0] - a * h[j][0], h[j + 1][1] - a * h[j][1]];
+                    assert_eq!(d[j], want, "round {round}, step {k}, increment {j}");
+                }
+            }
+            line.reset();
+        }
+        assert!(FrontRoadLine::new(delay).rear_increments(n).is_none());
     }
 }
