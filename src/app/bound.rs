@@ -104,9 +104,14 @@ struct Clairvoyant {
 }
 
 /// The road under the four wheels at the next `n + 1` steps from a time on (m), one new sample
-/// a step: a ring kept twice over, so that the samples in order are always one slice.
+/// a step: a ring kept twice over, so that the samples in order are always one slice. Made
+/// [`RoadAhead::with_increments`], it keeps the road increments `z_{k+1} - a z_k` the same way,
+/// each formed once.
 struct RoadAhead {
     ring: Vec<[f64; 4]>,
+    /// At `k`, the increment from the height at `k` to the next (empty without increments).
+    increments: Vec<[f64; 4]>,
+    a_road: f64,
     /// Where the window starts.
     head: usize,
     /// The time of the window's first sample, s.
@@ -131,6 +136,8 @@ impl RoadAhead {
         }
         Self {
             ring,
+            increments: Vec::new(),
+            a_road: 0.0,
             head: 0,
             t0_s,
             dt_s,
@@ -140,9 +147,48 @@ impl RoadAhead {
         }
     }
 
+    /// [`RoadAhead::new`], keeping the increments `z_{k+1} - a z_k` too.
+    fn with_increments(
+        road: &Road,
+        p: &VehicleParams,
+        t0_s: f64,
+        dt_s: f64,
+        n: usize,
+        a_road: f64,
+    ) -> Self {
+        let mut r = Self::new(road, p, t0_s, dt_s, n);
+        let len = n + 1;
+        r.a_road = a_road;
+        r.increments = vec![[0.0; 4]; 2 * len];
+        for k in 0..n {
+            r.set_increment(k);
+        }
+        r
+    }
+
+    /// The increment from the height at `k` (of the ring's first copy) to the next one.
+    fn set_increment(&mut self, k: usize) {
+        let len = self.n + 1;
+        let (z0, z1) = (self.ring[k], self.ring[k + 1]);
+        let a = self.a_road;
+        let d = [
+            z1[0] - a * z0[0],
+            z1[1] - a * z0[1],
+            z1[2] - a * z0[2],
+            z1[3] - a * z0[3],
+        ];
+        self.increments[k % len] = d;
+        self.increments[k % len + len] = d;
+    }
+
     /// The road now and at each of the next `n` steps.
     fn window(&self) -> &[[f64; 4]] {
         &self.ring[self.head..self.head + self.n + 1]
+    }
+
+    /// The increments of [`Self::window`]'s heights, `n` of them.
+    fn increments(&self) -> &[[f64; 4]] {
+        &self.increments[self.head..self.head + self.n]
     }
 
     /// One step on: the oldest sample dropped, the next one past the end added.
@@ -153,6 +199,10 @@ impl RoadAhead {
         let z = road.at(t, p).0;
         self.ring[self.head] = z;
         self.ring[self.head + len] = z;
+        if !self.increments.is_empty() {
+            // from the window's last height (just before the new one) to the new one
+            self.set_increment((self.head + len - 1) % len);
+        }
         self.head = (self.head + 1) % len;
         self.t0_s = self.start_s + self.advanced as f64 * self.dt_s;
     }
@@ -302,13 +352,13 @@ pub fn active(
     let law = ActiveLq::new(&lq, n).map_err(Error::Failed)?;
     let mut metrics = RideMetrics::new(p.q_st_n(), p.static_tyre_load_n(), s.settle_s, s.dt_s);
     // the road under the wheels now and over the next n steps
-    let mut ahead = RoadAhead::new(&road, p, 0.0, s.dt_s, n);
+    let mut ahead = RoadAhead::with_increments(&road, p, 0.0, s.dt_s, n, law.a_road());
     let steps = s.steps();
     for k in 0..steps {
         let t = plant.time_s();
         let truth = plant.truth();
         let x = design_state(&plant, &road, p);
-        let force = law.force_n(&x, ahead.window());
+        let force = law.force_n(&x, ahead.increments());
         metrics.push(&RideSample {
             t_s: t,
             dn_n: truth.dn_n,

@@ -236,17 +236,17 @@ impl Preview {
     }
 }
 
-/// The preview's sums `acc[2 o + w] = sum_j g_j[2 o + w] d_j[w]` (output `o`, wheel `w`) over
-/// the preview steps `j`. Compiled for the vector units found at run time, as the exact step is
-/// (the same additions in the same order in each: the same bits; four sums a vector with AVX
-/// against two, half the instructions of the loop that is half a `clipped-lq` step).
+/// A preview's sums `acc[W o + w] = sum_j g_j[W o + w] d_j[w]` (output `o`, wheel `w` of `W`)
+/// over the preview steps `j`, each output's and wheel's terms summed apart. Compiled for the
+/// vector units found at run time, as the exact step is (the same additions in the same order
+/// in each: the same bits; four sums a vector with AVX against two, half the instructions of
+/// the loop that is half a `clipped-lq` step).
 #[multiversion::multiversion(targets("x86_64+avx2", "x86_64+avx"))]
-fn preview_sums(gains: &[[f64; 8]], inc: &[[f64; 2]]) -> [f64; 8] {
-    let mut acc = [0.0; 8];
+fn preview_sums<const K: usize, const W: usize>(gains: &[[f64; K]], inc: &[[f64; W]]) -> [f64; K] {
+    let mut acc = [0.0; K];
     for (g, d) in gains.iter().zip(inc) {
-        for o in 0..4 {
-            acc[2 * o] += g[2 * o] * d[0];
-            acc[2 * o + 1] += g[2 * o + 1] * d[1];
+        for k in 0..K {
+            acc[k] += g[k] * d[k % W];
         }
     }
     acc
@@ -497,9 +497,15 @@ impl ActiveLq {
         self.preview.len()
     }
 
+    /// The road filter's factor `a` over one step, for the road increments `force_n` reads.
+    pub fn a_road(&self) -> f64 {
+        self.a_road
+    }
+
     /// The actuator forces, N (tension positive), for the true state `x` (`[q, q', zeta]`) and the
-    /// road under the four wheels now and over the next `preview_steps()` steps (m).
-    pub fn force_n(&self, x: &[f64; NX], road_ahead: &[[f64; 4]]) -> [f64; CORNERS] {
+    /// road increments under the four wheels over the next `preview_steps()` steps,
+    /// `d_j = z_{j+1} - a z_j` (m, `a` = [`Self::a_road`], `z_0` the road now).
+    pub fn force_n(&self, x: &[f64; NX], road_increments: &[[f64; 4]]) -> [f64; CORNERS] {
         let mut st = [0.0; NS];
         st[..NX].copy_from_slice(x);
         let mut u = [0.0; CORNERS];
@@ -507,24 +513,7 @@ impl ActiveLq {
             let row = &self.gain[o * NS..(o + 1) * NS];
             *uo = -row.iter().zip(st.iter()).map(|(g, v)| g * v).sum::<f64>();
         }
-        // (each output's and wheel's terms summed apart, as `Preview::feed_forward` sums them:
-        // sixteen independent sums, which the compiler keeps in vectors)
-        let a = self.a_road;
-        let mut acc = [0.0; 16];
-        for (g, w) in self.preview.iter().zip(road_ahead.windows(2)) {
-            let (z0, z1) = (&w[0], &w[1]);
-            let d = [
-                z1[0] - a * z0[0],
-                z1[1] - a * z0[1],
-                z1[2] - a * z0[2],
-                z1[3] - a * z0[3],
-            ];
-            for o in 0..4 {
-                for j in 0..4 {
-                    acc[4 * o + j] += g[4 * o + j] * d[j];
-                }
-            }
-        }
+        let acc = preview_sums(&self.preview, road_increments);
         for (o, uo) in u.iter_mut().enumerate() {
             *uo -= (acc[4 * o] + acc[4 * o + 1]) + (acc[4 * o + 2] + acc[4 * o + 3]);
         }
@@ -687,7 +676,10 @@ mod tests {
         let mut z = [0.01, -0.02];
         for round in 0..2 {
             for k in 0..60 {
-                z = [z[0] * 0.9 + 0.003 * (k as f64).sin(), z[1] * 0.8 - 0.001 * k as f64];
+                z = [
+                    z[0] * 0.9 + 0.003 * (k as f64).sin(),
+                    z[1] * 0.8 - 0.001 * k as f64,
+                ];
                 line.push(z);
                 let (Some(h), Some(d)) = (line.rear_ahead(n), line.rear_increments(n)) else {
                     assert!(k < delay, "round {round}, step {k}: the line is full");
