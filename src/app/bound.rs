@@ -476,25 +476,27 @@ mod tests {
     use super::*;
 
     /// The road ahead, one sample added a step, is the road at each of the window's times as
-    /// `Road::at` gives it, read afresh (the times `t0 + k dt` formed, not summed): to the bit on
-    /// the rig's sine, from its first window through several turns of the ring.
+    /// `Road::at` gives it, read afresh (the times `t0 + k dt` formed, not summed), and its
+    /// increments are `z_{j+1} - a z_j` of those heights: to the bit on the rig's sine, from its
+    /// first window through several turns of the ring. (A sine of its own: 3.1 Hz, phases a
+    /// radian apart.)
     #[test]
     fn the_road_ahead_is_the_road_at_its_times() {
         let p = VehicleParams::default();
-        let road = Road::sine(
-            0.05,
-            2.0 * std::f64::consts::PI * 2.25,
-            [0.0, 1.0, 2.0, 3.0],
-            0.5,
-        );
-        let (t0, dt, n) = (0.25, 0.0005, 7);
-        let mut ahead = RoadAhead::new(&road, &p, t0, dt, n);
+        let omega = 2.0 * std::f64::consts::PI * 3.1;
+        let road = Road::sine(0.04, omega, [0.0, 1.0, 2.0, 3.0], 0.25);
+        let (t0, dt, n, a) = (0.25, 0.0005, 7, 0.987_654_321);
+        let mut ahead = RoadAhead::with_increments(&road, &p, t0, dt, n, a);
         for k in 0..30u64 {
-            for (j, z) in ahead.window().iter().enumerate() {
-                let want = road.at(t0 + (k + j as u64) as f64 * dt, &p).0;
-                assert_eq!(*z, want, "after {k} steps, sample {j}");
-            }
-            assert_eq!(ahead.window().len(), n + 1);
+            let z: Vec<[f64; 4]> = (0..=n as u64)
+                .map(|j| road.at(t0 + (k + j) as f64 * dt, &p).0)
+                .collect();
+            assert_eq!(ahead.window(), &z[..], "after {k} steps");
+            let d: Vec<[f64; 4]> = z
+                .windows(2)
+                .map(|w| [0, 1, 2, 3].map(|i| w[1][i] - a * w[0][i]))
+                .collect();
+            assert_eq!(ahead.increments(), &d[..], "increments after {k} steps");
             ahead.advance(&road, &p);
         }
     }
