@@ -114,8 +114,6 @@ struct RoadAhead {
     a_road: f64,
     /// Where the window starts.
     head: usize,
-    /// The time of the window's first sample, s.
-    t0_s: f64,
     dt_s: f64,
     /// Steps the window spans after its first sample (its length less one).
     n: usize,
@@ -139,7 +137,6 @@ impl RoadAhead {
             increments: Vec::new(),
             a_road: 0.0,
             head: 0,
-            t0_s,
             dt_s,
             n,
             advanced: 0,
@@ -204,7 +201,11 @@ impl RoadAhead {
             self.set_increment((self.head + len - 1) % len);
         }
         self.head = (self.head + 1) % len;
-        self.t0_s = self.start_s + self.advanced as f64 * self.dt_s;
+    }
+
+    /// The time of the window's first sample, s.
+    fn t0_s(&self) -> f64 {
+        self.start_s + self.advanced as f64 * self.dt_s
     }
 }
 
@@ -226,7 +227,7 @@ impl Controller for Clairvoyant {
         // the road from now on, step by step: made at the first step, then one sample a step on
         // (made afresh should the plant's clock and the window's part by more than a rounding)
         let ahead = match self.ahead.as_mut() {
-            Some(r) if (r.t0_s + r.dt_s - t).abs() <= 1e-9 * r.dt_s.max(t.abs()) => {
+            Some(r) if (r.t0_s() + r.dt_s - t).abs() <= 1e-9 * r.dt_s.max(t.abs()) => {
                 r.advance(&self.road, &self.params);
                 r
             }
