@@ -241,16 +241,17 @@ impl Condensed {
 /// step.
 ///
 /// A strictly convex QP has one minimum, and a point is it exactly when it meets the KKT
-/// conditions: each variable between its bounds with no gradient, or at a bound with the
-/// gradient pushing outwards. So a step first guesses which variables sit at which bound (the
-/// last plan's, then the primal-dual active-set update of Hintermüller, Ito and Kunisch (2002) on
-/// what the guess left wrong, a few times), solves the free variables' equations exactly
-/// (Cholesky) and checks the conditions; only when no guess passes does the Clarabel
+/// conditions: each variable between its bounds with no gradient, or at a bound with the descent
+/// direction pointing out of its box. So a step first guesses which variables sit at which bound
+/// (the last plan's, then the primal-dual active-set update of Hintermüller, Ito and Kunisch
+/// (2002) on what the guess left wrong, a few times), solves the free variables' equations
+/// exactly (Cholesky) and checks the conditions; only when no guess passes does the Clarabel
 /// interior-point solver solve it, and its answer is then polished the same way (the bounds it
-/// ends near taken as the guess, and updated as before). Plans move little from one step to the next, so the guess of
-/// the last plan mostly holds: a plan then costs a few hundred instructions instead of the
-/// interior-point method's iterations (about 20 us), and the plan is the exact minimum (to
-/// rounding) rather than one to the solver's tolerance, whichever path found it.
+/// ends near taken as the guess, and updated as above). Plans move little from one step to the
+/// next, so the guess of the last plan mostly holds: a plan then costs a few hundred
+/// instructions instead of the interior-point method's iterations (about 20 us), and the plan
+/// is the exact minimum (to rounding) rather than one to the solver's tolerance, whichever path
+/// found it.
 pub(crate) struct BoxQp {
     solver: DefaultSolver<f64>,
     /// `H`, whole and dense (nu x nu, row-major).

@@ -666,9 +666,9 @@ mod tests {
     use super::FrontRoadLine;
 
     /// The increments a line forms as each height comes in are those of its window's heights,
-    /// `d_j = z_{j+1} - a z_j`, formed from the window at the step they are read (as the
-    /// preview formed them before): to the bit, at every step once the line is full, through
-    /// several turns of the ring, and again after a reset.
+    /// `d_j = z_{j+1} - a z_j`, formed from the window at the step they are read: to the bit, at
+    /// every step once the line is full, through several turns of the ring, and again after a
+    /// reset.
     #[test]
     fn the_line_keeps_the_increments_of_its_window() {
         let (delay, n, a) = (11, 7, 0.987_654_321);
