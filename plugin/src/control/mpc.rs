@@ -352,13 +352,16 @@ impl BoxQp {
             let [lo, hi] = boxes[k % CORNERS];
             self.lo[k] = lo;
             self.hi[k] = hi;
-            self.bounds[k] = hi;
-            self.bounds[nc + k] = -lo;
         }
         if self.guess && self.settle() {
             return Some(self.first_block());
         }
         self.interior_point_solves += 1;
+        // (the boxes in the solver's form only for the solver)
+        for k in 0..nc {
+            self.bounds[k] = self.hi[k];
+            self.bounds[nc + k] = -self.lo[k];
+        }
         self.solver.update_q(&self.f).ok()?;
         self.solver.update_b(&self.bounds).ok()?;
         self.solver.solve();
