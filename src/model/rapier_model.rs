@@ -255,23 +255,39 @@ impl BodyKin {
     }
 }
 
-/// Force and torque on one body about its centre of mass, summed before handing them to rapier.
-#[derive(Clone, Copy)]
-struct Wrench {
-    force: Vector,
-    torque: Vector,
+/// Force and torque on one body about its centre of mass from vertical forces, summed before
+/// handing them to rapier: every force the suspension and the tyres apply is along the world's
+/// vertical (the model's tyres push vertically only), so the force has its z alone (N) and the
+/// torque `r x (0, 0, F)` its x and y (N m). Summed term by term as the full cross product would
+/// sum them: the terms that product adds for the zero components are zeros, which leave each
+/// sum's bits as they are.
+#[derive(Clone, Copy, Default)]
+struct VerticalWrench {
+    /// Sum of the vertical forces, N (up positive).
+    force_z_n: f32,
+    /// Torque about the centre of mass along x, N m.
+    torque_x_nm: f32,
+    /// Torque about the centre of mass along y, N m.
+    torque_y_nm: f32,
 }
 
-impl Wrench {
-    const ZERO: Self = Self {
-        force: Vector::ZERO,
-        torque: Vector::ZERO,
-    };
-
+impl VerticalWrench {
+    /// Add the vertical force `force_z_n` (N, up positive) acting at `point` (world, m) on a body
+    /// whose centre of mass is at `com` (world, m).
     #[inline]
-    fn add_at(&mut self, force: Vector, point: Vector, com: Vector) {
-        self.force += force;
-        self.torque += (point - com).cross(force);
+    fn add_at(&mut self, force_z_n: f32, point: Vector, com: Vector) {
+        let (rx, ry) = (point.x - com.x, point.y - com.y);
+        self.force_z_n += force_z_n;
+        self.torque_x_nm += ry * force_z_n;
+        self.torque_y_nm -= force_z_n * rx;
+    }
+
+    fn force(&self) -> Vector {
+        Vector::new(0.0, 0.0, self.force_z_n)
+    }
+
+    fn torque(&self) -> Vector {
+        Vector::new(self.torque_x_nm, self.torque_y_nm, 0.0)
     }
 }
 
@@ -567,9 +583,9 @@ impl RapierHonker {
 
     /// Tyre forces and every measured quantity at the current state; `dt` for the accelerations.
     fn refresh(&mut self, dt: f64) {
-        let p = self.p;
+        let p = &self.p;
         let (road_z, road_zd) = match &mut self.ground {
-            Ground::Rig { road, clock, .. } => road.at_next(clock, self.t_s, &p),
+            Ground::Rig { road, clock, .. } => road.at_next(clock, self.t_s, p),
             Ground::Terrain { .. } => ([0.0; 4], [0.0; 4]),
         };
         let (body, axles) = self.kinematics();
@@ -631,7 +647,8 @@ impl RapierHonker {
             self.tyre_force[i] = force;
             self.tyre_point[i] = point;
         }
-        let mut t = PlantTruth::default();
+        // Written in place: the truth is some 240 bytes, a copy each step.
+        let t = &mut self.truth;
         for i in 0..4 {
             let a = i / 2;
             let (pb, vb) = body.point_vz(self.body_seat[i]);
@@ -665,7 +682,6 @@ impl RapierHonker {
             0.0
         };
         self.prev_seat_point_v = vs;
-        self.truth = t;
     }
 
     /// Turn the body back about the vertical through its centre of mass by the yaw the last steps
@@ -804,26 +820,21 @@ impl Plant for RapierHonker {
     fn step(&mut self, damper_n: &[f64; 4], dt: f64) {
         // The state has not moved since `refresh` read it at the end of the last step.
         let (body, axles) = self.kin;
-        let mut on_body = Wrench::ZERO;
-        let mut on_axle = [Wrench::ZERO; 2];
+        let mut on_body = VerticalWrench::default();
+        let mut on_axle = [VerticalWrench::default(); 2];
         for i in 0..4 {
             let a = i / 2;
             // Damper: tension F pulls the mounts together along the vertical.
-            let f = Vector::new(0.0, 0.0, damper_n[i] as f32);
+            let f = damper_n[i] as f32;
             let at = &self.at_w[i];
             on_body.add_at(-f, at.body_mount, body.com);
             on_axle[a].add_at(f, at.axle_mount, axles[a].com);
             // Leaf spring at its seat: static preload plus k U (tension positive).
-            let fs = Vector::new(
-                0.0,
-                0.0,
-                (self.truth.spring_force_n[i] - self.spring_preload[i]) as f32,
-            );
+            let fs = (self.truth.spring_force_n[i] - self.spring_preload[i]) as f32;
             on_body.add_at(-fs, at.body_seat, body.com);
             on_axle[a].add_at(fs, at.axle_seat, axles[a].com);
             // Tyre: the ground pushes the axle up at the contact point.
-            let ft = Vector::new(0.0, 0.0, self.tyre_force[i] as f32);
-            on_axle[a].add_at(ft, self.tyre_point[i], axles[a].com);
+            on_axle[a].add_at(self.tyre_force[i] as f32, self.tyre_point[i], axles[a].com);
         }
         for (h, w) in [
             (self.body, on_body),
@@ -834,8 +845,8 @@ impl Plant for RapierHonker {
             // User forces and torques persist in rapier until cleared, each by its own call.
             rb.reset_forces(false);
             rb.reset_torques(false);
-            rb.add_force(w.force, false);
-            rb.add_torque(w.torque, false);
+            rb.add_force(w.force(), false);
+            rb.add_torque(w.torque(), false);
         }
         for (stops, axle) in self.stops.iter_mut().zip(&axles) {
             stops.update(&mut self.world.impulse_joints, &body.pose, &axle.pose);
@@ -852,6 +863,49 @@ impl Plant for RapierHonker {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The vertical wrench against glam's full `r x F` summed as rapier's force and torque would
+    /// be (the reference it stands in for): five vertical forces a body, drawn as a step draws
+    /// them (points a metre or two from the centre of mass, forces of a few N to 60 kN, either
+    /// sign, zeros among them), the force and torque the same to the bit.
+    #[test]
+    fn the_vertical_wrench_is_the_full_cross_product_summed() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        for _ in 0..2000 {
+            let com = Vector::new(
+                rng.random_range(-500.0..500.0),
+                rng.random_range(-1.0..1.0),
+                1.0,
+            );
+            let (mut force, mut torque) = (Vector::ZERO, Vector::ZERO);
+            let mut w = VerticalWrench::default();
+            for k in 0..5 {
+                let point = com
+                    + Vector::new(
+                        rng.random_range(-2.0..2.0),
+                        rng.random_range(-1.0..1.0),
+                        rng.random_range(-1.0..1.0),
+                    );
+                let fz: f32 = if k == 4 {
+                    0.0
+                } else {
+                    rng.random_range(-6e4..6e4)
+                };
+                let f = Vector::new(0.0, 0.0, fz);
+                force += f;
+                torque += (point - com).cross(f);
+                w.add_at(fz, point, com);
+            }
+            for (got, want, what) in [(w.force(), force, "force"), (w.torque(), torque, "torque")] {
+                assert_eq!(
+                    got.to_array().map(f32::to_bits),
+                    want.to_array().map(f32::to_bits),
+                    "{what}: {got} against the full cross product's {want}"
+                );
+            }
+        }
+    }
 
     /// The rig post's hit against parry's solid ray cast on the same cuboid (the reference it
     /// stands in for): rays straight down from above, inside and below the post, beside it, on
