@@ -128,6 +128,22 @@ fn post_top_hit(centre: Vector, half: Vector, origin: Vector, max_toi: f32) -> O
     (toi <= max_toi).then_some(toi)
 }
 
+/// The yaw (rad, about the world's vertical) of a body at rotation `q` when it is
+/// [`HEADING_TOLERANCE_RAD`] or more, else `None`. `|atan2(s, c)| <= |s| / c` for `c > 0`, so a
+/// rotation well inside the tolerance is told without the arc tangent (the factor 0.999 keeps the
+/// rounding of the product and of `atan2` on the same side): the same answer as `atan2` alone.
+fn yaw_beyond_tolerance(q: Rotation) -> Option<f32> {
+    let (sin_part, cos_part) = (
+        2.0 * (q.w * q.z + q.x * q.y),
+        1.0 - 2.0 * (q.y * q.y + q.z * q.z),
+    );
+    if cos_part > 0.0 && sin_part.abs() < 0.999 * HEADING_TOLERANCE_RAD * cos_part {
+        return None;
+    }
+    let yaw = sin_part.atan2(cos_part);
+    (yaw.abs() >= HEADING_TOLERANCE_RAD).then_some(yaw)
+}
+
 /// Options of the rapier model.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RapierOptions {
@@ -588,8 +604,8 @@ impl RapierHonker {
             Ground::Rig { road, clock, .. } => road.at_next(clock, self.t_s, p),
             Ground::Terrain { .. } => ([0.0; 4], [0.0; 4]),
         };
-        let (body, axles) = self.kinematics();
-        self.kin = (body, axles);
+        self.kin = self.kinematics();
+        let (body, axles) = (&self.kin.0, &self.kin.1);
         for i in 0..4 {
             let a = i / 2;
             let y = if i % 2 == 0 {
@@ -693,11 +709,9 @@ impl RapierHonker {
     /// centre line). A real vehicle's lateral tyre grip holds its heading; this does the same.
     fn hold_heading(&mut self) {
         let rb = &self.world.bodies[self.body];
-        let q = rb.rotation();
-        let yaw = (2.0 * (q.w * q.z + q.x * q.y)).atan2(1.0 - 2.0 * (q.y * q.y + q.z * q.z));
-        if yaw.abs() < HEADING_TOLERANCE_RAD {
+        let Some(yaw) = yaw_beyond_tolerance(*rb.rotation()) else {
             return;
-        }
+        };
         let undo = Rotation::from_rotation_z(-yaw);
         let centre = rb.translation();
         for h in [self.body, self.axles[0], self.axles[1]] {
@@ -819,7 +833,7 @@ impl Plant for RapierHonker {
 
     fn step(&mut self, damper_n: &[f64; 4], dt: f64) {
         // The state has not moved since `refresh` read it at the end of the last step.
-        let (body, axles) = self.kin;
+        let (body, axles) = (&self.kin.0, &self.kin.1);
         let mut on_body = VerticalWrench::default();
         let mut on_axle = [VerticalWrench::default(); 2];
         for i in 0..4 {
@@ -848,7 +862,7 @@ impl Plant for RapierHonker {
             rb.add_force(w.force(), false);
             rb.add_torque(w.torque(), false);
         }
-        for (stops, axle) in self.stops.iter_mut().zip(&axles) {
+        for (stops, axle) in self.stops.iter_mut().zip(axles) {
             stops.update(&mut self.world.impulse_joints, &body.pose, &axle.pose);
         }
         self.world.integration_parameters.dt = dt as f32;
@@ -863,6 +877,37 @@ impl Plant for RapierHonker {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The heading's test against the arc tangent it stands in for: rotations of every yaw up to
+    /// twice the tolerance either way (rolled and pitched by up to 0.1 rad, as the body is),
+    /// and the yaw given exactly when `atan2` puts it at or beyond the tolerance.
+    #[test]
+    fn the_heading_test_answers_as_the_arc_tangent() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let (mut beyond, mut within) = (0, 0);
+        for k in 0..20_000 {
+            let yaw = (k as f32 / 20_000.0 - 0.5) * 4.0 * HEADING_TOLERANCE_RAD;
+            let q = Rotation::from_euler(
+                bevy_rapier3d::rapier::math::glamx::EulerRot::ZYX,
+                yaw,
+                rng.random_range(-0.1..0.1),
+                rng.random_range(-0.1..0.1),
+            );
+            let want = (2.0 * (q.w * q.z + q.x * q.y)).atan2(1.0 - 2.0 * (q.y * q.y + q.z * q.z));
+            let want = (want.abs() >= HEADING_TOLERANCE_RAD).then_some(want);
+            assert_eq!(yaw_beyond_tolerance(q), want, "yaw {yaw} rad, rotation {q}");
+            if want.is_some() {
+                beyond += 1;
+            } else {
+                within += 1;
+            }
+        }
+        assert!(
+            beyond > 5_000 && within > 5_000,
+            "{beyond} beyond, {within} within"
+        );
+    }
 
     /// The vertical wrench against glam's full `r x F` summed as rapier's force and torque would
     /// be (the reference it stands in for): five vertical forces a body, drawn as a step draws
