@@ -60,12 +60,21 @@ impl CornerSensors {
         // loop ran 3 % slower that way, for 3 % fewer instructions.)
         const EXPONENT: u64 = 0x7ff0_0000_0000_0000;
         let finite = |x: f64| x.to_bits() & EXPONENT != EXPONENT;
-        finite(self.damper_velocity_mps)
-            & finite(self.spring_deflection_m)
-            & finite(self.spring_force_n)
-            & finite(self.seat_accel_mps2)
-            & finite(self.body_velocity_mps)
-            & finite(self.axle_velocity_mps)
+        let r = self.readings();
+        finite(r[0]) & finite(r[1]) & finite(r[2]) & finite(r[3]) & finite(r[4]) & finite(r[5])
+    }
+
+    /// Every reading of the corner, in the fields' order (their units as the fields').
+    #[inline(always)]
+    pub fn readings(&self) -> [f64; 6] {
+        [
+            self.damper_velocity_mps,
+            self.spring_deflection_m,
+            self.spring_force_n,
+            self.seat_accel_mps2,
+            self.body_velocity_mps,
+            self.axle_velocity_mps,
+        ]
     }
 
     /// Relative velocity body minus axle at the corner, m/s (extension positive).
@@ -164,11 +173,22 @@ pub trait Controller: Send + Sync {
 /// Which corners have every sensor finite.
 #[inline]
 pub fn healthy_corners(sensors: &Sensors) -> [bool; CORNERS] {
-    let mut healthy = [true; CORNERS];
-    for (h, c) in healthy.iter_mut().zip(sensors.corners.iter()) {
-        *h = c.is_finite();
+    // The sum of every reading is finite only when each one is (a NaN or an infinity carries
+    // through a sum), so one sum tells the usual step's answer; a sum that is not finite, from
+    // a bad reading or from finite readings too large to add, is settled corner by corner. The
+    // sum runs one reading after another: 95 instructions a step fewer on the paper case than
+    // the tests field by field (cachegrind); a sum per corner, then of the four, measured
+    // slower than those tests (benches/README.md, "The corners' health by one sum").
+    let mut sum = 0.0;
+    for c in &sensors.corners {
+        for x in c.readings() {
+            sum += x;
+        }
     }
-    healthy
+    if sum.is_finite() {
+        return [true; CORNERS];
+    }
+    sensors.corners.map(|c| c.is_finite())
 }
 
 /// The common part of every controller's step: a corner that is not `healthy` goes to its
@@ -377,7 +397,51 @@ pub fn try_controller_by_name(
 
 #[cfg(test)]
 mod tests {
-    use super::CornerSensors;
+    use super::{healthy_corners, CornerSensors, Sensors};
+
+    /// The corners' health against its definition, each corner's own six readings by
+    /// `f64::is_finite`: one odd reading in any field of any corner (an infinity of either sign,
+    /// a NaN, or the largest numbers, whose sum overflows though each is finite), two odd
+    /// readings in different corners, and infinities of both signs whose sum is a NaN.
+    #[test]
+    fn a_corner_is_healthy_when_its_own_readings_are_finite() {
+        let odd = [
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+            f64::MAX,
+            f64::MIN,
+            1e300,
+            0.0,
+        ];
+        let corner = |v: [f64; 6]| CornerSensors {
+            damper_velocity_mps: v[0],
+            spring_deflection_m: v[1],
+            spring_force_n: v[2],
+            seat_accel_mps2: v[3],
+            body_velocity_mps: v[4],
+            axle_velocity_mps: v[5],
+        };
+        for a in 0..24 {
+            for b in 0..24 {
+                for &x in &odd {
+                    for &y in &[f64::NEG_INFINITY, f64::MAX, 0.3] {
+                        let mut v = [[0.25; 6]; 4];
+                        v[a / 6][a % 6] = x;
+                        if b != a {
+                            v[b / 6][b % 6] = y;
+                        }
+                        let s = Sensors {
+                            corners: v.map(corner),
+                            ..Sensors::default()
+                        };
+                        let want = v.map(|c| c.iter().all(|r| r.is_finite()));
+                        assert_eq!(healthy_corners(&s), want, "readings {v:?}");
+                    }
+                }
+            }
+        }
+    }
 
     /// A corner is finite exactly when each of its six readings is, by `f64::is_finite`, with the
     /// odd one out in every field: numbers at the ends of the range (the largest, the smallest
