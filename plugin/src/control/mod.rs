@@ -173,19 +173,28 @@ pub trait Controller: Send + Sync {
 /// Which corners have every sensor finite.
 #[inline]
 pub fn healthy_corners(sensors: &Sensors) -> [bool; CORNERS] {
-    // The sum of every reading is finite only when each one is (a NaN or an infinity carries
-    // through a sum), so one sum tells the usual step's answer; a sum that is not finite, from
-    // a bad reading or from finite readings too large to add, is settled corner by corner. The
-    // sum runs one reading after another: 95 instructions a step fewer on the paper case than
-    // the tests field by field (cachegrind); a sum per corner, then of the four, measured
-    // slower than those tests (benches/README.md, "The corners' health by one sum").
-    let mut sum = 0.0;
-    for c in &sensors.corners {
-        for x in c.readings() {
-            sum += x;
-        }
+    // A sum of the readings is finite only when each one is (a NaN or an infinity carries
+    // through sums and differences), so one number tells the usual step's answer; one that is
+    // not finite, from a bad reading or from finite readings too large to add, is settled
+    // corner by corner. Two running sums, one of the front corners added and one of the rear
+    // subtracted, each reading read on its own: the compiler pairs two like sums into vector
+    // adds fed by 16-byte reads of two fields, and such a read of fields just stored one by one
+    // waits for the stores to complete (benches/README.md, "The corners' health by one sum").
+    let [front_left, front_right, rear_left, rear_right] = &sensors.corners;
+    let (mut front, mut rear) = (0.0, 0.0);
+    for (f, r) in front_left.readings().into_iter().zip(rear_left.readings()) {
+        front += f;
+        rear -= r;
     }
-    if sum.is_finite() {
+    for (f, r) in front_right
+        .readings()
+        .into_iter()
+        .zip(rear_right.readings())
+    {
+        front += f;
+        rear -= r;
+    }
+    if (front + rear).is_finite() {
         return [true; CORNERS];
     }
     sensors.corners.map(|c| c.is_finite())
