@@ -114,21 +114,21 @@ impl Controller for WheelLoad {
     fn demand(&mut self, s: &Sensors, healthy: &[bool; CORNERS], out: &mut [Demand; CORNERS]) {
         let alpha = (self.cfg.accel_filter_hz > 0.0 && s.dt_s > 0.0 && self.primed)
             .then(|| 1.0 - (-2.0 * std::f64::consts::PI * self.cfg.accel_filter_hz * s.dt_s).exp());
+        // Filtered in a local copy, stored once: read back from `self` right after four stores
+        // one by one, the copy waited for the stores to complete.
+        let mut a = self.filtered;
         for i in 0..CORNERS {
             if healthy[i] {
                 let raw = s.corners[i].seat_accel_mps2;
-                self.filtered[i] = match alpha {
-                    Some(alpha) => {
-                        let prev = self.filtered[i];
-                        prev + alpha * (raw - prev)
-                    }
+                a[i] = match alpha {
+                    Some(alpha) => a[i] + alpha * (raw - a[i]),
                     // No filter (or its first sample): the measured acceleration itself.
                     None => raw,
                 };
             }
         }
+        self.filtered = a;
         self.primed = true;
-        let a = self.filtered;
         let fs = self.seat_inertial_forces(&a, healthy);
         for i in 0..CORNERS {
             out[i] = Demand::Force(-s.corners[i].spring_force_n + fs[i]);
