@@ -187,6 +187,9 @@ impl<P: Plant, C: std::ops::DerefMut<Target = dyn Controller>> Runner<P, C> {
             sensors.road_ahead_m = Some([z[0], z[1]]);
         }
         let out = self.suspension.step(&mut *self.controller, t, &sensors);
+        // The plant stepped before the metrics, which nothing in the step waits for: their
+        // square roots then come after the next state's work in the core's queue, not before it.
+        self.plant.step(&out.force_n, dt);
         let (w, w_hat) = self.metrics.push(&RideSample {
             t_s: t,
             dn_n: truth.dn_n,
@@ -195,7 +198,6 @@ impl<P: Plant, C: std::ops::DerefMut<Target = dyn Controller>> Runner<P, C> {
             travel_m: truth.spring_deflection_m,
             airborne: truth.airborne,
         });
-        self.plant.step(&out.force_n, dt);
         self.steps += 1;
         Row {
             t_s: t,
