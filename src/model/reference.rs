@@ -138,8 +138,13 @@ pub struct ReferenceModel {
     p: VehicleParams,
     road: Road,
     /// The state in block order ([`X_OF_Q`], [`X_OF_QD`]): heave-and-pitch coordinates and
-    /// velocities in `x[0..8]`, roll coordinates and velocities in `x[8..14]`, `x[14..16]` zero.
-    x: [f64; 16],
+    /// velocities in `x[0..8]`, roll coordinates and velocities in `x[8..14]`, `x[14..16]` zero;
+    /// two of them, the present one `xs[now]` and the next step's, which the exact step writes in
+    /// place and keeps by turning `now` (no copy of the new state: the step's kernel stores it
+    /// in 32-byte halves, and a copy read back in 16-byte parts waited for those stores).
+    xs: [[f64; 16]; 2],
+    /// Which of `xs` is the present state (0 or 1).
+    now: usize,
     t_s: f64,
     inv_mass: State,
     n_static: [f64; 4],
@@ -214,7 +219,8 @@ impl ReferenceModel {
         let mut m = Self {
             p,
             road,
-            x: [0.0; 16],
+            xs: [[0.0; 16]; 2],
+            now: 0,
             t_s: 0.0,
             inv_mass,
             n_static: p.static_tyre_load_n(),
@@ -243,19 +249,32 @@ impl ReferenceModel {
 
     /// Generalised coordinates `[z, phi, theta, z01, phi01, z02, phi02]` (m, rad).
     pub fn q(&self) -> State {
-        gather(&self.x, &X_OF_Q)
+        gather(self.x(), &X_OF_Q)
     }
 
     /// Generalised velocities (m/s, rad/s), in the order of [`Self::q`].
     pub fn qd(&self) -> State {
-        gather(&self.x, &X_OF_QD)
+        gather(self.x(), &X_OF_QD)
+    }
+
+    /// The present state in block order.
+    #[inline(always)]
+    fn x(&self) -> &[f64; 16] {
+        &self.xs[self.now & 1]
+    }
+
+    /// The present state in block order, to be written.
+    #[inline(always)]
+    fn x_mut(&mut self) -> &mut [f64; 16] {
+        &mut self.xs[self.now & 1]
     }
 
     /// Put the model in state `q` (m, rad), `qd` (m/s, rad/s), at the present time and road.
     pub fn set_state(&mut self, q: State, qd: State) {
+        let x = self.x_mut();
         for k in 0..7 {
-            self.x[X_OF_Q[k]] = q[k];
-            self.x[X_OF_QD[k]] = qd[k];
+            x[X_OF_Q[k]] = q[k];
+            x[X_OF_QD[k]] = qd[k];
         }
         self.tyres_now = self.tyre_forces::<true>(&q, &qd, &self.road_now);
     }
@@ -404,9 +423,10 @@ impl ReferenceModel {
             q1[i] = q0[i] + dt / 6.0 * (k1q[i] + 2.0 * v2[i] + 2.0 * v3[i] + v4[i]);
             qd1[i] = v0[i] + dt / 6.0 * (k1v[i] + 2.0 * k2v[i] + 2.0 * k3v[i] + k4v[i]);
         }
+        let x = self.x_mut();
         for k in 0..7 {
-            self.x[X_OF_Q[k]] = q1[k];
-            self.x[X_OF_QD[k]] = qd1[k];
+            x[X_OF_Q[k]] = q1[k];
+            x[X_OF_QD[k]] = qd1[k];
         }
         self.rk4_steps += 1;
     }
@@ -450,17 +470,20 @@ impl ReferenceModel {
                 rb[j] = -self.n_static[j];
             }
         }
-        let x1 = match self.exact[c].as_deref().expect("just built") {
+        let next = (self.now + 1) & 1;
+        let [a, b] = &mut self.xs;
+        let (x0, x1) = if next == 1 { (&*a, b) } else { (&*b, a) };
+        match self.exact[c].as_deref().expect("just built") {
             ExactStep::Split { heave, roll, .. } => {
-                split_step(heave, roll, &self.x, damper_n, &ra, &rb)
+                split_step(heave, roll, x0, damper_n, &ra, &rb, x1)
             }
-            ExactStep::Dense { cols, .. } => dense_step(cols, &self.x, damper_n, &ra, &rb),
-        };
-        let tyres = self.tyre_forces_x::<true>(&x1, r1);
+            ExactStep::Dense { cols, .. } => dense_step(cols, x0, damper_n, &ra, &rb, x1),
+        }
+        let tyres = self.tyre_forces_x::<true>(&self.xs[next], r1);
         if tyres.1 != off {
             return false;
         }
-        self.x = x1;
+        self.now = next;
         self.tyres_now = tyres;
         true
     }
@@ -698,7 +721,8 @@ fn split_step(
     damper_n: &[f64; 4],
     r0: &[f64; 4],
     r1: &[f64; 4],
-) -> [f64; 16] {
+    x1: &mut [f64; 16],
+) {
     let mut hin = [0.0; 14];
     hin[..8].copy_from_slice(&x[..8]);
     let mut rin = [0.0; 12];
@@ -712,10 +736,8 @@ fn split_step(
     }
     let h = apply(heave, &hin);
     let r = apply(roll, &rin);
-    let mut x1 = [0.0; 16];
     x1[..8].copy_from_slice(&h);
     x1[8..].copy_from_slice(&r);
-    x1
 }
 
 /// The exact step of any vehicle: all fourteen states together, on the block-ordered state.
@@ -726,13 +748,14 @@ fn dense_step(
     damper_n: &[f64; 4],
     r0: &[f64; 4],
     r1: &[f64; 4],
-) -> [f64; 16] {
+    x1: &mut [f64; 16],
+) {
     let mut input = [0.0; 28];
     input[..16].copy_from_slice(x);
     input[16..20].copy_from_slice(damper_n);
     input[20..24].copy_from_slice(r0);
     input[24..28].copy_from_slice(r1);
-    apply(cols, &input)
+    *x1 = apply(cols, &input);
 }
 
 /// The road's tyre forces `k_t zeta + c_t zeta'` (N) for road heights (m) and rates (m/s).
@@ -819,7 +842,7 @@ impl Plant for ReferenceModel {
         self.road_z_now = road1.0;
         if !exact_done {
             // (exact_step sets tyres_now at the new state itself.)
-            self.tyres_now = self.tyre_forces_x::<true>(&self.x, &self.road_now);
+            self.tyres_now = self.tyre_forces_x::<true>(self.x(), &self.road_now);
         }
         // Measured accelerations: the mean over the step just taken (what a sampled accelerometer
         // gives the controller at the next step: one step old).
