@@ -176,25 +176,24 @@ pub fn healthy_corners(sensors: &Sensors) -> [bool; CORNERS] {
     // A sum of the readings is finite only when each one is (a NaN or an infinity carries
     // through sums and differences), so one number tells the usual step's answer; one that is
     // not finite, from a bad reading or from finite readings too large to add, is settled
-    // corner by corner. Two running sums, one of the front corners added and one of the rear
-    // subtracted, each reading read on its own: the compiler pairs two like sums into vector
-    // adds fed by 16-byte reads of two fields, and such a read of fields just stored one by one
-    // waits for the stores to complete (benches/README.md, "The corners' health by one sum").
-    let [front_left, front_right, rear_left, rear_right] = &sensors.corners;
-    let (mut front, mut rear) = (0.0, 0.0);
-    for (f, r) in front_left.readings().into_iter().zip(rear_left.readings()) {
-        front += f;
-        rear -= r;
+    // corner by corner. Three running sums of eight readings, one added, one subtracted and
+    // one subtracted from (`c = x - c`), each reading read on its own: the compiler pairs like
+    // sums into vector adds fed by 16-byte reads of two fields, and such a read of fields just
+    // stored one by one waits for the stores to complete; three short sums wait less than one
+    // long one (benches/README.md, "The corners' health by one sum").
+    let [fl, fr, rl, rr] = sensors.corners.map(|c| c.readings());
+    let (mut a, mut b, mut c) = (0.0, 0.0, 0.0);
+    for k in 0..6 {
+        a += fl[k];
+        b -= fr[k];
+        c = rl[k] - c;
     }
-    for (f, r) in front_right
-        .readings()
-        .into_iter()
-        .zip(rear_right.readings())
-    {
-        front += f;
-        rear -= r;
+    for k in 0..2 {
+        a += rr[k];
+        b -= rr[k + 2];
+        c = rr[k + 4] - c;
     }
-    if (front + rear).is_finite() {
+    if ((a + b) + c).is_finite() {
         return [true; CORNERS];
     }
     sensors.corners.map(|c| c.is_finite())
