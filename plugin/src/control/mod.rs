@@ -407,6 +407,24 @@ pub fn try_controller_by_name(
 mod tests {
     use super::{healthy_corners, CornerSensors, Sensors};
 
+    /// A corner of the six readings `v`, in [`CornerSensors::readings`]' order.
+    fn corner(v: [f64; 6]) -> CornerSensors {
+        let c = CornerSensors {
+            damper_velocity_mps: v[0],
+            spring_deflection_m: v[1],
+            spring_force_n: v[2],
+            seat_accel_mps2: v[3],
+            body_velocity_mps: v[4],
+            axle_velocity_mps: v[5],
+        };
+        assert_eq!(
+            c.readings().map(f64::to_bits),
+            v.map(f64::to_bits),
+            "field order"
+        );
+        c
+    }
+
     /// The corners' health against its definition, each corner's own six readings by
     /// `f64::is_finite`: one odd reading in any field of any corner (an infinity of either sign,
     /// a NaN, or the largest numbers, whose sum overflows though each is finite), two odd
@@ -422,14 +440,6 @@ mod tests {
             1e300,
             0.0,
         ];
-        let corner = |v: [f64; 6]| CornerSensors {
-            damper_velocity_mps: v[0],
-            spring_deflection_m: v[1],
-            spring_force_n: v[2],
-            seat_accel_mps2: v[3],
-            body_velocity_mps: v[4],
-            axle_velocity_mps: v[5],
-        };
         for a in 0..24 {
             for b in 0..24 {
                 for &x in &odd {
@@ -475,14 +485,7 @@ mod tests {
             for &x in &odd {
                 let mut v = [0.25; 6];
                 v[field] = x;
-                let c = CornerSensors {
-                    damper_velocity_mps: v[0],
-                    spring_deflection_m: v[1],
-                    spring_force_n: v[2],
-                    seat_accel_mps2: v[3],
-                    body_velocity_mps: v[4],
-                    axle_velocity_mps: v[5],
-                };
+                let c = corner(v);
                 assert_eq!(
                     c.is_finite(),
                     x.is_finite(),
