@@ -141,7 +141,8 @@ pub struct ReferenceModel {
     /// velocities in `x[0..8]`, roll coordinates and velocities in `x[8..14]`, `x[14..16]` zero;
     /// two of them, the present one `xs[now]` and the next step's, which the exact step writes in
     /// place and keeps by turning `now` (no copy of the new state: the step's kernel stores it
-    /// in 32-byte halves, and a copy read back in 16-byte parts waited for those stores).
+    /// 32 bytes at a time, and a copy that read it back 16 bytes at a time waited for those
+    /// stores).
     xs: [[f64; 16]; 2],
     /// Which of `xs` is the present state (0 or 1).
     now: usize,
