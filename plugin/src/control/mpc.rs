@@ -439,9 +439,20 @@ impl BoxQp {
 
     /// Component `i` of the gradient `H x + f` at `self.x`.
     fn gradient(&self, i: usize) -> f64 {
+        self.gradient_and_size(i).0
+    }
+
+    /// [`Self::gradient`] and the size of the terms that make it, `sum_j |H_ij x_j| + |f_i|` (the
+    /// scale its rounding is judged on), in one pass over the row.
+    fn gradient_and_size(&self, i: usize) -> (f64, f64) {
         let nu = self.lo.len();
         let row = &self.h[i * nu..(i + 1) * nu];
-        row.iter().zip(&self.x).map(|(h, x)| h * x).sum::<f64>() + self.f[i]
+        let (mut g, mut size) = (0.0, 0.0);
+        for (h, x) in row.iter().zip(&self.x) {
+            g += h * x;
+            size += (h * x).abs();
+        }
+        (g + self.f[i], size + self.f[i].abs())
     }
 
     /// Form the guess's point in `self.x` (bound variables at their bounds, the free ones solving
@@ -517,11 +528,10 @@ impl BoxQp {
                     }
                 }
                 s => {
-                    let row = &self.h[i * nu..(i + 1) * nu];
-                    let size: f64 = row.iter().zip(&self.x).map(|(h, x)| (h * x).abs()).sum();
-                    let slack = KKT_ROUNDING * (size + self.f[i].abs());
+                    let (g, size) = self.gradient_and_size(i);
+                    let slack = KKT_ROUNDING * size;
                     // at the lower bound the gradient may not be negative, at the upper positive
-                    if f64::from(s) * self.gradient(i) > slack {
+                    if f64::from(s) * g > slack {
                         ok = false;
                     }
                 }
