@@ -17,7 +17,7 @@
 
 use std::sync::{Arc, Mutex};
 
-use mrd::control::lq::{design::NX, ActiveLq, AppliedForces};
+use mrd::control::lq::{design::NX, road_increment, ActiveLq, AppliedForces};
 use mrd::control::mpc::{omega_box, Planner};
 use mrd::control::{apply_demands, healthy_corners, Command, Controller, Demand, Sensors};
 use mrd::damper::AnyDamper;
@@ -166,14 +166,7 @@ impl RoadAhead {
     /// The increment from the height at `k` (of the ring's first copy) to the next one.
     fn set_increment(&mut self, k: usize) {
         let len = self.n + 1;
-        let (z0, z1) = (self.ring[k], self.ring[k + 1]);
-        let a = self.a_road;
-        let d = [
-            z1[0] - a * z0[0],
-            z1[1] - a * z0[1],
-            z1[2] - a * z0[2],
-            z1[3] - a * z0[3],
-        ];
+        let d = road_increment(&self.ring[k + 1], &self.ring[k], self.a_road);
         self.increments[k % len] = d;
         self.increments[k % len + len] = d;
     }
@@ -237,10 +230,8 @@ impl Controller for Clairvoyant {
         };
         let window = ahead.window();
         for b in 0..self.horizon {
-            let (z0, z1) = (window[b * BLOCK_STEPS], window[(b + 1) * BLOCK_STEPS]);
-            for j in 0..4 {
-                self.w[4 * b + j] = z1[j] - a * z0[j];
-            }
+            let d = road_increment(&window[(b + 1) * BLOCK_STEPS], &window[b * BLOCK_STEPS], a);
+            self.w[4 * b..4 * b + 4].copy_from_slice(&d);
         }
         let boxes = [0, 1, 2, 3].map(|i| {
             omega_box(

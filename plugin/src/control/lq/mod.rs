@@ -168,8 +168,7 @@ impl FrontRoadLine {
         self.line[self.head] = z;
         self.line[self.head + len] = z;
         if !self.increments.is_empty() {
-            let (a, z0) = (self.a_road, self.line[last]);
-            let d = [z[0] - a * z0[0], z[1] - a * z0[1]];
+            let d = road_increment(&z, &self.line[last], self.a_road);
             self.increments[last] = d;
             self.increments[last + len] = d;
         }
@@ -234,6 +233,13 @@ impl Preview {
             out[o] -= acc[2 * o] + acc[2 * o + 1];
         }
     }
+}
+
+/// The road increment `z1 - a z0` (m) of the road filter over one step (`a` its factor), wheel
+/// by wheel: what the LQ preview's gains act on.
+#[inline(always)]
+pub fn road_increment<const W: usize>(z1: &[f64; W], z0: &[f64; W], a: f64) -> [f64; W] {
+    std::array::from_fn(|i| z1[i] - a * z0[i])
 }
 
 /// A preview's sums `acc[W o + w] = sum_j g_j[W o + w] d_j[w]` (output `o`, wheel `w` of `W`)
