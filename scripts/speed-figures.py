@@ -4,9 +4,11 @@ machine, as a Markdown table against their targets.
 
 Every figure is the command line's own: `real_time_factor` from `summary.json` (the run loop,
 the time series' writing left out) and the wall time of whole `honker` processes, start-up and
-output included (timed around the child process, so a millisecond or so of starting it is in). Virtual machines scatter by tens of per cent from run to run, so each figure
-is given as the median of its runs and the best of each three runs in turn; the runs of the
-different figures are interleaved, so a slow stretch of the machine falls on all of them.
+output included (timed around the child process, so a millisecond or so of starting it is
+in); one run of a command gives both of its figures. Virtual machines scatter by tens of per
+cent from run to run, so each figure is given as the median of its runs and the best of each
+three runs in turn; the runs of the three commands are interleaved, so a slow stretch of the
+machine falls on all of them.
 
     python3 scripts/speed-figures.py                 # 15 runs a figure, the sweep 3 times
     python3 scripts/speed-figures.py --runs 6 --sweeps 0
@@ -29,32 +31,21 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 PAPER = os.path.join(ROOT, "assets", "scenarios", "paper.toml")
 THOUSAND = os.path.join(ROOT, "assets", "sweeps", "thousand.toml")
 
-# (name, honker arguments, what is read, target, better): `loop` reads real_time_factor,
-# `wall` the whole process's seconds.
+# The commands timed, each run of one giving every figure read from it.
+COMMANDS = {
+    "paper": ["run", "--scenario", PAPER],
+    "paper, no time series": ["run", "--scenario", PAPER, "--no-timeseries"],
+    "rapier": ["run", "--scenario", PAPER, "--model", "rapier"],
+}
+
+# (name, command, what is read, target): `loop` reads real_time_factor (higher is better),
+# `wall` the whole process's seconds (lower is better).
 FIGURES = [
-    ("paper case loop figure, CSV", ["run", "--scenario", PAPER], "loop", 4000.0, "higher"),
-    (
-        "paper case loop figure, no time series",
-        ["run", "--scenario", PAPER, "--no-timeseries"],
-        "loop",
-        None,
-        "higher",
-    ),
-    ("paper case whole process, CSV", ["run", "--scenario", PAPER], "wall", 0.040, "lower"),
-    (
-        "rapier loop figure, CSV",
-        ["run", "--scenario", PAPER, "--model", "rapier"],
-        "loop",
-        250.0,
-        "higher",
-    ),
-    (
-        "rapier whole process, CSV",
-        ["run", "--scenario", PAPER, "--model", "rapier"],
-        "wall",
-        0.120,
-        "lower",
-    ),
+    ("paper case loop figure, CSV", "paper", "loop", 4000.0),
+    ("paper case loop figure, no time series", "paper, no time series", "loop", None),
+    ("paper case whole process, CSV", "paper", "wall", 0.040),
+    ("rapier loop figure, CSV", "rapier", "loop", 250.0),
+    ("rapier whole process, CSV", "rapier", "wall", 0.120),
 ]
 
 
@@ -117,16 +108,17 @@ def main():
         fail(f"{honker}: not an executable")
 
     tmp = tempfile.mkdtemp(prefix="speed-figures-")
-    values = {name: [] for name, *_ in FIGURES}
+    values = {(cmd, kind): [] for cmd in COMMANDS for kind in ("loop", "wall")}
     try:
         # One warm-up of each command, not counted (page cache, the binary's first load).
-        for name, args, *_ in FIGURES:
+        for args in COMMANDS.values():
             once(honker, args, os.path.join(tmp, "warm"))
         for i in range(a.runs):
-            print(f"run {i + 1} of {a.runs} of each figure ...", file=sys.stderr)
-            for k, (name, args, kind, _, _) in enumerate(FIGURES):
-                wall, summary = once(honker, args, os.path.join(tmp, f"f{k}"))
-                values[name].append(summary["real_time_factor"] if kind == "loop" else wall)
+            print(f"run {i + 1} of {a.runs} of each command ...", file=sys.stderr)
+            for k, (cmd, args) in enumerate(COMMANDS.items()):
+                wall, summary = once(honker, args, os.path.join(tmp, f"c{k}"))
+                values[(cmd, "loop")].append(summary["real_time_factor"])
+                values[(cmd, "wall")].append(wall)
         sweeps = []
         for i in range(a.sweeps):
             print(f"sweep {i + 1} of {a.sweeps} (1000 runs x 60 s) ...", file=sys.stderr)
@@ -138,9 +130,9 @@ def main():
     cores = os.cpu_count()
     print(f"| figure ({a.runs} runs each, interleaved; {cores} cores) | median | best of each three | target |")
     print("|---|---|---|---|")
-    for name, _, kind, target, better in FIGURES:
-        v = values[name]
-        higher = better == "higher"
+    for name, cmd, kind, target in FIGURES:
+        v = values[(cmd, kind)]
+        higher = kind == "loop"
         best = best_of_threes(v, higher)
         if target is None:
             verdict = ""
