@@ -692,19 +692,17 @@ fn columns<const R: usize, const N: usize>(m: &nalgebra::DMatrix<f64>) -> [[f64;
     cols
 }
 
-/// `sum_k cols[k] * input[k]`, four rows at a time (one 256-bit vector each).
+/// `sum_k cols[k] * input[k]`, column by column into every row's sum at once: each row still
+/// adds its terms in column order (the same bits as summing one row after another), but the
+/// rows' sums are independent chains the core runs side by side, one 256-bit vector of four rows
+/// each, instead of one row block's chain of `N` additions after another's.
 #[inline(always)]
 fn apply<const R: usize, const N: usize>(cols: &[[f64; R]; N], input: &[f64; N]) -> [f64; R] {
     let mut x = [0.0f64; R];
-    for (xc, rows) in x.chunks_exact_mut(4).zip((0..R).step_by(4)) {
-        let mut acc = [0.0f64; 4];
-        for (col, &u) in cols.iter().zip(input) {
-            let c: &[f64; 4] = col[rows..rows + 4].try_into().expect("four rows");
-            for l in 0..4 {
-                acc[l] += c[l] * u;
-            }
+    for (col, &u) in cols.iter().zip(input) {
+        for (xi, &c) in x.iter_mut().zip(col) {
+            *xi += c * u;
         }
-        xc.copy_from_slice(&acc);
     }
     x
 }
