@@ -115,12 +115,12 @@ enum ExactStep {
         heave: [[f64; 8]; 14],
         roll: [[f64; 8]; 12],
     },
-    /// Any vehicle: inputs `[x (16, block order, the last two zero), T (4), r0 (4), r1 (4)]`
-    /// per corner, rows in block order.
+    /// Any vehicle: inputs `[x (14, block order), T (4), r0 (4), r1 (4)]` per corner, rows in
+    /// block order (the last two rows zero).
     Dense {
         /// Step size, s.
         dt_s: f64,
-        cols: [[f64; 16]; 28],
+        cols: [[f64; 16]; 26],
     },
 }
 
@@ -596,13 +596,13 @@ impl ReferenceModel {
             // Rows and state columns into block order: physical state k = q[k] (k < 7) or
             // q'[k - 7] goes to x[X_OF_Q[k]] or x[X_OF_QD[k - 7]].
             let to_x = |k: usize| if k < 7 { X_OF_Q[k] } else { X_OF_QD[k - 7] };
-            let mut cols = [[0.0; 16]; 28];
+            let mut cols = [[0.0; 16]; 26];
             for i in 0..14 {
                 for k in 0..14 {
                     cols[to_x(k)][to_x(i)] = step[(i, k)];
                 }
                 for j in 0..12 {
-                    cols[16 + j][to_x(i)] = step[(i, 14 + j)];
+                    cols[14 + j][to_x(i)] = step[(i, 14 + j)];
                 }
             }
             ExactStep::Dense { dt_s: dt, cols }
@@ -742,18 +742,20 @@ fn split_step(
 /// The exact step of any vehicle: all fourteen states together, on the block-ordered state.
 #[multiversion::multiversion(targets("x86_64+avx2", "x86_64+avx"))]
 fn dense_step(
-    cols: &[[f64; 16]; 28],
+    cols: &[[f64; 16]; 26],
     x: &[f64; 16],
     damper_n: &[f64; 4],
     r0: &[f64; 4],
     r1: &[f64; 4],
     x1: &mut [f64; 16],
 ) {
-    let mut input = [0.0; 28];
-    input[..16].copy_from_slice(x);
-    input[16..20].copy_from_slice(damper_n);
-    input[20..24].copy_from_slice(r0);
-    input[24..28].copy_from_slice(r1);
+    // (The state's two padding entries, always zero, have no column: a sum that starts at +0
+    // and adds the exact zero of their product is the sum without it, bit for bit.)
+    let mut input = [0.0; 26];
+    input[..14].copy_from_slice(&x[..14]);
+    input[14..18].copy_from_slice(damper_n);
+    input[18..22].copy_from_slice(r0);
+    input[22..26].copy_from_slice(r1);
     *x1 = apply(cols, &input);
 }
 
