@@ -197,7 +197,7 @@ impl Road {
     /// [`RoadClock::ANCHOR_STEPS`] steps (and whenever the step changes) so that rounding
     /// cannot build up: the phase differs from `omega t` by no more than the rounding that `t`,
     /// a running sum of steps, carries itself.
-    #[inline]
+    #[inline(always)]
     pub fn at_next(
         &self,
         clock: &mut RoadClock,
