@@ -692,12 +692,34 @@ fn columns<const R: usize, const N: usize>(m: &nalgebra::DMatrix<f64>) -> [[f64;
     cols
 }
 
-/// `sum_k cols[k] * input[k]`, column by column into every row's sum at once: each row still
-/// adds its terms in column order (the same bits as summing one row after another), but the
-/// rows' sums are independent chains the core runs side by side, one 256-bit vector of four rows
-/// each, instead of one row block's chain of `N` additions after another's.
+/// `sum_k cols[k] * input[k]`, four rows at a time (one 256-bit vector each), one block of
+/// rows after another: each row adds its terms in column order.
 #[inline(always)]
 fn apply<const R: usize, const N: usize>(cols: &[[f64; R]; N], input: &[f64; N]) -> [f64; R] {
+    let mut x = [0.0f64; R];
+    for (xc, rows) in x.chunks_exact_mut(4).zip((0..R).step_by(4)) {
+        let mut acc = [0.0f64; 4];
+        for (col, &u) in cols.iter().zip(input) {
+            let c: &[f64; 4] = col[rows..rows + 4].try_into().expect("four rows");
+            for l in 0..4 {
+                acc[l] += c[l] * u;
+            }
+        }
+        xc.copy_from_slice(&acc);
+    }
+    x
+}
+
+/// [`apply`] column by column into every row's sum at once: each row still adds its terms in
+/// column order (the same bits), but the row blocks' sums are independent chains the core runs
+/// side by side instead of one block's chain of `N` additions after another's. Used where the
+/// chains are long (the dense form's 26 columns: four chains of 26 additions do not fit the core's
+/// window one after the other); on the split form's 12- and 14-column blocks it measured slower.
+#[inline(always)]
+fn apply_by_columns<const R: usize, const N: usize>(
+    cols: &[[f64; R]; N],
+    input: &[f64; N],
+) -> [f64; R] {
     let mut x = [0.0f64; R];
     for (col, &u) in cols.iter().zip(input) {
         for (xi, &c) in x.iter_mut().zip(col) {
@@ -756,7 +778,7 @@ fn dense_step(
     input[14..18].copy_from_slice(damper_n);
     input[18..22].copy_from_slice(r0);
     input[22..26].copy_from_slice(r1);
-    *x1 = apply(cols, &input);
+    *x1 = apply_by_columns(cols, &input);
 }
 
 /// The road's tyre forces `k_t zeta + c_t zeta'` (N) for road heights (m) and rates (m/s).
