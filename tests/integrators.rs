@@ -33,7 +33,7 @@ fn against_fine(p: VehicleParams, road: Road, steps: usize, dt: f64) -> (f64, f6
             e_rk4 = e_rk4.max((tr.dn_n[i] - tf.dn_n[i]).abs());
             scale = scale.max(tf.dn_n[i].abs());
         }
-        let f = tf.damper_velocity_mps.map(|v| 3000.0 * v);
+        let f = tf.damper_velocity_mps().map(|v| 3000.0 * v);
         for _ in 0..10 {
             fine.step(&f, 0.1 * dt);
         }

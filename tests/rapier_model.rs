@@ -252,7 +252,7 @@ fn on_a_long_rough_road_the_vehicle_keeps_its_heading_and_its_line() {
             }
         }
         // the stock damper
-        let f = m.truth().damper_velocity_mps.map(|v| 6645.0 * v);
+        let f = m.truth().damper_velocity_mps().map(|v| 6645.0 * v);
         m.step(&f, s.dt_s);
     }
     assert!(
@@ -299,9 +299,9 @@ fn far_along_a_road_the_vehicle_drives_at_its_speed() {
             w_rapier += w_of(m.truth().dn_n);
             w_reference += w_of(r.truth().dn_n);
         }
-        let f = m.truth().damper_velocity_mps.map(|v| 6645.0 * v);
+        let f = m.truth().damper_velocity_mps().map(|v| 6645.0 * v);
         m.step(&f, s.dt_s);
-        let f = r.truth().damper_velocity_mps.map(|v| 6645.0 * v);
+        let f = r.truth().damper_velocity_mps().map(|v| 6645.0 * v);
         r.step(&f, s.dt_s);
     }
     let (x1, _) = m.body_pose();
@@ -345,7 +345,7 @@ fn driven_into_its_stops_the_axle_stops_at_them() {
     let mut prev = m.axle_travel_m();
     for _ in 0..(8.0 / dt) as usize {
         // a linear damper: tension c v for an extending damper
-        let v = m.truth().damper_velocity_mps;
+        let v = m.truth().damper_velocity_mps();
         m.step(&v.map(|v| c * v), dt);
         let d = m.axle_travel_m();
         for a in 0..2 {

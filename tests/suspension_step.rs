@@ -36,7 +36,7 @@ fn the_run_loop_steps_the_cores_suspension() {
     let mut moved = false;
     for k in 0..4000 {
         let t = honker::plant::Plant::time_s(&r.plant);
-        let sensors = honker::plant::Plant::truth(&r.plant).sensors(s.dt_s);
+        let sensors = honker::plant::Plant::truth(&r.plant).sensors_at(s.dt_s);
         let row = r.step();
         let out = direct.step(&mut *twin, t, &sensors);
         for i in 0..4 {

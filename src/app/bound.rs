@@ -356,7 +356,7 @@ pub fn active(
             dn_n: truth.dn_n,
             dn_hat_n: truth.dn_n,
             seat_accel_mps2: truth.seat_point_accel_mps2,
-            travel_m: truth.spring_deflection_m,
+            travel_m: truth.spring_deflection_m(),
             airborne: truth.airborne,
         });
         plant.step(&force, s.dt_s);

@@ -6,20 +6,17 @@ use std::sync::Arc;
 use crate::params::VehicleParams;
 
 /// The true state of a plant at the start of a step. Units in each field; corners FL FR RL RR.
+///
+/// The per-corner readings are kept in the form the controller takes them, so that the run loop
+/// hands [`Self::sensors`] on as it is, without copying them into the controller's form each step.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct PlantTruth {
-    /// Damper velocity, m/s, extension positive.
-    pub damper_velocity_mps: [f64; 4],
-    /// Spring deflection from static, m, extension positive.
-    pub spring_deflection_m: [f64; 4],
-    /// Spring force change from static, N, tension positive.
-    pub spring_force_n: [f64; 4],
-    /// Spring-seat vertical acceleration, mean over the last step, m/s².
-    pub seat_accel_mps2: [f64; 4],
-    /// Body vertical velocity at each corner, m/s.
-    pub body_velocity_mps: [f64; 4],
-    /// Axle vertical velocity at each spring seat, m/s.
-    pub axle_velocity_mps: [f64; 4],
+    /// What ideal sensors read of this state, corner by corner: damper velocity (m/s, extension
+    /// positive), spring deflection from static (m, extension positive), spring force change
+    /// from static (N, tension positive), spring-seat vertical acceleration (mean over the last
+    /// step, m/s²), body and axle vertical velocities at the spring seat (m/s). Its `dt_s` is 0
+    /// and it has no look-ahead reading: the run loop sets both.
+    pub sensors: mrd::control::Sensors,
     /// Tyre-load change from static, N, compression positive.
     pub dn_n: [f64; 4],
     /// Whether each wheel is off the ground.
@@ -29,21 +26,52 @@ pub struct PlantTruth {
 }
 
 impl PlantTruth {
-    /// What ideal sensors read of this state, for a controller stepping at `dt_s` (s).
-    pub fn sensors(&self, dt_s: f64) -> mrd::control::Sensors {
-        // A loop, not `array::map`: on this hot path `map` compiled to an out-of-line call.
-        let mut corners = [mrd::control::CornerSensors::default(); 4];
-        for (i, c) in corners.iter_mut().enumerate() {
-            *c = mrd::control::CornerSensors {
-                damper_velocity_mps: self.damper_velocity_mps[i],
-                spring_deflection_m: self.spring_deflection_m[i],
-                spring_force_n: self.spring_force_n[i],
-                seat_accel_mps2: self.seat_accel_mps2[i],
-                body_velocity_mps: self.body_velocity_mps[i],
-                axle_velocity_mps: self.axle_velocity_mps[i],
-            };
+    /// A truth from its four corners' readings (see [`Self::sensors`]) and the rest.
+    pub fn new(
+        corners: [mrd::control::CornerSensors; 4],
+        dn_n: [f64; 4],
+        airborne: [bool; 4],
+        seat_point_accel_mps2: f64,
+    ) -> Self {
+        Self {
+            sensors: mrd::suspension::sensors_from(0.0, corners),
+            dn_n,
+            airborne,
+            seat_point_accel_mps2,
         }
-        mrd::suspension::sensors_from(dt_s, corners)
+    }
+
+    /// What ideal sensors read of this state, for a controller stepping at `dt_s` (s).
+    pub fn sensors_at(&self, dt_s: f64) -> mrd::control::Sensors {
+        mrd::control::Sensors {
+            dt_s,
+            ..self.sensors
+        }
+    }
+
+    /// One reading of the four corners, picked by `read` (FL FR RL RR).
+    #[inline]
+    fn each(&self, read: impl Fn(&mrd::control::CornerSensors) -> f64) -> [f64; 4] {
+        let c = &self.sensors.corners;
+        [read(&c[0]), read(&c[1]), read(&c[2]), read(&c[3])]
+    }
+
+    /// Damper velocities, m/s, extension positive.
+    #[inline]
+    pub fn damper_velocity_mps(&self) -> [f64; 4] {
+        self.each(|c| c.damper_velocity_mps)
+    }
+
+    /// Spring deflections from static, m, extension positive.
+    #[inline]
+    pub fn spring_deflection_m(&self) -> [f64; 4] {
+        self.each(|c| c.spring_deflection_m)
+    }
+
+    /// Spring force changes from static, N, tension positive.
+    #[inline]
+    pub fn spring_force_n(&self) -> [f64; 4] {
+        self.each(|c| c.spring_force_n)
     }
 }
 

@@ -677,12 +677,13 @@ impl RapierHonker {
                 body_seat: pb,
                 axle_seat: pa,
             };
-            t.spring_deflection_m[i] = (pb.z - pa.z) as f64 - self.seat_gap[i];
-            t.spring_force_n[i] = p.spring_rate_npm[i] * t.spring_deflection_m[i];
-            t.damper_velocity_mps[i] = vmb - vma;
-            t.body_velocity_mps[i] = vb;
-            t.axle_velocity_mps[i] = va;
-            t.seat_accel_mps2[i] = if dt > 0.0 {
+            let c = &mut t.sensors.corners[i];
+            c.spring_deflection_m = (pb.z - pa.z) as f64 - self.seat_gap[i];
+            c.spring_force_n = p.spring_rate_npm[i] * c.spring_deflection_m;
+            c.damper_velocity_mps = vmb - vma;
+            c.body_velocity_mps = vb;
+            c.axle_velocity_mps = va;
+            c.seat_accel_mps2 = if dt > 0.0 {
                 (va - self.prev_seat_v[i]) / dt
             } else {
                 0.0
@@ -844,7 +845,7 @@ impl Plant for RapierHonker {
             on_body.add_at(-f, at.body_mount, body.com);
             on_axle[a].add_at(f, at.axle_mount, axles[a].com);
             // Leaf spring at its seat: static preload plus k U (tension positive).
-            let fs = (self.truth.spring_force_n[i] - self.spring_preload[i]) as f32;
+            let fs = (self.truth.sensors.corners[i].spring_force_n - self.spring_preload[i]) as f32;
             on_body.add_at(-fs, at.body_seat, body.com);
             on_axle[a].add_at(fs, at.axle_seat, axles[a].com);
             // Tyre: the ground pushes the axle up at the contact point.

@@ -831,22 +831,24 @@ impl Plant for ReferenceModel {
         ];
         let ba = &self.body_accel;
         let (sx, sy) = (self.seat_point[0], self.seat_point[1]);
-        PlantTruth {
-            damper_velocity_mps: v,
-            spring_deflection_m: u,
-            spring_force_n: [
-                p.spring_rate_npm[0] * u[0],
-                p.spring_rate_npm[1] * u[1],
-                p.spring_rate_npm[2] * u[2],
-                p.spring_rate_npm[3] * u[3],
-            ],
-            seat_accel_mps2: self.seat_accel,
-            body_velocity_mps: body_v,
-            axle_velocity_mps: axle_v,
-            dn_n: [-w[0], -w[1], -w[2], -w[3]],
-            airborne: air,
-            seat_point_accel_mps2: ba[0] + sy * ba[1] - sx * ba[2],
+        // (A loop, not `array::map`: on this hot path `map` compiled to an out-of-line call.)
+        let mut corners = [mrd::control::CornerSensors::default(); 4];
+        for (i, c) in corners.iter_mut().enumerate() {
+            *c = mrd::control::CornerSensors {
+                damper_velocity_mps: v[i],
+                spring_deflection_m: u[i],
+                spring_force_n: p.spring_rate_npm[i] * u[i],
+                seat_accel_mps2: self.seat_accel[i],
+                body_velocity_mps: body_v[i],
+                axle_velocity_mps: axle_v[i],
+            };
         }
+        PlantTruth::new(
+            corners,
+            [-w[0], -w[1], -w[2], -w[3]],
+            air,
+            ba[0] + sy * ba[1] - sx * ba[2],
+        )
     }
 
     fn step(&mut self, damper_n: &[f64; 4], dt: f64) {

@@ -180,13 +180,16 @@ impl<P: Plant, C: std::ops::DerefMut<Target = dyn Controller>> Runner<P, C> {
     pub fn step(&mut self) -> Row {
         let dt = self.dt;
         let t = self.plant.time_s();
-        let truth = self.plant.truth();
-        let mut sensors = truth.sensors(dt);
+        // The plant's read-out handed on as it is: its corners are already the controller's.
+        let mut truth = self.plant.truth();
+        truth.sensors.dt_s = dt;
         if let Some((road, ahead_s, p)) = &self.look_ahead {
             let (z, _) = road.at(t + ahead_s, p);
-            sensors.road_ahead_m = Some([z[0], z[1]]);
+            truth.sensors.road_ahead_m = Some([z[0], z[1]]);
         }
-        let out = self.suspension.step(&mut *self.controller, t, &sensors);
+        let out = self
+            .suspension
+            .step(&mut *self.controller, t, &truth.sensors);
         // The plant stepped before the metrics, which nothing in the step waits for: their
         // square roots then come after the next state's work in the core's queue, not before it.
         self.plant.step(&out.force_n, dt);
@@ -195,7 +198,7 @@ impl<P: Plant, C: std::ops::DerefMut<Target = dyn Controller>> Runner<P, C> {
             dn_n: truth.dn_n,
             dn_hat_n: out.dn_hat_n,
             seat_accel_mps2: truth.seat_point_accel_mps2,
-            travel_m: truth.spring_deflection_m,
+            travel_m: truth.spring_deflection_m(),
             airborne: truth.airborne,
         });
         self.steps += 1;
@@ -205,7 +208,7 @@ impl<P: Plant, C: std::ops::DerefMut<Target = dyn Controller>> Runner<P, C> {
             w_hat,
             dn_n: truth.dn_n,
             dn_hat_n: out.dn_hat_n,
-            v_mps: truth.damper_velocity_mps,
+            v_mps: truth.damper_velocity_mps(),
             force_n: out.force_n,
             current_a: out.current_a,
             fault: out.fault,
