@@ -67,12 +67,6 @@ impl PlantTruth {
     pub fn spring_deflection_m(&self) -> [f64; 4] {
         self.each(|c| c.spring_deflection_m)
     }
-
-    /// Spring force changes from static, N, tension positive.
-    #[inline]
-    pub fn spring_force_n(&self) -> [f64; 4] {
-        self.each(|c| c.spring_force_n)
-    }
 }
 
 /// A vehicle model the run loop can drive.
