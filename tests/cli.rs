@@ -212,6 +212,87 @@ fn compare_draws_every_controller() {
     }
 }
 
+/// Every file under `dir` (relative path, bytes), JSON files with their wall-clock fields
+/// (`wall_s`, `real_time_factor`, `peak_rss_mb`) taken out, which no two runs share.
+fn outputs_but_for_the_clock(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
+    fn strip(v: &mut serde_json::Value) {
+        match v {
+            serde_json::Value::Object(m) => {
+                for k in ["wall_s", "real_time_factor", "peak_rss_mb"] {
+                    m.remove(k);
+                }
+                m.values_mut().for_each(strip);
+            }
+            serde_json::Value::Array(a) => a.iter_mut().for_each(strip),
+            _ => {}
+        }
+    }
+    let mut files = Vec::new();
+    let mut todo = vec![dir.to_path_buf()];
+    while let Some(d) = todo.pop() {
+        for e in std::fs::read_dir(&d).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                todo.push(p);
+                continue;
+            }
+            let mut bytes = std::fs::read(&p).unwrap();
+            if p.extension().is_some_and(|x| x == "json") {
+                let mut v: serde_json::Value = serde_json::from_slice(&bytes).unwrap();
+                strip(&mut v);
+                bytes = v.to_string().into_bytes();
+            }
+            files.push((p.strip_prefix(dir).unwrap().to_path_buf(), bytes));
+        }
+    }
+    files.sort();
+    files
+}
+
+/// `compare` runs its controllers, the stock damper and the bound side by side on the thread
+/// pool. What it writes (each controller's time series and summary, compare.json, the figures
+/// in PNG and SVG) is what one thread, running them one at a time, writes, to the byte but for
+/// the wall-clock fields; and two runs on two threads write the same bytes (the bar chart's SVG
+/// once listed its bars in a hash map's order, different from run to run).
+#[test]
+fn compare_side_by_side_writes_what_one_at_a_time_writes() {
+    let d = tmp("compare-threads");
+    let file = d.join("s.toml");
+    std::fs::write(&file, GOOD).unwrap();
+    let write = |threads: &str, name: &str| {
+        let out_dir = d.join(name);
+        let out = honker()
+            .env("RAYON_NUM_THREADS", threads)
+            .args(["compare", "--scenario", file.to_str().unwrap()])
+            .args(["--controllers", "skyhook,wheel-load,clipped-lq"])
+            .args(["--out", out_dir.to_str().unwrap()])
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{threads} threads: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        outputs_but_for_the_clock(&out_dir)
+    };
+    let one = write("1", "one");
+    let names: Vec<_> = one.iter().map(|(p, _)| p.display().to_string()).collect();
+    for want in ["compare.json", "w_bars.svg", "wheel-load/timeseries.csv"] {
+        assert!(names.iter().any(|n| n == want), "{want} not in {names:?}");
+    }
+    for run in ["two", "two-again"] {
+        let two = write("2", run);
+        assert_eq!(
+            two.iter().map(|(p, _)| p).collect::<Vec<_>>(),
+            one.iter().map(|(p, _)| p).collect::<Vec<_>>(),
+            "{run}: the files written"
+        );
+        for ((p, a), (_, b)) in one.iter().zip(&two) {
+            assert!(a == b, "{run}: {} differs from one thread's", p.display());
+        }
+    }
+}
+
 /// Numbers above their physical range, and runs too long to finish, are refused before any work
 /// or output with exit code 2 (bad input), naming the file and the key.
 #[test]
@@ -534,14 +615,14 @@ fn a_long_run_in_a_log_says_how_far_it_is() {
 #[test]
 fn compare_and_bound_in_a_log_say_how_far_they_are() {
     let file = format!("{}/assets/scenarios/paper.toml", env!("CARGO_MANIFEST_DIR"));
-    // Some 3 to 4 s of runs each here, past the 2 s before which nothing is shown: 240 s
+    // Some 3 to 4 s of runs each here, past the 2 s before which nothing is shown: 360 s
     // simulated for `compare` (its bound included), 300 s for `bound` (0.18 s for the 12 s case:
     // its planner settles most steps by the last step's active set).
     for (cmd, extra, duration) in [
         (
             "compare",
             &["--controllers", "wheel-load"][..],
-            "duration_s=240",
+            "duration_s=360",
         ),
         ("bound", &[][..], "duration_s=300"),
     ] {

@@ -385,30 +385,39 @@ pub fn most_runs(s: &Scenario) -> u64 {
 /// [`CONVERGED`] (at most 0.8 s); at the last horizon, the force weight a third and three times
 /// the scenario's; the lowest mean W of these. Then the active floor with 0.5 s of preview.
 pub fn bound(s: &Scenario, p: &VehicleParams) -> Result<Bound, Error> {
-    bound_reporting(s, p, &crate::progress::Progress::quiet(), 0)
+    bound_reporting(s, p, &crate::progress::Progress::quiet())
 }
 
-/// [`bound`], each run's steps told to `bar` from `base` on (the steps of the work before it);
-/// once the horizons have converged, `bar`'s length is set to `base` and the steps of the runs
-/// made and still to make (at first, it should allow for [`most_runs`]).
+/// The bound's runs after its horizon search, which need nothing of each other.
+enum Tail {
+    /// The semi-active oracle at the best horizon (blocks) with another force weight.
+    ForceWeight(usize, f64),
+    /// `clipped-lq` with a perfect look-ahead sensor (roads only).
+    LookAhead,
+    /// The active floor.
+    Active,
+}
+
+/// [`bound`], each run's steps added to `bar` (made to allow for [`most_runs`] runs; it is
+/// shortened by the horizons the search did not need). The horizons are searched one after
+/// another (each decides whether the next is run); the runs after them go side by side on the
+/// thread pool, and [`Bound::runs`] lists them in the same order whatever the threads.
 pub fn bound_reporting(
     s: &Scenario,
     p: &VehicleParams,
     bar: &crate::progress::Progress,
-    base: u64,
 ) -> Result<Bound, Error> {
+    use rayon::prelude::*;
     let steps = s.steps();
-    let mut done = base;
     let mut runs: Vec<BoundRun> = Vec::new();
     let mut horizon = FIRST_HORIZON;
     let r0 = s.controller.lq.force_weight;
     loop {
-        let r = semi_active(s, p, horizon, r0, &mut bar.from(done))?;
+        let r = semi_active(s, p, horizon, r0, &mut bar.share())?;
         let better = runs
             .last()
             .map(|last| (last.ride.w_mean - r.ride.w_mean) / last.ride.w_mean);
         runs.push(r);
-        done += steps;
         match better {
             Some(b) if b < CONVERGED => break,
             _ if horizon >= LAST_HORIZON => break,
@@ -416,51 +425,69 @@ pub fn bound_reporting(
         }
     }
     let skipped = (LAST_HORIZON / horizon).ilog2() as u64;
-    bar.set_len(base + (most_runs(s) - skipped) * steps);
+    bar.shorten(skipped * steps);
     let best = runs
         .iter()
         .min_by(|a, b| a.ride.w_mean.total_cmp(&b.ride.w_mean))
         .map_or(horizon, |r| {
             (r.horizon_s / (BLOCK_STEPS as f64 * s.dt_s)).round() as usize
         });
-    for r in force_weights(r0) {
-        runs.push(semi_active(s, p, best, r, &mut bar.from(done))?);
-        done += steps;
+    let mut tail: Vec<Tail> = force_weights(r0)
+        .into_iter()
+        .map(|r| Tail::ForceWeight(best, r))
+        .collect();
+    if let crate::scenario::Excitation::Road { .. } = &s.excitation {
+        tail.push(Tail::LookAhead);
     }
-    if let crate::scenario::Excitation::Road { speed_mps, .. } = &s.excitation {
-        // clipped-lq with a perfect look-ahead sensor: every wheel's road ahead over its preview
-        let mut o = oracle_scenario(s);
-        o.noise.look_ahead_m = (o.controller.lq.preview_s * speed_mps).max(0.5);
-        o.controller.lq.look_ahead_m = o.noise.look_ahead_m;
-        let r = crate::jobs::run_reporting(
-            &o,
-            "clipped-lq",
-            "reference",
-            None,
-            None,
-            &mut bar.from(done),
-        )?;
-        runs.push(BoundRun {
-            kind: "clipped-lq, perfect look-ahead".into(),
-            horizon_s: o.controller.lq.preview_s,
-            force_weight: o.controller.lq.force_weight,
-            ride: r.ride,
-        });
-        done += steps;
-    }
+    tail.push(Tail::Active);
+    let tail = tail
+        .par_iter()
+        .map(|t| tail_run(s, p, t, &mut bar.share()))
+        .collect::<Result<Vec<_>, _>>()?;
+    runs.extend(tail);
     let semi = runs
         .iter()
+        .filter(|r| r.kind != "active")
         .map(|r| r.ride.w_mean)
         .fold(f64::INFINITY, f64::min);
-    let act = active(s, p, 0.5, &mut bar.from(done))?;
-    let active_w_mean = act.ride.w_mean;
-    runs.push(act);
+    let active_w_mean = runs.last().map_or(f64::NAN, |r: &BoundRun| r.ride.w_mean);
     Ok(Bound {
         scenario: s.name.clone(),
         semi_active_w_mean: semi,
         active_w_mean,
         runs,
     })
+}
+
+/// One of the bound's runs after its horizon search.
+fn tail_run(
+    s: &Scenario,
+    p: &VehicleParams,
+    t: &Tail,
+    progress: &mut dyn FnMut(u64),
+) -> Result<BoundRun, Error> {
+    match *t {
+        Tail::ForceWeight(horizon, r) => semi_active(s, p, horizon, r, progress),
+        Tail::LookAhead => {
+            // clipped-lq with a perfect look-ahead sensor: every wheel's road ahead over its preview
+            let speed_mps = match &s.excitation {
+                crate::scenario::Excitation::Road { speed_mps, .. } => *speed_mps,
+                _ => 0.0,
+            };
+            let mut o = oracle_scenario(s);
+            o.noise.look_ahead_m = (o.controller.lq.preview_s * speed_mps).max(0.5);
+            o.controller.lq.look_ahead_m = o.noise.look_ahead_m;
+            let r =
+                crate::jobs::run_reporting(&o, "clipped-lq", "reference", None, None, progress)?;
+            Ok(BoundRun {
+                kind: "clipped-lq, perfect look-ahead".into(),
+                horizon_s: o.controller.lq.preview_s,
+                force_weight: o.controller.lq.force_weight,
+                ride: r.ride,
+            })
+        }
+        Tail::Active => active(s, p, 0.5, progress),
+    }
 }
 
 #[cfg(test)]

@@ -3,6 +3,8 @@
 
 use std::path::Path;
 
+use rayon::prelude::*;
+
 use mrd::control::CORNER_NAMES;
 
 use crate::bound::Bound;
@@ -38,8 +40,6 @@ pub fn compare(
         &vec![steps; controllers.len()],
         "compare fewer controllers at once or shorten `duration_s`",
     )?;
-    let mut summaries = Vec::new();
-    let mut kept = Vec::new();
     let every = ((0.005 / s.dt_s).round() as usize).max(1);
     // One progress over every run: the controllers', passive's if not among them, the bound's.
     let with_passive = !controllers.iter().any(|c| c == "passive");
@@ -51,27 +51,37 @@ pub fn compare(
             0
         };
     let bar = crate::progress::Progress::new(runs * steps, "steps", format!("compare {}", s.name));
-    let mut done = 0;
-    for c in controllers {
-        let mut mem = MemoryRecorder::new(every);
-        let dir = out.join(c);
-        let r = run_reporting(s, c, model, Some(&dir), Some(&mut mem), &mut bar.from(done))?;
-        summaries.push(r);
-        kept.push(mem.rows);
-        done += steps;
-    }
+    // The controllers' runs side by side on the thread pool, and beside them the stock damper's
+    // (when it is not among them) and the bound's: each run is the one `honker run` makes, on
+    // whichever thread, and the results come back in the controllers' order.
+    let (done, (own_passive, bound)) = rayon::join(
+        || {
+            controllers
+                .par_iter()
+                .map(|c| {
+                    let mut mem = MemoryRecorder::new(every);
+                    let dir = out.join(c);
+                    let r =
+                        run_reporting(s, c, model, Some(&dir), Some(&mut mem), &mut bar.share());
+                    r.map(|r| (r, mem.rows))
+                })
+                .collect::<Result<Vec<_>, Error>>()
+        },
+        || {
+            let passive = with_passive
+                .then(|| run_reporting(s, "passive", model, None, None, &mut bar.share()))
+                .transpose();
+            let bound = with_bound
+                .then(|| crate::bound::bound_reporting(s, &params, &bar))
+                .transpose();
+            (passive, bound)
+        },
+    );
+    let (summaries, kept): (Vec<RunSummary>, Vec<Vec<Row>>) = done?.into_iter().unzip();
+    let (own_passive, bound) = (own_passive?, bound?);
     let passive = match summaries.iter().find(|r| r.controller == "passive") {
         Some(p) => p.ride.w_mean,
-        None => {
-            let r = run_reporting(s, "passive", model, None, None, &mut bar.from(done))?;
-            done += steps;
-            r.ride.w_mean
-        }
-    };
-    let bound = if with_bound {
-        Some(crate::bound::bound_reporting(s, &params, &bar, done)?)
-    } else {
-        None
+        None => own_passive.map_or(f64::NAN, |r| r.ride.w_mean),
     };
     bar.finish();
     print_comparison(&summaries, passive, bound.as_ref());

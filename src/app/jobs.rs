@@ -364,8 +364,13 @@ pub fn bound(s: &Scenario, out: &Path) -> Result<(), Error> {
         "steps",
         format!("bound {}", s.name),
     );
-    let passive = run_reporting(s, "passive", "reference", None, None, &mut bar.from(0))?;
-    let b = crate::bound::bound_reporting(s, &params, &bar, steps)?;
+    // The stock damper's run beside the bound's horizon search (the threads then share the
+    // bound's runs after it).
+    let (passive, b) = rayon::join(
+        || run_reporting(s, "passive", "reference", None, None, &mut bar.share()),
+        || crate::bound::bound_reporting(s, &params, &bar),
+    );
+    let (passive, b) = (passive?, b?);
     bar.finish();
     let p = passive.ride.w_mean;
     println!("{:<38} {:>9} {:>10}", "", "W mean", "x passive");

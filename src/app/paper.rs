@@ -38,8 +38,12 @@ pub fn paper_case(out: &Path) -> Result<(RunSummary, RunSummary), Error> {
             Some(mem),
         )
     };
-    let passive = case("passive", &mut m_p)?;
-    let control = case("wheel-load", &mut m_c)?;
+    // The two runs side by side on the thread pool (each the run `honker run` makes).
+    let (passive, control) = rayon::join(
+        || case("passive", &mut m_p),
+        || case("wheel-load", &mut m_c),
+    );
+    let (passive, control) = (passive?, control?);
     println!("Honker 2000: {} (reference 7-DOF model)", s.description);
     println!(
         "{:<28} {:>10} {:>10} {:>10} {:>10}",

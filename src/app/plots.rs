@@ -302,24 +302,18 @@ where
         })
         .draw()
         .map_err(|e| e.to_string())?;
-    let colors: Vec<RGBColor> = bars
-        .iter()
-        .enumerate()
-        .map(|(i, b)| color_for(&b.label, i))
-        .collect();
-    chart
-        .draw_series(
-            Histogram::vertical(&chart)
-                .margin(8)
-                .style_func(|x, _| match x {
-                    SegmentValue::Exact(i) | SegmentValue::CenterOf(i) => {
-                        colors[*i % colors.len()].filled()
-                    }
-                    SegmentValue::Last => BLACK.filled(),
-                })
-                .data(bars.iter().enumerate().map(|(i, b)| (i, value(b)))),
-        )
-        .map_err(|e| e.to_string())?;
+    // One series a bar, drawn in the bars' order: a histogram of them all gathers its values in
+    // a hash map, whose order (and so the SVG's elements) changes from run to run.
+    for (i, b) in bars.iter().enumerate() {
+        chart
+            .draw_series(
+                Histogram::vertical(&chart)
+                    .margin(8)
+                    .style(color_for(&b.label, i).filled())
+                    .data(std::iter::once((i, value(b)))),
+            )
+            .map_err(|e| e.to_string())?;
+    }
     for (i, b) in bars.iter().enumerate() {
         chart
             .draw_series(std::iter::once(Text::new(

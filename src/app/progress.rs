@@ -136,18 +136,32 @@ impl Progress {
         self.len.load(Ordering::Relaxed)
     }
 
-    /// The work now comes to `len` pieces in all (a search that ends before its last round).
-    pub fn set_len(&self, len: u64) {
-        self.len.store(len, Ordering::Relaxed);
+    /// The work comes to `n` pieces fewer than it was set to (a search that ends before its last
+    /// round).
+    pub fn shorten(&self, n: u64) {
+        let was = self
+            .len
+            .fetch_update(Ordering::Relaxed, Ordering::Relaxed, |l| {
+                Some(l.saturating_sub(n))
+            })
+            .unwrap_or_default();
+        let len = was.saturating_sub(n);
         if let Some(bar) = self.bar.get() {
             bar.set_length(len);
         }
     }
 
-    /// A run's progress callback for this work, the run's steps counted from `base` (the
-    /// pieces done before it).
-    pub fn from(&self, base: u64) -> impl FnMut(u64) + '_ {
-        move |done| self.set_position(base + done)
+    /// A run's progress callback for this work: each call tells the run's own pieces done so far,
+    /// and the difference since its last call is added to the work's. Runs side by side on
+    /// several threads each take one; their pieces add up whatever their order.
+    pub fn share(&self) -> impl FnMut(u64) + '_ {
+        let mut told = 0;
+        move |done| {
+            if done > told {
+                self.inc(done - told);
+                told = done;
+            }
+        }
     }
 
     /// `n` more pieces done.
@@ -270,14 +284,20 @@ mod tests {
         assert_eq!(p.line(0, 10.0), "sweep: 0/1000 runs (0 %), 10 s elapsed");
     }
 
-    /// Work that learns it has less to do: the share and the time left from the new length; a
-    /// run's callback counts from the pieces before it.
+    /// Work that learns it has less to do: the share and the time left from the new length; two
+    /// runs' callbacks, called in turn as threads would, add their steps.
     #[test]
-    fn a_shorter_total_and_a_later_run_move_the_share() {
+    fn a_shorter_total_and_runs_side_by_side_move_the_share() {
         let p = Progress::quiet();
-        p.set_len(1000);
-        p.from(600)(150);
-        p.set_len(800);
+        p.shorten(0);
+        p.len.store(1000, Ordering::Relaxed);
+        let (mut a, mut b) = (p.share(), p.share());
+        a(100);
+        b(300);
+        a(450);
+        b(300);
+        drop((a, b));
+        p.shorten(200);
         assert_eq!(p.pos.load(Ordering::Relaxed), 750);
         assert_eq!(
             p.line(750, 30.0),
