@@ -399,9 +399,10 @@ enum Tail {
 }
 
 /// [`bound`], each run's steps added to `bar` (made to allow for [`most_runs`] runs; it is
-/// shortened by the horizons the search did not need). The horizons are searched one after
-/// another (each decides whether the next is run); the runs after them go side by side on the
-/// thread pool, and [`Bound::runs`] lists them in the same order whatever the threads.
+/// shortened by the horizons the search did not need). Each horizon decides whether the next is
+/// run: with more than one thread the next goes beside it and is dropped if the search ends
+/// first; the runs after the search go side by side on the thread pool. [`Bound::runs`] lists
+/// the same runs in the same order whatever the threads.
 pub fn bound_reporting(
     s: &Scenario,
     p: &VehicleParams,
@@ -412,20 +413,39 @@ pub fn bound_reporting(
     let mut runs: Vec<BoundRun> = Vec::new();
     let mut horizon = FIRST_HORIZON;
     let r0 = s.controller.lq.force_weight;
-    loop {
-        let r = semi_active(s, p, horizon, r0, &mut bar.share())?;
-        let better = runs
-            .last()
-            .map(|last| (last.ride.w_mean - r.ride.w_mean) / last.ride.w_mean);
-        runs.push(r);
-        match better {
-            Some(b) if b < CONVERGED => break,
-            _ if horizon >= LAST_HORIZON => break,
-            _ => horizon *= 2,
+    // With a second thread, each horizon's run goes beside the next one's, which the search is
+    // likely to want (an oracle run costs about the same at every horizon: 0.16 and 0.18 s at
+    // 25 and 50 ms on offroad-1); the next run is thrown away, unlooked at, where the search
+    // ends before it. The runs the search keeps are the ones it makes one after another.
+    let speculate = rayon::current_num_threads() > 1;
+    // (the search ends with the runs it made but did not look at: 0 or 1)
+    let unused = 'search: loop {
+        let next = (speculate && horizon < LAST_HORIZON).then_some(2 * horizon);
+        let (r, r_next) = rayon::join(
+            || semi_active(s, p, horizon, r0, &mut bar.share()),
+            || next.map(|h| semi_active(s, p, h, r0, &mut bar.share())),
+        );
+        let mut pending = r_next;
+        let mut r = r?;
+        loop {
+            let better = runs
+                .last()
+                .map(|last| (last.ride.w_mean - r.ride.w_mean) / last.ride.w_mean);
+            runs.push(r);
+            match better {
+                Some(b) if b < CONVERGED => break,
+                _ if horizon >= LAST_HORIZON => break,
+                _ => horizon *= 2,
+            }
+            match pending.take() {
+                Some(next) => r = next?,
+                None => continue 'search,
+            }
         }
-    }
+        break pending.is_some() as u64;
+    };
     let skipped = (LAST_HORIZON / horizon).ilog2() as u64;
-    bar.shorten(skipped * steps);
+    bar.shorten((skipped - unused) * steps);
     let best = runs
         .iter()
         .min_by(|a, b| a.ride.w_mean.total_cmp(&b.ride.w_mean))
