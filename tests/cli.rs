@@ -293,6 +293,34 @@ fn compare_side_by_side_writes_what_one_at_a_time_writes() {
     }
 }
 
+/// `bound` with a second thread runs each horizon beside the next and drops the next where its
+/// search ends first: it keeps the runs one thread makes one after another, so `bound.json` is
+/// the same to the byte (the sine case converges at its third horizon: the fourth is dropped).
+#[test]
+fn bound_on_two_threads_keeps_the_runs_of_one() {
+    let d = tmp("bound-threads");
+    let file = d.join("s.toml");
+    std::fs::write(&file, GOOD).unwrap();
+    let write = |threads: &str| {
+        let out_dir = d.join(threads);
+        let out = honker()
+            .env("RAYON_NUM_THREADS", threads)
+            .args(["bound", "--scenario", file.to_str().unwrap()])
+            .args(["--out", out_dir.to_str().unwrap()])
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{threads} threads: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        std::fs::read_to_string(out_dir.join("bound.json")).unwrap()
+    };
+    let one = write("1");
+    assert!(one.contains("\"semi-active\""), "{one}");
+    assert_eq!(write("2"), one, "bound.json on two threads");
+}
+
 /// Numbers above their physical range, and runs too long to finish, are refused before any work
 /// or output with exit code 2 (bad input), naming the file and the key.
 #[test]
