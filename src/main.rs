@@ -150,6 +150,15 @@ enum Command {
         /// `--set dampers.lag=false`; repeatable.
         #[arg(long = "set", value_parser = parse_set_arg)]
         set: Vec<(String, toml::Value)>,
+        /// Each controller's time series (OUT/<controller>/timeseries.csv) as `csv` or `parquet`.
+        #[arg(long, default_value = "csv", value_parser = ["csv", "parquet"], conflicts_with = "no_timeseries")]
+        timeseries_format: String,
+        /// Keep one step in N in each controller's time series.
+        #[arg(long, default_value_t = 1)]
+        record_every: usize,
+        /// Write no time series (the summaries, compare.json and the figures only).
+        #[arg(long)]
+        no_timeseries: bool,
     },
 }
 
@@ -376,9 +385,18 @@ fn dispatch(command: Command) -> Result<(), honker::Error> {
             out,
             set,
             no_bound,
+            timeseries_format,
+            record_every,
+            no_timeseries,
         } => {
             let s = load_with_set(&scenario, &set)?;
-            compare::compare(&s, &controllers, &model, &out, !no_bound)?;
+            let ts = jobs::TimeSeriesOptions {
+                path: Some(format!("timeseries.{timeseries_format}").into()),
+                every: record_every,
+                off: no_timeseries,
+                progress: false,
+            };
+            compare::compare(&s, &controllers, &model, &out, !no_bound, &ts)?;
             println!(
                 "wrote {0}/w_bars.png, {0}/w.png, {0}/currents.png and per-controller runs",
                 out.display()

@@ -708,7 +708,13 @@ fn compare_refuses_time_series_that_together_would_fill_the_disk() {
             "--out",
             out.to_str().unwrap(),
         ],
-        &["--controllers", "2 runs", "limit 2 GB", "duration_s"],
+        &[
+            "--controllers",
+            "2 runs",
+            "limit 2 GB",
+            "--record-every",
+            "duration_s",
+        ],
     );
     assert!(!out.exists(), "wrote {}", out.display());
 }

@@ -160,3 +160,63 @@ fn a_disk_that_fills_while_the_series_is_written_stops_the_run_naming_the_file()
     }
     std::fs::remove_dir_all(&d).ok();
 }
+
+/// `compare` writes each controller's time series as `honker run` would with the same flags:
+/// as Parquet, one step in ten, the same bytes as the run's own file; with `--no-timeseries`,
+/// the summaries alone.
+#[test]
+fn compare_writes_each_controllers_series_as_run_does() {
+    let d = tmp("compare");
+    let out = d.join("compare");
+    let short = ["--set", "duration_s=2.0", "--set", "settle_s=0.5"];
+    let mut args = vec!["compare", "--scenario", PAPER, "--no-bound"];
+    args.extend_from_slice(&["--controllers", "passive,wheel-load"]);
+    args.extend_from_slice(&short);
+    args.extend_from_slice(&["--timeseries-format", "parquet", "--record-every", "10"]);
+    args.extend_from_slice(&["--out", out.to_str().unwrap()]);
+    let (ok, err) = honker_cli(&args);
+    assert!(ok, "compare: {err}");
+    for c in ["passive", "wheel-load"] {
+        let pq = d.join(format!("{c}.parquet"));
+        let run_dir = d.join(c);
+        run(
+            &run_dir,
+            &[
+                "--controller",
+                c,
+                "--record-every",
+                "10",
+                "--timeseries",
+                pq.to_str().unwrap(),
+            ],
+        );
+        let mine = out.join(c).join("timeseries.parquet");
+        let rows = SerializedFileReader::new(std::fs::File::open(&mine).unwrap())
+            .unwrap()
+            .metadata()
+            .file_metadata()
+            .num_rows();
+        assert_eq!(rows, 400, "{c}: rows kept of 4000 steps, one in ten");
+        assert!(
+            std::fs::read(&mine).unwrap() == std::fs::read(&pq).unwrap(),
+            "{c}: compare's series differs from `honker run`'s"
+        );
+        assert!(
+            !out.join(c).join("timeseries.csv").exists(),
+            "{c}: a CSV too"
+        );
+    }
+    let none = d.join("none");
+    let mut args = vec!["compare", "--scenario", PAPER, "--no-bound"];
+    args.extend_from_slice(&["--controllers", "wheel-load", "--no-timeseries"]);
+    args.extend_from_slice(&short);
+    args.extend_from_slice(&["--out", none.to_str().unwrap()]);
+    let (ok, err) = honker_cli(&args);
+    assert!(ok, "compare --no-timeseries: {err}");
+    let files: Vec<_> = std::fs::read_dir(none.join("wheel-load"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(files, ["summary.json"], "--no-timeseries wrote {files:?}");
+    assert!(none.join("compare.json").exists() && none.join("w.png").exists());
+}

@@ -497,8 +497,16 @@ fn tail_run(
             let mut o = oracle_scenario(s);
             o.noise.look_ahead_m = (o.controller.lq.preview_s * speed_mps).max(0.5);
             o.controller.lq.look_ahead_m = o.noise.look_ahead_m;
-            let r =
-                crate::jobs::run_reporting(&o, "clipped-lq", "reference", None, None, progress)?;
+            let ts = crate::jobs::TimeSeriesOptions::default();
+            let r = crate::jobs::run_reporting(
+                &o,
+                "clipped-lq",
+                "reference",
+                None,
+                &ts,
+                None,
+                progress,
+            )?;
             Ok(BoundRun {
                 kind: "clipped-lq, perfect look-ahead".into(),
                 horizon_s: o.controller.lq.preview_s,

@@ -1,14 +1,14 @@
 //! `honker compare`: several controllers on one scenario, side by side, against the stock damper
 //! and the semi-active bound.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use rayon::prelude::*;
 
 use mrd::control::CORNER_NAMES;
 
 use crate::bound::Bound;
-use crate::jobs::{make_controller, print_table, run_reporting, vehicle_params};
+use crate::jobs::{make_controller, print_table, run_reporting, vehicle_params, TimeSeriesOptions};
 use crate::plots::{self, Series};
 use crate::scenario::Scenario;
 use crate::sim::{MemoryRecorder, Row, RunSummary};
@@ -18,14 +18,26 @@ use crate::Error;
 /// table (with each controller's mean W as a fraction of passive's and, with `with_bound`, of the
 /// semi-active bound of [`crate::bound`]) and draw: mean and peak W as bars with passive and the
 /// bound marked (`w_bars`), W(t) smoothed over a second (`w`), the coil currents (`currents`).
+/// Each controller's time series goes to `out/<controller>/` as `ts` says: its `path` is the
+/// file's name there (`timeseries.csv` when `None`; `.csv` or `.parquet`), one step in
+/// `ts.every` kept, none with `ts.off`.
 pub fn compare(
     s: &Scenario,
     controllers: &[String],
     model: &str,
     out: &Path,
     with_bound: bool,
+    ts: &TimeSeriesOptions,
 ) -> Result<Vec<RunSummary>, Error> {
     let params = vehicle_params(s)?;
+    if ts.every == 0 {
+        return Err(Error::Usage("--record-every: must be at least 1".into()));
+    }
+    let ts_name = ts
+        .path
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("timeseries.csv"));
+    crate::record::check_timeseries_path(&ts_name).map_err(Error::Usage)?;
     for (i, c) in controllers.iter().enumerate() {
         make_controller(c, s, &params).map_err(|e| Error::Usage(format!("--controllers: {e}")))?;
         if controllers[..i].contains(c) {
@@ -35,11 +47,16 @@ pub fn compare(
         }
     }
     let steps = s.steps();
-    crate::jobs::check_total_timeseries(
-        &format!("{}: --controllers", s.source),
-        &vec![steps; controllers.len()],
-        "compare fewer controllers at once or shorten `duration_s`",
-    )?;
+    if !ts.off {
+        crate::jobs::check_total_timeseries(
+            &format!("{}: --controllers", s.source),
+            &vec![steps; controllers.len()],
+            ts.every,
+            &ts_name,
+            "give --record-every N or --no-timeseries, compare fewer controllers at once or \
+             shorten `duration_s`",
+        )?;
+    }
     let every = ((0.005 / s.dt_s).round() as usize).max(1);
     // One progress over every run: the controllers', passive's if not among them, the bound's.
     let with_passive = !controllers.iter().any(|c| c == "passive");
@@ -61,15 +78,29 @@ pub fn compare(
                 .map(|c| {
                     let mut mem = MemoryRecorder::new(every);
                     let dir = out.join(c);
-                    let r =
-                        run_reporting(s, c, model, Some(&dir), Some(&mut mem), &mut bar.share());
+                    let ts = TimeSeriesOptions {
+                        path: Some(dir.join(&ts_name)),
+                        ..*ts
+                    };
+                    let r = run_reporting(
+                        s,
+                        c,
+                        model,
+                        Some(&dir),
+                        &ts,
+                        Some(&mut mem),
+                        &mut bar.share(),
+                    );
                     r.map(|r| (r, mem.rows))
                 })
                 .collect::<Result<Vec<_>, Error>>()
         },
         || {
             let passive = with_passive
-                .then(|| run_reporting(s, "passive", model, None, None, &mut bar.share()))
+                .then(|| {
+                    let ts = TimeSeriesOptions::default();
+                    run_reporting(s, "passive", model, None, &ts, None, &mut bar.share())
+                })
                 .transpose();
             let bound = with_bound
                 .then(|| crate::bound::bound_reporting(s, &params, &bar))

@@ -69,28 +69,29 @@ pub fn run(
     out: Option<&Path>,
     memory: Option<&mut MemoryRecorder>,
 ) -> Result<RunSummary, Error> {
-    run_reporting(s, controller, model, out, memory, &mut |_| {})
-}
-
-/// [`run`] telling `progress` the steps done (after each batch of steps): one of several runs
-/// that share a piece of work's [`Progress`](crate::progress::Progress).
-pub fn run_reporting(
-    s: &Scenario,
-    controller: &str,
-    model: &str,
-    out: Option<&Path>,
-    memory: Option<&mut MemoryRecorder>,
-    progress: &mut dyn FnMut(u64),
-) -> Result<RunSummary, Error> {
-    run_inner(
+    run_reporting(
         s,
         controller,
         model,
         out,
         &TimeSeriesOptions::default(),
         memory,
-        Some(progress),
+        &mut |_| {},
     )
+}
+
+/// [`run_with`] telling `progress` the steps done (after each batch of steps): one of several
+/// runs that share a piece of work's [`Progress`](crate::progress::Progress).
+pub fn run_reporting(
+    s: &Scenario,
+    controller: &str,
+    model: &str,
+    out: Option<&Path>,
+    ts: &TimeSeriesOptions,
+    memory: Option<&mut MemoryRecorder>,
+    progress: &mut dyn FnMut(u64),
+) -> Result<RunSummary, Error> {
+    run_inner(s, controller, model, out, ts, memory, Some(progress))
 }
 
 /// [`run`] with the time series' options.
@@ -166,15 +167,23 @@ fn run_inner(
     Ok(summary)
 }
 
-/// Several runs' time series (CSV, every step), `steps` steps each, refused when together they
-/// would pass [`MAX_TIMESERIES_BYTES`] (each run alone is checked as it starts; many runs inside
-/// the limit could still fill the disk one after another). `what` names the input and the flag,
-/// `advice` what to do instead.
-pub fn check_total_timeseries(what: &str, steps: &[u64], advice: &str) -> Result<(), Error> {
-    let row = crate::record::row_bytes(Path::new("timeseries.csv"));
-    let bytes = steps
-        .iter()
-        .fold(0u64, |b, &n| b.saturating_add(n.saturating_mul(row)));
+/// Several runs' time series, `steps` steps each, one step in `every` kept, in files like `file`
+/// (its extension sets the size of a row), refused when together they would pass
+/// [`MAX_TIMESERIES_BYTES`] (each run alone is checked as it starts; many runs inside the limit
+/// could still fill the disk one after another). `what` names the input and the flag, `advice`
+/// what to do instead.
+pub fn check_total_timeseries(
+    what: &str,
+    steps: &[u64],
+    every: usize,
+    file: &Path,
+    advice: &str,
+) -> Result<(), Error> {
+    let row = crate::record::row_bytes(file);
+    let every = every.max(1) as u64;
+    let bytes = steps.iter().fold(0u64, |b, &n| {
+        b.saturating_add(n.div_ceil(every).saturating_mul(row))
+    });
     if bytes > MAX_TIMESERIES_BYTES {
         return Err(Error::Usage(format!(
             "{what}: {} runs would write about {:.1} GB of time series (limit {} GB in all): \
@@ -367,7 +376,10 @@ pub fn bound(s: &Scenario, out: &Path) -> Result<(), Error> {
     // The stock damper's run beside the bound's horizon search (the threads then share the
     // bound's runs after it).
     let (passive, b) = rayon::join(
-        || run_reporting(s, "passive", "reference", None, None, &mut bar.share()),
+        || {
+            let ts = TimeSeriesOptions::default();
+            run_reporting(s, "passive", "reference", None, &ts, None, &mut bar.share())
+        },
         || crate::bound::bound_reporting(s, &params, &bar),
     );
     let (passive, b) = (passive?, b?);

@@ -408,6 +408,8 @@ pub fn run(
         crate::jobs::check_total_timeseries(
             &format!("{}: --timeseries", sweep.file),
             &steps,
+            1,
+            std::path::Path::new("timeseries.csv"),
             "leave --timeseries off, shorten `duration_s` or sweep fewer runs",
         )?;
     }
