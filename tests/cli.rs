@@ -249,6 +249,22 @@ fn outputs_but_for_the_clock(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
     files
 }
 
+/// Run `honker` with `args` and `--out out_dir` on a thread pool of `threads`, and expect it to
+/// succeed.
+fn on_threads(threads: &str, args: &[&[&str]], out_dir: &Path) {
+    let out = honker()
+        .env("RAYON_NUM_THREADS", threads)
+        .args(args.concat())
+        .args(["--out", out_dir.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{threads} threads: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
 /// `compare` runs its controllers, the stock damper and the bound side by side on the thread
 /// pool. What it writes (each controller's time series and summary, compare.json, the figures
 /// in PNG and SVG) is what one thread, running them one at a time, writes, to the byte but for
@@ -261,18 +277,9 @@ fn compare_side_by_side_writes_what_one_at_a_time_writes() {
     std::fs::write(&file, GOOD).unwrap();
     let write = |threads: &str, name: &str| {
         let out_dir = d.join(name);
-        let out = honker()
-            .env("RAYON_NUM_THREADS", threads)
-            .args(["compare", "--scenario", file.to_str().unwrap()])
-            .args(["--controllers", "skyhook,wheel-load,clipped-lq"])
-            .args(["--out", out_dir.to_str().unwrap()])
-            .output()
-            .unwrap();
-        assert!(
-            out.status.success(),
-            "{threads} threads: {}",
-            String::from_utf8_lossy(&out.stderr)
-        );
+        let scenario = ["--scenario", file.to_str().unwrap()];
+        let controllers = ["--controllers", "skyhook,wheel-load,clipped-lq"];
+        on_threads(threads, &[&["compare"], &scenario, &controllers], &out_dir);
         outputs_but_for_the_clock(&out_dir)
     };
     let one = write("1", "one");
@@ -303,17 +310,8 @@ fn bound_on_two_threads_keeps_the_runs_of_one() {
     std::fs::write(&file, GOOD).unwrap();
     let write = |threads: &str| {
         let out_dir = d.join(threads);
-        let out = honker()
-            .env("RAYON_NUM_THREADS", threads)
-            .args(["bound", "--scenario", file.to_str().unwrap()])
-            .args(["--out", out_dir.to_str().unwrap()])
-            .output()
-            .unwrap();
-        assert!(
-            out.status.success(),
-            "{threads} threads: {}",
-            String::from_utf8_lossy(&out.stderr)
-        );
+        let scenario = ["--scenario", file.to_str().unwrap()];
+        on_threads(threads, &[&["bound"], &scenario], &out_dir);
         std::fs::read_to_string(out_dir.join("bound.json")).unwrap()
     };
     let one = write("1");
