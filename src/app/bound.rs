@@ -392,8 +392,8 @@ pub fn bound(s: &Scenario, p: &VehicleParams) -> Result<Bound, Error> {
 enum Tail {
     /// The semi-active oracle at the best horizon (blocks) with another force weight.
     ForceWeight(usize, f64),
-    /// `clipped-lq` with a perfect look-ahead sensor (roads only).
-    LookAhead,
+    /// `clipped-lq` with a perfect look-ahead sensor, on a road driven at this speed (m/s).
+    LookAhead(f64),
     /// The active floor.
     Active,
 }
@@ -456,8 +456,8 @@ pub fn bound_reporting(
         .into_iter()
         .map(|r| Tail::ForceWeight(best, r))
         .collect();
-    if let crate::scenario::Excitation::Road { .. } = &s.excitation {
-        tail.push(Tail::LookAhead);
+    if let crate::scenario::Excitation::Road { speed_mps, .. } = &s.excitation {
+        tail.push(Tail::LookAhead(*speed_mps));
     }
     tail.push(Tail::Active);
     let tail = tail
@@ -470,7 +470,8 @@ pub fn bound_reporting(
         .filter(|r| r.kind != "active")
         .map(|r| r.ride.w_mean)
         .fold(f64::INFINITY, f64::min);
-    let active_w_mean = runs.last().map_or(f64::NAN, |r: &BoundRun| r.ride.w_mean);
+    // (the active floor is the last run)
+    let active_w_mean = runs.last().map_or(f64::NAN, |r| r.ride.w_mean);
     Ok(Bound {
         scenario: s.name.clone(),
         semi_active_w_mean: semi,
@@ -488,12 +489,8 @@ fn tail_run(
 ) -> Result<BoundRun, Error> {
     match *t {
         Tail::ForceWeight(horizon, r) => semi_active(s, p, horizon, r, progress),
-        Tail::LookAhead => {
+        Tail::LookAhead(speed_mps) => {
             // clipped-lq with a perfect look-ahead sensor: every wheel's road ahead over its preview
-            let speed_mps = match &s.excitation {
-                crate::scenario::Excitation::Road { speed_mps, .. } => *speed_mps,
-                _ => 0.0,
-            };
             let mut o = oracle_scenario(s);
             o.noise.look_ahead_m = (o.controller.lq.preview_s * speed_mps).max(0.5);
             o.controller.lq.look_ahead_m = o.noise.look_ahead_m;
