@@ -70,8 +70,15 @@ pub fn paper_case(out: &Path) -> Result<(RunSummary, RunSummary), Error> {
     let theirs = 100.0 * (1.0 - W_MEAN_CONTROLLED / W_MEAN_STOCK);
     println!("mean W reduction: {ours:.1} % (paper {theirs:.1} %)");
     println!(
-        "real-time factor: {:.0}x passive, {:.0}x wheel-load",
-        passive.real_time_factor, control.real_time_factor
+        "real-time factor: {:.0}x passive, {:.0}x wheel-load{}",
+        passive.real_time_factor,
+        control.real_time_factor,
+        // (two loops at once share the machine: each alone runs faster, `honker run`)
+        if rayon::current_num_threads() > 1 {
+            " (the two runs side by side)"
+        } else {
+            ""
+        }
     );
     let wp = plots::w_points(&m_p.rows, s.settle_s);
     let wc = plots::w_points(&m_c.rows, s.settle_s);
