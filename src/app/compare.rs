@@ -137,6 +137,11 @@ pub fn compare(
 /// The runs' table, then each controller's mean W against passive's and the bound's.
 fn print_comparison(summaries: &[RunSummary], passive: f64, bound: Option<&Bound>) {
     print_table(summaries);
+    let threads = rayon::current_num_threads();
+    if threads > 1 {
+        // (each run alone, as `honker run` makes it, runs faster)
+        println!("(real-time: each run's own, up to {threads} runs at a time)");
+    }
     println!();
     println!(
         "{:<12} {:>8} {:>10} {:>10}",
