@@ -289,7 +289,6 @@ mod tests {
     #[test]
     fn a_shorter_total_and_runs_side_by_side_move_the_share() {
         let p = Progress::quiet();
-        p.shorten(0);
         p.len.store(1000, Ordering::Relaxed);
         let (mut a, mut b) = (p.share(), p.share());
         a(100);
