@@ -30,9 +30,7 @@ pub fn compare(
     ts: &TimeSeriesOptions,
 ) -> Result<Vec<RunSummary>, Error> {
     let params = vehicle_params(s)?;
-    if ts.every == 0 {
-        return Err(Error::Usage("--record-every: must be at least 1".into()));
-    }
+    ts.check_every()?;
     let ts_name = ts
         .path
         .clone()

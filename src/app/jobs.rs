@@ -45,6 +45,16 @@ pub struct TimeSeriesOptions {
     pub progress: bool,
 }
 
+impl TimeSeriesOptions {
+    /// Refuse a decimation of 0 (keep one step in none), before any output.
+    pub fn check_every(&self) -> Result<(), Error> {
+        if self.every == 0 {
+            return Err(Error::Usage("--record-every: must be at least 1".into()));
+        }
+        Ok(())
+    }
+}
+
 impl Default for TimeSeriesOptions {
     fn default() -> Self {
         Self {
@@ -208,9 +218,7 @@ fn timeseries_file(
     ts: &TimeSeriesOptions,
     steps: u64,
 ) -> Result<Option<(TimeSeriesFile, PathBuf)>, Error> {
-    if ts.every == 0 {
-        return Err(Error::Usage("--record-every: must be at least 1".into()));
-    }
+    ts.check_every()?;
     let ts_path = match (out, ts.off) {
         (Some(dir), false) => Some(
             ts.path
