@@ -13,8 +13,12 @@ machine falls on all of them.
     python3 scripts/speed-figures.py                 # 15 runs a figure, the sweep 3 times
     python3 scripts/speed-figures.py --runs 6 --sweeps 0
     python3 scripts/speed-figures.py --honker target/release/honker   # a binary already built
+    python3 scripts/speed-figures.py --honker NEW --vs OLD --runs 11    # two builds, in turn
 
 Without `--honker` it builds the release binary first (`cargo build --release --bin honker`).
+With `--vs OTHER` every run of a command is followed by the same run of the other binary (A B
+A B ...), and each figure gets the ratio of the two pair by pair (this binary's over the
+other's: its median and range), which holds when the machine's speed drifts between pairs.
 """
 
 import argparse
@@ -91,6 +95,7 @@ def main():
         "--sweeps", type=int, default=3, help="runs of the 1000-run sweep (0 to 20, default 3)"
     )
     ap.add_argument("--honker", help="a honker binary to measure (default: build the release one)")
+    ap.add_argument("--vs", help="a second honker binary, run in turn with the first")
     a = ap.parse_args()
     if not 3 <= a.runs <= 300:
         fail(f"--runs {a.runs}: give 3 to 300")
@@ -104,29 +109,41 @@ def main():
             fail("cargo build --release --bin honker failed")
         target = os.environ.get("CARGO_TARGET_DIR", os.path.join(ROOT, "target"))
         honker = os.path.join(target, "release", "honker")
-    if not os.access(honker, os.X_OK):
-        fail(f"{honker}: not an executable")
+    binaries = [honker] + ([a.vs] if a.vs else [])
+    for b in binaries:
+        if not os.access(b, os.X_OK):
+            fail(f"{b}: not an executable")
 
     tmp = tempfile.mkdtemp(prefix="speed-figures-")
-    values = {(cmd, kind): [] for cmd in COMMANDS for kind in ("loop", "wall")}
+    values = {
+        (b, cmd, kind): [] for b in range(len(binaries)) for cmd in COMMANDS for kind in ("loop", "wall")
+    }
+    sweeps = [[] for _ in binaries]
     try:
         # One warm-up of each command, not counted (page cache, the binary's first load).
-        for args in COMMANDS.values():
-            once(honker, args, os.path.join(tmp, "warm"))
+        for b in binaries:
+            for args in COMMANDS.values():
+                once(b, args, os.path.join(tmp, "warm"))
         for i in range(a.runs):
             print(f"run {i + 1} of {a.runs} of each command ...", file=sys.stderr)
             for k, (cmd, args) in enumerate(COMMANDS.items()):
-                wall, summary = once(honker, args, os.path.join(tmp, f"c{k}"))
-                values[(cmd, "loop")].append(summary["real_time_factor"])
-                values[(cmd, "wall")].append(wall)
-        sweeps = []
+                for j, b in enumerate(binaries):
+                    wall, summary = once(b, args, os.path.join(tmp, f"c{k}-{j}"))
+                    values[(j, cmd, "loop")].append(summary["real_time_factor"])
+                    values[(j, cmd, "wall")].append(wall)
         for i in range(a.sweeps):
             print(f"sweep {i + 1} of {a.sweeps} (1000 runs x 60 s) ...", file=sys.stderr)
-            wall, _ = once(honker, ["sweep", THOUSAND], os.path.join(tmp, "sweep"))
-            sweeps.append(wall)
+            for j, b in enumerate(binaries):
+                wall, _ = once(b, ["sweep", THOUSAND], os.path.join(tmp, f"sweep-{j}"))
+                sweeps[j].append(wall)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
 
+    if a.vs:
+        compare(a, values, sweeps)
+        return
+    sweeps = sweeps[0]
+    values = {(cmd, kind): v for (j, cmd, kind), v in values.items() if j == 0}
     cores = os.cpu_count()
     print(f"| figure ({a.runs} runs each, interleaved; {cores} cores) | median | best of each three | target |")
     print("|---|---|---|---|")
@@ -149,6 +166,32 @@ def main():
         print(
             f"| `thousand.toml`, all cores | {statistics.median(sweeps):.2f} s | "
             f"{', '.join(f'{s:.2f} s' for s in sweeps)} (each run) | <= 8 s: met in {met} of {len(sweeps)} |"
+        )
+
+
+def ratios(mine, other):
+    """This binary's figure over the other's, pair by pair: median, smallest, largest."""
+    r = [m / o for m, o in zip(mine, other)]
+    return f"{statistics.median(r):.3f} ({min(r):.3f}-{max(r):.3f})"
+
+
+def compare(a, values, sweeps):
+    """The two binaries' medians side by side and their ratios pair by pair."""
+    print(f"`--honker` {a.honker} against `--vs` {a.vs}, {a.runs} runs each in turn ({os.cpu_count()} cores)")
+    print()
+    print("| figure | median, --honker | median, --vs | ratio pair by pair | target |")
+    print("|---|---|---|---|---|")
+    for name, cmd, kind, target in FIGURES:
+        mine, other = values[(0, cmd, kind)], values[(1, cmd, kind)]
+        sign = ">=" if kind == "loop" else "<="
+        print(
+            f"| {name} | {fmt(statistics.median(mine), kind)} | {fmt(statistics.median(other), kind)} | "
+            f"{ratios(mine, other)} | {'' if target is None else f'{sign} {fmt(target, kind)}'} |"
+        )
+    if sweeps[0]:
+        print(
+            f"| `thousand.toml`, all cores | {statistics.median(sweeps[0]):.2f} s | "
+            f"{statistics.median(sweeps[1]):.2f} s | {ratios(sweeps[0], sweeps[1])} | <= 8 s |"
         )
 
 
