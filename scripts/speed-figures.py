@@ -140,7 +140,7 @@ def main():
         shutil.rmtree(tmp, ignore_errors=True)
 
     if a.vs:
-        compare(a, values, sweeps)
+        compare(binaries, a.runs, values, sweeps)
         return
     sweeps = sweeps[0]
     values = {(cmd, kind): v for (j, cmd, kind), v in values.items() if j == 0}
@@ -175,9 +175,9 @@ def ratios(mine, other):
     return f"{statistics.median(r):.3f} ({min(r):.3f}-{max(r):.3f})"
 
 
-def compare(a, values, sweeps):
+def compare(binaries, runs, values, sweeps):
     """The two binaries' medians side by side and their ratios pair by pair."""
-    print(f"`--honker` {a.honker} against `--vs` {a.vs}, {a.runs} runs each in turn ({os.cpu_count()} cores)")
+    print(f"`--honker` {binaries[0]} against `--vs` {binaries[1]}, {runs} runs each in turn ({os.cpu_count()} cores)")
     print()
     print("| figure | median, --honker | median, --vs | ratio pair by pair | target |")
     print("|---|---|---|---|---|")
