@@ -11,8 +11,9 @@ instructions run at least half as often as there are steps are counted (the step
 start-up and output fall below; the C library's, such as `sin`, are left out), each weighted
 by how often it ran, over the steps. A load is an
 instruction that reads memory (a memory source operand, a compare or test against memory, a
-`pop`, a read-modify-write), a store one that writes it (a memory destination, a `push`); an
-instruction that does both counts once in each. The most frequent mnemonics are listed too
+`pop`, a `ret`, a read-modify-write, an indirect jump or call), a store one that writes it (a memory
+destination, a `push`, a call's return address); an instruction that does both counts once in
+each. The most frequent mnemonics are listed too
 (`--mnemonics N`). Needs `llvm-objdump` and `llvm-nm` (AT&T syntax) on the PATH.
 """
 
@@ -142,10 +143,15 @@ def loads_stores(mnemonic, operands):
     """(reads memory, writes memory) of one instruction in AT&T syntax (destination last)."""
     if mnemonic.startswith("push"):
         return False, True
-    if mnemonic.startswith("pop"):
+    if mnemonic.startswith(("pop", "ret")):
         return True, False
+    if mnemonic.startswith("call"):
+        # the return address pushed; an indirect call reads its target too
+        return "(" in operands, True
     if "(" not in operands or mnemonic.startswith(("lea", "nop", "prefetch")):
         return False, False
+    if mnemonic.startswith("j"):
+        return True, False  # an indirect jump reads its target
     ops = [o.strip() for o in re.split(r",\s*(?![^()]*\))", operands)]
     if mnemonic.startswith(COMPARES):
         return True, False
