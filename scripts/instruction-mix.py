@@ -9,12 +9,12 @@ callgrind's per-instruction counts and the binary's disassembly.
 `--steps` is the run's number of steps (`steps` in its summary.json). Only the binary's own
 instructions run at least half as often as there are steps are counted (the step's own code:
 start-up and output fall below; the C library's, such as `sin`, are left out), each weighted
-by how often it ran, over the steps. A load is an
-instruction that reads memory (a memory source operand, a compare or test against memory, a
-`pop`, a `ret`, a read-modify-write, an indirect jump or call), a store one that writes it (a memory
-destination, a `push`, a call's return address); an instruction that does both counts once in
-each. The most frequent mnemonics are listed too
-(`--mnemonics N`). Needs `llvm-objdump` and `llvm-nm` (AT&T syntax) on the PATH.
+by how often it ran, over the steps. A load is an instruction that reads memory (a memory
+source operand, a compare or test against memory, a `pop`, a `ret`, a read-modify-write, an
+indirect jump or call), a store one that writes it (a memory destination, a `push`, a call's
+return address); an instruction that does both counts once in each. The most frequent
+mnemonics are listed too (`--mnemonics N`). Needs `llvm-objdump` and `llvm-nm` (AT&T syntax)
+on the PATH.
 """
 
 import argparse
@@ -40,6 +40,7 @@ def self_costs(path, binary):
     after_call = False
     objects = {}
     in_binary = False
+    columns = 1
     target = os.path.realpath(binary)
     try:
         lines = open(path)
@@ -67,8 +68,10 @@ def self_costs(path, binary):
                         objects[key] = name
                     if head.startswith("ob="):
                         in_binary = os.path.realpath(objects.get(key, name)) == target
-                if head == "positions:" and "instr" not in l:
-                    fail(f"{path}: recorded without --dump-instr=yes")
+                if head == "positions:":
+                    if "instr" not in l:
+                        fail(f"{path}: recorded without --dump-instr=yes")
+                    columns = len(l.split()) - 1
                 continue
             if l[0] not in "0123456789+-*":
                 continue
@@ -82,9 +85,9 @@ def self_costs(path, binary):
                 return int(tok, 0)
 
             addr = pos(parts[0], addr)
-            if len(parts) > 1:
+            if columns > 1 and len(parts) > 1:
                 line = pos(parts[1], line)
-            count = int(parts[2]) if len(parts) > 2 else 0
+            count = int(parts[columns]) if len(parts) > columns else 0
             if after_call:
                 after_call = False
                 continue
