@@ -170,9 +170,10 @@ def loads_stores(mnemonic, operands):
 def main():
     # a closed pipe ends the listing quietly, as it does `cat`
     signal.signal(signal.SIGPIPE, signal.SIG_DFL)
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("callgrind_out")
-    ap.add_argument("binary")
+    ap = argparse.ArgumentParser(description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("callgrind_out", help="callgrind's output, recorded with --dump-instr=yes")
+    ap.add_argument("binary", help="the honker binary that was run")
     ap.add_argument("--steps", type=int, required=True, help="steps of the run")
     ap.add_argument("--mnemonics", type=int, default=0, help="list the N most frequent")
     a = ap.parse_args()
