@@ -255,7 +255,8 @@ pub struct BoundRun {
     pub kind: String,
     /// Planner horizon, s (the active floor's preview).
     pub horizon_s: f64,
-    /// The weight of the commanded force in the cost (see `clipped-lq`).
+    /// The weight `r` of the commanded force in the cost, per `(u / Q_st)²` against `W²`
+    /// (dimensionless; `clipped-lq`'s `force_weight`).
     pub force_weight: f64,
     /// The ride metrics.
     #[serde(flatten)]

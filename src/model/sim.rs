@@ -55,7 +55,7 @@ pub struct RunSummary {
     pub sim_s: f64,
     /// Wall time of the simulation loop alone (time spent writing the time series left out), s.
     pub wall_s: f64,
-    /// sim_s / wall_s.
+    /// sim_s / wall_s: simulated seconds per second of the loop (dimensionless).
     pub real_time_factor: f64,
     /// Steps taken.
     pub steps: u64,

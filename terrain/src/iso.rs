@@ -87,7 +87,7 @@ impl RoadClass {
 pub struct IsoProfile {
     /// Gd(n0), m³.
     pub gd_n0_m3: f64,
-    /// Waviness w (PSD slope is -w), default 2.
+    /// Waviness w (PSD slope is -w; dimensionless), default 2.
     pub waviness: f64,
     /// Lowest spatial frequency generated, cycle/m (default 0.05 off-road, 0.01 on-road).
     pub n_min_cpm: f64,

@@ -39,7 +39,7 @@ pub struct BoucWenParams {
     pub beta_per_m2: f64,
     /// Hysteresis scale A, dimensionless.
     pub a: f64,
-    /// Hysteresis exponent n.
+    /// Hysteresis exponent n (dimensionless).
     pub n: f64,
     /// Spencer's voltage filter rate, 1/s (informative; see [`FieldLag`](super::FieldLag)).
     pub eta_per_s: f64,

@@ -21,15 +21,15 @@ pub struct RideSample {
 /// Summary of a run's ride metrics (all after the settling time).
 #[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
 pub struct RideSummary {
-    /// Mean of W.
+    /// Mean of W (dimensionless).
     pub w_mean: f64,
-    /// Peak of W.
+    /// Peak of W (dimensionless).
     pub w_peak: f64,
-    /// Mean of W_hat.
+    /// Mean of W_hat (dimensionless).
     pub w_hat_mean: f64,
-    /// Peak of W_hat.
+    /// Peak of W_hat (dimensionless).
     pub w_hat_peak: f64,
-    /// Dynamic load coefficient RMS(dN_i) / N_static,i per wheel.
+    /// Dynamic load coefficient RMS(dN_i) / N_static,i per wheel (dimensionless).
     pub dlc: [f64; 4],
     /// ISO 2631-1 Wk-weighted RMS vertical acceleration at the seat point, m/s².
     pub a_w_mps2: f64,

@@ -374,6 +374,7 @@ impl AppliedForces {
 pub(crate) struct ModelFront {
     pub estimator: Estimator,
     applied: AppliedForces,
+    /// The static wheel load Q_st that normalises W and the force weight, N.
     pub q_st_n: f64,
 }
 
