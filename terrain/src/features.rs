@@ -253,7 +253,7 @@ pub struct RouteGrid {
     pub dx_m: f64,
     /// Distance between the tracks, m.
     pub track_width_m: f64,
-    /// Waviness of the roughness (PSD slope is -w; dimensionless).
+    /// Waviness w of the roughness (PSD slope is -w; dimensionless).
     pub waviness: f64,
     /// Roughness band, cycle/m.
     pub band_cpm: (f64, f64),
