@@ -13,7 +13,9 @@ by how often it ran, over the steps. A load is an instruction that reads memory 
 source operand, a compare or test against memory, a `pop`, a `ret`, a read-modify-write, an
 indirect jump or call), a store one that writes it (a memory destination, a `push`, a call's
 return address); an instruction that does both counts once in each. The most frequent
-mnemonics are listed too (`--mnemonics N`). Needs `llvm-objdump` and `llvm-nm` (AT&T syntax)
+mnemonics are listed too (`--mnemonics N`), and `--function NAME` lists, instruction by
+instruction in address order, the step's code of the functions whose name contains NAME (each
+instruction with how often it ran a step, and L / S where it loads or stores). Needs `llvm-objdump` and `llvm-nm` (AT&T syntax)
 on the PATH.
 """
 
@@ -176,6 +178,8 @@ def main():
     ap.add_argument("binary", help="the honker binary that was run")
     ap.add_argument("--steps", type=int, required=True, help="steps of the run")
     ap.add_argument("--mnemonics", type=int, default=0, help="list the N most frequent")
+    ap.add_argument("--function", metavar="NAME",
+                    help="list the step's instructions of the functions whose name contains NAME")
     a = ap.parse_args()
     if a.steps < 1:
         fail("--steps must be at least 1")
@@ -188,6 +192,7 @@ def main():
     starts = [s for s, _ in syms]
     per = collections.defaultdict(lambda: [0.0, 0.0, 0.0])
     mnem = collections.Counter()
+    listing = []
     unknown = 0.0
     for ad, c in hot.items():
         n = c / a.steps
@@ -203,6 +208,8 @@ def main():
         f[1] += n * rd
         f[2] += n * wr
         mnem[op] += n
+        if a.function and a.function in readable(name):
+            listing.append((ad, n, rd, wr, op, operands))
     tot = [sum(f[k] for f in per.values()) for k in range(3)]
     print(f"a step: {tot[0]:.0f} instructions, {tot[1]:.0f} loads, {tot[2]:.0f} stores"
           + (f" ({unknown:.0f} instructions not found in the disassembly)" if unknown >= 1 else ""))
@@ -219,6 +226,15 @@ def main():
         print("|---|---|")
         for op, n in mnem.most_common(a.mnemonics):
             print(f"| `{op}` | {n:.1f} |")
+    if a.function:
+        print()
+        if not listing:
+            fail(f"no instruction of the step is in a function whose name contains {a.function!r}")
+        print(f"functions containing `{a.function}`: {sum(l[1] for l in listing):.1f} "
+              "instructions a step")
+        for ad, n, rd, wr, op, operands in sorted(listing):
+            mem = ("L" if rd else " ") + ("S" if wr else " ")
+            print(f"{ad:x} {n:6.2f} {mem} {op} {operands}")
 
 
 if __name__ == "__main__":
