@@ -36,6 +36,9 @@
 //! 3e-5 of the tyre-load swing at 3 Hz and dt 0.5 ms. On a still road, and in flight, the exact
 //! step has no error whatever the step size.
 
+use std::collections::HashMap;
+use std::sync::Mutex;
+
 use crate::params::VehicleParams;
 use crate::plant::{Plant, PlantTruth, Road, RoadClock};
 
@@ -103,8 +106,15 @@ fn gather(x: &[f64; 16], at: &[usize; 7]) -> State {
 /// One exact step as columns of `x1 = sum_k col_k in_k`, the inputs being the state, the held
 /// damper forces and the road's tyre forces at both ends of the step. Columns are padded to
 /// whole SIMD vectors.
+///
+/// Each starts a page of its own, and its columns end before [`STATE_PAGE_OFFSET`], where the
+/// model's state sits in its page: the step reads the columns while the state it has just
+/// written is still on its way to the cache, and a read whose address matches a pending
+/// write's in its last twelve bits (the same place in another page) waits for it as if it
+/// depended on it.
 #[derive(Clone, Debug)]
 #[allow(clippy::large_enum_variant)] // the model keeps it boxed
+#[repr(align(4096))]
 enum ExactStep {
     /// Left-right alike vehicle: the heave-and-pitch block, inputs `[x (8), T mean (2),
     /// r0 mean (2), r1 mean (2)]` (per axle, front then rear), and the roll block, inputs
@@ -132,6 +142,120 @@ impl ExactStep {
     }
 }
 
+/// Where the model's state starts in its page, bytes: past the columns of any exact step
+/// ([`ExactStep`] at the start of its page).
+const STATE_PAGE_OFFSET: usize = 3584;
+
+// The dense form's columns with the enum's tag and step size before them end below the state.
+const _: () = assert!(8 + 8 + 26 * 16 * 8 <= STATE_PAGE_OFFSET);
+
+/// The model's two states (the present and the next step's) at [`STATE_PAGE_OFFSET`] in a page
+/// of their own.
+#[derive(Clone, Debug)]
+#[repr(C, align(4096))]
+struct StatePage {
+    _below: [f64; STATE_PAGE_OFFSET / 8],
+    xs: [[f64; 16]; 2],
+}
+
+/// What an exact step is made of: the vehicle's parameters and the step size (their bits), and
+/// the contact configuration.
+#[derive(Clone, Copy, PartialEq, Eq, Hash)]
+struct ExactKey {
+    vehicle: [u64; 24],
+    dt: u64,
+    contact: usize,
+}
+
+impl ExactKey {
+    fn new(p: &VehicleParams, dt: f64, contact: usize) -> Self {
+        // (Every field named: a field added to the vehicle is a compile error here until it is
+        // part of the key.)
+        let VehicleParams {
+            body_mass_kg,
+            body_roll_inertia_kgm2,
+            body_pitch_inertia_kgm2,
+            front_axle_mass_kg,
+            rear_axle_mass_kg,
+            front_axle_roll_inertia_kgm2,
+            rear_axle_roll_inertia_kgm2,
+            spring_rate_npm: k,
+            tyre_rate_npm: kt,
+            tyre_damping_nspm: ct,
+            front_axle_offset_m,
+            rear_axle_offset_m,
+            seat_half_spacing_m,
+            half_track_m,
+            gravity_mps2,
+        } = *p;
+        let scalars = [
+            body_mass_kg,
+            body_roll_inertia_kgm2,
+            body_pitch_inertia_kgm2,
+            front_axle_mass_kg,
+            rear_axle_mass_kg,
+            front_axle_roll_inertia_kgm2,
+            rear_axle_roll_inertia_kgm2,
+            front_axle_offset_m,
+            rear_axle_offset_m,
+            seat_half_spacing_m,
+            half_track_m,
+            gravity_mps2,
+        ];
+        let mut vehicle = [0; 24];
+        for (b, x) in vehicle
+            .iter_mut()
+            .zip(scalars.iter().chain(&k).chain(&kt).chain(&ct))
+        {
+            *b = x.to_bits();
+        }
+        Self {
+            vehicle,
+            dt: dt.to_bits(),
+            contact,
+        }
+    }
+}
+
+/// Exact steps kept for the process, at most this many (a contact configuration's is some
+/// 3 kB): the sixteen configurations of sixteen vehicles or step sizes.
+const SHARED_EXACT_STEPS: usize = 256;
+
+/// The exact step of vehicle `p`, step `dt` (s) and contact configuration `contact`, built by
+/// `build` the first time the process needs it and copied from there for every model that
+/// needs it after: the runs of a sweep, a tuning or a bound share a vehicle and a step size,
+/// and their steps are then the same matrices, bit for bit, as each run's own would be
+/// (`build` is the model's discretisation of those same numbers). Each model steps with its
+/// own copy, allocated beside its other blocks, as when it built the step itself (one block
+/// read by the runs on both cores measured 1-3 % slower on 60 s runs). Past
+/// [`SHARED_EXACT_STEPS`] the table starts again empty.
+fn shared_exact_step(
+    p: &VehicleParams,
+    dt: f64,
+    contact: usize,
+    build: impl FnOnce() -> ExactStep,
+) -> Box<ExactStep> {
+    static SHARED: Mutex<Option<HashMap<ExactKey, ExactStep>>> = Mutex::new(None);
+    let key = ExactKey::new(p, dt, contact);
+    let lock = || {
+        SHARED
+            .lock()
+            .unwrap_or_else(|poisoned| poisoned.into_inner())
+    };
+    if let Some(step) = lock().as_ref().and_then(|t| t.get(&key)) {
+        return Box::new(step.clone());
+    }
+    // Built outside the lock: two threads that miss the same step at once both build it (the
+    // same numbers) and keep the first.
+    let built = build();
+    let mut table = lock();
+    let table = table.get_or_insert_with(HashMap::new);
+    if table.len() >= SHARED_EXACT_STEPS {
+        table.clear();
+    }
+    Box::new(table.entry(key).or_insert(built).clone())
+}
+
 /// The 7-DOF vehicle on its road.
 #[derive(Clone, Debug)]
 pub struct ReferenceModel {
@@ -142,8 +266,8 @@ pub struct ReferenceModel {
     /// two of them, the present one `xs[now]` and the next step's, which the exact step writes in
     /// place and keeps by turning `now` (no copy of the new state: the step's kernel stores it
     /// 32 bytes at a time, and a copy that read it back 16 bytes at a time waited for those
-    /// stores).
-    xs: [[f64; 16]; 2],
+    /// stores). Kept at a fixed place in a page of its own ([`StatePage`]).
+    xs: StatePage,
     /// Which of `xs` is the present state (0 or 1).
     now: usize,
     t_s: f64,
@@ -161,7 +285,8 @@ pub struct ReferenceModel {
     road_clock: RoadClock,
     integrator: Integrator,
     /// The exact steps of the contact configurations met so far, by which tyres are off the
-    /// road (bit `j` for tyre `j`; 0: all four on it).
+    /// road (bit `j` for tyre `j`; 0: all four on it): each the model's own copy of the
+    /// process's ([`shared_exact_step`]).
     exact: [Option<Box<ExactStep>>; 16],
     rk4_steps: u64,
 }
@@ -220,7 +345,10 @@ impl ReferenceModel {
         let mut m = Self {
             p,
             road,
-            xs: [[0.0; 16]; 2],
+            xs: StatePage {
+                _below: [0.0; STATE_PAGE_OFFSET / 8],
+                xs: [[0.0; 16]; 2],
+            },
             now: 0,
             t_s: 0.0,
             inv_mass,
@@ -261,13 +389,13 @@ impl ReferenceModel {
     /// The present state in block order.
     #[inline(always)]
     fn x(&self) -> &[f64; 16] {
-        &self.xs[self.now & 1]
+        &self.xs.xs[self.now & 1]
     }
 
     /// The present state in block order, to be written.
     #[inline(always)]
     fn x_mut(&mut self) -> &mut [f64; 16] {
-        &mut self.xs[self.now & 1]
+        &mut self.xs.xs[self.now & 1]
     }
 
     /// Put the model in state `q` (m, rad), `qd` (m/s, rad/s), at the present time and road.
@@ -472,7 +600,7 @@ impl ReferenceModel {
             }
         }
         let next = (self.now + 1) & 1;
-        let [a, b] = &mut self.xs;
+        let [a, b] = &mut self.xs.xs;
         let (x0, x1) = if next == 1 { (&*a, b) } else { (&*b, a) };
         match self.exact[c].as_deref().expect("just built") {
             ExactStep::Split { heave, roll, .. } => {
@@ -480,7 +608,7 @@ impl ReferenceModel {
             }
             ExactStep::Dense { cols, .. } => dense_step(cols, x0, damper_n, &ra, &rb, x1),
         }
-        let tyres = self.tyre_forces_x::<true>(&self.xs[next], r1);
+        let tyres = self.tyre_forces_x::<true>(&self.xs.xs[next], r1);
         if tyres.1 != off {
             return false;
         }
@@ -491,10 +619,21 @@ impl ReferenceModel {
 
     /// Build the exact step of contact configuration `c` (tyres `off` the road) for step `dt`
     /// (s), unless it is built for that step already.
+    #[inline(always)]
     fn ensure_exact(&mut self, c: usize, off: &[bool; 4], dt: f64) {
         if self.exact[c].as_ref().is_none_or(|e| e.dt_s() != dt) {
-            self.exact[c] = Some(Box::new(self.discretise(dt, off)));
+            self.fetch_exact(c, off, dt);
         }
+    }
+
+    /// [`Self::ensure_exact`]'s step that is not built for this model yet: the process's, or
+    /// built now.
+    #[cold]
+    #[inline(never)]
+    fn fetch_exact(&mut self, c: usize, off: &[bool; 4], dt: f64) {
+        self.exact[c] = Some(shared_exact_step(&self.p, dt, c, || {
+            self.discretise(dt, off)
+        }));
     }
 
     /// The linear model of a contact configuration as `x' = A x + B u`, `x = [q, q']`,
@@ -890,8 +1029,98 @@ impl Plant for ReferenceModel {
 
 #[cfg(test)]
 mod tests {
-    use super::van_loan;
+    use super::{shared_exact_step, van_loan, ExactStep, ReferenceModel, STATE_PAGE_OFFSET};
+    use crate::params::VehicleParams;
+    use crate::plant::{Plant, Road};
     use nalgebra::DMatrix;
+
+    /// Every number of an exact step, as bits.
+    fn bits(e: &ExactStep) -> Vec<u64> {
+        match e {
+            ExactStep::Split { dt_s, heave, roll } => std::iter::once(dt_s)
+                .chain(heave.iter().flatten())
+                .chain(roll.iter().flatten())
+                .map(|x| x.to_bits())
+                .collect(),
+            ExactStep::Dense { dt_s, cols } => std::iter::once(dt_s)
+                .chain(cols.iter().flatten())
+                .map(|x| x.to_bits())
+                .collect(),
+        }
+    }
+
+    /// A model takes the exact step another model of its vehicle and step size has built, bit
+    /// for bit what its own discretisation gives, in the split form and in the dense form (a
+    /// tyre off the road); another vehicle, or another step size, builds its own.
+    #[test]
+    fn models_of_one_vehicle_and_step_share_their_exact_steps() {
+        // (a vehicle of this test's own, so that no other test has filled its entries)
+        let p = VehicleParams {
+            body_mass_kg: 2351.25,
+            ..VehicleParams::default()
+        };
+        let dt = 0.0005;
+        let mut first = ReferenceModel::new(p, Road::Rest, [0.3, 0.35]);
+        first.prepare(dt);
+        let second = ReferenceModel::new(p, Road::Rest, [0.3, 0.35]);
+        for (contact, off) in [(0, [false; 4]), (1, [true, false, false, false])] {
+            let own = second.discretise(dt, &off);
+            if contact != 0 {
+                // the first model meets this configuration first
+                shared_exact_step(&p, dt, contact, || first.discretise(dt, &off));
+            }
+            let mut built = false;
+            let shared = shared_exact_step(&p, dt, contact, || {
+                built = true;
+                second.discretise(dt, &off)
+            });
+            assert!(
+                !built,
+                "contact {contact}: built again, not taken from the first model"
+            );
+            assert!(
+                bits(&shared) == bits(&own),
+                "contact {contact}: the shared step differs from the model's own"
+            );
+            assert!(
+                matches!(
+                    (contact, &*shared),
+                    (0, ExactStep::Split { .. }) | (1, ExactStep::Dense { .. })
+                ),
+                "contact {contact}: {:?} form",
+                std::mem::discriminant(&*shared)
+            );
+        }
+        let other = VehicleParams {
+            body_mass_kg: 2351.5,
+            ..p
+        };
+        for (q, step) in [(other, dt), (p, 0.001)] {
+            let mut built = false;
+            let e = shared_exact_step(&q, step, 0, || {
+                built = true;
+                ReferenceModel::new(q, Road::Rest, [0.3, 0.35]).discretise(step, &[false; 4])
+            });
+            assert!(
+                built,
+                "mass {} kg, dt {step} s: taken from another vehicle's table",
+                q.body_mass_kg
+            );
+            assert_eq!(e.dt_s(), step);
+        }
+    }
+
+    /// The exact steps start their pages and the state sits past their columns in its own, so
+    /// that no read of a column falls at a pending write of the state's place in a page.
+    #[test]
+    fn the_state_and_the_exact_steps_keep_their_places_in_their_pages() {
+        let mut m = ReferenceModel::new(VehicleParams::default(), Road::Rest, [0.3, 0.35]);
+        m.prepare(0.0005);
+        let state = m.xs.xs.as_ptr() as usize;
+        let step = m.exact[0].as_deref().unwrap() as *const ExactStep as usize;
+        assert_eq!(state % 4096, STATE_PAGE_OFFSET, "the state at {state:#x}");
+        assert_eq!(step % 4096, 0, "the exact step at {step:#x}");
+    }
 
     /// A first-order lag `x' = a x + b T + b r`, `T` held and `r` a ramp from `r0` to `r1` over
     /// the step: the step's matrices against their closed forms,
