@@ -21,7 +21,8 @@
 //!   damping), so the road force is linear in time; the step is then exact:
 //!   `x1 = Phi x0 + G_T T + G_0 r0 + G_1 r1`, the matrices from one matrix exponential of the
 //!   augmented system (Van Loan's method), computed once per step size and contact
-//!   configuration (which tyres are off the road, up to sixteen, each made when first met). A
+//!   configuration (which tyres are off the road, up to sixteen, each made when the process
+//!   first meets it, and shared by every model of the same vehicle and step size after). A
 //!   vehicle and contacts alike left and right are stepped as two independent sets,
 //!   heave-and-pitch and roll ([`ExactForm`]). A step that would end with other tyres off the
 //!   road than it started with is taken by RK4 instead (the clamp evaluated at its stages).
