@@ -218,17 +218,16 @@ impl ExactKey {
     }
 }
 
-/// Exact steps kept for the process, at most this many (a contact configuration's is some
-/// 3 kB): the sixteen configurations of sixteen vehicles or step sizes.
+/// Exact steps kept for the process, at most this many (a page, 4 kB, each: 1 MB in all): the
+/// sixteen configurations of sixteen vehicles or step sizes.
 const SHARED_EXACT_STEPS: usize = 256;
 
 /// The exact step of vehicle `p`, step `dt` (s) and contact configuration `contact`, built by
 /// `build` the first time the process needs it and copied from there for every model that
 /// needs it after: the runs of a sweep, a tuning or a bound share a vehicle and a step size,
 /// and their steps are then the same matrices, bit for bit, as each run's own would be
-/// (`build` is the model's discretisation of those same numbers). Each model steps with its
-/// own copy, allocated beside its other blocks, as when it built the step itself (one block
-/// read by the runs on both cores measured 1-3 % slower on 60 s runs). Past
+/// (`build` is the model's discretisation of those same numbers). Each model steps with a copy
+/// of its own, a page that starts with it ([`ExactStep`] says why it starts a page). Past
 /// [`SHARED_EXACT_STEPS`] the table starts again empty.
 fn shared_exact_step(
     p: &VehicleParams,
