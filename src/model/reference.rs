@@ -107,15 +107,8 @@ fn gather(x: &[f64; 16], at: &[usize; 7]) -> State {
 /// One exact step as columns of `x1 = sum_k col_k in_k`, the inputs being the state, the held
 /// damper forces and the road's tyre forces at both ends of the step. Columns are padded to
 /// whole SIMD vectors.
-///
-/// Each starts a page of its own, and its columns end before [`STATE_PAGE_OFFSET`], where the
-/// model's state sits in its page: the step reads the columns while the state it has just
-/// written is still on its way to the cache, and a read whose address matches a pending
-/// write's in its last twelve bits (the same place in another page) waits for it as if it
-/// depended on it.
 #[derive(Clone, Debug)]
-#[allow(clippy::large_enum_variant)] // the model keeps it boxed
-#[repr(align(4096))]
+#[allow(clippy::large_enum_variant)] // one in the model itself, the others boxed
 enum ExactStep {
     /// Left-right alike vehicle: the heave-and-pitch block, inputs `[x (8), T mean (2),
     /// r0 mean (2), r1 mean (2)]` (per axle, front then rear), and the roll block, inputs
@@ -143,21 +136,23 @@ impl ExactStep {
     }
 }
 
-/// Where the model's state starts in its page, bytes: past the columns of any exact step
-/// ([`ExactStep`] at the start of its page).
-const STATE_PAGE_OFFSET: usize = 3584;
-
-// The dense form's columns with the enum's tag and step size before them end below the state.
-const _: () = assert!(8 + 8 + 26 * 16 * 8 <= STATE_PAGE_OFFSET);
-
-/// The model's two states (the present and the next step's) at [`STATE_PAGE_OFFSET`] in a page
-/// of their own.
+/// The model's two states (the present and the next step's) and, right after them, the exact
+/// step with every tyre on the road (the one most steps take), in this order in one block.
+/// The step reads its columns while the state it has just written is still on its way to the
+/// cache, and a read whose address matches a pending write's in its last twelve bits (the same
+/// place in another 4 kB page) waits for it as if it depended on it: in one block of less than
+/// a page after the state, no column can share the state's place in a page, wherever the block
+/// is. (Each run's step built or copied into a block of its own fell there by the allocator's
+/// choice: benches/README.md, "The exact steps shared by the runs of one vehicle".)
 #[derive(Clone, Debug)]
-#[repr(C, align(4096))]
-struct StatePage {
-    _below: [f64; STATE_PAGE_OFFSET / 8],
+#[repr(C)]
+struct StepCore {
     xs: [[f64; 16]; 2],
+    on_road: Option<ExactStep>,
 }
+
+// The state and the largest step together fit in a page.
+const _: () = assert!(std::mem::size_of::<StepCore>() <= 4096);
 
 /// What an exact step is made of: the vehicle's parameters and the step size (their bits), and
 /// the contact configuration.
@@ -218,7 +213,7 @@ impl ExactKey {
     }
 }
 
-/// Exact steps kept for the process, at most this many (a page, 4 kB, each: 1 MB in all): the
+/// Exact steps kept for the process, at most this many (3.3 kB each: under 1 MB in all): the
 /// sixteen configurations of sixteen vehicles or step sizes.
 const SHARED_EXACT_STEPS: usize = 256;
 
@@ -227,14 +222,14 @@ const SHARED_EXACT_STEPS: usize = 256;
 /// needs it after: the runs of a sweep, a tuning or a bound share a vehicle and a step size,
 /// and their steps are then the same matrices, bit for bit, as each run's own would be
 /// (`build` is the model's discretisation of those same numbers). Each model steps with a copy
-/// of its own, a page that starts with it ([`ExactStep`] says why it starts a page). Past
+/// of its own (the on-road one beside its state: [`StepCore`] says why). Past
 /// [`SHARED_EXACT_STEPS`] the table starts again empty.
 fn shared_exact_step(
     p: &VehicleParams,
     dt: f64,
     contact: usize,
     build: impl FnOnce() -> ExactStep,
-) -> Box<ExactStep> {
+) -> ExactStep {
     static SHARED: Mutex<Option<HashMap<ExactKey, ExactStep>>> = Mutex::new(None);
     let key = ExactKey::new(p, dt, contact);
     let lock = || {
@@ -243,7 +238,7 @@ fn shared_exact_step(
             .unwrap_or_else(|poisoned| poisoned.into_inner())
     };
     if let Some(step) = lock().as_ref().and_then(|t| t.get(&key)) {
-        return Box::new(step.clone());
+        return step.clone();
     }
     // Built outside the lock: two threads that miss the same step at once both build it (the
     // same numbers) and keep the first.
@@ -253,7 +248,22 @@ fn shared_exact_step(
     if table.len() >= SHARED_EXACT_STEPS {
         table.clear();
     }
-    Box::new(table.entry(key).or_insert(built).clone())
+    table.entry(key).or_insert(built).clone()
+}
+
+/// The exact step of contact configuration `c` ([`contact_index`]) if the model has it: the
+/// on-road one (`c = 0`) or one of the others.
+#[inline(always)]
+fn step_of<'a>(
+    on_road: &'a Option<ExactStep>,
+    off_road: &'a [Option<Box<ExactStep>>; 15],
+    c: usize,
+) -> Option<&'a ExactStep> {
+    if c == 0 {
+        on_road.as_ref()
+    } else {
+        off_road[c - 1].as_deref()
+    }
 }
 
 /// The 7-DOF vehicle on its road.
@@ -266,8 +276,8 @@ pub struct ReferenceModel {
     /// two of them, the present one `xs[now]` and the next step's, which the exact step writes in
     /// place and keeps by turning `now` (no copy of the new state: the step's kernel stores it
     /// 32 bytes at a time, and a copy that read it back 16 bytes at a time waited for those
-    /// stores). Kept at a fixed place in a page of its own ([`StatePage`]).
-    xs: StatePage,
+    /// stores). With the exact step of the tyres on the road after it ([`StepCore`]).
+    core: StepCore,
     /// Which of `xs` is the present state (0 or 1).
     now: usize,
     t_s: f64,
@@ -284,14 +294,14 @@ pub struct ReferenceModel {
     tyres_now: ([f64; 4], [bool; 4]),
     road_clock: RoadClock,
     integrator: Integrator,
-    /// The exact steps of the contact configurations met so far, by which tyres are off the
-    /// road (bit `j` for tyre `j`; 0: all four on it): each the model's own copy of the
-    /// process's ([`shared_exact_step`]).
-    exact: [Option<Box<ExactStep>>; 16],
+    /// The exact steps of the contact configurations with a tyre off the road met so far, by
+    /// which tyres are off it (bit `j` for tyre `j`, less one: all four on it is
+    /// `core.on_road`): each the model's own copy of the process's ([`shared_exact_step`]).
+    off_road: [Option<Box<ExactStep>>; 15],
     rk4_steps: u64,
 }
 
-/// The contact configuration as [`ReferenceModel::exact`] indexes it: bit `j` set for tyre `j`
+/// The contact configuration as [`step_of`] takes it: bit `j` set for tyre `j`
 /// off the road.
 #[inline]
 fn contact_index(off: &[bool; 4]) -> usize {
@@ -345,9 +355,9 @@ impl ReferenceModel {
         let mut m = Self {
             p,
             road,
-            xs: StatePage {
-                _below: [0.0; STATE_PAGE_OFFSET / 8],
+            core: StepCore {
                 xs: [[0.0; 16]; 2],
+                on_road: None,
             },
             now: 0,
             t_s: 0.0,
@@ -361,7 +371,7 @@ impl ReferenceModel {
             tyres_now: ([0.0; 4], [false; 4]),
             road_clock: RoadClock::default(),
             integrator: Integrator::default(),
-            exact: Default::default(),
+            off_road: Default::default(),
             rk4_steps: 0,
         };
         // Start on the road as it is at t = 0 (road heights at rest under the wheels).
@@ -389,13 +399,13 @@ impl ReferenceModel {
     /// The present state in block order.
     #[inline(always)]
     fn x(&self) -> &[f64; 16] {
-        &self.xs.xs[self.now & 1]
+        &self.core.xs[self.now & 1]
     }
 
     /// The present state in block order, to be written.
     #[inline(always)]
     fn x_mut(&mut self) -> &mut [f64; 16] {
-        &mut self.xs.xs[self.now & 1]
+        &mut self.core.xs[self.now & 1]
     }
 
     /// Put the model in state `q` (m, rad), `qd` (m/s, rad/s), at the present time and road.
@@ -422,7 +432,7 @@ impl ReferenceModel {
     /// The form of the exact step with every tyre on the road (`None` before the first such
     /// step).
     pub fn exact_form(&self) -> Option<ExactForm> {
-        self.exact[0].as_deref().map(|e| match e {
+        self.core.on_road.as_ref().map(|e| match e {
             ExactStep::Split { .. } => ExactForm::Split,
             ExactStep::Dense { .. } => ExactForm::Dense,
         })
@@ -600,15 +610,15 @@ impl ReferenceModel {
             }
         }
         let next = (self.now + 1) & 1;
-        let [a, b] = &mut self.xs.xs;
+        let [a, b] = &mut self.core.xs;
         let (x0, x1) = if next == 1 { (&*a, b) } else { (&*b, a) };
-        match self.exact[c].as_deref().expect("just built") {
+        match step_of(&self.core.on_road, &self.off_road, c).expect("just built") {
             ExactStep::Split { heave, roll, .. } => {
                 split_step(heave, roll, x0, damper_n, &ra, &rb, x1)
             }
             ExactStep::Dense { cols, .. } => dense_step(cols, x0, damper_n, &ra, &rb, x1),
         }
-        let tyres = self.tyre_forces_x::<true>(&self.xs.xs[next], r1);
+        let tyres = self.tyre_forces_x::<true>(&self.core.xs[next], r1);
         if tyres.1 != off {
             return false;
         }
@@ -621,7 +631,7 @@ impl ReferenceModel {
     /// (s), unless it is built for that step already.
     #[inline(always)]
     fn ensure_exact(&mut self, c: usize, off: &[bool; 4], dt: f64) {
-        if self.exact[c].as_ref().is_none_or(|e| e.dt_s() != dt) {
+        if step_of(&self.core.on_road, &self.off_road, c).is_none_or(|e| e.dt_s() != dt) {
             self.fetch_exact(c, off, dt);
         }
     }
@@ -631,9 +641,12 @@ impl ReferenceModel {
     #[cold]
     #[inline(never)]
     fn fetch_exact(&mut self, c: usize, off: &[bool; 4], dt: f64) {
-        self.exact[c] = Some(shared_exact_step(&self.p, dt, c, || {
-            self.discretise(dt, off)
-        }));
+        let step = shared_exact_step(&self.p, dt, c, || self.discretise(dt, off));
+        if c == 0 {
+            self.core.on_road = Some(step);
+        } else {
+            self.off_road[c - 1] = Some(Box::new(step));
+        }
     }
 
     /// The linear model of a contact configuration as `x' = A x + B u`, `x = [q, q']`,
@@ -1029,7 +1042,7 @@ impl Plant for ReferenceModel {
 
 #[cfg(test)]
 mod tests {
-    use super::{shared_exact_step, van_loan, ExactStep, ReferenceModel, STATE_PAGE_OFFSET};
+    use super::{shared_exact_step, van_loan, ExactStep, ReferenceModel};
     use crate::params::VehicleParams;
     use crate::plant::{Plant, Road};
     use nalgebra::DMatrix;
@@ -1084,11 +1097,11 @@ mod tests {
             );
             assert!(
                 matches!(
-                    (contact, &*shared),
+                    (contact, &shared),
                     (0, ExactStep::Split { .. }) | (1, ExactStep::Dense { .. })
                 ),
                 "contact {contact}: {:?} form",
-                std::mem::discriminant(&*shared)
+                std::mem::discriminant(&shared)
             );
         }
         let other = VehicleParams {
@@ -1110,16 +1123,24 @@ mod tests {
         }
     }
 
-    /// The exact steps start their pages and the state sits past their columns in its own, so
-    /// that no read of a column falls at a pending write of the state's place in a page.
+    /// The on-road exact step lies right after the state, within a page of its start, so that
+    /// no column shares the state's place in a page.
     #[test]
-    fn the_state_and_the_exact_steps_keep_their_places_in_their_pages() {
+    fn the_on_road_step_follows_the_state_within_a_page() {
         let mut m = ReferenceModel::new(VehicleParams::default(), Road::Rest, [0.3, 0.35]);
         m.prepare(0.0005);
-        let state = m.xs.xs.as_ptr() as usize;
-        let step = m.exact[0].as_deref().unwrap() as *const ExactStep as usize;
-        assert_eq!(state % 4096, STATE_PAGE_OFFSET, "the state at {state:#x}");
-        assert_eq!(step % 4096, 0, "the exact step at {step:#x}");
+        let state = m.core.xs.as_ptr() as usize;
+        let end_of_state = state + std::mem::size_of_val(&m.core.xs);
+        let step = m.core.on_road.as_ref().unwrap();
+        let (lo, hi) = (
+            step as *const ExactStep as usize,
+            std::mem::size_of_val(step),
+        );
+        assert!(
+            lo >= end_of_state && lo + hi <= state + 4096,
+            "state {state:#x}..{end_of_state:#x}, step {lo:#x}..{:#x}",
+            lo + hi
+        );
     }
 
     /// A first-order lag `x' = a x + b T + b r`, `T` held and `r` a ramp from `r0` to `r1` over
