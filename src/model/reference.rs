@@ -301,8 +301,7 @@ pub struct ReferenceModel {
     rk4_steps: u64,
 }
 
-/// The contact configuration as [`step_of`] takes it: bit `j` set for tyre `j`
-/// off the road.
+/// The contact configuration as [`step_of`] takes it: bit `j` set for tyre `j` off the road.
 #[inline]
 fn contact_index(off: &[bool; 4]) -> usize {
     off.iter()
