@@ -154,59 +154,22 @@ struct StepCore {
 // The state and the largest step together fit in a page.
 const _: () = assert!(std::mem::size_of::<StepCore>() <= 4096);
 
-/// What an exact step is made of: the vehicle's parameters and the step size (their bits), and
-/// the contact configuration.
-#[derive(Clone, Copy, PartialEq, Eq, Hash)]
+/// What an exact step is made of: the vehicle's parameters, every field as `Debug` writes it
+/// (each number in its shortest exact decimal, so two vehicles share a key only where every
+/// number is the same to the bit, a negative zero apart from a zero; a field added to the
+/// vehicle joins the key with its derived `Debug`), the step size's bits and the contact
+/// configuration.
+#[derive(Clone, PartialEq, Eq, Hash)]
 struct ExactKey {
-    vehicle: [u64; 24],
+    vehicle: String,
     dt: u64,
     contact: usize,
 }
 
 impl ExactKey {
     fn new(p: &VehicleParams, dt: f64, contact: usize) -> Self {
-        // (Every field named: a field added to the vehicle is a compile error here until it is
-        // part of the key.)
-        let VehicleParams {
-            body_mass_kg,
-            body_roll_inertia_kgm2,
-            body_pitch_inertia_kgm2,
-            front_axle_mass_kg,
-            rear_axle_mass_kg,
-            front_axle_roll_inertia_kgm2,
-            rear_axle_roll_inertia_kgm2,
-            spring_rate_npm: k,
-            tyre_rate_npm: kt,
-            tyre_damping_nspm: ct,
-            front_axle_offset_m,
-            rear_axle_offset_m,
-            seat_half_spacing_m,
-            half_track_m,
-            gravity_mps2,
-        } = *p;
-        let scalars = [
-            body_mass_kg,
-            body_roll_inertia_kgm2,
-            body_pitch_inertia_kgm2,
-            front_axle_mass_kg,
-            rear_axle_mass_kg,
-            front_axle_roll_inertia_kgm2,
-            rear_axle_roll_inertia_kgm2,
-            front_axle_offset_m,
-            rear_axle_offset_m,
-            seat_half_spacing_m,
-            half_track_m,
-            gravity_mps2,
-        ];
-        let mut vehicle = [0; 24];
-        for (b, x) in vehicle
-            .iter_mut()
-            .zip(scalars.iter().chain(&k).chain(&kt).chain(&ct))
-        {
-            *b = x.to_bits();
-        }
         Self {
-            vehicle,
+            vehicle: format!("{p:?}"),
             dt: dt.to_bits(),
             contact,
         }
@@ -1041,7 +1004,7 @@ impl Plant for ReferenceModel {
 
 #[cfg(test)]
 mod tests {
-    use super::{shared_exact_step, van_loan, ExactStep, ReferenceModel};
+    use super::{shared_exact_step, van_loan, ExactKey, ExactStep, ReferenceModel};
     use crate::params::VehicleParams;
     use crate::plant::{Plant, Road};
     use nalgebra::DMatrix;
@@ -1120,6 +1083,32 @@ mod tests {
             );
             assert_eq!(e.dt_s(), step);
         }
+    }
+
+    /// Two vehicles one unit in the last place apart in one number, or a zero and a negative
+    /// zero, have keys of their own; the same numbers have one key.
+    #[test]
+    fn the_exact_steps_key_tells_every_bit_of_the_vehicle() {
+        let p = VehicleParams::default();
+        let key = |q: &VehicleParams| ExactKey::new(q, 0.0005, 0);
+        let mut ulp = p;
+        ulp.tyre_damping_nspm[3] = f64::from_bits(p.tyre_damping_nspm[3].to_bits() + 1);
+        let (mut zero, mut negative_zero) = (p, p);
+        zero.tyre_damping_nspm[0] = 0.0;
+        negative_zero.tyre_damping_nspm[0] = -0.0;
+        assert!(
+            key(&p) == key(&VehicleParams::default()),
+            "{}",
+            key(&p).vehicle
+        );
+        assert!(
+            key(&p) != key(&ulp),
+            "{} against {}",
+            key(&p).vehicle,
+            key(&ulp).vehicle
+        );
+        assert!(key(&zero) != key(&negative_zero), "{}", key(&zero).vehicle);
+        assert!(key(&p) != ExactKey::new(&p, 0.0005, 1));
     }
 
     /// The on-road exact step lies right after the state, within a page of its start, so that
