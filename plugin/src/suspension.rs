@@ -140,6 +140,8 @@ pub struct Suspension {
     faults: [u64; CORNERS],
     monitor: Option<DamperMonitor>,
     injected: Option<InjectedFailure>,
+    /// The last step's result, written in place by [`Self::step`].
+    out: StepOutput,
 }
 
 impl Suspension {
@@ -171,6 +173,7 @@ impl Suspension {
             faults: [0; CORNERS],
             monitor: None,
             injected: None,
+            out: StepOutput::default(),
         }
     }
 
@@ -226,13 +229,16 @@ impl Suspension {
 
     /// One step of `dt` (taken from `truth.dt_s`, s) at time `t_s` (s): `truth` holds the true
     /// sensor values (and the look-ahead reading, if any); the damper forces are those of the
-    /// true damper velocities.
-    pub fn step(&mut self, ctrl: &mut dyn Controller, t_s: f64, truth: &Sensors) -> StepOutput {
+    /// true damper velocities. The result is the suspension's own, until its next step.
+    pub fn step(&mut self, ctrl: &mut dyn Controller, t_s: f64, truth: &Sensors) -> &StepOutput {
         let dt = truth.dt_s;
         let noisy = self.noise.as_mut().map(|n| n.measure(t_s, truth));
         let sensors = noisy.as_ref().unwrap_or(truth);
         ctrl.step(sensors, &self.laws, &mut self.cmd);
-        let mut out = StepOutput::default();
+        // (Written in place: every field is set below, the failures cleared first. Built on the
+        // stack and returned, the result was zeroed and then copied out, 150 bytes a step.)
+        let out = &mut self.out;
+        out.damper_failure = [None; CORNERS];
         if let Some(m) = self.monitor.as_ref() {
             for (i, f) in m.failed().iter().enumerate() {
                 if let Some((kind, _)) = f {
@@ -258,7 +264,7 @@ impl Suspension {
             monitored: self.monitor.is_some(),
             lags: &mut self.lags,
             faults: &mut self.faults,
-            out: &mut out,
+            out,
             expected: &mut expected,
             v_read: &mut v_read,
         };
@@ -284,11 +290,11 @@ impl Suspension {
                 );
             }
         }
-        out.dn_hat_n = match ctrl.tyre_load_estimate_n() {
+        self.out.dn_hat_n = match ctrl.tyre_load_estimate_n() {
             Some(dn) => dn,
-            None => self.spring_seat_estimate(sensors, &out.force_n),
+            None => self.spring_seat_estimate(sensors, &self.out.force_n),
         };
-        out
+        &self.out
     }
 
     /// The spring-seat estimate of the tyre-load changes, N (compression positive):
@@ -488,8 +494,8 @@ mod tests {
                 ..Default::default()
             });
         let truth = sensors_from(1e-3, [corner(0.3); 4]);
-        let before = s.step(&mut *c, 0.4, &truth);
-        let after = s.step(&mut *c, 0.5, &truth);
+        let before = *s.step(&mut *c, 0.4, &truth);
+        let after = *s.step(&mut *c, 0.5, &truth);
         assert!(!before.fault[2] && after.fault[2], "{before:?} / {after:?}");
         assert_eq!(after.current_a[2], mr.fail_safe_current());
         assert_eq!(s.faults(), [0, 0, 1, 0]);

@@ -502,7 +502,7 @@ pub fn control(
         });
         let t = tele.ticks as f64 * dt;
         let out = suspension.step(ctrl, t, &sensors);
-        write_outputs(v, &out, &sensors, &mut corners, &mut tele);
+        write_outputs(v, out, &sensors, &mut corners, &mut tele);
         tele.ticks += 1;
         if settings.telemetry {
             messages.write(super::TelemetryMessage {
