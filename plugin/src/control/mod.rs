@@ -206,6 +206,11 @@ pub fn healthy_corners(sensors: &Sensors) -> [bool; CORNERS] {
 ///
 /// The laws' kind is matched once a step where the four are alike (the paper's law at every
 /// corner, or stock dampers at every corner); any other set matches it at each corner.
+///
+/// Inlined into each controller's [`Controller::step`], as `wheel-load`'s demand is: the demands
+/// then pass to the projection without a round trip through memory (19 fewer loads a step, the
+/// paper case 1-2 % faster; benches/README.md, "The suspension step's result written in place").
+#[inline(always)]
 pub fn apply_demands(
     sensors: &Sensors,
     dampers: &[AnyDamper; CORNERS],

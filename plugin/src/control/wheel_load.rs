@@ -111,6 +111,7 @@ impl Controller for WheelLoad {
         "wheel-load"
     }
 
+    #[inline(always)]
     fn demand(&mut self, s: &Sensors, healthy: &[bool; CORNERS], out: &mut [Demand; CORNERS]) {
         let alpha = (self.cfg.accel_filter_hz > 0.0 && s.dt_s > 0.0 && self.primed)
             .then(|| 1.0 - (-2.0 * std::f64::consts::PI * self.cfg.accel_filter_hz * s.dt_s).exp());
