@@ -524,11 +524,16 @@ impl ReferenceModel {
             q1[i] = q0[i] + dt / 6.0 * (k1q[i] + 2.0 * v2[i] + 2.0 * v3[i] + v4[i]);
             qd1[i] = v0[i] + dt / 6.0 * (k1v[i] + 2.0 * k2v[i] + 2.0 * k3v[i] + k4v[i]);
         }
-        let x = self.x_mut();
+        // Into the other buffer, as the exact step writes, so that the state the step started
+        // from stays readable (the measured accelerations take its velocities).
+        let next = (self.now + 1) & 1;
+        let mut x = self.core.xs[self.now & 1];
         for k in 0..7 {
             x[X_OF_Q[k]] = q1[k];
             x[X_OF_QD[k]] = qd1[k];
         }
+        self.core.xs[next] = x;
+        self.now = next;
         self.rk4_steps += 1;
     }
 
@@ -968,7 +973,6 @@ impl Plant for ReferenceModel {
     fn step(&mut self, damper_n: &[f64; 4], dt: f64) {
         let t = self.t_s;
         let per_dt = 1.0 / dt;
-        let v0 = self.qd();
         let road1 = self.road.at_next(&mut self.road_clock, t + dt, &self.p);
         let r1 = road_force(&self.p, &road1);
         let exact_done = self.integrator == Integrator::Exact
@@ -988,6 +992,9 @@ impl Plant for ReferenceModel {
         let p = &self.p;
         let b = p.seat_half_spacing_m;
         let mut acc = [0.0; 7];
+        // (Both steps leave the state they started from in the other buffer: read there, its
+        // velocities need not be held across the step.)
+        let v0 = gather(&self.core.xs[(self.now + 1) & 1], &X_OF_QD);
         let v1 = self.qd();
         for i in 0..7 {
             acc[i] = (v1[i] - v0[i]) * per_dt;
@@ -1109,6 +1116,61 @@ mod tests {
         );
         assert!(key(&zero) != key(&negative_zero), "{}", key(&zero).vehicle);
         assert!(key(&p) != ExactKey::new(&p, 0.0005, 1));
+    }
+
+    /// The seat accelerations a step hands on are the mean over that step, `(v1 - v0) / dt` of
+    /// the axles' heave and roll rates at the seats, whichever integrator took it: by the exact
+    /// step, by RK4 throughout, and by the RK4 steps the exact model takes where a wheel leaves
+    /// the road (a 6 Hz rig of 0.05 m lifts them).
+    #[test]
+    fn the_seat_accelerations_are_the_steps_mean() {
+        use super::Integrator;
+        let p = VehicleParams::default();
+        let dt = 0.0005;
+        let road = Road::sine(
+            0.05,
+            2.0 * std::f64::consts::PI * 6.0,
+            [0.0, 3.1, -1.6, 1.6],
+            0.0,
+        );
+        for integrator in [Integrator::Exact, Integrator::Rk4] {
+            let mut m =
+                ReferenceModel::new(p, road.clone(), [0.3, 0.35]).with_integrator(integrator);
+            m.prepare(dt);
+            let b = p.seat_half_spacing_m;
+            let seat_rates = |m: &ReferenceModel| {
+                let v = m.qd();
+                [
+                    v[3] + b * v[4],
+                    v[3] - b * v[4],
+                    v[5] + b * v[6],
+                    v[5] - b * v[6],
+                ]
+            };
+            for k in 0..4000 {
+                let before = seat_rates(&m);
+                m.step(&[300.0, -200.0, 150.0, -50.0], dt);
+                let after = seat_rates(&m);
+                let read = m.truth().sensors.corners.map(|c| c.seat_accel_mps2);
+                for i in 0..4 {
+                    let mean = (after[i] - before[i]) / dt;
+                    // the same differences formed in another order: rounding of a few ulps
+                    // of the rates, amplified by 1 / dt
+                    let tol = 1e-9 * (1.0 + mean.abs());
+                    assert!(
+                        (read[i] - mean).abs() <= tol,
+                        "{integrator:?}, step {k}, corner {i}: {} m/s² read, {mean} m/s² the step's mean",
+                        read[i]
+                    );
+                }
+            }
+            if integrator == Integrator::Exact {
+                assert!(
+                    m.rk4_steps() > 0,
+                    "no wheel left the road: no RK4 step checked"
+                );
+            }
+        }
     }
 
     /// The on-road exact step lies right after the state, within a page of its start, so that
