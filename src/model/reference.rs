@@ -236,10 +236,11 @@ pub struct ReferenceModel {
     road: Road,
     /// The state in block order ([`X_OF_Q`], [`X_OF_QD`]): heave-and-pitch coordinates and
     /// velocities in `x[0..8]`, roll coordinates and velocities in `x[8..14]`, `x[14..16]` zero;
-    /// two of them, the present one `xs[now]` and the next step's, which the exact step writes in
-    /// place and keeps by turning `now` (no copy of the new state: the step's kernel stores it
-    /// 32 bytes at a time, and a copy that read it back 16 bytes at a time waited for those
-    /// stores). With the exact step of the tyres on the road after it ([`StepCore`]).
+    /// two of them, the present one `xs[now]` and the next step's, which each step (exact or
+    /// RK4) writes and keeps by turning `now`, so that the state it started from stays readable
+    /// in the other (no copy of the new state: the exact kernel stores it 32 bytes at a time,
+    /// and a copy that read it back 16 bytes at a time waited for those stores). With the exact
+    /// step of the tyres on the road after it ([`StepCore`]).
     core: StepCore,
     /// Which of `xs` is the present state (0 or 1).
     now: usize,
