@@ -583,6 +583,32 @@ fn stderr_of_a_logged_run(args: &[&str], out: &Path) -> String {
     err
 }
 
+/// The whole process's seconds past which a logged run must have shown progress lines: the
+/// delay before anything is shown ([`honker::progress::DELAY_S`]), two half-second intervals
+/// and the process's start and end.
+const PAST_THE_DELAY_S: f64 = honker::progress::DELAY_S + 1.0;
+
+/// [`stderr_of_a_logged_run`] of `args` with `--set duration_s=D` added, `D` `duration_s` or a
+/// whole multiple of it (the step counts stay whole), the shortest whose whole process takes at
+/// least [`PAST_THE_DELAY_S`] on this machine: how long a given duration takes is the machine's
+/// (the paper case's bound of 300 s took 4 s on one and under 2 s on another), and work that
+/// ends inside the delay rightly shows nothing. Returns the stderr and `D`.
+fn stderr_of_a_run_past_the_delay(args: &[&str], duration_s: u64, out: &Path) -> (String, u64) {
+    let mut d = duration_s;
+    for _ in 0..4 {
+        let set = format!("duration_s={d}");
+        let t0 = std::time::Instant::now();
+        let err = stderr_of_a_logged_run(&[args, &["--set", &set]].concat(), out);
+        let wall_s = t0.elapsed().as_secs_f64();
+        if wall_s >= PAST_THE_DELAY_S {
+            return (err, d);
+        }
+        // (half as long again as the time wanted, judged by this run's pace)
+        d *= (1.5 * PAST_THE_DELAY_S / wall_s.max(0.05)).ceil() as u64;
+    }
+    panic!("{args:?}: still under {PAST_THE_DELAY_S} s at duration_s = {d}");
+}
+
 /// A long run whose stderr is a log, not a terminal (as in CI), says how far it is in plain
 /// lines and that it is done; an interval that is not a number of seconds is refused in one
 /// line, exit 2, before anything is written.
@@ -590,9 +616,10 @@ fn stderr_of_a_logged_run(args: &[&str], out: &Path) -> String {
 fn a_long_run_in_a_log_says_how_far_it_is() {
     let file = format!("{}/assets/scenarios/paper.toml", env!("CARGO_MANIFEST_DIR"));
     let out = tmp("progress");
-    // 24 million steps: some 4 s of the loop, past the 2 s before which nothing is shown.
+    // 24 million steps or more (12 000 s at 0.5 ms): past the 2 s before which nothing is shown.
     let run = ["run", "--scenario", &file, "--no-timeseries"];
-    let err = stderr_of_a_logged_run(&[&run[..], &["--set", "duration_s=12000"]].concat(), &out);
+    let (err, d) = stderr_of_a_run_past_the_delay(&run, 12_000, &out);
+    let steps = d * 2000;
     let lines: Vec<&str> = err.lines().collect();
     let (last, during) = lines.split_last().expect("progress lines");
     assert!(
@@ -600,22 +627,23 @@ fn a_long_run_in_a_log_says_how_far_it_is() {
             && during
                 .iter()
                 .all(|l| l.starts_with("paper wheel-load reference: ")
-                    && l.contains("/24000000 steps (")),
-        "progress lines: {err}"
+                    && l.contains(&format!("/{steps} steps ("))),
+        "progress lines of {steps} steps: {err}"
     );
     assert!(
-        last.contains("24000000/24000000 steps done in"),
-        "last line: {err}"
+        last.contains(&format!("{steps}/{steps} steps done in")),
+        "last line of {steps} steps: {err}"
     );
-    // The Honker in a bevy app (some 35x real time): 150 s simulated, 4 s or so.
-    let bevy = ["--model", "bevy", "--set", "duration_s=150"];
-    let err = stderr_of_a_logged_run(&[&run[..], &bevy].concat(), &out);
+    // The Honker in a bevy app (some 35x to 70x real time): 150 s simulated or more.
+    let bevy = [&run[..], &["--model", "bevy"]].concat();
+    let (err, d) = stderr_of_a_run_past_the_delay(&bevy, 150, &out);
+    let steps = d * 2000;
     assert!(
-        err.lines()
-            .any(|l| l.starts_with("paper wheel-load bevy: ") && l.contains("/300000 steps ("))
+        err.lines().any(|l| l.starts_with("paper wheel-load bevy: ")
+            && l.contains(&format!("/{steps} steps (")))
             && err.trim_end().ends_with(" s")
-            && err.contains("300000/300000 steps done in"),
-        "bevy progress lines: {err}"
+            && err.contains(&format!("{steps}/{steps} steps done in")),
+        "bevy progress lines of {steps} steps: {err}"
     );
 
     let bad = tmp("progress-bad").join("out");
@@ -641,20 +669,21 @@ fn a_long_run_in_a_log_says_how_far_it_is() {
 #[test]
 fn compare_and_bound_in_a_log_say_how_far_they_are() {
     let file = format!("{}/assets/scenarios/paper.toml", env!("CARGO_MANIFEST_DIR"));
-    // Some 3 to 4 s of runs each here, past the 2 s before which nothing is shown: 360 s
-    // simulated for `compare` (its bound included), 300 s for `bound` (0.18 s for the 12 s case:
-    // its planner settles most steps by the last step's active set).
+    // Past the 2 s before which nothing is shown: 360 s simulated or more for `compare` (its
+    // bound included; no time series, which a longer run would make large), 300 s or more for
+    // `bound` (0.18 s for the 12 s case: its planner settles most steps by the last step's
+    // active set).
     for (cmd, extra, duration) in [
         (
             "compare",
-            &["--controllers", "wheel-load"][..],
-            "duration_s=360",
+            &["--controllers", "wheel-load", "--no-timeseries"][..],
+            360,
         ),
-        ("bound", &[][..], "duration_s=300"),
+        ("bound", &[][..], 300),
     ] {
         let out = tmp(&format!("progress-{cmd}"));
-        let args = [&[cmd, "--scenario", &file], extra, &["--set", duration]].concat();
-        let err = stderr_of_a_logged_run(&args, &out);
+        let args = [&[cmd, "--scenario", &file], extra].concat();
+        let (err, _) = stderr_of_a_run_past_the_delay(&args, duration, &out);
         let lines: Vec<&str> = err.lines().collect();
         let (last, during) = lines.split_last().expect("progress lines");
         let label = format!("{cmd} paper: ");
