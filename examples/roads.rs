@@ -1,6 +1,7 @@
 //! Every controller on the three judged roads (offroad-1, offroad-2, class-c-60kmh; `paper-sim`
 //! MR dampers on all four corners), with the coil lag and without, beside the stock passive damper
-//! and the semi-active bound of `honker bound`: a Markdown table to stdout and the figure
+//! and the bound of `honker bound` (the best admissible command found with the whole road known):
+//! a Markdown table to stdout and the figure
 //!
 //!     cargo run --release --example roads -- docs/roads-w
 //!
@@ -25,7 +26,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut groups = Vec::new();
     let mut marks = Vec::new();
     println!(
-        "| road | lag | {} | semi-active bound | active floor |",
+        "| road | lag | {} | bound | active LQ |",
         controllers.join(" | ")
     );
     println!("|---|---|{}---|---|", "---|".repeat(controllers.len()));
@@ -45,7 +46,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                         .unwrap_or(f64::NAN)
                 })
                 .collect();
-            let b = honker::bound::bound(&s, &p)?;
+            let b = honker::bound::bound(&s, &p, &honker::bound::BoundOptions::default())?;
             let passive = runs[0];
             let cells: Vec<String> = runs
                 .iter()
@@ -55,10 +56,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 "| {road} | {} | {} | {:.4} ({:.2}) | {:.4} ({:.2}) |",
                 if lag { "on" } else { "off" },
                 cells.join(" | "),
-                b.semi_active_w_mean,
-                b.semi_active_w_mean / passive,
-                b.active_w_mean,
-                b.active_w_mean / passive
+                b.optimum_upper_w_mean,
+                b.optimum_upper_w_mean / passive,
+                b.active_lq_w_mean,
+                b.active_lq_w_mean / passive
             );
             if lag {
                 titles.push(format!("mean W: {road}, paper-sim, lag on"));
@@ -75,7 +76,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 );
                 marks.push(vec![
                     ("passive".to_string(), passive),
-                    ("semi-active bound".to_string(), b.semi_active_w_mean),
+                    ("bound".to_string(), b.optimum_upper_w_mean),
                 ]);
             }
         }

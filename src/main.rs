@@ -32,9 +32,13 @@ enum Command {
         #[arg(long)]
         scenario: PathBuf,
         /// Controller: passive, wheel-load, clipped-lq, mpc, soft, firm, skyhook, groundhook,
-        /// hybrid.
+        /// hybrid, or replay (a command file, `--commands`).
         #[arg(long, default_value = "wheel-load")]
         controller: String,
+        /// The command file `--controller replay` plays (CSV `t_s,current_fl_a,..,current_rr_a`;
+        /// `honker bound` writes one).
+        #[arg(long)]
+        commands: Option<PathBuf>,
         /// Vehicle model: reference (7-DOF), rapier (the URDF Honker stepped by rapier) or bevy
         /// (the same through MrdPlugin in a headless bevy app).
         #[arg(long, default_value = "reference")]
@@ -79,8 +83,9 @@ enum Command {
         #[arg(long)]
         timeseries: bool,
     },
-    /// The lowest mean W this vehicle's dampers could reach on a scenario with the whole road
-    /// known (semi-active bound), and an active suspension's (floor); to --out/bound.json.
+    /// The best admissible damper command found with the whole road known (an upper bound on
+    /// the lowest mean W these dampers allow), by whole-run optimisation with exact gradients;
+    /// to --out/bound.json and --out/commands.csv.
     Bound {
         /// Scenario file (TOML).
         #[arg(long)]
@@ -88,6 +93,12 @@ enum Command {
         /// Output folder.
         #[arg(long, default_value = "out/bound")]
         out: PathBuf,
+        /// Longest hold of each damper's command, ms.
+        #[arg(long, default_value_t = 5.0)]
+        block_ms: f64,
+        /// Solver iterations from each of the two starts.
+        #[arg(long, default_value_t = honker::bound::BoundOptions::default().iterations)]
+        iterations: usize,
         /// Set a scenario key, `KEY=VALUE` (dotted key, TOML value); repeatable.
         #[arg(long = "set", value_parser = parse_set_arg)]
         set: Vec<(String, toml::Value)>,
@@ -143,9 +154,9 @@ enum Command {
         /// Output folder.
         #[arg(long, default_value = "out/compare")]
         out: PathBuf,
-        /// Leave out the semi-active bound (its column and mark; it takes a few runs).
+        /// Add the bound (`honker bound`'s search, a minute or more): its column and mark.
         #[arg(long)]
-        no_bound: bool,
+        bound: bool,
         /// Set a scenario key, `KEY=VALUE` (dotted key, TOML value), e.g.
         /// `--set dampers.lag=false`; repeatable.
         #[arg(long = "set", value_parser = parse_set_arg)]
@@ -339,6 +350,7 @@ fn dispatch(command: Command) -> Result<(), honker::Error> {
         Command::Run {
             scenario,
             controller,
+            commands,
             model,
             out,
             set,
@@ -352,7 +364,15 @@ fn dispatch(command: Command) -> Result<(), honker::Error> {
                 off: no_timeseries,
                 progress: true,
             };
-            run(&scenario, &set, &controller, &model, &out, &ts)
+            run(
+                &scenario,
+                &set,
+                &controller,
+                commands.as_deref(),
+                &model,
+                &out,
+                &ts,
+            )
         }
         Command::Terrain(args) => terrain_cmd::terrain(&args),
         Command::Sweep {
@@ -375,8 +395,18 @@ fn dispatch(command: Command) -> Result<(), honker::Error> {
             objective,
             threads,
         } => tune(&file, &out, &objective, threads),
-        Command::Bound { scenario, out, set } => {
-            jobs::bound(&load_with_set(&scenario, &set)?, &out)
+        Command::Bound {
+            scenario,
+            out,
+            set,
+            block_ms,
+            iterations,
+        } => {
+            let opts = honker::bound::BoundOptions {
+                block_s: block_ms * 1e-3,
+                iterations,
+            };
+            jobs::bound(&load_with_set(&scenario, &set)?, &opts, &out)
         }
         Command::Compare {
             scenario,
@@ -384,7 +414,7 @@ fn dispatch(command: Command) -> Result<(), honker::Error> {
             model,
             out,
             set,
-            no_bound,
+            bound,
             timeseries_format,
             record_every,
             no_timeseries,
@@ -396,7 +426,7 @@ fn dispatch(command: Command) -> Result<(), honker::Error> {
                 off: no_timeseries,
                 progress: false,
             };
-            compare::compare(&s, &controllers, &model, &out, !no_bound, &ts)?;
+            compare::compare(&s, &controllers, &model, &out, bound, &ts)?;
             println!(
                 "wrote {0}/w_bars.png, {0}/w.png, {0}/currents.png and per-controller runs",
                 out.display()
@@ -411,11 +441,21 @@ fn run(
     scenario: &std::path::Path,
     set: &[(String, toml::Value)],
     controller: &str,
+    commands: Option<&std::path::Path>,
     model: &str,
     out: &std::path::Path,
     ts: &jobs::TimeSeriesOptions,
 ) -> Result<(), honker::Error> {
-    let s = load_with_set(scenario, set)?;
+    let mut s = load_with_set(scenario, set)?;
+    if let Some(path) = commands {
+        if controller != "replay" {
+            return Err(honker::Error::Usage(format!(
+                "--commands: only `--controller replay` plays a command file (not `{controller}`)"
+            )));
+        }
+        let series = mrd::control::CommandSeries::load(path).map_err(honker::Error::Usage)?;
+        s.commands = Some(std::sync::Arc::new(series));
+    }
     let summary = jobs::run_with(&s, controller, model, Some(out), ts, None)?;
     jobs::print_table(std::slice::from_ref(&summary));
     let series = match (ts.off, &ts.path) {

@@ -300,23 +300,28 @@ fn compare_side_by_side_writes_what_one_at_a_time_writes() {
     }
 }
 
-/// `bound` with a second thread runs each horizon beside the next and drops the next where its
-/// search ends first: it keeps the runs one thread makes one after another, so `bound.json` is
-/// the same to the byte (the sine case converges at its third horizon: the fourth is dropped).
+/// `bound` with a second thread runs its two searches side by side: each is the same sequence of
+/// runs whatever the thread, so `bound.json` and `commands.csv` are the same to the byte.
 #[test]
-fn bound_on_two_threads_keeps_the_runs_of_one() {
+fn bound_on_two_threads_writes_what_one_writes() {
     let d = tmp("bound-threads");
     let file = d.join("s.toml");
     std::fs::write(&file, GOOD).unwrap();
     let write = |threads: &str| {
         let out_dir = d.join(threads);
-        let scenario = ["--scenario", file.to_str().unwrap()];
+        let scenario = ["--scenario", file.to_str().unwrap(), "--iterations", "20"];
         on_threads(threads, &[&["bound"], &scenario], &out_dir);
-        std::fs::read_to_string(out_dir.join("bound.json")).unwrap()
+        (
+            std::fs::read_to_string(out_dir.join("bound.json")).unwrap(),
+            std::fs::read_to_string(out_dir.join("commands.csv")).unwrap(),
+        )
     };
     let one = write("1");
-    assert!(one.contains("\"semi-active\""), "{one}");
-    assert_eq!(write("2"), one, "bound.json on two threads");
+    assert!(one.0.contains("\"optimum_upper_w_mean\""), "{}", one.0);
+    assert!(
+        write("2") == one,
+        "bound.json or commands.csv on two threads"
+    );
 }
 
 /// Numbers above their physical range, and runs too long to finish, are refused before any work
@@ -556,7 +561,6 @@ fn compare_refuses_a_controller_twice_and_names_its_flag() {
                 &file,
                 "--controllers",
                 list,
-                "--no-bound",
                 "--out",
             ]
             .into_iter()
@@ -662,24 +666,23 @@ fn a_long_run_in_a_log_says_how_far_it_is() {
     }
 }
 
-/// `compare` and `bound` are several runs each (the bound's horizons, force weights and active
-/// floor): in a log, one progress over all of them, named by the command and the scenario, whose
-/// last line has every step it finally counted done (the bound needs fewer horizons than it
-/// allows for at first, so that total may shrink, never grow).
+/// `compare` and `bound` are several runs each (the bound's starts, its searches' iterations, its
+/// replay and the active law): in a log, one progress over all of them, named by the command and
+/// the scenario, whose last line has every step it finally counted done (a search that converges
+/// early does less than the bar allowed for, so that total may shrink, never grow).
 #[test]
 fn compare_and_bound_in_a_log_say_how_far_they_are() {
     let file = format!("{}/assets/scenarios/paper.toml", env!("CARGO_MANIFEST_DIR"));
-    // Past the 2 s before which nothing is shown: 360 s simulated or more for `compare` (its
-    // bound included; no time series, which a longer run would make large), 300 s or more for
-    // `bound` (0.18 s for the 12 s case: its planner settles most steps by the last step's
-    // active set).
+    // Past the 2 s before which nothing is shown: 360 s simulated or more for `compare` (no time
+    // series, which a longer run would make large), for `bound` with three iterations a start
+    // the case's 12 s lengthened as far as it takes.
     for (cmd, extra, duration) in [
         (
             "compare",
             &["--controllers", "wheel-load", "--no-timeseries"][..],
             360,
         ),
-        ("bound", &[][..], 300),
+        ("bound", &["--iterations", "3"][..], 12),
     ] {
         let out = tmp(&format!("progress-{cmd}"));
         let args = [&[cmd, "--scenario", &file], extra].concat();
@@ -731,7 +734,6 @@ fn compare_refuses_time_series_that_together_would_fill_the_disk() {
             "passive,wheel-load",
             "--set",
             "duration_s=1500",
-            "--no-bound",
             "--out",
             out.to_str().unwrap(),
         ],

@@ -167,28 +167,6 @@ fn the_estimator_tracks_the_tyre_loads_from_noisy_sensors() {
     eprintln!("estimate error RMS / dN RMS: healthy {e:.3?}, FL accelerometer failed {f:.3?}");
 }
 
-/// The bound of `honker bound` on 20 s of offroad-1: the semi-active oracle (true state, the whole
-/// road ahead) does at least as well as `clipped-lq` and `mpc`, which see only their sensors, and
-/// the active floor (forces of any sign) below both; every figure below passive.
-#[test]
-fn the_bound_sits_below_the_controllers_and_the_active_floor_below_it() {
-    let s = scenario("scenarios/offroad-1-paper-sim.toml", &["duration_s=20.0"]);
-    let p = honker::jobs::vehicle_params(&s).unwrap();
-    let b = honker::bound::bound(&s, &p).unwrap();
-    let passive = w_mean(&s, "passive");
-    let lq = w_mean(&s, "clipped-lq");
-    let mpc = w_mean(&s, "mpc");
-    let msg = format!(
-        "passive {passive:.4}, clipped-lq {lq:.4}, mpc {mpc:.4}, semi-active bound {:.4}, \
-         active floor {:.4}",
-        b.semi_active_w_mean, b.active_w_mean
-    );
-    assert!(b.semi_active_w_mean <= lq.min(mpc), "{msg}");
-    assert!(b.active_w_mean < b.semi_active_w_mean, "{msg}");
-    assert!(lq < passive && mpc < passive, "{msg}");
-    assert!(b.runs.iter().all(|r| r.ride.w_mean.is_finite()), "{msg}");
-}
-
 /// A look-ahead road sensor 1 m ahead of the front axle (noise-free, then 5 mm of noise) lets
 /// `clipped-lq` preview the front axle as it previews the rear: lower mean W on offroad-1 than
 /// without one, and a noisy sensor still no worse than none by more than its noise costs. On the

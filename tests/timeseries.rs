@@ -169,7 +169,7 @@ fn compare_writes_each_controllers_series_as_run_does() {
     let d = tmp("compare");
     let out = d.join("compare");
     let short = ["--set", "duration_s=2.0", "--set", "settle_s=0.5"];
-    let mut args = vec!["compare", "--scenario", PAPER, "--no-bound"];
+    let mut args = vec!["compare", "--scenario", PAPER];
     args.extend_from_slice(&["--controllers", "passive,wheel-load"]);
     args.extend_from_slice(&short);
     args.extend_from_slice(&["--timeseries-format", "parquet", "--record-every", "10"]);
@@ -207,7 +207,7 @@ fn compare_writes_each_controllers_series_as_run_does() {
         );
     }
     let none = d.join("none");
-    let mut args = vec!["compare", "--scenario", PAPER, "--no-bound"];
+    let mut args = vec!["compare", "--scenario", PAPER];
     args.extend_from_slice(&["--controllers", "wheel-load", "--no-timeseries"]);
     args.extend_from_slice(&short);
     args.extend_from_slice(&["--out", none.to_str().unwrap()]);

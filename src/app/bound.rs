@@ -1,63 +1,658 @@
-//! `honker bound`: how far the controllers are from what the vehicle's dampers could do.
+//! `honker bound`: the best admissible damper command found with the whole road known, an upper
+//! bound on the semi-active optimum.
 //!
-//! Two figures for a scenario, both with the whole road known in advance and the true state (no
-//! estimator, no sensor noise), on the reference model:
+//! The optimal-control problem: the decision variables are each damper's commanded coil current,
+//! held over blocks of at most [`BLOCK_S`] for the whole run, inside the damper's current range
+//! (so every force lies in the allowed set Omega(v) at every step); the dynamics are the scenario's
+//! reference model (its exact step, the tyres' lift-off included), the damper law at the true
+//! damper velocity and the coil lag, stepped by the same run loop as `honker run`; the objective
+//! is mean W after `settle_s`. Its gradient is exact: the adjoint of the run's steps (the exact
+//! step's matrices, the damper law's partial derivatives and the lag), backwards once per
+//! evaluation; at a step in which a tyre leaves or meets the road it is the step's starting
+//! contact configuration's.
 //!
-//! - **semi-active bound**: the best of receding-horizon control of the MR dampers (the `mpc`
-//!   planner, the coil lag in its model, Omega boxes at today's velocities) seeing the true state
-//!   and the road under all four wheels over its horizon, the horizon doubled until mean W stops
-//!   improving by more than [`CONVERGED`], and, on roads, `clipped-lq` with a perfect look-ahead
-//!   sensor (every wheel previewed). It is an achievable figure (a controller that knew
-//!   everything would do at least this well), not a proof that none could do better; a
-//!   controller's ratio to it says how much a better controller could still win with these
-//!   dampers.
-//! - **active floor**: the unconstrained LQ law of an active suspension (forces of any sign and
-//!   size, no coil lag) with the same knowledge and 0.5 s of preview. The MR dampers cannot reach
-//!   it; the gap between it and the semi-active bound is what a better damper could win.
+//! Optimiser: PANOC of `optimization_engine` (L-BFGS directions on the forward-backward envelope,
+//! projection on the box of currents): a maintained pure-Rust solver for smooth costs on simple
+//! sets, built for embedded MPC, so that the same crate serves the receding-horizon controller.
+//! Starts: the passive-equivalent command (the current that gives the stock damper's force at
+//! each step of the stock run, averaged over each block) and the best shipped controller's own
+//! commands (`clipped-lq` or `mpc`, the lower W). Every point the solver evaluates is clamped to
+//! the box and the lowest W met is kept.
+//!
+//! What it is: any admissible command gives an upper bound on the lowest mean W these dampers
+//! allow; this is the best one found. No sound lower bound is known (the problem is not convex),
+//! so none is reported. The figure is reproduced by replaying `commands.csv` through
+//! `honker run --controller replay --commands`. The active LQ figure beside it is what an
+//! active suspension of any force does with 0.5 s of preview: a reference, not a bound.
 
-use std::sync::{Arc, Mutex};
+use std::cell::RefCell;
+use std::sync::Arc;
 
-use mrd::control::lq::{design::NX, road_increment, ActiveLq, AppliedForces};
-use mrd::control::mpc::{omega_box, Planner};
-use mrd::control::{apply_demands, healthy_corners, Command, Controller, Demand, Sensors};
-use mrd::damper::AnyDamper;
+use mrd::control::lq::{design::NX, road_increment, ActiveLq};
+use mrd::control::CommandSeries;
+use mrd::damper::{AnyDamper, DamperLaw, FieldLag};
 use mrd::metrics::{RideMetrics, RideSample, RideSummary};
 
 use crate::params::VehicleParams;
 use crate::plant::{Plant, PlantTruth, Road};
 use crate::reference::ReferenceModel;
 use crate::scenario::Scenario;
+use crate::sim::Runner;
 use crate::Error;
 
-/// A horizon doubling that improves mean W by less than this (relative) ends the search.
-pub const CONVERGED: f64 = 0.005;
+/// The longest hold of a command, s.
+pub const BLOCK_S: f64 = 0.005;
 
-/// Steps per block of the bound's planner (2.5 ms at the usual 0.5 ms step).
-const BLOCK_STEPS: usize = 5;
+/// The most steps a bound optimises over (the run's trajectory is kept for the adjoint: some
+/// 300 bytes a step, 600 MB at this limit).
+pub const MAX_STEPS: u64 = 2_000_000;
 
-/// The planner's first and longest horizons, blocks (25 ms and 0.8 s at 0.5 ms a step).
-const FIRST_HORIZON: usize = 10;
-const LAST_HORIZON: usize = 320;
-
-/// The bound's search after its horizons: the force weight a third and three times the
-/// scenario's `r0`.
-fn force_weights(r0: f64) -> [f64; 2] {
-    [r0 / 3.0, r0 * 3.0]
-}
-
-/// The active floor's weight on force: small, so that the floor is low (an actuator of any
-/// force); a thirtieth of `clipped-lq`'s default.
+/// The active LQ law's weight on force: small, an actuator of any force (a thirtieth of
+/// `clipped-lq`'s default).
 pub const ACTIVE_FORCE_WEIGHT: f64 = 1e-3;
 
-/// The true design-model state `[q, q', zeta]`, written by the plant, read by the oracle.
-type Shared = Arc<Mutex<(f64, [f64; NX])>>;
+/// How the bound searches.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BoundOptions {
+    /// Longest hold of a command, s (at most [`BLOCK_S`] by default; a whole number of steps).
+    pub block_s: f64,
+    /// Solver iterations from each start.
+    pub iterations: usize,
+}
 
-/// The reference model, telling its true state to whoever shares the cell.
-struct TellingPlant {
+impl Default for BoundOptions {
+    fn default() -> Self {
+        Self {
+            block_s: BLOCK_S,
+            iterations: 800,
+        }
+    }
+}
+
+/// One start of the search.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct Start {
+    /// Where it started (`passive-equivalent`, or the controller whose commands it took).
+    pub start: String,
+    /// Mean W of the starting command, replayed.
+    pub w_mean_start: f64,
+    /// Mean W of the best command found from it.
+    pub w_mean: f64,
+    /// Solver iterations.
+    pub iterations: usize,
+    /// Runs evaluated (forward; each gradient adds one backward pass).
+    pub evaluations: usize,
+}
+
+/// The bound of a scenario.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct Bound {
+    /// Scenario name.
+    pub scenario: String,
+    /// What the figure is.
+    pub what: &'static str,
+    /// Mean W of the best admissible command found, replayed through the run loop: an upper
+    /// bound on the lowest mean W the dampers allow.
+    pub optimum_upper_w_mean: f64,
+    /// A lower bound on it, where one is known (none is).
+    pub optimum_lower_w_mean: Option<f64>,
+    /// Hold of each command, s.
+    pub block_s: f64,
+    /// Decision variables (blocks times four corners).
+    pub variables: usize,
+    /// Each start's search.
+    pub starts: Vec<Start>,
+    /// The ride metrics of the best command, replayed.
+    pub ride: RideSummary,
+    /// Mean W of the active LQ law (any force, no coil lag, 0.5 s preview): a reference, not
+    /// a bound.
+    pub active_lq_w_mean: f64,
+    /// The best command (written to `commands.csv`).
+    #[serde(skip)]
+    pub commands: CommandSeries,
+}
+
+/// What [`Bound::what`] says.
+pub const WHAT: &str = "the best admissible command found with the whole road known: an upper \
+                        bound on the optimum (no lower bound is known)";
+
+/// The reference model, keeping the state and contact at the start of every step.
+struct Recording {
     inner: ReferenceModel,
+    x: Vec<[f64; 14]>,
+    off: Vec<[bool; 4]>,
+}
+
+impl Plant for Recording {
+    fn time_s(&self) -> f64 {
+        self.inner.time_s()
+    }
+    fn truth(&self) -> PlantTruth {
+        self.inner.truth()
+    }
+    fn step(&mut self, damper_n: &[f64; 4], dt: f64) {
+        let mut x = [0.0; 14];
+        x[..7].copy_from_slice(&self.inner.q());
+        x[7..].copy_from_slice(&self.inner.qd());
+        self.x.push(x);
+        self.off.push(self.inner.tyres_off());
+        self.inner.step(damper_n, dt)
+    }
+    fn prepare(&mut self, dt: f64) {
+        self.inner.prepare(dt)
+    }
+}
+
+/// A run under a command, kept for its adjoint.
+struct Trajectory {
+    x: Vec<[f64; 14]>,
+    off: Vec<[bool; 4]>,
+    v_mps: Vec<[f64; 4]>,
+    current_a: Vec<[f64; 4]>,
+    dn_n: Vec<[f64; 4]>,
+    w: Vec<f64>,
+    /// Whether each step's W is in the mean (after `settle_s`).
+    counted: Vec<bool>,
+    w_mean: f64,
+}
+
+/// One exact step's matrices as the adjoint reads them: the columns of `Phi` and of `G_T`.
+struct StepColumns {
+    phi: [[f64; 14]; 14],
+    damper: [[f64; 14]; 4],
+}
+
+/// The optimal-control problem of one scenario.
+pub struct Problem {
+    s: Scenario,
+    p: VehicleParams,
     road: Road,
-    params: VehicleParams,
-    shared: Shared,
+    laws: [AnyDamper; 4],
+    /// The lag's factor `1 - exp(-dt / tau)` per corner (1 without a lag).
+    alpha: [f64; 4],
+    range: [[f64; 2]; 4],
+    block_steps: usize,
+    blocks: usize,
+    steps: usize,
+    /// The exact step of each contact configuration (bit `j` for tyre `j` off).
+    columns: Vec<StepColumns>,
+    springs: [[f64; 7]; 4],
+    tyres: [[f64; 7]; 4],
+}
+
+fn contact(off: &[bool; 4]) -> usize {
+    off.iter()
+        .enumerate()
+        .map(|(j, &o)| (o as usize) << j)
+        .sum()
+}
+
+impl Problem {
+    /// The problem of scenario `s` on vehicle `p`, commands held `block_s` (s) at most.
+    pub fn new(s: &Scenario, p: &VehicleParams, block_s: f64) -> Result<Self, Error> {
+        let steps = s.steps();
+        if steps > MAX_STEPS {
+            return Err(Error::Usage(format!(
+                "{}: `duration_s`: the bound keeps every step of the run ({steps} steps; at \
+                 most {MAX_STEPS}): give a shorter window with --set duration_s=...",
+                s.source
+            )));
+        }
+        if !(block_s.is_finite() && block_s > 0.0) {
+            return Err(Error::Usage(format!(
+                "--block-ms: a hold must be a positive time, found {} ms",
+                block_s * 1e3
+            )));
+        }
+        let block_steps = ((block_s / s.dt_s) * (1.0 + 1e-9)).floor().max(1.0) as usize;
+        let replay = mrd::control::Replay::new(CommandSeries::uniform(0.0, vec![[0.0; 4]]));
+        let laws = mrd::suspension::corner_laws(&s.dampers[0], &s.dampers[1], &replay);
+        if let Some(i) = laws.iter().position(AnyDamper::has_memory) {
+            return Err(Error::Usage(format!(
+                "{}: `dampers`: the bound needs a damper law without internal state; the {} \
+                 corner's ({}) has hysteresis",
+                s.source,
+                mrd::control::CORNER_NAMES[i],
+                s.damper_names[i / 2]
+            )));
+        }
+        let alpha = [0, 1, 2, 3].map(|i| {
+            let mut lag = FieldLag::new(s.lag_tau_s, s.lag && !laws[i].is_passive());
+            lag.reset(0.0);
+            // the factor the lag applies to a unit command from zero
+            lag.step(1.0, s.dt_s)
+        });
+        let range = [0, 1, 2, 3].map(|i| laws[i].current_range());
+        let road = crate::road_for(s, p)?;
+        let model = ReferenceModel::new(*p, road.clone(), [s.seat_x_m, s.seat_y_m]);
+        let (springs, tyres) = model.corner_rows();
+        let steps = steps as usize;
+        let columns = (0..16)
+            .map(|c| step_columns(&model, s.dt_s, &[0, 1, 2, 3].map(|j| c >> j & 1 == 1)))
+            .collect();
+        Ok(Self {
+            s: s.clone(),
+            p: *p,
+            road,
+            laws,
+            alpha,
+            range,
+            block_steps,
+            blocks: steps.div_ceil(block_steps),
+            steps,
+            columns,
+            springs,
+            tyres,
+        })
+    }
+
+    /// Decision variables: four a block, block after block.
+    pub fn variables(&self) -> usize {
+        4 * self.blocks
+    }
+
+    /// Hold of each command, s.
+    pub fn block_s(&self) -> f64 {
+        self.block_steps as f64 * self.s.dt_s
+    }
+
+    /// The commands `u` (A, four a block) as a command series.
+    pub fn series(&self, u: &[f64]) -> CommandSeries {
+        let c = u
+            .chunks_exact(4)
+            .map(|b| [b[0], b[1], b[2], b[3]])
+            .collect();
+        CommandSeries {
+            t_s: (0..self.blocks)
+                .map(|j| (j * self.block_steps) as f64 * self.s.dt_s)
+                .collect(),
+            current_a: c,
+        }
+    }
+
+    /// The scenario with `u` to replay.
+    pub fn replay_scenario(&self, u: &[f64]) -> Scenario {
+        let mut s = self.s.clone();
+        s.commands = Some(Arc::new(self.series(u)));
+        s
+    }
+
+    /// `u` inside the current ranges.
+    fn clamp(&self, u: &mut [f64]) {
+        for (k, x) in u.iter_mut().enumerate() {
+            let [lo, hi] = self.range[k % 4];
+            *x = if x.is_finite() { x.clamp(lo, hi) } else { lo };
+        }
+    }
+
+    /// The run under commands `u` (inside the ranges), as `honker run --controller replay` makes
+    /// it, kept step by step.
+    fn forward(&self, u: &[f64]) -> Result<Trajectory, Error> {
+        let s = self.replay_scenario(u);
+        let ctrl = crate::jobs::make_controller("replay", &s, &self.p)?;
+        let plant = Recording {
+            inner: ReferenceModel::new(self.p, self.road.clone(), [s.seat_x_m, s.seat_y_m])
+                .with_integrator(s.reference_integrator),
+            x: Vec::with_capacity(self.steps),
+            off: Vec::with_capacity(self.steps),
+        };
+        let mut r = Runner::new(plant, &self.p, &s, ctrl, "reference");
+        let n = self.steps;
+        let mut t = Trajectory {
+            x: Vec::new(),
+            off: Vec::new(),
+            v_mps: Vec::with_capacity(n),
+            current_a: Vec::with_capacity(n),
+            dn_n: Vec::with_capacity(n),
+            w: Vec::with_capacity(n),
+            counted: Vec::with_capacity(n),
+            w_mean: 0.0,
+        };
+        for _ in 0..n {
+            let row = r.step();
+            t.v_mps.push(row.v_mps);
+            t.current_a.push(row.current_a);
+            t.dn_n.push(row.dn_n);
+            t.w.push(row.w);
+            t.counted.push(row.t_s + 1e-12 >= s.settle_s);
+        }
+        t.w_mean = r.ride().w_mean;
+        t.x = std::mem::take(&mut r.plant.x);
+        t.off = std::mem::take(&mut r.plant.off);
+        Ok(t)
+    }
+
+    /// d(mean W)/du by the adjoint of the run `t` (the gradient, four a block).
+    fn gradient(&self, t: &Trajectory, grad: &mut [f64]) {
+        let cols = &self.columns;
+        let n = t.counted.iter().filter(|&&c| c).count().max(1) as f64;
+        let q_st = self.p.q_st_n();
+        let (kt, ct) = (self.p.tyre_rate_npm, self.p.tyre_damping_nspm);
+        grad.fill(0.0);
+        let mut lam = [0.0; 14];
+        let mut nu = [0.0; 4];
+        for k in (0..self.steps).rev() {
+            let m = &cols[contact(&t.off[k])];
+            let mut next = [0.0; 14];
+            for (c, col) in m.phi.iter().enumerate() {
+                next[c] = dot(col, &lam);
+            }
+            let b = k / self.block_steps;
+            for i in 0..4 {
+                let mu = dot(&m.damper[i], &lam);
+                let (fv, fi) = self.laws[i].force_partials(t.v_mps[k][i], t.current_a[k][i]);
+                let a = mu * fv;
+                for q in 0..7 {
+                    next[7 + q] += a * self.springs[i][q];
+                }
+                nu[i] = mu * fi + (1.0 - self.alpha[i]) * nu[i];
+                grad[4 * b + i] += self.alpha[i] * nu[i];
+            }
+            if t.counted[k] && t.w[k] > 0.0 {
+                for j in (0..4).filter(|&j| !t.off[k][j]) {
+                    // dN_j = -(k_t H_j q + c_t H_j q' - road)
+                    let coef = t.dn_n[k][j] / (q_st * q_st * t.w[k] * n);
+                    for q in 0..7 {
+                        next[q] -= coef * kt[j] * self.tyres[j][q];
+                        next[7 + q] -= coef * ct[j] * self.tyres[j][q];
+                    }
+                }
+            }
+            lam = next;
+        }
+    }
+
+    /// Mean W under `u` (clamped to the ranges first) and, with `grad`, its gradient there.
+    pub fn evaluate(&self, u: &[f64], grad: Option<&mut [f64]>) -> Result<f64, Error> {
+        let mut uc = u.to_vec();
+        self.clamp(&mut uc);
+        let t = self.forward(&uc)?;
+        if let Some(g) = grad {
+            self.gradient(&t, g);
+        }
+        Ok(t.w_mean)
+    }
+
+    /// The cost the solver sees: mean W inside the ranges, continued outside them to first
+    /// order from the nearest point inside (so that it is smooth across the ranges' ends), with
+    /// its gradient when asked; and mean W at that nearest point with the point.
+    fn extended(&self, u: &[f64], grad: Option<&mut [f64]>) -> Result<(f64, f64, Vec<f64>), Error> {
+        let mut uc = u.to_vec();
+        self.clamp(&mut uc);
+        let outside = uc != u;
+        let mut own = if grad.is_none() && outside {
+            vec![0.0; u.len()]
+        } else {
+            Vec::new()
+        };
+        let g: Option<&mut [f64]> = match grad {
+            Some(g) => Some(g),
+            None if outside => Some(&mut own),
+            None => None,
+        };
+        let t = self.forward(&uc)?;
+        let mut cost = t.w_mean;
+        if let Some(g) = g {
+            self.gradient(&t, g);
+            if outside {
+                cost += g
+                    .iter()
+                    .zip(u.iter().zip(&uc))
+                    .map(|(g, (a, b))| g * (a - b))
+                    .sum::<f64>();
+            }
+        }
+        Ok((cost, t.w_mean, uc))
+    }
+
+    /// The command that gives, block by block, the mean of the currents `current_a` (A, one a
+    /// step, FL FR RL RR), inside the ranges.
+    fn blocks_of(&self, current_a: &[[f64; 4]]) -> Vec<f64> {
+        let mut u = vec![0.0; self.variables()];
+        for b in 0..self.blocks {
+            let from = b * self.block_steps;
+            let to = ((b + 1) * self.block_steps).min(current_a.len());
+            for i in 0..4 {
+                let seg = &current_a[from.min(to)..to];
+                u[4 * b + i] = if seg.is_empty() {
+                    self.range[i][0]
+                } else {
+                    seg.iter().map(|c| c[i]).sum::<f64>() / seg.len() as f64
+                };
+            }
+        }
+        self.clamp(&mut u);
+        u
+    }
+
+    /// The passive-equivalent command: at each step of the stock damper's run, the current of
+    /// this corner's damper that gives the stock force at that velocity (its nearest in
+    /// Omega), averaged over each block.
+    pub fn passive_equivalent(&self) -> Result<Vec<f64>, Error> {
+        let rows = self.rows_of("passive")?;
+        let c = self.s.controller.passive_c_nspm;
+        let mut hold = [0.0; 4];
+        let per_step: Vec<[f64; 4]> = rows
+            .iter()
+            .map(|r| {
+                for i in 0..4 {
+                    let v = r.v_mps[i];
+                    hold[i] = self.laws[i].current_for(v, c * v, hold[i]);
+                }
+                hold
+            })
+            .collect();
+        Ok(self.blocks_of(&per_step))
+    }
+
+    /// A controller's own commands (its commanded currents, undone from the lag's effective
+    /// ones), averaged over each block, and its mean W.
+    pub fn commands_of(&self, controller: &str) -> Result<(Vec<f64>, f64), Error> {
+        let mut mem = crate::sim::MemoryRecorder::new(1);
+        let sum = crate::jobs::run(&self.s, controller, "reference", None, Some(&mut mem))?;
+        let mut last = [0, 1, 2, 3].map(|i| self.laws[i].fail_safe_current());
+        let commanded: Vec<[f64; 4]> = mem
+            .rows
+            .iter()
+            .map(|r| {
+                let mut c = [0.0; 4];
+                for i in 0..4 {
+                    let a = self.alpha[i];
+                    c[i] = (r.current_a[i] - (1.0 - a) * last[i]) / a;
+                    last[i] = r.current_a[i];
+                }
+                c
+            })
+            .collect();
+        Ok((self.blocks_of(&commanded), sum.ride.w_mean))
+    }
+
+    fn rows_of(&self, controller: &str) -> Result<Vec<crate::sim::Row>, Error> {
+        let mut mem = crate::sim::MemoryRecorder::new(1);
+        crate::jobs::run(&self.s, controller, "reference", None, Some(&mut mem))?;
+        Ok(mem.rows)
+    }
+
+    /// PANOC from `u0` for `iterations` iterations; `progress` is told the iterations done. The
+    /// best command met (inside the ranges) and its search.
+    pub fn search(
+        &self,
+        name: &str,
+        u0: &[f64],
+        iterations: usize,
+        progress: &mut dyn FnMut(u64),
+    ) -> Result<(Vec<f64>, Start), Error> {
+        use optimization_engine::{
+            constraints::Rectangle, panoc, Problem as OpProblem, SolverError,
+        };
+        let n = self.variables();
+        let lo: Vec<f64> = (0..n).map(|k| self.range[k % 4][0]).collect();
+        let hi: Vec<f64> = (0..n).map(|k| self.range[k % 4][1]).collect();
+        let w0 = self.evaluate(u0, None)?;
+        // (the cost scaled to 1 at the start: the solver's tolerances are then relative)
+        let scale = 1.0 / w0.max(1e-12);
+        struct Best {
+            w: f64,
+            u: Vec<f64>,
+            evaluations: usize,
+            gradients: usize,
+            error: Option<Error>,
+        }
+        let best = RefCell::new(Best {
+            w: w0,
+            u: u0.to_vec(),
+            evaluations: 1,
+            gradients: 0,
+            error: None,
+        });
+        let progress = RefCell::new(progress);
+        let eval = |u: &[f64], g: Option<&mut [f64]>| -> Result<f64, SolverError> {
+            let with_gradient = g.is_some();
+            let r = self.extended(u, g);
+            let mut b = best.borrow_mut();
+            b.evaluations += 1;
+            // (the solver takes one gradient an iteration: the iterations done so far)
+            b.gradients += with_gradient as usize;
+            (progress.borrow_mut())(b.gradients.min(iterations) as u64);
+            match r {
+                Ok((cost, w, uc)) if cost.is_finite() && w.is_finite() => {
+                    if w < b.w {
+                        b.w = w;
+                        b.u = uc;
+                    }
+                    Ok(cost * scale)
+                }
+                Ok(_) => Err(SolverError::NotFiniteComputation("mean W")),
+                Err(e) => {
+                    b.error = Some(e);
+                    Err(SolverError::Cost("run"))
+                }
+            }
+        };
+        let cost = |u: &[f64], c: &mut f64| -> Result<(), SolverError> {
+            *c = eval(u, None)?;
+            Ok(())
+        };
+        let grad = |u: &[f64], g: &mut [f64]| -> Result<(), SolverError> {
+            eval(u, Some(g))?;
+            for x in g.iter_mut() {
+                *x *= scale;
+            }
+            Ok(())
+        };
+        let bounds = Rectangle::new(Some(&lo), Some(&hi));
+        let problem = OpProblem::new(&bounds, grad, cost);
+        let mut cache = panoc::PANOCCache::new(n, 1e-9, LBFGS_MEMORY);
+        let mut solver = panoc::PANOCOptimizer::new(problem, &mut cache).with_max_iter(iterations);
+        let mut u = u0.to_vec();
+        let status = solver.solve(&mut u);
+        let b = best.into_inner();
+        if let Some(e) = b.error {
+            return Err(e);
+        }
+        let iterations = status.map_or(b.gradients.min(iterations), |s| s.iterations());
+        Ok((
+            b.u,
+            Start {
+                start: name.to_string(),
+                w_mean_start: w0,
+                w_mean: b.w,
+                iterations,
+                evaluations: b.evaluations,
+            },
+        ))
+    }
+}
+
+/// The exact step's columns of `model` for step `dt` (s) with the tyres `off` the road.
+fn step_columns(model: &ReferenceModel, dt: f64, off: &[bool; 4]) -> StepColumns {
+    let m = model.linear_step(dt, off);
+    let mut sc = StepColumns {
+        phi: [[0.0; 14]; 14],
+        damper: [[0.0; 14]; 4],
+    };
+    for r in 0..14 {
+        for k in 0..14 {
+            sc.phi[k][r] = m[(r, k)];
+        }
+        for i in 0..4 {
+            sc.damper[i][r] = m[(r, 14 + i)];
+        }
+    }
+    sc
+}
+
+fn dot(a: &[f64; 14], b: &[f64; 14]) -> f64 {
+    let mut s = 0.0;
+    for k in 0..14 {
+        s += a[k] * b[k];
+    }
+    s
+}
+
+/// The pairs of L-BFGS memory the solver keeps.
+const LBFGS_MEMORY: usize = 20;
+
+/// The work [`bound_reporting`] does for `s` as its progress counts it, in steps: a run's steps
+/// for each run besides the searches (the starts' own runs of passive, clipped-lq and mpc, the
+/// replay, the active law), and for each iteration of the two searches (an iteration is a
+/// forward and a backward pass, and one or two more runs in its line search).
+pub fn most_steps(s: &Scenario, opts: &BoundOptions) -> u64 {
+    (5 + 2 * opts.iterations as u64) * s.steps()
+}
+
+/// The bound of `s`: the searches from both starts side by side, the best replayed.
+pub fn bound(s: &Scenario, p: &VehicleParams, opts: &BoundOptions) -> Result<Bound, Error> {
+    bound_reporting(s, p, opts, &crate::progress::Progress::quiet())
+}
+
+/// [`bound`], its steps added to `bar` (made for [`most_steps`]; shortened to what was done).
+pub fn bound_reporting(
+    s: &Scenario,
+    p: &VehicleParams,
+    opts: &BoundOptions,
+    bar: &crate::progress::Progress,
+) -> Result<Bound, Error> {
+    let problem = Problem::new(s, p, opts.block_s)?;
+    let steps = s.steps();
+    let passive_eq = problem.passive_equivalent()?;
+    let (lq, lq_w) = problem.commands_of("clipped-lq")?;
+    let (mpc, mpc_w) = problem.commands_of("mpc")?;
+    bar.inc(3 * steps);
+    let (best_name, best_ctrl) = if mpc_w < lq_w {
+        ("mpc", mpc)
+    } else {
+        ("clipped-lq", lq)
+    };
+    let search = |name: &str, u0: &[f64]| {
+        let mut told = bar.share();
+        problem.search(name, u0, opts.iterations, &mut |e| told(e * steps))
+    };
+    let (a, b) = rayon::join(
+        || search("passive-equivalent", &passive_eq),
+        || search(best_name, &best_ctrl),
+    );
+    let (a, b) = (a?, b?);
+    // (a search that converged before its last iteration did less than the bar allowed for)
+    let undone = [&a, &b].map(|r| opts.iterations.saturating_sub(r.1.iterations) as u64);
+    bar.shorten((undone[0] + undone[1]) * steps);
+    let (u, _) = if b.1.w_mean < a.1.w_mean { &b } else { &a };
+    let replay_s = problem.replay_scenario(u);
+    let replayed = crate::jobs::run(&replay_s, "replay", "reference", None, None)?;
+    bar.inc(steps);
+    let active = active(s, p, 0.5, &mut bar.share())?;
+    Ok(Bound {
+        scenario: s.name.clone(),
+        what: WHAT,
+        optimum_upper_w_mean: replayed.ride.w_mean,
+        optimum_lower_w_mean: None,
+        block_s: problem.block_s(),
+        variables: problem.variables(),
+        commands: problem.series(u),
+        starts: vec![a.1, b.1],
+        ride: replayed.ride,
+        active_lq_w_mean: active.w_mean,
+    })
 }
 
 fn design_state(m: &ReferenceModel, road: &Road, p: &VehicleParams) -> [f64; NX] {
@@ -67,40 +662,6 @@ fn design_state(m: &ReferenceModel, road: &Road, p: &VehicleParams) -> [f64; NX]
     x[7..14].copy_from_slice(&m.qd());
     x[14..].copy_from_slice(&z);
     x
-}
-
-impl Plant for TellingPlant {
-    fn time_s(&self) -> f64 {
-        self.inner.time_s()
-    }
-    fn truth(&self) -> PlantTruth {
-        let x = design_state(&self.inner, &self.road, &self.params);
-        if let Ok(mut s) = self.shared.lock() {
-            *s = (self.inner.time_s(), x);
-        }
-        self.inner.truth()
-    }
-    fn step(&mut self, damper_n: &[f64; 4], dt: f64) {
-        self.inner.step(damper_n, dt)
-    }
-    fn prepare(&mut self, dt: f64) {
-        self.inner.prepare(dt)
-    }
-}
-
-/// The semi-active oracle: the `mpc` planner on the true state and the whole road.
-struct Clairvoyant {
-    shared: Shared,
-    planner: Planner,
-    applied: AppliedForces,
-    road: Road,
-    params: VehicleParams,
-    horizon: usize,
-    /// The road from now to the horizon's end, step by step (made at the first step).
-    ahead: Option<RoadAhead>,
-    dt_s: f64,
-    w: Vec<f64>,
-    q_st_n: f64,
 }
 
 /// The road under the four wheels at the next `n + 1` steps from a time on (m), one new sample
@@ -172,6 +733,7 @@ impl RoadAhead {
     }
 
     /// The road now and at each of the next `n` steps.
+    #[cfg(test)]
     fn window(&self) -> &[[f64; 4]] {
         &self.ring[self.head..self.head + self.n + 1]
     }
@@ -195,146 +757,19 @@ impl RoadAhead {
         }
         self.head = (self.head + 1) % len;
     }
-
-    /// The time of the window's first sample, s.
-    fn t0_s(&self) -> f64 {
-        self.start_s + self.advanced as f64 * self.dt_s
-    }
 }
 
-impl Controller for Clairvoyant {
-    fn name(&self) -> &str {
-        "clairvoyant"
-    }
-
-    fn demand(&mut self, _s: &Sensors, _h: &[bool; 4], _out: &mut [Demand; 4]) {}
-
-    fn step(&mut self, sensors: &Sensors, dampers: &[AnyDamper; 4], out: &mut Command) {
-        let (t, x) = *self
-            .shared
-            .lock()
-            .expect("the plant does not panic holding it");
-        let s0 = self.applied.regulator_state(&x, self.q_st_n);
-        let a = self.planner.a_road();
-        let n = self.horizon * BLOCK_STEPS;
-        // the road from now on, step by step: made at the first step, then one sample a step on
-        // (made afresh should the plant's clock and the window's part by more than a rounding)
-        let ahead = match self.ahead.as_mut() {
-            Some(r) if (r.t0_s() + r.dt_s - t).abs() <= 1e-9 * r.dt_s.max(t.abs()) => {
-                r.advance(&self.road, &self.params);
-                r
-            }
-            _ => self
-                .ahead
-                .insert(RoadAhead::new(&self.road, &self.params, t, self.dt_s, n)),
-        };
-        let window = ahead.window();
-        for b in 0..self.horizon {
-            let d = road_increment(&window[(b + 1) * BLOCK_STEPS], &window[b * BLOCK_STEPS], a);
-            self.w[4 * b..4 * b + 4].copy_from_slice(&d);
-        }
-        let boxes = [0, 1, 2, 3].map(|i| {
-            omega_box(
-                &dampers[i],
-                sensors.corners[i].damper_velocity_mps,
-                self.q_st_n,
-            )
-        });
-        let u = self.planner.plan(&s0, &self.w, &boxes);
-        let healthy = healthy_corners(sensors);
-        let demands = u.map(|f| Demand::Force(f * self.q_st_n));
-        apply_demands(sensors, dampers, &healthy, &demands, out);
-        self.applied.update(sensors, dampers, out);
-    }
-}
-
-/// One figure of the bound.
-#[derive(Clone, Debug, serde::Serialize)]
-pub struct BoundRun {
-    /// What it is (`semi-active`, `active`).
-    pub kind: String,
-    /// Planner horizon, s (the active floor's preview).
-    pub horizon_s: f64,
-    /// The weight `r` of the commanded force in the cost, per `(u / Q_st)²` against `W²`
-    /// (dimensionless; `clipped-lq`'s `force_weight`).
-    pub force_weight: f64,
-    /// The ride metrics.
-    #[serde(flatten)]
-    pub ride: RideSummary,
-}
-
-/// The bound of a scenario: the semi-active horizons tried (the last the bound), the active floor.
-#[derive(Clone, Debug, serde::Serialize)]
-pub struct Bound {
-    /// Scenario name.
-    pub scenario: String,
-    /// Mean W of the semi-active bound.
-    pub semi_active_w_mean: f64,
-    /// Mean W of the active floor.
-    pub active_w_mean: f64,
-    /// Every run, semi-active horizons first.
-    pub runs: Vec<BoundRun>,
-}
-
-fn oracle_scenario(s: &Scenario) -> Scenario {
-    let mut s = s.clone();
-    // The oracle sees the truth; sensor noise and injected faults are not its business.
-    s.noise = Default::default();
-    s
-}
-
-/// The semi-active oracle with a horizon of `horizon` blocks.
-pub fn semi_active(
-    s: &Scenario,
-    p: &VehicleParams,
-    horizon: usize,
-    force_weight: f64,
-    progress: &mut dyn FnMut(u64),
-) -> Result<BoundRun, Error> {
-    let mut s = oracle_scenario(s);
-    s.controller.lq.force_weight = force_weight;
-    let road = crate::road_for(&s, p)?;
-    let shared: Shared = Arc::new(Mutex::new((0.0, [0.0; NX])));
-    let plant = TellingPlant {
-        inner: ReferenceModel::new(*p, road.clone(), [s.seat_x_m, s.seat_y_m])
-            .with_integrator(s.reference_integrator),
-        road: road.clone(),
-        params: *p,
-        shared: shared.clone(),
-    };
-    let mut lq = s.controller.lq;
-    lq.vehicle = *p;
-    let planner = Planner::new(&lq, BLOCK_STEPS, horizon, 4, 1).map_err(Error::Failed)?;
-    let mut oracle = Clairvoyant {
-        shared,
-        planner,
-        applied: AppliedForces::new(lq.lag_tau_s),
-        road,
-        params: *p,
-        horizon,
-        ahead: None,
-        dt_s: s.dt_s,
-        w: vec![0.0; 4 * horizon],
-        q_st_n: p.q_st_n(),
-    };
-    let (summary, _) =
-        crate::sim::run_with_progress(plant, p, &s, &mut oracle, "reference", None, progress)?;
-    Ok(BoundRun {
-        kind: "semi-active".into(),
-        horizon_s: horizon as f64 * BLOCK_STEPS as f64 * s.dt_s,
-        force_weight,
-        ride: summary.ride,
-    })
-}
-
-/// The active floor: the reference model driven by the active LQ law's forces.
+/// The active LQ law's run: the reference model driven by the law's forces (any size and sign, no
+/// coil lag) with `preview_s` (s) of the road ahead, and its ride metrics.
 pub fn active(
     s: &Scenario,
     p: &VehicleParams,
     preview_s: f64,
     progress: &mut dyn FnMut(u64),
-) -> Result<BoundRun, Error> {
-    let mut s = oracle_scenario(s);
+) -> Result<RideSummary, Error> {
+    let mut s = s.clone();
+    // the law sees the truth: sensor noise and injected faults are not its business
+    s.noise = Default::default();
     s.controller.lq.force_weight = ACTIVE_FORCE_WEIGHT;
     let road = crate::road_for(&s, p)?;
     let mut plant = ReferenceModel::new(*p, road.clone(), [s.seat_x_m, s.seat_y_m])
@@ -366,154 +801,7 @@ pub fn active(
             progress(k + 1);
         }
     }
-    Ok(BoundRun {
-        kind: "active".into(),
-        horizon_s: preview_s,
-        force_weight: ACTIVE_FORCE_WEIGHT,
-        ride: metrics.summary(),
-    })
-}
-
-/// The most runs [`bound`] makes for `s` (it makes fewer when its horizons converge early):
-/// every horizon, the two force weights, on roads the look-ahead `clipped-lq`, the active floor.
-pub fn most_runs(s: &Scenario) -> u64 {
-    let horizons = (LAST_HORIZON / FIRST_HORIZON).ilog2() as u64 + 1;
-    let road = matches!(s.excitation, crate::scenario::Excitation::Road { .. });
-    horizons + force_weights(1.0).len() as u64 + road as u64 + 1
-}
-
-/// The bound: semi-active horizons from 25 ms, doubled until mean W improves by less than
-/// [`CONVERGED`] (at most 0.8 s); at the last horizon, the force weight a third and three times
-/// the scenario's; the lowest mean W of these. Then the active floor with 0.5 s of preview.
-pub fn bound(s: &Scenario, p: &VehicleParams) -> Result<Bound, Error> {
-    bound_reporting(s, p, &crate::progress::Progress::quiet())
-}
-
-/// The bound's runs after its horizon search, which need nothing of each other.
-enum Tail {
-    /// The semi-active oracle at the best horizon (blocks) with another force weight.
-    ForceWeight(usize, f64),
-    /// `clipped-lq` with a perfect look-ahead sensor, on a road driven at this speed (m/s).
-    LookAhead(f64),
-    /// The active floor.
-    Active,
-}
-
-/// [`bound`], each run's steps added to `bar` (made to allow for [`most_runs`] runs; it is
-/// shortened by the horizons the search did not need). Each horizon decides whether the next is
-/// run: with more than one thread the next goes beside it and is dropped if the search ends
-/// first; the runs after the search go side by side on the thread pool. [`Bound::runs`] lists
-/// the same runs in the same order whatever the threads.
-pub fn bound_reporting(
-    s: &Scenario,
-    p: &VehicleParams,
-    bar: &crate::progress::Progress,
-) -> Result<Bound, Error> {
-    use rayon::prelude::*;
-    let steps = s.steps();
-    let mut runs: Vec<BoundRun> = Vec::new();
-    let mut horizon = FIRST_HORIZON;
-    let r0 = s.controller.lq.force_weight;
-    // With a second thread, each horizon's run goes beside the next one's, which the search is
-    // likely to want (an oracle run costs about the same at every horizon: 0.16 and 0.18 s at
-    // 25 and 50 ms on offroad-1); the next run is thrown away, unlooked at, where the search
-    // ends before it. The runs the search keeps are the ones it makes one after another.
-    let speculate = rayon::current_num_threads() > 1;
-    // (the search ends with the runs it made but did not look at: 0 or 1)
-    let unused = 'search: loop {
-        let next = (speculate && horizon < LAST_HORIZON).then_some(2 * horizon);
-        let (r, r_next) = rayon::join(
-            || semi_active(s, p, horizon, r0, &mut bar.share()),
-            || next.map(|h| semi_active(s, p, h, r0, &mut bar.share())),
-        );
-        let mut pending = r_next;
-        let mut r = r?;
-        loop {
-            let better = runs
-                .last()
-                .map(|last| (last.ride.w_mean - r.ride.w_mean) / last.ride.w_mean);
-            runs.push(r);
-            match better {
-                Some(b) if b < CONVERGED => break,
-                _ if horizon >= LAST_HORIZON => break,
-                _ => horizon *= 2,
-            }
-            match pending.take() {
-                Some(next) => r = next?,
-                None => continue 'search,
-            }
-        }
-        break pending.is_some() as u64;
-    };
-    let skipped = (LAST_HORIZON / horizon).ilog2() as u64;
-    bar.shorten((skipped - unused) * steps);
-    let best = runs
-        .iter()
-        .min_by(|a, b| a.ride.w_mean.total_cmp(&b.ride.w_mean))
-        .map_or(horizon, |r| {
-            (r.horizon_s / (BLOCK_STEPS as f64 * s.dt_s)).round() as usize
-        });
-    let mut tail: Vec<Tail> = force_weights(r0)
-        .into_iter()
-        .map(|r| Tail::ForceWeight(best, r))
-        .collect();
-    if let crate::scenario::Excitation::Road { speed_mps, .. } = &s.excitation {
-        tail.push(Tail::LookAhead(*speed_mps));
-    }
-    tail.push(Tail::Active);
-    let tail = tail
-        .par_iter()
-        .map(|t| tail_run(s, p, t, &mut bar.share()))
-        .collect::<Result<Vec<_>, _>>()?;
-    runs.extend(tail);
-    let semi = runs
-        .iter()
-        .filter(|r| r.kind != "active")
-        .map(|r| r.ride.w_mean)
-        .fold(f64::INFINITY, f64::min);
-    // (the active floor is the last run)
-    let active_w_mean = runs.last().map_or(f64::NAN, |r| r.ride.w_mean);
-    Ok(Bound {
-        scenario: s.name.clone(),
-        semi_active_w_mean: semi,
-        active_w_mean,
-        runs,
-    })
-}
-
-/// One of the bound's runs after its horizon search.
-fn tail_run(
-    s: &Scenario,
-    p: &VehicleParams,
-    t: &Tail,
-    progress: &mut dyn FnMut(u64),
-) -> Result<BoundRun, Error> {
-    match *t {
-        Tail::ForceWeight(horizon, r) => semi_active(s, p, horizon, r, progress),
-        Tail::LookAhead(speed_mps) => {
-            // clipped-lq with a perfect look-ahead sensor: every wheel's road ahead over its preview
-            let mut o = oracle_scenario(s);
-            o.noise.look_ahead_m = (o.controller.lq.preview_s * speed_mps).max(0.5);
-            o.controller.lq.look_ahead_m = o.noise.look_ahead_m;
-            let ts = crate::jobs::TimeSeriesOptions::default();
-            let r = crate::jobs::run_reporting(
-                &o,
-                "clipped-lq",
-                "reference",
-                None,
-                &ts,
-                None,
-                progress,
-            )?;
-            Ok(BoundRun {
-                kind: "clipped-lq, perfect look-ahead".into(),
-                horizon_s: o.controller.lq.preview_s,
-                force_weight: o.controller.lq.force_weight,
-                ride: r.ride,
-            })
-        }
-        Tail::Active => active(s, p, 0.5, progress),
-    }
+    Ok(metrics.summary())
 }
 
 #[cfg(test)]
@@ -543,6 +831,60 @@ mod tests {
                 .collect();
             assert_eq!(ahead.increments(), &d[..], "increments after {k} steps");
             ahead.advance(&road, &p);
+        }
+    }
+}
+
+#[cfg(test)]
+mod gradient_tests {
+    use super::*;
+
+    /// offroad-1 with paper-sim dampers, its keys set as `--set` would.
+    fn scenario(sets: &[(&str, toml::Value)]) -> Scenario {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+        let sets: Vec<(String, toml::Value)> = sets
+            .iter()
+            .map(|(k, v)| (k.to_string(), v.clone()))
+            .collect();
+        Scenario::load_with(
+            root.join("assets/scenarios/offroad-1-paper-sim.toml"),
+            &sets,
+        )
+        .unwrap()
+    }
+
+    /// The adjoint's gradient of mean W against central differences of whole runs, on offroad-1
+    /// with paper-sim dampers and the coil lag (7 s: the road starts after its 20 m run-in at
+    /// 4.8 s, W counted from 5.5 s), at a command inside the ranges: one decision variable in 7 within 1e-4 of the largest component (the differences'
+    /// own error at a step of 1e-6 A is some 1e-7 of it).
+    #[test]
+    fn the_gradient_is_the_runs_derivative() {
+        let s = scenario(&[
+            ("duration_s", toml::Value::Float(7.0)),
+            ("settle_s", toml::Value::Float(5.5)),
+        ]);
+        let p = crate::jobs::vehicle_params(&s).unwrap();
+        let problem = Problem::new(&s, &p, BLOCK_S).unwrap();
+        let n = problem.variables();
+        let u: Vec<f64> = (0..n)
+            .map(|k| 0.3 + 1.4 * ((k * 7919) % 97) as f64 / 97.0)
+            .collect();
+        let mut g = vec![0.0; n];
+        problem.evaluate(&u, Some(&mut g)).unwrap();
+        let big = g.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        assert!(big > 0.0, "a zero gradient");
+        let h = 1e-6;
+        for k in (0..n).step_by(7) {
+            let (mut a, mut b) = (u.clone(), u.clone());
+            a[k] += h;
+            b[k] -= h;
+            let fd = (problem.evaluate(&a, None).unwrap() - problem.evaluate(&b, None).unwrap())
+                / (2.0 * h);
+            assert!(
+                (fd - g[k]).abs() <= 1e-4 * big,
+                "variable {k}: adjoint {:e}, differences {fd:e} (largest component {big:e})",
+                g[k]
+            );
         }
     }
 }

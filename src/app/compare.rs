@@ -58,14 +58,18 @@ pub fn compare(
     let every = ((0.005 / s.dt_s).round() as usize).max(1);
     // One progress over every run: the controllers', passive's if not among them, the bound's.
     let with_passive = !controllers.iter().any(|c| c == "passive");
-    let runs = controllers.len() as u64
-        + with_passive as u64
-        + if with_bound {
-            crate::bound::most_runs(s)
-        } else {
-            0
-        };
-    let bar = crate::progress::Progress::new(runs * steps, "steps", format!("compare {}", s.name));
+    let opts = crate::bound::BoundOptions::default();
+    let runs = controllers.len() as u64 + with_passive as u64;
+    let bound_steps = if with_bound {
+        crate::bound::most_steps(s, &opts)
+    } else {
+        0
+    };
+    let bar = crate::progress::Progress::new(
+        runs * steps + bound_steps,
+        "steps",
+        format!("compare {}", s.name),
+    );
     // The controllers' runs side by side on the thread pool, and beside them the stock damper's
     // (when it is not among them) and the bound's: each run is the one `honker run` makes, on
     // whichever thread, and the results come back in the controllers' order.
@@ -101,7 +105,7 @@ pub fn compare(
                 })
                 .transpose();
             let bound = with_bound
-                .then(|| crate::bound::bound_reporting(s, &params, &bar))
+                .then(|| crate::bound::bound_reporting(s, &params, &opts, &bar))
                 .transpose();
             (passive, bound)
         },
@@ -147,7 +151,7 @@ fn print_comparison(summaries: &[RunSummary], passive: f64, bound: Option<&Bound
     );
     for r in summaries {
         let xb = bound.map_or("-".to_string(), |b| {
-            format!("{:.3}", r.ride.w_mean / b.semi_active_w_mean)
+            format!("{:.3}", r.ride.w_mean / b.optimum_upper_w_mean)
         });
         println!(
             "{:<12} {:>8.4} {:>10.3} {:>10}",
@@ -159,11 +163,12 @@ fn print_comparison(summaries: &[RunSummary], passive: f64, bound: Option<&Bound
     }
     if let Some(b) = bound {
         println!(
-            "semi-active bound {:.4} ({:.3} x passive); active floor {:.4} ({:.3} x passive)",
-            b.semi_active_w_mean,
-            b.semi_active_w_mean / passive,
-            b.active_w_mean,
-            b.active_w_mean / passive
+            "bound (best admissible command, whole road known) {:.4} ({:.3} x passive); active \
+             LQ {:.4} ({:.3} x passive)",
+            b.optimum_upper_w_mean,
+            b.optimum_upper_w_mean / passive,
+            b.active_lq_w_mean,
+            b.active_lq_w_mean / passive
         );
     }
 }
@@ -188,7 +193,7 @@ fn draw(
         .collect();
     let mut marks = vec![("passive".to_string(), passive)];
     if let Some(b) = bound {
-        marks.push(("semi-active bound".to_string(), b.semi_active_w_mean));
+        marks.push(("bound".to_string(), b.optimum_upper_w_mean));
     }
     plots::bars(
         &out.join("w_bars"),

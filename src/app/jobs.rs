@@ -21,9 +21,24 @@ pub fn make_controller(
     s: &Scenario,
     vehicle: &VehicleParams,
 ) -> Result<Box<dyn Controller>, Error> {
+    if name == "replay" {
+        return match &s.commands {
+            Some(c) => Ok(Box::new(mrd::control::Replay::new((**c).clone()))),
+            None => Err(Error::Usage(
+                "`replay` plays a command file: give --commands FILE (`honker bound` writes one)"
+                    .into(),
+            )),
+        };
+    }
     let mut cfg = s.controller;
     cfg.lq.vehicle = *vehicle;
-    try_controller_by_name(name, &cfg).map_err(Error::Usage)
+    try_controller_by_name(name, &cfg).map_err(|e| {
+        if e.starts_with("unknown controller") {
+            Error::Usage(format!("{e}, replay"))
+        } else {
+            Error::Usage(e)
+        }
+    })
 }
 
 /// Vehicle parameters for a scenario (its URDF, or the shipped `assets/honker.urdf`).
@@ -368,62 +383,67 @@ fn check_finite(
     }
 }
 
-/// `honker bound`: the semi-active bound and the active floor of a scenario, printed beside the
-/// stock damper's and written to `out/bound.json`.
-pub fn bound(s: &Scenario, out: &Path) -> Result<(), Error> {
+/// `honker bound`: the best admissible command found for a scenario with the whole road known,
+/// printed beside the stock damper's and the starts' figures, written to `out/bound.json` and
+/// `out/commands.csv` (which `honker run --controller replay --commands` plays back).
+pub fn bound(s: &Scenario, opts: &crate::bound::BoundOptions, out: &Path) -> Result<(), Error> {
     let params = vehicle_params(s)?;
     params
         .check()
         .map_err(|e| Error::Usage(format!("vehicle: {e}")))?;
+    // a bad window or damper is refused before any output
+    crate::bound::Problem::new(s, &params, opts.block_s)?;
     let steps = s.steps();
     let bar = crate::progress::Progress::new(
-        (1 + crate::bound::most_runs(s)) * steps,
+        steps + crate::bound::most_steps(s, opts),
         "steps",
         format!("bound {}", s.name),
     );
-    // The stock damper's run beside the bound's horizon search (the threads then share the
-    // bound's runs after it).
-    let (passive, b) = rayon::join(
-        || {
-            let ts = TimeSeriesOptions::default();
-            run_reporting(s, "passive", "reference", None, &ts, None, &mut bar.share())
-        },
-        || crate::bound::bound_reporting(s, &params, &bar),
-    );
-    let (passive, b) = (passive?, b?);
+    let ts = TimeSeriesOptions::default();
+    let passive = run_reporting(s, "passive", "reference", None, &ts, None, &mut bar.share())?;
+    let b = crate::bound::bound_reporting(s, &params, opts, &bar)?;
     bar.finish();
     let p = passive.ride.w_mean;
-    println!("{:<38} {:>9} {:>10}", "", "W mean", "x passive");
-    println!("{:<38} {:>9.4} {:>10.3}", "stock dampers (passive)", p, 1.0);
-    for r in &b.runs {
-        let what = match r.kind.as_str() {
-            "active" => format!("active floor, {:.2} s preview", r.horizon_s),
-            "semi-active" => format!(
-                "semi-active oracle, {:.3} s, r {:.3}",
-                r.horizon_s, r.force_weight
-            ),
-            other => other.to_string(),
-        };
+    println!("{:<44} {:>9} {:>10}", "", "W mean", "x passive");
+    println!("{:<44} {:>9.4} {:>10.3}", "stock dampers (passive)", p, 1.0);
+    for st in &b.starts {
         println!(
-            "{what:<38} {:>9.4} {:>10.3}",
-            r.ride.w_mean,
-            r.ride.w_mean / p
+            "{:<44} {:>9.4} {:>10.3}",
+            format!("start: {}", st.start),
+            st.w_mean_start,
+            st.w_mean_start / p
+        );
+        println!(
+            "{:<44} {:>9.4} {:>10.3}",
+            format!("  found from it ({} iterations)", st.iterations),
+            st.w_mean,
+            st.w_mean / p
         );
     }
     println!(
-        "semi-active bound {:.4} ({:.3} x passive), active floor {:.4} ({:.3} x)",
-        b.semi_active_w_mean,
-        b.semi_active_w_mean / p,
-        b.active_w_mean,
-        b.active_w_mean / p
+        "{:<44} {:>9.4} {:>10.3}",
+        "active LQ, 0.5 s preview (not a bound)",
+        b.active_lq_w_mean,
+        b.active_lq_w_mean / p
+    );
+    println!(
+        "bound {:.4} ({:.3} x passive): {}",
+        b.optimum_upper_w_mean,
+        b.optimum_upper_w_mean / p,
+        crate::bound::WHAT
     );
     std::fs::create_dir_all(out).map_err(|e| Error::Output(format!("{}: {e}", out.display())))?;
     let mut v = serde_json::to_value(&b).map_err(|e| Error::Output(e.to_string()))?;
     v["passive_w_mean"] = serde_json::json!(p);
+    v["commands_file"] = serde_json::json!("commands.csv");
     let json = serde_json::to_string_pretty(&v).map_err(|e| Error::Output(e.to_string()))?;
     let file = out.join("bound.json");
     std::fs::write(&file, json + "\n")
         .map_err(|e| Error::Output(format!("{}: {e}", file.display())))?;
+    let file = out.join("commands.csv");
+    std::fs::write(&file, b.commands.to_csv())
+        .map_err(|e| Error::Output(format!("{}: {e}", file.display())))?;
+    println!("wrote {0}/bound.json and {0}/commands.csv", out.display());
     Ok(())
 }
 

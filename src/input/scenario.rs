@@ -301,6 +301,9 @@ pub struct Scenario {
     /// A damper failure injected into the run (`[damper_faults] inject_corner`, `inject_kind` =
     /// `"coil"` or `"oil"`, `inject_from_s`).
     pub injected_failure: Option<mrd::monitor::InjectedFailure>,
+    /// The command series `--controller replay` plays (`--commands FILE`); none from a
+    /// scenario file.
+    pub commands: Option<std::sync::Arc<mrd::control::CommandSeries>>,
 }
 
 /// The paper's case, embedded so that the main job needs no file.
@@ -524,6 +527,7 @@ impl ScenarioToml {
             seat_y_m,
             damper_monitor,
             injected_failure,
+            commands: None,
             // One iteration matches the reference model best (benches/README.md); a hundred
             // already makes the rapier step a hundred times dearer.
             rapier_solver_iterations: match self.rapier.solver_iterations {

@@ -729,6 +729,43 @@ impl ReferenceModel {
         }
     }
 
+    /// The linear model's exact step for step size `dt` (s) with the tyres `off` the road, in
+    /// physical order: the 14 x 26 matrix `[Phi | G_T | G_r0 | G_r1]` with
+    /// `x1 = Phi x0 + G_T T + G_r0 r0 + G_r1 r1`, `x = [q, q']`, `T` the held damper forces (N)
+    /// and `r` the road's tyre forces at both ends of the step (N), as [`Integrator::Exact`]
+    /// steps it. For gradients of a run (`honker bound`'s adjoint).
+    pub fn linear_step(&self, dt: f64, off: &[bool; 4]) -> nalgebra::DMatrix<f64> {
+        let corners = [
+            [1.0, 0.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0, 0.0],
+            [0.0, 0.0, 1.0, 0.0],
+            [0.0, 0.0, 0.0, 1.0],
+        ];
+        let (a, b) = self.linear_model(&corners, off);
+        van_loan(&a, &b, dt)
+    }
+
+    /// The rows `H_i` of the springs and dampers (i = 1..4) and of the tyres (5..8) over `q`:
+    /// damper velocity `v_i = H_i q'`, tyre deflection `H_j q - zeta_j`.
+    pub fn corner_rows(&self) -> ([State; 4], [State; 4]) {
+        let (mut springs, mut tyres) = ([[0.0; 7]; 4], [[0.0; 7]; 4]);
+        for k in 0..7 {
+            let mut e = [0.0; 7];
+            e[k] = 1.0;
+            let (s, t) = (spring_rows(&self.p, &e), tyre_rows(&self.p, &e));
+            for i in 0..4 {
+                springs[i][k] = s[i];
+                tyres[i][k] = t[i];
+            }
+        }
+        (springs, tyres)
+    }
+
+    /// Which tyres are off the road now.
+    pub fn tyres_off(&self) -> [bool; 4] {
+        self.tyres_now.1
+    }
+
     /// Mechanical energy about static equilibrium, J: kinetic plus spring and tyre strain energy
     /// (tyres in contact). Gravity's work cancels against the static preloads while every tyre
     /// stays on the ground.

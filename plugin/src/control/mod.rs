@@ -12,16 +12,19 @@
 //! where the velocity is too small to tell. A step allocates nothing and never panics.
 //!
 //! Shipped: [`WheelLoad`] (the paper's), [`Passive`], [`ConstantCurrent`] (`soft` 0 A, `firm` 2 A),
-//! [`Skyhook`], [`Groundhook`], [`Hybrid`], and the model-based [`ClippedLq`] ([`lq`]). Build one by name with [`controller_by_name`].
+//! [`Skyhook`], [`Groundhook`], [`Hybrid`], the model-based [`ClippedLq`] ([`lq`]) and [`Mpc`], and
+//! [`Replay`], which plays a command series (`honker bound`'s, or one brought from elsewhere). Build one by name with [`controller_by_name`].
 
 mod baselines;
 pub mod lq;
 pub mod mpc;
+pub mod replay;
 mod wheel_load;
 
 pub use baselines::{ConstantCurrent, Groundhook, Hybrid, Passive, Skyhook, SkyhookMode};
 pub use lq::{ClippedLq, LqConfig};
 pub use mpc::{Mpc, MpcConfig};
+pub use replay::{CommandSeries, Replay};
 pub use wheel_load::{SeatMass, WheelLoad, WheelLoadConfig};
 
 use crate::damper::{AnyDamper, DamperLaw};

@@ -31,4 +31,7 @@ impl DamperLaw for LinearDamper {
     fn is_passive(&self) -> bool {
         true
     }
+    fn force_partials(&self, _v_mps: f64, _current_a: f64) -> (f64, f64) {
+        (self.c_nspm, 0.0)
+    }
 }

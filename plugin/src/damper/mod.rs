@@ -135,6 +135,25 @@ pub trait DamperLaw: Send + Sync {
         (current, self.force(v_mps, current))
     }
 
+    /// The force's partial derivatives `(dF/dv, dF/dI)` at `v_mps` (m/s) and `current_a` (A):
+    /// N s/m and N/A. Gradient-based optimisation of a command series (`honker bound`) uses them.
+    /// The default takes central differences of [`force`](DamperLaw::force) (one-sided at the
+    /// ends of the current range); laws that are piecewise linear give them exactly.
+    fn force_partials(&self, v_mps: f64, current_a: f64) -> (f64, f64) {
+        let hv = 1e-7 * v_mps.abs().max(1e-3);
+        let dv =
+            (self.force(v_mps + hv, current_a) - self.force(v_mps - hv, current_a)) / (2.0 * hv);
+        let [lo, hi] = self.current_range();
+        let hi_ = 1e-7 * (hi - lo).max(1e-9);
+        let (a, b) = ((current_a - hi_).max(lo), (current_a + hi_).min(hi));
+        let di = if b > a {
+            (self.force(v_mps, b) - self.force(v_mps, a)) / (b - a)
+        } else {
+            0.0
+        };
+        (dv, di)
+    }
+
     /// Advance any internal state (hysteresis, accumulator stroke) by `dt_s` (s) at damper velocity
     /// `v_mps` (m/s) and current `current_a` (A). Memoryless laws do nothing.
     fn advance(&mut self, _dt_s: f64, _v_mps: f64, _current_a: f64) {}
@@ -200,6 +219,9 @@ impl DamperLaw for AnyDamper {
     fn advance(&mut self, dt_s: f64, v_mps: f64, current_a: f64) {
         dispatch!(self, d => d.advance(dt_s, v_mps, current_a))
     }
+    fn force_partials(&self, v_mps: f64, current_a: f64) -> (f64, f64) {
+        dispatch!(self, d => d.force_partials(v_mps, current_a))
+    }
     #[inline(always)]
     fn is_passive(&self) -> bool {
         dispatch!(self, d => d.is_passive())
@@ -207,6 +229,12 @@ impl DamperLaw for AnyDamper {
 }
 
 impl AnyDamper {
+    /// Whether the law has internal state (hysteresis): its force then depends on the path, not
+    /// on the velocity and current alone.
+    pub fn has_memory(&self) -> bool {
+        matches!(self, AnyDamper::BoucWen(_))
+    }
+
     /// The stock passive damper of the Honker 2000: 6645 N s/m (damping ratio 0.3), docs/MODEL.md §1.
     pub fn stock() -> Self {
         AnyDamper::Linear(LinearDamper::new(6645.0))

@@ -92,6 +92,23 @@ impl CurrentTable {
         (k, s)
     }
 
+    /// The slopes `(dT0/dI, dC/dI)` (N/A, N s/m/A) of the branch for the sign of `v_mps` at
+    /// `current_a` (A): those of its segment inside the table, zero at and beyond its ends.
+    fn branch_slope(&self, v_mps: f64, current_a: f64) -> (f64, f64) {
+        let (t0, c) = if v_mps >= 0.0 {
+            (&self.t0_rebound_n, &self.c_rebound_nspm)
+        } else {
+            (&self.t0_compression_n, &self.c_compression_nspm)
+        };
+        let n = self.len.min(MAX_TABLE_POINTS);
+        if n < 2 || current_a <= self.current_a[0] || current_a >= self.current_a[n - 1] {
+            return (0.0, 0.0);
+        }
+        let (k, _) = self.locate(current_a);
+        let per = self.inv_span_pa[k];
+        ((t0[k + 1] - t0[k]) * per, (c[k + 1] - c[k]) * per)
+    }
+
     /// (T0, C) of the branch for the sign of `v_mps` at `current_a` (A): N and N s/m; at and
     /// beyond the table's ends, its first or last row.
     #[inline(always)]
@@ -174,6 +191,24 @@ impl DamperLaw for TwoParameterLaw {
 
     fn fail_safe_current(&self) -> f64 {
         self.fail_safe_current_a
+    }
+
+    /// Exact: the branch in force is linear in velocity, and linear in current on a segment.
+    fn force_partials(&self, v_mps: f64, current_a: f64) -> (f64, f64) {
+        let (t0, c) = self.table.branch(v_mps, current_a);
+        let steep = self.c0_nspm * v_mps;
+        let outer = t0 + c * v_mps;
+        let on_steep = if v_mps >= 0.0 {
+            steep < outer
+        } else {
+            steep > outer
+        };
+        if on_steep {
+            (self.c0_nspm, 0.0)
+        } else {
+            let (dt0, dc) = self.table.branch_slope(v_mps, current_a);
+            (c, dt0 + dc * v_mps)
+        }
     }
 
     /// Exact inverse: within a current segment the outer branch is linear in current, so the
