@@ -747,3 +747,60 @@ fn compare_refuses_time_series_that_together_would_fill_the_disk() {
     );
     assert!(!out.exists(), "wrote {}", out.display());
 }
+
+/// The `[plant]` table: departures out of their range, and departures a model does not simulate,
+/// are refused in one line naming the file and the key, before any output.
+#[test]
+fn plant_departures_out_of_range_or_unsimulated_are_refused() {
+    let d = tmp("plant");
+    let file = d.join("s.toml");
+    std::fs::write(&file, GOOD).unwrap();
+    let (file, out) = (file.to_str().unwrap(), d.join("o"));
+    let out = out.to_str().unwrap();
+    for (set, model, needles) in [
+        (
+            "plant.command_delay_s=0.6",
+            "reference",
+            &["`plant.command_delay_s`", "0.5"][..],
+        ),
+        (
+            "plant.body_mass_scale=3.0",
+            "reference",
+            &["`plant.body_mass_scale`", "2"][..],
+        ),
+        (
+            "plant.tyre_rate_scale=nan",
+            "reference",
+            &["`plant.tyre_rate_scale`"][..],
+        ),
+        (
+            "plant.damper_force_scale=-1.0",
+            "reference",
+            &["`plant.damper_force_scale`"][..],
+        ),
+        (
+            "plant.body_mass_scale=1.2",
+            "rapier",
+            &["s.toml", "plant.body_mass_scale", "reference"][..],
+        ),
+        (
+            "plant.command_delay_s=0.02",
+            "bevy",
+            &["s.toml", "`[plant]`", "bevy"][..],
+        ),
+    ] {
+        let args = [
+            "run",
+            "--scenario",
+            file,
+            "--model",
+            model,
+            "--set",
+            set,
+            "--out",
+            out,
+        ];
+        expect_one_line_error(set, &args, needles);
+    }
+    assert!(!Path::new(out).exists(), "an output folder was made");
+}

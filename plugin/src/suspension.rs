@@ -140,6 +140,10 @@ pub struct Suspension {
     faults: [u64; CORNERS],
     monitor: Option<DamperMonitor>,
     injected: Option<InjectedFailure>,
+    /// Commanded currents on their way to the coils (A), oldest first, for a command delay.
+    delayed: std::collections::VecDeque<[f64; CORNERS]>,
+    /// The dampers' forces against their laws (dimensionless).
+    force_scale: f64,
     /// The last step's result, written in place by [`Self::step`].
     out: StepOutput,
 }
@@ -173,8 +177,25 @@ impl Suspension {
             faults: [0; CORNERS],
             monitor: None,
             injected: None,
+            delayed: Default::default(),
+            force_scale: 1.0,
             out: StepOutput::default(),
         }
+    }
+
+    /// With a pure delay of `steps` physics steps from sensing to command: each step's commanded
+    /// currents reach the coils `steps` steps later (the fail-safe currents before the first).
+    pub fn with_command_delay(mut self, steps: usize) -> Self {
+        let safe = [0, 1, 2, 3].map(|i| self.laws[i].fail_safe_current());
+        self.delayed = std::iter::repeat_n(safe, steps).collect();
+        self
+    }
+
+    /// With every damper giving `scale` times its law's force (a damper off the controllers'
+    /// model of it, dimensionless).
+    pub fn with_force_scale(mut self, scale: f64) -> Self {
+        self.force_scale = scale;
+        self
     }
 
     /// With the damper-failure monitor of [`crate::monitor`] on the vehicle `p`, stepped every
@@ -256,10 +277,17 @@ impl Suspension {
             Some(f) if t_s + 1e-12 >= f.from_s => Some(f),
             _ => None,
         };
+        let mut commanded = [0, 1, 2, 3].map(|i| self.cmd.corners[i].current_a);
+        if !self.delayed.is_empty() {
+            self.delayed.push_back(commanded);
+            commanded = self.delayed.pop_front().expect("one was pushed");
+        }
         let mut corners = Corners {
             truth,
             sensors,
             cmd: &self.cmd,
+            commanded,
+            force_scale: self.force_scale,
             injected,
             monitored: self.monitor.is_some(),
             lags: &mut self.lags,
@@ -325,8 +353,12 @@ struct Corners<'a> {
     truth: &'a Sensors,
     /// What the sensors read (noise and faults on the truth).
     sensors: &'a Sensors,
-    /// This step's command (currents commanded, faults).
+    /// This step's command (faults).
     cmd: &'a Command,
+    /// The currents reaching the coils' lag this step (the command, or a delayed one), A.
+    commanded: [f64; CORNERS],
+    /// The dampers' forces against their laws.
+    force_scale: f64,
     /// The damper failure injected at this time, if any.
     injected: Option<InjectedFailure>,
     /// Whether the damper monitor is on (it then wants the forces expected of the readings).
@@ -356,10 +388,11 @@ impl Corners<'_> {
             let x = self.truth.corners[i].damper_velocity_mps;
             // A true velocity that is not finite (a broken plant) gives no force rather than NaN.
             v[i] = if x.is_finite() { x } else { 0.0 };
-            current[i] = self.lags[i].step(self.cmd.corners[i].current_a, dt);
+            current[i] = self.lags[i].step(self.commanded[i], dt);
         }
         for i in 0..CORNERS {
-            self.out.force_n[i] = laws[i].force(v[i], current[i]);
+            // (a scale of 1 changes no bit)
+            self.out.force_n[i] = laws[i].force(v[i], current[i]) * self.force_scale;
         }
         self.out.current_a = current;
         // (`with_injected_failure` keeps only a corner below `CORNERS`.)
@@ -479,6 +512,28 @@ mod tests {
             out.force_n[2],
             6645.0 * 0.3
         );
+    }
+
+    /// A command delay of `n` steps: the coils see the fail-safe current for the first `n` steps
+    /// and each command `n` steps after it was given (here `firm`'s 2 A with no lag, so the
+    /// current is the command itself); a force scale multiplies the law's force exactly.
+    #[test]
+    fn a_command_delay_holds_each_command_back_and_a_force_scale_scales() {
+        let cfg = ControllerConfig::default();
+        let mut c = controller_by_name("firm", &cfg).unwrap();
+        let mr = DamperFile::named_or_file("paper-sim").unwrap().law;
+        let n = 20;
+        let mut s = Suspension::new(corner_laws(&mr, &mr, &*c), 0.0, false, cfg.wheel_load)
+            .with_command_delay(n)
+            .with_force_scale(0.8);
+        let truth = sensors_from(5e-4, [corner(0.3); 4]);
+        for k in 0..2 * n {
+            let out = *s.step(&mut *c, k as f64 * 5e-4, &truth);
+            let want = if k < n { 0.0 } else { 2.0 };
+            assert_eq!(out.current_a, [want; 4], "step {k}");
+            let f = 0.8 * mr.force(0.3, want);
+            assert_eq!(out.force_n, [f; 4], "step {k}: force against 0.8 F(v, I)");
+        }
     }
 
     /// An injected fault sends its corner to the fail-safe current and counts it.

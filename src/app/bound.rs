@@ -171,6 +171,8 @@ pub struct Problem {
     /// The lag's factor `1 - exp(-dt / tau)` per corner (1 without a lag).
     alpha: [f64; 4],
     range: [[f64; 2]; 4],
+    /// The dampers' forces against their laws (`plant.damper_force_scale`).
+    force_scale: f64,
     block_steps: usize,
     blocks: usize,
     steps: usize,
@@ -204,6 +206,15 @@ impl Problem {
                 block_s * 1e3
             )));
         }
+        if s.plant.command_delay_s > 0.0 {
+            return Err(Error::Usage(format!(
+                "{}: `plant.command_delay_s`: the bound plans the currents the coils get, which \
+                 a delay only shifts: set it to 0",
+                s.source
+            )));
+        }
+        // the vehicle simulated (the scenario's `[plant]`), as `honker run` simulates it
+        let p = &s.plant.vehicle(p);
         let block_steps = ((block_s / s.dt_s) * (1.0 + 1e-9)).floor().max(1.0) as usize;
         let replay = mrd::control::Replay::new(CommandSeries::uniform(0.0, vec![[0.0; 4]]));
         let laws = mrd::suspension::corner_laws(&s.dampers[0], &s.dampers[1], &replay);
@@ -237,6 +248,7 @@ impl Problem {
             laws,
             alpha,
             range,
+            force_scale: s.plant.damper_force_scale,
             block_steps,
             blocks: steps.div_ceil(block_steps),
             steps,
@@ -341,6 +353,7 @@ impl Problem {
             for i in 0..4 {
                 let mu = dot(&m.damper[i], &lam);
                 let (fv, fi) = self.laws[i].force_partials(t.v_mps[k][i], t.current_a[k][i]);
+                let (fv, fi) = (fv * self.force_scale, fi * self.force_scale);
                 let a = mu * fv;
                 for q in 0..7 {
                     next[7 + q] += a * self.springs[i][q];

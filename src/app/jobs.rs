@@ -147,6 +147,9 @@ fn run_inner(
         .map_err(|e| Error::Usage(format!("vehicle: {e}")))?;
     let ctrl = make_controller(controller, s, &params)
         .map_err(|e| Error::Usage(format!("--controller: {e}")))?;
+    check_plant(s, model)?;
+    // the controller designed on the nominal vehicle, the plant the one the scenario departs to
+    let params = s.plant.vehicle(&params);
     let steps = s.steps();
     // The vehicle, its road and ground are built (and a bad terrain refused) before any output.
     let plant = build(s, model, &params, ctrl)?;
@@ -271,6 +274,28 @@ fn timeseries_file(
         ))),
         None => Ok(None),
     }
+}
+
+/// A scenario's `[plant]` departures on a model that simulates them: the vehicle's own
+/// parameters on the reference model only, and none on the bevy model (whose suspension step
+/// runs inside the plugin).
+fn check_plant(s: &Scenario, model: &str) -> Result<(), Error> {
+    let d = &s.plant;
+    if model == "bevy" && *d != crate::scenario::PlantDeparture::default() {
+        return Err(Error::Usage(format!(
+            "{}: `[plant]`: the bevy model does not simulate a departed plant (use --model \
+             reference or rapier)",
+            s.source
+        )));
+    }
+    if model != "reference" && d.changes_the_vehicle() {
+        return Err(Error::Usage(format!(
+            "{}: `plant.body_mass_scale`, `plant.tyre_rate_scale`: only the reference model \
+             simulates them (--model reference)",
+            s.source
+        )));
+    }
+    Ok(())
 }
 
 /// A vehicle model built for a scenario with its controller, ready to run.

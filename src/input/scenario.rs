@@ -24,6 +24,11 @@
 //! [metrics]
 //! seat_x_m = 0.3         # seat point for a_w, ahead of the body's centre of mass
 //! seat_y_m = 0.35        # and to the left
+//! [plant]                # the vehicle simulated, off the one the controllers are designed for
+//! command_delay_s = 0.0  # sensing to command: the coils get each command this much later
+//! body_mass_scale = 1.0  # body mass and inertias (reference model only)
+//! tyre_rate_scale = 1.0  # tyre vertical rate (reference model only)
+//! damper_force_scale = 1.0  # every damper's force against its law
 //! [damper_faults]        # damper-failure detection (mrd::monitor; all optional)
 //! monitor = true         # watch the body's momentum balance for a failed damper
 //! inject_corner = "FL"   # and make one fail: "coil" (no field) or "oil" (no force)
@@ -71,6 +76,90 @@ struct ScenarioToml {
     reference: ReferenceToml,
     #[serde(default)]
     damper_faults: DamperFaultsToml,
+    #[serde(default)]
+    plant: PlantToml,
+}
+
+#[derive(Deserialize, Debug, Clone, Default)]
+#[serde(deny_unknown_fields)]
+struct PlantToml {
+    command_delay_s: Option<f64>,
+    body_mass_scale: Option<f64>,
+    tyre_rate_scale: Option<f64>,
+    damper_force_scale: Option<f64>,
+}
+
+/// How the vehicle simulated departs from the one its controllers are designed for (scenario
+/// table `[plant]`): the robustness studies' knobs. The controllers are always designed on the
+/// nominal vehicle and dampers.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PlantDeparture {
+    /// Pure delay from sensing to command, s: each step's commanded currents reach the coils
+    /// this much later (whole steps).
+    pub command_delay_s: f64,
+    /// Body mass and roll and pitch inertias against nominal (dimensionless; a payload spread
+    /// like the body's own mass).
+    pub body_mass_scale: f64,
+    /// Tyre vertical rate against nominal (dimensionless).
+    pub tyre_rate_scale: f64,
+    /// Every damper's force against what its law (the controllers' model of it) gives
+    /// (dimensionless).
+    pub damper_force_scale: f64,
+}
+
+impl Default for PlantDeparture {
+    fn default() -> Self {
+        Self {
+            command_delay_s: 0.0,
+            body_mass_scale: 1.0,
+            tyre_rate_scale: 1.0,
+            damper_force_scale: 1.0,
+        }
+    }
+}
+
+impl PlantDeparture {
+    /// The vehicle simulated, from the nominal one `p`.
+    pub fn vehicle(&self, p: &crate::params::VehicleParams) -> crate::params::VehicleParams {
+        let mut v = *p;
+        v.body_mass_kg *= self.body_mass_scale;
+        v.body_roll_inertia_kgm2 *= self.body_mass_scale;
+        v.body_pitch_inertia_kgm2 *= self.body_mass_scale;
+        for k in v.tyre_rate_npm.iter_mut() {
+            *k *= self.tyre_rate_scale;
+        }
+        v
+    }
+
+    /// Whether the vehicle's own parameters differ from nominal (which only the reference model
+    /// simulates).
+    pub fn changes_the_vehicle(&self) -> bool {
+        self.body_mass_scale != 1.0 || self.tyre_rate_scale != 1.0
+    }
+
+    /// The command delay in whole steps of `dt_s` (s).
+    pub fn delay_steps(&self, dt_s: f64) -> usize {
+        (self.command_delay_s / dt_s).round() as usize
+    }
+}
+
+impl PlantToml {
+    fn validate(&self, f: &Fields) -> Result<PlantDeparture, ScenarioError> {
+        let d = PlantDeparture::default();
+        let scale = |key: &str, v: Option<f64>, nominal: f64| match v {
+            Some(x) => f.within(key, x, 0.5, 2.0, ""),
+            None => Ok(nominal),
+        };
+        Ok(PlantDeparture {
+            command_delay_s: match self.command_delay_s {
+                Some(x) => f.within("command_delay_s", x, 0.0, 0.5, "s")?,
+                None => d.command_delay_s,
+            },
+            body_mass_scale: scale("body_mass_scale", self.body_mass_scale, 1.0)?,
+            tyre_rate_scale: scale("tyre_rate_scale", self.tyre_rate_scale, 1.0)?,
+            damper_force_scale: scale("damper_force_scale", self.damper_force_scale, 1.0)?,
+        })
+    }
 }
 
 #[derive(Deserialize, Debug, Clone, Default)]
@@ -301,6 +390,8 @@ pub struct Scenario {
     /// A damper failure injected into the run (`[damper_faults] inject_corner`, `inject_kind` =
     /// `"coil"` or `"oil"`, `inject_from_s`).
     pub injected_failure: Option<mrd::monitor::InjectedFailure>,
+    /// How the vehicle simulated departs from the one the controllers are designed for.
+    pub plant: PlantDeparture,
     /// The command series `--controller replay` plays (`--commands FILE`); none from a
     /// scenario file.
     pub commands: Option<std::sync::Arc<mrd::control::CommandSeries>>,
@@ -528,6 +619,7 @@ impl ScenarioToml {
             damper_monitor,
             injected_failure,
             commands: None,
+            plant: self.plant.validate(&f.table("plant"))?,
             // One iteration matches the reference model best (benches/README.md); a hundred
             // already makes the rapier step a hundred times dearer.
             rapier_solver_iterations: match self.rapier.solver_iterations {

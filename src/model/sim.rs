@@ -130,7 +130,9 @@ impl<P: Plant, C: std::ops::DerefMut<Target = dyn Controller>> Runner<P, C> {
             scenario.controller.wheel_load,
         )
         .with_noise(scenario.noise)
-        .with_injected_failure(scenario.injected_failure);
+        .with_injected_failure(scenario.injected_failure)
+        .with_command_delay(scenario.plant.delay_steps(dt))
+        .with_force_scale(scenario.plant.damper_force_scale);
         let suspension = if scenario.damper_monitor {
             suspension.with_monitor(params, dt)
         } else {
