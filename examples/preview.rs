@@ -100,7 +100,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         lines.push((format!("clipped-lq, {road}"), pts));
         lines.push((format!("bound, {road}"), flat));
     }
-    lines.push(("passive".to_string(), vec![(0.0, 1.0), (10.0, 1.0)]));
+    lines.push(("stock damper".to_string(), vec![(0.0, 1.0), (10.0, 1.0)]));
     let series: Vec<honker::plots::Series> = lines
         .iter()
         .map(|(label, pts)| honker::plots::Series {

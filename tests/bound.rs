@@ -302,3 +302,34 @@ fn bad_bound_and_replay_input_is_refused_in_one_line() {
     );
     assert!(!Path::new(out).exists(), "an output folder was made");
 }
+
+/// `compare --bound` puts the bound beside the controllers: its figure in compare.json is the
+/// one `honker bound` writes for the same window, and each controller's ratio to it is printed.
+#[test]
+fn compare_with_the_bound_gives_bounds_figure() {
+    let d = tmp("compare");
+    let sets = ["duration_s=7.0", "settle_s=5.5"];
+    let b = bound(&d.join("b"), OFFROAD_1, &sets, 800);
+    let out = d.join("c");
+    let mut args = vec![
+        "compare",
+        "--scenario",
+        OFFROAD_1,
+        "--controllers",
+        "passive,clipped-lq",
+        "--no-timeseries",
+        "--bound",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    for s in &sets {
+        args.extend(["--set", s]);
+    }
+    let printed = run_ok(&args);
+    let c = json(&out.join("compare.json"));
+    assert_eq!(
+        c["bound"]["optimum_upper_w_mean"], b["optimum_upper_w_mean"],
+        "compare's bound against honker bound's"
+    );
+    assert!(printed.contains("x bound"), "{printed}");
+}

@@ -868,8 +868,10 @@ mod gradient_tests {
 
     /// The adjoint's gradient of mean W against central differences of whole runs, on offroad-1
     /// with paper-sim dampers and the coil lag (7 s: the road starts after its 20 m run-in at
-    /// 4.8 s, W counted from 5.5 s), at a command inside the ranges: one decision variable in 7 within 1e-4 of the largest component (the differences'
-    /// own error at a step of 1e-6 A is some 1e-7 of it).
+    /// 4.8 s, W counted from 5.5 s), at a command inside the ranges: one decision variable in
+    /// 7 within 1e-5 of the largest component. The largest gap measured is 9e-7 of it: the
+    /// differences' own error, largest where a damper's velocity changes sign inside the
+    /// difference's step (the law's kink between rebound and compression).
     #[test]
     fn the_gradient_is_the_runs_derivative() {
         let s = scenario(&[
@@ -887,17 +889,20 @@ mod gradient_tests {
         let big = g.iter().fold(0.0f64, |m, x| m.max(x.abs()));
         assert!(big > 0.0, "a zero gradient");
         let h = 1e-6;
+        let mut worst = 0.0f64;
         for k in (0..n).step_by(7) {
             let (mut a, mut b) = (u.clone(), u.clone());
             a[k] += h;
             b[k] -= h;
             let fd = (problem.evaluate(&a, None).unwrap() - problem.evaluate(&b, None).unwrap())
                 / (2.0 * h);
+            worst = worst.max((fd - g[k]).abs() / big);
             assert!(
-                (fd - g[k]).abs() <= 1e-4 * big,
+                (fd - g[k]).abs() <= 1e-5 * big,
                 "variable {k}: adjoint {:e}, differences {fd:e} (largest component {big:e})",
                 g[k]
             );
         }
+        eprintln!("largest gap to the differences: {worst:e} of the largest component {big:e}");
     }
 }

@@ -705,14 +705,7 @@ impl ReferenceModel {
                 roll: columns(&roll),
             }
         } else {
-            let corners = [
-                [1.0, 0.0, 0.0, 0.0],
-                [0.0, 1.0, 0.0, 0.0],
-                [0.0, 0.0, 1.0, 0.0],
-                [0.0, 0.0, 0.0, 1.0],
-            ];
-            let (a, b) = self.linear_model(&corners, off);
-            let step = van_loan(&a, &b, dt);
+            let step = self.linear_step(dt, off);
             // Rows and state columns into block order: physical state k = q[k] (k < 7) or
             // q'[k - 7] goes to x[X_OF_Q[k]] or x[X_OF_QD[k - 7]].
             let to_x = |k: usize| if k < 7 { X_OF_Q[k] } else { X_OF_QD[k - 7] };

@@ -92,14 +92,20 @@ impl CurrentTable {
         (k, s)
     }
 
-    /// The slopes `(dT0/dI, dC/dI)` (N/A, N s/m/A) of the branch for the sign of `v_mps` at
-    /// `current_a` (A): those of its segment inside the table, zero at and beyond its ends.
-    fn branch_slope(&self, v_mps: f64, current_a: f64) -> (f64, f64) {
-        let (t0, c) = if v_mps >= 0.0 {
+    /// The (T0, C) columns of the branch for the sign of `v_mps`: rebound at and above zero.
+    #[inline(always)]
+    fn columns(&self, v_mps: f64) -> (&[f64; MAX_TABLE_POINTS], &[f64; MAX_TABLE_POINTS]) {
+        if v_mps >= 0.0 {
             (&self.t0_rebound_n, &self.c_rebound_nspm)
         } else {
             (&self.t0_compression_n, &self.c_compression_nspm)
-        };
+        }
+    }
+
+    /// The slopes `(dT0/dI, dC/dI)` (N/A, N s/m/A) of the branch for the sign of `v_mps` at
+    /// `current_a` (A): those of its segment inside the table, zero at and beyond its ends.
+    fn branch_slope(&self, v_mps: f64, current_a: f64) -> (f64, f64) {
+        let (t0, c) = self.columns(v_mps);
         let n = self.len.min(MAX_TABLE_POINTS);
         if n < 2 || current_a <= self.current_a[0] || current_a >= self.current_a[n - 1] {
             return (0.0, 0.0);
@@ -113,11 +119,7 @@ impl CurrentTable {
     /// beyond the table's ends, its first or last row.
     #[inline(always)]
     fn branch(&self, v_mps: f64, current_a: f64) -> (f64, f64) {
-        let (t0, c) = if v_mps >= 0.0 {
-            (&self.t0_rebound_n, &self.c_rebound_nspm)
-        } else {
-            (&self.t0_compression_n, &self.c_compression_nspm)
-        };
+        let (t0, c) = self.columns(v_mps);
         let n = self.len.min(MAX_TABLE_POINTS);
         if n < 2 || current_a <= self.current_a[0] {
             return (t0[0], c[0]);
