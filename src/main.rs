@@ -96,9 +96,13 @@ enum Command {
         /// Longest hold of each damper's command, ms.
         #[arg(long, default_value_t = 5.0)]
         block_ms: f64,
-        /// Solver iterations from each of the two starts.
+        /// Solver iterations from each start.
         #[arg(long, default_value_t = honker::bound::BoundOptions::default().iterations)]
         iterations: usize,
+        /// A command file to start a third search from (a `commands.csv` of an earlier bound, or
+        /// a controller's commands from elsewhere).
+        #[arg(long)]
+        start: Option<PathBuf>,
         /// Set a scenario key, `KEY=VALUE` (dotted key, TOML value); repeatable.
         #[arg(long = "set", value_parser = parse_set_arg)]
         set: Vec<(String, toml::Value)>,
@@ -401,10 +405,21 @@ fn dispatch(command: Command) -> Result<(), honker::Error> {
             set,
             block_ms,
             iterations,
+            start,
         } => {
+            let start = match start {
+                Some(p) => Some((
+                    format!("--start {}", p.display()),
+                    std::sync::Arc::new(
+                        mrd::control::CommandSeries::load(&p).map_err(honker::Error::Usage)?,
+                    ),
+                )),
+                None => None,
+            };
             let opts = honker::bound::BoundOptions {
                 block_s: block_ms * 1e-3,
                 iterations,
+                start,
             };
             jobs::bound(&load_with_set(&scenario, &set)?, &opts, &out)
         }

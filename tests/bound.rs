@@ -251,6 +251,19 @@ fn bad_bound_and_replay_input_is_refused_in_one_line() {
         &["`dampers`", "hysteresis"],
     );
     expect_one_line_error(
+        "a bad start",
+        &[
+            "bound",
+            "--scenario",
+            OFFROAD_1,
+            "--out",
+            out,
+            "--start",
+            "/nonexistent/c.csv",
+        ],
+        &["/nonexistent/c.csv"],
+    );
+    expect_one_line_error(
         "replay without a file",
         &[
             "run",

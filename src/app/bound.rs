@@ -52,12 +52,14 @@ pub const MAX_STEPS: u64 = 2_000_000;
 pub const ACTIVE_FORCE_WEIGHT: f64 = 1e-3;
 
 /// How the bound searches.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct BoundOptions {
     /// Longest hold of a command, s (at most [`BLOCK_S`] by default; a whole number of steps).
     pub block_s: f64,
     /// Solver iterations from each start.
     pub iterations: usize,
+    /// A command series to start a third search from (`--start FILE`), with its name.
+    pub start: Option<(String, Arc<CommandSeries>)>,
 }
 
 impl Default for BoundOptions {
@@ -65,6 +67,7 @@ impl Default for BoundOptions {
         Self {
             block_s: BLOCK_S,
             iterations: 800,
+            start: None,
         }
     }
 }
@@ -438,6 +441,22 @@ impl Problem {
         u
     }
 
+    /// A command series (a file's) on this problem's holds: each step's current as `replay`
+    /// plays it, averaged over each hold.
+    pub fn commands_of_series(&self, series: &CommandSeries) -> Vec<f64> {
+        let mut row = 0;
+        let per_step: Vec<[f64; 4]> = (0..self.steps)
+            .map(|k| {
+                let t = k as f64 * self.s.dt_s;
+                while row + 1 < series.t_s.len() && series.t_s[row + 1] <= t + 0.5 * self.s.dt_s {
+                    row += 1;
+                }
+                series.current_a[row]
+            })
+            .collect();
+        self.blocks_of(&per_step)
+    }
+
     /// The passive-equivalent command: at each step of the stock damper's run, the current of
     /// this corner's damper that gives the stock force at that velocity (its nearest in
     /// Omega), averaged over each block.
@@ -611,7 +630,8 @@ const LBFGS_MEMORY: usize = 20;
 /// replay, the active law), and for each iteration of the two searches (an iteration is a
 /// forward and a backward pass, and one or two more runs in its line search).
 pub fn most_steps(s: &Scenario, opts: &BoundOptions) -> u64 {
-    (5 + 2 * opts.iterations as u64) * s.steps()
+    let starts = 2 + opts.start.is_some() as u64;
+    (5 + starts * opts.iterations as u64) * s.steps()
 }
 
 /// The bound of `s`: the searches from both starts side by side, the best replayed.
@@ -637,19 +657,32 @@ pub fn bound_reporting(
     } else {
         ("clipped-lq", lq)
     };
-    let search = |name: &str, u0: &[f64]| {
-        let mut told = bar.share();
-        problem.search(name, u0, opts.iterations, &mut |e| told(e * steps))
-    };
-    let (a, b) = rayon::join(
-        || search("passive-equivalent", &passive_eq),
-        || search(best_name, &best_ctrl),
-    );
-    let (a, b) = (a?, b?);
+    let mut starts = vec![
+        ("passive-equivalent".to_string(), passive_eq),
+        (best_name.to_string(), best_ctrl),
+    ];
+    if let Some((name, series)) = &opts.start {
+        starts.push((name.clone(), problem.commands_of_series(series)));
+    }
+    use rayon::prelude::*;
+    let found = starts
+        .par_iter()
+        .map(|(name, u0)| {
+            let mut told = bar.share();
+            problem.search(name, u0, opts.iterations, &mut |e| told(e * steps))
+        })
+        .collect::<Result<Vec<_>, Error>>()?;
     // (a search that converged before its last iteration did less than the bar allowed for)
-    let undone = [&a, &b].map(|r| opts.iterations.saturating_sub(r.1.iterations) as u64);
-    bar.shorten((undone[0] + undone[1]) * steps);
-    let (u, _) = if b.1.w_mean < a.1.w_mean { &b } else { &a };
+    let undone: u64 = found
+        .iter()
+        .map(|r| opts.iterations.saturating_sub(r.1.iterations) as u64)
+        .sum();
+    bar.shorten(undone * steps);
+    // the lowest W, the first start on a tie
+    let (u, _) = found
+        .iter()
+        .reduce(|a, b| if b.1.w_mean < a.1.w_mean { b } else { a })
+        .expect("two starts at least");
     let replay_s = problem.replay_scenario(u);
     let replayed = crate::jobs::run(&replay_s, "replay", "reference", None, None)?;
     bar.inc(steps);
@@ -662,7 +695,7 @@ pub fn bound_reporting(
         block_s: problem.block_s(),
         variables: problem.variables(),
         commands: problem.series(u),
-        starts: vec![a.1, b.1],
+        starts: found.iter().map(|f| f.1.clone()).collect(),
         ride: replayed.ride,
         active_lq_w_mean: active.w_mean,
     })
