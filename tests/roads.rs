@@ -129,8 +129,8 @@ fn terrain_command_writes_csv_crg_png_and_plots() {
     );
     assert_eq!(
         text.lines().count(),
-        6002,
-        "rows of a 300 m profile at 5 cm"
+        6402,
+        "rows of a 300 m profile at 5 cm after its 20 m run-in, and the header"
     );
     assert!(d.join("d_psd.png").exists() && d.join("d_psd.svg").exists());
     let again = d.join("again.csv");
@@ -322,4 +322,52 @@ fn terrains_beyond_memory_or_reason_are_refused_before_any_output() {
         !d.join("t.csv").exists(),
         "the terrain command wrote its output"
     );
+}
+
+/// `honker terrain --preset` and `--class` write exactly the road a scenario with that terrain
+/// drives, its flat run-in included: the scenario on the exported CSV gives the preset's mean W
+/// to the bit (offroad-1's first 22 s, passive and clipped-lq; a class D road of 300 m).
+#[test]
+fn an_exported_terrain_is_the_road_its_scenario_drives() {
+    let dir = std::env::temp_dir().join(format!("honker-export-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let base = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenarios");
+    let text = std::fs::read_to_string(base.join("offroad-1-paper-sim.toml")).unwrap();
+    for (flags, terrain) in [
+        (
+            &["--preset", "offroad-1"][..],
+            "preset = \"offroad-1\"\nseed = 1",
+        ),
+        (
+            &["--class", "D", "--length-m", "300", "--seed", "3"][..],
+            "class = \"D\"\nlength_m = 300.0\nseed = 3",
+        ),
+    ] {
+        let csv = dir.join(format!("{}.csv", flags[1]));
+        let mut args = vec!["terrain", "--out", csv.to_str().unwrap()];
+        args.extend_from_slice(flags);
+        let (ok, err) = run_cli(&args);
+        assert!(ok, "{err}");
+        let own = text.replace("preset = \"offroad-1\"\nseed = 1", terrain);
+        let from_file = text.replace(
+            "preset = \"offroad-1\"\nseed = 1",
+            &format!("file = {:?}", csv.to_str().unwrap()),
+        );
+        for controller in ["passive", "clipped-lq"] {
+            let w = |t: &str| {
+                let mut s = honker::scenario::Scenario::parse("export.toml", t, &base).unwrap();
+                s.duration_s = 22.0;
+                honker::jobs::run(&s, controller, "reference", None, None)
+                    .unwrap()
+                    .ride
+                    .w_mean
+            };
+            let (a, b) = (w(&own), w(&from_file));
+            assert_eq!(
+                a.to_bits(),
+                b.to_bits(),
+                "{flags:?}, {controller}: mean W {a} from the terrain table, {b} from its export"
+            );
+        }
+    }
 }

@@ -35,6 +35,10 @@ pub struct TerrainArgs {
     /// Seed of the random phases.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// Flat run-in before the road, m (default: a scenario's, 20 m, so that the file is the road
+    /// a scenario with the same terrain drives).
+    #[arg(long, allow_negative_numbers = true)]
+    pub run_in_m: Option<f64>,
     /// Output file: .csv, .crg or .png.
     #[arg(long)]
     pub out: PathBuf,
@@ -130,11 +134,15 @@ fn spec(a: &TerrainArgs) -> Result<TerrainSpec, Error> {
         }
     }
     t.insert("dx_m".into(), toml::Value::Float(a.dx_m));
-    t.insert("run_in_m".into(), toml::Value::Float(0.0));
+    if let Some(r) = a.run_in_m {
+        t.insert("run_in_m".into(), toml::Value::Float(r));
+    }
     t.insert("seed".into(), toml::Value::Integer(a.seed as i64));
     TerrainSpec::from_table(&t, "honker terrain", Path::new(".")).map_err(|e: FieldError| {
         let flag = match e.field.as_str() {
-            k @ ("class" | "preset" | "length_m" | "dx_m" | "seed") => k.replace('_', "-"),
+            k @ ("class" | "preset" | "length_m" | "dx_m" | "seed" | "run_in_m") => {
+                k.replace('_', "-")
+            }
             k => k.to_string(),
         };
         Error::Usage(format!("--{flag}: {}", e.message))

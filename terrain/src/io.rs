@@ -1,6 +1,7 @@
 //! Import and export: CSV profiles, 16-bit PNG heightmaps (OpenCRG in [`crate::crg`]).
 //!
-//! - CSV: header `x_m,z_left_m,z_right_m`, one row per sample, evenly spaced in x.
+//! - CSV: header `x_m,z_left_m,z_right_m`, one row per sample, evenly spaced in x; written in
+//!   each number's shortest exact decimal, so that a profile read back is the same to the bit.
 //! - PNG: 16-bit greyscale; columns are x (driving direction), rows are y from the left edge
 //!   (top) to the right edge (bottom). The scale is recorded in `tEXt` chunks `x0_m`, `dx_m`,
 //!   `dy_m`, `z_min_m`, `z_max_m`: height = z_min + pixel / 65535 (z_max - z_min).
@@ -24,9 +25,9 @@ pub fn write_csv(p: &Profile, path: &Path) -> Result<(), TerrainError> {
     for k in 0..p.len() {
         let x = p.x0_m + k as f64 * p.dx_m;
         w.write_record([
-            format!("{x:.6}"),
-            format!("{:.9}", p.left_m[k]),
-            format!("{:.9}", p.right_m[k]),
+            format!("{x}"),
+            format!("{}", p.left_m[k]),
+            format!("{}", p.right_m[k]),
         ])
         .map_err(io)?;
     }
