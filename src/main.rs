@@ -31,8 +31,8 @@ enum Command {
         /// Scenario file (TOML).
         #[arg(long)]
         scenario: PathBuf,
-        /// Controller: passive, wheel-load, clipped-lq, mpc, soft, firm, skyhook, groundhook,
-        /// hybrid, or replay (a command file, `--commands`).
+        /// Controller: passive, wheel-load, clipped-lq, mpc, nmpc, soft, firm, skyhook,
+        /// groundhook, hybrid, or replay (a command file, `--commands`).
         #[arg(long, default_value = "wheel-load")]
         controller: String,
         /// The command file `--controller replay` plays (CSV `t_s,current_fl_a,..,current_rr_a`;

@@ -207,3 +207,37 @@ fn a_look_ahead_sensor_previews_the_front_axle() {
     .to_string();
     assert!(e.contains("sensors.look_ahead_m"), "{e}");
 }
+
+/// `nmpc` with a look-ahead road sensor 5 m ahead of the front axle (2 mm of noise) on the
+/// three judged roads (60 s, paper-sim, the coil lag on): within 10 % of `honker bound`'s best
+/// admissible command found with the whole road known (0.0415, 0.0348, 0.0515, measured by
+/// `cargo run --release --example preview`), and pinned at its own measured figures (0.638,
+/// 0.655, 0.699 x passive) within 2 % either way; always below `clipped-lq` with the same sensor.
+#[test]
+fn nmpc_with_a_look_ahead_sensor_comes_within_a_tenth_of_the_bound() {
+    let sensor = [
+        "sensors.look_ahead_m=5.0",
+        "sensors.look_ahead_noise_m=0.002",
+    ];
+    for (road, bound, pinned) in [
+        ("offroad-1", 0.0415, 0.638),
+        ("offroad-2", 0.0348, 0.655),
+        ("class-c-60kmh", 0.0515, 0.699),
+    ] {
+        let file = format!("scenarios/{road}-paper-sim.toml");
+        let passive = w_mean(&scenario(&file, &[]), "passive");
+        let s = scenario(&file, &sensor);
+        let w = w_mean(&s, "nmpc");
+        let lq = w_mean(&s, "clipped-lq");
+        let ratio = w / passive;
+        let msg = format!(
+            "{road}: nmpc {w:.5} ({ratio:.4} x passive {passive:.5}), clipped-lq {lq:.5}, bound {bound}"
+        );
+        assert!(w <= 1.10 * bound, "{msg}: not within 10 % of the bound");
+        assert!(
+            (ratio / pinned - 1.0).abs() <= 0.02,
+            "{msg}: pinned at {pinned} (2 %)"
+        );
+        assert!(w < lq, "{msg}");
+    }
+}

@@ -98,7 +98,12 @@ fn peak_mb(s: &serde_json::Value) -> f64 {
 
 #[test]
 fn an_hour_off_road_on_the_reference_model_with_every_controller() {
-    for c in mrd::control::CONTROLLER_NAMES {
+    // (nmpc's hour would take some five minutes at its 11x real time; its plans are the same
+    // prediction every 10 ms, held to its minute on roads in tests/controllers_on_roads.rs)
+    for c in mrd::control::CONTROLLER_NAMES
+        .iter()
+        .filter(|&&c| c != "nmpc")
+    {
         let s = run("reference", 3600.0, c, "reference");
         check_hour(&s, &format!("{c} on reference"));
     }

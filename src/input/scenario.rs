@@ -290,6 +290,9 @@ struct ControllerToml {
     mpc_block_steps: Option<usize>,
     mpc_horizon: Option<usize>,
     mpc_constrained_blocks: Option<usize>,
+    nmpc_step_steps: Option<usize>,
+    nmpc_horizon_s: Option<f64>,
+    nmpc_iterations: Option<usize>,
 }
 
 #[derive(Deserialize, Debug, Clone, Default)]
@@ -862,6 +865,16 @@ impl ControllerToml {
                 self.mpc_constrained_blocks,
                 &mut c.mpc_constrained_blocks,
             ),
+            (
+                "nmpc_step_steps",
+                self.nmpc_step_steps,
+                &mut c.nmpc_step_steps,
+            ),
+            (
+                "nmpc_iterations",
+                self.nmpc_iterations,
+                &mut c.nmpc_iterations,
+            ),
         ] {
             if let Some(v) = val {
                 if !(1..=1000).contains(&v) {
@@ -869,6 +882,9 @@ impl ControllerToml {
                 }
                 *slot = v;
             }
+        }
+        if let Some(v) = self.nmpc_horizon_s {
+            c.nmpc_horizon_s = f.within("nmpc_horizon_s", v, 0.005, 2.0, "s")?;
         }
         let most = mrd::control::mpc::MAX_CONSTRAINED_BLOCKS;
         if c.mpc_constrained_blocks > most {

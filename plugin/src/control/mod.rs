@@ -9,21 +9,25 @@
 //! [`Controller::step`] does the rest the same way for all of them: a corner whose sensors are
 //! not all finite goes to its damper's fail-safe current (0 A) and counts a fault, the demand is
 //! projected onto Omega, and the current is found by the inverse law, holding the last current
-//! where the velocity is too small to tell. A step allocates nothing and never panics.
+//! where the velocity is too small to tell. A step allocates nothing (`nmpc`: its solver one
+//! workspace a plan) and never panics.
 //!
 //! Shipped: [`WheelLoad`] (the paper's), [`Passive`], [`ConstantCurrent`] (`soft` 0 A, `firm` 2 A),
 //! [`Skyhook`], [`Groundhook`], [`Hybrid`], the model-based [`ClippedLq`] ([`lq`]) and [`Mpc`], and
-//! [`Replay`], which plays a command series (`honker bound`'s, or one brought from elsewhere). Build one by name with [`controller_by_name`].
+//! [`Nmpc`] (nonlinear MPC: the damper law and Omega at every predicted step, the road from a
+//! look-ahead sensor), and [`Replay`], which plays a command series (`honker bound`'s, or one brought from elsewhere). Build one by name with [`controller_by_name`].
 
 mod baselines;
 pub mod lq;
 pub mod mpc;
+pub mod nmpc;
 pub mod replay;
 mod wheel_load;
 
 pub use baselines::{ConstantCurrent, Groundhook, Hybrid, Passive, Skyhook, SkyhookMode};
 pub use lq::{ClippedLq, LqConfig};
 pub use mpc::{Mpc, MpcConfig};
+pub use nmpc::{Nmpc, NmpcConfig};
 pub use replay::{CommandSeries, Replay};
 pub use wheel_load::{SeatMass, WheelLoad, WheelLoadConfig};
 
@@ -340,6 +344,12 @@ pub struct ControllerConfig {
     pub mpc_horizon: usize,
     /// Leading blocks of `mpc`'s plan boxed by Omega at today's velocities.
     pub mpc_constrained_blocks: usize,
+    /// Physics steps per plan step of `nmpc`.
+    pub nmpc_step_steps: usize,
+    /// `nmpc`'s horizon, s.
+    pub nmpc_horizon_s: f64,
+    /// `nmpc`'s solver iterations a plan.
+    pub nmpc_iterations: usize,
 }
 
 impl Default for ControllerConfig {
@@ -359,16 +369,20 @@ impl Default for ControllerConfig {
             mpc_block_steps: MpcConfig::default().block_steps,
             mpc_horizon: MpcConfig::default().horizon,
             mpc_constrained_blocks: MpcConfig::default().constrained_blocks,
+            nmpc_step_steps: NmpcConfig::default().step_steps,
+            nmpc_horizon_s: NmpcConfig::default().horizon_s,
+            nmpc_iterations: NmpcConfig::default().iterations,
         }
     }
 }
 
 /// Names [`controller_by_name`] knows.
-pub const CONTROLLER_NAMES: [&str; 9] = [
+pub const CONTROLLER_NAMES: [&str; 10] = [
     "passive",
     "wheel-load",
     "clipped-lq",
     "mpc",
+    "nmpc",
     "soft",
     "firm",
     "skyhook",
@@ -394,6 +408,12 @@ pub fn try_controller_by_name(
             block_steps: cfg.mpc_block_steps,
             horizon: cfg.mpc_horizon,
             constrained_blocks: cfg.mpc_constrained_blocks,
+        })?),
+        "nmpc" => Box::new(Nmpc::new(NmpcConfig {
+            lq: cfg.lq,
+            step_steps: cfg.nmpc_step_steps,
+            horizon_s: cfg.nmpc_horizon_s,
+            iterations: cfg.nmpc_iterations,
         })?),
         "passive" => Box::new(Passive::new(cfg.passive_c_nspm)),
         "wheel-load" => Box::new(WheelLoad::new(cfg.wheel_load)),

@@ -349,6 +349,11 @@ impl AppliedForces {
         }
     }
 
+    /// The effective coil currents now, A (the lag's, from the commands).
+    pub fn current_a(&self) -> [f64; CORNERS] {
+        [0, 1, 2, 3].map(|i| self.lag[i].current_a)
+    }
+
     /// Back to 0 A and no force.
     pub fn reset(&mut self) {
         self.force_n = [0.0; CORNERS];
@@ -418,6 +423,11 @@ impl ModelFront {
     ) {
         apply_demands(s, dampers, &healthy_corners(s), demands, out);
         self.applied(s, dampers, out);
+    }
+
+    /// The effective coil currents now, A.
+    pub fn applied_current_a(&self) -> [f64; CORNERS] {
+        self.applied.current_a()
     }
 
     /// The estimated change of each tyre load, N.
