@@ -1,4 +1,4 @@
-//! What a look-ahead road sensor is worth: `clipped-lq`'s mean W against the sensor's range
+//! What a look-ahead road sensor is worth: `clipped-lq`'s and `nmpc`'s mean W against its range
 //! ahead of the front axle (0, 1, 2, 5, 10 m; 2 mm of noise), on the three judged roads with
 //! `paper-sim` dampers on all four corners and the coil lag, beside the stock damper and the
 //! bound of `honker bound` (the best admissible command found with the whole road known). A
@@ -8,7 +8,8 @@
 //!
 //! (`docs/preview.png` and `.svg`: mean W as a fraction of passive against the range, the bound
 //! of each road dashed). The rear axle is previewed from the front's road in every run; with a
-//! sensor the controller's preview reaches over the sensor's whole range (`lq_preview_s`).
+//! sensor `clipped-lq`'s preview reaches over the sensor's whole range (`lq_preview_s`), and
+//! `nmpc`'s horizon over it (up to 1.5 s).
 
 use std::path::{Path, PathBuf};
 
@@ -18,6 +19,8 @@ use rayon::prelude::*;
 const ROADS: [&str; 3] = ["offroad-1", "offroad-2", "class-c-60kmh"];
 /// Look-ahead ranges, m.
 const RANGES_M: [f64; 5] = [0.0, 1.0, 2.0, 5.0, 10.0];
+/// The controllers that use a look-ahead sensor.
+const CONTROLLERS: [&str; 2] = ["clipped-lq", "nmpc"];
 /// The sensor's noise, m.
 const NOISE_M: f64 = 0.002;
 
@@ -43,10 +46,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .unwrap_or_else(|| PathBuf::from("out/preview"));
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     println!(
-        "| road | passive | {} | bound |",
+        "| road | controller | passive | {} | bound |",
         RANGES_M.map(|r| format!("{r} m")).join(" | ")
     );
-    println!("|---|---|{}---|", "---|".repeat(RANGES_M.len()));
+    println!("|---|---|---|{}---|", "---|".repeat(RANGES_M.len()));
     let mut lines = Vec::new();
     for road in ROADS {
         let base = scenario(root, road, &[])?;
@@ -58,11 +61,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let passive = honker::jobs::run(&base, "passive", "reference", None, None)?
             .ride
             .w_mean;
+        let cases: Vec<(&str, f64)> = CONTROLLERS
+            .iter()
+            .flat_map(|&c| RANGES_M.iter().map(move |&r| (c, r)))
+            .collect();
         let (runs, bound) = rayon::join(
             || {
-                RANGES_M
+                cases
                     .par_iter()
-                    .map(|&r| {
+                    .map(|&(c, r)| {
                         let sets = if r > 0.0 {
                             vec![
                                 format!("sensors.look_ahead_m={r:?}"),
@@ -73,7 +80,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                             Vec::new()
                         };
                         let s = scenario(root, road, &sets).expect("the road's scenario");
-                        honker::jobs::run(&s, "clipped-lq", "reference", None, None)
+                        honker::jobs::run(&s, c, "reference", None, None)
                             .map(|r| r.ride.w_mean)
                             .unwrap_or(f64::NAN)
                     })
@@ -82,22 +89,25 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             || honker::bound::bound(&base, &p, &honker::bound::BoundOptions::default()),
         );
         let bound = bound?.optimum_upper_w_mean;
-        let cells: Vec<String> = runs
-            .iter()
-            .map(|w| format!("{w:.4} ({:.3})", w / passive))
-            .collect();
-        println!(
-            "| {road} | {passive:.4} | {} | {bound:.4} ({:.3}) |",
-            cells.join(" | "),
-            bound / passive
-        );
-        let pts: Vec<(f64, f64)> = RANGES_M
-            .iter()
-            .zip(&runs)
-            .map(|(&r, w)| (r, w / passive))
-            .collect();
+        for (ci, c) in CONTROLLERS.iter().enumerate() {
+            let runs = &runs[ci * RANGES_M.len()..(ci + 1) * RANGES_M.len()];
+            let cells: Vec<String> = runs
+                .iter()
+                .map(|w| format!("{w:.4} ({:.3})", w / passive))
+                .collect();
+            println!(
+                "| {road} | {c} | {passive:.4} | {} | {bound:.4} ({:.3}) |",
+                cells.join(" | "),
+                bound / passive
+            );
+            let pts: Vec<(f64, f64)> = RANGES_M
+                .iter()
+                .zip(runs)
+                .map(|(&r, w)| (r, w / passive))
+                .collect();
+            lines.push((format!("{c}, {road}"), pts));
+        }
         let flat = vec![(0.0, bound / passive), (10.0, bound / passive)];
-        lines.push((format!("clipped-lq, {road}"), pts));
         lines.push((format!("bound, {road}"), flat));
     }
     lines.push(("stock damper".to_string(), vec![(0.0, 1.0), (10.0, 1.0)]));

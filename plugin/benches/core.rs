@@ -99,6 +99,38 @@ fn bench(c: &mut Criterion) {
 
 /// The `mpc` design (estimator, condensed problem, solver set-up) at the default horizon and at
 /// a long one: the free blocks' elimination is a recursion, so the set-up grows with the horizon.
+/// `nmpc` as a road scenario with a 5 m look-ahead sensor builds it (15 km/h: a plan of 1.2 s
+/// every 10 ms), on paper-sim: the time a step on average over whole plans.
+fn nmpc(c: &mut Criterion) {
+    let mut cfg = ControllerConfig::default();
+    cfg.lq.rear_preview = true;
+    cfg.lq.look_ahead_m = 5.0;
+    let d = law("paper-sim");
+    let corners = [d.clone(), d.clone(), d.clone(), d.clone()];
+    let mut ctrl = controller_by_name("nmpc", &cfg).unwrap();
+    let mut out = Command::default();
+    let table: Vec<Sensors> = (0..1024)
+        .map(|k| Sensors {
+            road_ahead_m: Some([0.01 * (k as f64 * 0.01).sin(); 2]),
+            ..sensors(k)
+        })
+        .collect();
+    let mut k = 0usize;
+    let mut g = c.benchmark_group("nmpc");
+    g.sample_size(20);
+    g.bench_function(
+        "controller step, 4 corners: nmpc, 5 m look-ahead, on paper-sim",
+        |b| {
+            b.iter(|| {
+                k = (k + 1) & 1023;
+                ctrl.step(black_box(&table[k]), &corners, &mut out);
+                black_box(&out);
+            })
+        },
+    );
+    g.finish();
+}
+
 fn design(c: &mut Criterion) {
     let mut g = c.benchmark_group("mpc design");
     g.sample_size(10);
@@ -114,5 +146,5 @@ fn design(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench, design);
+criterion_group!(benches, bench, design, nmpc);
 criterion_main!(benches);
