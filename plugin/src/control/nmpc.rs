@@ -223,11 +223,6 @@ impl Nmpc {
         self.pred.n / self.pred.per
     }
 
-    /// Plans whose solver failed so far.
-    pub fn solver_failures(&self) -> u64 {
-        self.failures
-    }
-
     /// The front road (m) `j` physics steps from now (`j >= 1`): the look-ahead reading for
     /// that step where there is one, else the estimate now.
     fn front_at(&self, j: usize, now: [f64; 2]) -> [f64; 2] {
@@ -404,7 +399,15 @@ impl Nmpc {
                 }
                 std::mem::swap(&mut self.plan, &mut self.work);
             }
-            _ => self.failures += 1,
+            _ => {
+                if self.failures == 0 {
+                    log::warn!(
+                        "nmpc: a plan's solver failed (a prediction that is not finite): the last \
+                         plan is held, a step on"
+                    );
+                }
+                self.failures += 1;
+            }
         }
         self.held = [self.plan[0], self.plan[1], self.plan[2], self.plan[3]];
     }
