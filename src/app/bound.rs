@@ -818,13 +818,20 @@ pub fn active(
     s.noise = Default::default();
     s.controller.lq.force_weight = ACTIVE_FORCE_WEIGHT;
     let road = crate::road_for(&s, p)?;
-    let mut plant = ReferenceModel::new(*p, road.clone(), [s.seat_x_m, s.seat_y_m])
+    // the law designed on the nominal vehicle, the plant the scenario's `[plant]`
+    let plant_p = s.plant.vehicle(p);
+    let mut plant = ReferenceModel::new(plant_p, road.clone(), [s.seat_x_m, s.seat_y_m])
         .with_integrator(s.reference_integrator);
     let mut lq = s.controller.lq;
     lq.vehicle = *p;
     let n = (preview_s / s.dt_s).round() as usize;
     let law = ActiveLq::new(&lq, n).map_err(Error::Failed)?;
-    let mut metrics = RideMetrics::new(p.q_st_n(), p.static_tyre_load_n(), s.settle_s, s.dt_s);
+    let mut metrics = RideMetrics::new(
+        plant_p.q_st_n(),
+        plant_p.static_tyre_load_n(),
+        s.settle_s,
+        s.dt_s,
+    );
     // the road under the wheels now and over the next n steps
     let mut ahead = RoadAhead::with_increments(&road, p, 0.0, s.dt_s, n, law.a_road());
     let steps = s.steps();
