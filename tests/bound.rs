@@ -209,6 +209,21 @@ fn bad_bound_and_replay_input_is_refused_in_one_line() {
     let d = tmp("bad");
     let out = d.join("o");
     let out = out.to_str().unwrap();
+    for it in ["0", "1000000"] {
+        expect_one_line_error(
+            it,
+            &[
+                "bound",
+                "--scenario",
+                OFFROAD_1,
+                "--out",
+                out,
+                "--iterations",
+                it,
+            ],
+            &["--iterations"],
+        );
+    }
     for (tag, ms, needle) in [("zero", "0", "--block-ms"), ("nan", "NaN", "--block-ms")] {
         expect_one_line_error(
             tag,

@@ -72,6 +72,22 @@ impl Default for BoundOptions {
     }
 }
 
+/// The most solver iterations a start may take (each one some runs of the whole window).
+pub const MAX_ITERATIONS: usize = 100_000;
+
+impl BoundOptions {
+    /// Refuse a search of no iterations, or of more than [`MAX_ITERATIONS`].
+    pub fn check(&self) -> Result<(), Error> {
+        if !(1..=MAX_ITERATIONS).contains(&self.iterations) {
+            return Err(Error::Usage(format!(
+                "--iterations: must be from 1 to {MAX_ITERATIONS}, found {}",
+                self.iterations
+            )));
+        }
+        Ok(())
+    }
+}
+
 /// One start of the search.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct Start {
@@ -646,6 +662,7 @@ pub fn bound_reporting(
     opts: &BoundOptions,
     bar: &crate::progress::Progress,
 ) -> Result<Bound, Error> {
+    opts.check()?;
     let problem = Problem::new(s, p, opts.block_s)?;
     let steps = s.steps();
     let passive_eq = problem.passive_equivalent()?;

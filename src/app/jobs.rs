@@ -416,7 +416,8 @@ pub fn bound(s: &Scenario, opts: &crate::bound::BoundOptions, out: &Path) -> Res
     params
         .check()
         .map_err(|e| Error::Usage(format!("vehicle: {e}")))?;
-    // a bad window or damper is refused before any output
+    // bad options, a bad window or damper are refused before any output
+    opts.check()?;
     crate::bound::Problem::new(s, &params, opts.block_s)?;
     let steps = s.steps();
     let bar = crate::progress::Progress::new(
