@@ -239,32 +239,26 @@ fn bad_bound_and_replay_input_is_refused_in_one_line() {
             &[needle],
         );
     }
-    expect_one_line_error(
-        "too long",
-        &[
-            "bound",
-            "--scenario",
-            OFFROAD_1,
-            "--out",
-            out,
-            "--set",
+    for (tag, set, needles) in [
+        (
+            "too long",
             "duration_s=3600",
-        ],
-        &["offroad-1-paper-sim.toml", "`duration_s`", "at most"],
-    );
-    expect_one_line_error(
-        "hysteresis",
-        &[
-            "bound",
-            "--scenario",
-            OFFROAD_1,
-            "--out",
-            out,
-            "--set",
+            &["offroad-1-paper-sim.toml", "`duration_s`", "at most"][..],
+        ),
+        (
+            "hysteresis",
             "dampers.front=\"spencer-bouc-wen\"",
-        ],
-        &["`dampers`", "hysteresis"],
-    );
+            &["`dampers`", "hysteresis"][..],
+        ),
+        (
+            "a delay",
+            "plant.command_delay_s=0.02",
+            &["`plant.command_delay_s`"][..],
+        ),
+    ] {
+        let args = ["bound", "--scenario", OFFROAD_1, "--out", out, "--set", set];
+        expect_one_line_error(tag, &args, needles);
+    }
     expect_one_line_error(
         "a bad start",
         &[

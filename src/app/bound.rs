@@ -477,7 +477,7 @@ impl Problem {
     /// this corner's damper that gives the stock force at that velocity (its nearest in
     /// Omega), averaged over each block.
     pub fn passive_equivalent(&self) -> Result<Vec<f64>, Error> {
-        let rows = self.rows_of("passive")?;
+        let (rows, _) = self.rows_of("passive")?;
         let c = self.s.controller.passive_c_nspm;
         let mut hold = [0.0; 4];
         let per_step: Vec<[f64; 4]> = rows
@@ -496,11 +496,9 @@ impl Problem {
     /// A controller's own commands (its commanded currents, undone from the lag's effective
     /// ones), averaged over each block, and its mean W.
     pub fn commands_of(&self, controller: &str) -> Result<(Vec<f64>, f64), Error> {
-        let mut mem = crate::sim::MemoryRecorder::new(1);
-        let sum = crate::jobs::run(&self.s, controller, "reference", None, Some(&mut mem))?;
+        let (rows, w_mean) = self.rows_of(controller)?;
         let mut last = [0, 1, 2, 3].map(|i| self.laws[i].fail_safe_current());
-        let commanded: Vec<[f64; 4]> = mem
-            .rows
+        let commanded: Vec<[f64; 4]> = rows
             .iter()
             .map(|r| {
                 let mut c = [0.0; 4];
@@ -512,13 +510,14 @@ impl Problem {
                 c
             })
             .collect();
-        Ok((self.blocks_of(&commanded), sum.ride.w_mean))
+        Ok((self.blocks_of(&commanded), w_mean))
     }
 
-    fn rows_of(&self, controller: &str) -> Result<Vec<crate::sim::Row>, Error> {
+    /// `controller`'s run of the scenario as `honker run` makes it: every step's row, mean W.
+    fn rows_of(&self, controller: &str) -> Result<(Vec<crate::sim::Row>, f64), Error> {
         let mut mem = crate::sim::MemoryRecorder::new(1);
-        crate::jobs::run(&self.s, controller, "reference", None, Some(&mut mem))?;
-        Ok(mem.rows)
+        let sum = crate::jobs::run(&self.s, controller, "reference", None, Some(&mut mem))?;
+        Ok((mem.rows, sum.ride.w_mean))
     }
 
     /// PANOC from `u0` for `iterations` iterations; `progress` is told the iterations done. The
