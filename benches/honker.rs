@@ -7,7 +7,7 @@ use honker::plant::Plant;
 use honker::reference::{Integrator, ReferenceModel};
 use honker::scenario::Scenario;
 
-/// The command line's allocator, so that the figures are the ones `honker run` sees.
+/// The system's allocator, with mimalloc for over-aligned blocks ([`honker::allocator`]).
 #[global_allocator]
 static ALLOCATOR: honker::allocator::Allocator = honker::allocator::Allocator;
 

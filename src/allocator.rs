@@ -1,14 +1,5 @@
-//! The process's allocator for the command line, the viewer and the benchmarks: the system's,
-//! but for blocks aligned past its own 16 bytes, which mimalloc serves.
-//!
-//! rapier's solver allocates one block aligned to a cache line every step (its stage
-//! synchroniser's per-worker cursors, built afresh each step). glibc's aligned path
-//! (`posix_memalign`: a larger block split, the pieces freed, the fast bins consolidated) costs
-//! some 600 instructions a step of the rapier Honker's 24 900, and the rapier paper case's loop
-//! runs 1.06-1.09 times as fast with this allocator (benches/README.md). mimalloc for every
-//! block made the reference model's whole runs slower and their peak memory two to three
-//! times; here it serves a handful of blocks, and without transparent huge pages (its `no_thp`
-//! build) its arena adds under a megabyte to the peak.
+//! The process's allocator: the system's, with mimalloc for blocks aligned past 16 bytes, which
+//! rapier's solver asks for every step and glibc serves slowly (a rapier run's loop gains some 8 %).
 //!
 //! A bevy project embedding the plugin can declare it the same way:
 //!

@@ -296,7 +296,7 @@ fn sweep(
     Ok(())
 }
 
-/// The system's allocator, but mimalloc's for over-aligned blocks ([`honker::allocator`]).
+/// The system's allocator, with mimalloc for over-aligned blocks ([`honker::allocator`]).
 #[global_allocator]
 static ALLOCATOR: honker::allocator::Allocator = honker::allocator::Allocator;
 

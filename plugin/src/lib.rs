@@ -32,7 +32,6 @@ pub mod damper;
 pub mod metrics;
 pub mod monitor;
 pub mod origin;
-mod select;
 pub mod suspension;
 pub mod urdf;
 pub mod vehicle;

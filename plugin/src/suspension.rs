@@ -380,9 +380,7 @@ impl Corners<'_> {
     #[inline(always)]
     fn step<L: DamperLaw>(&mut self, laws: [&mut L; CORNERS], dt: f64) {
         let mut v = [0.0; CORNERS];
-        // (The currents kept in registers, stored into the output once: read back from the
-        // output after four separate stores, the copy stalled on them, and the paper case's
-        // loop ran 6 % slower for 3 % fewer instructions.)
+        // (The currents gathered here and stored into the output once.)
         let mut current = [0.0; CORNERS];
         for i in 0..CORNERS {
             let x = self.truth.corners[i].damper_velocity_mps;

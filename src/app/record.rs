@@ -95,116 +95,12 @@ fn floats(r: &Row) -> [f64; 23] {
     v
 }
 
-/// An earlier run's time series renamed aside by [`create_fresh`], removed on a thread of its own
-/// at the end of a short run or once a long one has gone on for [`OldFile::REMOVE_AFTER`]
-/// ([`OldFile::remove_once_long`]): freeing its pages beside the paper case's 3 ms loop slowed
-/// it by some 5 % (its loop figure, 21 runs each alternated twice: median 3 243x against
-/// 3 419x), beside a long run's it is nothing, and a long run stopped by a signal (Ctrl-C, which
-/// runs no destructor) leaves no old file behind. Dropping it waits for the removal (or removes
-/// the file, if never asked).
-#[derive(Default)]
-struct OldFile {
-    aside: Option<std::path::PathBuf>,
-    /// When the run began (the file was created).
-    since: Option<std::time::Instant>,
-    removal: Option<std::thread::JoinHandle<()>>,
-}
-
-impl OldFile {
-    /// How long a run goes on before the old file is removed beside it.
-    const REMOVE_AFTER: std::time::Duration = std::time::Duration::from_millis(100);
-
-    /// Start removing the old file on a thread of its own.
-    fn remove(&mut self) {
-        if let Some(aside) = self.aside.take() {
-            self.removal = Some(std::thread::spawn(move || {
-                let _ = std::fs::remove_file(aside);
-            }));
-        }
-    }
-
-    /// [`Self::remove`] once the run has gone on for [`Self::REMOVE_AFTER`] (a clock read a
-    /// call until then).
-    fn remove_once_long(&mut self) {
-        if self.aside.is_some()
-            && self
-                .since
-                .is_some_and(|t| t.elapsed() >= Self::REMOVE_AFTER)
-        {
-            self.remove();
-        }
-    }
-}
-
-impl Drop for OldFile {
-    fn drop(&mut self) {
-        // (a removal that fails leaves a hidden file beside the new one, nothing worse)
-        if let Some(aside) = self.aside.take() {
-            let _ = std::fs::remove_file(aside);
-        }
-        if let Some(t) = self.removal.take() {
-            let _ = t.join();
-        }
-    }
-}
-
-/// Create (truncate) a time series' file. An earlier run's file of the same name that could be
-/// truncated (a regular file, writable, with no other links) is renamed aside instead, to be
-/// removed later ([`OldFile`]): truncating it frees its pages in the run's thread, and ext4
-/// then writes the new file out as it is closed (its `auto_da_alloc` for a file rewritten in
-/// place), together some 8 ms of the paper case's 26 ms (the whole process with its CSV, 11
-/// runs each: 34.1 ms into the folder of the run before, 26.3 ms into a fresh one). The new
-/// file has the old one's permissions.
-fn create_fresh(path: &Path) -> std::io::Result<(std::fs::File, OldFile)> {
-    use std::sync::atomic::{AtomicU64, Ordering};
-    static ASIDE: AtomicU64 = AtomicU64::new(0);
-    let replaceable = std::fs::symlink_metadata(path).ok().filter(|m| {
-        #[cfg(unix)]
-        let single = std::os::unix::fs::MetadataExt::nlink(m) == 1;
-        #[cfg(not(unix))]
-        let single = false;
-        m.file_type().is_file()
-            && single
-            && std::fs::OpenOptions::new().write(true).open(path).is_ok()
-    });
-    if let Some(m) = replaceable {
-        let name = path.file_name().unwrap_or_default().to_string_lossy();
-        let aside = path.with_file_name(format!(
-            ".{name}.old-{}-{}",
-            std::process::id(),
-            ASIDE.fetch_add(1, Ordering::Relaxed)
-        ));
-        if std::fs::rename(path, &aside).is_ok() {
-            let created = std::fs::File::create(path)
-                .and_then(|f| f.set_permissions(m.permissions()).map(|()| f));
-            let f = match created {
-                Ok(f) => f,
-                Err(e) => {
-                    // (the old file back where it was, as a failed truncation leaves it)
-                    let _ = std::fs::rename(&aside, path);
-                    return Err(e);
-                }
-            };
-            let old = OldFile {
-                aside: Some(aside),
-                since: Some(std::time::Instant::now()),
-                removal: None,
-            };
-            return Ok((f, old));
-        }
-    }
-    Ok((std::fs::File::create(path)?, OldFile::default()))
-}
-
 /// Streams rows to a CSV file: each number in the shortest decimal that reads back to the same
-/// `f64` (`zmij`, Zverovich's algorithm: the digits ryu gives, about twice as fast), no per-row
-/// allocation. Rows are gathered until 4 096 are waiting (the run loop hands
+/// `f64` (`zmij`: the digits ryu gives), no per-row allocation. Rows are gathered until 4 096 are waiting (the run loop hands
 /// over small batches, which stay in its core's cache), then formatted in blocks of rows on the
 /// rayon pool and written in order, so the file is the same whatever the threads and batches.
 pub struct CsvRecorder {
     w: std::io::BufWriter<std::fs::File>,
-    /// The run before's file of this name, being removed.
-    old: OldFile,
     /// Rows handed over and not yet formatted.
     pending: Vec<Row>,
     /// Whether the pending rows are formatted on the rayon pool ([`Recorder::set_parallel`]).
@@ -221,13 +117,11 @@ const CSV_PENDING_ROWS: usize = 4 * CSV_BLOCK_ROWS;
 impl CsvRecorder {
     /// Create (truncate) a CSV file and write its header.
     pub fn create(path: &Path) -> std::io::Result<Self> {
-        let (f, old) = create_fresh(path)?;
-        let mut w = std::io::BufWriter::with_capacity(1 << 16, f);
+        let mut w = std::io::BufWriter::with_capacity(1 << 16, std::fs::File::create(path)?);
         w.write_all(CSV_HEADER.join(",").as_bytes())?;
         w.write_all(b"\n")?;
         Ok(Self {
             w,
-            old,
             pending: Vec::with_capacity(CSV_PENDING_ROWS),
             parallel: true,
             blocks: Vec::new(),
@@ -273,39 +167,9 @@ impl CsvRecorder {
     }
 }
 
-/// The longest line a row gives, bytes: 23 numbers of at most 24 characters (zmij's longest)
-/// with their commas, four fault flags with theirs, the count and the newline.
-const CSV_LINE_MAX: usize = 23 * 25 + 4 * 2 + 2;
-
-/// `src` (at most 24 bytes) written into `line` at `at`; returns where it ends. Two fixed-size
-/// copies that overlap instead of one of `src.len()` bytes: a number's few bytes copied by a
-/// call to the C library's `memcpy` took about a quarter of the formatting's time.
-#[inline(always)]
-fn put(line: &mut [u8; CSV_LINE_MAX], at: usize, src: &[u8]) -> usize {
-    #[inline(always)]
-    fn two<const K: usize>(dst: &mut [u8], src: &[u8]) {
-        let n = src.len();
-        let head: [u8; K] = src[..K].try_into().expect("K bytes");
-        let tail: [u8; K] = src[n - K..].try_into().expect("K bytes");
-        dst[..K].copy_from_slice(&head);
-        dst[n - K..n].copy_from_slice(&tail);
-    }
-    let n = src.len();
-    let dst = &mut line[at..at + 24];
-    match n {
-        16.. => two::<16>(dst, src),
-        8..=15 => two::<8>(dst, src),
-        4..=7 => two::<4>(dst, src),
-        _ => dst[..n].copy_from_slice(src),
-    }
-    at + n
-}
-
 /// One row as a CSV line (with its newline), appended to `out`.
 fn csv_line(r: &Row, out: &mut Vec<u8>) {
-    let mut line = [0u8; CSV_LINE_MAX];
     let mut buf = zmij::Buffer::new();
-    let mut at = 0;
     for x in floats(r) {
         let text: &[u8] = if x.is_finite() {
             buf.format_finite(x).as_bytes()
@@ -316,18 +180,14 @@ fn csv_line(r: &Row, out: &mut Vec<u8>) {
         } else {
             b"-inf"
         };
-        at = put(&mut line, at, text);
-        line[at] = b',';
-        at += 1;
+        out.extend_from_slice(text);
+        out.push(b',');
     }
     for f in r.fault {
-        line[at] = if f { b'1' } else { b'0' };
-        line[at + 1] = b',';
-        at += 2;
+        out.extend_from_slice(if f { b"1," } else { b"0," });
     }
-    line[at] = b'0' + r.fault.iter().filter(|&&f| f).count() as u8;
-    line[at + 1] = b'\n';
-    out.extend_from_slice(&line[..at + 2]);
+    out.push(b'0' + r.fault.iter().filter(|&&f| f).count() as u8);
+    out.push(b'\n');
 }
 
 impl Recorder for CsvRecorder {
@@ -336,7 +196,6 @@ impl Recorder for CsvRecorder {
     }
 
     fn record_batch(&mut self, mut rows: &[Row]) -> std::io::Result<()> {
-        self.old.remove_once_long();
         while !rows.is_empty() {
             let take = (CSV_PENDING_ROWS - self.pending.len()).min(rows.len());
             self.pending.extend_from_slice(&rows[..take]);
@@ -349,7 +208,6 @@ impl Recorder for CsvRecorder {
     }
 
     fn finish(&mut self) -> std::io::Result<()> {
-        self.old.remove();
         if !self.pending.is_empty() {
             self.write_pending()?;
         }
@@ -369,8 +227,6 @@ const ROW_GROUP: usize = 1 << 16;
 /// plain encoding (the reader needs no codec).
 pub struct ParquetRecorder {
     w: Option<SerializedFileWriter<std::fs::File>>,
-    /// The run before's file of this name, being removed.
-    old: OldFile,
     floats: Vec<Vec<f64>>,
     faults: [Vec<bool>; 4],
     count: Vec<i32>,
@@ -402,11 +258,10 @@ impl ParquetRecorder {
                 .set_created_by(format!("honker {}", env!("CARGO_PKG_VERSION")))
                 .build(),
         );
-        let (f, old) = create_fresh(path)?;
-        let w = SerializedFileWriter::new(f, schema, props).map_err(io)?;
+        let w =
+            SerializedFileWriter::new(std::fs::File::create(path)?, schema, props).map_err(io)?;
         Ok(Self {
             w: Some(w),
-            old,
             floats: (0..23).map(|_| Vec::with_capacity(ROW_GROUP)).collect(),
             faults: Default::default(),
             count: Vec::with_capacity(ROW_GROUP),
@@ -459,7 +314,6 @@ impl Recorder for ParquetRecorder {
     /// Column by column, each read where it lies in the rows (not gathered a row at a time
     /// into the array of `floats`: its copy was a tenth of a Parquet run's time).
     fn record_batch(&mut self, mut rows: &[Row]) -> std::io::Result<()> {
-        self.old.remove_once_long();
         while !rows.is_empty() {
             let take = (ROW_GROUP - self.count.len()).min(rows.len());
             let (now, rest) = rows.split_at(take);
@@ -487,7 +341,6 @@ impl Recorder for ParquetRecorder {
     }
 
     fn finish(&mut self) -> std::io::Result<()> {
-        self.old.remove();
         self.flush_group()?;
         if let Some(w) = self.w.take() {
             w.close().map_err(io)?;
@@ -676,80 +529,27 @@ mod tests {
             .collect()
     }
 
-    /// A run into the folder of the run before replaces its time series as truncating it would:
-    /// the new rows and only those, the old file's permissions, no file left beside it (when
-    /// the run ends, when it stops on an error, and while a long run goes on); a symlink is
-    /// written through and a file with a second link is truncated in place, both as before.
+    /// A run into the folder of the run before replaces its time series: the new rows and only
+    /// those, with the old file's permissions.
     #[cfg(unix)]
     #[test]
     fn a_time_series_written_over_the_run_befores_replaces_it() {
         use std::os::unix::fs::PermissionsExt;
         let dir = std::env::temp_dir().join(format!("honker-over-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
-        let entries = |d: &Path| {
-            let mut v: Vec<String> = std::fs::read_dir(d)
-                .unwrap()
-                .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-                .collect();
-            v.sort();
-            v
-        };
-        let write = |path: &Path, n: usize, finish: bool| {
+        let write = |path: &Path, n: usize| {
             let mut rec = CsvRecorder::create(path).unwrap();
             rec.record_batch(&rows(n)).unwrap();
-            if finish {
-                rec.finish().unwrap();
-            }
+            rec.finish().unwrap();
         };
         let lines = |path: &Path| std::fs::read_to_string(path).unwrap().lines().count();
         let ts = dir.join("timeseries.csv");
-        write(&ts, 5000, true);
+        write(&ts, 5000);
         std::fs::set_permissions(&ts, std::fs::Permissions::from_mode(0o640)).unwrap();
-        write(&ts, 10, true);
+        write(&ts, 10);
         assert_eq!(lines(&ts), 11, "the shorter run's rows and header only");
         let mode = std::fs::metadata(&ts).unwrap().permissions().mode() & 0o777;
         assert_eq!(mode, 0o640, "the old file's permissions: {mode:o}");
-        assert_eq!(entries(&dir), ["timeseries.csv"], "nothing left beside it");
-        // a run that stops before its end (the recorder dropped unfinished)
-        write(&ts, 5000, false);
-        assert_eq!(
-            entries(&dir),
-            ["timeseries.csv"],
-            "nothing left after an error"
-        );
-        // a long run: the old file goes while the run goes on (a run stopped by Ctrl-C, which
-        // runs no destructor, leaves nothing behind once it has run that long)
-        let mut rec = CsvRecorder::create(&ts).unwrap();
-        assert_eq!(
-            entries(&dir).len(),
-            2,
-            "the old file aside: {:?}",
-            entries(&dir)
-        );
-        std::thread::sleep(OldFile::REMOVE_AFTER);
-        rec.record_batch(&rows(10)).unwrap();
-        let gone = (0..200).any(|_| {
-            std::thread::sleep(std::time::Duration::from_millis(5));
-            entries(&dir) == ["timeseries.csv"]
-        });
-        assert!(gone, "still beside the running one: {:?}", entries(&dir));
-        drop(rec);
-        // through a symlink: the link stays, its target gets the rows
-        let target = dir.join("target.csv");
-        write(&target, 5000, true);
-        let link = dir.join("link.csv");
-        std::os::unix::fs::symlink(&target, &link).unwrap();
-        write(&link, 3, true);
-        assert!(std::fs::symlink_metadata(&link)
-            .unwrap()
-            .file_type()
-            .is_symlink());
-        assert_eq!(lines(&target), 4, "the symlink's target rewritten");
-        // a second link to the file sees the new rows, as truncation in place gives
-        let second = dir.join("second.csv");
-        std::fs::hard_link(&ts, &second).unwrap();
-        write(&ts, 7, true);
-        assert_eq!((lines(&ts), lines(&second)), (8, 8), "both links' rows");
         std::fs::remove_dir_all(&dir).ok();
     }
 
@@ -835,7 +635,7 @@ mod tests {
     }
 
     /// The longest numbers (24 characters, as `-2.2250738585072014e-308`) in all 23 columns and
-    /// every fault set give the longest line, which fits; numbers of every length from 3 to 24
+    /// every fault set give the longest line; numbers of every length from 3 to 24
     /// characters come out whole, each reading back to its `f64` and written as std writes it.
     #[test]
     fn csv_lines_of_every_number_length_are_whole() {
@@ -854,12 +654,6 @@ mod tests {
         let mut line = Vec::new();
         csv_line(&longest, &mut line);
         let want = format!("{}1,1,1,1,4\n", format!("{x:e},").repeat(23));
-        assert_eq!(
-            line.len(),
-            CSV_LINE_MAX,
-            "{}",
-            String::from_utf8_lossy(&line)
-        );
         let cells: Vec<f64> = String::from_utf8(line.clone())
             .unwrap()
             .split(',')
@@ -906,18 +700,5 @@ mod tests {
             (3..=24).all(|n| seen.contains(&n)),
             "number lengths met: {seen:?}"
         );
-        // and `put` itself, for every length it may be given, at the start and the end of a line
-        let src: Vec<u8> = (b'a'..=b'x').collect();
-        for n in 0..=24 {
-            for at in [0, CSV_LINE_MAX - 24] {
-                let mut line = [b'.'; CSV_LINE_MAX];
-                assert_eq!(put(&mut line, at, &src[..n]), at + n);
-                assert_eq!(&line[at..at + n], &src[..n], "{n} bytes at {at}");
-                assert!(line[..at]
-                    .iter()
-                    .chain(&line[at + 24..])
-                    .all(|&c| c == b'.'));
-            }
-        }
     }
 }

@@ -26,7 +26,7 @@ use honker::urdf::{Geometry, HonkerUrdf};
 use mrd::bevy::VehicleTelemetry;
 use mrd::control::{CONTROLLER_NAMES, CORNER_NAMES};
 
-/// The command line's allocator ([`honker::allocator`]).
+/// The system's allocator, with mimalloc for over-aligned blocks ([`honker::allocator`]).
 #[global_allocator]
 static ALLOCATOR: honker::allocator::Allocator = honker::allocator::Allocator;
 

@@ -623,8 +623,8 @@ impl ScenarioToml {
             injected_failure,
             commands: None,
             plant: self.plant.validate(&f.table("plant"))?,
-            // One iteration matches the reference model best (benches/README.md); a hundred
-            // already makes the rapier step a hundred times dearer.
+            // One iteration matches the reference model as well as more (tests/rapier_model.rs);
+            // a hundred already makes the rapier step a hundred times dearer.
             rapier_solver_iterations: match self.rapier.solver_iterations {
                 Some(n @ 1..=MAX_SOLVER_ITERATIONS) => n,
                 Some(n) => {

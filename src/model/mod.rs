@@ -82,9 +82,7 @@ pub const PROFILES_KEPT_BYTES: usize = 64 << 20;
 /// The profile of a terrain, generated once for the runs of a process that drive on it: a
 /// sweep's, a tuning's or a CI suite's runs on one generated road (a preset or sections: the same
 /// terrain, the same samples) share it, the last [`PROFILES_KEPT`] of them kept, and no more
-/// than [`PROFILES_KEPT_BYTES`]. Generating a road is a run's largest start-up cost (an ISO 8608
-/// profile of 300 m: 10.7 million instructions, its FFT's plan half of them, against some 190
-/// million for a 40 s run's steps). A profile read from a file is read afresh each time (the
+/// than [`PROFILES_KEPT_BYTES`]: generating a road is a run's largest start-up cost. A profile read from a file is read afresh each time (the
 /// file may change between runs).
 pub fn profile_of(
     terrain: &terrain::TerrainSpec,

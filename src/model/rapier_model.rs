@@ -53,7 +53,7 @@ use crate::urdf::HonkerUrdf;
 
 /// The yaw the heading is let drift by before it is turned back, rad: 0.1 mrad (a tyre 1.5 m
 /// from the body's centre then 0.15 mm off its line). Turning the bodies marks them changed for
-/// rapier, whose handling of the change cost 6 % of a step when it was done at every step.
+/// rapier, which is dear to handle at every step.
 const HEADING_TOLERANCE_RAD: f32 = 1e-4;
 
 /// The terrain as a parry shape in this z-up world and where it lies: the y-up shape turned
@@ -147,16 +147,14 @@ fn yaw_beyond_tolerance(q: Rotation) -> Option<f32> {
 /// Options of the rapier model.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RapierOptions {
-    /// Solver iterations per step (default 1: against the reference model it agrees as well as
-    /// 4 or better, measured on the paper case: mean W within 0.2 % at 1 kHz, and it costs less).
+    /// Solver iterations per step (default 1: it agrees with the reference model as well as
+    /// more do, tests/rapier_model.rs, and costs less).
     pub solver_iterations: usize,
     /// rapier's passes without bias after each iteration's position update (its
     /// `num_internal_stabilization_iterations`; rapier's own default 1, here 0). The pass takes
     /// the joints' error-correcting velocity back out of the bodies; the Honker's joints keep
-    /// their errors at the f32 rounding's level, and without the pass its mean W moves by
-    /// 7e-7 (the paper case), 3e-5 to 5e-4 (offroad-1, offroad-2, class-c-60kmh; wheel-load),
-    /// against 1-1.5 % between one solver iteration and eight on the same roads, for 5 % of the
-    /// step's instructions (benches/README.md).
+    /// their errors at the f32 rounding's level, so the pass changes mean W far less than the
+    /// solver's iteration count does.
     pub stabilization_iterations: usize,
 }
 
@@ -436,7 +434,7 @@ fn insert_axle(
     let anchor = Vector::new((at.x_m - body_x) as f32, 0.0, (at.z_m - body_z) as f32);
     // The joint holds the axle under its anchor along and across the body; its pitch and yaw
     // are held by the axle's own locked rotations instead (two rows fewer for rapier to build
-    // and solve, 8 % of its step). Its travel along the road stays the joint's: locked on the
+    // and solve). Its travel along the road stays the joint's: locked on the
     // axle, each axle ran on by its own f32 steps and the wheelbase shrank by 9 mm in 900 m.
     let joint = GenericJointBuilder::new(JointAxesMask::LIN_X | JointAxesMask::LIN_Y)
         .local_frame1(Pose::from_translation(anchor))
@@ -475,8 +473,7 @@ impl RapierHonker {
             .integration_parameters
             .num_internal_stabilization_iterations = opts.stabilization_iterations;
         // No continuous collision detection: the world holds no colliders (the tyres cast rays
-        // against the ground outside it), and its per-body test for fast motion was 5 % of the
-        // step's instructions (cachegrind, the paper case), for no change of a bit.
+        // against the ground outside it).
         world.integration_parameters.max_ccd_substeps = 0;
         let n_static = p.static_tyre_load_n();
         let tyre_sag = p.static_tyre_sag_m();

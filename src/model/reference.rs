@@ -37,9 +37,6 @@
 //! 3e-5 of the tyre-load swing at 3 Hz and dt 0.5 ms. On a still road, and in flight, the exact
 //! step has no error whatever the step size.
 
-use std::collections::HashMap;
-use std::sync::Mutex;
-
 use crate::params::VehicleParams;
 use crate::plant::{Plant, PlantTruth, Road, RoadClock};
 
@@ -136,84 +133,6 @@ impl ExactStep {
     }
 }
 
-/// The model's two states (the present and the next step's) and, right after them, the exact
-/// step with every tyre on the road (the one most steps take), in this order in one block.
-/// The step reads its columns while the state it has just written is still on its way to the
-/// cache, and a read whose address matches a pending write's in its last twelve bits (the same
-/// place in another 4 kB page) waits for it as if it depended on it: in one block of less than
-/// a page after the state, no column can share the state's place in a page, wherever the block
-/// is. (Each run's step built or copied into a block of its own fell there by the allocator's
-/// choice: benches/README.md, "The exact steps shared by the runs of one vehicle".)
-#[derive(Clone, Debug)]
-#[repr(C)]
-struct StepCore {
-    xs: [[f64; 16]; 2],
-    on_road: Option<ExactStep>,
-}
-
-// The state and the largest step together fit in a page.
-const _: () = assert!(std::mem::size_of::<StepCore>() <= 4096);
-
-/// What an exact step is made of: the vehicle's parameters, every field as `Debug` writes it
-/// (each number in its shortest exact decimal, so two vehicles share a key only where every
-/// number is the same to the bit, a negative zero apart from a zero; a field added to the
-/// vehicle joins the key with its derived `Debug`), the step size's bits and the contact
-/// configuration.
-#[derive(Clone, PartialEq, Eq, Hash)]
-struct ExactKey {
-    vehicle: String,
-    dt: u64,
-    contact: usize,
-}
-
-impl ExactKey {
-    fn new(p: &VehicleParams, dt: f64, contact: usize) -> Self {
-        Self {
-            vehicle: format!("{p:?}"),
-            dt: dt.to_bits(),
-            contact,
-        }
-    }
-}
-
-/// Exact steps kept for the process, at most this many (3.3 kB each: under 1 MB in all): the
-/// sixteen configurations of sixteen vehicles or step sizes.
-const SHARED_EXACT_STEPS: usize = 256;
-
-/// The exact step of vehicle `p`, step `dt` (s) and contact configuration `contact`, built by
-/// `build` the first time the process needs it and copied from there for every model that
-/// needs it after: the runs of a sweep, a tuning or a bound share a vehicle and a step size,
-/// and their steps are then the same matrices, bit for bit, as each run's own would be
-/// (`build` is the model's discretisation of those same numbers). Each model steps with a copy
-/// of its own (the on-road one beside its state: [`StepCore`] says why). Past
-/// [`SHARED_EXACT_STEPS`] the table starts again empty.
-fn shared_exact_step(
-    p: &VehicleParams,
-    dt: f64,
-    contact: usize,
-    build: impl FnOnce() -> ExactStep,
-) -> ExactStep {
-    static SHARED: Mutex<Option<HashMap<ExactKey, ExactStep>>> = Mutex::new(None);
-    let key = ExactKey::new(p, dt, contact);
-    let lock = || {
-        SHARED
-            .lock()
-            .unwrap_or_else(|poisoned| poisoned.into_inner())
-    };
-    if let Some(step) = lock().as_ref().and_then(|t| t.get(&key)) {
-        return step.clone();
-    }
-    // Built outside the lock: two threads that miss the same step at once both build it (the
-    // same numbers) and keep the first.
-    let built = build();
-    let mut table = lock();
-    let table = table.get_or_insert_with(HashMap::new);
-    if table.len() >= SHARED_EXACT_STEPS {
-        table.clear();
-    }
-    table.entry(key).or_insert(built).clone()
-}
-
 /// The exact step of contact configuration `c` ([`contact_index`]) if the model has it: the
 /// on-road one (`c = 0`) or one of the others.
 #[inline(always)]
@@ -238,10 +157,10 @@ pub struct ReferenceModel {
     /// velocities in `x[0..8]`, roll coordinates and velocities in `x[8..14]`, `x[14..16]` zero;
     /// two of them, the present one `xs[now]` and the next step's, which each step (exact or
     /// RK4) writes and keeps by turning `now`, so that the state it started from stays readable
-    /// in the other (no copy of the new state: the exact kernel stores it 32 bytes at a time,
-    /// and a copy that read it back 16 bytes at a time waited for those stores). With the exact
-    /// step of the tyres on the road after it ([`StepCore`]).
-    core: StepCore,
+    /// in the other.
+    xs: [[f64; 16]; 2],
+    /// The exact step with every tyre on the road (the one most steps take).
+    on_road: Option<ExactStep>,
     /// Which of `xs` is the present state (0 or 1).
     now: usize,
     t_s: f64,
@@ -260,7 +179,7 @@ pub struct ReferenceModel {
     integrator: Integrator,
     /// The exact steps of the contact configurations with a tyre off the road met so far, by
     /// which tyres are off it (bit `j` for tyre `j`, less one: all four on it is
-    /// `core.on_road`): each the model's own copy of the process's ([`shared_exact_step`]).
+    /// `on_road`).
     off_road: [Option<Box<ExactStep>>; 15],
     rk4_steps: u64,
 }
@@ -318,10 +237,8 @@ impl ReferenceModel {
         let mut m = Self {
             p,
             road,
-            core: StepCore {
-                xs: [[0.0; 16]; 2],
-                on_road: None,
-            },
+            xs: [[0.0; 16]; 2],
+            on_road: None,
             now: 0,
             t_s: 0.0,
             inv_mass,
@@ -362,13 +279,13 @@ impl ReferenceModel {
     /// The present state in block order.
     #[inline(always)]
     fn x(&self) -> &[f64; 16] {
-        &self.core.xs[self.now & 1]
+        &self.xs[self.now & 1]
     }
 
     /// The present state in block order, to be written.
     #[inline(always)]
     fn x_mut(&mut self) -> &mut [f64; 16] {
-        &mut self.core.xs[self.now & 1]
+        &mut self.xs[self.now & 1]
     }
 
     /// Put the model in state `q` (m, rad), `qd` (m/s, rad/s), at the present time and road.
@@ -395,7 +312,7 @@ impl ReferenceModel {
     /// The form of the exact step with every tyre on the road (`None` before the first such
     /// step).
     pub fn exact_form(&self) -> Option<ExactForm> {
-        self.core.on_road.as_ref().map(|e| match e {
+        self.on_road.as_ref().map(|e| match e {
             ExactStep::Split { .. } => ExactForm::Split,
             ExactStep::Dense { .. } => ExactForm::Dense,
         })
@@ -528,12 +445,12 @@ impl ReferenceModel {
         // Into the other buffer, as the exact step writes, so that the state the step started
         // from stays readable (the measured accelerations take its velocities).
         let next = (self.now + 1) & 1;
-        let mut x = self.core.xs[self.now & 1];
+        let mut x = self.xs[self.now & 1];
         for k in 0..7 {
             x[X_OF_Q[k]] = q1[k];
             x[X_OF_QD[k]] = qd1[k];
         }
-        self.core.xs[next] = x;
+        self.xs[next] = x;
         self.now = next;
         self.rk4_steps += 1;
     }
@@ -578,15 +495,15 @@ impl ReferenceModel {
             }
         }
         let next = (self.now + 1) & 1;
-        let [a, b] = &mut self.core.xs;
+        let [a, b] = &mut self.xs;
         let (x0, x1) = if next == 1 { (&*a, b) } else { (&*b, a) };
-        match step_of(&self.core.on_road, &self.off_road, c).expect("just built") {
+        match step_of(&self.on_road, &self.off_road, c).expect("just built") {
             ExactStep::Split { heave, roll, .. } => {
                 split_step(heave, roll, x0, damper_n, &ra, &rb, x1)
             }
             ExactStep::Dense { cols, .. } => dense_step(cols, x0, damper_n, &ra, &rb, x1),
         }
-        let tyres = self.tyre_forces_x::<true>(&self.core.xs[next], r1);
+        let tyres = self.tyre_forces_x::<true>(&self.xs[next], r1);
         if tyres.1 != off {
             return false;
         }
@@ -599,19 +516,18 @@ impl ReferenceModel {
     /// (s), unless it is built for that step already.
     #[inline(always)]
     fn ensure_exact(&mut self, c: usize, off: &[bool; 4], dt: f64) {
-        if step_of(&self.core.on_road, &self.off_road, c).is_none_or(|e| e.dt_s() != dt) {
+        if step_of(&self.on_road, &self.off_road, c).is_none_or(|e| e.dt_s() != dt) {
             self.fetch_exact(c, off, dt);
         }
     }
 
-    /// [`Self::ensure_exact`]'s step that is not built for this model yet: the process's, or
-    /// built now.
+    /// [`Self::ensure_exact`]'s step that is not built for this model yet.
     #[cold]
     #[inline(never)]
     fn fetch_exact(&mut self, c: usize, off: &[bool; 4], dt: f64) {
-        let step = shared_exact_step(&self.p, dt, c, || self.discretise(dt, off));
+        let step = self.discretise(dt, off);
         if c == 0 {
-            self.core.on_road = Some(step);
+            self.on_road = Some(step);
         } else {
             self.off_road[c - 1] = Some(Box::new(step));
         }
@@ -863,8 +779,7 @@ fn apply<const R: usize, const N: usize>(cols: &[[f64; R]; N], input: &[f64; N])
 /// [`apply`] column by column into every row's sum at once: each row still adds its terms in
 /// column order (the same bits), but the row blocks' sums are independent chains the core runs
 /// side by side instead of one block's chain of `N` additions after another's. Used where the
-/// chains are long (the dense form's 26 columns: four chains of 26 additions do not fit the core's
-/// window one after the other); on the split form's 12- and 14-column blocks it measured slower.
+/// chains are long (the dense form's 26 columns).
 #[inline(always)]
 fn apply_by_columns<const R: usize, const N: usize>(
     cols: &[[f64; R]; N],
@@ -1025,7 +940,7 @@ impl Plant for ReferenceModel {
         let mut acc = [0.0; 7];
         // (Both steps leave the state they started from in the other buffer: read there, its
         // velocities need not be held across the step.)
-        let v0 = gather(&self.core.xs[(self.now + 1) & 1], &X_OF_QD);
+        let v0 = gather(&self.xs[(self.now + 1) & 1], &X_OF_QD);
         let v1 = self.qd();
         for i in 0..7 {
             acc[i] = (v1[i] - v0[i]) * per_dt;
@@ -1042,112 +957,10 @@ impl Plant for ReferenceModel {
 
 #[cfg(test)]
 mod tests {
-    use super::{shared_exact_step, van_loan, ExactKey, ExactStep, ReferenceModel};
+    use super::{van_loan, ReferenceModel};
     use crate::params::VehicleParams;
     use crate::plant::{Plant, Road};
     use nalgebra::DMatrix;
-
-    /// Every number of an exact step, as bits.
-    fn bits(e: &ExactStep) -> Vec<u64> {
-        match e {
-            ExactStep::Split { dt_s, heave, roll } => std::iter::once(dt_s)
-                .chain(heave.iter().flatten())
-                .chain(roll.iter().flatten())
-                .map(|x| x.to_bits())
-                .collect(),
-            ExactStep::Dense { dt_s, cols } => std::iter::once(dt_s)
-                .chain(cols.iter().flatten())
-                .map(|x| x.to_bits())
-                .collect(),
-        }
-    }
-
-    /// A model takes the exact step another model of its vehicle and step size has built, bit
-    /// for bit what its own discretisation gives, in the split form and in the dense form (a
-    /// tyre off the road); another vehicle, or another step size, builds its own.
-    #[test]
-    fn models_of_one_vehicle_and_step_share_their_exact_steps() {
-        // (a vehicle of this test's own, so that no other test has filled its entries)
-        let p = VehicleParams {
-            body_mass_kg: 2351.25,
-            ..VehicleParams::default()
-        };
-        let dt = 0.0005;
-        let mut first = ReferenceModel::new(p, Road::Rest, [0.3, 0.35]);
-        first.prepare(dt);
-        let second = ReferenceModel::new(p, Road::Rest, [0.3, 0.35]);
-        for (contact, off) in [(0, [false; 4]), (1, [true, false, false, false])] {
-            let own = second.discretise(dt, &off);
-            if contact != 0 {
-                // the first model meets this configuration first
-                shared_exact_step(&p, dt, contact, || first.discretise(dt, &off));
-            }
-            let mut built = false;
-            let shared = shared_exact_step(&p, dt, contact, || {
-                built = true;
-                second.discretise(dt, &off)
-            });
-            assert!(
-                !built,
-                "contact {contact}: built again, not taken from the first model"
-            );
-            assert!(
-                bits(&shared) == bits(&own),
-                "contact {contact}: the shared step differs from the model's own"
-            );
-            assert!(
-                matches!(
-                    (contact, &shared),
-                    (0, ExactStep::Split { .. }) | (1, ExactStep::Dense { .. })
-                ),
-                "contact {contact}: {:?} form",
-                std::mem::discriminant(&shared)
-            );
-        }
-        let other = VehicleParams {
-            body_mass_kg: 2351.5,
-            ..p
-        };
-        for (q, step) in [(other, dt), (p, 0.001)] {
-            let mut built = false;
-            let e = shared_exact_step(&q, step, 0, || {
-                built = true;
-                ReferenceModel::new(q, Road::Rest, [0.3, 0.35]).discretise(step, &[false; 4])
-            });
-            assert!(
-                built,
-                "mass {} kg, dt {step} s: taken from another vehicle's table",
-                q.body_mass_kg
-            );
-            assert_eq!(e.dt_s(), step);
-        }
-    }
-
-    /// Two vehicles one unit in the last place apart in one number, or a zero and a negative
-    /// zero, have keys of their own; the same numbers have one key.
-    #[test]
-    fn the_exact_steps_key_tells_every_bit_of_the_vehicle() {
-        let p = VehicleParams::default();
-        let key = |q: &VehicleParams| ExactKey::new(q, 0.0005, 0);
-        let mut ulp = p;
-        ulp.tyre_damping_nspm[3] = f64::from_bits(p.tyre_damping_nspm[3].to_bits() + 1);
-        let (mut zero, mut negative_zero) = (p, p);
-        zero.tyre_damping_nspm[0] = 0.0;
-        negative_zero.tyre_damping_nspm[0] = -0.0;
-        assert!(
-            key(&p) == key(&VehicleParams::default()),
-            "{}",
-            key(&p).vehicle
-        );
-        assert!(
-            key(&p) != key(&ulp),
-            "{} against {}",
-            key(&p).vehicle,
-            key(&ulp).vehicle
-        );
-        assert!(key(&zero) != key(&negative_zero), "{}", key(&zero).vehicle);
-        assert!(key(&p) != ExactKey::new(&p, 0.0005, 1));
-    }
 
     /// The seat accelerations a step hands on are the mean over that step, `(v1 - v0) / dt` of
     /// the axles' heave and roll rates at the seats, whichever integrator took it: by the exact
@@ -1202,26 +1015,6 @@ mod tests {
                 );
             }
         }
-    }
-
-    /// The on-road exact step lies right after the state, within a page of its start, so that
-    /// no column shares the state's place in a page.
-    #[test]
-    fn the_on_road_step_follows_the_state_within_a_page() {
-        let mut m = ReferenceModel::new(VehicleParams::default(), Road::Rest, [0.3, 0.35]);
-        m.prepare(0.0005);
-        let state = m.core.xs.as_ptr() as usize;
-        let end_of_state = state + std::mem::size_of_val(&m.core.xs);
-        let step = m.core.on_road.as_ref().unwrap();
-        let (lo, hi) = (
-            step as *const ExactStep as usize,
-            std::mem::size_of_val(step),
-        );
-        assert!(
-            lo >= end_of_state && lo + hi <= state + 4096,
-            "state {state:#x}..{end_of_state:#x}, step {lo:#x}..{:#x}",
-            lo + hi
-        );
     }
 
     /// A first-order lag `x' = a x + b T + b r`, `T` held and `r` a ramp from `r0` to `r1` over

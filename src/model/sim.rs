@@ -174,10 +174,7 @@ impl<P: Plant, C: std::ops::DerefMut<Target = dyn Controller>> Runner<P, C> {
 
     /// One physics step: sense, the shared suspension step, plant step, metrics. Returns the row.
     ///
-    /// Always inlined into the loops that call it: left to itself the compiler kept it apart
-    /// once the loop took a progress callback, and the row then went through memory every step
-    /// (the paper case's loop, cachegrind: 2 454 instructions a step apart, 2 383 inlined; the
-    /// loop figure some 5 % lower; the same bits).
+    /// Always inlined into the loops that call it, so that the row stays out of memory.
     #[inline(always)]
     pub fn step(&mut self) -> Row {
         let dt = self.dt;
@@ -322,12 +319,9 @@ pub fn run_with_progress<P: Plant>(
 }
 
 /// A step slower than this (s) runs with its recorder on a thread of its own; a faster one hands
-/// its rows over in the loop's own thread. A CSV row costs about 0.8 us to format and write
-/// (the paper case's 24 000 rows in 20 ms on one core): beside a slower step (the rapier Honker's,
-/// 3-4 us) the recorder's thread keeps up and its whole cost is hidden; beside the reference
-/// model's step (0.17 us) the loop would wait for it all the same, and its rows crossing to
-/// the other core slow the step by a sixth (the paper case's loop with its CSV: 2 850x real
-/// time in the loop's thread, 2 500x beside a recorder's thread).
+/// its rows over in the loop's own thread. A CSV row costs about a microsecond to write: beside
+/// the rapier Honker's step the recorder's thread hides it; beside the reference model's much
+/// faster step the loop would wait for it all the same.
 const STEP_S_FOR_A_RECORDER_THREAD: f64 = 1e-6;
 
 /// Step `r` for `steps` steps handing every row to `rec`: the first two batches in the loop's
@@ -347,8 +341,7 @@ fn run_recorded<P: Plant, C: std::ops::DerefMut<Target = dyn Controller>>(
         let n = (steps - done).min(BATCH as u64);
         rows.clear();
         // (the step is timed on the second batch only: the first builds the model's step
-        // matrices and warms the caches, 0.6-0.9 us a step against 0.17 warm for the
-        // reference model)
+        // matrices and warms the caches)
         let t0 = (done == BATCH as u64).then(Instant::now);
         for _ in 0..n {
             rows.push(r.step());

@@ -60,15 +60,7 @@ impl CornerSensors {
     /// Whether every field is a finite number.
     #[inline]
     pub fn is_finite(&self) -> bool {
-        // A number is finite when its exponent bits are not all set: six integer tests joined
-        // without a branch, one field at a time. (Summed as `x - x`, the six were read two
-        // fields at once, and such a read of a corner the caller has just stored field by field
-        // waits for the stores to complete, a failed store-to-load forward: the paper case's
-        // loop ran 3 % slower that way, for 3 % fewer instructions.)
-        const EXPONENT: u64 = 0x7ff0_0000_0000_0000;
-        let finite = |x: f64| x.to_bits() & EXPONENT != EXPONENT;
-        let r = self.readings();
-        finite(r[0]) & finite(r[1]) & finite(r[2]) & finite(r[3]) & finite(r[4]) & finite(r[5])
+        self.readings().iter().all(|x| x.is_finite())
     }
 
     /// Every reading of the corner, in the fields' order (their units as the fields').
@@ -180,29 +172,6 @@ pub trait Controller: Send + Sync {
 /// Which corners have every sensor finite.
 #[inline]
 pub fn healthy_corners(sensors: &Sensors) -> [bool; CORNERS] {
-    // A sum of the readings is finite only when each one is (a NaN or an infinity carries
-    // through sums and differences), so one number tells the usual step's answer; one that is
-    // not finite, from a bad reading or from finite readings too large to add, is settled
-    // corner by corner. Three running sums of eight readings, one added, one subtracted and
-    // one subtracted from (`c = x - c`), each reading read on its own: the compiler pairs like
-    // sums into vector adds fed by 16-byte reads of two fields, and such a read of fields just
-    // stored one by one waits for the stores to complete; three short sums wait less than one
-    // long one (benches/README.md, "The corners' health by one sum").
-    let [fl, fr, rl, rr] = sensors.corners.map(|c| c.readings());
-    let (mut a, mut b, mut c) = (0.0, 0.0, 0.0);
-    for k in 0..6 {
-        a += fl[k];
-        b -= fr[k];
-        c = rl[k] - c;
-    }
-    for k in 0..2 {
-        a += rr[k];
-        b -= rr[k + 2];
-        c = rr[k + 4] - c;
-    }
-    if ((a + b) + c).is_finite() {
-        return [true; CORNERS];
-    }
     sensors.corners.map(|c| c.is_finite())
 }
 
@@ -214,9 +183,6 @@ pub fn healthy_corners(sensors: &Sensors) -> [bool; CORNERS] {
 /// The laws' kind is matched once a step where the four are alike (the paper's law at every
 /// corner, or stock dampers at every corner); any other set matches it at each corner.
 ///
-/// Inlined into each controller's [`Controller::step`], as `wheel-load`'s demand is: the demands
-/// then pass to the projection without a round trip through memory (19 fewer loads a step, the
-/// paper case 1-2 % faster; benches/README.md, "The suspension step's result written in place").
 #[inline(always)]
 pub fn apply_demands(
     sensors: &Sensors,

@@ -244,9 +244,7 @@ pub fn road_increment<const W: usize>(z1: &[f64; W], z0: &[f64; W], a: f64) -> [
 
 /// A preview's sums `acc[W o + w] = sum_j g_j[W o + w] d_j[w]` (output `o`, wheel `w` of `W`)
 /// over the preview steps `j`, each output's and wheel's terms summed apart. Compiled for the
-/// vector units found at run time, as the exact step is (the same additions in the same order
-/// in each: the same bits; four sums a vector with AVX against two, half the instructions of
-/// the loop that is half a `clipped-lq` step).
+/// vector units found at run time (the same additions in the same order in each: the same bits).
 #[multiversion::multiversion(targets("x86_64+avx2", "x86_64+avx"))]
 fn preview_sums<const K: usize, const W: usize>(gains: &[[f64; K]], inc: &[[f64; W]]) -> [f64; K] {
     let mut acc = [0.0; K];
