@@ -74,7 +74,7 @@ fn bench(c: &mut Criterion) {
     for ctrl in ["passive", "wheel-load"] {
         g.bench_function(ctrl, |b| {
             b.iter(|| {
-                honker::jobs::run(&s, ctrl, "reference", None, None)
+                honker::jobs::run(&s, ctrl, "reference", honker::jobs::RunOptions::default())
                     .unwrap()
                     .ride
                     .w_mean
@@ -88,10 +88,15 @@ fn bench(c: &mut Criterion) {
     g.sample_size(10);
     g.bench_function("wheel-load", |b| {
         b.iter(|| {
-            honker::jobs::run(&s1k, "wheel-load", "rapier", None, None)
-                .unwrap()
-                .ride
-                .w_mean
+            honker::jobs::run(
+                &s1k,
+                "wheel-load",
+                "rapier",
+                honker::jobs::RunOptions::default(),
+            )
+            .unwrap()
+            .ride
+            .w_mean
         })
     });
     g.finish();

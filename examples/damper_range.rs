@@ -46,9 +46,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .unwrap_or_else(|| PathBuf::from("out/damper-range"));
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let base = Scenario::load(root.join("assets/scenarios/offroad-1-paper-sim.toml"))?;
-    let passive = honker::jobs::run(&base, "passive", "reference", None, None)?
-        .ride
-        .w_mean;
+    let passive = honker::jobs::run(
+        &base,
+        "passive",
+        "reference",
+        honker::jobs::RunOptions::default(),
+    )?
+    .ride
+    .w_mean;
     let cases: Vec<(f64, f64)> = COMPRESSION_RATIO
         .iter()
         .flat_map(|&r| REBOUND_MAX_NSPM.iter().map(move |&c| (c, r)))
@@ -60,9 +65,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 .unwrap_or_else(|e| panic!("{e}"));
             let mut s = base.clone();
             s.dampers = [file.law.clone(), file.law];
-            let w = honker::jobs::run(&s, "clipped-lq", "reference", None, None)
-                .map(|r| r.ride.w_mean)
-                .unwrap_or(f64::NAN);
+            let w = honker::jobs::run(
+                &s,
+                "clipped-lq",
+                "reference",
+                honker::jobs::RunOptions::default(),
+            )
+            .map(|r| r.ride.w_mean)
+            .unwrap_or(f64::NAN);
             w / passive
         })
         .collect();

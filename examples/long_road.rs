@@ -32,7 +32,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         eprintln!("{model}: an hour of class D ...");
         // One row in ten (every 10 ms) is plenty for a five-minute mean.
         let mut rows = MemoryRecorder::new(10);
-        let summary = honker::jobs::run(&s, "wheel-load", model, None, Some(&mut rows))?;
+        let summary = honker::jobs::run(
+            &s,
+            "wheel-load",
+            model,
+            honker::jobs::RunOptions::default().memory(&mut rows),
+        )?;
         eprintln!(
             "{model}: mean W {:.4}, {:.0}x real time",
             summary.ride.w_mean, summary.real_time_factor

@@ -58,9 +58,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             _ => unreachable!("a road scenario"),
         };
         let p = honker::jobs::vehicle_params(&base)?;
-        let passive = honker::jobs::run(&base, "passive", "reference", None, None)?
-            .ride
-            .w_mean;
+        let passive = honker::jobs::run(
+            &base,
+            "passive",
+            "reference",
+            honker::jobs::RunOptions::default(),
+        )?
+        .ride
+        .w_mean;
         let cases: Vec<(&str, f64)> = CONTROLLERS
             .iter()
             .flat_map(|&c| RANGES_M.iter().map(move |&r| (c, r)))
@@ -80,7 +85,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                             Vec::new()
                         };
                         let s = scenario(root, road, &sets).expect("the road's scenario");
-                        honker::jobs::run(&s, c, "reference", None, None)
+                        honker::jobs::run(&s, c, "reference", honker::jobs::RunOptions::default())
                             .map(|r| r.ride.w_mean)
                             .unwrap_or(f64::NAN)
                     })

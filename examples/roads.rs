@@ -41,7 +41,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             let runs: Vec<f64> = controllers
                 .par_iter()
                 .map(|c| {
-                    honker::jobs::run(&s, c, "reference", None, None)
+                    honker::jobs::run(&s, c, "reference", honker::jobs::RunOptions::default())
                         .map(|r| r.ride.w_mean)
                         .unwrap_or(f64::NAN)
                 })

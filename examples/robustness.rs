@@ -48,9 +48,14 @@ fn w_mean(root: &Path, road: &str, key: &str, v: f64, controller: &str) -> f64 {
         &sets,
     )
     .expect("the road's scenario");
-    honker::jobs::run(&s, controller, "reference", None, None)
-        .map(|r| r.ride.w_mean)
-        .unwrap_or(f64::NAN)
+    honker::jobs::run(
+        &s,
+        controller,
+        "reference",
+        honker::jobs::RunOptions::default(),
+    )
+    .map(|r| r.ride.w_mean)
+    .unwrap_or(f64::NAN)
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {

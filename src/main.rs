@@ -471,7 +471,12 @@ fn run(
         let series = mrd::control::CommandSeries::load(path).map_err(honker::Error::Usage)?;
         s.commands = Some(std::sync::Arc::new(series));
     }
-    let summary = jobs::run_with(&s, controller, model, Some(out), ts, None)?;
+    let opts = jobs::RunOptions {
+        out: Some(out),
+        timeseries: ts.clone(),
+        ..Default::default()
+    };
+    let summary = jobs::run(&s, controller, model, opts)?;
     jobs::print_table(std::slice::from_ref(&summary));
     let series = match (ts.off, &ts.path) {
         (true, _) => String::new(),

@@ -26,10 +26,18 @@ fn scenario(name: &str) -> Scenario {
 }
 
 fn run(s: &Scenario, controller: &str, model: &str, mem: Option<&mut MemoryRecorder>) -> f64 {
-    honker::jobs::run(s, controller, model, None, mem)
-        .unwrap()
-        .ride
-        .w_mean
+    honker::jobs::run(
+        s,
+        controller,
+        model,
+        honker::jobs::RunOptions {
+            memory: mem,
+            ..Default::default()
+        },
+    )
+    .unwrap()
+    .ride
+    .w_mean
 }
 
 /// The bevy path and the reference model are two integrations of the same vehicle: rapier's

@@ -26,7 +26,13 @@ fn scenario(name: &str, sets: &[&str]) -> Scenario {
 }
 
 fn w_mean(s: &Scenario, controller: &str) -> f64 {
-    let r = honker::jobs::run(s, controller, "reference", None, None).unwrap();
+    let r = honker::jobs::run(
+        s,
+        controller,
+        "reference",
+        honker::jobs::RunOptions::default(),
+    )
+    .unwrap();
     assert_eq!(r.faults, 0, "{}: {controller} faulted", s.name);
     assert!(r.ride.w_mean.is_finite());
     r.ride.w_mean
@@ -116,7 +122,13 @@ fn clipped_lq_on_roads_it_was_not_tuned_on() {
 /// Error RMS of the estimated tyre-load change over its own RMS, per wheel, after `settle_s`.
 fn estimate_error(s: &Scenario) -> [f64; 4] {
     let mut mem = honker::sim::MemoryRecorder::new(1);
-    honker::jobs::run(s, "clipped-lq", "reference", None, Some(&mut mem)).unwrap();
+    honker::jobs::run(
+        s,
+        "clipped-lq",
+        "reference",
+        honker::jobs::RunOptions::default().memory(&mut mem),
+    )
+    .unwrap();
     let rows: Vec<_> = mem.rows.iter().filter(|r| r.t_s >= s.settle_s).collect();
     [0, 1, 2, 3].map(|i| {
         let e: f64 = rows

@@ -45,10 +45,15 @@ fn injected(corner: &str, kind: &str) -> String {
 
 #[test]
 fn every_corner_s_coil_and_oil_failures_are_found_in_time_and_w_stays_below_fail_safe() {
-    let soft = honker::jobs::run(&scenario(""), "soft", "reference", None, None)
-        .unwrap()
-        .ride
-        .w_mean;
+    let soft = honker::jobs::run(
+        &scenario(""),
+        "soft",
+        "reference",
+        honker::jobs::RunOptions::default(),
+    )
+    .unwrap()
+    .ride
+    .w_mean;
     for (i, corner) in mrd::control::CORNER_NAMES.iter().enumerate() {
         for (kind, want) in [("coil", DamperFailure::Coil), ("oil", DamperFailure::Oil)] {
             let s = scenario(&injected(corner, kind));
@@ -56,7 +61,9 @@ fn every_corner_s_coil_and_oil_failures_are_found_in_time_and_w_stays_below_fail
                 if model == "rapier" && i != 0 && i != 3 {
                     continue; // rapier: the front left and the rear right corners
                 }
-                let r = honker::jobs::run(&s, "wheel-load", model, None, None).unwrap();
+                let r =
+                    honker::jobs::run(&s, "wheel-load", model, honker::jobs::RunOptions::default())
+                        .unwrap();
                 let what = format!("{kind} failure at {corner} on {model}");
                 let mut others = r.damper_failures;
                 others[i] = None;
@@ -93,7 +100,13 @@ fn with_noisy_sensors_failures_are_found_at_the_right_corner() {
     for (i, corner) in mrd::control::CORNER_NAMES.iter().enumerate() {
         for (kind, latest) in [("oil", 2.0 * LATEST_S), ("coil", LATEST_NOISY_S)] {
             let s = scenario(&format!("{NOISE}{}", injected(corner, kind)));
-            let r = honker::jobs::run(&s, "wheel-load", "reference", None, None).unwrap();
+            let r = honker::jobs::run(
+                &s,
+                "wheel-load",
+                "reference",
+                honker::jobs::RunOptions::default(),
+            )
+            .unwrap();
             let what = format!("{kind} failure at {corner}, noisy sensors");
             let mut others = r.damper_failures;
             others[i] = None;
@@ -148,7 +161,8 @@ fn with_nothing_injected_the_monitor_declares_nothing() {
                 if model != "reference" && c != "wheel-load" {
                     continue;
                 }
-                let r = honker::jobs::run(&s, c, model, None, None).unwrap();
+                let r =
+                    honker::jobs::run(&s, c, model, honker::jobs::RunOptions::default()).unwrap();
                 assert_eq!(
                     r.damper_failures, [None; 4],
                     "{tag}, {c} on {model}: a healthy vehicle was declared failed at {:?}",
@@ -178,7 +192,13 @@ fn an_incomplete_injection_or_the_bevy_model_is_a_one_line_error() {
     .unwrap_err();
     assert!(e.to_string().contains("damper_faults.inject_kind"), "{e}");
     let s = scenario(&injected("FL", "coil"));
-    let e = honker::jobs::run(&s, "wheel-load", "bevy", None, None).unwrap_err();
+    let e = honker::jobs::run(
+        &s,
+        "wheel-load",
+        "bevy",
+        honker::jobs::RunOptions::default(),
+    )
+    .unwrap_err();
     assert!(e.to_string().contains("damper_faults.inject_corner"), "{e}");
     assert_eq!(e.exit_code(), 2, "{e}");
 }

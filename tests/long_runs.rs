@@ -200,7 +200,7 @@ fn after_an_hour_passive_dampers_let_the_energy_decay_on_the_flat() {
         let road = honker::road_for(&s, &params).unwrap();
         let plant = honker::reference::ReferenceModel::new(params, road, [s.seat_x_m, s.seat_y_m]);
         let mut ctrl = honker::jobs::make_controller("passive", &s, &params).unwrap();
-        let (summary, plant) = honker::sim::run_with_progress(
+        let (summary, plant) = honker::sim::run(
             plant,
             &params,
             &s,

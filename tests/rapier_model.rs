@@ -117,7 +117,16 @@ fn run(
     model: &str,
     mem: Option<&mut MemoryRecorder>,
 ) -> honker::sim::RunSummary {
-    honker::jobs::run(s, ctrl, model, None, mem).unwrap_or_else(|e| panic!("{e}"))
+    honker::jobs::run(
+        s,
+        ctrl,
+        model,
+        honker::jobs::RunOptions {
+            memory: mem,
+            ..Default::default()
+        },
+    )
+    .unwrap_or_else(|e| panic!("{e}"))
 }
 
 #[test]

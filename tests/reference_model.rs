@@ -32,7 +32,16 @@ fn sine(
 }
 
 fn run(s: &Scenario, controller: &str, mem: Option<&mut MemoryRecorder>) -> sim::RunSummary {
-    honker::jobs::run(s, controller, "reference", None, mem).unwrap_or_else(|e| panic!("{e}"))
+    honker::jobs::run(
+        s,
+        controller,
+        "reference",
+        honker::jobs::RunOptions {
+            memory: mem,
+            ..Default::default()
+        },
+    )
+    .unwrap_or_else(|e| panic!("{e}"))
 }
 
 /// Steady-state tyre-load amplitude |dN / zeta| * A of the 2-DOF quarter car (N).
@@ -169,7 +178,7 @@ fn free_decay_loses_energy_every_cycle_and_no_controller_adds_any() {
         let e0 = m.energy_j();
         let mut w = Watched { m, energy: vec![] };
         let mut c = controller_by_name(ctrl, &s.controller).unwrap();
-        sim::run(&mut w, &p, &s, c.as_mut(), "reference", None).unwrap();
+        sim::run(&mut w, &p, &s, c.as_mut(), "reference", None, &mut |_| {}).unwrap();
         // Per body cycle (~1.5 Hz, 0.66 s): strictly less energy each cycle.
         let per = (0.66 / s.dt_s) as usize;
         let cycles: Vec<f64> = w.energy.iter().step_by(per).copied().collect();

@@ -23,7 +23,13 @@ fn offroad_presets_give_the_paper_field_w_with_stock_dampers() {
             s.damper_names[1], "stock",
             "{name}: the rear axle keeps its stock dampers"
         );
-        let r = honker::jobs::run(&s, "passive", "reference", None, None).unwrap();
+        let r = honker::jobs::run(
+            &s,
+            "passive",
+            "reference",
+            honker::jobs::RunOptions::default(),
+        )
+        .unwrap();
         let rel = (r.ride.w_mean - paper).abs() / paper;
         assert!(
             rel < 0.05,
@@ -36,7 +42,13 @@ fn offroad_presets_give_the_paper_field_w_with_stock_dampers() {
             "{name}: lift-off {:?}",
             r.ride.lift_off_s
         );
-        let c = honker::jobs::run(&s, "wheel-load", "reference", None, None).unwrap();
+        let c = honker::jobs::run(
+            &s,
+            "wheel-load",
+            "reference",
+            honker::jobs::RunOptions::default(),
+        )
+        .unwrap();
         assert!(
             c.ride.w_mean.is_finite() && c.faults == 0,
             "{name}: wheel-load {c:?}"
@@ -47,7 +59,13 @@ fn offroad_presets_give_the_paper_field_w_with_stock_dampers() {
 #[test]
 fn a_class_c_road_at_60_kmh_runs() {
     let s = scenario("class-c-60kmh.toml");
-    let r = honker::jobs::run(&s, "wheel-load", "reference", None, None).unwrap();
+    let r = honker::jobs::run(
+        &s,
+        "wheel-load",
+        "reference",
+        honker::jobs::RunOptions::default(),
+    )
+    .unwrap();
     assert!(
         r.ride.w_mean > 0.02 && r.ride.w_mean < 0.3,
         "class C at 60 km/h: mean W {}",
@@ -215,10 +233,15 @@ fn reference_written_opencrg_files_drive_runs_like_their_csv() {
             &sets,
         )
         .unwrap_or_else(|e| panic!("{e}"));
-        honker::jobs::run(&s, controller, "reference", None, None)
-            .unwrap()
-            .ride
-            .w_mean
+        honker::jobs::run(
+            &s,
+            controller,
+            "reference",
+            honker::jobs::RunOptions::default(),
+        )
+        .unwrap()
+        .ride
+        .w_mean
     };
     for controller in ["passive", "wheel-load"] {
         let base = w(&csv, controller);
@@ -357,10 +380,15 @@ fn an_exported_terrain_is_the_road_its_scenario_drives() {
             let w = |t: &str| {
                 let mut s = honker::scenario::Scenario::parse("export.toml", t, &base).unwrap();
                 s.duration_s = 22.0;
-                honker::jobs::run(&s, controller, "reference", None, None)
-                    .unwrap()
-                    .ride
-                    .w_mean
+                honker::jobs::run(
+                    &s,
+                    controller,
+                    "reference",
+                    honker::jobs::RunOptions::default(),
+                )
+                .unwrap()
+                .ride
+                .w_mean
             };
             let (a, b) = (w(&own), w(&from_file));
             assert_eq!(

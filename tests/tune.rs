@@ -81,10 +81,15 @@ fn a_tuned_table_is_what_an_including_scenario_runs() {
     )
     .unwrap();
     let w = |s: &honker::scenario::Scenario| {
-        honker::jobs::run(s, "hybrid", "reference", None, None)
-            .unwrap()
-            .ride
-            .w_mean
+        honker::jobs::run(
+            s,
+            "hybrid",
+            "reference",
+            honker::jobs::RunOptions::default(),
+        )
+        .unwrap()
+        .ride
+        .w_mean
     };
     assert_eq!(w(&s_inc), w(&by_hand));
 }

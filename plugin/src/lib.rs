@@ -32,6 +32,7 @@ pub mod damper;
 pub mod metrics;
 pub mod monitor;
 pub mod origin;
+mod select;
 pub mod suspension;
 pub mod urdf;
 pub mod vehicle;

@@ -199,6 +199,8 @@ pub struct Problem {
     columns: Vec<StepColumns>,
     springs: [[f64; 7]; 4],
     tyres: [[f64; 7]; 4],
+    /// The exact steps the forward runs share.
+    exact_steps: std::sync::Arc<crate::reference::ExactSteps>,
 }
 
 fn contact(off: &[bool; 4]) -> usize {
@@ -274,6 +276,7 @@ impl Problem {
             columns,
             springs,
             tyres,
+            exact_steps: crate::reference::ExactSteps::shared(),
         })
     }
 
@@ -323,7 +326,8 @@ impl Problem {
         let ctrl = crate::jobs::make_controller("replay", &s, &self.p)?;
         let plant = Recording {
             inner: ReferenceModel::new(self.p, self.road.clone(), [s.seat_x_m, s.seat_y_m])
-                .with_integrator(s.reference_integrator),
+                .with_integrator(s.reference_integrator)
+                .with_exact_steps(self.exact_steps.clone()),
             x: Vec::with_capacity(self.steps),
             off: Vec::with_capacity(self.steps),
         };
@@ -516,7 +520,12 @@ impl Problem {
     /// `controller`'s run of the scenario as `honker run` makes it: every step's row, mean W.
     fn rows_of(&self, controller: &str) -> Result<(Vec<crate::sim::Row>, f64), Error> {
         let mut mem = crate::sim::MemoryRecorder::new(1);
-        let sum = crate::jobs::run(&self.s, controller, "reference", None, Some(&mut mem))?;
+        let sum = crate::jobs::run(
+            &self.s,
+            controller,
+            "reference",
+            crate::jobs::RunOptions::default().memory(&mut mem),
+        )?;
         Ok((mem.rows, sum.ride.w_mean))
     }
 
@@ -700,7 +709,12 @@ pub fn bound_reporting(
         .reduce(|a, b| if b.1.w_mean < a.1.w_mean { b } else { a })
         .expect("two starts at least");
     let replay_s = problem.replay_scenario(u);
-    let replayed = crate::jobs::run(&replay_s, "replay", "reference", None, None)?;
+    let replayed = crate::jobs::run(
+        &replay_s,
+        "replay",
+        "reference",
+        crate::jobs::RunOptions::default(),
+    )?;
     bar.inc(steps);
     let active = active(s, p, 0.5, &mut bar.share())?;
     Ok(Bound {

@@ -370,13 +370,15 @@ pub fn run(cases: &[Case], baseline: &Path, update: bool) -> Result<Vec<Outcome>
         }
     }
     let bar = crate::progress::Progress::new(cases.len() as u64, "cases", "ci");
+    let exact_steps = crate::reference::ExactSteps::shared();
     let runs: Vec<Result<(serde_json::Value, f64), Error>> = cases
         .par_iter()
         // one case a job, as a sweep's runs: their lengths differ
         .with_max_len(1)
         .map(|c| {
             let start = std::time::Instant::now();
-            let s = crate::jobs::run(&c.scenario, &c.controller, &c.model, None, None)?;
+            let opts = crate::jobs::RunOptions::default().exact_steps(&exact_steps);
+            let s = crate::jobs::run(&c.scenario, &c.controller, &c.model, opts)?;
             bar.inc(1);
             Ok((baseline_value(&s)?, start.elapsed().as_secs_f64()))
         })

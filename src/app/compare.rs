@@ -8,7 +8,9 @@ use rayon::prelude::*;
 use mrd::control::CORNER_NAMES;
 
 use crate::bound::Bound;
-use crate::jobs::{make_controller, print_table, run_reporting, vehicle_params, TimeSeriesOptions};
+use crate::jobs::{
+    make_controller, print_table, run, vehicle_params, RunOptions, TimeSeriesOptions,
+};
 use crate::plots::{self, Series};
 use crate::scenario::Scenario;
 use crate::sim::{MemoryRecorder, Row, RunSummary};
@@ -84,15 +86,15 @@ pub fn compare(
                         path: Some(dir.join(&ts_name)),
                         ..*ts
                     };
-                    let r = run_reporting(
-                        s,
-                        c,
-                        model,
-                        Some(&dir),
-                        &ts,
-                        Some(&mut mem),
-                        &mut bar.share(),
-                    );
+                    let mut told = bar.share();
+                    let opts = RunOptions {
+                        out: Some(&dir),
+                        timeseries: ts,
+                        memory: Some(&mut mem),
+                        progress: Some(&mut told),
+                        exact_steps: None,
+                    };
+                    let r = run(s, c, model, opts);
                     r.map(|r| (r, mem.rows))
                 })
                 .collect::<Result<Vec<_>, Error>>()
@@ -100,8 +102,13 @@ pub fn compare(
         || {
             let passive = with_passive
                 .then(|| {
-                    let ts = TimeSeriesOptions::default();
-                    run_reporting(s, "passive", model, None, &ts, None, &mut bar.share())
+                    let mut told = bar.share();
+                    run(
+                        s,
+                        "passive",
+                        model,
+                        RunOptions::default().progress(&mut told),
+                    )
                 })
                 .transpose();
             let bound = with_bound

@@ -2,11 +2,12 @@
 //! by name; the `bound` command.
 
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 use mrd::control::{try_controller_by_name, Controller};
 
 use crate::params::VehicleParams;
-use crate::reference::ReferenceModel;
+use crate::reference::{ExactSteps, ReferenceModel};
 use crate::scenario::Scenario;
 use crate::sim::{self, MemoryRecorder, Recorder, RunSummary, Tee};
 use crate::Error;
@@ -85,62 +86,63 @@ impl Default for TimeSeriesOptions {
 /// `--no-timeseries`.
 pub const MAX_TIMESERIES_BYTES: u64 = 2 << 30;
 
-/// Run one scenario with one controller on one model. With `out`, writes `summary.json` and
-/// `timeseries.csv` there; `memory` keeps rows for plotting.
+/// What a run writes and shares besides its summary ([`run`]). The default writes nothing and
+/// shares nothing.
+#[derive(Default)]
+pub struct RunOptions<'a> {
+    /// The folder `summary.json` and the time series go to; `None`: nothing written.
+    pub out: Option<&'a Path>,
+    /// How the time series is written there.
+    pub timeseries: TimeSeriesOptions,
+    /// Where the rows are kept in memory too (for plotting).
+    pub memory: Option<&'a mut MemoryRecorder>,
+    /// Told the steps done after each batch; `None`: a bar of the run's own where
+    /// `timeseries.progress` asks for one.
+    pub progress: Option<&'a mut dyn FnMut(u64)>,
+    /// Exact steps shared with the other runs of a sweep, tuning or bound (reference model).
+    pub exact_steps: Option<Arc<ExactSteps>>,
+}
+
+impl<'a> RunOptions<'a> {
+    /// Write `summary.json` and the time series into `out`.
+    pub fn out(mut self, out: &'a Path) -> Self {
+        self.out = Some(out);
+        self
+    }
+
+    /// Keep the rows in `memory` too.
+    pub fn memory(mut self, memory: &'a mut MemoryRecorder) -> Self {
+        self.memory = Some(memory);
+        self
+    }
+
+    /// Tell `progress` the steps done.
+    pub fn progress(mut self, progress: &'a mut dyn FnMut(u64)) -> Self {
+        self.progress = Some(progress);
+        self
+    }
+
+    /// Share exact steps with the other runs that hold `table`.
+    pub fn exact_steps(mut self, table: &Arc<ExactSteps>) -> Self {
+        self.exact_steps = Some(table.clone());
+        self
+    }
+}
+
+/// Run one scenario with one controller on one model, as `opts` says.
 pub fn run(
     s: &Scenario,
     controller: &str,
     model: &str,
-    out: Option<&Path>,
-    memory: Option<&mut MemoryRecorder>,
+    opts: RunOptions<'_>,
 ) -> Result<RunSummary, Error> {
-    run_reporting(
-        s,
-        controller,
-        model,
+    let RunOptions {
         out,
-        &TimeSeriesOptions::default(),
+        timeseries: ts,
         memory,
-        &mut |_| {},
-    )
-}
-
-/// [`run_with`] telling `progress` the steps done (after each batch of steps): one of several
-/// runs that share a piece of work's [`Progress`](crate::progress::Progress).
-pub fn run_reporting(
-    s: &Scenario,
-    controller: &str,
-    model: &str,
-    out: Option<&Path>,
-    ts: &TimeSeriesOptions,
-    memory: Option<&mut MemoryRecorder>,
-    progress: &mut dyn FnMut(u64),
-) -> Result<RunSummary, Error> {
-    run_inner(s, controller, model, out, ts, memory, Some(progress))
-}
-
-/// [`run`] with the time series' options.
-pub fn run_with(
-    s: &Scenario,
-    controller: &str,
-    model: &str,
-    out: Option<&Path>,
-    ts: &TimeSeriesOptions,
-    memory: Option<&mut MemoryRecorder>,
-) -> Result<RunSummary, Error> {
-    run_inner(s, controller, model, out, ts, memory, None)
-}
-
-/// A run whose progress goes to `told`, or else (with `ts.progress`) to a bar of its own.
-fn run_inner(
-    s: &Scenario,
-    controller: &str,
-    model: &str,
-    out: Option<&Path>,
-    ts: &TimeSeriesOptions,
-    memory: Option<&mut MemoryRecorder>,
-    told: Option<&mut dyn FnMut(u64)>,
-) -> Result<RunSummary, Error> {
+        progress: told,
+        exact_steps,
+    } = opts;
     let params = vehicle_params(s)?;
     params
         .check()
@@ -152,8 +154,8 @@ fn run_inner(
     let params = s.plant.vehicle(&params);
     let steps = s.steps();
     // The vehicle, its road and ground are built (and a bad terrain refused) before any output.
-    let plant = build(s, model, &params, ctrl)?;
-    let mut file = timeseries_file(s, out, ts, steps)?;
+    let plant = build(s, model, &params, ctrl, exact_steps)?;
+    let mut file = timeseries_file(s, out, &ts, steps)?;
     let ts_path = file.as_ref().map(|(_, p)| p.display().to_string());
     let mut sinks: Vec<&mut dyn Recorder> = Vec::new();
     if let Some((c, _)) = file.as_mut() {
@@ -313,12 +315,16 @@ fn build(
     model: &str,
     params: &VehicleParams,
     ctrl: Box<dyn Controller>,
+    exact_steps: Option<Arc<ExactSteps>>,
 ) -> Result<Built, Error> {
     Ok(match model {
         "reference" => {
             let road = crate::road_for(s, params)?;
-            let plant = ReferenceModel::new(*params, road, [s.seat_x_m, s.seat_y_m])
+            let mut plant = ReferenceModel::new(*params, road, [s.seat_x_m, s.seat_y_m])
                 .with_integrator(s.reference_integrator);
+            if let Some(table) = exact_steps {
+                plant = plant.with_exact_steps(table);
+            }
             Built::Reference(Box::new(plant), ctrl)
         }
         "rapier" => {
@@ -359,7 +365,7 @@ fn simulate(
     progress: &mut dyn FnMut(u64),
 ) -> Result<RunSummary, Error> {
     match plant {
-        Built::Reference(mut plant, mut ctrl) => Ok(sim::run_with_progress(
+        Built::Reference(mut plant, mut ctrl) => Ok(sim::run(
             plant.as_mut(),
             params,
             s,
@@ -369,7 +375,7 @@ fn simulate(
             progress,
         )?
         .0),
-        Built::Rapier(mut plant, mut ctrl) => Ok(sim::run_with_progress(
+        Built::Rapier(mut plant, mut ctrl) => Ok(sim::run(
             plant.as_mut(),
             params,
             s,
@@ -425,8 +431,13 @@ pub fn bound(s: &Scenario, opts: &crate::bound::BoundOptions, out: &Path) -> Res
         "steps",
         format!("bound {}", s.name),
     );
-    let ts = TimeSeriesOptions::default();
-    let passive = run_reporting(s, "passive", "reference", None, &ts, None, &mut bar.share())?;
+    let mut told = bar.share();
+    let passive = run(
+        s,
+        "passive",
+        "reference",
+        RunOptions::default().progress(&mut told),
+    )?;
     let b = crate::bound::bound_reporting(s, &params, opts, &bar)?;
     bar.finish();
     let p = passive.ride.w_mean;

@@ -5,7 +5,7 @@ use std::path::Path;
 
 use mrd::control::CORNER_NAMES;
 
-use crate::jobs::run;
+use crate::jobs::{run, RunOptions};
 use crate::plots::{self, Series};
 use crate::scenario::Scenario;
 use crate::sim::{MemoryRecorder, RunSummary};
@@ -30,13 +30,9 @@ pub fn paper_case(out: &Path) -> Result<(RunSummary, RunSummary), Error> {
     let mut m_p = MemoryRecorder::new(every);
     let mut m_c = MemoryRecorder::new(every);
     let case = |controller: &str, mem: &mut MemoryRecorder| {
-        run(
-            &s,
-            controller,
-            "reference",
-            Some(&out.join(controller)),
-            Some(mem),
-        )
+        let dir = out.join(controller);
+        let opts = RunOptions::default().out(&dir).memory(mem);
+        run(&s, controller, "reference", opts)
     };
     // The two runs side by side on the thread pool (each the run `honker run` makes).
     let (passive, control) = rayon::join(

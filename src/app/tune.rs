@@ -72,6 +72,8 @@ pub struct Tune {
     pub validate: Vec<PathBuf>,
     /// Budget of objective evaluations.
     pub max_evaluations: u64,
+    /// The exact steps its runs share.
+    pub exact_steps: std::sync::Arc<crate::reference::ExactSteps>,
     /// The parameters, by `[controller]` key, in file order.
     pub parameters: Vec<(String, Range)>,
 }
@@ -163,6 +165,7 @@ impl Tune {
             validate: raw.validate.iter().map(|p| dir.join(p)).collect(),
             max_evaluations,
             parameters,
+            exact_steps: crate::reference::ExactSteps::shared(),
         };
         // every scenario, with every parameter at its start, must load and build the controller
         let start: Vec<f64> = t.parameters.iter().map(|(_, r)| r.start).collect();
@@ -215,13 +218,9 @@ impl Tune {
 }
 
 /// The ratios of one scenario's run to passive's: (mean W, a_w).
-fn ratios(
-    s: &Scenario,
-    controller: &str,
-    model: &str,
-    passive: (f64, f64),
-) -> Result<(f64, f64), Error> {
-    let r = crate::jobs::run(s, controller, model, None, None)?;
+fn ratios(tune: &Tune, s: &Scenario, passive: (f64, f64)) -> Result<(f64, f64), Error> {
+    let opts = crate::jobs::RunOptions::default().exact_steps(&tune.exact_steps);
+    let r = crate::jobs::run(s, &tune.controller, &tune.model, opts)?;
     Ok((r.ride.w_mean / passive.0, r.ride.a_w_mps2 / passive.1))
 }
 
@@ -230,7 +229,8 @@ fn passive(tune: &Tune, set: &[PathBuf]) -> Result<Vec<(f64, f64)>, Error> {
     set.par_iter()
         .map(|p| {
             let s = tune.scenario(p, None)?;
-            let r = crate::jobs::run(&s, "passive", &tune.model, None, None)?;
+            let opts = crate::jobs::RunOptions::default().exact_steps(&tune.exact_steps);
+            let r = crate::jobs::run(&s, "passive", &tune.model, opts)?;
             Ok((r.ride.w_mean, r.ride.a_w_mps2))
         })
         .collect()
@@ -251,7 +251,7 @@ fn evaluate(
                 Some(v) => tune.scenario(p, Some(v))?,
                 None => Scenario::load(p)?,
             };
-            ratios(&s, &tune.controller, &tune.model, *ps)
+            ratios(tune, &s, *ps)
         })
         .collect::<Result<_, Error>>()?;
     let n = r.len().max(1) as f64;

@@ -418,6 +418,7 @@ pub fn run(
         std::fs::create_dir_all(out.join("runs"))?;
     }
     let bar = crate::progress::Progress::new(mine.len() as u64, "runs", "sweep");
+    let exact_steps = crate::reference::ExactSteps::shared();
     let results: Vec<Result<(RunSpec, RunSummary), Error>> = mine
         .par_iter()
         // One run a job: the runs' costs differ (a sweep's high frequencies make the wheels
@@ -426,13 +427,12 @@ pub fn run(
         .map(|spec| {
             let s = sweep.scenario(spec)?;
             let dir = out.join("runs").join(format!("{:05}", spec.index));
-            let summary = crate::jobs::run(
-                &s,
-                &spec.controller,
-                &sweep.model,
-                if timeseries { Some(&dir) } else { None },
-                None,
-            )?;
+            let opts = crate::jobs::RunOptions {
+                out: timeseries.then_some(dir.as_path()),
+                exact_steps: Some(exact_steps.clone()),
+                ..Default::default()
+            };
+            let summary = crate::jobs::run(&s, &spec.controller, &sweep.model, opts)?;
             bar.inc(1);
             Ok((spec.clone(), summary))
         })

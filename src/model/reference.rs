@@ -21,8 +21,8 @@
 //!   damping), so the road force is linear in time; the step is then exact:
 //!   `x1 = Phi x0 + G_T T + G_0 r0 + G_1 r1`, the matrices from one matrix exponential of the
 //!   augmented system (Van Loan's method), computed once per step size and contact
-//!   configuration (which tyres are off the road, up to sixteen, each made when the process
-//!   first meets it, and shared by every model of the same vehicle and step size after). A
+//!   configuration (which tyres are off the road, up to sixteen, each made when the model first
+//!   meets it, or taken from the [`ExactSteps`] that the runs of a sweep, tuning or bound share). A
 //!   vehicle and contacts alike left and right are stepped as two independent sets,
 //!   heave-and-pitch and roll ([`ExactForm`]). A step that would end with other tyres off the
 //!   road than it started with is taken by RK4 instead (the clamp evaluated at its stages).
@@ -39,6 +39,7 @@
 
 use crate::params::VehicleParams;
 use crate::plant::{Plant, PlantTruth, Road, RoadClock};
+use std::sync::{Arc, Mutex};
 
 /// Generalised coordinates and velocities.
 pub type State = [f64; 7];
@@ -133,6 +134,67 @@ impl ExactStep {
     }
 }
 
+/// Exact steps shared by the models that hold this value (the runs of a sweep, a tuning, a
+/// bound): a step is built the first time one of them meets its vehicle, step size and contact
+/// configuration, and copied from here after, the same matrices each would build. Vehicles are
+/// told apart by `==` on their parameters. At most [`ExactSteps::KEPT`] are kept; past it the
+/// table starts again empty.
+#[derive(Debug, Default)]
+pub struct ExactSteps {
+    table: Mutex<Vec<(VehicleParams, u64, usize, ExactStep)>>,
+}
+
+impl ExactSteps {
+    /// Steps kept, at most (3.3 kB each: the sixteen configurations of sixteen vehicles).
+    pub const KEPT: usize = 256;
+
+    /// A table to share.
+    pub fn shared() -> Arc<Self> {
+        Arc::default()
+    }
+
+    /// How many steps are kept.
+    pub fn len(&self) -> usize {
+        self.lock().len()
+    }
+
+    /// Whether none is kept.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    fn lock(&self) -> std::sync::MutexGuard<'_, Vec<(VehicleParams, u64, usize, ExactStep)>> {
+        // (a run that panicked while holding it left the table whole: entries are only pushed)
+        self.table.lock().unwrap_or_else(|e| e.into_inner())
+    }
+
+    /// The step of `p`, `dt` (s) and `contact`, built by `build` unless kept.
+    fn get_or_build(
+        &self,
+        p: &VehicleParams,
+        dt: f64,
+        contact: usize,
+        build: impl FnOnce() -> ExactStep,
+    ) -> ExactStep {
+        let key = |e: &(VehicleParams, u64, usize, ExactStep)| {
+            e.0 == *p && e.1 == dt.to_bits() && e.2 == contact
+        };
+        if let Some(e) = self.lock().iter().find(|e| key(e)) {
+            return e.3.clone();
+        }
+        // Built outside the lock: two runs that miss the same step build the same numbers.
+        let built = build();
+        let mut table = self.lock();
+        if table.len() >= Self::KEPT {
+            table.clear();
+        }
+        if !table.iter().any(key) {
+            table.push((*p, dt.to_bits(), contact, built.clone()));
+        }
+        built
+    }
+}
+
 /// The exact step of contact configuration `c` ([`contact_index`]) if the model has it: the
 /// on-road one (`c = 0`) or one of the others.
 #[inline(always)]
@@ -182,6 +244,8 @@ pub struct ReferenceModel {
     /// `on_road`).
     off_road: [Option<Box<ExactStep>>; 15],
     rk4_steps: u64,
+    /// The table of exact steps this model shares with others, if any.
+    exact_steps: Option<Arc<ExactSteps>>,
 }
 
 /// The contact configuration as [`step_of`] takes it: bit `j` set for tyre `j` off the road.
@@ -253,6 +317,7 @@ impl ReferenceModel {
             integrator: Integrator::default(),
             off_road: Default::default(),
             rk4_steps: 0,
+            exact_steps: None,
         };
         // Start on the road as it is at t = 0 (road heights at rest under the wheels).
         let (z, _) = m.road.at(0.0, &m.p);
@@ -296,6 +361,12 @@ impl ReferenceModel {
             x[X_OF_QD[k]] = qd[k];
         }
         self.tyres_now = self.tyre_forces::<true>(&q, &qd, &self.road_now);
+    }
+
+    /// The model taking its exact steps from `table`, shared with other models.
+    pub fn with_exact_steps(mut self, table: Arc<ExactSteps>) -> Self {
+        self.exact_steps = Some(table);
+        self
     }
 
     /// The same model advanced by `integrator`.
@@ -521,11 +592,15 @@ impl ReferenceModel {
         }
     }
 
-    /// [`Self::ensure_exact`]'s step that is not built for this model yet.
+    /// [`Self::ensure_exact`]'s step that is not built for this model yet: from its shared
+    /// table, or built now.
     #[cold]
     #[inline(never)]
     fn fetch_exact(&mut self, c: usize, off: &[bool; 4], dt: f64) {
-        let step = self.discretise(dt, off);
+        let step = match &self.exact_steps {
+            Some(table) => table.get_or_build(&self.p, dt, c, || self.discretise(dt, off)),
+            None => self.discretise(dt, off),
+        };
         if c == 0 {
             self.on_road = Some(step);
         } else {
@@ -957,10 +1032,77 @@ impl Plant for ReferenceModel {
 
 #[cfg(test)]
 mod tests {
-    use super::{van_loan, ReferenceModel};
+    use super::{van_loan, ExactStep, ExactSteps, ReferenceModel};
     use crate::params::VehicleParams;
     use crate::plant::{Plant, Road};
     use nalgebra::DMatrix;
+
+    /// Every number of an exact step, as bits.
+    fn bits(e: &ExactStep) -> Vec<u64> {
+        match e {
+            ExactStep::Split { dt_s, heave, roll } => std::iter::once(dt_s)
+                .chain(heave.iter().flatten())
+                .chain(roll.iter().flatten())
+                .map(|x| x.to_bits())
+                .collect(),
+            ExactStep::Dense { dt_s, cols } => std::iter::once(dt_s)
+                .chain(cols.iter().flatten())
+                .map(|x| x.to_bits())
+                .collect(),
+        }
+    }
+
+    /// Two models holding one table share its steps: the second builds none and steps with the
+    /// same bits as a model of its own (a lift-off road meets a dense step too); another vehicle
+    /// or step size builds its own.
+    #[test]
+    fn models_holding_one_table_share_their_exact_steps() {
+        let p = VehicleParams::default();
+        let dt = 0.0005;
+        let road = Road::sine(
+            0.05,
+            2.0 * std::f64::consts::PI * 8.0,
+            [0.0, 3.1, -1.6, 1.6],
+            0.0,
+        );
+        let table = ExactSteps::shared();
+        let run = |m: ReferenceModel| {
+            let mut m = m;
+            m.prepare(dt);
+            for _ in 0..4000 {
+                m.step(&[300.0, -200.0, 150.0, -50.0], dt);
+            }
+            m.x().to_vec()
+        };
+        let model = || ReferenceModel::new(p, road.clone(), [0.3, 0.35]);
+        let alone = run(model());
+        let first = run(model().with_exact_steps(table.clone()));
+        let kept = table.len();
+        assert!(kept >= 2, "{kept} steps kept: no lift-off met");
+        let second = run(model().with_exact_steps(table.clone()));
+        assert_eq!(table.len(), kept, "the second model built steps of its own");
+        assert!(
+            alone == first && first == second,
+            "the shared steps step other bits"
+        );
+        let own = model().discretise(dt, &[true, false, false, false]);
+        let shared = table.get_or_build(&p, dt, 1, || unreachable!("kept"));
+        assert!(bits(&own) == bits(&shared), "the shared dense step differs");
+        let heavier = VehicleParams {
+            body_mass_kg: p.body_mass_kg + 1.0,
+            ..p
+        };
+        let mut built = 0;
+        table.get_or_build(&heavier, dt, 0, || {
+            built += 1;
+            model().discretise(dt, &[false; 4])
+        });
+        table.get_or_build(&p, 0.001, 0, || {
+            built += 1;
+            model().discretise(0.001, &[false; 4])
+        });
+        assert_eq!(built, 2, "another vehicle or step size took a kept step");
+    }
 
     /// The seat accelerations a step hands on are the mean over that step, `(v1 - v0) / dt` of
     /// the axles' heave and roll rates at the seats, whichever integrator took it: by the exact

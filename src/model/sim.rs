@@ -266,29 +266,10 @@ impl<P: Plant, C: std::ops::DerefMut<Target = dyn Controller>> Runner<P, C> {
 /// rows into batches of their own size.
 pub(crate) const BATCH: usize = 256;
 
-/// Run a scenario on a plant with a controller. `recorder` gets every step's row (and `finish`
-/// at the end); `progress`, if given, is told the steps done after each batch.
+/// Run a scenario on a plant with a controller: the run loop every path takes. `recorder` gets
+/// every step's row (and `finish` at the end); `progress` is told the steps done after each
+/// batch. Returns the summary and the plant as the run left it.
 pub fn run<P: Plant>(
-    plant: P,
-    params: &VehicleParams,
-    scenario: &Scenario,
-    controller: &mut (dyn Controller + 'static),
-    model: &str,
-    recorder: Option<&mut dyn Recorder>,
-) -> std::io::Result<(RunSummary, P)> {
-    run_with_progress(
-        plant,
-        params,
-        scenario,
-        controller,
-        model,
-        recorder,
-        &mut |_| {},
-    )
-}
-
-/// [`run`], telling `progress` the steps done after each batch of steps.
-pub fn run_with_progress<P: Plant>(
     plant: P,
     params: &VehicleParams,
     scenario: &Scenario,

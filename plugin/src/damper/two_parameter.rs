@@ -1,4 +1,5 @@
 use super::{DamperLaw, HOLD_VELOCITY_MPS};
+use crate::select::{larger, smaller, within};
 
 /// Most tabulated currents a [`CurrentTable`] holds (fixed so that a law never allocates).
 pub const MAX_TABLE_POINTS: usize = 16;
@@ -71,7 +72,8 @@ impl CurrentTable {
     /// Segment index `k` and fraction `s` (in [0, 1] up to rounding) with
     /// `I = I_k + s (I_{k+1} - I_k)`, for a current strictly inside the table (the caller takes
     /// the end rows as they are). Evenly spaced currents give the segment by one multiplication;
-    /// others by a linear search.
+    /// others by a linear search (a branch-free count of the inner currents below `I` measured
+    /// no faster: 3 % more instructions, the same wall time).
     #[inline(always)]
     fn locate(&self, current_a: f64) -> (usize, f64) {
         // (`min`: the compiler then knows every index below is inside the arrays.)
@@ -178,9 +180,9 @@ impl DamperLaw for TwoParameterLaw {
         let steep = self.c0_nspm * v_mps;
         let outer = t0 + c * v_mps;
         if v_mps >= 0.0 {
-            steep.min(outer)
+            smaller(steep, outer)
         } else {
-            steep.max(outer)
+            larger(steep, outer)
         }
     }
 
@@ -233,11 +235,12 @@ impl TwoParameterLaw {
         let t = &self.table;
         let n = t.len.min(MAX_TABLE_POINTS);
         let (lo, hi) = (t.current_a[0], t.current_a[n.max(1) - 1]);
-        let hold = hold_a.max(lo).min(hi); // a NaN hold gives `lo`
+        let hold = within(hold_a, lo, hi);
         if v_mps.abs() < HOLD_VELOCITY_MPS || !wanted_n.is_finite() || n < 2 {
             return (hold, self.force(v_mps, hold));
         }
         // Work with magnitudes: |F| = min(C0 |v|, g(I)), g = s (T0 + C v), increasing in current.
+        // (|v| >= HOLD_VELOCITY_MPS here: the sign by one compare, not `signum`'s NaN handling)
         let s = if v_mps >= 0.0 { 1.0 } else { -1.0 };
         let target = s * wanted_n;
         let steep = self.c0_nspm * v_mps.abs();
@@ -248,8 +251,8 @@ impl TwoParameterLaw {
         };
         let g = |k: usize| s * (t0[k] + c[k] * v_mps);
         let mut g0 = g(0);
-        let f_lo = steep.min(g0);
-        let f_hi = steep.min(g(n - 1));
+        let f_lo = smaller(steep, g0);
+        let f_hi = smaller(steep, g(n - 1));
         if f_hi - f_lo < 1e-9 {
             return (hold, self.force(v_mps, hold));
         }
@@ -268,7 +271,7 @@ impl TwoParameterLaw {
                 if g1 - g0 <= 1e-12 {
                     return (i0, s * g0);
                 }
-                let frac = ((target - g0) / (g1 - g0)).clamp(0.0, 1.0);
+                let frac = within((target - g0) / (g1 - g0), 0.0, 1.0);
                 return (i0 + frac * (i1 - i0), wanted_n);
             }
             g0 = g1;

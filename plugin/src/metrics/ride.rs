@@ -1,4 +1,5 @@
 use super::{wheel_load_norm, WkFilter};
+use crate::select::larger;
 
 /// What a plant reports of one step for the metrics. Units in each field.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -106,13 +107,13 @@ impl RideMetrics {
             self.n += 1;
             self.w_sum += w;
             self.w_hat_sum += w_hat;
-            self.w_max = self.w_max.max(w);
-            self.w_hat_max = self.w_hat_max.max(w_hat);
+            self.w_max = larger(self.w_max, w);
+            self.w_hat_max = larger(self.w_hat_max, w_hat);
             self.a_w_sum_sq += aw * aw;
             for i in 0..4 {
                 self.dn_sum_sq[i] += s.dn_n[i] * s.dn_n[i];
                 self.travel_sum_sq[i] += s.travel_m[i] * s.travel_m[i];
-                self.travel_peak_m[i] = self.travel_peak_m[i].max(s.travel_m[i].abs());
+                self.travel_peak_m[i] = larger(self.travel_peak_m[i], s.travel_m[i].abs());
                 if s.airborne[i] {
                     self.lift_off_s[i] += self.dt_s;
                 }
