@@ -12,7 +12,9 @@ x = [float(r["x_m"]) for r in rows]
 left = [float(r["z_left_m"]) for r in rows]
 right = [float(r["z_right_m"]) for r in rows]
 rms = math.sqrt(sum(z * z for z in left + right) / (2 * len(rows)))
-tol = max(1e-3, 0.01 * rms)
+# A micrometre: the files hold heights to about seven significant digits (measured: 5e-8 m for
+# LRFI text, 2e-9 m for KRBI floats); a road read out of place by one sample is off by millimetres.
+tol = 1e-6
 half = 0.815
 failed = False
 for p in crg_paths:
@@ -25,6 +27,6 @@ for p in crg_paths:
     ok = worst <= tol
     failed |= not ok
     print(f"{p}: loaded by the reference library; worst height difference at the wheel tracks "
-          f"{worst:.2e} m (allowed {tol:.2e} m: max(1 mm, 1 % of the profile RMS {rms:.4f} m))"
+          f"{worst:.2e} m (allowed {tol:.0e} m; profile RMS {rms:.4f} m)"
           + ("" if ok else "  FAILED"))
 sys.exit(1 if failed else 0)

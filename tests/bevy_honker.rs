@@ -41,19 +41,29 @@ fn run(s: &Scenario, controller: &str, model: &str, mem: Option<&mut MemoryRecor
 }
 
 /// The bevy path and the reference model are two integrations of the same vehicle: rapier's
-/// joints and ray-cast tyres against the exact linear step. 3 % is the agreement; the
-/// measured gaps are 0.0-0.3 % (rapier's one solver iteration, the posts' one-step-old velocity).
+/// joints and ray-cast tyres against the exact linear step. Each gap is held at about three
+/// times its measurement (passive 0.27 % on the paper case, 0.11 % on 30 s of offroad-1;
+/// wheel-load 0.03-0.05 %: rapier's one solver
+/// iteration, the posts' one-step-old velocity), 0.15 % at least.
 #[test]
 fn the_bevy_honker_agrees_with_the_reference_model() {
     let mut offroad = scenario("offroad-1.toml");
     offroad.duration_s = 30.0;
-    for s in [scenario("paper.toml"), offroad] {
-        for c in ["passive", "wheel-load"] {
+    for (s, tolerances) in [
+        (scenario("paper.toml"), [0.008, 0.0015]),
+        (offroad, [0.0035, 0.0015]),
+    ] {
+        for (c, tolerance) in ["passive", "wheel-load"].into_iter().zip(tolerances) {
             let reference = run(&s, c, "reference", None);
             let bevy = run(&s, c, "bevy", None);
             let gap = (bevy / reference - 1.0).abs();
+            eprintln!(
+                "{} {c}: bevy {bevy:.6}, reference {reference:.6} ({:.3} %)",
+                s.name,
+                100.0 * gap
+            );
             assert!(
-                gap < 0.03,
+                gap < tolerance,
                 "{} {c}: mean W bevy {bevy:.5}, reference {reference:.5} ({:.2} %)",
                 s.name,
                 100.0 * gap

@@ -78,9 +78,15 @@ fn the_suite_passes_against_its_own_baseline_and_a_worse_controller_fails_its_ca
     assert_eq!(x.matches("<failure").count(), 1, "{x}");
     let case = &x[x.find("name=\"paper-wheel-load\"").unwrap()..];
     let case = &case[..case.find("</testcase>").unwrap()];
+    // the figure the failure quotes is the baseline's own, as the suite wrote it
+    let stored: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(base.join("paper-wheel-load.json")).unwrap())
+            .unwrap();
+    let w = stored["w_mean"].as_f64().unwrap();
+    let quoted = format!("baseline&apos;s {w:.6}");
     assert!(
-        case.contains("w_mean regressed") && case.contains("baseline&apos;s 0.0704"),
-        "{case}"
+        case.contains("w_mean regressed") && case.contains(&quoted),
+        "{case} (wanted `{quoted}`)"
     );
 }
 

@@ -2,7 +2,7 @@
 //!
 //! The figures asked of `clipped-lq` (at most 0.90 x the stock damper's mean W with the coil lag,
 //! 0.80 x without, on offroad-1, offroad-2 and class-c-60kmh with `paper-sim` on all four
-//! corners) are the contract of the controllers issue. Its one tuned weight (`force_weight`) was
+//! corners) are the contract; each figure is also pinned at its measured value. Its one tuned weight (`force_weight`) was
 //! chosen on the training roads of `assets/tune/`, none of which is tested here, so these are
 //! out-of-sample figures. The `paper-sim` damper's allowed set contains the stock damper's force at
 //! every velocity: "behave like the stock damper" is admissible, and a controller doing worse
@@ -38,26 +38,60 @@ fn w_mean(s: &Scenario, controller: &str) -> f64 {
     r.ride.w_mean
 }
 
-#[test]
-fn clipped_lq_beats_the_stock_damper_on_the_three_roads() {
-    for road in ["offroad-1", "offroad-2", "class-c-60kmh"] {
-        let file = format!("scenarios/{road}-paper-sim.toml");
-        let passive = w_mean(&scenario(&file, &[]), "passive");
-        for (lag, limit) in [("true", 0.90), ("false", 0.80)] {
-            let s = scenario(&file, &[&format!("dampers.lag={lag}")]);
-            let lq = w_mean(&s, "clipped-lq");
-            let ratio = lq / passive;
-            assert!(
-                ratio <= limit,
-                "{road}, lag {lag}: clipped-lq mean W {lq:.4} = {ratio:.3} x passive {passive:.4} \
-                 (at most {limit})"
-            );
+/// A controller's ratio to passive within 2 % either way of its pinned measurement: a slide and a
+/// gain both show, and a pin is moved on purpose. (Runs are deterministic; 2 % leaves room for
+/// another CPU's or compiler's rounding of the same arithmetic, far above it.)
+const PIN: f64 = 0.02;
+
+/// Every case's figure against its pin, all printed, failing after the last.
+fn check_pins(what: &str, measured: &[(String, f64, f64)]) {
+    let mut bad = Vec::new();
+    for (tag, ratio, pinned) in measured {
+        let ok = (ratio / pinned - 1.0).abs() <= PIN;
+        eprintln!(
+            "{what}: {tag}: {ratio:.4} x passive, pinned {pinned} {}",
+            if ok { "" } else { "OUT" }
+        );
+        if !ok {
+            bad.push(format!("{tag}: {ratio:.4} against {pinned}"));
         }
     }
+    assert!(bad.is_empty(), "{what}: outside 2 % of the pins: {bad:?}");
+}
+
+#[test]
+fn clipped_lq_and_mpc_beat_the_stock_damper_on_the_three_roads() {
+    // (road, lag, clipped-lq pinned, mpc pinned), measured
+    let pins = [
+        ("offroad-1", "true", 0.8166, 0.8189),
+        ("offroad-1", "false", 0.7036, 0.7062),
+        ("offroad-2", "true", 0.8385, 0.8407),
+        ("offroad-2", "false", 0.7218, 0.7244),
+        ("class-c-60kmh", "true", 0.8366, 0.8378),
+        ("class-c-60kmh", "false", 0.7355, 0.7355),
+    ];
+    let mut measured = Vec::new();
+    for (road, lag, lq_pin, mpc_pin) in pins {
+        let file = format!("scenarios/{road}-paper-sim.toml");
+        let passive = w_mean(&scenario(&file, &[]), "passive");
+        let s = scenario(&file, &[&format!("dampers.lag={lag}")]);
+        // the contract: at most 0.90 x passive with the coil lag, 0.80 x without
+        let limit = if lag == "true" { 0.90 } else { 0.80 };
+        for (controller, pin) in [("clipped-lq", lq_pin), ("mpc", mpc_pin)] {
+            let ratio = w_mean(&s, controller) / passive;
+            assert!(
+                ratio <= limit,
+                "{road}, lag {lag}: {controller} {ratio:.3} x passive {passive:.4} (at most {limit})"
+            );
+            measured.push((format!("{road}, lag {lag}, {controller}"), ratio, pin));
+        }
+    }
+    check_pins("the three roads", &measured);
 }
 
 /// Roads the controller was not tuned on: ISO classes C to F, 10 to 60 km/h, new seeds, and an
-/// imported CSV profile. Never worse than passive; on rough roads (class D and up) at most 0.95 x.
+/// imported CSV profile. Never worse than passive; on rough roads (class D and up) at most 0.95 x;
+/// each at its pinned measurement.
 #[test]
 fn clipped_lq_on_roads_it_was_not_tuned_on() {
     let dir = std::env::temp_dir().join(format!("honker-unseen-{}", std::process::id()));
@@ -77,9 +111,16 @@ fn clipped_lq_on_roads_it_was_not_tuned_on() {
         csv.to_str().unwrap(),
     ]);
     assert!(ok, "honker terrain: {err}");
-    let mut cases: Vec<(String, Vec<String>, bool)> = Vec::new();
-    for (class, rough) in [("C", false), ("D", true), ("E", true), ("F", true)] {
-        for (kmh, seed) in [(10.0, 41), (30.0, 42), (60.0, 43)] {
+    // (class, rough, pinned at 10, 30, 60 km/h), measured
+    let pins = [
+        ("C", false, [0.8090, 0.8377, 0.8259]),
+        ("D", true, [0.8060, 0.8413, 0.8324]),
+        ("E", true, [0.8030, 0.8441, 0.8429]),
+        ("F", true, [0.8029, 0.8626, 0.8740]),
+    ];
+    let mut cases: Vec<(String, Vec<String>, bool, f64)> = Vec::new();
+    for (class, rough, pinned) in pins {
+        for (k, (kmh, seed)) in [(10.0, 41), (30.0, 42), (60.0, 43)].into_iter().enumerate() {
             let v: f64 = kmh / 3.6;
             cases.push((
                 format!("class {class} at {kmh} km/h, seed {seed}"),
@@ -91,6 +132,7 @@ fn clipped_lq_on_roads_it_was_not_tuned_on() {
                     "duration_s=25.0".into(),
                 ],
                 rough,
+                pinned[k],
             ));
         }
     }
@@ -102,21 +144,22 @@ fn clipped_lq_on_roads_it_was_not_tuned_on() {
             "duration_s=25.0".into(),
         ],
         true,
+        0.8196,
     ));
-    let mut worst: f64 = 0.0;
-    for (tag, sets, rough) in &cases {
+    let mut measured = Vec::new();
+    for (tag, sets, rough, pinned) in &cases {
         let sets: Vec<&str> = sets.iter().map(|s| s.as_str()).collect();
         let s = scenario("tune/train-d-25kmh.toml", &sets);
         let (p, lq) = (w_mean(&s, "passive"), w_mean(&s, "clipped-lq"));
         let ratio = lq / p;
-        worst = worst.max(ratio);
         let limit = if *rough { 0.95 } else { 1.0 };
         assert!(
             ratio <= limit,
             "{tag}: clipped-lq {lq:.4} = {ratio:.3} x passive {p:.4} (at most {limit})"
         );
+        measured.push((tag.clone(), ratio, *pinned));
     }
-    assert!(worst > 0.0);
+    check_pins("unseen roads", &measured);
 }
 
 /// Error RMS of the estimated tyre-load change over its own RMS, per wheel, after `settle_s`.

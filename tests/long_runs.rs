@@ -151,9 +151,10 @@ fn an_hour_off_road_on_rapier() {
         if c != "clipped-lq" {
             let r = run("reference", 3600.0, c, "reference");
             let (w, w_ref) = (s["w_mean"].as_f64().unwrap(), r["w_mean"].as_f64().unwrap());
+            // (within 0.5 % in every five minutes: held at three times that)
             let rel = (w - w_ref).abs() / w_ref;
             assert!(
-                rel < 0.03,
+                rel < 0.015,
                 "{c}: mean W {w:.4} on rapier against {w_ref:.4} on the reference model"
             );
         }
@@ -168,14 +169,14 @@ fn an_hour_off_road_on_bevy_with_flat_memory() {
     // rays slip through a heightfield's cell edge): the wheels stay on the road.
     let lift = lift_s(&s);
     assert!(lift < 0.5, "bevy: wheels off the road {lift} s of the hour");
-    // The reference model's mean W within 2 %: measured 0.2 %, and within 0.3 % in every five
+    // The reference model's mean W within 0.6 %: measured 0.2 %, and within 0.3 % in every five
     // minutes of the hour. Without the world's origin following the vehicle (f32 positions 9 km
     // out round its travel; `mrd::bevy::FloatingOrigin`) it drove 6 % slow in the hour's second
     // half and its W was 6.5 % low over the hour, 15 % low in its last third.
     let r = run("reference", 3600.0, "wheel-load", "reference");
     let (w, w_ref) = (s["w_mean"].as_f64().unwrap(), r["w_mean"].as_f64().unwrap());
     assert!(
-        (w - w_ref).abs() / w_ref < 0.02,
+        (w - w_ref).abs() / w_ref < 0.006,
         "wheel-load: mean W {w:.4} on bevy against {w_ref:.4} on the reference model"
     );
     let minute = run("bevy", 60.0, "wheel-load", "bevy");

@@ -129,15 +129,21 @@ fn run(
     .unwrap_or_else(|e| panic!("{e}"))
 }
 
+/// Held at about three times the measured gaps (passive 0.30 %, wheel-load 0.035 %; 0.15 % at
+/// least): rapier's one solver iteration and f32 against the exact step.
 #[test]
 fn paper_case_agrees_with_the_reference_model() {
     let s = Scenario::paper();
-    for ctrl in ["passive", "wheel-load"] {
+    for (ctrl, tolerance) in [("passive", 0.009), ("wheel-load", 0.0015)] {
         let a = run(&s, ctrl, "reference", None).ride.w_mean;
         let b = run(&s, ctrl, "rapier", None).ride.w_mean;
         let rel = (a - b).abs() / a;
+        eprintln!(
+            "{ctrl}: reference {a:.6}, rapier {b:.6} ({:.3} %)",
+            rel * 100.0
+        );
         assert!(
-            rel < 0.03,
+            rel < tolerance,
             "{ctrl}: mean W reference {a:.4}, rapier {b:.4} ({:.2} %)",
             rel * 100.0
         );
@@ -192,9 +198,10 @@ fn offroad_section_for_a_minute_stays_finite_and_on_the_ground_where_the_referen
             );
         }
     }
+    // (measured 0.036 %: held at 0.15 %, as the paper case's wheel-load)
     let rel = (r.ride.w_mean - reference.ride.w_mean).abs() / reference.ride.w_mean;
     assert!(
-        rel < 0.05,
+        rel < 0.0015,
         "offroad-1 mean W rapier {:.4}, reference {:.4}",
         r.ride.w_mean,
         reference.ride.w_mean
