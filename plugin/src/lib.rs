@@ -32,6 +32,7 @@ pub mod damper;
 pub mod metrics;
 pub mod monitor;
 pub mod origin;
+pub mod rigid;
 mod select;
 pub mod suspension;
 pub mod urdf;

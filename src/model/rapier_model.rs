@@ -47,6 +47,10 @@ use bevy_rapier3d::rapier::parry::query::Ray;
 use bevy_rapier3d::rapier::parry::shape::SharedShape;
 use bevy_rapier3d::rapier::prelude::*;
 
+use bevy_rapier3d::rapier::parry::query::{cast_shapes, ShapeCastOptions};
+use bevy_rapier3d::rapier::parry::shape::Ball;
+use mrd::rigid::{closing_rate_mps, ground_under, BodyKin, GroundCast, TyreSpring, Wrench};
+
 use crate::params::VehicleParams;
 use crate::plant::{Plant, PlantTruth, Road, RoadClock};
 use crate::urdf::HonkerUrdf;
@@ -67,49 +71,6 @@ fn terrain_shape(hf: &terrain::HeightField) -> (SharedShape, Pose) {
             Rotation::from_rotation_x(FRAC_PI_2),
         ),
     )
-}
-
-/// A vertical ray against the triangles of the heightfield cell it starts over and of the
-/// eight cells around it, one by one (world frame in and out). parry's traversal of a whole
-/// heightfield can let a ray straight down a cell's edge or diagonal slip through, the more so
-/// far from the field's centre, where its f32 local coordinates no longer resolve small offsets
-/// of the ray (a 15 km field: half a millimetre at its ends); a single triangle's cast has no
-/// traversal to slip through.
-fn cast_by_cells(
-    shape: &SharedShape,
-    pose: &Pose,
-    ray: &Ray,
-    max_toi: f32,
-) -> Option<RayIntersection> {
-    let hf = shape.as_heightfield()?;
-    let local = ray.inverse_transform_by(pose);
-    let (i, j) = hf.closest_cell_at_point(local.origin);
-    let (ni, nj) = hf.num_cells_ij();
-    let cast = |cells: &mut dyn Iterator<Item = (usize, usize)>| {
-        let mut best: Option<RayIntersection> = None;
-        for (ci, cj) in cells {
-            let (a, b) = hf.triangles_at(ci, cj);
-            for tri in [a, b].into_iter().flatten() {
-                if let Some(h) = tri.cast_local_ray_and_get_normal(&local, max_toi, true) {
-                    if best.is_none_or(|b| h.time_of_impact < b.time_of_impact) {
-                        best = Some(h);
-                    }
-                }
-            }
-        }
-        best
-    };
-    // The cell the ray starts over, and only where that misses (the ray on its border, rounded
-    // outside it) the eight around it.
-    cast(&mut std::iter::once((i, j)))
-        .or_else(|| {
-            let rows = i.saturating_sub(1)..(i + 2).min(ni);
-            cast(
-                &mut rows
-                    .flat_map(|ci| (j.saturating_sub(1)..(j + 2).min(nj)).map(move |cj| (ci, cj))),
-            )
-        })
-        .map(|h| h.transform_by(pose))
 }
 
 /// Where a ray straight down from `origin` (world, m) meets a rig post standing upright with its
@@ -235,73 +196,76 @@ struct ForcePoints {
 }
 
 /// One body's pose and velocities, read once per step.
-#[derive(Clone, Copy)]
-struct BodyKin {
-    pose: Pose,
-    linvel: Vector,
-    angvel: Vector,
-    /// World centre of mass, m.
-    com: Vector,
+fn body_kin(rb: &RigidBody) -> BodyKin {
+    let pose = rb.position();
+    BodyKin {
+        translation: pose.translation,
+        rotation: pose.rotation,
+        com: rb.center_of_mass(),
+        linear: rb.linvel(),
+        angular: rb.angvel(),
+    }
 }
 
-impl BodyKin {
-    fn of(rb: &RigidBody) -> Self {
-        Self {
-            pose: *rb.position(),
-            linvel: rb.linvel(),
-            angvel: rb.angvel(),
-            com: rb.center_of_mass(),
+/// The body's pose.
+fn pose_of(k: &BodyKin) -> Pose {
+    Pose::from_parts(k.translation, k.rotation)
+}
+
+/// A body-fixed point (local, m) in the world and its vertical velocity (m/s).
+#[inline]
+fn point_vz(k: &BodyKin, local: Vector) -> (Vector, f64) {
+    let (wp, v) = k.point_and_velocity(local);
+    (wp, v.z as f64)
+}
+
+/// What a tyre of this model meets: its rig post (closed form) or the terrain's heightfield.
+enum GroundView<'a> {
+    Post {
+        centre: Vector,
+        half: Vector,
+    },
+    Terrain {
+        shape: &'a SharedShape,
+        pose: &'a Pose,
+    },
+}
+
+impl GroundCast for GroundView<'_> {
+    type Hit = ();
+    fn ray(&self, origin: Vector, dir: Vector, max_toi: f32) -> Option<((), f32, Vector)> {
+        match self {
+            // (the rig's rays are straight down, as `post_top_hit` takes them)
+            GroundView::Post { centre, half } => {
+                post_top_hit(*centre, *half, origin, max_toi).map(|toi| ((), toi, Vector::Z))
+            }
+            GroundView::Terrain { shape, pose } => {
+                let h =
+                    shape.cast_ray_and_get_normal(pose, &Ray::new(origin, dir), max_toi, true)?;
+                Some(((), h.time_of_impact, h.normal))
+            }
         }
     }
-
-    /// A body-fixed point (local, m) in the world and its velocity (m/s).
-    #[inline]
-    fn point(&self, local: Vector) -> (Vector, Vector) {
-        let wp = self.pose.transform_point(local);
-        (wp, self.linvel + self.angvel.cross(wp - self.com))
-    }
-
-    /// The same, the vertical velocity alone (m/s).
-    #[inline]
-    fn point_vz(&self, local: Vector) -> (Vector, f64) {
-        let (wp, v) = self.point(local);
-        (wp, v.z as f64)
-    }
-}
-
-/// Force and torque on one body about its centre of mass from vertical forces, summed before
-/// handing them to rapier: every force the suspension and the tyres apply is along the world's
-/// vertical (the model's tyres push vertically only), so the force has its z alone (N) and the
-/// torque `r x (0, 0, F)` its x and y (N m). Summed term by term as the full cross product would
-/// sum them: the terms that product adds for the zero components are zeros, which leave each
-/// sum's bits as they are.
-#[derive(Clone, Copy, Default)]
-struct VerticalWrench {
-    /// Sum of the vertical forces, N (up positive).
-    force_z_n: f32,
-    /// Torque about the centre of mass along x, N m.
-    torque_x_nm: f32,
-    /// Torque about the centre of mass along y, N m.
-    torque_y_nm: f32,
-}
-
-impl VerticalWrench {
-    /// Add the vertical force `force_z_n` (N, up positive) acting at `point` (world, m) on a body
-    /// whose centre of mass is at `com` (world, m).
-    #[inline]
-    fn add_at(&mut self, force_z_n: f32, point: Vector, com: Vector) {
-        let (rx, ry) = (point.x - com.x, point.y - com.y);
-        self.force_z_n += force_z_n;
-        self.torque_x_nm += ry * force_z_n;
-        self.torque_y_nm -= force_z_n * rx;
-    }
-
-    fn force(&self) -> Vector {
-        Vector::new(0.0, 0.0, self.force_z_n)
-    }
-
-    fn torque(&self) -> Vector {
-        Vector::new(self.torque_x_nm, self.torque_y_nm, 0.0)
+    fn ball(
+        &self,
+        origin: Vector,
+        dir: Vector,
+        radius_m: f32,
+        max_toi: f32,
+    ) -> Option<((), f32, Vector)> {
+        let GroundView::Terrain { shape, pose } = self else {
+            return None; // a post's box lets no ray slip through
+        };
+        let options = ShapeCastOptions {
+            compute_impact_geometry_on_penetration: true,
+            ..ShapeCastOptions::with_max_time_of_impact(max_toi)
+        };
+        let ball = Ball::new(radius_m);
+        let at = Pose::from_translation(origin);
+        let h =
+            cast_shapes(pose, Vector::ZERO, shape.as_ref(), &at, dir, &ball, options).ok()??;
+        // (the normal in the heightfield's frame, turned into the world's)
+        Some(((), h.time_of_impact, pose.rotation * h.normal1))
     }
 }
 
@@ -546,10 +510,10 @@ impl RapierHonker {
         let body_mount = u.body_mount_m.map(v3);
         let axle_mount = u.axle_mount_m.map(v3);
         let kin = (
-            BodyKin::of(&world.bodies[body]),
+            body_kin(&world.bodies[body]),
             [
-                BodyKin::of(&world.bodies[axles[0]]),
-                BodyKin::of(&world.bodies[axles[1]]),
+                body_kin(&world.bodies[axles[0]]),
+                body_kin(&world.bodies[axles[1]]),
             ],
         );
         let mut m = Self {
@@ -586,11 +550,8 @@ impl RapierHonker {
     fn kinematics(&self) -> (BodyKin, [BodyKin; 2]) {
         let b = &self.world.bodies;
         (
-            BodyKin::of(&b[self.body]),
-            [
-                BodyKin::of(&b[self.axles[0]]),
-                BodyKin::of(&b[self.axles[1]]),
-            ],
+            body_kin(&b[self.body]),
+            [body_kin(&b[self.axles[0]]), body_kin(&b[self.axles[1]])],
         )
     }
 
@@ -610,50 +571,33 @@ impl RapierHonker {
             } else {
                 -p.half_track_m
             };
-            let (centre, v_centre) = axles[a].point(Vector::new(0.0, y as f32, 0.0));
-            let vz = v_centre.z as f64;
-            // Down from half a metre above the wheel centre: onto the rig's post's top face, or
-            // onto the terrain cell by cell (see `cast_by_cells`: the grid lines run exactly
-            // under the wheel tracks, where a ray through the whole field slips through).
-            let max_toi = 0.5 + self.radius[i] as f32 + 1.0;
-            let ray = Ray::new(
-                centre + Vector::new(0.0, 0.0, 0.5),
-                Vector::new(0.0, 0.0, -1.0),
-            );
-            let (hit, ground_vz) = match &self.ground {
-                Ground::Rig { post, xy, .. } => {
-                    let centre =
-                        Vector::new(xy[i][0], xy[i][1], road_z[i] as f32 - POST_HALF_HEIGHT);
-                    (
-                        post_top_hit(centre, *post, ray.origin, max_toi)
-                            .map(|toi| RayIntersection::new(toi, Vector::Z, FeatureId::Unknown)),
-                        road_zd[i],
-                    )
-                }
+            let (centre, v_centre) = axles[a].point_and_velocity(Vector::new(0.0, y as f32, 0.0));
+            let (view, v_ground) = match &self.ground {
+                Ground::Rig { post, xy, .. } => (
+                    GroundView::Post {
+                        centre: Vector::new(
+                            xy[i][0],
+                            xy[i][1],
+                            road_z[i] as f32 - POST_HALF_HEIGHT,
+                        ),
+                        half: *post,
+                    },
+                    Vector::new(0.0, 0.0, road_zd[i] as f32),
+                ),
                 Ground::Terrain { shape, pose, .. } => {
-                    (cast_by_cells(shape, pose, &ray, max_toi), f64::NAN)
+                    (GroundView::Terrain { shape, pose }, Vector::ZERO)
                 }
             };
-            let (force, point) = match hit {
-                Some(h) => {
-                    let dist = (h.time_of_impact - 0.5) as f64;
-                    let deflection = self.radius[i] - dist;
-                    // Ground vertical speed under the wheel: the post's, or the terrain slope seen
-                    // by the wheel's horizontal motion.
-                    let gvz = if ground_vz.is_nan() {
-                        let v = v_centre;
-                        let n = h.normal;
-                        if n.z.abs() > 1e-3 {
-                            (-(n.x * v.x + n.y * v.y) / n.z) as f64
-                        } else {
-                            0.0
-                        }
-                    } else {
-                        ground_vz
+            let reach = self.radius[i] as f32 + 1.0;
+            let (force, point) = match ground_under(&view, centre, Vector::Z, reach) {
+                Some(((), dist, n)) => {
+                    let tyre = TyreSpring {
+                        radius_m: self.radius[i] as f32,
+                        rate_npm: p.tyre_rate_npm[i] as f32,
+                        damping_nspm: p.tyre_damping_nspm[i] as f32,
                     };
-                    let rate = -(vz - gvz);
-                    let f = p.tyre_rate_npm[i] * deflection + p.tyre_damping_nspm[i] * rate;
-                    (f.max(0.0), centre - Vector::new(0.0, 0.0, dist as f32))
+                    let closing = closing_rate_mps(v_centre, v_ground, n, Vector::Z);
+                    (tyre.load_n(dist, closing) as f64, centre - Vector::Z * dist)
                 }
                 None => (0.0, centre),
             };
@@ -664,10 +608,10 @@ impl RapierHonker {
         let t = &mut self.truth;
         for i in 0..4 {
             let a = i / 2;
-            let (pb, vb) = body.point_vz(self.body_seat[i]);
-            let (pa, va) = axles[a].point_vz(self.axle_seat[i]);
-            let (mb, vmb) = body.point_vz(self.body_mount[i]);
-            let (ma, vma) = axles[a].point_vz(self.axle_mount[i]);
+            let (pb, vb) = point_vz(body, self.body_seat[i]);
+            let (pa, va) = point_vz(&axles[a], self.axle_seat[i]);
+            let (mb, vmb) = point_vz(body, self.body_mount[i]);
+            let (ma, vma) = point_vz(&axles[a], self.axle_mount[i]);
             self.at_w[i] = ForcePoints {
                 body_mount: mb,
                 axle_mount: ma,
@@ -689,7 +633,7 @@ impl RapierHonker {
             t.dn_n[i] = self.tyre_force[i] - self.n_static[i];
             t.airborne[i] = self.tyre_force[i] <= 0.0;
         }
-        let (_, vs) = body.point_vz(self.seat_point);
+        let (_, vs) = point_vz(body, self.seat_point);
         t.seat_point_accel_mps2 = if dt > 0.0 {
             (vs - self.prev_seat_point_v) / dt
         } else {
@@ -775,7 +719,7 @@ impl RapierHonker {
     /// the bump stop, positive): what its joint's travel limits act on.
     pub fn axle_travel_m(&self) -> [f64; 2] {
         let (body, axles) = self.kin;
-        [0, 1].map(|a| self.stops[a].travel_m(&body.pose, &axles[a].pose) as f64)
+        [0, 1].map(|a| self.stops[a].travel_m(&pose_of(&body), &pose_of(&axles[a])) as f64)
     }
 
     /// Give the body a heave velocity (m/s) and a pitch rate about +y (rad/s; positive lowers
@@ -832,21 +776,22 @@ impl Plant for RapierHonker {
     fn step(&mut self, damper_n: &[f64; 4], dt: f64) {
         // The state has not moved since `refresh` read it at the end of the last step.
         let (body, axles) = (&self.kin.0, &self.kin.1);
-        let mut on_body = VerticalWrench::default();
-        let mut on_axle = [VerticalWrench::default(); 2];
+        let mut on_body = Wrench::default();
+        let mut on_axle = [Wrench::default(); 2];
         for i in 0..4 {
             let a = i / 2;
             // Damper: tension F pulls the mounts together along the vertical.
             let f = damper_n[i] as f32;
             let at = &self.at_w[i];
-            on_body.add_at(-f, at.body_mount, body.com);
-            on_axle[a].add_at(f, at.axle_mount, axles[a].com);
+            on_body.add_at(-f * Vector::Z, at.body_mount, body.com);
+            on_axle[a].add_at(f * Vector::Z, at.axle_mount, axles[a].com);
             // Leaf spring at its seat: static preload plus k U (tension positive).
             let fs = (self.truth.sensors.corners[i].spring_force_n - self.spring_preload[i]) as f32;
-            on_body.add_at(-fs, at.body_seat, body.com);
-            on_axle[a].add_at(fs, at.axle_seat, axles[a].com);
+            on_body.add_at(-fs * Vector::Z, at.body_seat, body.com);
+            on_axle[a].add_at(fs * Vector::Z, at.axle_seat, axles[a].com);
             // Tyre: the ground pushes the axle up at the contact point.
-            on_axle[a].add_at(self.tyre_force[i] as f32, self.tyre_point[i], axles[a].com);
+            let tyre = self.tyre_force[i] as f32 * Vector::Z;
+            on_axle[a].add_at(tyre, self.tyre_point[i], axles[a].com);
         }
         for (h, w) in [
             (self.body, on_body),
@@ -857,11 +802,15 @@ impl Plant for RapierHonker {
             // User forces and torques persist in rapier until cleared, each by its own call.
             rb.reset_forces(false);
             rb.reset_torques(false);
-            rb.add_force(w.force(), false);
-            rb.add_torque(w.torque(), false);
+            rb.add_force(w.force, false);
+            rb.add_torque(w.torque, false);
         }
         for (stops, axle) in self.stops.iter_mut().zip(axles) {
-            stops.update(&mut self.world.impulse_joints, &body.pose, &axle.pose);
+            stops.update(
+                &mut self.world.impulse_joints,
+                &pose_of(body),
+                &pose_of(axle),
+            );
         }
         self.world.integration_parameters.dt = dt as f32;
         self.world.step();
@@ -905,49 +854,6 @@ mod tests {
             beyond > 5_000 && within > 5_000,
             "{beyond} beyond, {within} within"
         );
-    }
-
-    /// The vertical wrench against glam's full `r x F` summed as rapier's force and torque would
-    /// be (the reference it stands in for): five vertical forces a body, drawn as a step draws
-    /// them (points a metre or two from the centre of mass, forces of a few N to 60 kN, either
-    /// sign, zeros among them), the force and torque the same to the bit.
-    #[test]
-    fn the_vertical_wrench_is_the_full_cross_product_summed() {
-        use rand::{Rng, SeedableRng};
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
-        for _ in 0..2000 {
-            let com = Vector::new(
-                rng.random_range(-500.0..500.0),
-                rng.random_range(-1.0..1.0),
-                1.0,
-            );
-            let (mut force, mut torque) = (Vector::ZERO, Vector::ZERO);
-            let mut w = VerticalWrench::default();
-            for k in 0..5 {
-                let point = com
-                    + Vector::new(
-                        rng.random_range(-2.0..2.0),
-                        rng.random_range(-1.0..1.0),
-                        rng.random_range(-1.0..1.0),
-                    );
-                let fz: f32 = if k == 4 {
-                    0.0
-                } else {
-                    rng.random_range(-6e4..6e4)
-                };
-                let f = Vector::new(0.0, 0.0, fz);
-                force += f;
-                torque += (point - com).cross(f);
-                w.add_at(fz, point, com);
-            }
-            for (got, want, what) in [(w.force(), force, "force"), (w.torque(), torque, "torque")] {
-                assert_eq!(
-                    got.to_array().map(f32::to_bits),
-                    want.to_array().map(f32::to_bits),
-                    "{what}: {got} against the full cross product's {want}"
-                );
-            }
-        }
     }
 
     /// The rig post's hit against parry's solid ray cast on the same cuboid (the reference it
@@ -1009,12 +915,12 @@ mod tests {
         );
     }
 
-    /// Vertical rays over a 15 km field at its far end, on cell edges and corners and just off
-    /// them: where parry's traversal of the whole field misses, the cell-by-cell cast finds the
-    /// ground, and both find it at the field's own height (its two triangles per cell, read in
-    /// f64) to within the f32 coordinates' half a millimetre.
+    /// Wheels over a 15 km field at its far end, on cell edges and corners and just off them:
+    /// where parry's ray through the whole field misses, the tyres' rule (`ground_under`: more
+    /// rays, then a ball) finds the ground, at the field's own height (its two triangles per
+    /// cell, read in f64) to within the f32 coordinates' half a millimetre.
     #[test]
-    fn rays_over_a_long_field_find_the_ground_cell_by_cell() {
+    fn wheels_over_a_long_field_find_the_ground() {
         let n = 300_001;
         let h = |x: f64, phase: f64| 0.05 * (0.7 * x + phase).sin() + 0.02 * (3.1 * x).cos();
         let profile = terrain::Profile {
@@ -1039,19 +945,26 @@ mod tests {
             if shape.cast_ray(&pose, &ray, 3.0, true).is_none() {
                 parry_misses += 1;
             }
-            match cast_by_cells(&shape, &pose, &ray, 3.0) {
-                Some(hit) => {
-                    let z = 1.0 - hit.time_of_impact as f64;
+            let view = GroundView::Terrain {
+                shape: &shape,
+                pose: &pose,
+            };
+            let centre = ray.origin - Vector::Z * mrd::rigid::LOOK_FROM_ABOVE_M;
+            match ground_under(&view, centre, Vector::Z, 2.0) {
+                Some(((), dist, _)) => {
+                    let z = centre.z as f64 - dist as f64;
                     worst = worst.max((z - want).abs());
                 }
                 None => cells_misses += 1,
             }
         }
-        eprintln!("parry missed {parry_misses} of 2000 rays; the cell-by-cell cast {cells_misses}");
-        assert_eq!(cells_misses, 0, "the cell-by-cell cast missed");
+        eprintln!("parry missed {parry_misses} of 2000 rays; the tyres' rule {cells_misses}");
+        assert_eq!(cells_misses, 0, "the tyres' rule missed");
         // The field's height is bilinear in f64, parry's two triangles per cell planar: on the
         // grid lines (all rays here but the off ones by 0.1 mm) the two agree exactly, so the
-        // difference is the f32 coordinates' (x ~ 15 km: 1 mm ulp, slopes below 0.1).
-        assert!(worst < 2e-4, "height off by {worst} m");
+        // difference is the f32 coordinates': 15 km out their unit in the last place is 1 mm,
+        // and the ball's contact is found there (measured 0.84 mm at worst). A run keeps its
+        // world's origin under the vehicle, where the same casts resolve micrometres.
+        assert!(worst < 1e-3, "height off by {worst} m");
     }
 }

@@ -14,32 +14,8 @@ use super::MrdSettings;
 use crate::control::{try_controller_by_name, ControllerConfig, CornerSensors, Sensors, CORNERS};
 use crate::damper::{AnyDamper, DamperFile};
 use crate::metrics::wheel_load_variation;
+use crate::rigid::{closing_rate_mps, ground_under, BodyKin, GroundCast, TyreSpring, Wrench};
 use crate::suspension::{corner_laws, Suspension};
-
-/// A body's pose, centre of mass and velocities as the physics left them this tick.
-#[derive(Clone, Copy, Debug)]
-pub(crate) struct Kin {
-    translation: Vec3,
-    rotation: Quat,
-    com: Vec3,
-    linear: Vec3,
-    angular: Vec3,
-}
-
-impl Kin {
-    /// A body-fixed point (local, m) in the world.
-    pub(crate) fn point(&self, local: Vec3) -> Vec3 {
-        self.translation + self.rotation * local
-    }
-    /// The velocity of a world point fixed to the body, m/s.
-    pub(crate) fn velocity_at(&self, world: Vec3) -> Vec3 {
-        self.linear + self.angular.cross(world - self.com)
-    }
-    /// World centre of mass, m.
-    pub(crate) fn com(&self) -> Vec3 {
-        self.com
-    }
-}
 
 /// The bodies' kinematics query: a top-level rigid body's `Transform` is its pose as bevy_rapier's
 /// writeback left it (its `GlobalTransform` is only propagated at the next sync), a child's is
@@ -56,7 +32,7 @@ pub(crate) type BodyQuery<'w, 's> = Query<
     ),
 >;
 
-pub(crate) fn kin(bodies: &BodyQuery, e: Entity) -> Option<Kin> {
+pub(crate) fn kin(bodies: &BodyQuery, e: Entity) -> Option<BodyKin> {
     let (t, gt, parent, v, mass) = bodies.get(e).ok()?;
     let (translation, rotation) = match parent {
         None => (t.translation, t.rotation),
@@ -68,7 +44,7 @@ pub(crate) fn kin(bodies: &BodyQuery, e: Entity) -> Option<Kin> {
     let local_com = mass
         .map(|m| m.get().local_center_of_mass)
         .unwrap_or(Vec3::ZERO);
-    Some(Kin {
+    Some(BodyKin {
         translation,
         rotation,
         com: translation + rotation * local_com,
@@ -213,64 +189,61 @@ pub fn sense(
     }
 }
 
-/// One tyre's radial force (N) and world contact point (m): a ray from above the wheel centre
-/// along `-up`, cast again from two nearby points before a miss is believed, and then a ball of
-/// a millimetre: a ray straight down a heightfield's cell edge or diagonal can slip through
-/// parry's traversal, the more so far from the field's centre, where its f32 coordinates no
-/// longer resolve the rays' offsets (a 15 km field: half a millimetre at its ends); a ball
-/// cannot slip through.
+/// The world's colliders as the tyres see them: bevy_rapier's casts, the vehicle's own left out.
+struct World<'a, F: Fn(Entity) -> bool> {
+    ctx: &'a bevy_rapier3d::plugin::context::systemparams::RapierContext<'a>,
+    keep: F,
+}
+
+impl<F: Fn(Entity) -> bool> GroundCast for World<'_, F> {
+    type Hit = Entity;
+    fn ray(&self, origin: Vec3, dir: Vec3, max_toi: f32) -> Option<(Entity, f32, Vec3)> {
+        let filter = QueryFilter::default().predicate(&self.keep);
+        let (hit, x) = self
+            .ctx
+            .cast_ray_and_get_normal(origin, dir, max_toi, true, filter)?;
+        Some((hit, x.time_of_impact, x.normal))
+    }
+    fn ball(
+        &self,
+        origin: Vec3,
+        dir: Vec3,
+        radius_m: f32,
+        max_toi: f32,
+    ) -> Option<(Entity, f32, Vec3)> {
+        let filter = QueryFilter::default().predicate(&self.keep);
+        let ball = bevy_rapier3d::rapier::parry::shape::Ball::new(radius_m);
+        let options = bevy_rapier3d::prelude::ShapeCastOptions {
+            compute_impact_geometry_on_penetration: true,
+            ..bevy_rapier3d::prelude::ShapeCastOptions::with_max_time_of_impact(max_toi)
+        };
+        let (hit, x) = self
+            .ctx
+            .cast_shape(origin, Quat::IDENTITY, dir, &ball, options, filter)?;
+        Some((hit, x.time_of_impact, x.details?.normal1))
+    }
+}
+
+/// One tyre's radial force (N) and world contact point (m), the ground found by
+/// [`ground_under`] among the world's colliders.
 fn tyre_contact(
     ctx: &bevy_rapier3d::plugin::context::systemparams::RapierContext,
     bodies: &BodyQuery,
     parents: &Query<&ChildOf>,
     tyre: &Tyre,
-    wheel: &Kin,
+    wheel: &BodyKin,
     up: Vec3,
     exclude: &impl Fn(Entity) -> bool,
 ) -> (f32, Vec3) {
-    const ABOVE: f32 = 0.5;
-    const BALL_M: f32 = 1e-3;
-    let centre = wheel.point(tyre.centre);
-    let v_centre = wheel.velocity_at(centre);
-    let side = up.any_orthonormal_vector();
-    let fwd = up.cross(side);
-    // The predicate keeps the colliders it returns true for.
-    let keep = |e: Entity| !exclude(e);
-    let filter = QueryFilter::default().predicate(&keep);
-    let max_toi = ABOVE + tyre.radius_m + 1.0;
-    // The ground under the wheel: what was hit, the distance from the wheel centre down to it
-    // along `-up` (m), and its normal.
-    let ground = || -> Option<(Entity, f32, Vec3)> {
-        for (a, b) in [(1e-4f32, 1e-4f32), (3.7e-4, 2.3e-4), (-2.9e-4, 4.1e-4)] {
-            let origin = centre + up * ABOVE + fwd * a + side * b;
-            if let Some((hit, x)) = ctx.cast_ray_and_get_normal(origin, -up, max_toi, true, filter)
-            {
-                return Some((hit, x.time_of_impact - ABOVE, x.normal));
-            }
-        }
-        let ball = bevy_rapier3d::rapier::parry::shape::Ball::new(BALL_M);
-        let options = bevy_rapier3d::prelude::ShapeCastOptions {
-            compute_impact_geometry_on_penetration: true,
-            ..bevy_rapier3d::prelude::ShapeCastOptions::with_max_time_of_impact(max_toi)
-        };
-        let (hit, x) = ctx.cast_shape(
-            centre + up * ABOVE,
-            Quat::IDENTITY,
-            -up,
-            &ball,
-            options,
-            filter,
-        )?;
-        let n = x.details?.normal1;
-        // The ball's centre stops a radius from the surface along its normal: the surface
-        // under it lies a radius over the normal's vertical part further down.
-        let nu = n.dot(up).max(1e-3);
-        Some((hit, x.time_of_impact + BALL_M / nu - ABOVE, n))
+    let (centre, v_centre) = wheel.point_and_velocity(tyre.centre);
+    // (the predicate keeps the colliders it returns true for)
+    let world = World {
+        ctx,
+        keep: |e: Entity| !exclude(e),
     };
-    let Some((hit, dist, n)) = ground() else {
+    let Some((hit, dist, n)) = ground_under(&world, centre, up, tyre.radius_m + 1.0) else {
         return (0.0, centre);
     };
-    let deflection = tyre.radius_m - dist;
     let point = centre - up * dist;
     // The ground's velocity at the contact: the hit body's, if it moves.
     let body = parents.get(hit).map(|p| p.parent()).unwrap_or(hit);
@@ -278,15 +251,13 @@ fn tyre_contact(
         .or_else(|| kin(bodies, hit))
         .map(|k| k.velocity_at(point))
         .unwrap_or(Vec3::ZERO);
-    let nu = n.dot(up);
-    // Rate of the wheel centre's height over the surface, seen along the ray.
-    let closing = if nu.abs() > 1e-3 {
-        (v_centre - v_ground).dot(n) / nu
-    } else {
-        0.0
+    let spring = TyreSpring {
+        radius_m: tyre.radius_m,
+        rate_npm: tyre.rate_npm,
+        damping_nspm: tyre.damping_nspm,
     };
-    let f = tyre.rate_npm * deflection - tyre.damping_nspm * closing;
-    (f.max(0.0), point)
+    let load = spring.load_n(dist, closing_rate_mps(v_centre, v_ground, n, up));
+    (load, point)
 }
 
 /// The controller the plugin builds for a vehicle from its name and options.
@@ -532,20 +503,6 @@ impl MrdForceShare {
     }
 }
 
-/// Force (N) and torque about the centre of mass (N m), summed per body.
-#[derive(Default, Clone, Copy, Debug)]
-pub struct Wrench {
-    force: Vec3,
-    torque: Vec3,
-}
-
-impl Wrench {
-    fn add_at(&mut self, force: Vec3, point: Vec3, com: Vec3) {
-        self.force += force;
-        self.torque += (point - com).cross(force);
-    }
-}
-
 /// [`super::MrdSet::Apply`]: add the damper, spring and tyre forces to the bodies'
 /// `ExternalForce`.
 #[allow(clippy::type_complexity)]
@@ -583,12 +540,11 @@ pub fn apply(
                 shares
                     .entry(corner.sprung)
                     .or_default()
-                    .add_at(-f, ks.point(on_sprung), ks.com());
-                shares.entry(corner.unsprung).or_default().add_at(
-                    f,
-                    ku.point(on_unsprung),
-                    ku.com(),
-                );
+                    .add_at(-f, ks.point(on_sprung), ks.com);
+                shares
+                    .entry(corner.unsprung)
+                    .or_default()
+                    .add_at(f, ku.point(on_unsprung), ku.com);
             };
             pair(st.force_n, damper.sprung_mount, damper.unsprung_mount);
             if spring.is_some() {
@@ -599,7 +555,7 @@ pub fn apply(
                     shares
                         .entry(tyre.wheel)
                         .or_default()
-                        .add_at(up * force, point, kw.com());
+                        .add_at(up * force, point, kw.com);
                 }
             }
         }
