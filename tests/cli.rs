@@ -142,6 +142,7 @@ fn run_writes_summary_and_time_series() {
         "travel_peak_m",
         "lift_off_s",
         "faults",
+        "solver_failures",
         "sim_s",
         "wall_s",
         "steps",

@@ -506,6 +506,8 @@ pub fn run(
         ride: rec.ride(),
         faults: faults.iter().sum(),
         faults_per_corner: faults,
+        // (the plugin keeps the controller; its telemetry does not carry solver failures)
+        solver_failures: 0,
         damper_failures: tele.damper_failure,
         // the telemetry keeps which corners failed, not when
         damper_failure_detected_s: [None; 4],

@@ -47,6 +47,8 @@ pub struct RunSummary {
     pub faults: u64,
     /// Faulted steps per corner.
     pub faults_per_corner: [u64; 4],
+    /// Plans whose solver did not converge (`mpc`: the interior-point solver's fallback taken).
+    pub solver_failures: u64,
     /// A damper failure the monitor declared per corner (`coil`, `oil`, or none).
     pub damper_failures: [Option<mrd::monitor::DamperFailure>; 4],
     /// When each was declared, s.
@@ -214,11 +216,6 @@ impl<P: Plant, C: std::ops::DerefMut<Target = dyn Controller>> Runner<P, C> {
         }
     }
 
-    /// The effective coil currents at the last step, A.
-    pub fn last_current_a(&self) -> [f64; 4] {
-        self.suspension.current_a()
-    }
-
     /// Steps taken.
     pub fn steps(&self) -> u64 {
         self.steps
@@ -239,6 +236,7 @@ impl<P: Plant, C: std::ops::DerefMut<Target = dyn Controller>> Runner<P, C> {
             ride: m,
             faults: faults.iter().sum(),
             faults_per_corner: faults,
+            solver_failures: self.controller.solver_failures(),
             damper_failures: self.suspension.damper_failures().map(|f| f.map(|x| x.0)),
             damper_failure_detected_s: self.suspension.damper_failures().map(|f| f.map(|x| x.1)),
             sim_s,

@@ -138,9 +138,20 @@ pub trait Controller: Send + Sync {
     /// The controller's name, as the command line spells it.
     fn name(&self) -> &str;
 
-    /// What the controller wants of each corner. `healthy[i]` is false where a sensor of corner
-    /// `i` is not finite; the demand for such a corner is ignored (fail-safe current).
-    fn demand(&mut self, sensors: &Sensors, healthy: &[bool; CORNERS], out: &mut [Demand; CORNERS]);
+    /// What the controller wants of each corner, knowing the dampers' laws. `healthy[i]` is
+    /// false where a sensor of corner `i` is not finite; the demand for such a corner is ignored
+    /// (fail-safe current).
+    fn demand(
+        &mut self,
+        sensors: &Sensors,
+        dampers: &[AnyDamper; CORNERS],
+        healthy: &[bool; CORNERS],
+        out: &mut [Demand; CORNERS],
+    );
+
+    /// Told the command the step gave (currents and forces inside the allowed sets), for a
+    /// controller whose estimator needs the forces applied.
+    fn applied(&mut self, _sensors: &Sensors, _dampers: &[AnyDamper; CORNERS], _out: &Command) {}
 
     /// For the stock passive damper: the linear coefficient (N s/m) that replaces the MR dampers.
     /// `None` for controllers that drive MR dampers.
@@ -150,6 +161,12 @@ pub trait Controller: Send + Sync {
 
     /// Clear any internal state (filters).
     fn reset(&mut self) {}
+
+    /// Plans whose solver did not converge so far (its fallback taken instead), for a controller
+    /// that solves an optimisation each step (`mpc`); 0 for the others.
+    fn solver_failures(&self) -> u64 {
+        0
+    }
 
     /// The tyre-load changes (N, compression positive) the controller estimated at its last
     /// step, for controllers that estimate them (`clipped-lq`'s Kalman filter); `None` for the
@@ -164,8 +181,9 @@ pub trait Controller: Send + Sync {
     fn step(&mut self, sensors: &Sensors, dampers: &[AnyDamper; CORNERS], out: &mut Command) {
         let healthy = healthy_corners(sensors);
         let mut demands = [Demand::Min; CORNERS];
-        self.demand(sensors, &healthy, &mut demands);
+        self.demand(sensors, dampers, &healthy, &mut demands);
         apply_demands(sensors, dampers, &healthy, &demands, out);
+        self.applied(sensors, dampers, out);
     }
 }
 
@@ -182,7 +200,6 @@ pub fn healthy_corners(sensors: &Sensors) -> [bool; CORNERS] {
 ///
 /// The laws' kind is matched once a step where the four are alike (the paper's law at every
 /// corner, or stock dampers at every corner); any other set matches it at each corner.
-///
 #[inline(always)]
 pub fn apply_demands(
     sensors: &Sensors,

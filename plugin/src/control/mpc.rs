@@ -668,11 +668,6 @@ impl Mpc {
         })
     }
 
-    /// Solves that did not converge so far.
-    pub fn solver_failures(&self) -> u64 {
-        self.planner.failures()
-    }
-
     fn plan(&mut self, st: &[f64; NS], boxes: &[[f64; 2]; CORNERS]) -> [f64; CORNERS] {
         let m = self.cfg.block_steps;
         let mut have_w = false;
@@ -697,11 +692,13 @@ impl Controller for Mpc {
         "mpc"
     }
 
-    fn demand(&mut self, _s: &Sensors, _healthy: &[bool; CORNERS], _out: &mut [Demand; CORNERS]) {
-        // `step` needs the damper laws for the boxes; it does the whole step itself.
-    }
-
-    fn step(&mut self, sensors: &Sensors, dampers: &[AnyDamper; CORNERS], out: &mut Command) {
+    fn demand(
+        &mut self,
+        sensors: &Sensors,
+        dampers: &[AnyDamper; CORNERS],
+        _healthy: &[bool; CORNERS],
+        out: &mut [Demand; CORNERS],
+    ) {
         let st = self.front.sense(sensors);
         if let Some(line) = self.line.as_mut() {
             line.push([st[ZETA], st[ZETA + 1]]);
@@ -710,8 +707,15 @@ impl Controller for Mpc {
         let boxes = [0, 1, 2, 3]
             .map(|i| omega_box(&dampers[i], sensors.corners[i].damper_velocity_mps, q_st));
         let u = self.plan(&st, &boxes);
-        self.front
-            .command(sensors, dampers, &u.map(|f| Demand::Force(f * q_st)), out);
+        *out = u.map(|f| Demand::Force(f * q_st));
+    }
+
+    fn applied(&mut self, s: &Sensors, dampers: &[AnyDamper; CORNERS], out: &Command) {
+        self.front.applied(s, dampers, out);
+    }
+
+    fn solver_failures(&self) -> u64 {
+        self.planner.failures()
     }
 
     fn tyre_load_estimate_n(&self) -> Option<[f64; CORNERS]> {

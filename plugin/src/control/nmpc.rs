@@ -418,11 +418,13 @@ impl Controller for Nmpc {
         "nmpc"
     }
 
-    fn demand(&mut self, _s: &Sensors, _h: &[bool; CORNERS], _out: &mut [Demand; CORNERS]) {
-        // `step` needs the damper laws for its prediction; it does the whole step itself.
-    }
-
-    fn step(&mut self, sensors: &Sensors, dampers: &[AnyDamper; CORNERS], out: &mut Command) {
+    fn demand(
+        &mut self,
+        sensors: &Sensors,
+        dampers: &[AnyDamper; CORNERS],
+        _healthy: &[bool; CORNERS],
+        out: &mut [Demand; CORNERS],
+    ) {
         let _ = self.front.sense(sensors);
         let x = *self.front.estimator.state();
         if let Some(z) = sensors
@@ -446,8 +448,11 @@ impl Controller for Nmpc {
             self.past.pop_front();
         }
         self.past.push_back([x[ZETA], x[ZETA + 1]]);
-        let demands = self.held.map(Demand::Current);
-        self.front.command(sensors, dampers, &demands, out);
+        *out = self.held.map(Demand::Current);
+    }
+
+    fn applied(&mut self, s: &Sensors, dampers: &[AnyDamper; CORNERS], out: &Command) {
+        self.front.applied(s, dampers, out);
     }
 
     fn tyre_load_estimate_n(&self) -> Option<[f64; CORNERS]> {

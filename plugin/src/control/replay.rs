@@ -15,6 +15,7 @@
 //! ```
 
 use super::{Controller, Demand, Sensors, CORNERS};
+use crate::damper::AnyDamper;
 
 /// The header line of a command file.
 pub const COMMANDS_HEADER: &str = "t_s,current_fl_a,current_fr_a,current_rl_a,current_rr_a";
@@ -153,7 +154,13 @@ impl Controller for Replay {
         "replay"
     }
 
-    fn demand(&mut self, s: &Sensors, _h: &[bool; CORNERS], out: &mut [Demand; CORNERS]) {
+    fn demand(
+        &mut self,
+        s: &Sensors,
+        _dampers: &[AnyDamper; CORNERS],
+        _h: &[bool; CORNERS],
+        out: &mut [Demand; CORNERS],
+    ) {
         let t = self.steps as f64 * s.dt_s;
         // a hold starts at the step nearest its time (half a step either way)
         let t_s = &self.series.t_s;
@@ -226,10 +233,14 @@ mod tests {
             dt_s: 0.0005,
             ..Sensors::default()
         };
+        let law = crate::damper::DamperFile::named_or_file("paper-sim")
+            .unwrap()
+            .law;
+        let dampers = [0; 4].map(|_| law.clone());
         let mut got = Vec::new();
         for _ in 0..8 {
             let mut d = [Demand::Min; 4];
-            r.demand(&s, &[true; 4], &mut d);
+            r.demand(&s, &dampers, &[true; 4], &mut d);
             got.push(match d[0] {
                 Demand::Current(c) => c,
                 other => panic!("{other:?}"),

@@ -28,7 +28,7 @@ use nalgebra::DMatrix;
 
 use self::design::{DesignModel, NX, ZETA};
 use self::estimator::{Estimator, EstimatorNoise, NY};
-use super::{apply_demands, healthy_corners, Command, Controller, Demand, Sensors, CORNERS};
+use super::{Command, Controller, Demand, Sensors, CORNERS};
 use crate::damper::{AnyDamper, DamperLaw, FieldLag};
 use crate::vehicle::VehicleParams;
 use fieldcheck::check;
@@ -410,19 +410,6 @@ impl ModelFront {
         self.applied.update(s, dampers, out);
     }
 
-    /// The demands made forces inside each corner's allowed set (the healthy corners'; the
-    /// others fail safe), and the forces applied remembered for the next estimate.
-    pub fn command(
-        &mut self,
-        s: &Sensors,
-        dampers: &[AnyDamper; CORNERS],
-        demands: &[Demand; CORNERS],
-        out: &mut Command,
-    ) {
-        apply_demands(s, dampers, &healthy_corners(s), demands, out);
-        self.applied(s, dampers, out);
-    }
-
     /// The effective coil currents now, A.
     pub fn applied_current_a(&self) -> [f64; CORNERS] {
         self.applied.current_a()
@@ -630,7 +617,13 @@ impl Controller for ClippedLq {
         "clipped-lq"
     }
 
-    fn demand(&mut self, s: &Sensors, _healthy: &[bool; CORNERS], out: &mut [Demand; CORNERS]) {
+    fn demand(
+        &mut self,
+        s: &Sensors,
+        _dampers: &[AnyDamper; CORNERS],
+        _healthy: &[bool; CORNERS],
+        out: &mut [Demand; CORNERS],
+    ) {
         let st = self.front.sense(s);
         let mut u = [0.0; CORNERS];
         for (i, ui) in u.iter_mut().enumerate() {
@@ -655,10 +648,8 @@ impl Controller for ClippedLq {
         }
     }
 
-    fn step(&mut self, sensors: &Sensors, dampers: &[AnyDamper; CORNERS], out: &mut Command) {
-        let mut demands = [Demand::Min; CORNERS];
-        self.demand(sensors, &healthy_corners(sensors), &mut demands);
-        self.front.command(sensors, dampers, &demands, out);
+    fn applied(&mut self, s: &Sensors, dampers: &[AnyDamper; CORNERS], out: &Command) {
+        self.front.applied(s, dampers, out);
     }
 
     fn tyre_load_estimate_n(&self) -> Option<[f64; CORNERS]> {
