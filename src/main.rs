@@ -406,23 +406,14 @@ fn dispatch(command: Command) -> Result<(), honker::Error> {
             block_ms,
             iterations,
             start,
-        } => {
-            let start = match start {
-                Some(p) => Some((
-                    format!("--start {}", p.display()),
-                    std::sync::Arc::new(
-                        mrd::control::CommandSeries::load(&p).map_err(honker::Error::Usage)?,
-                    ),
-                )),
-                None => None,
-            };
-            let opts = honker::bound::BoundOptions {
-                block_s: block_ms * 1e-3,
-                iterations,
-                start,
-            };
-            jobs::bound(&load_with_set(&scenario, &set)?, &opts, &out)
-        }
+        } => bound(
+            &scenario,
+            &set,
+            block_ms,
+            iterations,
+            start.as_deref(),
+            &out,
+        ),
         Command::Compare {
             scenario,
             controllers,
@@ -449,6 +440,32 @@ fn dispatch(command: Command) -> Result<(), honker::Error> {
             Ok(())
         }
     }
+}
+
+/// `honker bound`: the options checked, the bound solved and written.
+fn bound(
+    scenario: &std::path::Path,
+    set: &[(String, toml::Value)],
+    block_ms: f64,
+    iterations: usize,
+    start: Option<&std::path::Path>,
+    out: &std::path::Path,
+) -> Result<(), honker::Error> {
+    let start = match start {
+        Some(p) => Some((
+            format!("--start {}", p.display()),
+            std::sync::Arc::new(
+                mrd::control::CommandSeries::load(p).map_err(honker::Error::Usage)?,
+            ),
+        )),
+        None => None,
+    };
+    let opts = honker::bound::BoundOptions {
+        block_s: block_ms * 1e-3,
+        iterations,
+        start,
+    };
+    jobs::bound(&load_with_set(scenario, set)?, &opts, out)
 }
 
 /// `honker run`: one run, its summary printed and written.

@@ -172,48 +172,7 @@ pub fn load(path: &Path) -> Result<Vec<Case>, Error> {
             check_gate(&file, &at(&format!("gate.{m}")), m, g)?;
             gate.insert(m.clone(), *g);
         }
-        let runs: Vec<(String, Scenario, String, String)> = match (&c.scenario, &c.sweep) {
-            (Some(s), None) => {
-                let controller = c
-                    .controller
-                    .clone()
-                    .ok_or_else(|| Error::field(&file, &at("controller"), "missing"))?;
-                let model = c.model.clone().unwrap_or_else(|| "reference".into());
-                let sc = Scenario::load(dir.join(s))
-                    .map_err(|e| Error::field(&file, &at("scenario"), e.to_string()))?;
-                vec![(c.name.clone(), sc, controller, model)]
-            }
-            (None, Some(sw)) => {
-                if c.controller.is_some() || c.model.is_some() {
-                    return Err(Error::field(
-                        &file,
-                        &at("sweep"),
-                        "a sweep names its own controllers and model",
-                    ));
-                }
-                let sweep = crate::sweep::Sweep::load(&dir.join(sw))
-                    .map_err(|e| Error::field(&file, &at("sweep"), e.to_string()))?;
-                sweep
-                    .runs()
-                    .iter()
-                    .map(|r| {
-                        Ok((
-                            format!("{}/#{:04} {}", c.name, r.index, r.controller),
-                            sweep.scenario(r)?,
-                            r.controller.clone(),
-                            sweep.model.clone(),
-                        ))
-                    })
-                    .collect::<Result<_, Error>>()?
-            }
-            _ => {
-                return Err(Error::field(
-                    &file,
-                    &at("scenario"),
-                    "needs `scenario` or `sweep`, not both",
-                ))
-            }
-        };
+        let runs = case_runs(&file, dir, i, c)?;
         for (name, sc, controller, model) in runs {
             if !crate::jobs::MODELS.contains(&model.as_str()) {
                 return Err(Error::field(
@@ -253,6 +212,58 @@ pub fn load(path: &Path) -> Result<Vec<Case>, Error> {
         return Err(Error::field(&file, "case", "no case"));
     }
     Ok(cases)
+}
+
+/// A case's runs, as (name, scenario, controller, model): its scenario's one, or its sweep's.
+fn case_runs(
+    file: &str,
+    dir: &Path,
+    i: usize,
+    c: &CaseToml,
+) -> Result<Vec<(String, Scenario, String, String)>, Error> {
+    let at = |k: &str| format!("case[{i}].{k}");
+    Ok(match (&c.scenario, &c.sweep) {
+        (Some(s), None) => {
+            let controller = c
+                .controller
+                .clone()
+                .ok_or_else(|| Error::field(file, &at("controller"), "missing"))?;
+            let model = c.model.clone().unwrap_or_else(|| "reference".into());
+            let sc = Scenario::load(dir.join(s))
+                .map_err(|e| Error::field(file, &at("scenario"), e.to_string()))?;
+            vec![(c.name.clone(), sc, controller, model)]
+        }
+        (None, Some(sw)) => {
+            if c.controller.is_some() || c.model.is_some() {
+                return Err(Error::field(
+                    file,
+                    &at("sweep"),
+                    "a sweep names its own controllers and model",
+                ));
+            }
+            let sweep = crate::sweep::Sweep::load(&dir.join(sw))
+                .map_err(|e| Error::field(file, &at("sweep"), e.to_string()))?;
+            sweep
+                .runs()
+                .iter()
+                .map(|r| {
+                    Ok((
+                        format!("{}/#{:04} {}", c.name, r.index, r.controller),
+                        sweep.scenario(r)?,
+                        r.controller.clone(),
+                        sweep.model.clone(),
+                    ))
+                })
+                .collect::<Result<_, Error>>()?
+        }
+        _ => {
+            return Err(Error::field(
+                file,
+                &at("scenario"),
+                "needs `scenario` or `sweep`, not both",
+            ))
+        }
+    })
 }
 
 /// A case's baseline file name: its name with anything but letters, digits, `-` and `_` as `_`.

@@ -37,26 +37,8 @@ pub fn compare(
         .path
         .clone()
         .unwrap_or_else(|| PathBuf::from("timeseries.csv"));
-    crate::record::check_timeseries_path(&ts_name).map_err(Error::Usage)?;
-    for (i, c) in controllers.iter().enumerate() {
-        make_controller(c, s, &params).map_err(|e| Error::Usage(format!("--controllers: {e}")))?;
-        if controllers[..i].contains(c) {
-            return Err(Error::Usage(format!(
-                "--controllers: `{c}` twice (each controller's runs go to OUT/<controller>/)"
-            )));
-        }
-    }
+    check(s, controllers, &params, ts, &ts_name)?;
     let steps = s.steps();
-    if !ts.off {
-        crate::jobs::check_total_timeseries(
-            &format!("{}: --controllers", s.source),
-            &vec![steps; controllers.len()],
-            ts.every,
-            &ts_name,
-            "give --record-every N or --no-timeseries, compare fewer controllers at once or \
-             shorten `duration_s`",
-        )?;
-    }
     let every = ((0.005 / s.dt_s).round() as usize).max(1);
     // One progress over every run: the controllers', passive's if not among them, the bound's.
     let with_passive = !controllers.iter().any(|c| c == "passive");
@@ -134,13 +116,55 @@ pub fn compare(
         bound.as_ref(),
         out,
     )?;
+    write_json(&summaries, passive, bound.as_ref(), out)?;
+    Ok(summaries)
+}
+
+/// The controllers, each once and each one that builds, and their time series inside the limit,
+/// before any run.
+fn check(
+    s: &Scenario,
+    controllers: &[String],
+    params: &crate::params::VehicleParams,
+    ts: &TimeSeriesOptions,
+    ts_name: &Path,
+) -> Result<(), Error> {
+    crate::record::check_timeseries_path(ts_name).map_err(Error::Usage)?;
+    for (i, c) in controllers.iter().enumerate() {
+        make_controller(c, s, params).map_err(|e| Error::Usage(format!("--controllers: {e}")))?;
+        if controllers[..i].contains(c) {
+            return Err(Error::Usage(format!(
+                "--controllers: `{c}` twice (each controller's runs go to OUT/<controller>/)"
+            )));
+        }
+    }
+    if !ts.off {
+        crate::jobs::check_total_timeseries(
+            &format!("{}: --controllers", s.source),
+            &vec![s.steps(); controllers.len()],
+            ts.every,
+            ts_name,
+            "give --record-every N or --no-timeseries, compare fewer controllers at once or \
+             shorten `duration_s`",
+        )?;
+    }
+    Ok(())
+}
+
+/// `compare.json`: every run's summary, passive's mean W and the bound, if asked for.
+fn write_json(
+    summaries: &[RunSummary],
+    passive: f64,
+    bound: Option<&crate::bound::Bound>,
+    out: &Path,
+) -> Result<(), Error> {
     let mut v = serde_json::json!({ "runs": summaries, "passive_w_mean": passive });
-    if let Some(b) = &bound {
+    if let Some(b) = bound {
         v["bound"] = serde_json::to_value(b).map_err(|e| Error::Output(e.to_string()))?;
     }
     let json = serde_json::to_string_pretty(&v).map_err(|e| Error::Output(e.to_string()))?;
     std::fs::write(out.join("compare.json"), json + "\n")?;
-    Ok(summaries)
+    Ok(())
 }
 
 /// The runs' table, then each controller's mean W against passive's and the bound's.

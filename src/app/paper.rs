@@ -8,7 +8,7 @@ use mrd::control::CORNER_NAMES;
 use crate::jobs::{run, RunOptions};
 use crate::plots::{self, Series};
 use crate::scenario::Scenario;
-use crate::sim::{MemoryRecorder, RunSummary};
+use crate::sim::{MemoryRecorder, Row, RunSummary};
 use crate::Error;
 
 // The paper's reported figures for its simulation case (Makowski & Knap 2018).
@@ -76,8 +76,19 @@ pub fn paper_case(out: &Path) -> Result<(RunSummary, RunSummary), Error> {
             ""
         }
     );
-    let wp = plots::w_points(&m_p.rows, s.settle_s);
-    let wc = plots::w_points(&m_c.rows, s.settle_s);
+    draw(&s, &m_p.rows, &m_c.rows, out)?;
+    println!(
+        "figures: {0}/fig6_w.png, {0}/fig7_currents.png (and .svg)",
+        out.display()
+    );
+    Ok((passive, control))
+}
+
+/// The paper's Fig. 6 (W(t) of both runs) and Fig. 7 (the controlled run's currents, the last
+/// two seconds) into `out`.
+fn draw(s: &Scenario, passive: &[Row], control: &[Row], out: &Path) -> Result<(), Error> {
+    let wp = plots::w_points(passive, s.settle_s);
+    let wc = plots::w_points(control, s.settle_s);
     plots::line_chart(
         &out.join("fig6_w"),
         "Fig. 6: ratio of wheel-load variation W(t)",
@@ -99,7 +110,7 @@ pub fn paper_case(out: &Path) -> Result<(RunSummary, RunSummary), Error> {
     // The last two seconds, so that the four currents can be told apart.
     let from = (s.duration_s - 2.0).max(s.settle_s);
     let cur: Vec<Vec<(f64, f64)>> = (0..4)
-        .map(|i| plots::current_points(&m_c.rows, i, from))
+        .map(|i| plots::current_points(control, i, from))
         .collect();
     let series: Vec<Series> = cur
         .iter()
@@ -118,9 +129,5 @@ pub fn paper_case(out: &Path) -> Result<(RunSummary, RunSummary), Error> {
         false,
     )
     .map_err(Error::Output)?;
-    println!(
-        "figures: {0}/fig6_w.png, {0}/fig7_currents.png (and .svg)",
-        out.display()
-    );
-    Ok((passive, control))
+    Ok(())
 }

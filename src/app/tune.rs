@@ -344,19 +344,8 @@ pub fn run(tune: &Tune, objective: Objective, out: &Path) -> Result<TuneResult, 
         failed: failed.clone(),
     };
 
-    let x0: Vec<f64> = tune.parameters.iter().map(|(_, r)| r.start.ln()).collect();
-    let mut simplex = vec![x0.clone()];
-    for i in 0..x0.len() {
-        let mut x = x0.clone();
-        // a step of a factor 3, inwards where the start is at its upper end
-        let (_, r) = tune.parameters[i];
-        x[i] += if r.start * 3.0 <= r.max {
-            3f64.ln()
-        } else {
-            -(3f64.ln())
-        };
-        simplex.push(x);
-    }
+    let simplex = first_simplex(tune);
+    let x0 = simplex[0].clone();
     let solver = NelderMead::new(simplex)
         .with_sd_tolerance(1e-4)
         .map_err(|e| Error::Failed(format!("tune: {e}")))?;
@@ -398,6 +387,37 @@ pub fn run(tune: &Tune, objective: Objective, out: &Path) -> Result<TuneResult, 
         comfort_weight: objective.comfort,
         evaluations: history.len(),
     };
+    write_results(tune, objective, &result, &history, out)?;
+    Ok(result)
+}
+
+/// The Nelder-Mead simplex in log parameters: the starts, and a step of a factor 3 along each
+/// (inwards where the start is at its upper end).
+fn first_simplex(tune: &Tune) -> Vec<Vec<f64>> {
+    let x0: Vec<f64> = tune.parameters.iter().map(|(_, r)| r.start.ln()).collect();
+    let mut simplex = vec![x0.clone()];
+    for (i, (_, r)) in tune.parameters.iter().enumerate() {
+        let mut x = x0.clone();
+        x[i] += if r.start * 3.0 <= r.max {
+            3f64.ln()
+        } else {
+            -(3f64.ln())
+        };
+        simplex.push(x);
+    }
+    simplex
+}
+
+/// `tuned.toml` (the values, for a scenario's `include`), `tune.json` and `evaluations.csv`.
+fn write_results(
+    tune: &Tune,
+    objective: Objective,
+    result: &TuneResult,
+    history: &[(Vec<f64>, f64, f64, f64)],
+    out: &Path,
+) -> Result<(), Error> {
+    let (train_default, train_tuned) = (result.train_default, result.train_tuned);
+    let (validate_default, validate_tuned) = (result.validate_default, result.validate_tuned);
     let mut toml_out = format!(
         "# `honker tune {}` for {}: objective mean W{} as fractions of passive.\n\
          # training {:.3} -> {:.3}, validation {:.3} -> {:.3} (defaults -> tuned).\n\
@@ -422,7 +442,7 @@ pub fn run(tune: &Tune, objective: Objective, out: &Path) -> Result<TuneResult, 
         std::fs::write(&f, text).map_err(|e| Error::Output(format!("{}: {e}", f.display())))
     };
     write("tuned.toml", toml_out)?;
-    let json = serde_json::to_string_pretty(&result).map_err(|e| Error::Output(e.to_string()))?;
+    let json = serde_json::to_string_pretty(result).map_err(|e| Error::Output(e.to_string()))?;
     write("tune.json", json + "\n")?;
     let mut csv = String::from("evaluation");
     for (k, _) in &tune.parameters {
@@ -438,7 +458,7 @@ pub fn run(tune: &Tune, objective: Objective, out: &Path) -> Result<TuneResult, 
         csv.push_str(&format!(",{w:.6},{aw:.6},{j:.6}\n"));
     }
     write("evaluations.csv", csv)?;
-    Ok(result)
+    Ok(())
 }
 
 #[cfg(test)]

@@ -822,6 +822,16 @@ impl ControllerToml {
                 _ => SkyhookMode::Continuous,
             };
         }
+        self.validate_model_based(f, &mut c)?;
+        Ok(c)
+    }
+
+    /// The keys of the model-based controllers (`clipped-lq`, `mpc`, `nmpc`) into `c`.
+    fn validate_model_based(
+        &self,
+        f: &Fields,
+        c: &mut ControllerConfig,
+    ) -> Result<(), ScenarioError> {
         let lq = &mut c.lq;
         if let Some(v) = self.lq_rear_preview {
             lq.rear_preview = v;
@@ -897,7 +907,7 @@ impl ControllerToml {
                 ),
             ));
         }
-        Ok(c)
+        Ok(())
     }
 }
 

@@ -219,15 +219,8 @@ pub struct Lane {
     pub terrain: Option<Entity>,
 }
 
-/// Spawn the scenario's vehicle with `controller` at static ride height on its own ground (rig
-/// posts or the terrain heightfield), all shifted by `offset` (bevy world, m), into `world`.
-pub fn populate(
-    world: &mut World,
-    s: &Scenario,
-    controller: Box<dyn Controller>,
-    offset: Vec3,
-    keep_rows: bool,
-) -> Result<Lane, Error> {
+/// What the bevy model does not simulate, refused before anything is spawned.
+fn refuse_what_bevy_lacks(s: &Scenario) -> Result<(), Error> {
     if s.injected_failure.is_some() {
         return Err(Error::Usage(format!(
             "{}: `damper_faults.inject_corner`: the bevy model injects no damper failures (use \
@@ -242,30 +235,33 @@ pub fn populate(
             s.source
         )));
     }
-    let urdf = HonkerUrdf::for_scenario(s.urdf.as_ref())?;
-    let p = urdf.params;
-    let (road, hf) = crate::road_and_ground(s, &p, true)?;
-    let dt = s.dt_s;
-    let (speed, start) = road.speed_and_start();
-    let (z0, _) = road.at(0.0, &p);
-    let body_x = start + p.rear_axle_offset_m;
-    let xy = p.wheel_xy_m(start);
-    let (mut posts, mut terrain) = (None, None);
-    match (&road, hf) {
+    Ok(())
+}
+
+/// The ground at `offset`: a profile road's heightfield collider, or else the rig's four posts
+/// under the wheels at `xy` (m, the road's frame) with their tops at `z0` (m).
+fn spawn_ground(
+    world: &mut World,
+    road: &Road,
+    hf: Option<terrain::HeightField>,
+    xy: [[f64; 2]; 4],
+    z0: [f64; 4],
+    offset: Vec3,
+) -> (Option<[Entity; 4]>, Option<Entity>) {
+    match (road, hf) {
         (Road::Profile { .. }, Some(hf)) => {
             let (collider, [x, y, z]) = hf.to_collider();
-            terrain = Some(
-                world
-                    .spawn((
-                        RigidBody::Fixed,
-                        collider,
-                        Transform::from_translation(Vec3::new(x, y, z) + offset),
-                    ))
-                    .id(),
-            );
+            let terrain = world
+                .spawn((
+                    RigidBody::Fixed,
+                    collider,
+                    Transform::from_translation(Vec3::new(x, y, z) + offset),
+                ))
+                .id();
+            (None, Some(terrain))
         }
         _ => {
-            posts = Some([0, 1, 2, 3].map(|i| {
+            let posts = [0, 1, 2, 3].map(|i| {
                 world
                     .spawn((
                         RigidBody::KinematicPositionBased,
@@ -277,9 +273,31 @@ pub fn populate(
                         ),
                     ))
                     .id()
-            }));
+            });
+            (Some(posts), None)
         }
     }
+}
+
+/// Spawn the scenario's vehicle with `controller` at static ride height on its own ground (rig
+/// posts or the terrain heightfield), all shifted by `offset` (bevy world, m), into `world`.
+pub fn populate(
+    world: &mut World,
+    s: &Scenario,
+    controller: Box<dyn Controller>,
+    offset: Vec3,
+    keep_rows: bool,
+) -> Result<Lane, Error> {
+    refuse_what_bevy_lacks(s)?;
+    let urdf = HonkerUrdf::for_scenario(s.urdf.as_ref())?;
+    let p = urdf.params;
+    let (road, hf) = crate::road_and_ground(s, &p, true)?;
+    let dt = s.dt_s;
+    let (speed, start) = road.speed_and_start();
+    let (z0, _) = road.at(0.0, &p);
+    let body_x = start + p.rear_axle_offset_m;
+    let xy = p.wheel_xy_m(start);
+    let (posts, terrain) = spawn_ground(world, &road, hf, xy, z0, offset);
     let [f, r] = &s.dampers;
     let spec = UrdfVehicle::new(urdf)
         .with_controller(controller.name().to_string())

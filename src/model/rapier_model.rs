@@ -273,6 +273,48 @@ fn v3(a: [f64; 3]) -> Vector {
     Vector::new(a[0] as f32, a[1] as f32, a[2] as f32)
 }
 
+/// A world of no bodies yet: gravity, the step and the solver's iterations.
+fn empty_world(p: &VehicleParams, dt_s: f64, opts: RapierOptions) -> PhysicsWorld {
+    let mut world = PhysicsWorld::new();
+    world.gravity = Vector::new(0.0, 0.0, -p.gravity_mps2 as f32);
+    world.integration_parameters.dt = dt_s as f32;
+    world.integration_parameters.num_solver_iterations = opts.solver_iterations;
+    world
+        .integration_parameters
+        .num_internal_stabilization_iterations = opts.stabilization_iterations;
+    // No continuous collision detection: the world holds no colliders (the tyres cast rays
+    // against the ground outside it).
+    world.integration_parameters.max_ccd_substeps = 0;
+    world
+}
+
+/// The body at `at` (m) moving at `linvel` (m/s): its mass and inertias from the URDF, held on
+/// the road's line and its heading (the 7-DOF model has neither lateral motion nor yaw).
+fn insert_body(
+    world: &mut PhysicsWorld,
+    u: &HonkerUrdf,
+    at: Vector,
+    linvel: Vector,
+) -> RigidBodyHandle {
+    let p = &u.params;
+    world.insert_body(
+        RigidBodyBuilder::dynamic()
+            .translation(at)
+            .locked_axes(LockedAxes::TRANSLATION_LOCKED_Y | LockedAxes::ROTATION_LOCKED_Z)
+            .linvel(linvel)
+            .can_sleep(false)
+            .additional_mass_properties(MassProperties::new(
+                Vector::ZERO,
+                p.body_mass_kg as f32,
+                Vector::new(
+                    p.body_roll_inertia_kgm2 as f32,
+                    p.body_pitch_inertia_kgm2 as f32,
+                    u.body_yaw_inertia_kgm2 as f32,
+                ),
+            )),
+    )
+}
+
 /// The ground the tyres meet: a profile road as its heightfield collider (the y-up shape turned
 /// +90 deg about x, centred on the road's origin: see `RapierHonker::new`), any other road as
 /// the rig's four posts under the wheels with the rear axle at `rear_x_m` (world x, m).
@@ -428,17 +470,7 @@ impl RapierHonker {
         heightfield: Option<&terrain::HeightField>,
     ) -> Self {
         let p = u.params;
-        let g = p.gravity_mps2;
-        let mut world = PhysicsWorld::new();
-        world.gravity = Vector::new(0.0, 0.0, -g as f32);
-        world.integration_parameters.dt = dt_s as f32;
-        world.integration_parameters.num_solver_iterations = opts.solver_iterations;
-        world
-            .integration_parameters
-            .num_internal_stabilization_iterations = opts.stabilization_iterations;
-        // No continuous collision detection: the world holds no colliders (the tyres cast rays
-        // against the ground outside it).
-        world.integration_parameters.max_ccd_substeps = 0;
+        let mut world = empty_world(&p, dt_s, opts);
         let n_static = p.static_tyre_load_n();
         let tyre_sag = p.static_tyre_sag_m();
         let (speed, start) = road.speed_and_start();
@@ -448,32 +480,20 @@ impl RapierHonker {
         let origin_x_m = start;
         // Axle centres at static ride height over the road as it is at t = 0.
         let axle_x = [start + p.wheelbase_m() - origin_x_m, start - origin_x_m];
-        let mut axle_z = [0.0; 2];
-        for a in 0..2 {
+        let axle_z = [0, 1].map(|a| {
             let (l, r) = (2 * a, 2 * a + 1);
-            axle_z[a] = 0.5
-                * ((z0[l] + u.wheel_radius_m[l] - tyre_sag[l])
-                    + (z0[r] + u.wheel_radius_m[r] - tyre_sag[r]));
-        }
+            0.5 * ((z0[l] + u.wheel_radius_m[l] - tyre_sag[l])
+                + (z0[r] + u.wheel_radius_m[r] - tyre_sag[r]))
+        });
         // Body centre of mass: the URDF gives the axles' offsets below it at static ride height.
         let body_z = 0.5 * ((axle_z[0] - u.axle_z_m[0]) + (axle_z[1] - u.axle_z_m[1]));
         let body_x = start - origin_x_m + p.rear_axle_offset_m;
         let linvel = Vector::new(speed as f32, 0.0, 0.0);
-        let body = world.insert_body(
-            RigidBodyBuilder::dynamic()
-                .translation(Vector::new(body_x as f32, 0.0, body_z as f32))
-                .locked_axes(LockedAxes::TRANSLATION_LOCKED_Y | LockedAxes::ROTATION_LOCKED_Z)
-                .linvel(linvel)
-                .can_sleep(false)
-                .additional_mass_properties(MassProperties::new(
-                    Vector::ZERO,
-                    p.body_mass_kg as f32,
-                    Vector::new(
-                        p.body_roll_inertia_kgm2 as f32,
-                        p.body_pitch_inertia_kgm2 as f32,
-                        u.body_yaw_inertia_kgm2 as f32,
-                    ),
-                )),
+        let body = insert_body(
+            &mut world,
+            u,
+            Vector::new(body_x as f32, 0.0, body_z as f32),
+            linvel,
         );
         // Static spring loads (compression), N.
         let sag = p.static_spring_load_n();
@@ -509,15 +529,9 @@ impl RapierHonker {
         let axle_seat = [0, 1, 2, 3].map(|i| Vector::new(0.0, seat_y[i] as f32, 0.0));
         let body_mount = u.body_mount_m.map(v3);
         let axle_mount = u.axle_mount_m.map(v3);
-        let kin = (
-            body_kin(&world.bodies[body]),
-            [
-                body_kin(&world.bodies[axles[0]]),
-                body_kin(&world.bodies[axles[1]]),
-            ],
-        );
         let mut m = Self {
-            kin,
+            // (read by `refresh` below)
+            kin: Default::default(),
             at_w: [ForcePoints::default(); 4],
             world,
             p,

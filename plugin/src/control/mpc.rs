@@ -92,6 +92,42 @@ pub(crate) struct Condensed {
     pub a_road: f64,
 }
 
+/// `(m + m') / 2`: a matrix made symmetric against rounding.
+fn symmetric(m: DMatrix<f64>) -> DMatrix<f64> {
+    (&m + m.transpose()) * 0.5
+}
+
+/// The free blocks `b = n-1 .. c` eliminated by a backward Riccati recursion: the value of the
+/// state at block `c`, `V(s) = s'P s + 2 s'p`, with `p_b = A'(M~ E w_b) + Phi_b p_{b+1}`,
+/// `M = Q_{b+1} + P_{b+1}`, `M~ = M - M B S^-1 B'M`, `Phi_b = A'(I - M B S^-1 B')`,
+/// `S = R + B'M B`. Returns `P` at block `c`, and each free block's `Phi_b` and `A' M~ E`.
+#[allow(clippy::type_complexity)]
+fn free_blocks(
+    reg: &Regulator,
+    p_f: &DMatrix<f64>,
+    e: &DMatrix<f64>,
+    n: usize,
+    c: usize,
+) -> Result<(DMatrix<f64>, Vec<DMatrix<f64>>, Vec<DMatrix<f64>>), String> {
+    let (a, b, q, r) = (&reg.a, &reg.b, &reg.q, &reg.r);
+    let mut p_b = DMatrix::<f64>::zeros(NS, NS);
+    let mut phi = vec![DMatrix::<f64>::zeros(0, 0); n];
+    let mut lw = vec![DMatrix::<f64>::zeros(0, 0); n];
+    for bk in (c..n).rev() {
+        let m = if bk + 1 == n { p_f } else { q } + &p_b;
+        let mb = &m * b;
+        let chol = (r + b.transpose() * &mb)
+            .cholesky()
+            .ok_or("mpc: the free blocks' stage Hessian is not positive definite")?;
+        let m_tilde = symmetric(&m - &mb * chol.solve(&mb.transpose()));
+        let pass = DMatrix::<f64>::identity(NS, NS) - &mb * chol.solve(&b.transpose());
+        phi[bk] = a.transpose() * pass;
+        lw[bk] = a.transpose() * &m_tilde * e;
+        p_b = symmetric(a.transpose() * &m_tilde * a);
+    }
+    Ok((p_b, phi, lw))
+}
+
 impl Condensed {
     /// Condense the regulator's problem at block step `h` for `n` blocks, the road increments of
     /// `wheels` wheels (the last `wheels` of FL FR RL RR) known over the horizon.
@@ -120,24 +156,7 @@ impl Condensed {
         }
         // The state's weight after block b - 1 (at s_b): P_f at the horizon's end.
         let q_at = |bk: usize| if bk == n { &p_f } else { q };
-        let sym = |m: DMatrix<f64>| (&m + m.transpose()) * 0.5;
-        // Free blocks b = n-1 .. c: V_b(s) = s'P_b s + 2 s'p_b, p_b = A'(M~ E w_b) + Phi_b p_{b+1},
-        // M = Q_{b+1} + P_{b+1}, M~ = M - M B S^-1 B'M, Phi_b = A'(I - M B S^-1 B'), S = R + B'M B.
-        let mut p_b = DMatrix::<f64>::zeros(NS, NS);
-        let mut phi = vec![DMatrix::<f64>::zeros(0, 0); n];
-        let mut lw = vec![DMatrix::<f64>::zeros(0, 0); n];
-        for bk in (c..n).rev() {
-            let m = q_at(bk + 1) + &p_b;
-            let mb = &m * b;
-            let chol = (r + b.transpose() * &mb)
-                .cholesky()
-                .ok_or("mpc: the free blocks' stage Hessian is not positive definite")?;
-            let m_tilde = sym(&m - &mb * chol.solve(&mb.transpose()));
-            let pass = DMatrix::<f64>::identity(NS, NS) - &mb * chol.solve(&b.transpose());
-            phi[bk] = a.transpose() * pass;
-            lw[bk] = a.transpose() * &m_tilde * &e;
-            p_b = sym(a.transpose() * &m_tilde * a);
-        }
+        let (p_b, phi, lw) = free_blocks(&reg, &p_f, &e, n, c)?;
         // The boxed blocks 0..c, the value of s_c as their terminal cost: s_c'(Q_c + P_c)s_c
         // plus 2 s_c' sum_k L_k w_k, L_k = Phi_c .. Phi_{k-1} (A' M~_k E).
         let terminal = q_at(c) + &p_b;
@@ -178,7 +197,7 @@ impl Condensed {
             let mut blk = hm.view_mut((CORNERS * j, CORNERS * j), (CORNERS, CORNERS));
             blk += r;
         }
-        let hm = sym(hm);
+        let hm = symmetric(hm);
         let h_inv = hm
             .clone()
             .try_inverse()
