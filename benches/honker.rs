@@ -2,10 +2,10 @@
 //! Honker step, and whole runs of the paper case on both models.
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
-use honker::params::VehicleParams;
-use honker::plant::Plant;
-use honker::reference::{Integrator, ReferenceModel};
-use honker::scenario::Scenario;
+use honker::input::scenario::Scenario;
+use honker::model::params::VehicleParams;
+use honker::model::plant::Plant;
+use honker::model::reference::{Integrator, ReferenceModel};
 
 /// The system's allocator, with mimalloc for over-aligned blocks ([`honker::allocator`]).
 #[global_allocator]
@@ -14,7 +14,7 @@ static ALLOCATOR: honker::allocator::Allocator = honker::allocator::Allocator;
 fn bench(c: &mut Criterion) {
     let s = Scenario::paper();
     let p = VehicleParams::default();
-    let road = honker::road_for(&s, &p).unwrap();
+    let road = honker::model::road_for(&s, &p).unwrap();
     for integrator in [Integrator::Exact, Integrator::Rk4] {
         let mut m = ReferenceModel::new(p, road.clone(), [0.3, 0.35]).with_integrator(integrator);
         c.bench_function(
@@ -47,15 +47,15 @@ fn bench(c: &mut Criterion) {
     // The whole loop's step beside the bare one: sensors, the suspension step (wheel-load,
     // coil lag, damper law and inverse, wheel-load estimate), metrics, the plant.
     let plant = ReferenceModel::new(p, road.clone(), [0.3, 0.35]);
-    let ctrl = honker::jobs::make_controller("wheel-load", &s, &p).unwrap();
-    let mut runner = honker::sim::Runner::new(plant, &p, &s, ctrl, "reference");
+    let ctrl = honker::app::jobs::make_controller("wheel-load", &s, &p).unwrap();
+    let mut runner = honker::model::sim::Runner::new(plant, &p, &s, ctrl, "reference");
     c.bench_function(
         "whole loop step: reference model, wheel-load, metrics (dt 0.5 ms)",
         |b| b.iter(|| black_box(runner.step())),
     );
-    let u = honker::urdf::HonkerUrdf::shipped();
-    let road = honker::road_for(&s, &p).unwrap();
-    let mut r = honker::rapier_model::RapierHonker::new(
+    let u = honker::input::urdf::HonkerUrdf::shipped();
+    let road = honker::model::road_for(&s, &p).unwrap();
+    let mut r = honker::model::rapier_model::RapierHonker::new(
         &u,
         road,
         0.001,
@@ -74,10 +74,15 @@ fn bench(c: &mut Criterion) {
     for ctrl in ["passive", "wheel-load"] {
         g.bench_function(ctrl, |b| {
             b.iter(|| {
-                honker::jobs::run(&s, ctrl, "reference", honker::jobs::RunOptions::default())
-                    .unwrap()
-                    .ride
-                    .w_mean
+                honker::app::jobs::run(
+                    &s,
+                    ctrl,
+                    "reference",
+                    honker::app::jobs::RunOptions::default(),
+                )
+                .unwrap()
+                .ride
+                .w_mean
             })
         });
     }
@@ -88,11 +93,11 @@ fn bench(c: &mut Criterion) {
     g.sample_size(10);
     g.bench_function("wheel-load", |b| {
         b.iter(|| {
-            honker::jobs::run(
+            honker::app::jobs::run(
                 &s1k,
                 "wheel-load",
                 "rapier",
-                honker::jobs::RunOptions::default(),
+                honker::app::jobs::RunOptions::default(),
             )
             .unwrap()
             .ride

@@ -9,7 +9,7 @@
 
 use std::path::{Path, PathBuf};
 
-use honker::scenario::Scenario;
+use honker::input::scenario::Scenario;
 use mrd::damper::DamperFile;
 use rayon::prelude::*;
 
@@ -46,14 +46,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .unwrap_or_else(|| PathBuf::from("out/damper-range"));
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let base = Scenario::load(root.join("assets/scenarios/offroad-1-paper-sim.toml"))?;
-    let passive = honker::jobs::run(
-        &base,
-        "passive",
-        "reference",
-        honker::jobs::RunOptions::default(),
-    )?
-    .ride
-    .w_mean;
+    let passive = honker::app::jobs::w_mean(&base, "passive", "reference")?;
     let cases: Vec<(f64, f64)> = COMPRESSION_RATIO
         .iter()
         .flat_map(|&r| REBOUND_MAX_NSPM.iter().map(move |&c| (c, r)))
@@ -65,11 +58,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 .unwrap_or_else(|e| panic!("{e}"));
             let mut s = base.clone();
             s.dampers = [file.law.clone(), file.law];
-            let w = honker::jobs::run(
+            let w = honker::app::jobs::run(
                 &s,
                 "clipped-lq",
                 "reference",
-                honker::jobs::RunOptions::default(),
+                honker::app::jobs::RunOptions::default(),
             )
             .map(|r| r.ride.w_mean)
             .unwrap_or(f64::NAN);
@@ -97,22 +90,22 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             .collect();
         curves.push((format!("compression {r:.2} x rebound"), pts));
     }
-    let mut series: Vec<honker::plots::Series> = curves
+    let mut series: Vec<honker::app::plots::Series> = curves
         .iter()
-        .map(|(l, p)| honker::plots::Series {
+        .map(|(l, p)| honker::app::plots::Series {
             label: l.clone(),
             points: p,
         })
         .collect();
     let parity = [(4500.0, 1.0), (66_450.0, 1.0)];
-    series.push(honker::plots::Series {
+    series.push(honker::app::plots::Series {
         label: "stock passive damper".into(),
         points: &parity,
     });
     if let Some(dir) = out.parent() {
         std::fs::create_dir_all(dir)?;
     }
-    honker::plots::line_chart(
+    honker::app::plots::line_chart(
         &out,
         "clipped-lq on offroad-1: mean W / stock damper's, by the MR damper's range",
         "largest rebound coefficient at 2 A [N s/m] (1107 at 0 A)",

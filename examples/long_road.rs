@@ -12,9 +12,9 @@
 
 use std::path::{Path, PathBuf};
 
-use honker::plots::{line_chart, Series};
-use honker::scenario::Scenario;
-use honker::sim::MemoryRecorder;
+use honker::app::plots::{line_chart, Series};
+use honker::input::scenario::Scenario;
+use honker::model::sim::MemoryRecorder;
 
 /// Length of a window, s.
 const WINDOW_S: f64 = 300.0;
@@ -32,11 +32,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         eprintln!("{model}: an hour of class D ...");
         // One row in ten (every 10 ms) is plenty for a five-minute mean.
         let mut rows = MemoryRecorder::new(10);
-        let summary = honker::jobs::run(
+        let summary = honker::app::jobs::run(
             &s,
             "wheel-load",
             model,
-            honker::jobs::RunOptions::default().memory(&mut rows),
+            honker::app::jobs::RunOptions::default().memory(&mut rows),
         )?;
         eprintln!(
             "{model}: mean W {:.4}, {:.0}x real time",

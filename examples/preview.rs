@@ -13,7 +13,7 @@
 
 use std::path::{Path, PathBuf};
 
-use honker::scenario::{parse_set, Scenario};
+use honker::input::scenario::{parse_set, Scenario};
 use rayon::prelude::*;
 
 const ROADS: [&str; 3] = ["offroad-1", "offroad-2", "class-c-60kmh"];
@@ -54,18 +54,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     for road in ROADS {
         let base = scenario(root, road, &[])?;
         let speed = match &base.excitation {
-            honker::scenario::Excitation::Road { speed_mps, .. } => *speed_mps,
+            honker::input::scenario::Excitation::Road { speed_mps, .. } => *speed_mps,
             _ => unreachable!("a road scenario"),
         };
-        let p = honker::jobs::vehicle_params(&base)?;
-        let passive = honker::jobs::run(
-            &base,
-            "passive",
-            "reference",
-            honker::jobs::RunOptions::default(),
-        )?
-        .ride
-        .w_mean;
+        let p = honker::app::jobs::vehicle_params(&base)?;
+        let passive = honker::app::jobs::w_mean(&base, "passive", "reference")?;
         let cases: Vec<(&str, f64)> = CONTROLLERS
             .iter()
             .flat_map(|&c| RANGES_M.iter().map(move |&r| (c, r)))
@@ -85,13 +78,18 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                             Vec::new()
                         };
                         let s = scenario(root, road, &sets).expect("the road's scenario");
-                        honker::jobs::run(&s, c, "reference", honker::jobs::RunOptions::default())
-                            .map(|r| r.ride.w_mean)
-                            .unwrap_or(f64::NAN)
+                        honker::app::jobs::run(
+                            &s,
+                            c,
+                            "reference",
+                            honker::app::jobs::RunOptions::default(),
+                        )
+                        .map(|r| r.ride.w_mean)
+                        .unwrap_or(f64::NAN)
                     })
                     .collect::<Vec<f64>>()
             },
-            || honker::bound::bound(&base, &p, &honker::bound::BoundOptions::default()),
+            || honker::app::bound::bound(&base, &p, &honker::app::bound::BoundOptions::default()),
         );
         let bound = bound?.optimum_upper_w_mean;
         for (ci, c) in CONTROLLERS.iter().enumerate() {
@@ -116,9 +114,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         lines.push((format!("bound, {road}"), flat));
     }
     lines.push(("stock damper".to_string(), vec![(0.0, 1.0), (10.0, 1.0)]));
-    let series: Vec<honker::plots::Series> = lines
+    let series: Vec<honker::app::plots::Series> = lines
         .iter()
-        .map(|(label, pts)| honker::plots::Series {
+        .map(|(label, pts)| honker::app::plots::Series {
             label: label.clone(),
             points: pts,
         })
@@ -126,7 +124,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     if let Some(dir) = out.parent() {
         std::fs::create_dir_all(dir)?;
     }
-    honker::plots::line_chart(
+    honker::app::plots::line_chart(
         &out,
         "mean W against look-ahead range (paper-sim, lag on, 2 mm sensor noise)",
         "look-ahead sensor range ahead of the front axle [m]",

@@ -10,7 +10,7 @@
 
 use std::path::{Path, PathBuf};
 
-use honker::scenario::{parse_set, Scenario};
+use honker::input::scenario::{parse_set, Scenario};
 use rayon::prelude::*;
 
 const ROADS: [&str; 3] = ["offroad-1", "offroad-2", "class-c-60kmh"];
@@ -37,16 +37,22 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 root.join(format!("assets/scenarios/{road}-paper-sim.toml")),
                 &[set],
             )?;
-            let p = honker::jobs::vehicle_params(&s)?;
+            let p = honker::app::jobs::vehicle_params(&s)?;
             let runs: Vec<f64> = controllers
                 .par_iter()
                 .map(|c| {
-                    honker::jobs::run(&s, c, "reference", honker::jobs::RunOptions::default())
-                        .map(|r| r.ride.w_mean)
-                        .unwrap_or(f64::NAN)
+                    honker::app::jobs::run(
+                        &s,
+                        c,
+                        "reference",
+                        honker::app::jobs::RunOptions::default(),
+                    )
+                    .map(|r| r.ride.w_mean)
+                    .unwrap_or(f64::NAN)
                 })
                 .collect();
-            let b = honker::bound::bound(&s, &p, &honker::bound::BoundOptions::default())?;
+            let b =
+                honker::app::bound::bound(&s, &p, &honker::app::bound::BoundOptions::default())?;
             let passive = runs[0];
             let cells: Vec<String> = runs
                 .iter()
@@ -67,7 +73,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     controllers
                         .iter()
                         .zip(&runs)
-                        .map(|(c, w)| honker::plots::Bar {
+                        .map(|(c, w)| honker::app::plots::Bar {
                             label: c.to_string(),
                             left: *w,
                             right: *w,
@@ -84,7 +90,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     if let Some(dir) = out.parent() {
         std::fs::create_dir_all(dir)?;
     }
-    honker::plots::bar_panels(&out, &titles, &groups, &marks)?;
+    honker::app::plots::bar_panels(&out, &titles, &groups, &marks)?;
     eprintln!("wrote {}.png and .svg", out.display());
     Ok(())
 }

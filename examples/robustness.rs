@@ -11,7 +11,7 @@
 
 use std::path::{Path, PathBuf};
 
-use honker::scenario::{parse_set, Scenario};
+use honker::input::scenario::{parse_set, Scenario};
 use rayon::prelude::*;
 
 const ROADS: [&str; 3] = ["offroad-1", "offroad-2", "class-c-60kmh"];
@@ -48,11 +48,11 @@ fn w_mean(root: &Path, road: &str, key: &str, v: f64, controller: &str) -> f64 {
         &sets,
     )
     .expect("the road's scenario");
-    honker::jobs::run(
+    honker::app::jobs::run(
         &s,
         controller,
         "reference",
-        honker::jobs::RunOptions::default(),
+        honker::app::jobs::RunOptions::default(),
     )
     .map(|r| r.ride.w_mean)
     .unwrap_or(f64::NAN)
@@ -127,18 +127,18 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let (a, b) = (values[0] * scale, values[values.len() - 1] * scale);
         passive_lines.push(vec![(a, 1.0), (b, 1.0)]);
     }
-    let groups: Vec<Vec<honker::plots::Series>> = panels
+    let groups: Vec<Vec<honker::app::plots::Series>> = panels
         .iter()
         .zip(&passive_lines)
         .map(|(p, flat)| {
-            let mut g: Vec<honker::plots::Series> = p
+            let mut g: Vec<honker::app::plots::Series> = p
                 .iter()
-                .map(|(l, pts)| honker::plots::Series {
+                .map(|(l, pts)| honker::app::plots::Series {
                     label: l.clone(),
                     points: pts,
                 })
                 .collect();
-            g.push(honker::plots::Series {
+            g.push(honker::app::plots::Series {
                 label: "passive".into(),
                 points: flat,
             });
@@ -148,7 +148,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     if let Some(dir) = out.parent() {
         std::fs::create_dir_all(dir)?;
     }
-    honker::plots::panels(&out, &titles, "departure", "mean W / passive", &groups)?;
+    honker::app::plots::panels(&out, &titles, "departure", "mean W / passive", &groups)?;
     eprintln!("wrote {}.png and .svg", out.display());
     Ok(())
 }

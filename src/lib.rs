@@ -2,12 +2,16 @@
 //!
 //! The project's vehicle side, after Makowski & Knap (2018), in three layers:
 //!
-//! - [`model`]: the vehicle models (the 7-DOF [`reference`](mod@reference) model, the
-//!   [`rapier_model`], the [`bevy_model`] that runs the `mrd` plugin), the [`plant`] interface,
-//!   the vehicle's [`params`], the run loop ([`sim`]) and the road a scenario drives on;
-//! - [`input`]: the input formats ([`scenario`], [`sweep`], [`urdf`]);
-//! - [`app`]: the command line's [`jobs`], [`plots`], the [`bound`], [`tune`], [`ci`] suites and
-//!   the time-series [`record`]ers.
+//! - [`model`]: the vehicle models (the 7-DOF [`reference`](model::reference) model, the
+//!   [`rapier_model`](model::rapier_model), the [`bevy_model`](model::bevy_model) that runs the
+//!   `mrd` plugin), the [`plant`](model::plant) interface, the vehicle's
+//!   [`params`](model::params), the run loop ([`sim`](model::sim)) and the road a scenario
+//!   drives on;
+//! - [`input`]: the input formats ([`scenario`](input::scenario), [`sweep`](input::sweep),
+//!   [`urdf`](input::urdf));
+//! - [`app`]: one module a command ([`jobs`](app::jobs) a run, [`bound`](app::bound),
+//!   [`tune`](app::tune), [`ci`](app::ci), ...), the figures ([`plots`](app::plots)) and the
+//!   time-series [`record`](app::record)ers.
 //!
 //! The damper laws, controllers, metrics and the suspension step live in the `mrd` crate
 //! (`plugin/`), roads in the `terrain` crate. `docs/ARCHITECTURE.md` draws the whole.
@@ -20,9 +24,4 @@ mod error;
 pub mod input;
 pub mod model;
 
-pub use app::{bound, ci, compare, jobs, paper, plots, progress, record, terrain_cmd, tune};
 pub use error::Error;
-pub use input::{scenario, sweep, urdf};
-pub use model::{
-    bevy_model, params, plant, rapier_model, reference, road_and_ground, road_for, sim,
-};

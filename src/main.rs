@@ -4,8 +4,8 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
-use honker::scenario::Scenario;
-use honker::{compare, jobs, paper, terrain_cmd};
+use honker::app::{compare, jobs, paper, terrain_cmd};
+use honker::input::scenario::Scenario;
 
 #[derive(Parser)]
 #[command(
@@ -97,7 +97,7 @@ enum Command {
         #[arg(long, default_value_t = 5.0)]
         block_ms: f64,
         /// Solver iterations from each start.
-        #[arg(long, default_value_t = honker::bound::BoundOptions::default().iterations)]
+        #[arg(long, default_value_t = honker::app::bound::BoundOptions::default().iterations)]
         iterations: usize,
         /// A command file to start a third search from (a `commands.csv` of an earlier bound, or
         /// a controller's commands from elsewhere).
@@ -218,9 +218,9 @@ fn tune(
     threads: Option<usize>,
 ) -> Result<(), honker::Error> {
     worker_threads(threads)?;
-    let objective = honker::tune::Objective::parse(objective)?;
-    let t = honker::tune::Tune::load(file)?;
-    let r = honker::tune::run(&t, objective, out)?;
+    let objective = honker::app::tune::Objective::parse(objective)?;
+    let t = honker::app::tune::Tune::load(file)?;
+    let r = honker::app::tune::run(&t, objective, out)?;
     for (k, v) in &r.values {
         println!("{k} = {v:.4e}");
     }
@@ -244,7 +244,7 @@ fn tune(
 fn load_with_set(
     path: &std::path::Path,
     set: &[(String, toml::Value)],
-) -> Result<Scenario, honker::scenario::ScenarioError> {
+) -> Result<Scenario, honker::input::scenario::ScenarioError> {
     Scenario::load_with(path, set).map_err(|mut e| {
         if set.iter().any(|(k, _)| *k == e.field) {
             e.message = format!("{} (set by --set)", e.message);
@@ -254,7 +254,7 @@ fn load_with_set(
 }
 
 fn parse_set_arg(s: &str) -> Result<(String, toml::Value), String> {
-    honker::scenario::parse_set(s)
+    honker::input::scenario::parse_set(s)
 }
 
 fn parse_shard(s: &str) -> Result<(usize, usize), honker::Error> {
@@ -285,9 +285,9 @@ fn sweep(
         file.ok_or_else(|| honker::Error::Usage("honker sweep: give a sweep file".into()))?;
     let shard = shard.as_deref().map(parse_shard).transpose()?;
     worker_threads(threads)?;
-    let s = honker::sweep::Sweep::load(&file)?;
+    let s = honker::input::sweep::Sweep::load(&file)?;
     let start = std::time::Instant::now();
-    let n = honker::sweep::run(&s, &out, shard, timeseries)?;
+    let n = honker::input::sweep::run(&s, &out, shard, timeseries)?;
     println!(
         "{n} runs in {:.1} s; wrote {}/runs.csv",
         start.elapsed().as_secs_f64(),
@@ -306,7 +306,7 @@ fn main() -> ExitCode {
     sigpipe::reset();
     let cli = Cli::parse();
     // A bad progress interval is refused before any work, as a bad flag is.
-    if let Err(e) = honker::progress::interval_from_env() {
+    if let Err(e) = honker::app::progress::interval_from_env() {
         eprintln!("error: {e}");
         return ExitCode::from(2);
     }
@@ -321,7 +321,7 @@ fn main() -> ExitCode {
             update_baseline,
         } => {
             // A suite's verdict is its exit code: 0 all pass, 1 a gate failed, 2 bad input.
-            return match honker::ci::main(
+            return match honker::app::ci::main(
                 &suite,
                 &baseline,
                 junit.as_ref(),
@@ -382,7 +382,7 @@ fn dispatch(command: Command) -> Result<(), honker::Error> {
         Command::Sweep {
             merge: Some(SweepCommand::Merge { dirs, out }),
             ..
-        } => honker::sweep::merge(&dirs, &out)
+        } => honker::input::sweep::merge(&dirs, &out)
             .map(|n| println!("merged {n} runs into {}/runs.csv", out.display())),
         Command::Sweep {
             merge: None,
@@ -460,7 +460,7 @@ fn bound(
         )),
         None => None,
     };
-    let opts = honker::bound::BoundOptions {
+    let opts = honker::app::bound::BoundOptions {
         block_s: block_ms * 1e-3,
         iterations,
         start,

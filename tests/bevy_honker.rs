@@ -8,9 +8,9 @@ mod common;
 use bevy::ecs::schedule::{LogLevel, ScheduleBuildSettings};
 use bevy::prelude::*;
 use bevy_rapier3d::prelude::*;
-use honker::bevy_model::BevyHonker;
-use honker::scenario::Scenario;
-use honker::sim::MemoryRecorder;
+use honker::input::scenario::Scenario;
+use honker::model::bevy_model::BevyHonker;
+use honker::model::sim::MemoryRecorder;
 use mrd::bevy::{
     CornerState, MrdForceShare, SpawnUrdfVehicle, TyreLoad, UrdfVehicle, VehicleTelemetry,
 };
@@ -26,11 +26,11 @@ fn scenario(name: &str) -> Scenario {
 }
 
 fn run(s: &Scenario, controller: &str, model: &str, mem: Option<&mut MemoryRecorder>) -> f64 {
-    honker::jobs::run(
+    honker::app::jobs::run(
         s,
         controller,
         model,
-        honker::jobs::RunOptions {
+        honker::app::jobs::RunOptions {
             memory: mem,
             ..Default::default()
         },
@@ -90,7 +90,7 @@ fn two_bevy_runs_give_the_same_time_series_bit_for_bit() {
             a.len()
         );
         for (ra, rb) in a.iter().zip(&b) {
-            let bits = |r: &honker::sim::Row| {
+            let bits = |r: &honker::model::sim::Row| {
                 let mut v = vec![r.w.to_bits(), r.w_hat.to_bits()];
                 for x in [r.dn_n, r.dn_hat_n, r.v_mps, r.force_n, r.current_a] {
                     v.extend(x.map(f64::to_bits));
@@ -104,7 +104,7 @@ fn two_bevy_runs_give_the_same_time_series_bit_for_bit() {
 
 /// A bevy app with the plugin and a flat ground, stepping at 1 kHz.
 fn flat_app() -> App {
-    let mut app = honker::bevy_model::headless_app(1e-3, 9.81, 1);
+    let mut app = honker::model::bevy_model::headless_app(1e-3, 9.81, 1);
     app.world_mut().spawn((
         RigidBody::Fixed,
         Collider::cuboid(50.0, 0.1, 50.0),
@@ -116,14 +116,14 @@ fn flat_app() -> App {
 #[test]
 fn the_spawned_honker_stands_at_its_static_wheel_loads() {
     let mut s = scenario("paper.toml");
-    s.excitation = honker::scenario::Excitation::Sine {
+    s.excitation = honker::input::scenario::Excitation::Sine {
         amplitude_m: 0.0,
         frequency_hz: 1.5,
         phase_rad: [0.0; 4],
         ramp_s: 0.0,
     };
     let p = mrd::vehicle::VehicleParams::default();
-    let ctrl = honker::jobs::make_controller("wheel-load", &s, &p).unwrap();
+    let ctrl = honker::app::jobs::make_controller("wheel-load", &s, &p).unwrap();
     let mut m = BevyHonker::new(&s, ctrl, false).unwrap();
     for _ in 0..2000 {
         m.step();
@@ -219,11 +219,11 @@ fn urdf_honkers_keep_the_plugins_contract() {
 
 #[test]
 fn a_urdf_the_spawner_cannot_build_is_one_line_naming_the_joint() {
-    let text = honker::urdf::HONKER_URDF.replace(
+    let text = honker::input::urdf::HONKER_URDF.replace(
         r#"<joint name="wheel_fl_spin" type="continuous">"#,
         r#"<joint name="wheel_fl_spin" type="planar">"#,
     );
-    let urdf = honker::urdf::HonkerUrdf::parse("bad.urdf", &text);
+    let urdf = honker::input::urdf::HonkerUrdf::parse("bad.urdf", &text);
     // The loader itself refuses a spin joint that is not continuous, naming the joint.
     let e = urdf
         .expect_err("a planar spin joint is refused")
@@ -233,14 +233,14 @@ fn a_urdf_the_spawner_cannot_build_is_one_line_naming_the_joint() {
         "{e}"
     );
     // A joint after a massless carrier with an offset cannot be one rapier joint.
-    let text = honker::urdf::HONKER_URDF.replacen(
+    let text = honker::input::urdf::HONKER_URDF.replacen(
         r#"<joint name="front_suspension_roll" type="revolute">
     <origin xyz="0 0 0" rpy="0 0 0"/>"#,
         r#"<joint name="front_suspension_roll" type="revolute">
     <origin xyz="0 0 0.1" rpy="0 0 0"/>"#,
         1,
     );
-    let urdf = honker::urdf::HonkerUrdf::parse("offset.urdf", &text).unwrap();
+    let urdf = honker::input::urdf::HonkerUrdf::parse("offset.urdf", &text).unwrap();
     let mut world = World::new();
     let e = world
         .spawn_urdf_vehicle(&UrdfVehicle::new(urdf), Transform::IDENTITY)
@@ -257,7 +257,7 @@ fn a_urdf_the_spawner_cannot_build_is_one_line_naming_the_joint() {
 /// the same world, moves as the Honker does.
 #[test]
 fn a_vehicle_with_other_names_spawns_and_moves_as_the_honker() {
-    let mut text = honker::urdf::HONKER_URDF.to_string();
+    let mut text = honker::input::urdf::HONKER_URDF.to_string();
     for (from, to) in [
         ("\"body\"", "\"rahmen\""),
         ("\"front_axle\"", "\"vorderachse\""),
@@ -277,8 +277,8 @@ fn a_vehicle_with_other_names_spawns_and_moves_as_the_honker() {
             .replace(&format!("\"wheel_{c}\""), &format!("\"rad_{d}\""));
     }
     assert!(!text.contains("wheel_fl") && !text.contains("\"body\""));
-    let renamed = honker::urdf::HonkerUrdf::parse("umbenannt.urdf", &text).unwrap();
-    let shipped = honker::urdf::HonkerUrdf::shipped();
+    let renamed = honker::input::urdf::HonkerUrdf::parse("umbenannt.urdf", &text).unwrap();
+    let shipped = honker::input::urdf::HonkerUrdf::shipped();
     assert_eq!(renamed.params, shipped.params);
     assert_eq!(renamed.body_link, "rahmen");
     let mut app = flat_app();
@@ -320,7 +320,7 @@ fn many_steps_at_once_are_all_taken() {
         "[[excitation.terrain.section]]\nlength_m = 100.0",
     ));
     let p = mrd::vehicle::VehicleParams::default();
-    let ctrl = honker::jobs::make_controller("passive", &s, &p).unwrap();
+    let ctrl = honker::app::jobs::make_controller("passive", &s, &p).unwrap();
     let mut m = BevyHonker::new(&s, ctrl, false).unwrap();
     let x = |m: &BevyHonker| {
         m.app

@@ -438,7 +438,7 @@ fn the_run_help_names_every_controller_and_model() {
     let help = String::from_utf8_lossy(&out.stdout).replace(char::is_whitespace, " ");
     let missing: Vec<&str> = mrd::control::CONTROLLER_NAMES
         .iter()
-        .chain(honker::jobs::MODELS.iter())
+        .chain(honker::app::jobs::MODELS.iter())
         .copied()
         .filter(|n| !help.contains(n))
         .collect();
@@ -589,9 +589,9 @@ fn stderr_of_a_logged_run(args: &[&str], out: &Path) -> String {
 }
 
 /// The whole process's seconds past which a logged run must have shown progress lines: the
-/// delay before anything is shown ([`honker::progress::DELAY_S`]), two half-second intervals
+/// delay before anything is shown ([`honker::app::progress::DELAY_S`]), two half-second intervals
 /// and the process's start and end.
-const PAST_THE_DELAY_S: f64 = honker::progress::DELAY_S + 1.0;
+const PAST_THE_DELAY_S: f64 = honker::app::progress::DELAY_S + 1.0;
 
 /// [`stderr_of_a_logged_run`] of `args` with `--set duration_s=D` added, `D` `duration_s` or a
 /// whole multiple of it (the step counts stay whole), the shortest whose whole process takes at

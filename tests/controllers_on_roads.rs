@@ -10,7 +10,7 @@
 
 use std::path::Path;
 
-use honker::scenario::{parse_set, Scenario};
+use honker::input::scenario::{parse_set, Scenario};
 
 mod common;
 
@@ -26,11 +26,11 @@ fn scenario(name: &str, sets: &[&str]) -> Scenario {
 }
 
 fn w_mean(s: &Scenario, controller: &str) -> f64 {
-    let r = honker::jobs::run(
+    let r = honker::app::jobs::run(
         s,
         controller,
         "reference",
-        honker::jobs::RunOptions::default(),
+        honker::app::jobs::RunOptions::default(),
     )
     .unwrap();
     assert_eq!(r.faults, 0, "{}: {controller} faulted", s.name);
@@ -164,12 +164,12 @@ fn clipped_lq_on_roads_it_was_not_tuned_on() {
 
 /// Error RMS of the estimated tyre-load change over its own RMS, per wheel, after `settle_s`.
 fn estimate_error(s: &Scenario) -> [f64; 4] {
-    let mut mem = honker::sim::MemoryRecorder::new(1);
-    honker::jobs::run(
+    let mut mem = honker::model::sim::MemoryRecorder::new(1);
+    honker::app::jobs::run(
         s,
         "clipped-lq",
         "reference",
-        honker::jobs::RunOptions::default().memory(&mut mem),
+        honker::app::jobs::RunOptions::default().memory(&mut mem),
     )
     .unwrap();
     let rows: Vec<_> = mem.rows.iter().filter(|r| r.t_s >= s.settle_s).collect();

@@ -11,7 +11,7 @@
 
 use std::path::Path;
 
-use honker::scenario::Scenario;
+use honker::input::scenario::Scenario;
 use mrd::monitor::{DamperFailure, PERSISTENT_WINDOWS, WINDOW_S};
 
 /// The latest a failure may be declared after it starts, s: the windows a hypothesis must explain
@@ -45,11 +45,11 @@ fn injected(corner: &str, kind: &str) -> String {
 
 #[test]
 fn every_corner_s_coil_and_oil_failures_are_found_in_time_and_w_stays_below_fail_safe() {
-    let soft = honker::jobs::run(
+    let soft = honker::app::jobs::run(
         &scenario(""),
         "soft",
         "reference",
-        honker::jobs::RunOptions::default(),
+        honker::app::jobs::RunOptions::default(),
     )
     .unwrap()
     .ride
@@ -61,9 +61,13 @@ fn every_corner_s_coil_and_oil_failures_are_found_in_time_and_w_stays_below_fail
                 if model == "rapier" && i != 0 && i != 3 {
                     continue; // rapier: the front left and the rear right corners
                 }
-                let r =
-                    honker::jobs::run(&s, "wheel-load", model, honker::jobs::RunOptions::default())
-                        .unwrap();
+                let r = honker::app::jobs::run(
+                    &s,
+                    "wheel-load",
+                    model,
+                    honker::app::jobs::RunOptions::default(),
+                )
+                .unwrap();
                 let what = format!("{kind} failure at {corner} on {model}");
                 let mut others = r.damper_failures;
                 others[i] = None;
@@ -100,11 +104,11 @@ fn with_noisy_sensors_failures_are_found_at_the_right_corner() {
     for (i, corner) in mrd::control::CORNER_NAMES.iter().enumerate() {
         for (kind, latest) in [("oil", 2.0 * LATEST_S), ("coil", LATEST_NOISY_S)] {
             let s = scenario(&format!("{NOISE}{}", injected(corner, kind)));
-            let r = honker::jobs::run(
+            let r = honker::app::jobs::run(
                 &s,
                 "wheel-load",
                 "reference",
-                honker::jobs::RunOptions::default(),
+                honker::app::jobs::RunOptions::default(),
             )
             .unwrap();
             let what = format!("{kind} failure at {corner}, noisy sensors");
@@ -162,7 +166,8 @@ fn with_nothing_injected_the_monitor_declares_nothing() {
                     continue;
                 }
                 let r =
-                    honker::jobs::run(&s, c, model, honker::jobs::RunOptions::default()).unwrap();
+                    honker::app::jobs::run(&s, c, model, honker::app::jobs::RunOptions::default())
+                        .unwrap();
                 assert_eq!(
                     r.damper_failures, [None; 4],
                     "{tag}, {c} on {model}: a healthy vehicle was declared failed at {:?}",
@@ -192,11 +197,11 @@ fn an_incomplete_injection_or_the_bevy_model_is_a_one_line_error() {
     .unwrap_err();
     assert!(e.to_string().contains("damper_faults.inject_kind"), "{e}");
     let s = scenario(&injected("FL", "coil"));
-    let e = honker::jobs::run(
+    let e = honker::app::jobs::run(
         &s,
         "wheel-load",
         "bevy",
-        honker::jobs::RunOptions::default(),
+        honker::app::jobs::RunOptions::default(),
     )
     .unwrap_err();
     assert!(e.to_string().contains("damper_faults.inject_corner"), "{e}");

@@ -256,25 +256,23 @@ fn fuzz_shipped_toml(target: &str, dir: &str, check: impl Fn(&str) -> Result<(),
 #[test]
 fn mutated_scenarios_parse_or_fail_in_one_line_and_what_parses_builds() {
     let base = root().join("assets/scenarios");
-    fuzz_shipped_toml(
-        "scenario",
-        "assets/scenarios",
-        |text| match honker::scenario::Scenario::parse("fuzz.toml", text, &base) {
+    fuzz_shipped_toml("scenario", "assets/scenarios", |text| {
+        match honker::input::scenario::Scenario::parse("fuzz.toml", text, &base) {
             Err(e) => one_line(e),
             Ok(s) => {
-                let params = honker::jobs::vehicle_params(&s).map_err(|e| e.to_string())?;
+                let params = honker::app::jobs::vehicle_params(&s).map_err(|e| e.to_string())?;
                 for c in ["passive", "wheel-load", "clipped-lq"] {
-                    if let Err(e) = honker::jobs::make_controller(c, &s, &params) {
+                    if let Err(e) = honker::app::jobs::make_controller(c, &s, &params) {
                         one_line(e)?;
                     }
                 }
-                match honker::road_for(&s, &params) {
+                match honker::model::road_for(&s, &params) {
                     Err(e) => one_line(e),
                     Ok(_) => Ok(()),
                 }
             }
-        },
-    );
+        }
+    });
 }
 
 #[test]
@@ -333,7 +331,7 @@ fn mutated_sweeps_load_or_fail_in_one_line() {
         |rng| mutate_toml(&text, rng).into_bytes(),
         |input| {
             std::fs::write(&file, input).unwrap();
-            match honker::sweep::Sweep::load(&file) {
+            match honker::input::sweep::Sweep::load(&file) {
                 Err(e) => one_line(e),
                 Ok(_) => Ok(()),
             }

@@ -4,10 +4,10 @@
 
 use std::path::Path;
 
-use honker::params::VehicleParams;
-use honker::plant::{Plant, Road, RoadClock};
-use honker::reference::{ExactForm, Integrator, ReferenceModel};
-use honker::scenario::Scenario;
+use honker::input::scenario::Scenario;
+use honker::model::params::VehicleParams;
+use honker::model::plant::{Plant, Road, RoadClock};
+use honker::model::reference::{ExactForm, Integrator, ReferenceModel};
 
 fn scenario(body: &str) -> Result<Scenario, String> {
     let base = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenarios");
@@ -56,7 +56,7 @@ fn exact_and_rk4_are_close_to_a_fine_solution_on_the_rig_and_on_a_rough_road() {
         Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenarios/offroad-1.toml"),
     )
     .unwrap();
-    let rough = honker::road_for(&s, &p).unwrap();
+    let rough = honker::model::road_for(&s, &p).unwrap();
     // On the smooth rig road RK4 (fourth order, the road exact at its stages) is closer; the
     // exact step's one error is the road taken as straight within a step, second order: at 3 Hz
     // and dt 0.5 ms about 3e-5 of the tyre-load swing.
@@ -276,7 +276,7 @@ fn the_scenario_chooses_the_integrator_and_an_unknown_one_is_a_one_line_error() 
 
 #[test]
 fn the_shipped_honker_is_alike_left_and_right_and_takes_the_split_form() {
-    let p = honker::urdf::HonkerUrdf::shipped().params;
+    let p = honker::input::urdf::HonkerUrdf::shipped().params;
     let road = Road::sine(
         0.02,
         2.0 * std::f64::consts::PI * 2.0,

@@ -196,12 +196,13 @@ fn after_an_hour_passive_dampers_let_the_energy_decay_on_the_flat() {
     let f = d.join("hour.toml");
     let energy_at = |t_s: f64| {
         std::fs::write(&f, common::road_at_15_kmh(t_s, ROUTE)).unwrap();
-        let s = honker::scenario::Scenario::load(&f).unwrap();
-        let params = honker::jobs::vehicle_params(&s).unwrap();
-        let road = honker::road_for(&s, &params).unwrap();
-        let plant = honker::reference::ReferenceModel::new(params, road, [s.seat_x_m, s.seat_y_m]);
-        let mut ctrl = honker::jobs::make_controller("passive", &s, &params).unwrap();
-        let (summary, plant) = honker::sim::run(
+        let s = honker::input::scenario::Scenario::load(&f).unwrap();
+        let params = honker::app::jobs::vehicle_params(&s).unwrap();
+        let road = honker::model::road_for(&s, &params).unwrap();
+        let plant =
+            honker::model::reference::ReferenceModel::new(params, road, [s.seat_x_m, s.seat_y_m]);
+        let mut ctrl = honker::app::jobs::make_controller("passive", &s, &params).unwrap();
+        let (summary, plant) = honker::model::sim::run(
             plant,
             &params,
             &s,

@@ -5,13 +5,13 @@ use std::path::Path;
 
 mod common;
 
-use honker::params::VehicleParams;
-use honker::plant::{Plant, Road};
-use honker::rapier_model::{RapierHonker, RapierOptions};
-use honker::reference::ReferenceModel;
-use honker::scenario::Scenario;
-use honker::sim::MemoryRecorder;
-use honker::urdf::HonkerUrdf;
+use honker::input::scenario::Scenario;
+use honker::input::urdf::HonkerUrdf;
+use honker::model::params::VehicleParams;
+use honker::model::plant::{Plant, Road};
+use honker::model::rapier_model::{RapierHonker, RapierOptions};
+use honker::model::reference::ReferenceModel;
+use honker::model::sim::MemoryRecorder;
 
 fn rig(dt: f64) -> RapierHonker {
     RapierHonker::new(
@@ -116,12 +116,12 @@ fn run(
     ctrl: &str,
     model: &str,
     mem: Option<&mut MemoryRecorder>,
-) -> honker::sim::RunSummary {
-    honker::jobs::run(
+) -> honker::model::sim::RunSummary {
+    honker::app::jobs::run(
         s,
         ctrl,
         model,
-        honker::jobs::RunOptions {
+        honker::app::jobs::RunOptions {
             memory: mem,
             ..Default::default()
         },
@@ -215,8 +215,8 @@ fn class_d(duration_s: f64, length_m: f64) -> (Scenario, Road, Option<terrain::H
         duration_s,
         &format!("[[excitation.terrain.section]]\nlength_m = {length_m:?}\nclass = \"D\""),
     ));
-    let p = honker::jobs::vehicle_params(&s).unwrap();
-    let (road, hf) = honker::road_and_ground(&s, &p, true).unwrap();
+    let p = honker::app::jobs::vehicle_params(&s).unwrap();
+    let (road, hf) = honker::model::road_and_ground(&s, &p, true).unwrap();
     (s, road, hf)
 }
 

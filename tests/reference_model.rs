@@ -5,11 +5,11 @@
 use std::f64::consts::PI;
 use std::path::Path;
 
-use honker::params::VehicleParams;
-use honker::plant::{Plant, PlantTruth, Road};
-use honker::reference::ReferenceModel;
-use honker::scenario::Scenario;
-use honker::sim::{self, MemoryRecorder};
+use honker::input::scenario::Scenario;
+use honker::model::params::VehicleParams;
+use honker::model::plant::{Plant, PlantTruth, Road};
+use honker::model::reference::ReferenceModel;
+use honker::model::sim::{self, MemoryRecorder};
 use mrd::control::{controller_by_name, CONTROLLER_NAMES};
 
 fn scenario(body: &str) -> Scenario {
@@ -32,11 +32,11 @@ fn sine(
 }
 
 fn run(s: &Scenario, controller: &str, mem: Option<&mut MemoryRecorder>) -> sim::RunSummary {
-    honker::jobs::run(
+    honker::app::jobs::run(
         s,
         controller,
         "reference",
-        honker::jobs::RunOptions {
+        honker::app::jobs::RunOptions {
             memory: mem,
             ..Default::default()
         },
@@ -300,19 +300,19 @@ fn the_run_loop_prepares_a_model_handed_to_it_by_reference() {
     let s =
         Scenario::load(Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenarios/paper.toml"))
             .unwrap();
-    let p = honker::jobs::vehicle_params(&s).unwrap();
-    let road = honker::road_for(&s, &p).unwrap();
+    let p = honker::app::jobs::vehicle_params(&s).unwrap();
+    let road = honker::model::road_for(&s, &p).unwrap();
     let mut boxed = Box::new(ReferenceModel::new(p, road, [s.seat_x_m, s.seat_y_m]));
     assert_eq!(
         boxed.exact_form(),
         None,
         "a new model has no exact step yet"
     );
-    let ctrl = honker::jobs::make_controller("wheel-load", &s, &p).unwrap();
-    let r = honker::sim::Runner::new(boxed.as_mut(), &p, &s, ctrl, "reference");
+    let ctrl = honker::app::jobs::make_controller("wheel-load", &s, &p).unwrap();
+    let r = honker::model::sim::Runner::new(boxed.as_mut(), &p, &s, ctrl, "reference");
     assert_eq!(
         r.plant.exact_form(),
-        Some(honker::reference::ExactForm::Split),
+        Some(honker::model::reference::ExactForm::Split),
         "the run loop's model before its first step: no exact step built"
     );
 }

@@ -4,7 +4,7 @@ use std::path::Path;
 mod common;
 use common::honker_cli as run_cli;
 
-use honker::scenario::Scenario;
+use honker::input::scenario::Scenario;
 
 fn scenario(name: &str) -> Scenario {
     Scenario::load(
@@ -23,11 +23,11 @@ fn offroad_presets_give_the_paper_field_w_with_stock_dampers() {
             s.damper_names[1], "stock",
             "{name}: the rear axle keeps its stock dampers"
         );
-        let r = honker::jobs::run(
+        let r = honker::app::jobs::run(
             &s,
             "passive",
             "reference",
-            honker::jobs::RunOptions::default(),
+            honker::app::jobs::RunOptions::default(),
         )
         .unwrap();
         let rel = (r.ride.w_mean - paper).abs() / paper;
@@ -42,11 +42,11 @@ fn offroad_presets_give_the_paper_field_w_with_stock_dampers() {
             "{name}: lift-off {:?}",
             r.ride.lift_off_s
         );
-        let c = honker::jobs::run(
+        let c = honker::app::jobs::run(
             &s,
             "wheel-load",
             "reference",
-            honker::jobs::RunOptions::default(),
+            honker::app::jobs::RunOptions::default(),
         )
         .unwrap();
         assert!(
@@ -59,11 +59,11 @@ fn offroad_presets_give_the_paper_field_w_with_stock_dampers() {
 #[test]
 fn a_class_c_road_at_60_kmh_runs() {
     let s = scenario("class-c-60kmh.toml");
-    let r = honker::jobs::run(
+    let r = honker::app::jobs::run(
         &s,
         "wheel-load",
         "reference",
-        honker::jobs::RunOptions::default(),
+        honker::app::jobs::RunOptions::default(),
     )
     .unwrap();
     assert!(
@@ -221,23 +221,23 @@ fn reference_written_opencrg_files_drive_runs_like_their_csv() {
     terrain::io::write_csv(&ldfi.tracks(1.63), &csv).unwrap();
     let w = |file: &Path, controller: &str| {
         let sets = [
-            honker::scenario::parse_set(&format!(
+            honker::input::scenario::parse_set(&format!(
                 "excitation.terrain={{ file = \"{}\" }}",
                 file.display()
             ))
             .unwrap(),
-            honker::scenario::parse_set("duration_s=20.0").unwrap(),
+            honker::input::scenario::parse_set("duration_s=20.0").unwrap(),
         ];
         let s = Scenario::load_with(
             Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenarios/offroad-1.toml"),
             &sets,
         )
         .unwrap_or_else(|e| panic!("{e}"));
-        honker::jobs::run(
+        honker::app::jobs::run(
             &s,
             controller,
             "reference",
-            honker::jobs::RunOptions::default(),
+            honker::app::jobs::RunOptions::default(),
         )
         .unwrap()
         .ride
@@ -378,13 +378,14 @@ fn an_exported_terrain_is_the_road_its_scenario_drives() {
         );
         for controller in ["passive", "clipped-lq"] {
             let w = |t: &str| {
-                let mut s = honker::scenario::Scenario::parse("export.toml", t, &base).unwrap();
+                let mut s =
+                    honker::input::scenario::Scenario::parse("export.toml", t, &base).unwrap();
                 s.duration_s = 22.0;
-                honker::jobs::run(
+                honker::app::jobs::run(
                     &s,
                     controller,
                     "reference",
-                    honker::jobs::RunOptions::default(),
+                    honker::app::jobs::RunOptions::default(),
                 )
                 .unwrap()
                 .ride

@@ -4,9 +4,9 @@
 
 use std::path::Path;
 
-use honker::reference::ReferenceModel;
-use honker::scenario::Scenario;
-use honker::sim::Runner;
+use honker::input::scenario::Scenario;
+use honker::model::reference::ReferenceModel;
+use honker::model::sim::Runner;
 use mrd::damper::DamperFile;
 use mrd::suspension::{corner_laws, Suspension};
 
@@ -20,11 +20,11 @@ fn the_run_loop_steps_the_cores_suspension() {
     s.noise.velocity_mps = 0.01;
     s.noise.accel_mps2 = 0.2;
     s.noise.seed = 11;
-    let p = honker::jobs::vehicle_params(&s).unwrap();
-    let road = honker::road_for(&s, &p).unwrap();
+    let p = honker::app::jobs::vehicle_params(&s).unwrap();
+    let road = honker::model::road_for(&s, &p).unwrap();
     let plant = ReferenceModel::new(p, road, [s.seat_x_m, s.seat_y_m]);
-    let ctrl = honker::jobs::make_controller("wheel-load", &s, &p).unwrap();
-    let mut twin = honker::jobs::make_controller("wheel-load", &s, &p).unwrap();
+    let ctrl = honker::app::jobs::make_controller("wheel-load", &s, &p).unwrap();
+    let mut twin = honker::app::jobs::make_controller("wheel-load", &s, &p).unwrap();
     let mut direct = Suspension::new(
         corner_laws(&law, &law, &*twin),
         s.lag_tau_s,
@@ -35,8 +35,8 @@ fn the_run_loop_steps_the_cores_suspension() {
     let mut r = Runner::new(plant, &p, &s, ctrl, "reference");
     let mut moved = false;
     for k in 0..4000 {
-        let t = honker::plant::Plant::time_s(&r.plant);
-        let sensors = honker::plant::Plant::truth(&r.plant).sensors_at(s.dt_s);
+        let t = honker::model::plant::Plant::time_s(&r.plant);
+        let sensors = honker::model::plant::Plant::truth(&r.plant).sensors_at(s.dt_s);
         let row = r.step();
         let out = direct.step(&mut *twin, t, &sensors);
         for i in 0..4 {

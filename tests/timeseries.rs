@@ -63,7 +63,10 @@ fn csv_and_parquet_hold_the_same_numbers_and_decimation_keeps_one_step_in_n() {
         .iter()
         .map(|c| c.name().to_string())
         .collect();
-    assert_eq!(names, honker::record::CSV_HEADER.map(String::from).to_vec());
+    assert_eq!(
+        names,
+        honker::app::record::CSV_HEADER.map(String::from).to_vec()
+    );
     for (k, row) in reader.get_row_iter(None).unwrap().enumerate() {
         let row = row.unwrap();
         for c in 0..23 {

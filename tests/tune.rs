@@ -69,10 +69,10 @@ fn a_tuned_table_is_what_an_including_scenario_runs() {
         ),
     )
     .unwrap();
-    let s_inc = honker::scenario::Scenario::load(&inc).unwrap();
+    let s_inc = honker::input::scenario::Scenario::load(&inc).unwrap();
     assert_eq!(s_inc.controller.hybrid_c_nspm, c);
     assert_eq!(s_inc.controller.hybrid_alpha, alpha);
-    let by_hand = honker::scenario::Scenario::load_with(
+    let by_hand = honker::input::scenario::Scenario::load_with(
         a.join("tune/train-e-10kmh.toml"),
         &[
             ("controller.hybrid_c_nspm".into(), toml::Value::Float(c)),
@@ -80,12 +80,12 @@ fn a_tuned_table_is_what_an_including_scenario_runs() {
         ],
     )
     .unwrap();
-    let w = |s: &honker::scenario::Scenario| {
-        honker::jobs::run(
+    let w = |s: &honker::input::scenario::Scenario| {
+        honker::app::jobs::run(
             s,
             "hybrid",
             "reference",
-            honker::jobs::RunOptions::default(),
+            honker::app::jobs::RunOptions::default(),
         )
         .unwrap()
         .ride

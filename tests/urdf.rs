@@ -3,8 +3,8 @@
 use std::path::Path;
 mod common;
 
-use honker::params::VehicleParams;
-use honker::urdf::HonkerUrdf;
+use honker::input::urdf::HonkerUrdf;
+use honker::model::params::VehicleParams;
 
 fn shipped_text() -> String {
     std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/honker.urdf"))

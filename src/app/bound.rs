@@ -33,11 +33,11 @@ use mrd::control::CommandSeries;
 use mrd::damper::{AnyDamper, DamperLaw, FieldLag};
 use mrd::metrics::{RideMetrics, RideSample, RideSummary};
 
-use crate::params::VehicleParams;
-use crate::plant::{Plant, PlantTruth, Road};
-use crate::reference::ReferenceModel;
-use crate::scenario::Scenario;
-use crate::sim::Runner;
+use crate::input::scenario::Scenario;
+use crate::model::params::VehicleParams;
+use crate::model::plant::{Plant, PlantTruth, Road};
+use crate::model::reference::ReferenceModel;
+use crate::model::sim::Runner;
 use crate::Error;
 
 /// The longest hold of a command, s.
@@ -200,7 +200,7 @@ pub struct Problem {
     springs: [[f64; 7]; 4],
     tyres: [[f64; 7]; 4],
     /// The exact steps the forward runs share.
-    exact_steps: std::sync::Arc<crate::reference::ExactSteps>,
+    exact_steps: std::sync::Arc<crate::model::reference::ExactSteps>,
 }
 
 fn contact(off: &[bool; 4]) -> usize {
@@ -255,7 +255,7 @@ impl Problem {
             lag.step(1.0, s.dt_s)
         });
         let range = [0, 1, 2, 3].map(|i| laws[i].current_range());
-        let road = crate::road_for(s, p)?;
+        let road = crate::model::road_for(s, p)?;
         let model = ReferenceModel::new(*p, road.clone(), [s.seat_x_m, s.seat_y_m]);
         let (springs, tyres) = model.corner_rows();
         let steps = steps as usize;
@@ -276,7 +276,7 @@ impl Problem {
             columns,
             springs,
             tyres,
-            exact_steps: crate::reference::ExactSteps::shared(),
+            exact_steps: crate::model::reference::ExactSteps::shared(),
         })
     }
 
@@ -323,7 +323,7 @@ impl Problem {
     /// it, kept step by step.
     fn forward(&self, u: &[f64]) -> Result<Trajectory, Error> {
         let s = self.replay_scenario(u);
-        let ctrl = crate::jobs::make_controller("replay", &s, &self.p)?;
+        let ctrl = crate::app::jobs::make_controller("replay", &s, &self.p)?;
         let plant = Recording {
             inner: ReferenceModel::new(self.p, self.road.clone(), [s.seat_x_m, s.seat_y_m])
                 .with_integrator(s.reference_integrator)
@@ -518,13 +518,13 @@ impl Problem {
     }
 
     /// `controller`'s run of the scenario as `honker run` makes it: every step's row, mean W.
-    fn rows_of(&self, controller: &str) -> Result<(Vec<crate::sim::Row>, f64), Error> {
-        let mut mem = crate::sim::MemoryRecorder::new(1);
-        let sum = crate::jobs::run(
+    fn rows_of(&self, controller: &str) -> Result<(Vec<crate::model::sim::Row>, f64), Error> {
+        let mut mem = crate::model::sim::MemoryRecorder::new(1);
+        let sum = crate::app::jobs::run(
             &self.s,
             controller,
             "reference",
-            crate::jobs::RunOptions::default().memory(&mut mem),
+            crate::app::jobs::RunOptions::default().memory(&mut mem),
         )?;
         Ok((mem.rows, sum.ride.w_mean))
     }
@@ -660,7 +660,7 @@ pub fn most_steps(s: &Scenario, opts: &BoundOptions) -> u64 {
 
 /// The bound of `s`: the searches from both starts side by side, the best replayed.
 pub fn bound(s: &Scenario, p: &VehicleParams, opts: &BoundOptions) -> Result<Bound, Error> {
-    bound_reporting(s, p, opts, &crate::progress::Progress::quiet())
+    bound_reporting(s, p, opts, &crate::app::progress::Progress::quiet())
 }
 
 /// [`bound`], its steps added to `bar` (made for [`most_steps`]; shortened to what was done).
@@ -668,7 +668,7 @@ pub fn bound_reporting(
     s: &Scenario,
     p: &VehicleParams,
     opts: &BoundOptions,
-    bar: &crate::progress::Progress,
+    bar: &crate::app::progress::Progress,
 ) -> Result<Bound, Error> {
     opts.check()?;
     let problem = Problem::new(s, p, opts.block_s)?;
@@ -709,11 +709,11 @@ pub fn bound_reporting(
         .reduce(|a, b| if b.1.w_mean < a.1.w_mean { b } else { a })
         .expect("two starts at least");
     let replay_s = problem.replay_scenario(u);
-    let replayed = crate::jobs::run(
+    let replayed = crate::app::jobs::run(
         &replay_s,
         "replay",
         "reference",
-        crate::jobs::RunOptions::default(),
+        crate::app::jobs::RunOptions::default(),
     )?;
     bar.inc(steps);
     let active = active(s, p, 0.5, &mut bar.share())?;
@@ -847,7 +847,7 @@ pub fn active(
     // the law sees the truth: sensor noise and injected faults are not its business
     s.noise = Default::default();
     s.controller.lq.force_weight = ACTIVE_FORCE_WEIGHT;
-    let road = crate::road_for(&s, p)?;
+    let road = crate::model::road_for(&s, p)?;
     // the law designed on the nominal vehicle, the plant the scenario's `[plant]`
     let plant_p = s.plant.vehicle(p);
     let mut plant = ReferenceModel::new(plant_p, road.clone(), [s.seat_x_m, s.seat_y_m])
@@ -880,7 +880,7 @@ pub fn active(
         });
         plant.step(&force, s.dt_s);
         ahead.advance(&road, p);
-        if (k + 1) % crate::sim::BATCH as u64 == 0 || k + 1 == steps {
+        if (k + 1) % crate::model::sim::BATCH as u64 == 0 || k + 1 == steps {
             progress(k + 1);
         }
     }
@@ -948,7 +948,7 @@ mod gradient_tests {
             ("duration_s", toml::Value::Float(7.0)),
             ("settle_s", toml::Value::Float(5.5)),
         ]);
-        let p = crate::jobs::vehicle_params(&s).unwrap();
+        let p = crate::app::jobs::vehicle_params(&s).unwrap();
         let problem = Problem::new(&s, &p, BLOCK_S).unwrap();
         let n = problem.variables();
         let u: Vec<f64> = (0..n)

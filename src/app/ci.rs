@@ -38,7 +38,7 @@ use std::path::{Path, PathBuf};
 use rayon::prelude::*;
 use serde::Deserialize;
 
-use crate::scenario::Scenario;
+use crate::input::scenario::Scenario;
 use crate::Error;
 use fieldcheck::check::num;
 
@@ -174,15 +174,15 @@ pub fn load(path: &Path) -> Result<Vec<Case>, Error> {
         }
         let runs = case_runs(&file, dir, i, c)?;
         for (name, sc, controller, model) in runs {
-            if !crate::jobs::MODELS.contains(&model.as_str()) {
+            if !crate::app::jobs::MODELS.contains(&model.as_str()) {
                 return Err(Error::field(
                     &file,
                     &at("model"),
                     format!("unknown model `{model}`"),
                 ));
             }
-            let p = crate::jobs::vehicle_params(&sc)?;
-            crate::jobs::make_controller(&controller, &sc, &p)
+            let p = crate::app::jobs::vehicle_params(&sc)?;
+            crate::app::jobs::make_controller(&controller, &sc, &p)
                 .map_err(|e| Error::field(&file, &at("controller"), e.to_string()))?;
             if !names.insert(name.clone()) {
                 return Err(Error::field(&file, &at("name"), format!("`{name}` twice")));
@@ -241,7 +241,7 @@ fn case_runs(
                     "a sweep names its own controllers and model",
                 ));
             }
-            let sweep = crate::sweep::Sweep::load(&dir.join(sw))
+            let sweep = crate::input::sweep::Sweep::load(&dir.join(sw))
                 .map_err(|e| Error::field(file, &at("sweep"), e.to_string()))?;
             sweep
                 .runs()
@@ -282,7 +282,7 @@ pub fn baseline_file(name: &str) -> String {
 }
 
 /// A summary as the baseline keeps it: keys sorted, machine-dependent fields out.
-fn baseline_value(s: &crate::sim::RunSummary) -> Result<serde_json::Value, Error> {
+fn baseline_value(s: &crate::model::sim::RunSummary) -> Result<serde_json::Value, Error> {
     let v = serde_json::to_value(s).map_err(|e| Error::Output(e.to_string()))?;
     let mut m: BTreeMap<String, serde_json::Value> = BTreeMap::new();
     if let serde_json::Value::Object(o) = v {
@@ -380,16 +380,16 @@ pub fn run(cases: &[Case], baseline: &Path, update: bool) -> Result<Vec<Outcome>
             }
         }
     }
-    let bar = crate::progress::Progress::new(cases.len() as u64, "cases", "ci");
-    let exact_steps = crate::reference::ExactSteps::shared();
+    let bar = crate::app::progress::Progress::new(cases.len() as u64, "cases", "ci");
+    let exact_steps = crate::model::reference::ExactSteps::shared();
     let runs: Vec<Result<(serde_json::Value, f64), Error>> = cases
         .par_iter()
         // one case a job, as a sweep's runs: their lengths differ
         .with_max_len(1)
         .map(|c| {
             let start = std::time::Instant::now();
-            let opts = crate::jobs::RunOptions::default().exact_steps(&exact_steps);
-            let s = crate::jobs::run(&c.scenario, &c.controller, &c.model, opts)?;
+            let opts = crate::app::jobs::RunOptions::default().exact_steps(&exact_steps);
+            let s = crate::app::jobs::run(&c.scenario, &c.controller, &c.model, opts)?;
             bar.inc(1);
             Ok((baseline_value(&s)?, start.elapsed().as_secs_f64()))
         })

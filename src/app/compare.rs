@@ -7,18 +7,18 @@ use rayon::prelude::*;
 
 use mrd::control::CORNER_NAMES;
 
-use crate::bound::Bound;
-use crate::jobs::{
+use crate::app::bound::Bound;
+use crate::app::jobs::{
     make_controller, print_table, run, vehicle_params, RunOptions, TimeSeriesOptions,
 };
-use crate::plots::{self, Series};
-use crate::scenario::Scenario;
-use crate::sim::{MemoryRecorder, Row, RunSummary};
+use crate::app::plots::{self, Series};
+use crate::input::scenario::Scenario;
+use crate::model::sim::{MemoryRecorder, Row, RunSummary};
 use crate::Error;
 
 /// Run several controllers on one scenario; write each run under `out/<controller>/`, print a
 /// table (with each controller's mean W as a fraction of passive's and, with `with_bound`, of the
-/// semi-active bound of [`crate::bound`]) and draw: mean and peak W as bars with passive and the
+/// semi-active bound of [`crate::app::bound`]) and draw: mean and peak W as bars with passive and the
 /// bound marked (`w_bars`), W(t) smoothed over a second (`w`), the coil currents (`currents`).
 /// Each controller's time series goes to `out/<controller>/` as `ts` says: its `path` is the
 /// file's name there (`timeseries.csv` when `None`; `.csv` or `.parquet`), one step in
@@ -42,14 +42,14 @@ pub fn compare(
     let every = ((0.005 / s.dt_s).round() as usize).max(1);
     // One progress over every run: the controllers', passive's if not among them, the bound's.
     let with_passive = !controllers.iter().any(|c| c == "passive");
-    let opts = crate::bound::BoundOptions::default();
+    let opts = crate::app::bound::BoundOptions::default();
     let runs = controllers.len() as u64 + with_passive as u64;
     let bound_steps = if with_bound {
-        crate::bound::most_steps(s, &opts)
+        crate::app::bound::most_steps(s, &opts)
     } else {
         0
     };
-    let bar = crate::progress::Progress::new(
+    let bar = crate::app::progress::Progress::new(
         runs * steps + bound_steps,
         "steps",
         format!("compare {}", s.name),
@@ -94,7 +94,7 @@ pub fn compare(
                 })
                 .transpose();
             let bound = with_bound
-                .then(|| crate::bound::bound_reporting(s, &params, &opts, &bar))
+                .then(|| crate::app::bound::bound_reporting(s, &params, &opts, &bar))
                 .transpose();
             (passive, bound)
         },
@@ -125,11 +125,11 @@ pub fn compare(
 fn check(
     s: &Scenario,
     controllers: &[String],
-    params: &crate::params::VehicleParams,
+    params: &crate::model::params::VehicleParams,
     ts: &TimeSeriesOptions,
     ts_name: &Path,
 ) -> Result<(), Error> {
-    crate::record::check_timeseries_path(ts_name).map_err(Error::Usage)?;
+    crate::app::record::check_timeseries_path(ts_name).map_err(Error::Usage)?;
     for (i, c) in controllers.iter().enumerate() {
         make_controller(c, s, params).map_err(|e| Error::Usage(format!("--controllers: {e}")))?;
         if controllers[..i].contains(c) {
@@ -139,7 +139,7 @@ fn check(
         }
     }
     if !ts.off {
-        crate::jobs::check_total_timeseries(
+        crate::app::jobs::check_total_timeseries(
             &format!("{}: --controllers", s.source),
             &vec![s.steps(); controllers.len()],
             ts.every,
@@ -155,7 +155,7 @@ fn check(
 fn write_json(
     summaries: &[RunSummary],
     passive: f64,
-    bound: Option<&crate::bound::Bound>,
+    bound: Option<&crate::app::bound::Bound>,
     out: &Path,
 ) -> Result<(), Error> {
     let mut v = serde_json::json!({ "runs": summaries, "passive_w_mean": passive });

@@ -6,10 +6,10 @@ use std::sync::Arc;
 
 use mrd::control::{try_controller_by_name, Controller};
 
-use crate::params::VehicleParams;
-use crate::reference::{ExactSteps, ReferenceModel};
-use crate::scenario::Scenario;
-use crate::sim::{self, MemoryRecorder, Recorder, RunSummary, Tee};
+use crate::input::scenario::Scenario;
+use crate::model::params::VehicleParams;
+use crate::model::reference::{ExactSteps, ReferenceModel};
+use crate::model::sim::{self, MemoryRecorder, Recorder, RunSummary, Tee};
 use crate::Error;
 
 /// Vehicle models a run can use.
@@ -44,7 +44,7 @@ pub fn make_controller(
 
 /// Vehicle parameters for a scenario (its URDF, or the shipped `assets/honker.urdf`).
 pub fn vehicle_params(s: &Scenario) -> Result<VehicleParams, Error> {
-    Ok(crate::urdf::HonkerUrdf::for_scenario(s.urdf.as_ref())?.params)
+    Ok(crate::input::urdf::HonkerUrdf::for_scenario(s.urdf.as_ref())?.params)
 }
 
 /// How `honker run` writes a run's time series.
@@ -129,6 +129,14 @@ impl<'a> RunOptions<'a> {
     }
 }
 
+/// Mean W (dimensionless) of one run that writes nothing: the figure the examples and tests
+/// compare.
+pub fn w_mean(s: &Scenario, controller: &str, model: &str) -> Result<f64, Error> {
+    Ok(run(s, controller, model, RunOptions::default())?
+        .ride
+        .w_mean)
+}
+
 /// Run one scenario with one controller on one model, as `opts` says.
 pub fn run(
     s: &Scenario,
@@ -170,8 +178,11 @@ pub fn run(
     } else {
         Some(&mut tee)
     };
-    let bar =
-        crate::progress::Progress::new(steps, "steps", format!("{} {controller} {model}", s.name));
+    let bar = crate::app::progress::Progress::new(
+        steps,
+        "steps",
+        format!("{} {controller} {model}", s.name),
+    );
     let mut own = |done: u64| {
         if ts.progress {
             bar.set_position(done);
@@ -209,7 +220,7 @@ pub fn check_total_timeseries(
     file: &Path,
     advice: &str,
 ) -> Result<(), Error> {
-    let row = crate::record::row_bytes(file);
+    let row = crate::app::record::row_bytes(file);
     let every = every.max(1) as u64;
     let bytes = steps.iter().fold(0u64, |b, &n| {
         b.saturating_add(n.div_ceil(every).saturating_mul(row))
@@ -227,7 +238,7 @@ pub fn check_total_timeseries(
 }
 
 /// The time series' recorder (one row in `--record-every`), written to its path.
-type TimeSeriesFile = crate::record::Decimate<Box<dyn Recorder>>;
+type TimeSeriesFile = crate::app::record::Decimate<Box<dyn Recorder>>;
 
 /// The time-series file of a run, decimated: checked (its extension, and a size that would not
 /// fill the disk) before any output is written, then created with the output directory. `None`
@@ -248,9 +259,9 @@ fn timeseries_file(
         _ => None,
     };
     if let Some(p) = &ts_path {
-        crate::record::check_timeseries_path(p).map_err(Error::Usage)?;
+        crate::app::record::check_timeseries_path(p).map_err(Error::Usage)?;
         let rows = steps.div_ceil(ts.every as u64);
-        let bytes = rows.saturating_mul(crate::record::row_bytes(p));
+        let bytes = rows.saturating_mul(crate::app::record::row_bytes(p));
         if bytes > MAX_TIMESERIES_BYTES {
             return Err(Error::Usage(format!(
                 "{}: `duration_s`: {steps} steps would write a time series of about {:.1} GB \
@@ -268,9 +279,9 @@ fn timeseries_file(
     }
     match ts_path {
         Some(p) => Ok(Some((
-            crate::record::Decimate::new(
+            crate::app::record::Decimate::new(
                 ts.every,
-                crate::record::create_timeseries(&p).map_err(Error::Output)?,
+                crate::app::record::create_timeseries(&p).map_err(Error::Output)?,
             ),
             p,
         ))),
@@ -283,7 +294,7 @@ fn timeseries_file(
 /// runs inside the plugin).
 fn check_plant(s: &Scenario, model: &str) -> Result<(), Error> {
     let d = &s.plant;
-    if model == "bevy" && *d != crate::scenario::PlantDeparture::default() {
+    if model == "bevy" && *d != crate::input::scenario::PlantDeparture::default() {
         return Err(Error::Usage(format!(
             "{}: `[plant]`: the bevy model does not simulate a departed plant (use --model \
              reference or rapier)",
@@ -303,10 +314,13 @@ fn check_plant(s: &Scenario, model: &str) -> Result<(), Error> {
 /// A vehicle model built for a scenario with its controller, ready to run.
 enum Built {
     Reference(Box<ReferenceModel>, Box<dyn Controller>),
-    Rapier(Box<crate::rapier_model::RapierHonker>, Box<dyn Controller>),
+    Rapier(
+        Box<crate::model::rapier_model::RapierHonker>,
+        Box<dyn Controller>,
+    ),
     /// The bevy App with the vehicle on its ground, its controller inside it (the plugin runs
     /// it).
-    Bevy(Box<crate::bevy_model::BevyHonker>),
+    Bevy(Box<crate::model::bevy_model::BevyHonker>),
 }
 
 /// The scenario's vehicle on `model`, with its road and ground, and `ctrl`.
@@ -319,7 +333,7 @@ fn build(
 ) -> Result<Built, Error> {
     Ok(match model {
         "reference" => {
-            let road = crate::road_for(s, params)?;
+            let road = crate::model::road_for(s, params)?;
             let mut plant = ReferenceModel::new(*params, road, [s.seat_x_m, s.seat_y_m])
                 .with_integrator(s.reference_integrator);
             if let Some(table) = exact_steps {
@@ -328,14 +342,14 @@ fn build(
             Built::Reference(Box::new(plant), ctrl)
         }
         "rapier" => {
-            let urdf = crate::urdf::HonkerUrdf::for_scenario(s.urdf.as_ref())?;
-            let (road, hf) = crate::road_and_ground(s, params, true)?;
-            let plant = crate::rapier_model::RapierHonker::new(
+            let urdf = crate::input::urdf::HonkerUrdf::for_scenario(s.urdf.as_ref())?;
+            let (road, hf) = crate::model::road_and_ground(s, params, true)?;
+            let plant = crate::model::rapier_model::RapierHonker::new(
                 &urdf,
                 road,
                 s.dt_s,
                 [s.seat_x_m, s.seat_y_m],
-                crate::rapier_model::RapierOptions {
+                crate::model::rapier_model::RapierOptions {
                     solver_iterations: s.rapier_solver_iterations,
                     ..Default::default()
                 },
@@ -344,7 +358,7 @@ fn build(
             Built::Rapier(Box::new(plant), ctrl)
         }
         "bevy" => {
-            let plant = crate::bevy_model::BevyHonker::new(s, ctrl, false)?;
+            let plant = crate::model::bevy_model::BevyHonker::new(s, ctrl, false)?;
             Built::Bevy(Box::new(plant))
         }
         other => {
@@ -385,7 +399,7 @@ fn simulate(
             progress,
         )?
         .0),
-        Built::Bevy(m) => crate::bevy_model::run(s, *m, rec, progress),
+        Built::Bevy(m) => crate::model::bevy_model::run(s, *m, rec, progress),
     }
 }
 
@@ -417,17 +431,21 @@ fn check_finite(
 /// `honker bound`: the best admissible command found for a scenario with the whole road known,
 /// printed beside the stock damper's and the starts' figures, written to `out/bound.json` and
 /// `out/commands.csv` (which `honker run --controller replay --commands` plays back).
-pub fn bound(s: &Scenario, opts: &crate::bound::BoundOptions, out: &Path) -> Result<(), Error> {
+pub fn bound(
+    s: &Scenario,
+    opts: &crate::app::bound::BoundOptions,
+    out: &Path,
+) -> Result<(), Error> {
     let params = vehicle_params(s)?;
     params
         .check()
         .map_err(|e| Error::Usage(format!("vehicle: {e}")))?;
     // bad options, a bad window or damper are refused before any output
     opts.check()?;
-    crate::bound::Problem::new(s, &params, opts.block_s)?;
+    crate::app::bound::Problem::new(s, &params, opts.block_s)?;
     let steps = s.steps();
-    let bar = crate::progress::Progress::new(
-        steps + crate::bound::most_steps(s, opts),
+    let bar = crate::app::progress::Progress::new(
+        steps + crate::app::bound::most_steps(s, opts),
         "steps",
         format!("bound {}", s.name),
     );
@@ -438,7 +456,7 @@ pub fn bound(s: &Scenario, opts: &crate::bound::BoundOptions, out: &Path) -> Res
         "reference",
         RunOptions::default().progress(&mut told),
     )?;
-    let b = crate::bound::bound_reporting(s, &params, opts, &bar)?;
+    let b = crate::app::bound::bound_reporting(s, &params, opts, &bar)?;
     bar.finish();
     let p = passive.ride.w_mean;
     println!("{:<44} {:>9} {:>10}", "", "W mean", "x passive");
@@ -467,7 +485,7 @@ pub fn bound(s: &Scenario, opts: &crate::bound::BoundOptions, out: &Path) -> Res
         "bound {:.4} ({:.3} x passive): {}",
         b.optimum_upper_w_mean,
         b.optimum_upper_w_mean / p,
-        crate::bound::WHAT
+        crate::app::bound::WHAT
     );
     std::fs::create_dir_all(out).map_err(|e| Error::Output(format!("{}: {e}", out.display())))?;
     let mut v = serde_json::to_value(&b).map_err(|e| Error::Output(e.to_string()))?;

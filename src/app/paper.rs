@@ -5,10 +5,10 @@ use std::path::Path;
 
 use mrd::control::CORNER_NAMES;
 
-use crate::jobs::{run, RunOptions};
-use crate::plots::{self, Series};
-use crate::scenario::Scenario;
-use crate::sim::{MemoryRecorder, Row, RunSummary};
+use crate::app::jobs::{run, RunOptions};
+use crate::app::plots::{self, Series};
+use crate::input::scenario::Scenario;
+use crate::model::sim::{MemoryRecorder, Row, RunSummary};
 use crate::Error;
 
 // The paper's reported figures for its simulation case (Makowski & Knap 2018).

@@ -4,7 +4,7 @@ use std::path::Path;
 
 use plotters::prelude::*;
 
-use crate::sim::Row;
+use crate::model::sim::Row;
 
 /// A named time series to draw.
 pub struct Series<'a> {

@@ -12,7 +12,7 @@ use parquet::file::properties::WriterProperties;
 use parquet::file::writer::SerializedFileWriter;
 use parquet::schema::parser::parse_message_type;
 
-use crate::sim::Row;
+use crate::model::sim::Row;
 
 /// Where rows go. `Send`: a run loop whose step is slow hands its rows to the recorder on a
 /// thread of its own as it goes on.

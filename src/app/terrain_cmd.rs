@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use fieldcheck::FieldError;
 use terrain::{Profile, TerrainSpec};
 
-use crate::plots::{self, Series};
+use crate::app::plots::{self, Series};
 use crate::Error;
 
 /// Arguments of `honker terrain`.

@@ -30,7 +30,7 @@ use argmin::solver::neldermead::NelderMead;
 use rayon::prelude::*;
 use serde::Deserialize;
 
-use crate::scenario::Scenario;
+use crate::input::scenario::Scenario;
 use crate::Error;
 use fieldcheck::check::num;
 
@@ -73,7 +73,7 @@ pub struct Tune {
     /// Budget of objective evaluations.
     pub max_evaluations: u64,
     /// The exact steps its runs share.
-    pub exact_steps: std::sync::Arc<crate::reference::ExactSteps>,
+    pub exact_steps: std::sync::Arc<crate::model::reference::ExactSteps>,
     /// The parameters, by `[controller]` key, in file order.
     pub parameters: Vec<(String, Range)>,
 }
@@ -165,7 +165,7 @@ impl Tune {
             validate: raw.validate.iter().map(|p| dir.join(p)).collect(),
             max_evaluations,
             parameters,
-            exact_steps: crate::reference::ExactSteps::shared(),
+            exact_steps: crate::model::reference::ExactSteps::shared(),
         };
         // every scenario, with every parameter at its start, must load and build the controller
         let start: Vec<f64> = t.parameters.iter().map(|(_, r)| r.start).collect();
@@ -187,12 +187,12 @@ impl Tune {
                 let s = t
                     .scenario(p, Some(&start))
                     .map_err(|e| Error::field(&file, key, e.to_string()))?;
-                let params = crate::jobs::vehicle_params(&s)?;
-                crate::jobs::make_controller(&t.controller, &s, &params)
+                let params = crate::app::jobs::vehicle_params(&s)?;
+                crate::app::jobs::make_controller(&t.controller, &s, &params)
                     .map_err(|e| Error::field(&file, "controller", e.to_string()))?;
             }
         }
-        if !crate::jobs::MODELS.contains(&t.model.as_str()) {
+        if !crate::app::jobs::MODELS.contains(&t.model.as_str()) {
             return Err(Error::field(
                 &file,
                 "model",
@@ -219,8 +219,8 @@ impl Tune {
 
 /// The ratios of one scenario's run to passive's: (mean W, a_w).
 fn ratios(tune: &Tune, s: &Scenario, passive: (f64, f64)) -> Result<(f64, f64), Error> {
-    let opts = crate::jobs::RunOptions::default().exact_steps(&tune.exact_steps);
-    let r = crate::jobs::run(s, &tune.controller, &tune.model, opts)?;
+    let opts = crate::app::jobs::RunOptions::default().exact_steps(&tune.exact_steps);
+    let r = crate::app::jobs::run(s, &tune.controller, &tune.model, opts)?;
     Ok((r.ride.w_mean / passive.0, r.ride.a_w_mps2 / passive.1))
 }
 
@@ -229,8 +229,8 @@ fn passive(tune: &Tune, set: &[PathBuf]) -> Result<Vec<(f64, f64)>, Error> {
     set.par_iter()
         .map(|p| {
             let s = tune.scenario(p, None)?;
-            let opts = crate::jobs::RunOptions::default().exact_steps(&tune.exact_steps);
-            let r = crate::jobs::run(&s, "passive", &tune.model, opts)?;
+            let opts = crate::app::jobs::RunOptions::default().exact_steps(&tune.exact_steps);
+            let r = crate::app::jobs::run(&s, "passive", &tune.model, opts)?;
             Ok((r.ride.w_mean, r.ride.a_w_mps2))
         })
         .collect()
@@ -269,7 +269,7 @@ struct Problem<'a> {
     objective: Objective,
     passive: Vec<(f64, f64)>,
     history: History,
-    bar: &'a crate::progress::Progress,
+    bar: &'a crate::app::progress::Progress,
     /// The first evaluation that failed: the search goes on past it (as the worst point, since
     /// argmin's Nelder-Mead panics on a failed first simplex), the tuning then stops with it.
     failed: Arc<Mutex<Option<String>>>,
@@ -332,7 +332,7 @@ pub fn run(tune: &Tune, objective: Objective, out: &Path) -> Result<TuneResult, 
     std::fs::create_dir_all(out).map_err(|e| Error::Output(format!("{}: {e}", out.display())))?;
     let train_passive = passive(tune, &tune.train)?;
     let val_passive = passive(tune, &tune.validate)?;
-    let bar = crate::progress::Progress::new(tune.max_evaluations, "evaluations", "tune");
+    let bar = crate::app::progress::Progress::new(tune.max_evaluations, "evaluations", "tune");
     let history = Arc::new(Mutex::new(Vec::new()));
     let failed = Arc::new(Mutex::new(None));
     let problem = Problem {

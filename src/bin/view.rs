@@ -20,9 +20,9 @@ use bevy::mesh::{Indices, PrimitiveTopology};
 use bevy::prelude::*;
 use bevy::render::view::screenshot::{save_to_disk, Screenshot};
 use clap::Parser;
-use honker::bevy_model::{self, Lane, RunRecord};
-use honker::scenario::{Excitation, Scenario};
-use honker::urdf::{Geometry, HonkerUrdf};
+use honker::input::scenario::{Excitation, Scenario};
+use honker::input::urdf::{Geometry, HonkerUrdf};
+use honker::model::bevy_model::{self, Lane, RunRecord};
 use mrd::bevy::VehicleTelemetry;
 use mrd::control::{CONTROLLER_NAMES, CORNER_NAMES};
 
@@ -84,7 +84,7 @@ fn main() {
     let scenario = Scenario::load(&args.scenario).unwrap_or_else(|e| die(e));
     let urdf = HonkerUrdf::for_scenario(scenario.urdf.as_ref()).unwrap_or_else(|e| die(e));
     for c in &args.controllers {
-        honker::jobs::make_controller(c, &scenario, &urdf.params)
+        honker::app::jobs::make_controller(c, &scenario, &urdf.params)
             .unwrap_or_else(|e| die(format!("--controllers: {e}")));
     }
     // winit panics when it finds no display to open a window on: say so in one line instead.
@@ -456,7 +456,7 @@ const CURRENT_MAX_A: f32 = 2.0;
 const BAR_H: f32 = 60.0;
 
 fn rgb(label: &str, i: usize) -> Color {
-    let [r, g, b] = honker::plots::series_rgb(label, i);
+    let [r, g, b] = honker::app::plots::series_rgb(label, i);
     Color::srgb_u8(r, g, b)
 }
 

@@ -120,7 +120,10 @@ impl Default for PlantDeparture {
 
 impl PlantDeparture {
     /// The vehicle simulated, from the nominal one `p`.
-    pub fn vehicle(&self, p: &crate::params::VehicleParams) -> crate::params::VehicleParams {
+    pub fn vehicle(
+        &self,
+        p: &crate::model::params::VehicleParams,
+    ) -> crate::model::params::VehicleParams {
         let mut v = *p;
         v.body_mass_kg *= self.body_mass_scale;
         v.body_roll_inertia_kgm2 *= self.body_mass_scale;
@@ -387,7 +390,7 @@ pub struct Scenario {
     pub rapier_solver_iterations: usize,
     /// How the reference model steps (`[reference] integrator`, `"exact"` or `"rk4"`, default
     /// exact).
-    pub reference_integrator: crate::reference::Integrator,
+    pub reference_integrator: crate::model::reference::Integrator,
     /// The damper-failure monitor on (`[damper_faults] monitor`, default off).
     pub damper_monitor: bool,
     /// A damper failure injected into the run (`[damper_faults] inject_corner`, `inject_kind` =
@@ -636,11 +639,11 @@ impl ScenarioToml {
                 None => 1,
             },
             reference_integrator: match self.reference.integrator.as_deref() {
-                None => crate::reference::Integrator::default(),
+                None => crate::model::reference::Integrator::default(),
                 Some(name) => {
-                    let known = crate::reference::Integrator::NAMES;
+                    let known = crate::model::reference::Integrator::NAMES;
                     let i = f.one_of("reference.integrator", "integrator", name, &known)?;
-                    crate::reference::Integrator::from_name(known[i])
+                    crate::model::reference::Integrator::from_name(known[i])
                         .expect("a listed integrator name")
                 }
             },

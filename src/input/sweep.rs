@@ -22,8 +22,8 @@ use fieldcheck::{FieldError, Fields};
 use rayon::prelude::*;
 use serde::Deserialize;
 
-use crate::scenario::Scenario;
-use crate::sim::RunSummary;
+use crate::input::scenario::Scenario;
+use crate::model::sim::RunSummary;
 use crate::Error;
 
 /// A checked sweep.
@@ -52,7 +52,7 @@ pub struct RunSpec {
     pub controller: String,
 }
 
-use crate::scenario::set_path;
+use crate::input::scenario::set_path;
 
 /// The most runs a sweep may have (the product of its values times its controllers): each is
 /// checked before the first runs, and a million runs of the paper case are some three hours.
@@ -130,7 +130,7 @@ impl Sweep {
                 .into());
         }
         let model = raw.model.unwrap_or_else(|| "reference".into());
-        f.one_of("model", "model", &model, &crate::jobs::MODELS)?;
+        f.one_of("model", "model", &model, &crate::app::jobs::MODELS)?;
         let mut vary = Vec::new();
         let mut runs = raw.controllers.len();
         for (k, spec) in &raw.vary {
@@ -241,9 +241,9 @@ impl Sweep {
             }
         }
         let probe = Scenario::parse_edited(&self.base_file, &self.base_text, &self.base_dir)?;
-        let params = crate::jobs::vehicle_params(&probe)?;
+        let params = crate::app::jobs::vehicle_params(&probe)?;
         for c in &self.controllers {
-            crate::jobs::make_controller(c, &probe, &params)
+            crate::app::jobs::make_controller(c, &probe, &params)
                 .map_err(|e| Error::field(file, "controllers", e.to_string()))?;
         }
         Ok(())
@@ -405,7 +405,7 @@ pub fn run(
                 Ok(s.steps())
             })
             .collect::<Result<Vec<u64>, Error>>()?;
-        crate::jobs::check_total_timeseries(
+        crate::app::jobs::check_total_timeseries(
             &format!("{}: --timeseries", sweep.file),
             &steps,
             1,
@@ -417,8 +417,8 @@ pub fn run(
     if timeseries {
         std::fs::create_dir_all(out.join("runs"))?;
     }
-    let bar = crate::progress::Progress::new(mine.len() as u64, "runs", "sweep");
-    let exact_steps = crate::reference::ExactSteps::shared();
+    let bar = crate::app::progress::Progress::new(mine.len() as u64, "runs", "sweep");
+    let exact_steps = crate::model::reference::ExactSteps::shared();
     let results: Vec<Result<(RunSpec, RunSummary), Error>> = mine
         .par_iter()
         // One run a job: the runs' costs differ (a sweep's high frequencies make the wheels
@@ -427,12 +427,12 @@ pub fn run(
         .map(|spec| {
             let s = sweep.scenario(spec)?;
             let dir = out.join("runs").join(format!("{:05}", spec.index));
-            let opts = crate::jobs::RunOptions {
+            let opts = crate::app::jobs::RunOptions {
                 out: timeseries.then_some(dir.as_path()),
                 exact_steps: Some(exact_steps.clone()),
                 ..Default::default()
             };
-            let summary = crate::jobs::run(&s, &spec.controller, &sweep.model, opts)?;
+            let summary = crate::app::jobs::run(&s, &spec.controller, &sweep.model, opts)?;
             bar.inc(1);
             Ok((spec.clone(), summary))
         })
@@ -521,14 +521,14 @@ fn plot(sweep: &Sweep, runs: &[(RunSpec, RunSummary)], out: &Path) -> Result<(),
         ),
     ];
     for (data, stem, title, x_label, y_label) in charts {
-        let series: Vec<crate::plots::Series> = data
+        let series: Vec<crate::app::plots::Series> = data
             .iter()
-            .map(|(l, p)| crate::plots::Series {
+            .map(|(l, p)| crate::app::plots::Series {
                 label: l.clone(),
                 points: p,
             })
             .collect();
-        crate::plots::line_chart(&out.join(stem), &title, x_label, y_label, &series, false)
+        crate::app::plots::line_chart(&out.join(stem), &title, x_label, y_label, &series, false)
             .map_err(Error::Output)?;
     }
     Ok(())

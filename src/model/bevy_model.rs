@@ -21,11 +21,11 @@ use mrd::bevy::{
 use mrd::control::Controller;
 use mrd::metrics::{RideMetrics, RideSample};
 
-use crate::params::VehicleParams;
-use crate::plant::Road;
-use crate::scenario::Scenario;
-use crate::sim::{Recorder, Row, RunSummary};
-use crate::urdf::HonkerUrdf;
+use crate::input::scenario::Scenario;
+use crate::input::urdf::HonkerUrdf;
+use crate::model::params::VehicleParams;
+use crate::model::plant::Road;
+use crate::model::sim::{Recorder, Row, RunSummary};
 use crate::Error;
 
 /// Half height of a rig post, m (as the rapier model's).
@@ -291,7 +291,7 @@ pub fn populate(
     refuse_what_bevy_lacks(s)?;
     let urdf = HonkerUrdf::for_scenario(s.urdf.as_ref())?;
     let p = urdf.params;
-    let (road, hf) = crate::road_and_ground(s, &p, true)?;
+    let (road, hf) = crate::model::road_and_ground(s, &p, true)?;
     let dt = s.dt_s;
     let (speed, start) = road.speed_and_start();
     let (z0, _) = road.at(0.0, &p);
@@ -368,10 +368,10 @@ pub fn populate_lanes(
     controllers: &[String],
     gap_m: f32,
 ) -> Result<Vec<Lane>, Error> {
-    let p = crate::jobs::vehicle_params(s)?;
+    let p = crate::app::jobs::vehicle_params(s)?;
     let mut lanes = Vec::with_capacity(controllers.len());
     for (k, name) in controllers.iter().enumerate() {
-        let ctrl = crate::jobs::make_controller(name, s, &p)?;
+        let ctrl = crate::app::jobs::make_controller(name, s, &p)?;
         lanes.push(populate(world, s, ctrl, Vec3::Z * k as f32 * gap_m, false)?);
     }
     Ok(lanes)
@@ -394,7 +394,7 @@ impl BevyHonker {
         controller: Box<dyn Controller>,
         keep_rows: bool,
     ) -> Result<Self, Error> {
-        let g = crate::jobs::vehicle_params(s)?.gravity_mps2;
+        let g = crate::app::jobs::vehicle_params(s)?.gravity_mps2;
         let mut app = headless_app(s.dt_s, g, s.rapier_solver_iterations);
         let lane = populate(app.world_mut(), s, controller, Vec3::ZERO, keep_rows)?;
         Ok(Self {
@@ -477,7 +477,7 @@ pub fn run(
         .get::<mrd::bevy::MrdVehicle>(m.vehicle.vehicle)
         .map(|v| v.controller.clone())
         .unwrap_or_default();
-    let p = crate::jobs::vehicle_params(s)?;
+    let p = crate::app::jobs::vehicle_params(s)?;
     m.keep_rows(recorder.is_some());
     let steps = s.steps();
     let start = Instant::now();
@@ -490,7 +490,7 @@ pub fn run(
         // none of them); the time the app waits for it is left out of the run's own, as in the
         // run loop.
         Some(rec) => {
-            let (result, waited_s) = crate::sim::record_beside(rec, |batch| {
+            let (result, waited_s) = crate::model::sim::record_beside(rec, |batch| {
                 let n = left.min(PER_UPDATE);
                 m.step_many(n);
                 left -= n;
@@ -541,6 +541,6 @@ pub fn run(
         version: env!("CARGO_PKG_VERSION").to_string(),
         q_st_n: p.q_st_n(),
         dt_s: s.dt_s,
-        peak_rss_mb: crate::sim::peak_rss_mb(),
+        peak_rss_mb: crate::model::sim::peak_rss_mb(),
     })
 }

@@ -3,7 +3,7 @@
 
 use std::sync::Arc;
 
-use crate::params::VehicleParams;
+use crate::model::params::VehicleParams;
 
 /// The true state of a plant at the start of a step. Units in each field; corners FL FR RL RR.
 ///

@@ -51,9 +51,9 @@ use bevy_rapier3d::rapier::parry::query::{cast_shapes, ShapeCastOptions};
 use bevy_rapier3d::rapier::parry::shape::Ball;
 use mrd::rigid::{closing_rate_mps, ground_under, BodyKin, GroundCast, TyreSpring, Wrench};
 
-use crate::params::VehicleParams;
-use crate::plant::{Plant, PlantTruth, Road, RoadClock};
-use crate::urdf::HonkerUrdf;
+use crate::input::urdf::HonkerUrdf;
+use crate::model::params::VehicleParams;
+use crate::model::plant::{Plant, PlantTruth, Road, RoadClock};
 
 /// The yaw the heading is let drift by before it is turned back, rad: 0.1 mrad (a tyre 1.5 m
 /// from the body's centre then 0.15 mm off its line). Turning the bodies marks them changed for

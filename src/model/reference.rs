@@ -37,8 +37,8 @@
 //! 3e-5 of the tyre-load swing at 3 Hz and dt 0.5 ms. On a still road, and in flight, the exact
 //! step has no error whatever the step size.
 
-use crate::params::VehicleParams;
-use crate::plant::{Plant, PlantTruth, Road, RoadClock};
+use crate::model::params::VehicleParams;
+use crate::model::plant::{Plant, PlantTruth, Road, RoadClock};
 use std::sync::{Arc, Mutex};
 
 /// Generalised coordinates and velocities.
@@ -1033,8 +1033,8 @@ impl Plant for ReferenceModel {
 #[cfg(test)]
 mod tests {
     use super::{van_loan, ExactStep, ExactSteps, ReferenceModel};
-    use crate::params::VehicleParams;
-    use crate::plant::{Plant, Road};
+    use crate::model::params::VehicleParams;
+    use crate::model::plant::{Plant, Road};
     use nalgebra::DMatrix;
 
     /// Every number of an exact step, as bits.

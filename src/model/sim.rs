@@ -7,9 +7,9 @@ use mrd::damper::AnyDamper;
 use mrd::metrics::{RideMetrics, RideSample, RideSummary};
 use mrd::suspension::Suspension;
 
-use crate::params::VehicleParams;
-use crate::plant::Plant;
-use crate::scenario::Scenario;
+use crate::input::scenario::Scenario;
+use crate::model::params::VehicleParams;
+use crate::model::plant::Plant;
 
 /// One row of the time series (every step unless decimated). Units in each field.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -34,7 +34,7 @@ pub struct Row {
     pub fault: [bool; 4],
 }
 
-pub use crate::record::{CsvRecorder, MemoryRecorder, Recorder, Tee, CSV_HEADER};
+pub use crate::app::record::{CsvRecorder, MemoryRecorder, Recorder, Tee, CSV_HEADER};
 
 /// What a run produced besides its time series.
 #[derive(Clone, Debug, serde::Serialize)]
@@ -111,7 +111,7 @@ pub struct Runner<P: Plant, C: std::ops::DerefMut<Target = dyn Controller>> {
     q_st_n: f64,
     meta: (String, String, String, [String; 2]),
     /// A look-ahead road sensor: the road, how far ahead in time it reads, the vehicle.
-    look_ahead: Option<(crate::plant::Road, f64, VehicleParams)>,
+    look_ahead: Option<(crate::model::plant::Road, f64, VehicleParams)>,
 }
 
 impl<P: Plant, C: std::ops::DerefMut<Target = dyn Controller>> Runner<P, C> {
@@ -161,10 +161,10 @@ impl<P: Plant, C: std::ops::DerefMut<Target = dyn Controller>> Runner<P, C> {
                 scenario.damper_names.clone(),
             ),
             look_ahead: match &scenario.excitation {
-                crate::scenario::Excitation::Road { speed_mps, .. }
+                crate::input::scenario::Excitation::Road { speed_mps, .. }
                     if scenario.noise.look_ahead_m > 0.0 =>
                 {
-                    crate::road_for(scenario, params)
+                    crate::model::road_for(scenario, params)
                         .ok()
                         .map(|r| (r, scenario.noise.look_ahead_m / speed_mps, *params))
                 }
@@ -432,7 +432,7 @@ pub(crate) fn record_beside(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::reference::ReferenceModel;
+    use crate::model::reference::ReferenceModel;
 
     /// The paper case on the reference model with `wheel-load`, ready to step.
     fn runner() -> Runner<ReferenceModel, Box<dyn Controller>> {
@@ -440,10 +440,10 @@ mod tests {
             std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenarios/paper.toml"),
         )
         .unwrap();
-        let p = crate::jobs::vehicle_params(&s).unwrap();
-        let road = crate::road_for(&s, &p).unwrap();
+        let p = crate::app::jobs::vehicle_params(&s).unwrap();
+        let road = crate::model::road_for(&s, &p).unwrap();
         let plant = ReferenceModel::new(p, road, [s.seat_x_m, s.seat_y_m]);
-        let ctrl = crate::jobs::make_controller("wheel-load", &s, &p).unwrap();
+        let ctrl = crate::app::jobs::make_controller("wheel-load", &s, &p).unwrap();
         Runner::new(plant, &p, &s, ctrl, "reference")
     }
 

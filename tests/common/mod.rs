@@ -61,7 +61,7 @@ rear = "paper-sim"
 }
 
 /// The scenario of a TOML text, read as if from the shipped scenarios' folder.
-pub fn scenario_of(text: &str) -> honker::scenario::Scenario {
+pub fn scenario_of(text: &str) -> honker::input::scenario::Scenario {
     let base = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenarios");
-    honker::scenario::Scenario::parse("route.toml", text, &base).expect("the scenario reads")
+    honker::input::scenario::Scenario::parse("route.toml", text, &base).expect("the scenario reads")
 }
