@@ -7,7 +7,9 @@
 //!
 //! draws `docs/damper-range.png` and `.svg` and prints the table.
 
-use std::path::{Path, PathBuf};
+mod common;
+
+use std::path::Path;
 
 use honker::input::scenario::Scenario;
 use mrd::damper::DamperFile;
@@ -40,11 +42,7 @@ fn damper(c_max: f64, ratio: f64) -> String {
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let out = std::env::args()
-        .nth(1)
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from("out/damper-range"));
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let (out, root) = common::out_and_root("out/damper-range");
     let base = Scenario::load(root.join("assets/scenarios/offroad-1-paper-sim.toml"))?;
     let passive = honker::app::jobs::w_mean(&base, "passive", "reference")?;
     let cases: Vec<(f64, f64)> = COMPRESSION_RATIO

@@ -10,7 +10,7 @@
 //! their W strayed from the reference model's by up to 12 and 15 %. Takes about a minute and a
 //! half (bevy's hour is most of it).
 
-use std::path::{Path, PathBuf};
+mod common;
 
 use honker::app::plots::{line_chart, Series};
 use honker::input::scenario::Scenario;
@@ -21,11 +21,7 @@ const WINDOW_S: f64 = 300.0;
 const MODELS: [&str; 3] = ["reference", "rapier", "bevy"];
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let out = std::env::args()
-        .nth(1)
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from("out/long-road-w"));
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let (out, root) = common::out_and_root("out/long-road-w");
     let s = Scenario::load(root.join("assets/scenarios/hour-class-d.toml"))?;
     let mut windows: Vec<Vec<(f64, f64)>> = Vec::new();
     for model in MODELS {

@@ -11,7 +11,9 @@
 //! sensor `clipped-lq`'s preview reaches over the sensor's whole range (`lq_preview_s`), and
 //! `nmpc`'s horizon over it (up to 1.5 s).
 
-use std::path::{Path, PathBuf};
+mod common;
+
+use std::path::Path;
 
 use honker::input::scenario::{parse_set, Scenario};
 use rayon::prelude::*;
@@ -40,11 +42,7 @@ fn scenario(
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let out = std::env::args()
-        .nth(1)
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from("out/preview"));
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let (out, root) = common::out_and_root("out/preview");
     println!(
         "| road | controller | passive | {} | bound |",
         RANGES_M.map(|r| format!("{r} m")).join(" | ")

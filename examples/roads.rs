@@ -8,7 +8,7 @@
 //! (`docs/roads-w.png` and `.svg`: mean W per controller per road, lag on, passive and the bound
 //! dashed).
 
-use std::path::{Path, PathBuf};
+mod common;
 
 use honker::input::scenario::{parse_set, Scenario};
 use rayon::prelude::*;
@@ -16,11 +16,7 @@ use rayon::prelude::*;
 const ROADS: [&str; 3] = ["offroad-1", "offroad-2", "class-c-60kmh"];
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let out = std::env::args()
-        .nth(1)
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from("out/roads-w"));
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let (out, root) = common::out_and_root("out/roads-w");
     let controllers = mrd::control::CONTROLLER_NAMES;
     let mut titles = Vec::new();
     let mut groups = Vec::new();

@@ -9,7 +9,9 @@
 //! (`docs/robustness.png` and `.svg`: one panel per departure, mean W over the three roads as a
 //! fraction of the stock damper's on the same plant, one line per controller).
 
-use std::path::{Path, PathBuf};
+mod common;
+
+use std::path::Path;
 
 use honker::input::scenario::{parse_set, Scenario};
 use rayon::prelude::*;
@@ -59,11 +61,7 @@ fn w_mean(root: &Path, road: &str, key: &str, v: f64, controller: &str) -> f64 {
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let out = std::env::args()
-        .nth(1)
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from("out/robustness"));
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let (out, root) = common::out_and_root("out/robustness");
     let mut titles = Vec::new();
     let mut panels = Vec::new();
     println!("mean W / passive on the same plant, per road (offroad-1, offroad-2, class C)");

@@ -1,7 +1,6 @@
 //! The baselines every semi-active study compares against.
 
-use super::{Controller, Demand, Sensors, CORNERS};
-use crate::damper::AnyDamper;
+use super::{Controller, Dampers, Demand, Demands, Sensors, CORNERS};
 
 /// The stock passive damper (6645 N s/m by default): no MR damper at all. The plant replaces the
 /// MR dampers by linear ones of [`Controller::passive_coefficient_nspm`].
@@ -22,13 +21,7 @@ impl Controller for Passive {
     fn name(&self) -> &str {
         "passive"
     }
-    fn demand(
-        &mut self,
-        s: &Sensors,
-        _dampers: &[AnyDamper; CORNERS],
-        _h: &[bool; CORNERS],
-        out: &mut [Demand; CORNERS],
-    ) {
+    fn demand(&mut self, s: &Sensors, _d: &Dampers, _h: &[bool; CORNERS], out: &mut Demands) {
         for i in 0..CORNERS {
             out[i] = Demand::Force(self.c_nspm * s.corners[i].damper_velocity_mps);
         }
@@ -74,13 +67,7 @@ impl Controller for ConstantCurrent {
     fn name(&self) -> &str {
         self.name
     }
-    fn demand(
-        &mut self,
-        _s: &Sensors,
-        _dampers: &[AnyDamper; CORNERS],
-        _h: &[bool; CORNERS],
-        out: &mut [Demand; CORNERS],
-    ) {
+    fn demand(&mut self, _s: &Sensors, _d: &Dampers, _h: &[bool; CORNERS], out: &mut Demands) {
         *out = [Demand::Current(self.current_a); CORNERS];
     }
 }
@@ -131,13 +118,7 @@ impl Controller for Skyhook {
     fn name(&self) -> &str {
         "skyhook"
     }
-    fn demand(
-        &mut self,
-        s: &Sensors,
-        _dampers: &[AnyDamper; CORNERS],
-        _h: &[bool; CORNERS],
-        out: &mut [Demand; CORNERS],
-    ) {
+    fn demand(&mut self, s: &Sensors, _d: &Dampers, _h: &[bool; CORNERS], out: &mut Demands) {
         for i in 0..CORNERS {
             let (on, f) = sky(&s.corners[i], self.c_sky_nspm);
             out[i] = match self.mode {
@@ -172,13 +153,7 @@ impl Controller for Groundhook {
     fn name(&self) -> &str {
         "groundhook"
     }
-    fn demand(
-        &mut self,
-        s: &Sensors,
-        _dampers: &[AnyDamper; CORNERS],
-        _h: &[bool; CORNERS],
-        out: &mut [Demand; CORNERS],
-    ) {
+    fn demand(&mut self, s: &Sensors, _d: &Dampers, _h: &[bool; CORNERS], out: &mut Demands) {
         for i in 0..CORNERS {
             let (on, _) = ground(&s.corners[i], self.c_ground_nspm);
             out[i] = if on { Demand::Max } else { Demand::Min };
@@ -210,13 +185,7 @@ impl Controller for Hybrid {
     fn name(&self) -> &str {
         "hybrid"
     }
-    fn demand(
-        &mut self,
-        s: &Sensors,
-        _dampers: &[AnyDamper; CORNERS],
-        _h: &[bool; CORNERS],
-        out: &mut [Demand; CORNERS],
-    ) {
+    fn demand(&mut self, s: &Sensors, _d: &Dampers, _h: &[bool; CORNERS], out: &mut Demands) {
         for i in 0..CORNERS {
             let (_, fs) = sky(&s.corners[i], self.gain_nspm);
             let (_, fg) = ground(&s.corners[i], self.gain_nspm);

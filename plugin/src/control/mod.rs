@@ -133,6 +133,12 @@ pub struct Command {
     pub faults: u32,
 }
 
+/// A vehicle's four dampers, FL FR RL RR.
+pub type Dampers = [AnyDamper; CORNERS];
+
+/// What a controller wants of each of the four corners.
+pub type Demands = [Demand; CORNERS];
+
 /// A semi-active suspension controller for four corners.
 pub trait Controller: Send + Sync {
     /// The controller's name, as the command line spells it.
@@ -144,14 +150,14 @@ pub trait Controller: Send + Sync {
     fn demand(
         &mut self,
         sensors: &Sensors,
-        dampers: &[AnyDamper; CORNERS],
+        dampers: &Dampers,
         healthy: &[bool; CORNERS],
-        out: &mut [Demand; CORNERS],
+        out: &mut Demands,
     );
 
     /// Told the command the step gave (currents and forces inside the allowed sets), for a
     /// controller whose estimator needs the forces applied.
-    fn applied(&mut self, _sensors: &Sensors, _dampers: &[AnyDamper; CORNERS], _out: &Command) {}
+    fn applied(&mut self, _sensors: &Sensors, _dampers: &Dampers, _out: &Command) {}
 
     /// For the stock passive damper: the linear coefficient (N s/m) that replaces the MR dampers.
     /// `None` for controllers that drive MR dampers.

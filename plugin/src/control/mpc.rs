@@ -34,8 +34,8 @@ use nalgebra::DMatrix;
 
 use super::lq::design::ZETA;
 use super::lq::{rear_delay_steps, riccati, FrontRoadLine, LqConfig, ModelFront, Regulator, NS};
-use super::{Command, Controller, Demand, Sensors, CORNERS};
-use crate::damper::{AnyDamper, DamperLaw};
+use super::{Command, Controller, Dampers, Demand, Demands, Sensors, CORNERS};
+use crate::damper::DamperLaw;
 
 /// Most boxed blocks a plan may have: each plan solves a QP of four variables a boxed block, and
 /// its cost grows with about the cube of their number (on the project's machine a plan with 1
@@ -711,25 +711,19 @@ impl Controller for Mpc {
         "mpc"
     }
 
-    fn demand(
-        &mut self,
-        sensors: &Sensors,
-        dampers: &[AnyDamper; CORNERS],
-        _healthy: &[bool; CORNERS],
-        out: &mut [Demand; CORNERS],
-    ) {
-        let st = self.front.sense(sensors);
+    fn demand(&mut self, s: &Sensors, dampers: &Dampers, _h: &[bool; CORNERS], out: &mut Demands) {
+        let st = self.front.sense(s);
         if let Some(line) = self.line.as_mut() {
             line.push([st[ZETA], st[ZETA + 1]]);
         }
         let q_st = self.front.q_st_n;
-        let boxes = [0, 1, 2, 3]
-            .map(|i| omega_box(&dampers[i], sensors.corners[i].damper_velocity_mps, q_st));
+        let boxes =
+            [0, 1, 2, 3].map(|i| omega_box(&dampers[i], s.corners[i].damper_velocity_mps, q_st));
         let u = self.plan(&st, &boxes);
         *out = u.map(|f| Demand::Force(f * q_st));
     }
 
-    fn applied(&mut self, s: &Sensors, dampers: &[AnyDamper; CORNERS], out: &Command) {
+    fn applied(&mut self, s: &Sensors, dampers: &Dampers, out: &Command) {
         self.front.applied(s, dampers, out);
     }
 

@@ -18,7 +18,7 @@ use optimization_engine::{constraints::Rectangle, panoc, Problem, SolverError};
 
 use super::lq::design::{DesignModel, NX, ZETA};
 use super::lq::{LqConfig, ModelFront};
-use super::{Command, Controller, Demand, Sensors, CORNERS};
+use super::{Command, Controller, Dampers, Demand, Demands, Sensors, CORNERS};
 use crate::damper::{AnyDamper, DamperLaw};
 
 /// Options of `nmpc`.
@@ -418,19 +418,10 @@ impl Controller for Nmpc {
         "nmpc"
     }
 
-    fn demand(
-        &mut self,
-        sensors: &Sensors,
-        dampers: &[AnyDamper; CORNERS],
-        _healthy: &[bool; CORNERS],
-        out: &mut [Demand; CORNERS],
-    ) {
-        let _ = self.front.sense(sensors);
+    fn demand(&mut self, s: &Sensors, dampers: &Dampers, _h: &[bool; CORNERS], out: &mut Demands) {
+        let _ = self.front.sense(s);
         let x = *self.front.estimator.state();
-        if let Some(z) = sensors
-            .road_ahead_m
-            .filter(|z| z.iter().all(|v| v.is_finite()))
-        {
+        if let Some(z) = s.road_ahead_m.filter(|z| z.iter().all(|v| v.is_finite())) {
             if self.ahead.len() == self.ahead_steps {
                 self.ahead.pop_front();
             }
@@ -451,7 +442,7 @@ impl Controller for Nmpc {
         *out = self.held.map(Demand::Current);
     }
 
-    fn applied(&mut self, s: &Sensors, dampers: &[AnyDamper; CORNERS], out: &Command) {
+    fn applied(&mut self, s: &Sensors, dampers: &Dampers, out: &Command) {
         self.front.applied(s, dampers, out);
     }
 

@@ -14,8 +14,7 @@
 //! 0.005,0.2,0.15,0.9,0.0
 //! ```
 
-use super::{Controller, Demand, Sensors, CORNERS};
-use crate::damper::AnyDamper;
+use super::{Controller, Dampers, Demand, Demands, Sensors, CORNERS};
 
 /// The header line of a command file.
 pub const COMMANDS_HEADER: &str = "t_s,current_fl_a,current_fr_a,current_rl_a,current_rr_a";
@@ -154,13 +153,7 @@ impl Controller for Replay {
         "replay"
     }
 
-    fn demand(
-        &mut self,
-        s: &Sensors,
-        _dampers: &[AnyDamper; CORNERS],
-        _h: &[bool; CORNERS],
-        out: &mut [Demand; CORNERS],
-    ) {
+    fn demand(&mut self, s: &Sensors, _d: &Dampers, _h: &[bool; CORNERS], out: &mut Demands) {
         let t = self.steps as f64 * s.dt_s;
         // a hold starts at the step nearest its time (half a step either way)
         let t_s = &self.series.t_s;

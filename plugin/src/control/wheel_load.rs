@@ -1,5 +1,4 @@
-use super::{Controller, Demand, Sensors, CORNERS};
-use crate::damper::AnyDamper;
+use super::{Controller, Dampers, Demand, Demands, Sensors, CORNERS};
 
 /// The lumped axle mass at the spring seats, `M_s`, in the wheel-load estimate.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -113,13 +112,7 @@ impl Controller for WheelLoad {
     }
 
     #[inline(always)]
-    fn demand(
-        &mut self,
-        s: &Sensors,
-        _dampers: &[AnyDamper; CORNERS],
-        healthy: &[bool; CORNERS],
-        out: &mut [Demand; CORNERS],
-    ) {
+    fn demand(&mut self, s: &Sensors, _d: &Dampers, healthy: &[bool; CORNERS], out: &mut Demands) {
         let alpha = (self.cfg.accel_filter_hz > 0.0 && s.dt_s > 0.0 && self.primed)
             .then(|| 1.0 - (-2.0 * std::f64::consts::PI * self.cfg.accel_filter_hz * s.dt_s).exp());
         // Filtered in a local copy, stored once: read back from `self` right after four stores

@@ -28,7 +28,7 @@ use nalgebra::DMatrix;
 
 use self::design::{DesignModel, NX, ZETA};
 use self::estimator::{Estimator, EstimatorNoise, NY};
-use super::{Command, Controller, Demand, Sensors, CORNERS};
+use super::{Command, Controller, Dampers, Demand, Demands, Sensors, CORNERS};
 use crate::damper::{AnyDamper, DamperLaw, FieldLag};
 use crate::vehicle::VehicleParams;
 use fieldcheck::check;
@@ -406,7 +406,7 @@ impl ModelFront {
     }
 
     #[inline]
-    pub fn applied(&mut self, s: &Sensors, dampers: &[AnyDamper; CORNERS], out: &Command) {
+    pub fn applied(&mut self, s: &Sensors, dampers: &Dampers, out: &Command) {
         self.applied.update(s, dampers, out);
     }
 
@@ -617,13 +617,7 @@ impl Controller for ClippedLq {
         "clipped-lq"
     }
 
-    fn demand(
-        &mut self,
-        s: &Sensors,
-        _dampers: &[AnyDamper; CORNERS],
-        _healthy: &[bool; CORNERS],
-        out: &mut [Demand; CORNERS],
-    ) {
+    fn demand(&mut self, s: &Sensors, _d: &Dampers, _h: &[bool; CORNERS], out: &mut Demands) {
         let st = self.front.sense(s);
         let mut u = [0.0; CORNERS];
         for (i, ui) in u.iter_mut().enumerate() {
@@ -648,7 +642,7 @@ impl Controller for ClippedLq {
         }
     }
 
-    fn applied(&mut self, s: &Sensors, dampers: &[AnyDamper; CORNERS], out: &Command) {
+    fn applied(&mut self, s: &Sensors, dampers: &Dampers, out: &Command) {
         self.front.applied(s, dampers, out);
     }
 
