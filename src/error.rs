@@ -50,3 +50,14 @@ impl Error {
         }
     }
 }
+
+/// The core's errors: bad input (an option, a name, a command file) is a usage error, a design
+/// that has no solution a failure.
+impl From<mrd::Error> for Error {
+    fn from(e: mrd::Error) -> Self {
+        match e {
+            mrd::Error::Invalid(m) | mrd::Error::CommandFile(m) => Error::Usage(m),
+            mrd::Error::Design(m) => Error::Failed(m),
+        }
+    }
+}

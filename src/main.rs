@@ -454,9 +454,7 @@ fn bound(
     let start = match start {
         Some(p) => Some((
             format!("--start {}", p.display()),
-            std::sync::Arc::new(
-                mrd::control::CommandSeries::load(p).map_err(honker::Error::Usage)?,
-            ),
+            std::sync::Arc::new(mrd::control::CommandSeries::load(p)?),
         )),
         None => None,
     };
@@ -485,7 +483,7 @@ fn run(
                 "--commands: only `--controller replay` plays a command file (not `{controller}`)"
             )));
         }
-        let series = mrd::control::CommandSeries::load(path).map_err(honker::Error::Usage)?;
+        let series = mrd::control::CommandSeries::load(path)?;
         s.commands = Some(std::sync::Arc::new(series));
     }
     let opts = jobs::RunOptions {

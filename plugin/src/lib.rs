@@ -28,6 +28,8 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod control;
+mod error;
+pub use error::Error;
 pub mod damper;
 pub mod metrics;
 pub mod monitor;

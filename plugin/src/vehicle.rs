@@ -137,7 +137,11 @@ impl VehicleParams {
 
     /// Check every parameter is finite and positive (offsets and spacings too); the error names
     /// the field.
-    pub fn check(&self) -> Result<(), String> {
+    pub fn check(&self) -> Result<(), crate::Error> {
+        self.check_fields().map_err(crate::Error::Invalid)
+    }
+
+    fn check_fields(&self) -> Result<(), String> {
         let scalars = [
             ("body_mass_kg", self.body_mass_kg),
             ("body_roll_inertia_kgm2", self.body_roll_inertia_kgm2),

@@ -855,7 +855,7 @@ pub fn active(
     let mut lq = s.controller.lq;
     lq.vehicle = *p;
     let n = (preview_s / s.dt_s).round() as usize;
-    let law = ActiveLq::new(&lq, n).map_err(Error::Failed)?;
+    let law = ActiveLq::new(&lq, n).map_err(|e| Error::Failed(e.to_string()))?;
     let mut metrics = RideMetrics::new(
         plant_p.q_st_n(),
         plant_p.static_tyre_load_n(),

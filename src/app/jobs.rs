@@ -33,12 +33,12 @@ pub fn make_controller(
     }
     let mut cfg = s.controller;
     cfg.lq.vehicle = *vehicle;
-    try_controller_by_name(name, &cfg).map_err(|e| {
-        if e.starts_with("unknown controller") {
-            Error::Usage(format!("{e}, replay"))
-        } else {
-            Error::Usage(e)
+    try_controller_by_name(name, &cfg).map_err(|e| match e {
+        // (an unknown name: the command line knows `replay` too)
+        mrd::Error::Invalid(m) if m.starts_with("unknown controller") => {
+            Error::Usage(format!("{m}, replay"))
         }
+        e => Error::Usage(e.to_string()),
     })
 }
 

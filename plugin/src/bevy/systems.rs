@@ -268,7 +268,7 @@ fn build_controller(
     unsprung_kg: [f32; CORNERS],
     lag_tau_s: f64,
     dt: f64,
-) -> Result<Box<dyn crate::control::Controller>, String> {
+) -> Result<Box<dyn crate::control::Controller>, crate::Error> {
     let mut cfg = match options {
         Some(o) => o.0,
         None => {

@@ -389,7 +389,7 @@ pub fn controller_by_name(name: &str, cfg: &ControllerConfig) -> Option<Box<dyn 
 pub fn try_controller_by_name(
     name: &str,
     cfg: &ControllerConfig,
-) -> Result<Box<dyn Controller>, String> {
+) -> Result<Box<dyn Controller>, crate::Error> {
     Ok(match name {
         "clipped-lq" => Box::new(ClippedLq::new(cfg.lq)?),
         "mpc" => Box::new(Mpc::new(MpcConfig {
@@ -412,10 +412,10 @@ pub fn try_controller_by_name(
         "groundhook" => Box::new(Groundhook::new(cfg.groundhook_c_nspm)),
         "hybrid" => Box::new(Hybrid::new(cfg.hybrid_c_nspm, cfg.hybrid_alpha)),
         _ => {
-            return Err(format!(
+            return Err(crate::Error::Invalid(format!(
                 "unknown controller `{name}` (known: {})",
                 CONTROLLER_NAMES.join(", ")
-            ))
+            )))
         }
     })
 }

@@ -312,7 +312,7 @@ const AT_BOUND: f64 = 1e-3;
 const KKT_ROUNDING: f64 = 1e-9;
 
 impl BoxQp {
-    pub fn new(c: &Condensed) -> Result<Self, String> {
+    pub fn new(c: &Condensed) -> Result<Self, crate::Error> {
         let nu = c.nu;
         let nc = nu;
         // constraints [I; -I] U[..nc] + s = [hi; -lo], s >= 0
@@ -590,7 +590,7 @@ impl Planner {
     ) -> Result<Self, String> {
         let h = cfg.dt_s * block_steps as f64;
         let plan = Condensed::new(cfg, h, horizon, wheels, constrained_blocks)?;
-        let qp = BoxQp::new(&plan)?;
+        let qp = BoxQp::new(&plan).map_err(|e| e.to_string())?;
         Ok(Self { plan, qp })
     }
 
@@ -650,21 +650,21 @@ impl std::fmt::Debug for Mpc {
 
 impl Mpc {
     /// Design: the estimator, the condensed problem, the solver.
-    pub fn new(cfg: MpcConfig) -> Result<Self, String> {
+    pub fn new(cfg: MpcConfig) -> Result<Self, crate::Error> {
         cfg.lq.check()?;
         if cfg.block_steps == 0 || cfg.horizon == 0 || cfg.block_steps * cfg.horizon > 10_000 {
-            return Err(format!(
+            return Err(crate::Error::Invalid(format!(
                 "mpc: `block_steps` and `horizon` must be at least 1 and their product at most \
                  10000, found {} and {}",
                 cfg.block_steps, cfg.horizon
-            ));
+            )));
         }
         if !(1..=MAX_CONSTRAINED_BLOCKS).contains(&cfg.constrained_blocks) {
-            return Err(format!(
+            return Err(crate::Error::Invalid(format!(
                 "mpc: `constrained_blocks` must be from 1 to {MAX_CONSTRAINED_BLOCKS} (each \
                  plan's QP grows with the cube of its boxed blocks), found {}",
                 cfg.constrained_blocks
-            ));
+            )));
         }
         let lq = &cfg.lq;
         let delay = rear_delay_steps(lq);

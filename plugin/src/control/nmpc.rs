@@ -123,7 +123,7 @@ impl std::fmt::Debug for Nmpc {
 
 impl Nmpc {
     /// Design for `cfg`: the estimator and the prediction model at the plan step.
-    pub fn new(cfg: NmpcConfig) -> Result<Self, String> {
+    pub fn new(cfg: NmpcConfig) -> Result<Self, crate::Error> {
         cfg.lq.check()?;
         if cfg.step_steps == 0 || cfg.iterations == 0 {
             return Err("nmpc: `nmpc_step_steps` and `nmpc_iterations` must be at least 1".into());

@@ -49,7 +49,11 @@ impl CommandSeries {
 
     /// Read a command file's text; `name` is the file's name in the one-line errors (which
     /// name the line and the column).
-    pub fn parse(name: &str, text: &str) -> Result<Self, String> {
+    pub fn parse(name: &str, text: &str) -> Result<Self, crate::Error> {
+        Self::parse_text(name, text).map_err(crate::Error::CommandFile)
+    }
+
+    fn parse_text(name: &str, text: &str) -> Result<Self, String> {
         let mut lines = text
             .lines()
             .enumerate()
@@ -116,9 +120,10 @@ impl CommandSeries {
     }
 
     /// Read a command file.
-    pub fn load(path: &std::path::Path) -> Result<Self, String> {
+    pub fn load(path: &std::path::Path) -> Result<Self, crate::Error> {
         let name = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| format!("{name}: {e}"))?;
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| crate::Error::CommandFile(format!("{name}: {e}")))?;
         Self::parse(&name, &text)
     }
 
@@ -207,6 +212,8 @@ mod tests {
             (COMMANDS_HEADER, "no commands"),
         ] {
             let e = CommandSeries::parse("c.csv", text).unwrap_err();
+            assert!(matches!(e, crate::Error::CommandFile(_)), "{e:?}");
+            let e = e.to_string();
             assert!(
                 e.starts_with("c.csv: ") && e.contains(want) && !e.contains('\n'),
                 "{e}"

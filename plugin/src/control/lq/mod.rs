@@ -87,7 +87,11 @@ impl Default for LqConfig {
 
 impl LqConfig {
     /// Check every option is in its range; the error names the option.
-    pub fn check(&self) -> Result<(), String> {
+    pub fn check(&self) -> Result<(), crate::Error> {
+        self.check_fields().map_err(crate::Error::Invalid)
+    }
+
+    fn check_fields(&self) -> Result<(), String> {
         let pos = [
             ("dt_s", self.dt_s),
             ("speed_mps", self.speed_mps),
@@ -117,7 +121,7 @@ impl LqConfig {
                 check::num(self.dt_s)
             ));
         }
-        self.vehicle.check()
+        self.vehicle.check().map_err(|e| e.to_string())
     }
 }
 
@@ -382,7 +386,7 @@ pub(crate) struct ModelFront {
 }
 
 impl ModelFront {
-    pub fn new(cfg: &LqConfig, model: &DesignModel) -> Result<Self, String> {
+    pub fn new(cfg: &LqConfig, model: &DesignModel) -> Result<Self, crate::Error> {
         Ok(Self {
             estimator: Estimator::new(model, &cfg.vehicle, &cfg.noise, cfg.speed_mps, cfg.dt_s)?,
             applied: AppliedForces::new(cfg.lag_tau_s),
@@ -472,7 +476,7 @@ pub struct ActiveLq {
 
 impl ActiveLq {
     /// Design for `cfg`'s vehicle and step (its lag ignored), `preview_steps` steps of preview.
-    pub fn new(cfg: &LqConfig, preview_steps: usize) -> Result<Self, String> {
+    pub fn new(cfg: &LqConfig, preview_steps: usize) -> Result<Self, crate::Error> {
         let mut cfg = *cfg;
         cfg.lag_tau_s = 0.0;
         cfg.check()?;
@@ -540,7 +544,7 @@ pub const NS: usize = NX + CORNERS;
 
 impl ClippedLq {
     /// Design the controller: the estimator's and the regulator's Riccati equations, once.
-    pub fn new(cfg: LqConfig) -> Result<Self, String> {
+    pub fn new(cfg: LqConfig) -> Result<Self, crate::Error> {
         cfg.check()?;
         let dt = cfg.dt_s;
         let reg = Regulator::new(&cfg, dt);
