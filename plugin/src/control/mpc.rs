@@ -587,7 +587,7 @@ impl Planner {
         horizon: usize,
         wheels: usize,
         constrained_blocks: usize,
-    ) -> Result<Self, String> {
+    ) -> Result<Self, crate::Error> {
         let h = cfg.dt_s * block_steps as f64;
         let plan = Condensed::new(cfg, h, horizon, wheels, constrained_blocks)?;
         let qp = BoxQp::new(&plan).map_err(|e| e.to_string())?;

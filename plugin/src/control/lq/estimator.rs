@@ -99,7 +99,7 @@ impl Estimator {
         noise: &EstimatorNoise,
         speed_mps: f64,
         dt_s: f64,
-    ) -> Result<Self, String> {
+    ) -> Result<Self, crate::Error> {
         let lin = vehicle.linear();
         let mut c = DMatrix::zeros(NY, NX);
         let mut d = DMatrix::zeros(NY, 4);
