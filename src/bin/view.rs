@@ -307,6 +307,11 @@ fn spawn_visuals(world: &mut World, u: &HonkerUrdf, s: &Scenario, lane: &Lane, o
             });
         world.spawn((Mesh3d(mesh), MeshMaterial3d(mat), tf, ChildOf(parent)));
     }
+    spawn_ground_visual(world, s, lane, offset);
+}
+
+/// The ground's drawing: the terrain's mesh on its collider, or a plane under the rig's posts.
+fn spawn_ground_visual(world: &mut World, s: &Scenario, lane: &Lane, offset: Vec3) {
     let ground_mat = world
         .resource_mut::<Assets<StandardMaterial>>()
         .add(StandardMaterial {
