@@ -73,17 +73,7 @@ fn bench(c: &mut Criterion) {
     g.sample_size(10);
     for ctrl in ["passive", "wheel-load"] {
         g.bench_function(ctrl, |b| {
-            b.iter(|| {
-                honker::app::jobs::run(
-                    &s,
-                    ctrl,
-                    "reference",
-                    honker::app::jobs::RunOptions::default(),
-                )
-                .unwrap()
-                .ride
-                .w_mean
-            })
+            b.iter(|| honker::app::jobs::w_mean(&s, ctrl, "reference").unwrap())
         });
     }
     g.finish();
@@ -92,17 +82,7 @@ fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("rapier paper case at 1 kHz, 12 s simulated");
     g.sample_size(10);
     g.bench_function("wheel-load", |b| {
-        b.iter(|| {
-            honker::app::jobs::run(
-                &s1k,
-                "wheel-load",
-                "rapier",
-                honker::app::jobs::RunOptions::default(),
-            )
-            .unwrap()
-            .ride
-            .w_mean
-        })
+        b.iter(|| honker::app::jobs::w_mean(&s1k, "wheel-load", "rapier").unwrap())
     });
     g.finish();
 }

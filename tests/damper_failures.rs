@@ -45,15 +45,7 @@ fn injected(corner: &str, kind: &str) -> String {
 
 #[test]
 fn every_corner_s_coil_and_oil_failures_are_found_in_time_and_w_stays_below_fail_safe() {
-    let soft = honker::app::jobs::run(
-        &scenario(""),
-        "soft",
-        "reference",
-        honker::app::jobs::RunOptions::default(),
-    )
-    .unwrap()
-    .ride
-    .w_mean;
+    let soft = honker::app::jobs::w_mean(&scenario(""), "soft", "reference").unwrap();
     for (i, corner) in mrd::control::CORNER_NAMES.iter().enumerate() {
         for (kind, want) in [("coil", DamperFailure::Coil), ("oil", DamperFailure::Oil)] {
             let s = scenario(&injected(corner, kind));

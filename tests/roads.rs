@@ -233,15 +233,7 @@ fn reference_written_opencrg_files_drive_runs_like_their_csv() {
             &sets,
         )
         .unwrap_or_else(|e| panic!("{e}"));
-        honker::app::jobs::run(
-            &s,
-            controller,
-            "reference",
-            honker::app::jobs::RunOptions::default(),
-        )
-        .unwrap()
-        .ride
-        .w_mean
+        honker::app::jobs::w_mean(&s, controller, "reference").unwrap()
     };
     for controller in ["passive", "wheel-load"] {
         let base = w(&csv, controller);
@@ -381,15 +373,7 @@ fn an_exported_terrain_is_the_road_its_scenario_drives() {
                 let mut s =
                     honker::input::scenario::Scenario::parse("export.toml", t, &base).unwrap();
                 s.duration_s = 22.0;
-                honker::app::jobs::run(
-                    &s,
-                    controller,
-                    "reference",
-                    honker::app::jobs::RunOptions::default(),
-                )
-                .unwrap()
-                .ride
-                .w_mean
+                honker::app::jobs::w_mean(&s, controller, "reference").unwrap()
             };
             let (a, b) = (w(&own), w(&from_file));
             assert_eq!(

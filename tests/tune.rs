@@ -81,15 +81,7 @@ fn a_tuned_table_is_what_an_including_scenario_runs() {
     )
     .unwrap();
     let w = |s: &honker::input::scenario::Scenario| {
-        honker::app::jobs::run(
-            s,
-            "hybrid",
-            "reference",
-            honker::app::jobs::RunOptions::default(),
-        )
-        .unwrap()
-        .ride
-        .w_mean
+        honker::app::jobs::w_mean(s, "hybrid", "reference").unwrap()
     };
     assert_eq!(w(&s_inc), w(&by_hand));
 }
