@@ -56,14 +56,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 .unwrap_or_else(|e| panic!("{e}"));
             let mut s = base.clone();
             s.dampers = [file.law.clone(), file.law];
-            let w = honker::app::jobs::run(
-                &s,
-                "clipped-lq",
-                "reference",
-                honker::app::jobs::RunOptions::default(),
-            )
-            .map(|r| r.ride.w_mean)
-            .unwrap_or(f64::NAN);
+            let w = honker::app::jobs::summary(&s, "clipped-lq", "reference")
+                .map(|r| r.ride.w_mean)
+                .unwrap_or(f64::NAN);
             w / passive
         })
         .collect();

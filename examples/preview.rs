@@ -76,14 +76,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                             Vec::new()
                         };
                         let s = scenario(root, road, &sets).expect("the road's scenario");
-                        honker::app::jobs::run(
-                            &s,
-                            c,
-                            "reference",
-                            honker::app::jobs::RunOptions::default(),
-                        )
-                        .map(|r| r.ride.w_mean)
-                        .unwrap_or(f64::NAN)
+                        honker::app::jobs::summary(&s, c, "reference")
+                            .map(|r| r.ride.w_mean)
+                            .unwrap_or(f64::NAN)
                     })
                     .collect::<Vec<f64>>()
             },

@@ -37,14 +37,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             let runs: Vec<f64> = controllers
                 .par_iter()
                 .map(|c| {
-                    honker::app::jobs::run(
-                        &s,
-                        c,
-                        "reference",
-                        honker::app::jobs::RunOptions::default(),
-                    )
-                    .map(|r| r.ride.w_mean)
-                    .unwrap_or(f64::NAN)
+                    honker::app::jobs::summary(&s, c, "reference")
+                        .map(|r| r.ride.w_mean)
+                        .unwrap_or(f64::NAN)
                 })
                 .collect();
             let b =

@@ -50,14 +50,9 @@ fn w_mean(root: &Path, road: &str, key: &str, v: f64, controller: &str) -> f64 {
         &sets,
     )
     .expect("the road's scenario");
-    honker::app::jobs::run(
-        &s,
-        controller,
-        "reference",
-        honker::app::jobs::RunOptions::default(),
-    )
-    .map(|r| r.ride.w_mean)
-    .unwrap_or(f64::NAN)
+    honker::app::jobs::summary(&s, controller, "reference")
+        .map(|r| r.ride.w_mean)
+        .unwrap_or(f64::NAN)
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {

@@ -26,13 +26,7 @@ fn scenario(name: &str, sets: &[&str]) -> Scenario {
 }
 
 fn w_mean(s: &Scenario, controller: &str) -> f64 {
-    let r = honker::app::jobs::run(
-        s,
-        controller,
-        "reference",
-        honker::app::jobs::RunOptions::default(),
-    )
-    .unwrap();
+    let r = honker::app::jobs::summary(s, controller, "reference").unwrap();
     assert_eq!(r.faults, 0, "{}: {controller} faulted", s.name);
     assert!(r.ride.w_mean.is_finite());
     r.ride.w_mean

@@ -53,13 +53,7 @@ fn every_corner_s_coil_and_oil_failures_are_found_in_time_and_w_stays_below_fail
                 if model == "rapier" && i != 0 && i != 3 {
                     continue; // rapier: the front left and the rear right corners
                 }
-                let r = honker::app::jobs::run(
-                    &s,
-                    "wheel-load",
-                    model,
-                    honker::app::jobs::RunOptions::default(),
-                )
-                .unwrap();
+                let r = honker::app::jobs::summary(&s, "wheel-load", model).unwrap();
                 let what = format!("{kind} failure at {corner} on {model}");
                 let mut others = r.damper_failures;
                 others[i] = None;
@@ -96,13 +90,7 @@ fn with_noisy_sensors_failures_are_found_at_the_right_corner() {
     for (i, corner) in mrd::control::CORNER_NAMES.iter().enumerate() {
         for (kind, latest) in [("oil", 2.0 * LATEST_S), ("coil", LATEST_NOISY_S)] {
             let s = scenario(&format!("{NOISE}{}", injected(corner, kind)));
-            let r = honker::app::jobs::run(
-                &s,
-                "wheel-load",
-                "reference",
-                honker::app::jobs::RunOptions::default(),
-            )
-            .unwrap();
+            let r = honker::app::jobs::summary(&s, "wheel-load", "reference").unwrap();
             let what = format!("{kind} failure at {corner}, noisy sensors");
             let mut others = r.damper_failures;
             others[i] = None;
@@ -157,9 +145,7 @@ fn with_nothing_injected_the_monitor_declares_nothing() {
                 if model != "reference" && c != "wheel-load" {
                     continue;
                 }
-                let r =
-                    honker::app::jobs::run(&s, c, model, honker::app::jobs::RunOptions::default())
-                        .unwrap();
+                let r = honker::app::jobs::summary(&s, c, model).unwrap();
                 assert_eq!(
                     r.damper_failures, [None; 4],
                     "{tag}, {c} on {model}: a healthy vehicle was declared failed at {:?}",
@@ -189,13 +175,7 @@ fn an_incomplete_injection_or_the_bevy_model_is_a_one_line_error() {
     .unwrap_err();
     assert!(e.to_string().contains("damper_faults.inject_kind"), "{e}");
     let s = scenario(&injected("FL", "coil"));
-    let e = honker::app::jobs::run(
-        &s,
-        "wheel-load",
-        "bevy",
-        honker::app::jobs::RunOptions::default(),
-    )
-    .unwrap_err();
+    let e = honker::app::jobs::summary(&s, "wheel-load", "bevy").unwrap_err();
     assert!(e.to_string().contains("damper_faults.inject_corner"), "{e}");
     assert_eq!(e.exit_code(), 2, "{e}");
 }

@@ -23,13 +23,7 @@ fn offroad_presets_give_the_paper_field_w_with_stock_dampers() {
             s.damper_names[1], "stock",
             "{name}: the rear axle keeps its stock dampers"
         );
-        let r = honker::app::jobs::run(
-            &s,
-            "passive",
-            "reference",
-            honker::app::jobs::RunOptions::default(),
-        )
-        .unwrap();
+        let r = honker::app::jobs::summary(&s, "passive", "reference").unwrap();
         let rel = (r.ride.w_mean - paper).abs() / paper;
         assert!(
             rel < 0.05,
@@ -42,13 +36,7 @@ fn offroad_presets_give_the_paper_field_w_with_stock_dampers() {
             "{name}: lift-off {:?}",
             r.ride.lift_off_s
         );
-        let c = honker::app::jobs::run(
-            &s,
-            "wheel-load",
-            "reference",
-            honker::app::jobs::RunOptions::default(),
-        )
-        .unwrap();
+        let c = honker::app::jobs::summary(&s, "wheel-load", "reference").unwrap();
         assert!(
             c.ride.w_mean.is_finite() && c.faults == 0,
             "{name}: wheel-load {c:?}"
@@ -59,13 +47,7 @@ fn offroad_presets_give_the_paper_field_w_with_stock_dampers() {
 #[test]
 fn a_class_c_road_at_60_kmh_runs() {
     let s = scenario("class-c-60kmh.toml");
-    let r = honker::app::jobs::run(
-        &s,
-        "wheel-load",
-        "reference",
-        honker::app::jobs::RunOptions::default(),
-    )
-    .unwrap();
+    let r = honker::app::jobs::summary(&s, "wheel-load", "reference").unwrap();
     assert!(
         r.ride.w_mean > 0.02 && r.ride.w_mean < 0.3,
         "class C at 60 km/h: mean W {}",

@@ -709,12 +709,7 @@ pub fn bound_reporting(
         .reduce(|a, b| if b.1.w_mean < a.1.w_mean { b } else { a })
         .expect("two starts at least");
     let replay_s = problem.replay_scenario(u);
-    let replayed = crate::app::jobs::run(
-        &replay_s,
-        "replay",
-        "reference",
-        crate::app::jobs::RunOptions::default(),
-    )?;
+    let replayed = crate::app::jobs::summary(&replay_s, "replay", "reference")?;
     bar.inc(steps);
     let active = active(s, p, 0.5, &mut bar.share())?;
     Ok(Bound {

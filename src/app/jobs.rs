@@ -129,12 +129,15 @@ impl<'a> RunOptions<'a> {
     }
 }
 
+/// The summary of one run that writes nothing.
+pub fn summary(s: &Scenario, controller: &str, model: &str) -> Result<RunSummary, Error> {
+    run(s, controller, model, RunOptions::default())
+}
+
 /// Mean W (dimensionless) of one run that writes nothing: the figure the examples and tests
 /// compare.
 pub fn w_mean(s: &Scenario, controller: &str, model: &str) -> Result<f64, Error> {
-    Ok(run(s, controller, model, RunOptions::default())?
-        .ride
-        .w_mean)
+    Ok(summary(s, controller, model)?.ride.w_mean)
 }
 
 /// Run one scenario with one controller on one model, as `opts` says.
