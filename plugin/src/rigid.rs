@@ -98,22 +98,19 @@ pub fn closing_rate_mps(v_centre: Vec3, v_ground: Vec3, normal: Vec3, up: Vec3) 
     }
 }
 
+/// A ground hit: what was hit, the distance travelled to it (m) and the ground's unit normal.
+pub type GroundHit<H> = (H, f32, Vec3);
+
 /// What a physics engine answers about the ground: a ray's and a small ball's first hit.
 pub trait GroundCast {
     /// What was hit (a collider, a body), handed back with the contact.
     type Hit;
     /// The first hit of a ray from `origin` (m) along the unit `dir` within `max_toi` (m): what
     /// it hit, the distance to it (m) and the ground's unit normal there.
-    fn ray(&self, origin: Vec3, dir: Vec3, max_toi: f32) -> Option<(Self::Hit, f32, Vec3)>;
-    /// The first hit of a ball of `radius_m` (m) moved from `origin` along `dir` within
-    /// `max_toi`: what it hit, the distance the ball's centre travelled (m) and the normal.
-    fn ball(
-        &self,
-        origin: Vec3,
-        dir: Vec3,
-        radius_m: f32,
-        max_toi: f32,
-    ) -> Option<(Self::Hit, f32, Vec3)>;
+    fn ray(&self, origin: Vec3, dir: Vec3, max_toi: f32) -> Option<GroundHit<Self::Hit>>;
+    /// The first hit of a ball of radius `r_m` (m) moved from `origin` along `dir` within
+    /// `reach` (m): what it hit, the distance the ball's centre travelled (m) and the normal.
+    fn ball(&self, origin: Vec3, dir: Vec3, r_m: f32, reach: f32) -> Option<GroundHit<Self::Hit>>;
 }
 
 /// How far above the wheel centre the ground is looked for from, m (a tyre sunk into the ground
@@ -135,7 +132,7 @@ pub fn ground_under<G: GroundCast>(
     centre: Vec3,
     up: Vec3,
     reach_m: f32,
-) -> Option<(G::Hit, f32, Vec3)> {
+) -> Option<GroundHit<G::Hit>> {
     let side = up.any_orthonormal_vector();
     let fwd = up.cross(side);
     let start = centre + up * LOOK_FROM_ABOVE_M;

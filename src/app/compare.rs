@@ -57,6 +57,8 @@ pub fn compare(
     // The controllers' runs side by side on the thread pool, and beside them the stock damper's
     // (when it is not among them) and the bound's: each run is the one `honker run` makes, on
     // whichever thread, and the results come back in the controllers' order.
+    // the runs share one vehicle and step: their exact steps are built once
+    let exact_steps = crate::model::reference::ExactSteps::shared();
     let (done, (own_passive, bound)) = rayon::join(
         || {
             controllers
@@ -74,7 +76,7 @@ pub fn compare(
                         timeseries: ts,
                         memory: Some(&mut mem),
                         progress: Some(&mut told),
-                        exact_steps: None,
+                        exact_steps: Some(exact_steps.clone()),
                     };
                     let r = run(s, c, model, opts);
                     r.map(|r| (r, mem.rows))
@@ -89,7 +91,9 @@ pub fn compare(
                         s,
                         "passive",
                         model,
-                        RunOptions::default().progress(&mut told),
+                        RunOptions::default()
+                            .progress(&mut told)
+                            .exact_steps(&exact_steps),
                     )
                 })
                 .transpose();

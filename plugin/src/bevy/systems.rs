@@ -14,7 +14,9 @@ use super::MrdSettings;
 use crate::control::{try_controller_by_name, ControllerConfig, CornerSensors, Sensors, CORNERS};
 use crate::damper::{AnyDamper, DamperFile};
 use crate::metrics::wheel_load_variation;
-use crate::rigid::{closing_rate_mps, ground_under, BodyKin, GroundCast, TyreSpring, Wrench};
+use crate::rigid::{
+    closing_rate_mps, ground_under, BodyKin, GroundCast, GroundHit, TyreSpring, Wrench,
+};
 use crate::suspension::{corner_laws, Suspension};
 
 /// The bodies' kinematics query: a top-level rigid body's `Transform` is its pose as bevy_rapier's
@@ -197,7 +199,7 @@ struct World<'a, F: Fn(Entity) -> bool> {
 
 impl<F: Fn(Entity) -> bool> GroundCast for World<'_, F> {
     type Hit = Entity;
-    fn ray(&self, origin: Vec3, dir: Vec3, max_toi: f32) -> Option<(Entity, f32, Vec3)> {
+    fn ray(&self, origin: Vec3, dir: Vec3, max_toi: f32) -> Option<GroundHit<Entity>> {
         let filter = QueryFilter::default().predicate(&self.keep);
         let (hit, x) = self
             .ctx
@@ -209,13 +211,13 @@ impl<F: Fn(Entity) -> bool> GroundCast for World<'_, F> {
         origin: Vec3,
         dir: Vec3,
         radius_m: f32,
-        max_toi: f32,
-    ) -> Option<(Entity, f32, Vec3)> {
+        reach: f32,
+    ) -> Option<GroundHit<Entity>> {
         let filter = QueryFilter::default().predicate(&self.keep);
         let ball = bevy_rapier3d::rapier::parry::shape::Ball::new(radius_m);
         let options = bevy_rapier3d::prelude::ShapeCastOptions {
             compute_impact_geometry_on_penetration: true,
-            ..bevy_rapier3d::prelude::ShapeCastOptions::with_max_time_of_impact(max_toi)
+            ..bevy_rapier3d::prelude::ShapeCastOptions::with_max_time_of_impact(reach)
         };
         let (hit, x) = self
             .ctx
