@@ -588,30 +588,33 @@ fn stderr_of_a_logged_run(args: &[&str], out: &Path) -> String {
     err
 }
 
-/// The whole process's seconds past which a logged run must have shown progress lines: the
-/// delay before anything is shown ([`honker::app::progress::DELAY_S`]), two half-second intervals
-/// and the process's start and end.
+/// The whole process's seconds below which a logged run may rightly show nothing: the delay
+/// before anything is shown ([`honker::app::progress::DELAY_S`]), two half-second intervals and
+/// the process's start and end.
 const PAST_THE_DELAY_S: f64 = honker::app::progress::DELAY_S + 1.0;
 
 /// [`stderr_of_a_logged_run`] of `args` with `--set duration_s=D` added, `D` `duration_s` or a
-/// whole multiple of it (the step counts stay whole), the shortest whose whole process takes at
-/// least [`PAST_THE_DELAY_S`] on this machine: how long a given duration takes is the machine's
-/// (the paper case's bound of 300 s took 4 s on one and under 2 s on another), and work that
-/// ends inside the delay rightly shows nothing. Returns the stderr and `D`.
+/// whole multiple of it (the step counts stay whole), the shortest tried whose progress printed a
+/// line before its last: how long a given duration takes is the machine's (the paper case's bound
+/// of 300 s took 4 s on one and under 2 s on another), work that ends inside the delay rightly
+/// shows nothing, and what follows the runs (a comparison's drawing) is not theirs to count, so
+/// the whole process's time alone does not say. Returns the stderr and `D`.
 fn stderr_of_a_run_past_the_delay(args: &[&str], duration_s: u64, out: &Path) -> (String, u64) {
     let mut d = duration_s;
+    let mut tried = Vec::new();
     for _ in 0..4 {
         let set = format!("duration_s={d}");
         let t0 = std::time::Instant::now();
         let err = stderr_of_a_logged_run(&[args, &["--set", &set]].concat(), out);
         let wall_s = t0.elapsed().as_secs_f64();
-        if wall_s >= PAST_THE_DELAY_S {
+        if err.lines().count() >= 2 {
             return (err, d);
         }
-        // (half as long again as the time wanted, judged by this run's pace)
-        d *= (1.5 * PAST_THE_DELAY_S / wall_s.max(0.05)).ceil() as u64;
+        tried.push(format!("{d} s simulated in {wall_s:.1} s"));
+        // (half as long again as the time wanted, judged by this run's pace, and at least twice)
+        d *= (1.5 * PAST_THE_DELAY_S / wall_s.max(0.05)).ceil().max(2.0) as u64;
     }
-    panic!("{args:?}: still under {PAST_THE_DELAY_S} s at duration_s = {d}");
+    panic!("{args:?}: no progress line before the last: {tried:?}");
 }
 
 /// A long run whose stderr is a log, not a terminal (as in CI), says how far it is in plain
