@@ -49,10 +49,9 @@ fn bench(c: &mut Criterion) {
     let plant = ReferenceModel::new(p, road.clone(), [0.3, 0.35]);
     let ctrl = honker::app::jobs::make_controller("wheel-load", &s, &p).unwrap();
     let mut runner = honker::model::sim::Runner::new(plant, &p, &s, ctrl, "reference");
-    c.bench_function(
-        "whole loop step: reference model, wheel-load, metrics (dt 0.5 ms)",
-        |b| b.iter(|| black_box(runner.step())),
-    );
+    c.bench_function("whole loop step: reference model, wheel-load, metrics (dt 0.5 ms)", |b| {
+        b.iter(|| black_box(runner.step()))
+    });
     let u = honker::input::urdf::HonkerUrdf::shipped();
     let road = honker::model::road_for(&s, &p).unwrap();
     let mut r = honker::model::rapier_model::RapierHonker::new(

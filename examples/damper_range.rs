@@ -21,15 +21,8 @@ const COMPRESSION_RATIO: [f64; 5] = [0.2, 0.35, 0.5, 0.75, 1.0];
 /// A pure viscous MR damper file: rebound 1107 N s/m at 0 A up to `c_max` at 2 A, linear in
 /// current; compression `ratio` of rebound.
 fn damper(c_max: f64, ratio: f64) -> String {
-    let c: Vec<f64> = (0..5)
-        .map(|k| 1107.0 + (c_max - 1107.0) * k as f64 / 4.0)
-        .collect();
-    let fmt = |v: &[f64]| {
-        v.iter()
-            .map(|x| format!("{x:.1}"))
-            .collect::<Vec<_>>()
-            .join(", ")
-    };
+    let c: Vec<f64> = (0..5).map(|k| 1107.0 + (c_max - 1107.0) * k as f64 / 4.0).collect();
+    let fmt = |v: &[f64]| v.iter().map(|x| format!("{x:.1}")).collect::<Vec<_>>().join(", ");
     let cc: Vec<f64> = c.iter().map(|x| x * ratio).collect();
     format!(
         "name = \"range\"\ntype = \"two-parameter\"\nfail_safe_current_a = 0.0\nlag_tau_s = 0.0075\n\
@@ -76,25 +69,17 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             print!(" {x:>8.3}");
         }
         println!();
-        let pts: Vec<(f64, f64)> = REBOUND_MAX_NSPM
-            .iter()
-            .zip(row)
-            .map(|(c, x)| (*c, *x))
-            .collect();
+        let pts: Vec<(f64, f64)> =
+            REBOUND_MAX_NSPM.iter().zip(row).map(|(c, x)| (*c, *x)).collect();
         curves.push((format!("compression {r:.2} x rebound"), pts));
     }
     let mut series: Vec<honker::app::plots::Series> = curves
         .iter()
-        .map(|(l, p)| honker::app::plots::Series {
-            label: l.clone(),
-            points: p,
-        })
+        .map(|(l, p)| honker::app::plots::Series { label: l.clone(), points: p })
         .collect();
     let parity = [(4500.0, 1.0), (66_450.0, 1.0)];
-    series.push(honker::app::plots::Series {
-        label: "stock passive damper".into(),
-        points: &parity,
-    });
+    series
+        .push(honker::app::plots::Series { label: "stock passive damper".into(), points: &parity });
     if let Some(dir) = out.parent() {
         std::fs::create_dir_all(dir)?;
     }

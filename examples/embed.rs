@@ -142,10 +142,7 @@ fn car(mut commands: Commands, choice: Res<ControllerChoice>) {
                     preload_n: BODY_KG * G / 4.0,
                     static_gap_m: Some(body_y - wheel_y),
                 },
-                MrDamper {
-                    sprung_mount: Vec3::new(x, -0.3, z),
-                    ..default()
-                },
+                MrDamper { sprung_mount: Vec3::new(x, -0.3, z), ..default() },
                 Tyre {
                     wheel,
                     centre: Vec3::ZERO,
@@ -183,22 +180,15 @@ fn mean_w(controller: &str) -> f64 {
         .add_plugins(RapierPhysicsPlugin::<NoUserData>::default().in_fixed_schedule())
         .add_plugins(MrdPlugin::default().with_default_damper("paper-sim"))
         .insert_resource(Time::<Fixed>::from_hz(HZ))
-        .insert_resource(TimestepMode::Fixed {
-            dt: (1.0 / HZ) as f32,
-            substeps: 1,
-        })
-        .insert_resource(TimeUpdateStrategy::ManualDuration(Duration::from_secs_f64(
-            1.0 / HZ,
-        )))
+        .insert_resource(TimestepMode::Fixed { dt: (1.0 / HZ) as f32, substeps: 1 })
+        .insert_resource(TimeUpdateStrategy::ManualDuration(Duration::from_secs_f64(1.0 / HZ)))
         .insert_resource(ControllerChoice(controller.into()))
         .insert_resource(RoadChoice(terrain::RoadClass::C))
         .add_systems(Startup, (ground, car));
     let (mut sum, mut n) = (0.0, 0usize);
     for k in 0..(SECONDS * HZ) as usize {
         app.update();
-        let t = app
-            .world()
-            .get::<VehicleTelemetry>(app.world().resource::<Car>().0);
+        let t = app.world().get::<VehicleTelemetry>(app.world().resource::<Car>().0);
         if let Some(t) = t.filter(|t| t.w.is_finite() && k as f64 / HZ >= SETTLE_S) {
             sum += t.w;
             n += 1;

@@ -70,10 +70,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let series: Vec<Series> = MODELS
         .iter()
         .zip(&windows)
-        .map(|(m, points)| Series {
-            label: m.to_string(),
-            points,
-        })
+        .map(|(m, points)| Series { label: m.to_string(), points })
         .collect();
     if let Some(dir) = out.parent() {
         std::fs::create_dir_all(dir)?;

@@ -31,14 +31,8 @@ fn scenario(
     road: &str,
     sets: &[String],
 ) -> Result<Scenario, Box<dyn std::error::Error>> {
-    let sets = sets
-        .iter()
-        .map(|s| parse_set(s))
-        .collect::<Result<Vec<_>, _>>()?;
-    Ok(Scenario::load_with(
-        root.join(format!("assets/scenarios/{road}-paper-sim.toml")),
-        &sets,
-    )?)
+    let sets = sets.iter().map(|s| parse_set(s)).collect::<Result<Vec<_>, _>>()?;
+    Ok(Scenario::load_with(root.join(format!("assets/scenarios/{road}-paper-sim.toml")), &sets)?)
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -57,10 +51,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         };
         let p = honker::app::jobs::vehicle_params(&base)?;
         let passive = honker::app::jobs::w_mean(&base, "passive", "reference")?;
-        let cases: Vec<(&str, f64)> = CONTROLLERS
-            .iter()
-            .flat_map(|&c| RANGES_M.iter().map(move |&r| (c, r)))
-            .collect();
+        let cases: Vec<(&str, f64)> =
+            CONTROLLERS.iter().flat_map(|&c| RANGES_M.iter().map(move |&r| (c, r))).collect();
         let (runs, bound) = rayon::join(
             || {
                 cases
@@ -87,20 +79,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let bound = bound?.optimum_upper_w_mean;
         for (ci, c) in CONTROLLERS.iter().enumerate() {
             let runs = &runs[ci * RANGES_M.len()..(ci + 1) * RANGES_M.len()];
-            let cells: Vec<String> = runs
-                .iter()
-                .map(|w| format!("{w:.4} ({:.3})", w / passive))
-                .collect();
+            let cells: Vec<String> =
+                runs.iter().map(|w| format!("{w:.4} ({:.3})", w / passive)).collect();
             println!(
                 "| {road} | {c} | {passive:.4} | {} | {bound:.4} ({:.3}) |",
                 cells.join(" | "),
                 bound / passive
             );
-            let pts: Vec<(f64, f64)> = RANGES_M
-                .iter()
-                .zip(runs)
-                .map(|(&r, w)| (r, w / passive))
-                .collect();
+            let pts: Vec<(f64, f64)> =
+                RANGES_M.iter().zip(runs).map(|(&r, w)| (r, w / passive)).collect();
             lines.push((format!("{c}, {road}"), pts));
         }
         let flat = vec![(0.0, bound / passive), (10.0, bound / passive)];
@@ -109,10 +96,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     lines.push(("stock damper".to_string(), vec![(0.0, 1.0), (10.0, 1.0)]));
     let series: Vec<honker::app::plots::Series> = lines
         .iter()
-        .map(|(label, pts)| honker::app::plots::Series {
-            label: label.clone(),
-            points: pts,
-        })
+        .map(|(label, pts)| honker::app::plots::Series { label: label.clone(), points: pts })
         .collect();
     if let Some(dir) = out.parent() {
         std::fs::create_dir_all(dir)?;

@@ -21,10 +21,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut titles = Vec::new();
     let mut groups = Vec::new();
     let mut marks = Vec::new();
-    println!(
-        "| road | lag | {} | bound | active LQ |",
-        controllers.join(" | ")
-    );
+    println!("| road | lag | {} | bound | active LQ |", controllers.join(" | "));
     println!("|---|---|{}---|---|", "---|".repeat(controllers.len()));
     for road in ROADS {
         for lag in [true, false] {
@@ -45,10 +42,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             let b =
                 honker::app::bound::bound(&s, &p, &honker::app::bound::BoundOptions::default())?;
             let passive = runs[0];
-            let cells: Vec<String> = runs
-                .iter()
-                .map(|w| format!("{w:.4} ({:.2})", w / passive))
-                .collect();
+            let cells: Vec<String> =
+                runs.iter().map(|w| format!("{w:.4} ({:.2})", w / passive)).collect();
             println!(
                 "| {road} | {} | {} | {:.4} ({:.2}) | {:.4} ({:.2}) |",
                 if lag { "on" } else { "off" },

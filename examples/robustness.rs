@@ -21,35 +21,17 @@ const CONTROLLERS: [&str; 5] = ["wheel-load", "skyhook", "hybrid", "clipped-lq",
 
 /// A departure: its `[plant]` key, the axis label, the values swept.
 const DEPARTURES: [(&str, &str, &[f64]); 4] = [
-    (
-        "command_delay_s",
-        "sensing-to-command delay [ms]",
-        &[0.0, 0.005, 0.01, 0.02, 0.03, 0.04],
-    ),
-    (
-        "body_mass_scale",
-        "body mass / design value",
-        &[0.8, 0.9, 1.0, 1.1, 1.2],
-    ),
-    (
-        "tyre_rate_scale",
-        "tyre rate / design value",
-        &[0.8, 0.9, 1.0, 1.1, 1.2],
-    ),
-    (
-        "damper_force_scale",
-        "damper force / its law's",
-        &[0.8, 0.9, 1.0, 1.1, 1.2],
-    ),
+    ("command_delay_s", "sensing-to-command delay [ms]", &[0.0, 0.005, 0.01, 0.02, 0.03, 0.04]),
+    ("body_mass_scale", "body mass / design value", &[0.8, 0.9, 1.0, 1.1, 1.2]),
+    ("tyre_rate_scale", "tyre rate / design value", &[0.8, 0.9, 1.0, 1.1, 1.2]),
+    ("damper_force_scale", "damper force / its law's", &[0.8, 0.9, 1.0, 1.1, 1.2]),
 ];
 
 fn w_mean(root: &Path, road: &str, key: &str, v: f64, controller: &str) -> f64 {
     let sets = [parse_set(&format!("plant.{key}={v:?}")).expect("a key")];
-    let s = Scenario::load_with(
-        root.join(format!("assets/scenarios/{road}-paper-sim.toml")),
-        &sets,
-    )
-    .expect("the road's scenario");
+    let s =
+        Scenario::load_with(root.join(format!("assets/scenarios/{road}-paper-sim.toml")), &sets)
+            .expect("the road's scenario");
     honker::app::jobs::summary(&s, controller, "reference")
         .map(|r| r.ride.w_mean)
         .unwrap_or(f64::NAN)
@@ -81,15 +63,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             })
             .collect();
         for (v, row) in values.iter().zip(&cells) {
-            let shown = if key == "command_delay_s" {
-                v * 1e3
-            } else {
-                *v
-            };
-            let text: Vec<String> = row
-                .iter()
-                .map(|x| format!("{:.3} / {:.3} / {:.3}", x[0], x[1], x[2]))
-                .collect();
+            let shown = if key == "command_delay_s" { v * 1e3 } else { *v };
+            let text: Vec<String> =
+                row.iter().map(|x| format!("{:.3} / {:.3} / {:.3}", x[0], x[1], x[2])).collect();
             println!("| {shown} | {} |", text.join(" | "));
         }
         let series: Vec<(String, Vec<(f64, f64)>)> = CONTROLLERS
@@ -100,11 +76,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     .iter()
                     .zip(&cells)
                     .map(|(v, row)| {
-                        let x = if key == "command_delay_s" {
-                            v * 1e3
-                        } else {
-                            *v
-                        };
+                        let x = if key == "command_delay_s" { v * 1e3 } else { *v };
                         (x, row[ci].iter().sum::<f64>() / 3.0)
                     })
                     .collect();
@@ -126,15 +98,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .map(|(p, flat)| {
             let mut g: Vec<honker::app::plots::Series> = p
                 .iter()
-                .map(|(l, pts)| honker::app::plots::Series {
-                    label: l.clone(),
-                    points: pts,
-                })
+                .map(|(l, pts)| honker::app::plots::Series { label: l.clone(), points: pts })
                 .collect();
-            g.push(honker::app::plots::Series {
-                label: "passive".into(),
-                points: flat,
-            });
+            g.push(honker::app::plots::Series { label: "passive".into(), points: flat });
             g
         })
         .collect();

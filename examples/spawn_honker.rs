@@ -32,13 +32,9 @@ fn world(mut commands: Commands) {
             Transform::from_xyz(x, 0.0, z).with_rotation(Quat::from_rotation_z(0.03)),
         ));
     }
-    let honker = UrdfVehicle::honker()
-        .with_controller("wheel-load")
-        .with_velocity(Vec3::X * 5.0);
+    let honker = UrdfVehicle::honker().with_controller("wheel-load").with_velocity(Vec3::X * 5.0);
     let pose = Transform::from_xyz(0.0, honker.static_ride_height_m(), 0.0);
-    let spawned = commands
-        .spawn_urdf_vehicle(&honker, pose)
-        .expect("the shipped URDF spawns");
+    let spawned = commands.spawn_urdf_vehicle(&honker, pose).expect("the shipped URDF spawns");
     commands.insert_resource(Honker(spawned.vehicle));
 }
 
@@ -49,13 +45,8 @@ fn main() {
         .add_plugins(RapierPhysicsPlugin::<NoUserData>::default().in_fixed_schedule())
         .add_plugins(MrdPlugin::default())
         .insert_resource(Time::<Fixed>::from_hz(HZ))
-        .insert_resource(TimestepMode::Fixed {
-            dt: (1.0 / HZ) as f32,
-            substeps: 1,
-        })
-        .insert_resource(TimeUpdateStrategy::ManualDuration(Duration::from_secs_f64(
-            1.0 / HZ,
-        )))
+        .insert_resource(TimestepMode::Fixed { dt: (1.0 / HZ) as f32, substeps: 1 })
+        .insert_resource(TimeUpdateStrategy::ManualDuration(Duration::from_secs_f64(1.0 / HZ)))
         .add_systems(Startup, world);
     let (mut sum, mut n, mut peak, mut current) = (0.0, 0, 0.0f64, 0.0f64);
     for _ in 0..(8.0 * HZ) as usize {

@@ -72,21 +72,13 @@ mod tests {
                 unsafe {
                     let mut p = a.alloc(layout);
                     assert!(!p.is_null(), "no block of {size} bytes aligned to {align}");
-                    assert_eq!(
-                        p as usize % align,
-                        0,
-                        "{size} bytes at {p:?}, align {align}"
-                    );
+                    assert_eq!(p as usize % align, 0, "{size} bytes at {p:?}, align {align}");
                     for k in 0..size {
                         *p.add(k) = pattern(k);
                     }
                     for new_size in [size * 3, size.div_ceil(2)] {
                         let q = a.realloc(p, layout, new_size);
-                        assert_eq!(
-                            q as usize % align,
-                            0,
-                            "realloc to {new_size}, align {align}"
-                        );
+                        assert_eq!(q as usize % align, 0, "realloc to {new_size}, align {align}");
                         let kept = size.min(new_size);
                         let bad = (0..kept).find(|&k| *q.add(k) != pattern(k));
                         assert_eq!(bad, None, "a byte changed in realloc {size} -> {new_size}");
@@ -100,10 +92,7 @@ mod tests {
                     a.dealloc(p, layout);
                     let z = a.alloc_zeroed(layout);
                     assert_eq!(z as usize % align, 0, "alloc_zeroed, align {align}");
-                    assert!(
-                        (0..size).all(|k| *z.add(k) == 0),
-                        "alloc_zeroed: non-zero bytes"
-                    );
+                    assert!((0..size).all(|k| *z.add(k) == 0), "alloc_zeroed: non-zero bytes");
                     a.dealloc(z, layout);
                 }
             }

@@ -258,16 +258,11 @@ fn parse_set_arg(s: &str) -> Result<(String, toml::Value), String> {
 }
 
 fn parse_shard(s: &str) -> Result<(usize, usize), honker::Error> {
-    let bad = || {
-        honker::Error::Usage(format!(
-            "--shard: expected I/N with 1 <= I <= N, found `{s}`"
-        ))
-    };
+    let bad =
+        || honker::Error::Usage(format!("--shard: expected I/N with 1 <= I <= N, found `{s}`"));
     let (i, n) = s.split_once('/').ok_or_else(bad)?;
-    let (i, n): (usize, usize) = (
-        i.trim().parse().map_err(|_| bad())?,
-        n.trim().parse().map_err(|_| bad())?,
-    );
+    let (i, n): (usize, usize) =
+        (i.trim().parse().map_err(|_| bad())?, n.trim().parse().map_err(|_| bad())?);
     if i == 0 || n == 0 || i > n {
         return Err(bad());
     }
@@ -310,16 +305,8 @@ fn main() -> ExitCode {
         eprintln!("error: {e}");
         return ExitCode::from(2);
     }
-    let result = match cli.command.unwrap_or(Command::Paper {
-        out: PathBuf::from("out"),
-    }) {
-        Command::Ci {
-            suite,
-            baseline,
-            junit,
-            summary,
-            update_baseline,
-        } => {
+    let result = match cli.command.unwrap_or(Command::Paper { out: PathBuf::from("out") }) {
+        Command::Ci { suite, baseline, junit, summary, update_baseline } => {
             // A suite's verdict is its exit code: 0 all pass, 1 a gate failed, 2 bad input.
             return match honker::app::ci::main(
                 &suite,
@@ -368,52 +355,21 @@ fn dispatch(command: Command) -> Result<(), honker::Error> {
                 off: no_timeseries,
                 progress: true,
             };
-            run(
-                &scenario,
-                &set,
-                &controller,
-                commands.as_deref(),
-                &model,
-                &out,
-                &ts,
-            )
+            run(&scenario, &set, &controller, commands.as_deref(), &model, &out, &ts)
         }
         Command::Terrain(args) => terrain_cmd::terrain(&args),
-        Command::Sweep {
-            merge: Some(SweepCommand::Merge { dirs, out }),
-            ..
-        } => honker::input::sweep::merge(&dirs, &out)
-            .map(|n| println!("merged {n} runs into {}/runs.csv", out.display())),
-        Command::Sweep {
-            merge: None,
-            file,
-            out,
-            shard,
-            threads,
-            timeseries,
-        } => sweep(file, out, shard, threads, timeseries),
+        Command::Sweep { merge: Some(SweepCommand::Merge { dirs, out }), .. } => {
+            honker::input::sweep::merge(&dirs, &out)
+                .map(|n| println!("merged {n} runs into {}/runs.csv", out.display()))
+        }
+        Command::Sweep { merge: None, file, out, shard, threads, timeseries } => {
+            sweep(file, out, shard, threads, timeseries)
+        }
         Command::Ci { .. } => unreachable!("main runs suites itself"),
-        Command::Tune {
-            file,
-            out,
-            objective,
-            threads,
-        } => tune(&file, &out, &objective, threads),
-        Command::Bound {
-            scenario,
-            out,
-            set,
-            block_ms,
-            iterations,
-            start,
-        } => bound(
-            &scenario,
-            &set,
-            block_ms,
-            iterations,
-            start.as_deref(),
-            &out,
-        ),
+        Command::Tune { file, out, objective, threads } => tune(&file, &out, &objective, threads),
+        Command::Bound { scenario, out, set, block_ms, iterations, start } => {
+            bound(&scenario, &set, block_ms, iterations, start.as_deref(), &out)
+        }
         Command::Compare {
             scenario,
             controllers,
@@ -458,11 +414,7 @@ fn bound(
         )),
         None => None,
     };
-    let opts = honker::app::bound::BoundOptions {
-        block_s: block_ms * 1e-3,
-        iterations,
-        start,
-    };
+    let opts = honker::app::bound::BoundOptions { block_s: block_ms * 1e-3, iterations, start };
     jobs::bound(&load_with_set(scenario, set)?, &opts, out)
 }
 
@@ -486,11 +438,7 @@ fn run(
         let series = mrd::control::CommandSeries::load(path)?;
         s.commands = Some(std::sync::Arc::new(series));
     }
-    let opts = jobs::RunOptions {
-        out: Some(out),
-        timeseries: ts.clone(),
-        ..Default::default()
-    };
+    let opts = jobs::RunOptions { out: Some(out), timeseries: ts.clone(), ..Default::default() };
     let summary = jobs::run(&s, controller, model, opts)?;
     jobs::print_table(std::slice::from_ref(&summary));
     let series = match (ts.off, &ts.path) {

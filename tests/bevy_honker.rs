@@ -17,12 +17,8 @@ use mrd::bevy::{
 use mrd::suspension::SensorNoise;
 
 fn scenario(name: &str) -> Scenario {
-    Scenario::load(
-        Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("assets/scenarios")
-            .join(name),
-    )
-    .unwrap()
+    Scenario::load(Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenarios").join(name))
+        .unwrap()
 }
 
 fn run(s: &Scenario, controller: &str, model: &str, mem: Option<&mut MemoryRecorder>) -> f64 {
@@ -30,10 +26,7 @@ fn run(s: &Scenario, controller: &str, model: &str, mem: Option<&mut MemoryRecor
         s,
         controller,
         model,
-        honker::app::jobs::RunOptions {
-            memory: mem,
-            ..Default::default()
-        },
+        honker::app::jobs::RunOptions { memory: mem, ..Default::default() },
     )
     .unwrap()
     .ride
@@ -49,10 +42,8 @@ fn run(s: &Scenario, controller: &str, model: &str, mem: Option<&mut MemoryRecor
 fn the_bevy_honker_agrees_with_the_reference_model() {
     let mut offroad = scenario("offroad-1.toml");
     offroad.duration_s = 30.0;
-    for (s, tolerances) in [
-        (scenario("paper.toml"), [0.008, 0.0015]),
-        (offroad, [0.0035, 0.0015]),
-    ] {
+    for (s, tolerances) in [(scenario("paper.toml"), [0.008, 0.0015]), (offroad, [0.0035, 0.0015])]
+    {
         for (c, tolerance) in ["passive", "wheel-load"].into_iter().zip(tolerances) {
             let reference = run(&s, c, "reference", None);
             let bevy = run(&s, c, "bevy", None);
@@ -84,11 +75,7 @@ fn two_bevy_runs_give_the_same_time_series_bit_for_bit() {
     for c in ["wheel-load", "clipped-lq"] {
         let (a, b) = (rows(c), rows(c));
         assert_eq!(a.len(), b.len());
-        assert!(
-            a.len() as f64 > 0.99 * s.duration_s / s.dt_s,
-            "{} rows",
-            a.len()
-        );
+        assert!(a.len() as f64 > 0.99 * s.duration_s / s.dt_s, "{} rows", a.len());
         for (ra, rb) in a.iter().zip(&b) {
             let bits = |r: &honker::model::sim::Row| {
                 let mut v = vec![r.w.to_bits(), r.w_hat.to_bits()];
@@ -138,11 +125,7 @@ fn the_spawned_honker_stands_at_its_static_wheel_loads() {
             want[i]
         );
     }
-    let t = m
-        .app
-        .world()
-        .get::<VehicleTelemetry>(m.vehicle.vehicle)
-        .unwrap();
+    let t = m.app.world().get::<VehicleTelemetry>(m.vehicle.vehicle).unwrap();
     assert!(t.w < 2e-3, "W standing still: {}", t.w);
 }
 
@@ -160,19 +143,13 @@ fn urdf_honkers_keep_the_plugins_contract() {
     let h = spec.static_ride_height_m();
     // Two Honkers side by side, one with a seat accelerometer that fails after 0.5 s; both dropped
     // from 5 cm to move the suspension.
-    let a = world
-        .spawn_urdf_vehicle(&spec, Transform::from_xyz(0.0, h + 0.05, -3.0))
-        .unwrap();
-    let b = world
-        .spawn_urdf_vehicle(&spec, Transform::from_xyz(0.0, h + 0.05, 3.0))
-        .unwrap();
-    world
-        .entity_mut(b.vehicle)
-        .insert(mrd::bevy::VehicleSensorNoise(SensorNoise {
-            fault_corner: Some(1),
-            fault_from_s: 0.5,
-            ..Default::default()
-        }));
+    let a = world.spawn_urdf_vehicle(&spec, Transform::from_xyz(0.0, h + 0.05, -3.0)).unwrap();
+    let b = world.spawn_urdf_vehicle(&spec, Transform::from_xyz(0.0, h + 0.05, 3.0)).unwrap();
+    world.entity_mut(b.vehicle).insert(mrd::bevy::VehicleSensorNoise(SensorNoise {
+        fault_corner: Some(1),
+        fault_from_s: 0.5,
+        ..Default::default()
+    }));
     let user = Vec3::new(0.0, 0.0, 50.0);
     let body = a.links["body"];
     let mut checked = 0;
@@ -185,10 +162,7 @@ fn urdf_honkers_keep_the_plugins_contract() {
         } else if k > 10 {
             let share = *w.get::<MrdForceShare>(body).unwrap();
             let mine = w.get::<ExternalForce>(body).unwrap().force - share.force();
-            assert!(
-                (mine - user).length() < 1e-2,
-                "tick {k}: the user's force became {mine:?}"
-            );
+            assert!((mine - user).length() < 1e-2, "tick {k}: the user's force became {mine:?}");
         }
         let mut q = w.query::<&CornerState>();
         for st in q.iter(w) {
@@ -198,16 +172,8 @@ fn urdf_honkers_keep_the_plugins_contract() {
         }
     }
     assert!(checked >= 8 * 1400, "{checked} corner-ticks");
-    let ta = app
-        .world()
-        .get::<VehicleTelemetry>(a.vehicle)
-        .unwrap()
-        .clone();
-    let tb = app
-        .world()
-        .get::<VehicleTelemetry>(b.vehicle)
-        .unwrap()
-        .clone();
+    let ta = app.world().get::<VehicleTelemetry>(a.vehicle).unwrap().clone();
+    let tb = app.world().get::<VehicleTelemetry>(b.vehicle).unwrap().clone();
     assert_eq!(ta.faults, [0; 4], "healthy Honker faulted: {ta:?}");
     assert!(
         // the effective current decays to the fail-safe 0 A through the coil lag
@@ -225,13 +191,8 @@ fn a_urdf_the_spawner_cannot_build_is_one_line_naming_the_joint() {
     );
     let urdf = honker::input::urdf::HonkerUrdf::parse("bad.urdf", &text);
     // The loader itself refuses a spin joint that is not continuous, naming the joint.
-    let e = urdf
-        .expect_err("a planar spin joint is refused")
-        .to_string();
-    assert!(
-        e.starts_with("bad.urdf: <joint name=\"wheel_fl_spin\">") && !e.contains('\n'),
-        "{e}"
-    );
+    let e = urdf.expect_err("a planar spin joint is refused").to_string();
+    assert!(e.starts_with("bad.urdf: <joint name=\"wheel_fl_spin\">") && !e.contains('\n'), "{e}");
     // A joint after a massless carrier with an offset cannot be one rapier joint.
     let text = honker::input::urdf::HONKER_URDF.replacen(
         r#"<joint name="front_suspension_roll" type="revolute">
@@ -287,12 +248,8 @@ fn a_vehicle_with_other_names_spawns_and_moves_as_the_honker() {
     let b = UrdfVehicle::new(renamed).with_controller("wheel-load");
     let h = a.static_ride_height_m();
     assert_eq!(h, b.static_ride_height_m());
-    let va = world
-        .spawn_urdf_vehicle(&a, Transform::from_xyz(0.0, h + 0.05, -3.0))
-        .unwrap();
-    let vb = world
-        .spawn_urdf_vehicle(&b, Transform::from_xyz(0.0, h + 0.05, 3.0))
-        .unwrap();
+    let va = world.spawn_urdf_vehicle(&a, Transform::from_xyz(0.0, h + 0.05, -3.0)).unwrap();
+    let vb = world.spawn_urdf_vehicle(&b, Transform::from_xyz(0.0, h + 0.05, 3.0)).unwrap();
     assert!(vb.links.contains_key("rahmen") && vb.links.contains_key("rad_vl"));
     for _ in 0..1000 {
         app.update();
@@ -323,12 +280,7 @@ fn many_steps_at_once_are_all_taken() {
     let ctrl = honker::app::jobs::make_controller("passive", &s, &p).unwrap();
     let mut m = BevyHonker::new(&s, ctrl, false).unwrap();
     let x = |m: &BevyHonker| {
-        m.app
-            .world()
-            .get::<Transform>(m.vehicle.links["body"])
-            .unwrap()
-            .translation
-            .x as f64
+        m.app.world().get::<Transform>(m.vehicle.links["body"]).unwrap().translation.x as f64
     };
     let x0 = x(&m);
     // 10 s in one call: forty times the virtual clock's 0.25 s an update.

@@ -5,14 +5,10 @@ use std::path::{Path, PathBuf};
 mod common;
 use common::{expect_one_line_error, honker};
 
-const OFFROAD_1: &str = concat!(
-    env!("CARGO_MANIFEST_DIR"),
-    "/assets/scenarios/offroad-1-paper-sim.toml"
-);
-const CLASS_C: &str = concat!(
-    env!("CARGO_MANIFEST_DIR"),
-    "/assets/scenarios/class-c-60kmh-paper-sim.toml"
-);
+const OFFROAD_1: &str =
+    concat!(env!("CARGO_MANIFEST_DIR"), "/assets/scenarios/offroad-1-paper-sim.toml");
+const CLASS_C: &str =
+    concat!(env!("CARGO_MANIFEST_DIR"), "/assets/scenarios/class-c-60kmh-paper-sim.toml");
 
 fn tmp(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("honker-bound-{}-{name}", std::process::id()));
@@ -23,11 +19,7 @@ fn tmp(name: &str) -> PathBuf {
 
 fn run_ok(args: &[&str]) -> String {
     let out = honker().args(args).output().expect("honker runs");
-    assert!(
-        out.status.success(),
-        "honker {args:?}: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert!(out.status.success(), "honker {args:?}: {}", String::from_utf8_lossy(&out.stderr));
     String::from_utf8_lossy(&out.stdout).into_owned()
 }
 
@@ -38,15 +30,8 @@ fn json(path: &Path) -> serde_json::Value {
 /// `honker bound` on `scenario` with `sets`, `iterations` from each start: its bound.json.
 fn bound(dir: &Path, scenario: &str, sets: &[&str], iterations: usize) -> serde_json::Value {
     let it = iterations.to_string();
-    let mut args = vec![
-        "bound",
-        "--scenario",
-        scenario,
-        "--out",
-        dir.to_str().unwrap(),
-        "--iterations",
-        &it,
-    ];
+    let mut args =
+        vec!["bound", "--scenario", scenario, "--out", dir.to_str().unwrap(), "--iterations", &it];
     for s in sets {
         args.extend(["--set", s]);
     }
@@ -93,22 +78,14 @@ fn the_bound_replays_stays_admissible_and_beats_every_controller() {
         OFFROAD_1,
         &sets,
         "replay",
-        &[
-            "--commands",
-            commands.to_str().unwrap(),
-            "--timeseries",
-            ts.to_str().unwrap(),
-        ],
+        &["--commands", commands.to_str().unwrap(), "--timeseries", ts.to_str().unwrap()],
     );
     assert!(
         (w_replay - w_bound).abs() <= 1e-9 * w_bound,
         "replayed W {w_replay}, the bound's {w_bound}"
     );
     for st in b["starts"].as_array().unwrap() {
-        let (w0, w1) = (
-            st["w_mean_start"].as_f64().unwrap(),
-            st["w_mean"].as_f64().unwrap(),
-        );
+        let (w0, w1) = (st["w_mean_start"].as_f64().unwrap(), st["w_mean"].as_f64().unwrap());
         assert!(w1 < w0, "no improvement from a start: {st}");
     }
     let text = std::fs::read_to_string(&commands).unwrap();
@@ -132,21 +109,14 @@ fn the_bound_replays_stays_admissible_and_beats_every_controller() {
             let v: f64 = rec[v_col[i]].parse().unwrap();
             let f: f64 = rec[f_col[i]].parse().unwrap();
             // paper-sim: rebound 1107..66 450 N s/m, compression 221.4..13 290 N s/m
-            let (lo, hi) = if v >= 0.0 {
-                (1107.0 * v, 66_450.0 * v)
-            } else {
-                (13_290.0 * v, 221.4 * v)
-            };
+            let (lo, hi) =
+                if v >= 0.0 { (1107.0 * v, 66_450.0 * v) } else { (13_290.0 * v, 221.4 * v) };
             let tol = 1e-9 * hi.abs().max(1e-9);
             assert!(
                 f >= lo - tol && f <= hi + tol,
                 "corner {i}: force {f} N outside the allowed set [{lo}, {hi}] at v {v} m/s"
             );
-            assert!(
-                f * v >= -1e-12,
-                "corner {i}: power {} W into the vehicle",
-                -f * v
-            );
+            assert!(f * v >= -1e-12, "corner {i}: power {} W into the vehicle", -f * v);
         }
         rows += 1;
     }
@@ -178,12 +148,7 @@ fn the_bound_on_the_compared_windows() {
     let d = tmp("windows");
     for (name, scenario, sets, pinned) in [
         ("offroad-1, lag", OFFROAD_1, &["duration_s=22.0"][..], 0.610),
-        (
-            "offroad-1, no lag",
-            OFFROAD_1,
-            &["duration_s=22.0", "dampers.lag=false"][..],
-            0.568,
-        ),
+        ("offroad-1, no lag", OFFROAD_1, &["duration_s=22.0", "dampers.lag=false"][..], 0.568),
         ("class C", CLASS_C, &["duration_s=12.0"][..], 0.667),
     ] {
         let dir = d.join(name.replace([' ', ','], ""));
@@ -196,10 +161,7 @@ fn the_bound_on_the_compared_windows() {
             (ratio / pinned - 1.0).abs() <= 0.01,
             "{name}: the bound {w:.5} is {ratio:.4} x passive {passive:.5}; pinned at {pinned} (1 %)"
         );
-        assert!(
-            w < lq,
-            "{name}: the bound {w} is not below clipped-lq's {lq}"
-        );
+        assert!(w < lq, "{name}: the bound {w} is not below clipped-lq's {lq}");
     }
 }
 
@@ -212,30 +174,14 @@ fn bad_bound_and_replay_input_is_refused_in_one_line() {
     for it in ["0", "1000000"] {
         expect_one_line_error(
             it,
-            &[
-                "bound",
-                "--scenario",
-                OFFROAD_1,
-                "--out",
-                out,
-                "--iterations",
-                it,
-            ],
+            &["bound", "--scenario", OFFROAD_1, "--out", out, "--iterations", it],
             &["--iterations"],
         );
     }
     for (tag, ms, needle) in [("zero", "0", "--block-ms"), ("nan", "NaN", "--block-ms")] {
         expect_one_line_error(
             tag,
-            &[
-                "bound",
-                "--scenario",
-                OFFROAD_1,
-                "--out",
-                out,
-                "--block-ms",
-                ms,
-            ],
+            &["bound", "--scenario", OFFROAD_1, "--out", out, "--block-ms", ms],
             &[needle],
         );
     }
@@ -245,44 +191,20 @@ fn bad_bound_and_replay_input_is_refused_in_one_line() {
             "duration_s=3600",
             &["offroad-1-paper-sim.toml", "`duration_s`", "at most"][..],
         ),
-        (
-            "hysteresis",
-            "dampers.front=\"spencer-bouc-wen\"",
-            &["`dampers`", "hysteresis"][..],
-        ),
-        (
-            "a delay",
-            "plant.command_delay_s=0.02",
-            &["`plant.command_delay_s`"][..],
-        ),
+        ("hysteresis", "dampers.front=\"spencer-bouc-wen\"", &["`dampers`", "hysteresis"][..]),
+        ("a delay", "plant.command_delay_s=0.02", &["`plant.command_delay_s`"][..]),
     ] {
         let args = ["bound", "--scenario", OFFROAD_1, "--out", out, "--set", set];
         expect_one_line_error(tag, &args, needles);
     }
     expect_one_line_error(
         "a bad start",
-        &[
-            "bound",
-            "--scenario",
-            OFFROAD_1,
-            "--out",
-            out,
-            "--start",
-            "/nonexistent/c.csv",
-        ],
+        &["bound", "--scenario", OFFROAD_1, "--out", out, "--start", "/nonexistent/c.csv"],
         &["/nonexistent/c.csv"],
     );
     expect_one_line_error(
         "replay without a file",
-        &[
-            "run",
-            "--scenario",
-            OFFROAD_1,
-            "--controller",
-            "replay",
-            "--out",
-            out,
-        ],
+        &["run", "--scenario", OFFROAD_1, "--controller", "replay", "--out", out],
         &["--commands"],
     );
     let bad = d.join("bad.csv");

@@ -16,10 +16,7 @@ fn suite_text() -> String {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     std::fs::read_to_string(root.join("assets/ci/suite.toml"))
         .unwrap()
-        .replace(
-            "\"../scenarios/",
-            &format!("\"{}/assets/scenarios/", root.display()),
-        )
+        .replace("\"../scenarios/", &format!("\"{}/assets/scenarios/", root.display()))
 }
 
 fn ci(args: &[&str]) -> (i32, String, String) {
@@ -54,13 +51,8 @@ fn the_suite_passes_against_its_own_baseline_and_a_worse_controller_fails_its_ca
     assert_eq!(code, 0, "{out}{err}");
     let x = std::fs::read_to_string(&junit).unwrap();
     assert_eq!(x.matches("<testcase ").count(), 6, "{x}");
-    assert!(
-        x.contains("failures=\"0\"") && !x.contains("<failure"),
-        "{x}"
-    );
-    assert!(std::fs::read_to_string(&summary)
-        .unwrap()
-        .contains("| paper-wheel-load | pass |"));
+    assert!(x.contains("failures=\"0\"") && !x.contains("<failure"), "{x}");
+    assert!(std::fs::read_to_string(&summary).unwrap().contains("| paper-wheel-load | pass |"));
 
     // the paper case's controller at 2 A instead of the wheel-load law
     let worse = suite_text();
@@ -95,44 +87,21 @@ fn bad_input_exits_2_before_running() {
     let d = tmp("bad");
     let base = d.join("none");
     let b = base.to_str().unwrap();
+    let edit = |from: &str, to: &str| suite_text().replace(from, to);
+    let passive = "controller = \"passive\"";
     for (tag, text, needle) in [
         ("no baseline", suite_text(), "--update-baseline"),
+        ("metric", edit("a_w_mps2 =", "comfort ="), "unknown metric `comfort`"),
+        ("wall time", edit("a_w_mps2 =", "wall_s ="), "never gated"),
+        ("key", edit(passive, "controler = \"passive\""), "controler"),
+        ("controller", edit(passive, "controller = \"bogus\""), "bogus"),
+        ("tolerance", edit("relative = 0.03", "relative = -1.0"), ">= 0"),
+        // no run has fewer than zero faults: a gate every case would fail
+        ("bound", edit("faults = { max = 0 }", "faults = { max = -1 }"), "`gate.faults`"),
+        // one baseline file for two cases
         (
-            "metric",
-            suite_text().replace("a_w_mps2 =", "comfort ="),
-            "unknown metric `comfort`",
-        ),
-        (
-            "wall time",
-            suite_text().replace("a_w_mps2 =", "wall_s ="),
-            "never gated",
-        ),
-        (
-            "key",
-            suite_text().replace("controller = \"passive\"", "controler = \"passive\""),
-            "controler",
-        ),
-        (
-            "controller",
-            suite_text().replace("controller = \"passive\"", "controller = \"bogus\""),
-            "bogus",
-        ),
-        (
-            "tolerance",
-            suite_text().replace("relative = 0.03", "relative = -1.0"),
-            ">= 0",
-        ),
-        (
-            // no run has fewer than zero faults: a gate every case would fail
-            "bound",
-            suite_text().replace("faults = { max = 0 }", "faults = { max = -1 }"),
-            "`gate.faults`",
-        ),
-        (
-            // one baseline file for two cases
             "same file",
-            suite_text()
-                .replace("name = \"paper-passive\"", "name = \"paper-wheel/load\"")
+            edit("name = \"paper-passive\"", "name = \"paper-wheel/load\"")
                 .replace("name = \"paper-wheel-load\"", "name = \"paper-wheel_load\""),
             "share the baseline file",
         ),
@@ -141,10 +110,7 @@ fn bad_input_exits_2_before_running() {
         std::fs::write(&f, text).unwrap();
         let (code, out, err) = ci(&[f.to_str().unwrap(), "--baseline", b]);
         assert_eq!(code, 2, "{tag}: {out}{err}");
-        assert!(
-            err.contains(needle) && err.trim_end().lines().count() == 1,
-            "{tag}: {err}"
-        );
+        assert!(err.contains(needle) && err.trim_end().lines().count() == 1, "{tag}: {err}");
         assert!(!base.exists(), "{tag}: wrote a baseline");
     }
 }

@@ -60,10 +60,7 @@ fn bad_scenarios_get_one_line_errors_naming_file_and_key() {
     expect_error(
         &d,
         "phase.toml",
-        &GOOD.replace(
-            "[0.0, 3.14159265, -1.5707963, 1.5707963]",
-            "[0.0, 3.14, 1.57]",
-        ),
+        &GOOD.replace("[0.0, 3.14159265, -1.5707963, 1.5707963]", "[0.0, 3.14, 1.57]"),
         &[],
         &["phase.toml", "`excitation.phase_rad`", "found 3"],
     );
@@ -74,13 +71,7 @@ fn bad_scenarios_get_one_line_errors_naming_file_and_key() {
         &["--controller", "clairvoyant"],
         &["--controller", "clairvoyant", "wheel-load"],
     );
-    expect_error(
-        &d,
-        "model.toml",
-        GOOD,
-        &["--model", "abacus"],
-        &["--model", "abacus"],
-    );
+    expect_error(&d, "model.toml", GOOD, &["--model", "abacus"], &["--model", "abacus"]);
     expect_error(
         &d,
         "damper.toml",
@@ -95,17 +86,8 @@ fn bad_scenarios_get_one_line_errors_naming_file_and_key() {
         &[],
         &["kind.toml", "`excitation.kind`"],
     );
-    expect_error(
-        &d,
-        "syntax.toml",
-        "duration_s = = 3",
-        &[],
-        &["syntax.toml", "line 1"],
-    );
-    let out = honker()
-        .args(["run", "--scenario", "/no/such/scenario.toml"])
-        .output()
-        .unwrap();
+    expect_error(&d, "syntax.toml", "duration_s = = 3", &[], &["syntax.toml", "line 1"]);
+    let out = honker().args(["run", "--scenario", "/no/such/scenario.toml"]).output().unwrap();
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("/no/such/scenario.toml"));
 }
@@ -151,10 +133,7 @@ fn run_writes_summary_and_time_series() {
         "model",
         "version",
     ] {
-        assert!(
-            summary.get(key).is_some(),
-            "summary.json lacks {key}: {summary}"
-        );
+        assert!(summary.get(key).is_some(), "summary.json lacks {key}: {summary}");
     }
     assert_eq!(summary["steps"], 6000, "{summary}");
     assert_eq!(summary["controller"], "wheel-load");
@@ -164,13 +143,8 @@ fn run_writes_summary_and_time_series() {
     let csv = std::fs::read_to_string(out_dir.join("timeseries.csv")).unwrap();
     let mut lines = csv.lines();
     let header = lines.next().unwrap();
-    for col in [
-        "t_s", "w", "w_hat", "dn_fl_n", "v_rr_mps", "f_fr_n", "i_rl_a",
-    ] {
-        assert!(
-            header.split(',').any(|h| h == col),
-            "CSV header lacks {col}: {header}"
-        );
+    for col in ["t_s", "w", "w_hat", "dn_fl_n", "v_rr_mps", "f_fr_n", "i_rl_a"] {
+        assert!(header.split(',').any(|h| h == col), "CSV header lacks {col}: {header}");
     }
     assert_eq!(lines.count(), 6000, "CSV rows");
 }
@@ -193,22 +167,13 @@ fn compare_draws_every_controller() {
         .output()
         .unwrap();
     let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     for c in ["passive", "skyhook", "wheel-load"] {
         assert!(stdout.contains(c), "table lacks {c}: {stdout}");
-        assert!(
-            out_dir.join(c).join("summary.json").exists(),
-            "{c}/summary.json missing"
-        );
+        assert!(out_dir.join(c).join("summary.json").exists(), "{c}/summary.json missing");
     }
     for f in ["w.png", "w.svg", "currents.png", "currents.svg"] {
-        let len = std::fs::metadata(out_dir.join(f))
-            .map(|m| m.len())
-            .unwrap_or(0);
+        let len = std::fs::metadata(out_dir.join(f)).map(|m| m.len()).unwrap_or(0);
         assert!(len > 5000, "{f}: {len} bytes");
     }
 }
@@ -259,11 +224,7 @@ fn on_threads(threads: &str, args: &[&[&str]], out_dir: &Path) {
         .args(["--out", out_dir.to_str().unwrap()])
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{threads} threads: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert!(out.status.success(), "{threads} threads: {}", String::from_utf8_lossy(&out.stderr));
 }
 
 /// `compare` runs its controllers, the stock damper and the bound side by side on the thread
@@ -319,10 +280,7 @@ fn bound_on_two_threads_writes_what_one_writes() {
     };
     let one = write("1");
     assert!(one.0.contains("\"optimum_upper_w_mean\""), "{}", one.0);
-    assert!(
-        write("2") == one,
-        "bound.json or commands.csv on two threads"
-    );
+    assert!(write("2") == one, "bound.json or commands.csv on two threads");
 }
 
 /// Numbers above their physical range, and runs too long to finish, are refused before any work
@@ -335,30 +293,13 @@ fn out_of_range_numbers_exit_2_before_any_output() {
         ("duration_s=1e12", "duration_s"),
         ("dt_s=1e-300", "dt_s"),
         ("excitation.amplitude_m=1e300", "excitation.amplitude_m"),
-        (
-            "controller.passive_c_nspm=1e300",
-            "controller.passive_c_nspm",
-        ),
+        ("controller.passive_c_nspm=1e300", "controller.passive_c_nspm"),
         ("sensors.noise_accel_mps2=1e300", "sensors.noise_accel_mps2"),
-        (
-            "sensors.noise_velocity_mps=inf",
-            "sensors.noise_velocity_mps",
-        ),
-        (
-            "rapier.solver_iterations=1000000000",
-            "rapier.solver_iterations",
-        ),
+        ("sensors.noise_velocity_mps=inf", "sensors.noise_velocity_mps"),
+        ("rapier.solver_iterations=1000000000", "rapier.solver_iterations"),
     ] {
         let out = d.join("o");
-        let args = [
-            "run",
-            "--scenario",
-            paper,
-            "--out",
-            out.to_str().unwrap(),
-            "--set",
-            set,
-        ];
+        let args = ["run", "--scenario", paper, "--out", out.to_str().unwrap(), "--set", set];
         expect_one_line_error(set, &args, &["paper.toml", key]);
         let code = honker().args(args).output().unwrap().status.code();
         assert_eq!(code, Some(2), "{set}: exit code");
@@ -376,10 +317,7 @@ fn a_bad_set_key_is_named_as_set_without_a_line() {
     for (set, key) in [
         ("speed_mps=8", "field `speed_mps`: unknown field"),
         ("excitation.kind=\"bump\"", "field `excitation.kind`"),
-        (
-            "excitation.amplitude_m=-1",
-            "field `excitation.amplitude_m`",
-        ),
+        ("excitation.amplitude_m=-1", "field `excitation.amplitude_m`"),
     ] {
         let out = d.join("o");
         let args = ["run", "--scenario", paper, "--out", out.to_str().unwrap()];
@@ -412,21 +350,9 @@ fn an_output_that_cannot_be_written_exits_1_naming_the_path() {
     expect_one_line_error("unwritable", &args, &["a-file"]);
     let code = honker().args(args).output().unwrap().status.code();
     assert_eq!(code, Some(1), "an unwritable output folder: exit code");
-    let terrain = [
-        "terrain",
-        "--class",
-        "C",
-        "--length-m",
-        "50",
-        "--out",
-        out.to_str().unwrap(),
-    ];
+    let terrain = ["terrain", "--class", "C", "--length-m", "50", "--out", out.to_str().unwrap()];
     let code = honker().args(terrain).output().unwrap().status.code();
-    assert_eq!(
-        code,
-        Some(2),
-        "an unknown --out extension is bad usage: exit code"
-    );
+    assert_eq!(code, Some(2), "an unknown --out extension is bad usage: exit code");
 }
 
 /// `honker run --help` names every controller and vehicle model the command accepts, so that
@@ -442,10 +368,7 @@ fn the_run_help_names_every_controller_and_model() {
         .copied()
         .filter(|n| !help.contains(n))
         .collect();
-    assert!(
-        missing.is_empty(),
-        "not in `run --help`: {missing:?}\n{help}"
-    );
+    assert!(missing.is_empty(), "not in `run --help`: {missing:?}\n{help}");
 }
 
 /// Extreme numbers keep their error on one short line, the number in exponent form (a `{}` of
@@ -456,26 +379,10 @@ fn extreme_values_give_short_one_line_errors() {
     let cases: [(&str, &str, &[&str]); 8] = [
         ("paper", "dt_s=1e300", &["`dt_s`", "1e300 s"]),
         ("paper", "duration_s=-1e300", &["`duration_s`", "-1e300"]),
-        (
-            "paper",
-            "excitation.frequency_hz=1e300",
-            &["1e300 Hz", "2.5e-301 s"],
-        ),
-        (
-            "paper",
-            "metrics.seat_x_m=1e300",
-            &["`metrics.seat_x_m`", "1e300"],
-        ),
-        (
-            "offroad-1",
-            "excitation.speed_mps=1e300",
-            &["`excitation.speed_mps`", "1e300"],
-        ),
-        (
-            "offroad-1",
-            "excitation.terrain.seed=1e300",
-            &["`excitation.terrain.seed`", "`1e300`"],
-        ),
+        ("paper", "excitation.frequency_hz=1e300", &["1e300 Hz", "2.5e-301 s"]),
+        ("paper", "metrics.seat_x_m=1e300", &["`metrics.seat_x_m`", "1e300"]),
+        ("offroad-1", "excitation.speed_mps=1e300", &["`excitation.speed_mps`", "1e300"]),
+        ("offroad-1", "excitation.terrain.seed=1e300", &["`excitation.terrain.seed`", "`1e300`"]),
         (
             "offroad-1",
             "excitation.terrain.length_m=5.0",
@@ -489,19 +396,8 @@ fn extreme_values_give_short_one_line_errors() {
     ];
     let out = tmp("extreme");
     for (scenario, set, needles) in cases {
-        let file = format!(
-            "{}/assets/scenarios/{scenario}.toml",
-            env!("CARGO_MANIFEST_DIR")
-        );
-        let args = [
-            "run",
-            "--scenario",
-            &file,
-            "--set",
-            set,
-            "--no-timeseries",
-            "--out",
-        ];
+        let file = format!("{}/assets/scenarios/{scenario}.toml", env!("CARGO_MANIFEST_DIR"));
+        let args = ["run", "--scenario", &file, "--set", set, "--no-timeseries", "--out"];
         let mut args = args.to_vec();
         args.push(out.to_str().unwrap());
         expect_one_line_error(set, &args, needles);
@@ -509,10 +405,7 @@ fn extreme_values_give_short_one_line_errors() {
         // The message beside the file's path, which depends on where the project is.
         let len = err.len() - file.len();
         assert!(len < 180, "{set}: {len} characters beside the path: {err}");
-        assert!(
-            !out.join("summary.json").exists(),
-            "{set}: a summary was written"
-        );
+        assert!(!out.join("summary.json").exists(), "{set}: a summary was written");
     }
 }
 
@@ -556,17 +449,10 @@ fn compare_refuses_a_controller_twice_and_names_its_flag() {
         let o = out.join(list.replace(',', "-"));
         expect_one_line_error(
             list,
-            &[
-                "compare",
-                "--scenario",
-                &file,
-                "--controllers",
-                list,
-                "--out",
-            ]
-            .into_iter()
-            .chain([o.to_str().unwrap()])
-            .collect::<Vec<_>>(),
+            &["compare", "--scenario", &file, "--controllers", list, "--out"]
+                .into_iter()
+                .chain([o.to_str().unwrap()])
+                .collect::<Vec<_>>(),
             &["--controllers:", needle],
         );
         assert!(!o.exists(), "{list}: wrote {}", o.display());
@@ -632,10 +518,8 @@ fn a_long_run_in_a_log_says_how_far_it_is() {
     let (last, during) = lines.split_last().expect("progress lines");
     assert!(
         !during.is_empty()
-            && during
-                .iter()
-                .all(|l| l.starts_with("paper wheel-load reference: ")
-                    && l.contains(&format!("/{steps} steps ("))),
+            && during.iter().all(|l| l.starts_with("paper wheel-load reference: ")
+                && l.contains(&format!("/{steps} steps ("))),
         "progress lines of {steps} steps: {err}"
     );
     assert!(
@@ -681,11 +565,7 @@ fn compare_and_bound_in_a_log_say_how_far_they_are() {
     // series, which a longer run would make large), for `bound` with three iterations a start
     // the case's 12 s lengthened as far as it takes.
     for (cmd, extra, duration) in [
-        (
-            "compare",
-            &["--controllers", "wheel-load", "--no-timeseries"][..],
-            360,
-        ),
+        ("compare", &["--controllers", "wheel-load", "--no-timeseries"][..], 360),
         ("bound", &["--iterations", "3"][..], 12),
     ] {
         let out = tmp(&format!("progress-{cmd}"));
@@ -697,19 +577,13 @@ fn compare_and_bound_in_a_log_say_how_far_they_are() {
         let totals: Vec<u64> = during
             .iter()
             .map(|l| {
-                assert!(
-                    l.starts_with(&label) && l.contains(" steps ("),
-                    "{cmd}: {err}"
-                );
+                assert!(l.starts_with(&label) && l.contains(" steps ("), "{cmd}: {err}");
                 let of = l[label.len()..].split(' ').next().unwrap();
                 of.split('/').nth(1).unwrap().parse().unwrap()
             })
             .collect();
         assert!(!totals.is_empty(), "{cmd}: no progress lines: {err}");
-        assert!(
-            totals.windows(2).all(|w| w[1] <= w[0]),
-            "{cmd}: the total grew: {err}"
-        );
+        assert!(totals.windows(2).all(|w| w[1] <= w[0]), "{cmd}: the total grew: {err}");
         // `N/N steps done in T s`, N at most the last line's total
         let end = last.strip_prefix(label.as_str()).unwrap_or_default();
         let (pos, total) = end.split(' ').next().unwrap().split_once('/').unwrap();
@@ -741,13 +615,7 @@ fn compare_refuses_time_series_that_together_would_fill_the_disk() {
             "--out",
             out.to_str().unwrap(),
         ],
-        &[
-            "--controllers",
-            "2 runs",
-            "limit 2 GB",
-            "--record-every",
-            "duration_s",
-        ],
+        &["--controllers", "2 runs", "limit 2 GB", "--record-every", "duration_s"],
     );
     assert!(!out.exists(), "wrote {}", out.display());
 }
@@ -762,48 +630,18 @@ fn plant_departures_out_of_range_or_unsimulated_are_refused() {
     let (file, out) = (file.to_str().unwrap(), d.join("o"));
     let out = out.to_str().unwrap();
     for (set, model, needles) in [
-        (
-            "plant.command_delay_s=0.6",
-            "reference",
-            &["`plant.command_delay_s`", "0.5"][..],
-        ),
-        (
-            "plant.body_mass_scale=3.0",
-            "reference",
-            &["`plant.body_mass_scale`", "2"][..],
-        ),
-        (
-            "plant.tyre_rate_scale=nan",
-            "reference",
-            &["`plant.tyre_rate_scale`"][..],
-        ),
-        (
-            "plant.damper_force_scale=-1.0",
-            "reference",
-            &["`plant.damper_force_scale`"][..],
-        ),
+        ("plant.command_delay_s=0.6", "reference", &["`plant.command_delay_s`", "0.5"][..]),
+        ("plant.body_mass_scale=3.0", "reference", &["`plant.body_mass_scale`", "2"][..]),
+        ("plant.tyre_rate_scale=nan", "reference", &["`plant.tyre_rate_scale`"][..]),
+        ("plant.damper_force_scale=-1.0", "reference", &["`plant.damper_force_scale`"][..]),
         (
             "plant.body_mass_scale=1.2",
             "rapier",
             &["s.toml", "plant.body_mass_scale", "reference"][..],
         ),
-        (
-            "plant.command_delay_s=0.02",
-            "bevy",
-            &["s.toml", "`[plant]`", "bevy"][..],
-        ),
+        ("plant.command_delay_s=0.02", "bevy", &["s.toml", "`[plant]`", "bevy"][..]),
     ] {
-        let args = [
-            "run",
-            "--scenario",
-            file,
-            "--model",
-            model,
-            "--set",
-            set,
-            "--out",
-            out,
-        ];
+        let args = ["run", "--scenario", file, "--model", model, "--set", set, "--out", out];
         expect_one_line_error(set, &args, needles);
     }
     assert!(!Path::new(out).exists(), "an output folder was made");

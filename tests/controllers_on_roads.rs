@@ -16,13 +16,8 @@ mod common;
 
 fn scenario(name: &str, sets: &[&str]) -> Scenario {
     let sets: Vec<_> = sets.iter().map(|s| parse_set(s).unwrap()).collect();
-    Scenario::load_with(
-        Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("assets")
-            .join(name),
-        &sets,
-    )
-    .unwrap_or_else(|e| panic!("{e}"))
+    Scenario::load_with(Path::new(env!("CARGO_MANIFEST_DIR")).join("assets").join(name), &sets)
+        .unwrap_or_else(|e| panic!("{e}"))
 }
 
 fn w_mean(s: &Scenario, controller: &str) -> f64 {
@@ -168,10 +163,7 @@ fn estimate_error(s: &Scenario) -> [f64; 4] {
     .unwrap();
     let rows: Vec<_> = mem.rows.iter().filter(|r| r.t_s >= s.settle_s).collect();
     [0, 1, 2, 3].map(|i| {
-        let e: f64 = rows
-            .iter()
-            .map(|r| (r.dn_hat_n[i] - r.dn_n[i]).powi(2))
-            .sum();
+        let e: f64 = rows.iter().map(|r| (r.dn_hat_n[i] - r.dn_n[i]).powi(2)).sum();
         let d: f64 = rows.iter().map(|r| r.dn_n[i].powi(2)).sum();
         (e / d).sqrt()
     })
@@ -196,20 +188,13 @@ fn the_estimator_tracks_the_tyre_loads_from_noisy_sensors() {
     let s = scenario("scenarios/offroad-1-paper-sim.toml", &noisy);
     let e = estimate_error(&s);
     for (i, e) in e.iter().enumerate() {
-        assert!(
-            *e < 0.30,
-            "wheel {i}: error RMS {e:.3} of the tyre-load change's RMS ({e:?})"
-        );
+        assert!(*e < 0.30, "wheel {i}: error RMS {e:.3} of the tyre-load change's RMS ({e:?})");
     }
     let mut failed = noisy.to_vec();
     failed.extend(["sensors.fault_corner=\"FL\"", "sensors.fault_from_s=2.0"]);
     let s = scenario("scenarios/offroad-1-paper-sim.toml", &failed);
     let f = estimate_error(&s);
-    assert!(
-        f[0] < 0.45,
-        "FL accelerometer failed: error RMS {:.3} ({f:?})",
-        f[0]
-    );
+    assert!(f[0] < 0.45, "FL accelerometer failed: error RMS {:.3} ({f:?})", f[0]);
     for i in 1..4 {
         assert!(f[i] < 0.30, "wheel {i} with FL failed: {:.3} ({f:?})", f[i]);
     }
@@ -224,18 +209,12 @@ fn the_estimator_tracks_the_tyre_loads_from_noisy_sensors() {
 fn a_look_ahead_sensor_previews_the_front_axle() {
     let file = "scenarios/offroad-1-paper-sim.toml";
     let none = w_mean(&scenario(file, &["duration_s=30.0"]), "clipped-lq");
-    let clean = w_mean(
-        &scenario(file, &["duration_s=30.0", "sensors.look_ahead_m=1.0"]),
-        "clipped-lq",
-    );
+    let clean =
+        w_mean(&scenario(file, &["duration_s=30.0", "sensors.look_ahead_m=1.0"]), "clipped-lq");
     let noisy = w_mean(
         &scenario(
             file,
-            &[
-                "duration_s=30.0",
-                "sensors.look_ahead_m=1.0",
-                "sensors.look_ahead_noise_m=0.002",
-            ],
+            &["duration_s=30.0", "sensors.look_ahead_m=1.0", "sensors.look_ahead_noise_m=0.002"],
         ),
         "clipped-lq",
     );
@@ -243,10 +222,7 @@ fn a_look_ahead_sensor_previews_the_front_axle() {
         clean < 0.97 * none,
         "look-ahead {clean:.4} against none {none:.4} (at least 3 % better)"
     );
-    assert!(
-        noisy < none,
-        "2 mm noise: {noisy:.4} against none {none:.4}"
-    );
+    assert!(noisy < none, "2 mm noise: {noisy:.4} against none {none:.4}");
     let sets = [parse_set("sensors.look_ahead_m=1.0").unwrap()];
     let e = Scenario::load_with(
         Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenarios/paper.toml"),
@@ -264,10 +240,7 @@ fn a_look_ahead_sensor_previews_the_front_axle() {
 /// 0.655, 0.699 x passive) within 2 % either way; always below `clipped-lq` with the same sensor.
 #[test]
 fn nmpc_with_a_look_ahead_sensor_comes_within_a_tenth_of_the_bound() {
-    let sensor = [
-        "sensors.look_ahead_m=5.0",
-        "sensors.look_ahead_noise_m=0.002",
-    ];
+    let sensor = ["sensors.look_ahead_m=5.0", "sensors.look_ahead_noise_m=0.002"];
     for (road, bound, pinned) in [
         ("offroad-1", 0.0415, 0.638),
         ("offroad-2", 0.0348, 0.655),
@@ -283,10 +256,7 @@ fn nmpc_with_a_look_ahead_sensor_comes_within_a_tenth_of_the_bound() {
             "{road}: nmpc {w:.5} ({ratio:.4} x passive {passive:.5}), clipped-lq {lq:.5}, bound {bound}"
         );
         assert!(w <= 1.10 * bound, "{msg}: not within 10 % of the bound");
-        assert!(
-            (ratio / pinned - 1.0).abs() <= 0.02,
-            "{msg}: pinned at {pinned} (2 %)"
-        );
+        assert!((ratio / pinned - 1.0).abs() <= 0.02, "{msg}: pinned at {pinned} (2 %)");
         assert!(w < lq, "{msg}");
     }
 }

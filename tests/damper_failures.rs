@@ -100,11 +100,7 @@ fn with_noisy_sensors_failures_are_found_at_the_right_corner() {
                 assert_eq!(r.damper_failures[i], Some(DamperFailure::Oil), "{what}");
             }
             let t = r.damper_failure_detected_s[i].expect("a detection time");
-            eprintln!(
-                "{what}: declared {:?} after {:.1} s",
-                r.damper_failures[i],
-                t - 20.0
-            );
+            eprintln!("{what}: declared {:?} after {:.1} s", r.damper_failures[i], t - 20.0);
             assert!(
                 t > 20.0 && t <= 20.0 + latest + 1e-9,
                 "{what}: declared at {t} s (injected at 20 s, latest {latest} s after)"
@@ -122,25 +118,14 @@ fn with_nothing_injected_the_monitor_declares_nothing() {
         s
     };
     for (tag, s) in [
-        (
-            "class C road",
-            scenario("[damper_faults]\nmonitor = true\n"),
-        ),
+        ("class C road", scenario("[damper_faults]\nmonitor = true\n")),
         (
             "class C road, noisy sensors",
             scenario(&format!("{noise}[damper_faults]\nmonitor = true\n")),
         ),
         ("paper sine rig", paper),
     ] {
-        for c in [
-            "passive",
-            "wheel-load",
-            "clipped-lq",
-            "skyhook",
-            "groundhook",
-            "soft",
-            "firm",
-        ] {
+        for c in ["passive", "wheel-load", "clipped-lq", "skyhook", "groundhook", "soft", "firm"] {
             for model in ["reference", "rapier", "bevy"] {
                 if model != "reference" && c != "wheel-load" {
                     continue;
@@ -167,12 +152,8 @@ fn an_incomplete_injection_or_the_bevy_model_is_a_one_line_error() {
     )
     .unwrap_err();
     assert!(e.to_string().contains("damper_faults.inject_corner"), "{e}");
-    let e = Scenario::parse(
-        "f.toml",
-        &format!("{text}\n{}", injected("FL", "rust")),
-        &base,
-    )
-    .unwrap_err();
+    let e = Scenario::parse("f.toml", &format!("{text}\n{}", injected("FL", "rust")), &base)
+        .unwrap_err();
     assert!(e.to_string().contains("damper_faults.inject_kind"), "{e}");
     let s = scenario(&injected("FL", "coil"));
     let e = honker::app::jobs::summary(&s, "wheel-load", "bevy").unwrap_err();

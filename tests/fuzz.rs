@@ -21,10 +21,7 @@ fn root() -> &'static Path {
 }
 
 fn env_or(key: &str, default: u64) -> u64 {
-    std::env::var(key)
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(default)
+    std::env::var(key).ok().and_then(|v| v.parse().ok()).unwrap_or(default)
 }
 
 /// Cases per target, the seed, and the time bound of one target.
@@ -69,10 +66,7 @@ fn fuzz(
             std::fs::create_dir_all(&dir).unwrap();
             let f = dir.join(format!("{target}-seed{seed}-case{case}"));
             std::fs::write(&f, &input).unwrap();
-            panic!(
-                "{target}, case {case} (seed {seed}): {m}; input in {}",
-                f.display()
-            );
+            panic!("{target}, case {case} (seed {seed}): {m}; input in {}", f.display());
         }
         done += 1;
     }
@@ -83,11 +77,7 @@ fn fuzz(
 /// `{}` of `1e300` is 301).
 fn one_line(e: impl std::fmt::Display) -> Result<(), String> {
     let s = e.to_string();
-    let longest = s
-        .split(|c: char| !c.is_ascii_digit())
-        .map(str::len)
-        .max()
-        .unwrap_or(0);
+    let longest = s.split(|c: char| !c.is_ascii_digit()).map(str::len).max().unwrap_or(0);
     if s.contains('\n') || s.trim().is_empty() {
         Err(format!("error is not one line: {s:?}"))
     } else if longest > 24 {
@@ -118,16 +108,8 @@ fn pool_value(rng: &mut ChaCha8Rng) -> toml::Value {
         0..=2 => Float(NUMBERS[rng.random_range(0..NUMBERS.len())]),
         3 => Integer([0, -1, 1, i64::MAX, i64::MIN, 1_000_000_000][rng.random_range(0..6)]),
         4 => String(
-            [
-                "",
-                "x",
-                "FL",
-                "stock",
-                "exact",
-                "sine",
-                "road",
-                "../nope.toml",
-            ][rng.random_range(0..8)]
+            ["", "x", "FL", "stock", "exact", "sine", "road", "../nope.toml"]
+                [rng.random_range(0..8)]
             .into(),
         ),
         5 => Array(match rng.random_range(0..3) {
@@ -277,10 +259,8 @@ fn mutated_scenarios_parse_or_fail_in_one_line_and_what_parses_builds() {
 
 #[test]
 fn mutated_damper_files_parse_or_fail_in_one_line() {
-    fuzz_shipped_toml(
-        "damper",
-        "assets/dampers",
-        |text| match mrd::damper::DamperFile::parse(Path::new("fuzz.toml"), text) {
+    fuzz_shipped_toml("damper", "assets/dampers", |text| {
+        match mrd::damper::DamperFile::parse(Path::new("fuzz.toml"), text) {
             Err(e) => one_line(e),
             Ok(d) => {
                 use mrd::damper::DamperLaw;
@@ -293,35 +273,29 @@ fn mutated_damper_files_parse_or_fail_in_one_line() {
                 }
                 Ok(())
             }
-        },
-    );
+        }
+    });
 }
 
 #[test]
 fn mutated_terrain_files_parse_or_fail_in_one_line_and_what_parses_generates() {
-    fuzz_shipped_toml(
-        "terrain",
-        "assets/terrain",
-        |text| match terrain::TerrainSpec::from_toml("fuzz.toml", text, Path::new(".")) {
+    fuzz_shipped_toml("terrain", "assets/terrain", |text| {
+        match terrain::TerrainSpec::from_toml("fuzz.toml", text, Path::new(".")) {
             Err(e) => one_line(e),
             Ok(spec) => match spec.profile() {
                 Err(e) => one_line(e),
                 Ok(p) if p.left_m.iter().chain(&p.right_m).all(|z| z.is_finite()) => Ok(()),
                 Ok(_) => Err("a checked terrain has heights that are not finite".into()),
             },
-        },
-    );
+        }
+    });
 }
 
 #[test]
 fn mutated_sweeps_load_or_fail_in_one_line() {
     let dir = std::env::temp_dir().join(format!("honker-fuzz-sweep-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    std::fs::copy(
-        root().join("assets/scenarios/paper.toml"),
-        dir.join("paper.toml"),
-    )
-    .unwrap();
+    std::fs::copy(root().join("assets/scenarios/paper.toml"), dir.join("paper.toml")).unwrap();
     let text = std::fs::read_to_string(root().join("assets/sweeps/paper-frequency.toml"))
         .unwrap()
         .replace("../scenarios/paper.toml", "paper.toml");
@@ -342,9 +316,8 @@ fn mutated_sweeps_load_or_fail_in_one_line() {
 /// An attribute value of the URDF replaced (a number that is not finite or out of range, a word,
 /// a wrong count of numbers, another attribute's value), or a `honker:` element dropped.
 fn mutate_urdf(text: &str, rng: &mut ChaCha8Rng) -> String {
-    const WORDS: [&str; 12] = [
-        "nan", "inf", "-1", "0", "1e300", "-1e300", "heavy", "", "1 2", "1 2 3 4", "XX", "1e-9",
-    ];
+    const WORDS: [&str; 12] =
+        ["nan", "inf", "-1", "0", "1e300", "-1e300", "heavy", "", "1 2", "1 2 3 4", "XX", "1e-9"];
     let mut s = text.to_string();
     for _ in 0..rng.random_range(1..=3) {
         let values: Vec<(usize, usize)> = s
@@ -400,20 +373,14 @@ fn mutated_csv_roads_read_or_fail_in_one_line() {
     let mut base = String::from("x_m,z_left_m,z_right_m\n");
     for i in 0..40 {
         let x = i as f64 * 0.05;
-        base += &format!(
-            "{x},{},{}\n",
-            0.01 * (3.0 * x).sin(),
-            0.01 * (2.0 * x).cos()
-        );
+        base += &format!("{x},{},{}\n", 0.01 * (3.0 * x).sin(), 0.01 * (2.0 * x).cos());
     }
     let file = std::env::temp_dir().join(format!("honker-fuzz-{}.csv", std::process::id()));
     fuzz(
         "csv",
         |rng| {
-            let mut rows: Vec<Vec<String>> = base
-                .lines()
-                .map(|l| l.split(',').map(str::to_string).collect())
-                .collect();
+            let mut rows: Vec<Vec<String>> =
+                base.lines().map(|l| l.split(',').map(str::to_string).collect()).collect();
             for _ in 0..rng.random_range(1..=3) {
                 let r = rng.random_range(0..rows.len());
                 match rng.random_range(0..5) {
@@ -434,11 +401,7 @@ fn mutated_csv_roads_read_or_fail_in_one_line() {
                     }
                 }
             }
-            rows.iter()
-                .map(|r| r.join(","))
-                .collect::<Vec<_>>()
-                .join("\n")
-                .into_bytes()
+            rows.iter().map(|r| r.join(",")).collect::<Vec<_>>().join("\n").into_bytes()
         },
         |input| {
             std::fs::write(&file, input).unwrap();
@@ -469,10 +432,7 @@ fn mutated_opencrg_files_read_or_fail_in_one_line() {
         "opencrg",
         |rng| {
             let bytes = &files[rng.random_range(0..files.len())];
-            let data = bytes
-                .windows(4)
-                .position(|w| w == b"$$$$")
-                .unwrap_or(bytes.len());
+            let data = bytes.windows(4).position(|w| w == b"$$$$").unwrap_or(bytes.len());
             let head = String::from_utf8_lossy(&bytes[..data]).into_owned();
             let mut lines: Vec<String> = head.lines().map(str::to_string).collect();
             let mut tail = bytes[data..].to_vec();
@@ -537,20 +497,14 @@ fn generated_png_heightmaps_read_or_fail_in_one_line() {
     fuzz(
         "png",
         |rng| {
-            let (w, h) = (
-                [1u32, 2, 3, 17][rng.random_range(0..4)],
-                [1u32, 2, 5][rng.random_range(0..3)],
-            );
+            let (w, h) =
+                ([1u32, 2, 3, 17][rng.random_range(0..4)], [1u32, 2, 5][rng.random_range(0..3)]);
             let sixteen = rng.random_bool(0.8);
             let mut buf = Vec::new();
             {
                 let mut enc = png::Encoder::new(&mut buf, w, h);
                 enc.set_color(png::ColorType::Grayscale);
-                enc.set_depth(if sixteen {
-                    png::BitDepth::Sixteen
-                } else {
-                    png::BitDepth::Eight
-                });
+                enc.set_depth(if sixteen { png::BitDepth::Sixteen } else { png::BitDepth::Eight });
                 for k in ["x0_m", "dx_m", "dy_m", "z_min_m", "z_max_m"] {
                     if rng.random_range(0..8) == 0 {
                         continue; // a scale chunk missing

@@ -20,11 +20,8 @@ fn scenario(body: &str) -> Result<Scenario, String> {
 /// against the fine one, and the largest tyre-load change (N).
 fn against_fine(p: VehicleParams, road: Road, steps: usize, dt: f64) -> (f64, f64, f64) {
     let mk = |i| ReferenceModel::new(p, road.clone(), [0.3, 0.35]).with_integrator(i);
-    let (mut fine, mut exact, mut rk4) = (
-        mk(Integrator::Rk4),
-        mk(Integrator::Exact),
-        mk(Integrator::Rk4),
-    );
+    let (mut fine, mut exact, mut rk4) =
+        (mk(Integrator::Rk4), mk(Integrator::Exact), mk(Integrator::Rk4));
     let (mut e_exact, mut e_rk4, mut scale) = (0.0f64, 0.0f64, 0.0f64);
     for _ in 0..steps {
         let (tf, te, tr) = (fine.truth(), exact.truth(), rk4.truth());
@@ -46,12 +43,7 @@ fn against_fine(p: VehicleParams, road: Road, steps: usize, dt: f64) -> (f64, f6
 #[test]
 fn exact_and_rk4_are_close_to_a_fine_solution_on_the_rig_and_on_a_rough_road() {
     let p = VehicleParams::default();
-    let rig = Road::sine(
-        0.02,
-        2.0 * std::f64::consts::PI * 3.0,
-        [0.0, 1.0, 2.0, 3.0],
-        0.5,
-    );
+    let rig = Road::sine(0.02, 2.0 * std::f64::consts::PI * 3.0, [0.0, 1.0, 2.0, 3.0], 0.5);
     let s = Scenario::load(
         Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenarios/offroad-1.toml"),
     )
@@ -98,10 +90,7 @@ fn exact_step_is_dt_independent_where_rk4_converges() {
     let diff = |x: &[f64; 7], y: &[f64; 7]| (0..7).map(|k| (x[k] - y[k]).abs()).fold(0.0, f64::max);
     let (de, dr) = (diff(&fine, &coarse), diff(&fine, &rk4_coarse));
     assert!(de < 1e-12, "exact at 0.5 ms vs 2 ms: {de:.3e}");
-    assert!(
-        dr > 10.0 * de,
-        "RK4 at 2 ms is off by {dr:.3e}, exact by {de:.3e}"
-    );
+    assert!(dr > 10.0 * de, "RK4 at 2 ms is off by {dr:.3e}, exact by {de:.3e}");
 }
 
 /// A wheel in the air is a linear system too (its tyre gives no force): the exact step carries
@@ -111,12 +100,7 @@ fn exact_step_is_dt_independent_where_rk4_converges() {
 fn a_lift_off_is_stepped_exactly_in_flight_and_by_rk4_where_contact_changes() {
     let p = VehicleParams::default();
     // 0.02 m at 12 Hz, near wheel hop, corners out of phase: the wheels hop one by one.
-    let road = Road::sine(
-        0.02,
-        2.0 * std::f64::consts::PI * 12.0,
-        [0.0, 1.5, 0.5, 2.0],
-        0.5,
-    );
+    let road = Road::sine(0.02, 2.0 * std::f64::consts::PI * 12.0, [0.0, 1.5, 0.5, 2.0], 0.5);
     let mut m = ReferenceModel::new(p, road.clone(), [0.3, 0.35]);
     let n = p.static_tyre_load_n();
     let (mut airborne_steps, mut changes) = (0u64, 0u64);
@@ -164,19 +148,8 @@ fn in_free_flight_the_momentum_falls_by_the_weight() {
     let mut m = ReferenceModel::new(p, still, [0.3, 0.35]);
     // 0.3 m above the road, 2 m/s up, the axles rolling and the body pitching: airborne for
     // about 0.5 s (until an axle end, swinging on its leaf spring, meets the road).
-    m.set_state(
-        [0.3, 0.0, 0.0, 0.3, 0.0, 0.3, 0.0],
-        [2.0, 0.2, -0.1, 2.0, 0.5, 2.0, -0.4],
-    );
-    let mass = [
-        p.body_mass_kg,
-        0.0,
-        0.0,
-        p.front_axle_mass_kg,
-        0.0,
-        p.rear_axle_mass_kg,
-        0.0,
-    ];
+    m.set_state([0.3, 0.0, 0.0, 0.3, 0.0, 0.3, 0.0], [2.0, 0.2, -0.1, 2.0, 0.5, 2.0, -0.4]);
+    let mass = [p.body_mass_kg, 0.0, 0.0, p.front_axle_mass_kg, 0.0, p.rear_axle_mass_kg, 0.0];
     let total: f64 = mass.iter().sum();
     let momentum = |m: &ReferenceModel| -> f64 { (0..7).map(|k| mass[k] * m.qd()[k]).sum() };
     let (dt, g) = (0.0005, p.q_st_n() / total);
@@ -207,12 +180,7 @@ fn a_car_unlike_left_and_right_takes_the_dense_form_and_still_agrees_with_rk4() 
     let mut p = VehicleParams::default();
     p.spring_rate_npm[0] *= 1.3; // a stiffer front-left leaf
     p.tyre_damping_nspm[3] *= 2.0;
-    let road = Road::sine(
-        0.02,
-        2.0 * std::f64::consts::PI * 1.7,
-        [0.0, 0.5, 1.0, 1.5],
-        0.5,
-    );
+    let road = Road::sine(0.02, 2.0 * std::f64::consts::PI * 1.7, [0.0, 0.5, 1.0, 1.5], 0.5);
     let mut exact = ReferenceModel::new(p, road.clone(), [0.3, 0.35]);
     exact.step(&[0.0; 4], 0.0005);
     assert_eq!(exact.exact_form(), Some(ExactForm::Dense));
@@ -227,12 +195,7 @@ fn a_car_unlike_left_and_right_takes_the_dense_form_and_still_agrees_with_rk4() 
 fn the_road_clock_follows_the_sine_as_direct_evaluation_does() {
     let p = VehicleParams::default();
     let a = 0.05;
-    let road = Road::sine(
-        a,
-        2.0 * std::f64::consts::PI * 9.5,
-        [0.0, 3.1, -1.6, 1.6],
-        0.5,
-    );
+    let road = Road::sine(a, 2.0 * std::f64::consts::PI * 9.5, [0.0, 3.1, -1.6, 1.6], 0.5);
     let mut clock = RoadClock::default();
     let (mut t, dt) = (0.0f64, 0.0005);
     let omega = 2.0 * std::f64::consts::PI * 9.5;
@@ -277,17 +240,8 @@ fn the_scenario_chooses_the_integrator_and_an_unknown_one_is_a_one_line_error() 
 #[test]
 fn the_shipped_honker_is_alike_left_and_right_and_takes_the_split_form() {
     let p = honker::input::urdf::HonkerUrdf::shipped().params;
-    let road = Road::sine(
-        0.02,
-        2.0 * std::f64::consts::PI * 2.0,
-        [0.0, 1.0, 2.0, 3.0],
-        0.5,
-    );
+    let road = Road::sine(0.02, 2.0 * std::f64::consts::PI * 2.0, [0.0, 1.0, 2.0, 3.0], 0.5);
     let mut m = ReferenceModel::new(p, road, [0.3, 0.35]);
     m.step(&[10.0, -10.0, 5.0, 0.0], 0.0005);
-    assert_eq!(
-        m.exact_form(),
-        Some(ExactForm::Split),
-        "assets/honker.urdf's parameters: {p:?}"
-    );
+    assert_eq!(m.exact_form(), Some(ExactForm::Split), "assets/honker.urdf's parameters: {p:?}");
 }

@@ -53,19 +53,14 @@ fn run(tag: &str, duration_s: f64, controller: &str, model: &str) -> serde_json:
 fn check_hour(s: &serde_json::Value, what: &str) {
     let ride = s;
     let num = |k: &str| {
-        ride[k]
-            .as_f64()
-            .unwrap_or_else(|| panic!("{what}: {k} is {} (not finite)", ride[k]))
+        ride[k].as_f64().unwrap_or_else(|| panic!("{what}: {k} is {} (not finite)", ride[k]))
     };
     let list = |k: &str| -> Vec<f64> {
         ride[k]
             .as_array()
             .unwrap_or_else(|| panic!("{what}: {k} missing"))
             .iter()
-            .map(|v| {
-                v.as_f64()
-                    .unwrap_or_else(|| panic!("{what}: {k} holds {v} (not finite)"))
-            })
+            .map(|v| v.as_f64().unwrap_or_else(|| panic!("{what}: {k} holds {v} (not finite)")))
             .collect()
     };
     let w = num("w_mean");
@@ -86,10 +81,7 @@ fn check_hour(s: &serde_json::Value, what: &str) {
         num("real_time_factor"),
         s["peak_rss_mb"].as_f64().unwrap_or(f64::NAN)
     );
-    assert!(
-        lift < 0.1 * 4.0 * 3600.0,
-        "{what}: wheels in the air {lift} s"
-    );
+    assert!(lift < 0.1 * 4.0 * 3600.0, "{what}: wheels in the air {lift} s");
 }
 
 fn peak_mb(s: &serde_json::Value) -> f64 {
@@ -100,10 +92,7 @@ fn peak_mb(s: &serde_json::Value) -> f64 {
 fn an_hour_off_road_on_the_reference_model_with_every_controller() {
     // (nmpc's hour would take some five minutes at its 11x real time; its plans are the same
     // prediction every 10 ms, held to its minute on roads in tests/controllers_on_roads.rs)
-    for c in mrd::control::CONTROLLER_NAMES
-        .iter()
-        .filter(|&&c| c != "nmpc")
-    {
+    for c in mrd::control::CONTROLLER_NAMES.iter().filter(|&&c| c != "nmpc") {
         let s = run("reference", 3600.0, c, "reference");
         check_hour(&s, &format!("{c} on reference"));
     }
@@ -119,12 +108,7 @@ fn an_hour_off_road_on_the_reference_model_with_every_controller() {
 
 /// Seconds of the hour some wheel spent off the road.
 fn lift_s(s: &serde_json::Value) -> f64 {
-    s["lift_off_s"]
-        .as_array()
-        .expect("lift_off_s")
-        .iter()
-        .filter_map(|v| v.as_f64())
-        .sum()
+    s["lift_off_s"].as_array().expect("lift_off_s").iter().filter_map(|v| v.as_f64()).sum()
 }
 
 /// On rapier, against the reference model on the same road: the wheels stay on it (the
@@ -144,10 +128,7 @@ fn an_hour_off_road_on_rapier() {
         let s = run("rapier", 3600.0, c, "rapier");
         check_hour(&s, &format!("{c} on rapier"));
         let lift = lift_s(&s);
-        assert!(
-            lift < 0.5,
-            "{c} on rapier: wheels off the road {lift} s of the hour"
-        );
+        assert!(lift < 0.5, "{c} on rapier: wheels off the road {lift} s of the hour");
         if c != "clipped-lq" {
             let r = run("reference", 3600.0, c, "reference");
             let (w, w_ref) = (s["w_mean"].as_f64().unwrap(), r["w_mean"].as_f64().unwrap());

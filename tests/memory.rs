@@ -8,10 +8,8 @@ fn peak_mb(duration_s: f64) -> f64 {
 
 /// Peak RSS (MB) of a paper-case run of `duration_s` on `model` with its whole time series.
 fn peak_mb_on(model: &str, duration_s: f64) -> f64 {
-    let d = std::env::temp_dir().join(format!(
-        "honker-mem-{}-{model}-{duration_s}",
-        std::process::id()
-    ));
+    let d = std::env::temp_dir()
+        .join(format!("honker-mem-{}-{model}-{duration_s}", std::process::id()));
     std::fs::create_dir_all(&d).unwrap();
     let base = std::fs::read_to_string(concat!(
         env!("CARGO_MANIFEST_DIR"),
@@ -19,11 +17,8 @@ fn peak_mb_on(model: &str, duration_s: f64) -> f64 {
     ))
     .unwrap();
     let f = d.join("s.toml");
-    std::fs::write(
-        &f,
-        base.replace("duration_s = 12.0", &format!("duration_s = {duration_s}")),
-    )
-    .unwrap();
+    std::fs::write(&f, base.replace("duration_s = 12.0", &format!("duration_s = {duration_s}")))
+        .unwrap();
     let (ok, err) = common::honker_cli(&[
         "run",
         "--scenario",
@@ -36,21 +31,11 @@ fn peak_mb_on(model: &str, duration_s: f64) -> f64 {
         d.to_str().unwrap(),
     ]);
     assert!(ok, "{err}");
-    let rows = std::fs::read_to_string(d.join("timeseries.csv"))
-        .unwrap()
-        .lines()
-        .count()
-        - 1;
-    assert_eq!(
-        rows as f64,
-        (duration_s / 0.0005).round(),
-        "time series rows"
-    );
+    let rows = std::fs::read_to_string(d.join("timeseries.csv")).unwrap().lines().count() - 1;
+    assert_eq!(rows as f64, (duration_s / 0.0005).round(), "time series rows");
     let s: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(d.join("summary.json")).unwrap()).unwrap();
-    s["peak_rss_mb"]
-        .as_f64()
-        .expect("peak_rss_mb in summary.json (Linux)")
+    s["peak_rss_mb"].as_f64().expect("peak_rss_mb in summary.json (Linux)")
 }
 
 #[test]

@@ -50,23 +50,13 @@ fn static_equilibrium_matches_the_computed_sag() {
     let (pos1, _) = m.body_pose();
     let u = HonkerUrdf::shipped();
     let expect = u.wheel_radius_m[0] - p.static_tyre_sag_m()[0] - u.axle_z_m[0];
-    assert!(
-        (pos0[2] - expect).abs() < 1e-4,
-        "start height {} m, computed {expect} m",
-        pos0[2]
-    );
-    assert!(
-        (pos1[2] - pos0[2]).abs() < 1e-3,
-        "body sank {} m while standing",
-        pos0[2] - pos1[2]
-    );
+    assert!((pos0[2] - expect).abs() < 1e-4, "start height {} m, computed {expect} m", pos0[2]);
+    assert!((pos1[2] - pos0[2]).abs() < 1e-3, "body sank {} m while standing", pos0[2] - pos1[2]);
 }
 
 /// Mean period (s) between upward zero crossings of a signal sampled every dt.
 fn period(x: &[f64], dt: f64) -> f64 {
-    let ups: Vec<usize> = (1..x.len())
-        .filter(|&k| x[k - 1] < 0.0 && x[k] >= 0.0)
-        .collect();
+    let ups: Vec<usize> = (1..x.len()).filter(|&k| x[k - 1] < 0.0 && x[k] >= 0.0).collect();
     assert!(ups.len() >= 3, "too few crossings: {}", ups.len());
     (ups[ups.len() - 1] - ups[0]) as f64 * dt / (ups.len() - 1) as f64
 }
@@ -121,10 +111,7 @@ fn run(
         s,
         ctrl,
         model,
-        honker::app::jobs::RunOptions {
-            memory: mem,
-            ..Default::default()
-        },
+        honker::app::jobs::RunOptions { memory: mem, ..Default::default() },
     )
     .unwrap_or_else(|e| panic!("{e}"))
 }
@@ -138,10 +125,7 @@ fn paper_case_agrees_with_the_reference_model() {
         let a = run(&s, ctrl, "reference", None).ride.w_mean;
         let b = run(&s, ctrl, "rapier", None).ride.w_mean;
         let rel = (a - b).abs() / a;
-        eprintln!(
-            "{ctrl}: reference {a:.6}, rapier {b:.6} ({:.3} %)",
-            rel * 100.0
-        );
+        eprintln!("{ctrl}: reference {a:.6}, rapier {b:.6} ({:.3} %)", rel * 100.0);
         assert!(
             rel < tolerance,
             "{ctrl}: mean W reference {a:.4}, rapier {b:.4} ({:.2} %)",
@@ -175,20 +159,11 @@ fn offroad_section_for_a_minute_stays_finite_and_on_the_ground_where_the_referen
     let r = run(&s, "wheel-load", "rapier", Some(&mut mem));
     let reference = run(&s, "wheel-load", "reference", None);
     assert!(
-        mem.rows
-            .iter()
-            .all(|row| row.w.is_finite() && row.force_n.iter().all(|f| f.is_finite())),
+        mem.rows.iter().all(|row| row.w.is_finite() && row.force_n.iter().all(|f| f.is_finite())),
         "NaN in the rapier run"
     );
-    let peak_force = mem
-        .rows
-        .iter()
-        .flat_map(|r| r.force_n)
-        .fold(0.0f64, |a, f| a.max(f.abs()));
-    assert!(
-        peak_force < 20_000.0,
-        "damper force reached {peak_force} N: energy not bounded"
-    );
+    let peak_force = mem.rows.iter().flat_map(|r| r.force_n).fold(0.0f64, |a, f| a.max(f.abs()));
+    assert!(peak_force < 20_000.0, "damper force reached {peak_force} N: energy not bounded");
     for i in 0..4 {
         if reference.ride.lift_off_s[i] == 0.0 {
             assert!(
@@ -290,17 +265,10 @@ fn on_a_long_rough_road_the_vehicle_keeps_its_heading_and_its_line() {
 fn far_along_a_road_the_vehicle_drives_at_its_speed() {
     // (The scenario's duration lays the heightfield as far as 9.2 km; 20 s of it are run.)
     let (s, road, hf) = class_d(2200.0, 9200.0);
-    let Road::Profile {
-        profile, speed_mps, ..
-    } = road
-    else {
+    let Road::Profile { profile, speed_mps, .. } = road else {
         panic!("a road scenario gives a profile")
     };
-    let road = Road::Profile {
-        profile,
-        speed_mps,
-        start_m: 9000.0,
-    };
+    let road = Road::Profile { profile, speed_mps, start_m: 9000.0 };
     let mut m = on_road(&s, road.clone(), hf.as_ref());
     let p = HonkerUrdf::shipped().params;
     let mut r = ReferenceModel::new(p, road, [0.3, 0.35]);

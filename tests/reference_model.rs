@@ -36,10 +36,7 @@ fn run(s: &Scenario, controller: &str, mem: Option<&mut MemoryRecorder>) -> sim:
         s,
         controller,
         "reference",
-        honker::app::jobs::RunOptions {
-            memory: mem,
-            ..Default::default()
-        },
+        honker::app::jobs::RunOptions { memory: mem, ..Default::default() },
     )
     .unwrap_or_else(|e| panic!("{e}"))
 }
@@ -55,11 +52,7 @@ fn quarter_car_dn(p: &VehicleParams, c: f64, f: f64, a: f64) -> f64 {
     };
     let w = 2.0 * PI * f;
     let (ms, mu) = (p.body_mass_kg / 4.0, p.front_axle_mass_kg / 2.0);
-    let (ks, kt, ct) = (
-        p.spring_rate_npm[0],
-        p.tyre_rate_npm[0],
-        p.tyre_damping_nspm[0],
-    );
+    let (ks, kt, ct) = (p.spring_rate_npm[0], p.tyre_rate_npm[0], p.tyre_damping_nspm[0]);
     let s: C = (ks, w * c); // suspension impedance
     let t: C = (kt, w * ct); // tyre impedance
                              // zs = s zu / (s - ms w²); mu(-w²) zu = -s (zu - zs) - t (zu - zeta)
@@ -78,13 +71,7 @@ fn quarter_car_dn(p: &VehicleParams, c: f64, f: f64, a: f64) -> f64 {
 #[test]
 fn in_phase_excitation_matches_the_quarter_car_frequency_response() {
     let p = VehicleParams::default();
-    for (f, a) in [
-        (0.5, 0.01),
-        (1.5, 0.01),
-        (4.0, 0.005),
-        (8.0, 0.003),
-        (12.0, 0.002),
-    ] {
+    for (f, a) in [(0.5, 0.01), (1.5, 0.01), (4.0, 0.005), (8.0, 0.003), (12.0, 0.002)] {
         let s = sine(a, f, [0.0; 4], 10.0, 6.0, 0.0005, "stock");
         let got = run(&s, "passive", None).ride.w_peak;
         let want = 4.0f64.sqrt() * quarter_car_dn(&p, 6645.0, f, a) / p.q_st_n();
@@ -106,11 +93,7 @@ fn halving_dt_moves_mean_w_little() {
         let a = run(&base, ctrl, None).ride.w_mean;
         let b = run(&fine, ctrl, None).ride.w_mean;
         let rel = (a - b).abs() / b;
-        assert!(
-            rel < tol,
-            "{ctrl}: mean W {a:.5} at dt, {b:.5} at dt/2 ({:.3} %)",
-            rel * 100.0
-        );
+        assert!(rel < tol, "{ctrl}: mean W {a:.5} at dt, {b:.5} at dt/2 ({:.3} %)", rel * 100.0);
     }
 }
 
@@ -124,19 +107,11 @@ fn at_rest_the_model_stays_at_rest_and_static_loads_sum_to_q_st() {
         "static loads {sum} N, Q_st {} N",
         p.q_st_n()
     );
-    assert!(
-        (p.q_st_n() - 25_016.0).abs() < 1.0,
-        "Q_st = {} N",
-        p.q_st_n()
-    );
+    assert!((p.q_st_n() - 25_016.0).abs() < 1.0, "Q_st = {} N", p.q_st_n());
     let s = sine(0.0, 1.0, [0.0; 4], 3.0, 0.0, 0.0005, "paper-sim");
     for ctrl in CONTROLLER_NAMES {
         let r = run(&s, ctrl, None);
-        assert!(
-            r.ride.w_peak < 1e-12,
-            "{ctrl}: W peak {} at rest",
-            r.ride.w_peak
-        );
+        assert!(r.ride.w_peak < 1e-12, "{ctrl}: W peak {} at rest", r.ride.w_peak);
         assert!(
             r.ride.travel_peak_m.iter().all(|t| *t < 1e-12),
             "{ctrl}: travel {:?}",
@@ -192,15 +167,8 @@ fn free_decay_loses_energy_every_cycle_and_no_controller_adds_any() {
         }
         // Step by step: any rise is numerical (the held damper force across a velocity
         // reversal) and stays below a millionth of the initial energy.
-        let worst = w
-            .energy
-            .windows(2)
-            .map(|x| x[1] - x[0])
-            .fold(f64::NEG_INFINITY, f64::max);
-        assert!(
-            worst < 1e-6 * e0,
-            "{ctrl}: largest one-step energy gain {worst} J of {e0} J"
-        );
+        let worst = w.energy.windows(2).map(|x| x[1] - x[0]).fold(f64::NEG_INFINITY, f64::max);
+        assert!(worst < 1e-6 * e0, "{ctrl}: largest one-step energy gain {worst} J of {e0} J");
         assert!(
             w.energy.last().unwrap() < &(0.05 * e0),
             "{ctrl}: {} J of {e0} J left",
@@ -222,22 +190,13 @@ fn in_phase_paper_amplitude_lifts_wheels_off_and_loads_stay_non_negative() {
         for row in &mem.rows {
             for i in 0..4 {
                 let load = n[i] + row.dn_n[i];
-                assert!(
-                    load >= -1e-9,
-                    "{ctrl}: tyre {i} load {load} N at t = {} s",
-                    row.t_s
-                );
+                assert!(load >= -1e-9, "{ctrl}: tyre {i} load {load} N at t = {} s", row.t_s);
             }
         }
     }
     // The stock dampers let the wheels leave the road (the soft MRD, which transmits less force
     // above the body's resonance, does not); the wheel-load controller keeps them on it longer.
-    assert!(
-        lifted[0] > 0.1,
-        "lift-off passive {} s (soft {} s)",
-        lifted[0],
-        lifted[1]
-    );
+    assert!(lifted[0] > 0.1, "lift-off passive {} s (soft {} s)", lifted[0], lifted[1]);
     assert!(
         lifted[2] < lifted[0],
         "lift-off wheel-load {} s vs passive {} s",
@@ -265,10 +224,7 @@ fn wheel_load_control_lowers_mean_w_in_the_paper_case() {
     );
     // The paper's shape: W(t) almost flat under quadrature excitation (peak/mean 1.14).
     let ratio = p.ride.w_peak / p.ride.w_mean;
-    assert!(
-        (1.05..1.25).contains(&ratio),
-        "passive peak/mean {ratio:.3}"
-    );
+    assert!((1.05..1.25).contains(&ratio), "passive peak/mean {ratio:.3}");
 }
 
 #[test]
@@ -303,11 +259,7 @@ fn the_run_loop_prepares_a_model_handed_to_it_by_reference() {
     let p = honker::app::jobs::vehicle_params(&s).unwrap();
     let road = honker::model::road_for(&s, &p).unwrap();
     let mut boxed = Box::new(ReferenceModel::new(p, road, [s.seat_x_m, s.seat_y_m]));
-    assert_eq!(
-        boxed.exact_form(),
-        None,
-        "a new model has no exact step yet"
-    );
+    assert_eq!(boxed.exact_form(), None, "a new model has no exact step yet");
     let ctrl = honker::app::jobs::make_controller("wheel-load", &s, &p).unwrap();
     let r = honker::model::sim::Runner::new(boxed.as_mut(), &p, &s, ctrl, "reference");
     assert_eq!(
@@ -345,8 +297,5 @@ fn a_model_prepared_before_its_run_steps_as_one_that_is_not() {
         assert_eq!(bits(&stale), bits(&lazy), "prepared for 2 dt, step {k}");
         airborne_steps += lazy.truth().airborne.iter().any(|&a| a) as usize;
     }
-    assert!(
-        airborne_steps > 0,
-        "the rig lifted no wheel: the test needs one"
-    );
+    assert!(airborne_steps > 0, "the rig lifted no wheel: the test needs one");
 }

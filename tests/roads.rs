@@ -7,22 +7,15 @@ use common::honker_cli as run_cli;
 use honker::input::scenario::Scenario;
 
 fn scenario(name: &str) -> Scenario {
-    Scenario::load(
-        Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("assets/scenarios")
-            .join(name),
-    )
-    .unwrap_or_else(|e| panic!("{e}"))
+    Scenario::load(Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenarios").join(name))
+        .unwrap_or_else(|e| panic!("{e}"))
 }
 
 #[test]
 fn offroad_presets_give_the_paper_field_w_with_stock_dampers() {
     for (name, paper) in [("offroad-1.toml", 0.068), ("offroad-2.toml", 0.0554)] {
         let s = scenario(name);
-        assert_eq!(
-            s.damper_names[1], "stock",
-            "{name}: the rear axle keeps its stock dampers"
-        );
+        assert_eq!(s.damper_names[1], "stock", "{name}: the rear axle keeps its stock dampers");
         let r = honker::app::jobs::summary(&s, "passive", "reference").unwrap();
         let rel = (r.ride.w_mean - paper).abs() / paper;
         assert!(
@@ -37,10 +30,7 @@ fn offroad_presets_give_the_paper_field_w_with_stock_dampers() {
             r.ride.lift_off_s
         );
         let c = honker::app::jobs::summary(&s, "wheel-load", "reference").unwrap();
-        assert!(
-            c.ride.w_mean.is_finite() && c.faults == 0,
-            "{name}: wheel-load {c:?}"
-        );
+        assert!(c.ride.w_mean.is_finite() && c.faults == 0, "{name}: wheel-load {c:?}");
     }
 }
 
@@ -64,38 +54,16 @@ fn road_scenario_errors_name_the_key() {
     )
     .unwrap();
     for (tag, text, needle) in [
-        (
-            "class",
-            base.replace("class = \"C\"", "class = \"Z\""),
-            "excitation.terrain.class",
-        ),
-        (
-            "short",
-            base.replace("length_m = 720.0", "length_m = 100.0"),
-            "excitation.terrain",
-        ),
-        (
-            "speed",
-            base.replace("speed_mps = 16.6667", "speed_mps = -2.0"),
-            "excitation.speed_mps",
-        ),
-        (
-            "nyquist",
-            base.replace("seed = 3", "seed = 3\ndx_m = 0.25"),
-            "band_cpm",
-        ),
+        ("class", base.replace("class = \"C\"", "class = \"Z\""), "excitation.terrain.class"),
+        ("short", base.replace("length_m = 720.0", "length_m = 100.0"), "excitation.terrain"),
+        ("speed", base.replace("speed_mps = 16.6667", "speed_mps = -2.0"), "excitation.speed_mps"),
+        ("nyquist", base.replace("seed = 3", "seed = 3\ndx_m = 0.25"), "band_cpm"),
     ] {
         let f = d.join(format!("{tag}.toml"));
         std::fs::write(&f, text).unwrap();
         common::expect_one_line_error(
             tag,
-            &[
-                "run",
-                "--scenario",
-                f.to_str().unwrap(),
-                "--out",
-                d.join("o").to_str().unwrap(),
-            ],
+            &["run", "--scenario", f.to_str().unwrap(), "--out", d.join("o").to_str().unwrap()],
             &[needle, &format!("{tag}.toml")],
         );
     }
@@ -122,11 +90,7 @@ fn terrain_command_writes_csv_crg_png_and_plots() {
     ]);
     assert!(ok, "{err}");
     let text = std::fs::read_to_string(&csv).unwrap();
-    assert!(
-        text.starts_with("x_m,z_left_m,z_right_m\n"),
-        "{}",
-        &text[..40]
-    );
+    assert!(text.starts_with("x_m,z_left_m,z_right_m\n"), "{}", &text[..40]);
     assert_eq!(
         text.lines().count(),
         6402,
@@ -155,29 +119,13 @@ fn terrain_command_writes_csv_crg_png_and_plots() {
     );
     for ext in ["crg", "png"] {
         let f = d.join(format!("o.{ext}"));
-        let (ok, err) = run_cli(&[
-            "terrain",
-            "--preset",
-            "offroad-2",
-            "--out",
-            f.to_str().unwrap(),
-        ]);
-        assert!(
-            ok && std::fs::metadata(&f).unwrap().len() > 1000,
-            "{ext}: {err}"
-        );
+        let (ok, err) =
+            run_cli(&["terrain", "--preset", "offroad-2", "--out", f.to_str().unwrap()]);
+        assert!(ok && std::fs::metadata(&f).unwrap().len() > 1000, "{ext}: {err}");
     }
-    let (ok, err) = run_cli(&[
-        "terrain",
-        "--class",
-        "Q",
-        "--out",
-        d.join("q.csv").to_str().unwrap(),
-    ]);
-    assert!(
-        !ok && err.contains("--class") && err.lines().count() == 1,
-        "{err}"
-    );
+    let (ok, err) =
+        run_cli(&["terrain", "--class", "Q", "--out", d.join("q.csv").to_str().unwrap()]);
+    assert!(!ok && err.contains("--class") && err.lines().count() == 1, "{err}");
     let (ok, err) = run_cli(&[
         "terrain",
         "--class",
@@ -247,14 +195,9 @@ fn terrains_beyond_memory_or_reason_are_refused_before_any_output() {
     .unwrap();
     let csv = d.join("tall.csv");
     std::fs::write(&csv, "x_m,z_left_m,z_right_m\n0,0,0\n1,1e300,0\n2,0,0\n").unwrap();
-    let road_file = base.replace(
-        "class = \"C\"\nlength_m = 720.0",
-        &format!("file = \"{}\"", csv.display()),
-    );
-    assert_ne!(
-        road_file, base,
-        "test fixture lacks the class and length lines"
-    );
+    let road_file =
+        base.replace("class = \"C\"\nlength_m = 720.0", &format!("file = \"{}\"", csv.display()));
+    assert_ne!(road_file, base, "test fixture lacks the class and length lines");
     for (tag, text, model, needles) in [
         (
             "long",
@@ -315,10 +258,7 @@ fn terrains_beyond_memory_or_reason_are_refused_before_any_output() {
         ],
         &["--length-m", "2e7"],
     );
-    assert!(
-        !d.join("t.csv").exists(),
-        "the terrain command wrote its output"
-    );
+    assert!(!d.join("t.csv").exists(), "the terrain command wrote its output");
 }
 
 /// `honker terrain --preset` and `--class` write exactly the road a scenario with that terrain
@@ -331,10 +271,7 @@ fn an_exported_terrain_is_the_road_its_scenario_drives() {
     let base = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenarios");
     let text = std::fs::read_to_string(base.join("offroad-1-paper-sim.toml")).unwrap();
     for (flags, terrain) in [
-        (
-            &["--preset", "offroad-1"][..],
-            "preset = \"offroad-1\"\nseed = 1",
-        ),
+        (&["--preset", "offroad-1"][..], "preset = \"offroad-1\"\nseed = 1"),
         (
             &["--class", "D", "--length-m", "300", "--seed", "3"][..],
             "class = \"D\"\nlength_m = 300.0\nseed = 3",

@@ -41,16 +41,8 @@ fn the_run_loop_steps_the_cores_suspension() {
         let out = direct.step(&mut *twin, t, &sensors);
         for i in 0..4 {
             assert_eq!(
-                (
-                    row.force_n[i].to_bits(),
-                    row.current_a[i].to_bits(),
-                    row.dn_hat_n[i].to_bits()
-                ),
-                (
-                    out.force_n[i].to_bits(),
-                    out.current_a[i].to_bits(),
-                    out.dn_hat_n[i].to_bits()
-                ),
+                (row.force_n[i].to_bits(), row.current_a[i].to_bits(), row.dn_hat_n[i].to_bits()),
+                (out.force_n[i].to_bits(), out.current_a[i].to_bits(), out.dn_hat_n[i].to_bits()),
                 "step {k} corner {i}: run loop {} N {} A, core {} N {} A",
                 row.force_n[i],
                 row.current_a[i],

@@ -32,13 +32,8 @@ fn sharded_and_merged_equals_unsharded_and_threads_do_not_matter() {
     let d = dir("same");
     let f = write_sweep(&d, VARY);
     let s = |p: &Path| p.to_str().unwrap().to_string();
-    let (full, one, a, b, m) = (
-        d.join("full"),
-        d.join("one"),
-        d.join("a"),
-        d.join("b"),
-        d.join("m"),
-    );
+    let (full, one, a, b, m) =
+        (d.join("full"), d.join("one"), d.join("a"), d.join("b"), d.join("m"));
     assert!(honker(&["sweep", &s(&f), "--out", &s(&full), "--threads", "2"]).0);
     assert!(honker(&["sweep", &s(&f), "--out", &s(&one), "--threads", "1"]).0);
     assert!(honker(&["sweep", &s(&f), "--out", &s(&a), "--shard", "1/3"]).0);
@@ -62,47 +57,27 @@ fn sharded_and_merged_equals_unsharded_and_threads_do_not_matter() {
     assert_eq!(text.lines().count(), 1 + 4 * 2 * 2, "rows: {text}");
     assert!(full.join("sweep_w.png").exists() && full.join("sweep_w.svg").exists());
     // A missing shard is refused.
-    let (ok, err) = honker(&[
-        "sweep",
-        "merge",
-        &s(&a),
-        &s(&c),
-        "--out",
-        &s(&d.join("bad")),
-    ]);
+    let (ok, err) = honker(&["sweep", "merge", &s(&a), &s(&c), "--out", &s(&d.join("bad"))]);
     assert!(!ok && err.contains("missing"), "{err}");
 }
 
 #[test]
 fn bad_sweep_files_get_one_line_errors() {
     for (tag, vary, needle) in [
-        (
-            "unknown",
-            "\"excitation.frequencyhz\" = [1.0]",
-            "vary.excitation.frequencyhz",
-        ),
+        ("unknown", "\"excitation.frequencyhz\" = [1.0]", "vary.excitation.frequencyhz"),
         (
             "empty",
             "\"excitation.frequency_hz\" = { from = 3.0, to = 1.0, step = 0.5 }",
             "empty range",
         ),
-        (
-            "zero",
-            "\"excitation.frequency_hz\" = { from = 1.0, to = 3.0, step = 0.0 }",
-            "step",
-        ),
+        ("zero", "\"excitation.frequency_hz\" = { from = 1.0, to = 3.0, step = 0.0 }", "step"),
         ("list", "\"excitation.frequency_hz\" = []", "empty list"),
     ] {
         let d = dir(tag);
         let f = write_sweep(&d, vary);
         common::expect_one_line_error(
             tag,
-            &[
-                "sweep",
-                f.to_str().unwrap(),
-                "--out",
-                d.join("o").to_str().unwrap(),
-            ],
+            &["sweep", f.to_str().unwrap(), "--out", d.join("o").to_str().unwrap()],
             &[needle, "sweep.toml"],
         );
     }
@@ -115,14 +90,7 @@ fn bad_sweep_files_get_one_line_errors() {
         let o = d.join(format!("o{n}"));
         common::expect_one_line_error(
             n,
-            &[
-                "sweep",
-                f.to_str().unwrap(),
-                "--threads",
-                n,
-                "--out",
-                o.to_str().unwrap(),
-            ],
+            &["sweep", f.to_str().unwrap(), "--threads", n, "--out", o.to_str().unwrap()],
             &["--threads", "1 to 1024"],
         );
         assert!(!o.exists(), "--threads {n}: wrote {}", o.display());
@@ -139,22 +107,14 @@ fn varied_values_are_checked_together_not_alone() {
     let f = write_sweep(&d, "\"duration_s\" = [0.05]\n\"settle_s\" = [0.01]");
     let out = d.join("o");
     let (ok, err) = honker(&["sweep", f.to_str().unwrap(), "--out", out.to_str().unwrap()]);
-    assert!(
-        ok,
-        "a short run with a shorter settling time was refused: {err}"
-    );
+    assert!(ok, "a short run with a shorter settling time was refused: {err}");
     let runs = std::fs::read_to_string(out.join("runs.csv")).unwrap();
     assert_eq!(runs.lines().count(), 1 + 2, "one row a controller: {runs}");
     for (tag, vary, needles) in [
         (
             "combination",
             "\"duration_s\" = [0.05, 6.0]\n\"settle_s\" = [0.01, 5.0]",
-            &[
-                "vary",
-                "run 2",
-                "duration_s = 0.05, settle_s = 5",
-                "settle_s",
-            ][..],
+            &["vary", "run 2", "duration_s = 0.05, settle_s = 5", "settle_s"][..],
         ),
         (
             "value",
@@ -188,28 +148,14 @@ fn a_sweep_whose_time_series_would_fill_the_disk_is_refused() {
     let o = d.join("o");
     common::expect_one_line_error(
         "20 x 4 h",
-        &[
-            "sweep",
-            f.to_str().unwrap(),
-            "--timeseries",
-            "--out",
-            o.to_str().unwrap(),
-        ],
+        &["sweep", f.to_str().unwrap(), "--timeseries", "--out", o.to_str().unwrap()],
         &["sweep.toml", "--timeseries", "20 runs", "GB", "limit 2 GB"],
     );
     assert!(!o.exists(), "wrote {}", o.display());
     // Two runs of 6 s with their time series: 12 000 steps each, well inside the limit.
-    let f = write_sweep(
-        &d,
-        "\"excitation.frequency_hz\" = [1.0]\n\"duration_s\" = [6.0]",
-    );
-    let (ok, err) = honker(&[
-        "sweep",
-        f.to_str().unwrap(),
-        "--timeseries",
-        "--out",
-        o.to_str().unwrap(),
-    ]);
+    let f = write_sweep(&d, "\"excitation.frequency_hz\" = [1.0]\n\"duration_s\" = [6.0]");
+    let (ok, err) =
+        honker(&["sweep", f.to_str().unwrap(), "--timeseries", "--out", o.to_str().unwrap()]);
     assert!(ok, "{err}");
     assert!(
         o.join("runs/00000/timeseries.csv").exists()

@@ -39,45 +39,26 @@ fn csv_and_parquet_hold_the_same_numbers_and_decimation_keeps_one_step_in_n() {
     let d = tmp("formats");
     run(&d, &["--record-every", "10"]);
     let pq = d.join("ts.parquet");
-    run(
-        &d,
-        &["--record-every", "10", "--timeseries", pq.to_str().unwrap()],
-    );
+    run(&d, &["--record-every", "10", "--timeseries", pq.to_str().unwrap()]);
     let csv = csv_rows(&d.join("timeseries.csv"));
     // 2 s at 0.5 ms is 4000 steps; one in ten, the first included.
     assert_eq!(csv.len(), 400, "rows kept");
     for (k, r) in csv.iter().enumerate() {
         let want = k as f64 * 10.0 * 0.0005;
-        assert!(
-            (r[0] - want).abs() < 1e-9,
-            "row {k}: t = {} s, want {want}",
-            r[0]
-        );
+        assert!((r[0] - want).abs() < 1e-9, "row {k}: t = {} s, want {want}", r[0]);
     }
     let reader = SerializedFileReader::new(std::fs::File::open(&pq).unwrap()).unwrap();
     let meta = reader.metadata().file_metadata();
     assert_eq!(meta.num_rows(), 400);
-    let names: Vec<String> = meta
-        .schema_descr()
-        .columns()
-        .iter()
-        .map(|c| c.name().to_string())
-        .collect();
-    assert_eq!(
-        names,
-        honker::app::record::CSV_HEADER.map(String::from).to_vec()
-    );
+    let names: Vec<String> =
+        meta.schema_descr().columns().iter().map(|c| c.name().to_string()).collect();
+    assert_eq!(names, honker::app::record::CSV_HEADER.map(String::from).to_vec());
     for (k, row) in reader.get_row_iter(None).unwrap().enumerate() {
         let row = row.unwrap();
         for c in 0..23 {
             // The CSV's shortest decimal reads back to the very double Parquet stores.
             let (a, b) = (row.get_double(c).unwrap(), csv[k][c]);
-            assert_eq!(
-                a.to_bits(),
-                b.to_bits(),
-                "row {k} column {}: {a} vs {b}",
-                names[c]
-            );
+            assert_eq!(a.to_bits(), b.to_bits(), "row {k} column {}: {a} vs {b}", names[c]);
         }
         assert_eq!(row.get_int(27).unwrap() as f64, csv[k][27]);
     }
@@ -97,34 +78,13 @@ fn a_series_that_would_fill_the_disk_is_refused_before_any_output() {
     let out = d.join("o");
     expect_one_line_error(
         "huge",
-        &[
-            "run",
-            "--scenario",
-            PAPER,
-            "--out",
-            out.to_str().unwrap(),
-            "--set",
-            "duration_s=1e5",
-        ],
-        &[
-            "paper.toml",
-            "duration_s",
-            "--record-every",
-            "--no-timeseries",
-        ],
+        &["run", "--scenario", PAPER, "--out", out.to_str().unwrap(), "--set", "duration_s=1e5"],
+        &["paper.toml", "duration_s", "--record-every", "--no-timeseries"],
     );
     assert!(!out.exists(), "output written before the error");
     expect_one_line_error(
         "extension",
-        &[
-            "run",
-            "--scenario",
-            PAPER,
-            "--out",
-            out.to_str().unwrap(),
-            "--timeseries",
-            "x.json",
-        ],
+        &["run", "--scenario", PAPER, "--out", out.to_str().unwrap(), "--timeseries", "x.json"],
         &["x.json", ".csv or .parquet"],
     );
     assert!(!out.exists(), "output written before the error");
@@ -184,14 +144,7 @@ fn compare_writes_each_controllers_series_as_run_does() {
         let run_dir = d.join(c);
         run(
             &run_dir,
-            &[
-                "--controller",
-                c,
-                "--record-every",
-                "10",
-                "--timeseries",
-                pq.to_str().unwrap(),
-            ],
+            &["--controller", c, "--record-every", "10", "--timeseries", pq.to_str().unwrap()],
         );
         let mine = out.join(c).join("timeseries.parquet");
         let rows = SerializedFileReader::new(std::fs::File::open(&mine).unwrap())
@@ -204,10 +157,7 @@ fn compare_writes_each_controllers_series_as_run_does() {
             std::fs::read(&mine).unwrap() == std::fs::read(&pq).unwrap(),
             "{c}: compare's series differs from `honker run`'s"
         );
-        assert!(
-            !out.join(c).join("timeseries.csv").exists(),
-            "{c}: a CSV too"
-        );
+        assert!(!out.join(c).join("timeseries.csv").exists(), "{c}: a CSV too");
     }
     let none = d.join("none");
     let mut args = vec!["compare", "--scenario", PAPER];

@@ -36,23 +36,13 @@ fn a_tuned_table_is_what_an_including_scenario_runs() {
     )
     .unwrap();
     let out = d.join("out");
-    let (ok, err) = honker_cli(&[
-        "tune",
-        file.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let (ok, err) = honker_cli(&["tune", file.to_str().unwrap(), "--out", out.to_str().unwrap()]);
     assert!(ok, "{err}");
     let result: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("tune.json")).unwrap()).unwrap();
-    let (def, tuned) = (
-        result["train_default"][0].as_f64().unwrap(),
-        result["train_tuned"][0].as_f64().unwrap(),
-    );
-    assert!(
-        tuned <= def + 1e-12,
-        "training W/passive: default {def}, tuned {tuned}"
-    );
+    let (def, tuned) =
+        (result["train_default"][0].as_f64().unwrap(), result["train_tuned"][0].as_f64().unwrap());
+    assert!(tuned <= def + 1e-12, "training W/passive: default {def}, tuned {tuned}");
     let table = std::fs::read_to_string(out.join("tuned.toml")).unwrap();
     let value = |key: &str| -> f64 {
         let t: toml::Table = toml::from_str(&table).unwrap();
@@ -63,10 +53,7 @@ fn a_tuned_table_is_what_an_including_scenario_runs() {
     let inc = d.join("with-include.toml");
     std::fs::write(
         &inc,
-        format!(
-            "{base}\n[controller]\ninclude = \"{}\"\n",
-            out.join("tuned.toml").display()
-        ),
+        format!("{base}\n[controller]\ninclude = \"{}\"\n", out.join("tuned.toml").display()),
     )
     .unwrap();
     let s_inc = honker::input::scenario::Scenario::load(&inc).unwrap();
@@ -97,26 +84,10 @@ fn bad_tune_files_are_one_line_errors() {
     );
     for (tag, text, needle) in [
         ("key", good.replace("validate", "validat"), "validat"),
-        (
-            "range",
-            good.replace("min = 1e-3", "min = -1.0"),
-            "parameters.lq_force_weight",
-        ),
-        (
-            "controller",
-            good.replace("clipped-lq", "clairvoyant"),
-            "controller",
-        ),
-        (
-            "param",
-            good.replace("lq_force_weight", "lq_force_wieght"),
-            "lq_force_wieght",
-        ),
-        (
-            "train",
-            good.replace(&train.display().to_string(), "nope.toml"),
-            "train",
-        ),
+        ("range", good.replace("min = 1e-3", "min = -1.0"), "parameters.lq_force_weight"),
+        ("controller", good.replace("clipped-lq", "clairvoyant"), "controller"),
+        ("param", good.replace("lq_force_weight", "lq_force_wieght"), "lq_force_wieght"),
+        ("train", good.replace(&train.display().to_string(), "nope.toml"), "train"),
         (
             // a range past the key's own (hybrid_alpha is a weight in [0, 1])
             "range-end",
@@ -131,12 +102,7 @@ fn bad_tune_files_are_one_line_errors() {
         std::fs::write(&f, text).unwrap();
         expect_one_line_error(
             tag,
-            &[
-                "tune",
-                f.to_str().unwrap(),
-                "--out",
-                d.join("o").to_str().unwrap(),
-            ],
+            &["tune", f.to_str().unwrap(), "--out", d.join("o").to_str().unwrap()],
             &[needle],
         );
     }

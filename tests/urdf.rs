@@ -23,16 +23,8 @@ fn the_shipped_urdf_gives_the_papers_parameters() {
         ("Jy", p.body_pitch_inertia_kgm2, d.body_pitch_inertia_kgm2),
         ("m01", p.front_axle_mass_kg, d.front_axle_mass_kg),
         ("m02", p.rear_axle_mass_kg, d.rear_axle_mass_kg),
-        (
-            "Jx01",
-            p.front_axle_roll_inertia_kgm2,
-            d.front_axle_roll_inertia_kgm2,
-        ),
-        (
-            "Jx02",
-            p.rear_axle_roll_inertia_kgm2,
-            d.rear_axle_roll_inertia_kgm2,
-        ),
+        ("Jx01", p.front_axle_roll_inertia_kgm2, d.front_axle_roll_inertia_kgm2),
+        ("Jx02", p.rear_axle_roll_inertia_kgm2, d.rear_axle_roll_inertia_kgm2),
         ("a1", p.front_axle_offset_m, d.front_axle_offset_m),
         ("a2", p.rear_axle_offset_m, d.rear_axle_offset_m),
         ("b", p.seat_half_spacing_m, d.seat_half_spacing_m),
@@ -56,9 +48,7 @@ fn cli_error(name: &str, text: &str, needles: &[&str]) {
     std::fs::create_dir_all(d.join("dampers")).unwrap();
     for f in ["paper-sim.toml", "stock.toml"] {
         std::fs::copy(
-            Path::new(env!("CARGO_MANIFEST_DIR"))
-                .join("assets/dampers")
-                .join(f),
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/dampers").join(f),
             d.join("dampers").join(f),
         )
         .unwrap();
@@ -78,13 +68,7 @@ fn cli_error(name: &str, text: &str, needles: &[&str]) {
     all.extend_from_slice(needles);
     common::expect_one_line_error(
         name,
-        &[
-            "run",
-            "--scenario",
-            scen.to_str().unwrap(),
-            "--out",
-            d.join("o").to_str().unwrap(),
-        ],
+        &["run", "--scenario", scen.to_str().unwrap(), "--out", d.join("o").to_str().unwrap()],
         &all,
     );
 }
@@ -92,22 +76,14 @@ fn cli_error(name: &str, text: &str, needles: &[&str]) {
 #[test]
 fn malformed_urdfs_name_the_file_and_element() {
     let good = shipped_text();
-    cli_error(
-        "badxml",
-        &good.replace("</robot>", "</robt>"),
-        &["not valid XML"],
-    );
+    cli_error("badxml", &good.replace("</robot>", "</robt>"), &["not valid XML"]);
     let no_inertial = {
         let start = good.find("<link name=\"rear_axle\">").unwrap();
         let a = good[start..].find("<inertial>").unwrap() + start;
         let b = good[start..].find("</inertial>").unwrap() + start + "</inertial>".len();
         format!("{}{}", &good[..a], &good[b..])
     };
-    cli_error(
-        "noinertial",
-        &no_inertial,
-        &["<link name=\"rear_axle\">", "missing <inertial>"],
-    );
+    cli_error("noinertial", &no_inertial, &["<link name=\"rear_axle\">", "missing <inertial>"]);
     cli_error(
         "negmass",
         &good.replace("<mass value=\"2350.0\"/>", "<mass value=\"-2350.0\"/>"),
@@ -120,28 +96,16 @@ fn malformed_urdfs_name_the_file_and_element() {
             "<honker:tyre corner=\"FR\" joint=\"wheel_xx_spin\"",
             1,
         ),
-        &[
-            "<honker:tyre corner=\"FR\">",
-            "wheel_xx_spin",
-            "does not exist",
-        ],
+        &["<honker:tyre corner=\"FR\">", "wheel_xx_spin", "does not exist"],
     );
     cli_error(
         "baddamper",
-        &good.replacen(
-            "file=\"dampers/paper-sim.toml\"",
-            "file=\"dampers/none.toml\"",
-            1,
-        ),
+        &good.replacen("file=\"dampers/paper-sim.toml\"", "file=\"dampers/none.toml\"", 1),
         &["<honker:damper corner=\"FL\">", "none.toml"],
     );
     cli_error(
         "nospring",
-        &good.replacen(
-            "<honker:leaf_spring corner=\"RR\"",
-            "<honker:leaf_spring corner=\"RX\"",
-            1,
-        ),
+        &good.replacen("<honker:leaf_spring corner=\"RR\"", "<honker:leaf_spring corner=\"RX\"", 1),
         &["corner=\"RX\""],
     );
 }

@@ -5,12 +5,9 @@ use mrd::control::{controller_by_name, Command, ControllerConfig, CornerSensors,
 use mrd::damper::{DamperFile, DamperLaw};
 
 fn law(name: &str) -> mrd::damper::AnyDamper {
-    DamperFile::load(format!(
-        "{}/../assets/dampers/{name}.toml",
-        env!("CARGO_MANIFEST_DIR")
-    ))
-    .unwrap()
-    .law
+    DamperFile::load(format!("{}/../assets/dampers/{name}.toml", env!("CARGO_MANIFEST_DIR")))
+        .unwrap()
+        .law
 }
 
 fn sensors(k: u64) -> Sensors {
@@ -23,11 +20,7 @@ fn sensors(k: u64) -> Sensors {
         body_velocity_mps: 0.1 * (x * 3.0 + p).sin(),
         axle_velocity_mps: 0.2 * (x * 11.0 + p).cos(),
     };
-    Sensors {
-        dt_s: 0.0005,
-        corners: [c(0.0), c(1.0), c(2.0), c(3.0)],
-        road_ahead_m: None,
-    }
+    Sensors { dt_s: 0.0005, corners: [c(0.0), c(1.0), c(2.0), c(3.0)], road_ahead_m: None }
 }
 
 fn bench(c: &mut Criterion) {
@@ -40,16 +33,13 @@ fn bench(c: &mut Criterion) {
             let mut out = Command::default();
             let table: Vec<Sensors> = (0..1024).map(sensors).collect();
             let mut k = 0usize;
-            c.bench_function(
-                &format!("controller step, 4 corners: {name} on {damper}"),
-                |b| {
-                    b.iter(|| {
-                        k = (k + 1) & 1023;
-                        ctrl.step(black_box(&table[k]), &corners, &mut out);
-                        black_box(&out);
-                    })
-                },
-            );
+            c.bench_function(&format!("controller step, 4 corners: {name} on {damper}"), |b| {
+                b.iter(|| {
+                    k = (k + 1) & 1023;
+                    ctrl.step(black_box(&table[k]), &corners, &mut out);
+                    black_box(&out);
+                })
+            });
         }
         // clipped-lq as a road scenario builds it: rear preview at 15 km/h over 0.25 s.
         let mut road = cfg;
@@ -110,24 +100,18 @@ fn nmpc(c: &mut Criterion) {
     let mut ctrl = controller_by_name("nmpc", &cfg).unwrap();
     let mut out = Command::default();
     let table: Vec<Sensors> = (0..1024)
-        .map(|k| Sensors {
-            road_ahead_m: Some([0.01 * (k as f64 * 0.01).sin(); 2]),
-            ..sensors(k)
-        })
+        .map(|k| Sensors { road_ahead_m: Some([0.01 * (k as f64 * 0.01).sin(); 2]), ..sensors(k) })
         .collect();
     let mut k = 0usize;
     let mut g = c.benchmark_group("nmpc");
     g.sample_size(20);
-    g.bench_function(
-        "controller step, 4 corners: nmpc, 5 m look-ahead, on paper-sim",
-        |b| {
-            b.iter(|| {
-                k = (k + 1) & 1023;
-                ctrl.step(black_box(&table[k]), &corners, &mut out);
-                black_box(&out);
-            })
-        },
-    );
+    g.bench_function("controller step, 4 corners: nmpc, 5 m look-ahead, on paper-sim", |b| {
+        b.iter(|| {
+            k = (k + 1) & 1023;
+            ctrl.step(black_box(&table[k]), &corners, &mut out);
+            black_box(&out);
+        })
+    });
     g.finish();
 }
 
@@ -135,10 +119,7 @@ fn design(c: &mut Criterion) {
     let mut g = c.benchmark_group("mpc design");
     g.sample_size(10);
     for horizon in [10, 100, 1000] {
-        let cfg = ControllerConfig {
-            mpc_horizon: horizon,
-            ..Default::default()
-        };
+        let cfg = ControllerConfig { mpc_horizon: horizon, ..Default::default() };
         g.bench_function(format!("{horizon} blocks"), |b| {
             b.iter(|| black_box(controller_by_name("mpc", black_box(&cfg)).unwrap()))
         });

@@ -34,16 +34,11 @@ fn app(setup: Setup) -> App {
     let mut app = App::new();
     app.add_plugins(MinimalPlugins)
         .add_plugins(TransformPlugin)
-        .insert_resource(TimeUpdateStrategy::ManualDuration(Duration::from_secs_f64(
-            1.0 / HZ,
-        )));
+        .insert_resource(TimeUpdateStrategy::ManualDuration(Duration::from_secs_f64(1.0 / HZ)));
     if setup != Setup::Empty {
         app.add_plugins(RapierPhysicsPlugin::<NoUserData>::default().in_fixed_schedule())
             .insert_resource(Time::<Fixed>::from_hz(HZ))
-            .insert_resource(TimestepMode::Fixed {
-                dt: (1.0 / HZ) as f32,
-                substeps: 1,
-            });
+            .insert_resource(TimestepMode::Fixed { dt: (1.0 / HZ) as f32, substeps: 1 });
         app.world_mut().spawn((
             RigidBody::Fixed,
             Collider::cuboid(50.0, 0.1, 50.0),
@@ -68,10 +63,8 @@ fn app(setup: Setup) -> App {
         // A car at rest would fall asleep without the plugin's forces: keep it awake so that
         // rapier does the same work in both setups.
         let world = app.world_mut();
-        let bodies: Vec<Entity> = world
-            .query_filtered::<Entity, With<RigidBody>>()
-            .iter(world)
-            .collect();
+        let bodies: Vec<Entity> =
+            world.query_filtered::<Entity, With<RigidBody>>().iter(world).collect();
         for e in bodies {
             world.entity_mut(e).insert(Sleeping::disabled());
         }
@@ -91,19 +84,10 @@ fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("bevy tick at 1 kHz");
     for (name, setup) in [
         ("MinimalPlugins alone", Setup::Empty),
-        (
-            "bevy_rapier car (5 bodies, 4 joints, ball wheels)",
-            Setup::Rapier,
-        ),
+        ("bevy_rapier car (5 bodies, 4 joints, ball wheels)", Setup::Rapier),
         ("the same car with MrdPlugin (wheel-load)", Setup::RapierMrd),
-        (
-            "URDF Honker with MrdPlugin, bevy_rapier's 4 solver iterations",
-            Setup::Honker(4),
-        ),
-        (
-            "URDF Honker with MrdPlugin, 1 solver iteration (honker --model bevy)",
-            Setup::Honker(1),
-        ),
+        ("URDF Honker with MrdPlugin, bevy_rapier's 4 solver iterations", Setup::Honker(4)),
+        ("URDF Honker with MrdPlugin, 1 solver iteration (honker --model bevy)", Setup::Honker(1)),
     ] {
         let mut a = app(setup);
         g.bench_function(name, |b| b.iter(|| a.update()));

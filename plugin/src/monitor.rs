@@ -213,11 +213,7 @@ impl DamperMonitor {
 
     /// Corner velocity residuals of a generalized impulse residual `r`: `J M^-1 r`, m/s.
     fn corners_of(&self, r: [f64; 3]) -> [f64; CORNERS] {
-        [0, 1, 2, 3].map(|i| {
-            (0..3)
-                .map(|a| self.rows[i][a] * self.inv_mass[a] * r[a])
-                .sum()
-        })
+        [0, 1, 2, 3].map(|i| (0..3).map(|a| self.rows[i][a] * self.inv_mass[a] * r[a]).sum())
     }
 
     fn judge(&mut self, t_s: f64, p0: [f64; 3], p: [f64; 3]) -> Option<(usize, DamperFailure)> {

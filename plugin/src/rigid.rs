@@ -189,28 +189,18 @@ mod tests {
         let (hit, d, _) = ground_under(&Floor { gap: 0.01 }, centre, Vec3::Z, 1.0).unwrap();
         assert_eq!(hit, "ball");
         assert!((d - 0.4).abs() < 1e-6, "{d}");
-        assert!(
-            ground_under(&Floor { gap: 0.0 }, Vec3::new(0.0, 0.0, 2.0), Vec3::Z, 1.0).is_none()
-        );
+        assert!(ground_under(&Floor { gap: 0.0 }, Vec3::new(0.0, 0.0, 2.0), Vec3::Z, 1.0).is_none());
     }
 
     /// The tyre pushes as its rate times the deflection plus its damping times the closing rate,
     /// never pulls; the closing rate on a slope is the horizontal motion into it.
     #[test]
     fn the_tyre_pushes_and_never_pulls() {
-        let t = TyreSpring {
-            radius_m: 0.4,
-            rate_npm: 200_000.0,
-            damping_nspm: 100.0,
-        };
+        let t = TyreSpring { radius_m: 0.4, rate_npm: 200_000.0, damping_nspm: 100.0 };
         assert!((t.load_n(0.39, 0.0) - 2000.0).abs() < 1e-2);
         assert!((t.load_n(0.39, 1.0) - 2100.0).abs() < 1e-2);
         assert_eq!(t.load_n(0.41, 0.0), 0.0, "a tyre off the ground");
-        assert_eq!(
-            t.load_n(0.39, -100.0),
-            0.0,
-            "a tyre leaving fast does not pull"
-        );
+        assert_eq!(t.load_n(0.39, -100.0), 0.0, "a tyre leaving fast does not pull");
         // a 45 degree slope rising along x, the wheel moving along x at 1 m/s: closing at 1 m/s
         let n = Vec3::new(-1.0, 0.0, 1.0).normalize();
         let c = closing_rate_mps(Vec3::X, Vec3::ZERO, n, Vec3::Z);
@@ -237,10 +227,6 @@ mod tests {
         let mut w = Wrench::default();
         w.add_at(Vec3::new(0.0, 0.0, 10.0), Vec3::new(2.0, 0.0, 0.0), k.com);
         assert_eq!(w.force, Vec3::new(0.0, 0.0, 10.0));
-        assert!(
-            (w.torque - Vec3::new(0.0, -10.0, 0.0)).length() < 1e-6,
-            "{}",
-            w.torque
-        );
+        assert!((w.torque - Vec3::new(0.0, -10.0, 0.0)).length() < 1e-6, "{}", w.torque);
     }
 }

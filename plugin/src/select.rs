@@ -35,16 +35,7 @@ mod tests {
     /// magnitude orderings, and a NaN sample (which `max`/`min` of a number also pass over).
     #[test]
     fn the_selects_agree_with_max_min_and_clamp_on_numbers() {
-        let xs = [
-            -3.5,
-            -1.0,
-            -1e-300,
-            0.5,
-            2.0,
-            7.25,
-            f64::INFINITY,
-            f64::NEG_INFINITY,
-        ];
+        let xs = [-3.5, -1.0, -1e-300, 0.5, 2.0, 7.25, f64::INFINITY, f64::NEG_INFINITY];
         for &m in &xs {
             for &x in &xs {
                 assert_eq!(larger(m, x), m.max(x), "larger({m}, {x})");
@@ -52,11 +43,7 @@ mod tests {
             }
             assert_eq!(larger(m, f64::NAN), m, "larger({m}, NaN)");
             assert_eq!(smaller(m, f64::NAN), m, "smaller({m}, NaN)");
-            assert_eq!(
-                within(m, -1.0, 2.0),
-                m.clamp(-1.0, 2.0),
-                "within({m}, -1, 2)"
-            );
+            assert_eq!(within(m, -1.0, 2.0), m.clamp(-1.0, 2.0), "within({m}, -1, 2)");
         }
         assert_eq!(within(f64::NAN, -1.0, 2.0), -1.0);
     }

@@ -215,9 +215,7 @@ impl Suspension {
 
     /// The damper failures declared so far: kind and time (s) per corner.
     pub fn damper_failures(&self) -> [Option<(DamperFailure, f64)>; CORNERS] {
-        self.monitor
-            .as_ref()
-            .map_or([None; CORNERS], DamperMonitor::failed)
+        self.monitor.as_ref().map_or([None; CORNERS], DamperMonitor::failed)
     }
 
     /// With measurement noise and fault injection (a model with no noise and no fault is left
@@ -414,11 +412,7 @@ impl Corners<'_> {
 
 /// Sensors from per-corner arrays (the form the vehicle models give them in).
 pub fn sensors_from(dt_s: f64, corners: [CornerSensors; CORNERS]) -> Sensors {
-    Sensors {
-        dt_s,
-        corners,
-        road_ahead_m: None,
-    }
+    Sensors { dt_s, corners, road_ahead_m: None }
 }
 
 #[cfg(test)]
@@ -471,10 +465,7 @@ mod tests {
         }
         let want = hi * (1.0 - (-1.0f64).exp());
         let got = s.current_a()[0];
-        assert!(
-            (got - want).abs() < 1e-9 * hi,
-            "current after tau: {got} A, want {want} A"
-        );
+        assert!((got - want).abs() < 1e-9 * hi, "current after tau: {got} A, want {want} A");
     }
 
     /// A stock damper has no coil: on a vehicle with MR dampers in front and stock ones at the
@@ -540,12 +531,10 @@ mod tests {
         let cfg = ControllerConfig::default();
         let mut c = controller_by_name("wheel-load", &cfg).unwrap();
         let mr = DamperFile::named_or_file("paper-sim").unwrap().law;
-        let mut s = Suspension::new(corner_laws(&mr, &mr, &*c), 0.0, false, cfg.wheel_load)
-            .with_noise(SensorNoise {
-                fault_corner: Some(2),
-                fault_from_s: 0.5,
-                ..Default::default()
-            });
+        let mut s =
+            Suspension::new(corner_laws(&mr, &mr, &*c), 0.0, false, cfg.wheel_load).with_noise(
+                SensorNoise { fault_corner: Some(2), fault_from_s: 0.5, ..Default::default() },
+            );
         let truth = sensors_from(1e-3, [corner(0.3); 4]);
         let before = *s.step(&mut *c, 0.4, &truth);
         let after = *s.step(&mut *c, 0.5, &truth);

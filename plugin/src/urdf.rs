@@ -125,18 +125,13 @@ struct Ctx<'a> {
 
 impl Ctx<'_> {
     fn err(&self, element: impl Into<String>, message: impl Into<String>) -> UrdfError {
-        UrdfError {
-            file: self.file.to_string(),
-            element: element.into(),
-            message: message.into(),
-        }
+        UrdfError { file: self.file.to_string(), element: element.into(), message: message.into() }
     }
 }
 
 fn attr_num(ctx: &Ctx, node: roxmltree::Node, el: &str, name: &str) -> Result<f64, UrdfError> {
-    let raw = node
-        .attribute(name)
-        .ok_or_else(|| ctx.err(el, format!("attribute `{name}` missing")))?;
+    let raw =
+        node.attribute(name).ok_or_else(|| ctx.err(el, format!("attribute `{name}` missing")))?;
     let v: f64 = raw
         .trim()
         .parse()
@@ -153,9 +148,8 @@ fn attr_vec3(
     el: &str,
     name: &str,
 ) -> Result<[f64; 3], UrdfError> {
-    let raw = node
-        .attribute(name)
-        .ok_or_else(|| ctx.err(el, format!("attribute `{name}` missing")))?;
+    let raw =
+        node.attribute(name).ok_or_else(|| ctx.err(el, format!("attribute `{name}` missing")))?;
     let v: Vec<f64> = raw
         .split_whitespace()
         .map(|s| s.parse::<f64>())
@@ -220,13 +214,7 @@ impl HonkerUrdf {
             return Err(ctx.err(el, format!("`{attr}` is not a number: `{value}`")));
         }
         let robot = urdf_rs::read_from_string(text).map_err(|e| {
-            ctx.err(
-                "<robot>",
-                e.to_string()
-                    .split_whitespace()
-                    .collect::<Vec<_>>()
-                    .join(" "),
-            )
+            ctx.err("<robot>", e.to_string().split_whitespace().collect::<Vec<_>>().join(" "))
         })?;
         let ext = Extension::read(&ctx, root, &robot)?;
         Self::from_robot(&ctx, root, robot, ext)
@@ -288,9 +276,7 @@ impl HonkerUrdf {
             half_track_m: links.spin[0].origin.xyz.0[1].abs(),
             gravity_mps2: crate::metrics::G_MPS2,
         };
-        params
-            .check()
-            .map_err(|e| ctx.err("<robot>", format!("derived parameters: {e}")))?;
+        params.check().map_err(|e| ctx.err("<robot>", format!("derived parameters: {e}")))?;
         let lim = |j: &urdf_rs::Joint| [j.limit.lower, j.limit.upper];
         let (travel_limits_m, axle_z_m) =
             ([lim(fh), lim(rh)], [fh.origin.xyz.0[2], rh.origin.xyz.0[2]]);
@@ -321,15 +307,12 @@ impl HonkerUrdf {
     /// stock damper's where the corner has no MR file): a path resolved against the URDF's
     /// directory, or for the shipped URDF the shipped damper of that file's name.
     pub fn damper_spec(&self, i: usize) -> String {
-        let f = self.damper_file[i]
-            .clone()
-            .unwrap_or_else(|| self.stock_file[i].clone());
+        let f = self.damper_file[i].clone().unwrap_or_else(|| self.stock_file[i].clone());
         match &self.base_dir {
             Some(dir) => dir.join(&f).display().to_string(),
-            None => Path::new(&f)
-                .file_stem()
-                .map(|s| s.to_string_lossy().into_owned())
-                .unwrap_or(f),
+            None => {
+                Path::new(&f).file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or(f)
+            }
         }
     }
 
@@ -359,9 +342,8 @@ impl Extension {
         let mut spring = [None::<(f64, f64)>; 4];
         let mut damper: [Option<DamperEntry>; 4] = Default::default();
         let mut tyre = [None::<(f64, f64, f64)>; 4];
-        let ext = root
-            .children()
-            .filter(|n| n.is_element() && n.tag_name().namespace() == Some(NS));
+        let ext =
+            root.children().filter(|n| n.is_element() && n.tag_name().namespace() == Some(NS));
         for n in ext {
             let tag = n.tag_name().name();
             let corner = n.attribute("corner").unwrap_or("");
@@ -370,9 +352,8 @@ impl Extension {
                 .iter()
                 .position(|c| *c == corner)
                 .ok_or_else(|| ctx.err(&el, "`corner` must be FL, FR, RL or RR"))?;
-            let jn = n
-                .attribute("joint")
-                .ok_or_else(|| ctx.err(&el, "attribute `joint` missing"))?;
+            let jn =
+                n.attribute("joint").ok_or_else(|| ctx.err(&el, "attribute `joint` missing"))?;
             if !robot.joints.iter().any(|j| j.name == jn) {
                 return Err(ctx.err(&el, format!("joint `{jn}` does not exist in this URDF")));
             }
@@ -403,10 +384,9 @@ impl Extension {
                 ("tyre", tyre[i].is_some()),
             ] {
                 if !given {
-                    return Err(ctx.err(
-                        format!("<honker:{what} corner=\"{}\">", CORNERS[i]),
-                        "missing",
-                    ));
+                    return Err(
+                        ctx.err(format!("<honker:{what} corner=\"{}\">", CORNERS[i]), "missing")
+                    );
                 }
             }
         }
@@ -431,19 +411,14 @@ fn leaf_spring(ctx: &Ctx, n: roxmltree::Node, el: &str) -> Result<(f64, f64), Ur
     }
     let y = attr_num(ctx, n, el, "seat_y_m")?;
     if y.abs() > 5.0 {
-        return Err(ctx.err(
-            el,
-            format!("`seat_y_m` {y:?} is more than 5 m off the axle's centre"),
-        ));
+        return Err(ctx.err(el, format!("`seat_y_m` {y:?} is more than 5 m off the axle's centre")));
     }
     Ok((k, y))
 }
 
 /// `<honker:damper [file] stock body_mount axle_mount>`.
 fn damper_entry(ctx: &Ctx, n: roxmltree::Node, el: &str) -> Result<DamperEntry, UrdfError> {
-    let stock = n
-        .attribute("stock")
-        .ok_or_else(|| ctx.err(el, "attribute `stock` missing"))?;
+    let stock = n.attribute("stock").ok_or_else(|| ctx.err(el, "attribute `stock` missing"))?;
     Ok((
         n.attribute("file").map(str::to_string),
         stock.to_string(),
@@ -547,13 +522,7 @@ impl<'r> Links<'r> {
             axle[a] = l.parent.link.as_str();
             hangs_by_roll(ctx, robot, heave, axle[a])?;
         }
-        Ok(Self {
-            front_heave: fh,
-            rear_heave: rh,
-            spin,
-            body,
-            axle,
-        })
+        Ok(Self { front_heave: fh, rear_heave: rh, spin, body, axle })
     }
 }
 
@@ -700,11 +669,7 @@ fn visuals(robot: &urdf_rs::Robot) -> Vec<VisualShape> {
                 urdf_rs::Geometry::Sphere { radius } => Geometry::Sphere(*radius),
                 _ => continue,
             };
-            let name = v
-                .material
-                .as_ref()
-                .map(|m| m.name.clone())
-                .unwrap_or_default();
+            let name = v.material.as_ref().map(|m| m.name.clone()).unwrap_or_default();
             let rgba = robot
                 .materials
                 .iter()

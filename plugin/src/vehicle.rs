@@ -85,11 +85,7 @@ impl VehicleParams {
     pub fn wheel_xy_m(&self, rear_axle_x_m: f64) -> [[f64; 2]; 4] {
         let axle_x = [rear_axle_x_m + self.wheelbase_m(), rear_axle_x_m];
         [0, 1, 2, 3].map(|i| {
-            let y = if i % 2 == 0 {
-                self.half_track_m
-            } else {
-                -self.half_track_m
-            };
+            let y = if i % 2 == 0 { self.half_track_m } else { -self.half_track_m };
             [axle_x[i / 2], y]
         })
     }
@@ -148,14 +144,8 @@ impl VehicleParams {
             ("body_pitch_inertia_kgm2", self.body_pitch_inertia_kgm2),
             ("front_axle_mass_kg", self.front_axle_mass_kg),
             ("rear_axle_mass_kg", self.rear_axle_mass_kg),
-            (
-                "front_axle_roll_inertia_kgm2",
-                self.front_axle_roll_inertia_kgm2,
-            ),
-            (
-                "rear_axle_roll_inertia_kgm2",
-                self.rear_axle_roll_inertia_kgm2,
-            ),
+            ("front_axle_roll_inertia_kgm2", self.front_axle_roll_inertia_kgm2),
+            ("rear_axle_roll_inertia_kgm2", self.rear_axle_roll_inertia_kgm2),
             ("front_axle_offset_m", self.front_axle_offset_m),
             ("rear_axle_offset_m", self.rear_axle_offset_m),
             ("seat_half_spacing_m", self.seat_half_spacing_m),
@@ -165,10 +155,9 @@ impl VehicleParams {
         for (name, v) in scalars {
             named(name, check::positive(v))?;
         }
-        for (name, arr) in [
-            ("spring_rate_npm", self.spring_rate_npm),
-            ("tyre_rate_npm", self.tyre_rate_npm),
-        ] {
+        for (name, arr) in
+            [("spring_rate_npm", self.spring_rate_npm), ("tyre_rate_npm", self.tyre_rate_npm)]
+        {
             for v in arr {
                 named(name, check::positive(v))?;
             }
@@ -244,13 +233,7 @@ impl LinearVehicle {
                 m.row_mut(r).scale_mut(inv);
             }
         }
-        AccelMaps {
-            aq,
-            aqd,
-            bt,
-            bz,
-            bzd,
-        }
+        AccelMaps { aq, aqd, bt, bz, bzd }
     }
 }
 

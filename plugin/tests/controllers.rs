@@ -7,12 +7,9 @@ use mrd::control::{
 use mrd::damper::{AnyDamper, DamperFile, DamperLaw};
 
 fn law(name: &str) -> AnyDamper {
-    DamperFile::load(format!(
-        "{}/../assets/dampers/{name}.toml",
-        env!("CARGO_MANIFEST_DIR")
-    ))
-    .unwrap_or_else(|e| panic!("{e}"))
-    .law
+    DamperFile::load(format!("{}/../assets/dampers/{name}.toml", env!("CARGO_MANIFEST_DIR")))
+        .unwrap_or_else(|e| panic!("{e}"))
+        .law
 }
 
 fn sensors(v: f64, spring_n: f64, accel: f64) -> Sensors {
@@ -24,11 +21,7 @@ fn sensors(v: f64, spring_n: f64, accel: f64) -> Sensors {
         body_velocity_mps: v,
         axle_velocity_mps: 0.0,
     };
-    Sensors {
-        dt_s: 0.0005,
-        corners: [c; 4],
-        road_ahead_m: None,
-    }
+    Sensors { dt_s: 0.0005, corners: [c; 4], road_ahead_m: None }
 }
 
 fn run(ctrl: &mut dyn Controller, s: &Sensors, d: &AnyDamper) -> Command {
@@ -46,35 +39,22 @@ fn wheel_load_gives_the_zeroing_force_inside_omega_and_the_nearer_bound_outside(
     // Inside: T_w = -S + (m01/2) a = 5000 + 50 * 20 = 6000 N.
     let out = run(&mut wl, &sensors(v, -5000.0, 20.0), &d);
     for c in out.corners {
-        assert!(
-            (c.wanted_n - 6000.0).abs() < 1e-9,
-            "wanted {} N, expected 6000 N",
-            c.wanted_n
-        );
+        assert!((c.wanted_n - 6000.0).abs() < 1e-9, "wanted {} N, expected 6000 N", c.wanted_n);
         assert!(
             (c.force_n - 6000.0).abs() < 6000.0 * 1e-6,
             "force {} N, expected 6000 N",
             c.force_n
         );
-        assert!(
-            c.current_a > 0.0 && c.current_a < 2.0,
-            "current {} A",
-            c.current_a
-        );
+        assert!(c.current_a > 0.0 && c.current_a < 2.0, "current {} A", c.current_a);
         assert!(!c.fault);
     }
     // Above Omega: the largest force, 2 A; below it: the smallest force, 0 A.
-    for (reading, edge, force, current) in [
-        (-30_000.0, "max", omega.max_n, 2.0),
-        (2_000.0, "min", omega.min_n, 0.0),
-    ] {
+    for (reading, edge, force, current) in
+        [(-30_000.0, "max", omega.max_n, 2.0), (2_000.0, "min", omega.min_n, 0.0)]
+    {
         let out = run(&mut wl, &sensors(v, reading, 0.0), &d);
         for c in out.corners {
-            assert!(
-                (c.force_n - force).abs() < 1e-9,
-                "force {} N, {edge} {force} N",
-                c.force_n,
-            );
+            assert!((c.force_n - force).abs() < 1e-9, "force {} N, {edge} {force} N", c.force_n,);
             assert_eq!(c.current_a, current);
         }
     }
@@ -82,17 +62,11 @@ fn wheel_load_gives_the_zeroing_force_inside_omega_and_the_nearer_bound_outside(
 
 #[test]
 fn exact_seat_mass_maps_axle_heave_and_roll_onto_the_seats() {
-    let cfg = WheelLoadConfig {
-        seat_mass: SeatMass::Exact,
-        ..Default::default()
-    };
+    let cfg = WheelLoadConfig { seat_mass: SeatMass::Exact, ..Default::default() };
     let wl = WheelLoad::new(cfg);
     // Pure heave: each seat carries half the axle.
     let f = wl.seat_inertial_forces(&[2.0, 2.0, 0.0, 0.0], &[true; 4]);
-    assert!(
-        (f[0] - 100.0).abs() < 1e-9 && (f[1] - 100.0).abs() < 1e-9,
-        "heave: {f:?}"
-    );
+    assert!((f[0] - 100.0).abs() < 1e-9 && (f[1] - 100.0).abs() < 1e-9, "heave: {f:?}");
     // Pure roll a = ±b phi'': the seat pair is the roll moment J phi'' over the lever 2b.
     let b = cfg.seat_half_spacing_m;
     let phi_dd = 3.0;
@@ -103,51 +77,30 @@ fn exact_seat_mass_maps_axle_heave_and_roll_onto_the_seats() {
         "roll moment {moment} N m, J phi'' = {}",
         64.0 * phi_dd
     );
-    assert!(
-        (f[0] + f[1]).abs() < 1e-9,
-        "roll gives net heave force {}",
-        f[0] + f[1]
-    );
+    assert!((f[0] + f[1]).abs() < 1e-9, "roll gives net heave force {}", f[0] + f[1]);
 }
 
 #[test]
 fn skyhook_and_groundhook_follow_their_sign_tables() {
     let d = law("hardware-like");
     let cfg = ControllerConfig::default();
-    for (vb, va) in [
-        (0.4, 0.1),
-        (0.4, 0.6),
-        (-0.4, -0.1),
-        (-0.4, -0.6),
-        (0.2, -0.3),
-        (-0.2, 0.3),
-    ] {
+    for (vb, va) in [(0.4, 0.1), (0.4, 0.6), (-0.4, -0.1), (-0.4, -0.6), (0.2, -0.3), (-0.2, 0.3)] {
         let c = CornerSensors {
             damper_velocity_mps: vb - va,
             body_velocity_mps: vb,
             axle_velocity_mps: va,
             ..Default::default()
         };
-        let s = Sensors {
-            dt_s: 0.0005,
-            corners: [c; 4],
-            road_ahead_m: None,
-        };
+        let s = Sensors { dt_s: 0.0005, corners: [c; 4], road_ahead_m: None };
         let vrel: f64 = vb - va;
         let mut sky = Skyhook::new(cfg.skyhook_c_nspm, SkyhookMode::OnOff);
         let sky_i = run(&mut sky, &s, &d).corners[0].current_a;
         let expect_sky = if vb * vrel > 0.0 { 2.0 } else { 0.0 };
-        assert_eq!(
-            sky_i, expect_sky,
-            "skyhook at v_body {vb}, v_axle {va}: {sky_i} A"
-        );
+        assert_eq!(sky_i, expect_sky, "skyhook at v_body {vb}, v_axle {va}: {sky_i} A");
         let mut gh = controller_by_name("groundhook", &cfg).unwrap();
         let gh_i = run(gh.as_mut(), &s, &d).corners[0].current_a;
         let expect_gh = if -va * vrel > 0.0 { 2.0 } else { 0.0 };
-        assert_eq!(
-            gh_i, expect_gh,
-            "groundhook at v_body {vb}, v_axle {va}: {gh_i} A"
-        );
+        assert_eq!(gh_i, expect_gh, "groundhook at v_body {vb}, v_axle {va}: {gh_i} A");
         // Continuous skyhook: c v_body when on, projected; the least force when off.
         let mut cont = Skyhook::new(cfg.skyhook_c_nspm, SkyhookMode::Continuous);
         let out = run(&mut cont, &s, &d).corners[0];
@@ -235,10 +188,7 @@ fn extreme_finite_sensor_values_are_not_faults() {
         body_velocity_mps: f64::MAX,
         axle_velocity_mps: f64::MAX,
     };
-    assert!(
-        all_max.is_finite(),
-        "six f64::MAX readings taken for a fault"
-    );
+    assert!(all_max.is_finite(), "six f64::MAX readings taken for a fault");
 }
 
 #[test]
@@ -248,11 +198,7 @@ fn passive_is_the_stock_linear_damper() {
     assert_eq!(p.passive_coefficient_nspm(), Some(6645.0));
     let stock = AnyDamper::stock();
     let out = run(p.as_mut(), &sensors(0.2, 0.0, 0.0), &stock);
-    assert!(
-        (out.corners[0].force_n - 6645.0 * 0.2).abs() < 1e-9,
-        "{}",
-        out.corners[0].force_n
-    );
+    assert!((out.corners[0].force_n - 6645.0 * 0.2).abs() < 1e-9, "{}", out.corners[0].force_n);
     for name in CONTROLLER_NAMES {
         assert!(controller_by_name(name, &cfg).is_some(), "{name} unknown");
     }
@@ -266,10 +212,6 @@ fn soft_and_firm_hold_their_currents() {
     for (name, i) in [("soft", 0.0), ("firm", 2.0)] {
         let mut c = controller_by_name(name, &cfg).unwrap();
         let out = run(c.as_mut(), &sensors(-0.4, 100.0, 1.0), &d);
-        assert!(
-            out.corners.iter().all(|c| c.current_a == i),
-            "{name}: {:?}",
-            out.corners
-        );
+        assert!(out.corners.iter().all(|c| c.current_a == i), "{name}: {:?}", out.corners);
     }
 }

@@ -9,12 +9,9 @@ use mrd::damper::{
 };
 
 fn load(name: &str) -> AnyDamper {
-    DamperFile::load(format!(
-        "{}/../assets/dampers/{name}.toml",
-        env!("CARGO_MANIFEST_DIR")
-    ))
-    .unwrap_or_else(|e| panic!("{e}"))
-    .law
+    DamperFile::load(format!("{}/../assets/dampers/{name}.toml", env!("CARGO_MANIFEST_DIR")))
+        .unwrap_or_else(|e| panic!("{e}"))
+        .law
 }
 
 fn two_parameter(name: &str) -> TwoParameterLaw {
@@ -73,11 +70,7 @@ fn force_lies_in_the_allowed_set_and_grows_with_current() {
                     omega.max_n
                 );
                 if let Some(prev) = last {
-                    let grows = if v >= 0.0 {
-                        f >= prev - 1e-9
-                    } else {
-                        f <= prev + 1e-9
-                    };
+                    let grows = if v >= 0.0 { f >= prev - 1e-9 } else { f <= prev + 1e-9 };
                     assert!(
                         grows,
                         "{name}: |F| falls with current at v = {v}: {prev} -> {f} N at {i} A"
@@ -96,10 +89,7 @@ fn memoryless_laws_only_dissipate() {
         for &v in &velocities() {
             for &i in &currents() {
                 let p = law.force(v, i) * v;
-                assert!(
-                    p >= 0.0,
-                    "{name}: power F v = {p} W < 0 at v = {v} m/s, I = {i} A"
-                );
+                assert!(p >= 0.0, "{name}: power F v = {p} W < 0 at v = {v} m/s, I = {i} A");
             }
         }
     }
@@ -152,26 +142,17 @@ fn bingham_and_bouc_wen_absorb_energy_every_cycle() {
 fn bouc_wen_cycle_energy_converges_as_the_step_halves() {
     // Outer step only (no substeps), to show the integrator itself converges.
     let coarse = |dt: f64| {
-        let p = BoucWenParams {
-            max_substep_s: 1.0,
-            ..Default::default()
-        };
+        let p = BoucWenParams { max_substep_s: 1.0, ..Default::default() };
         let mut law = AnyDamper::BoucWen(BoucWen::new(p));
         cycle_energy(&mut law, 0.01, 2.0, 1.0, dt, 3)
     };
-    let e: Vec<f64> = [2e-3, 1e-3, 5e-4, 2.5e-4, 1.25e-4]
-        .iter()
-        .map(|&dt| coarse(dt))
-        .collect();
+    let e: Vec<f64> = [2e-3, 1e-3, 5e-4, 2.5e-4, 1.25e-4].iter().map(|&dt| coarse(dt)).collect();
     for w in e.windows(3) {
         let d1 = (w[1] - w[0]).abs();
         let d2 = (w[2] - w[1]).abs();
         assert!(d2 < 0.75 * d1, "no convergence: energies {e:?} J");
     }
-    assert!(
-        e.iter().all(|x| x.is_finite() && *x > 0.0),
-        "energies {e:?} J"
-    );
+    assert!(e.iter().all(|x| x.is_finite() && *x > 0.0), "energies {e:?} J");
     // The project's default (0.5 ms step, 0.1 ms substeps) within 1 % of a fine reference.
     let mut fine = AnyDamper::BoucWen(BoucWen::new(BoucWenParams {
         max_substep_s: 1e-6,
@@ -220,31 +201,14 @@ fn inverse_round_trips_inside_omega_and_gives_the_nearer_bound_outside() {
             let above = law.current_for(v, omega.max_n + 1000.0, 1.0);
             let below = law.current_for(v, omega.min_n - 1000.0, 1.0);
             let (i_min_mag, i_max_mag) = (0.0, 2.0);
-            let (at_top, at_bottom) = if v > 0.0 {
-                (i_max_mag, i_min_mag)
-            } else {
-                (i_min_mag, i_max_mag)
-            };
-            assert_eq!(
-                above, at_top,
-                "{name}: above Omega at v = {v} gives {above} A"
-            );
-            assert_eq!(
-                below, at_bottom,
-                "{name}: below Omega at v = {v} gives {below} A"
-            );
+            let (at_top, at_bottom) =
+                if v > 0.0 { (i_max_mag, i_min_mag) } else { (i_min_mag, i_max_mag) };
+            assert_eq!(above, at_top, "{name}: above Omega at v = {v} gives {above} A");
+            assert_eq!(below, at_bottom, "{name}: below Omega at v = {v} gives {below} A");
         }
         // Too slow to tell: the last current is held.
-        assert_eq!(
-            law.current_for(1e-6, 100.0, 1.3),
-            1.3,
-            "{name} does not hold at rest"
-        );
-        assert_eq!(
-            law.current_for(1e-6, 100.0, 7.0),
-            2.0,
-            "{name} does not clip the held current"
-        );
+        assert_eq!(law.current_for(1e-6, 100.0, 1.3), 1.3, "{name} does not hold at rest");
+        assert_eq!(law.current_for(1e-6, 100.0, 7.0), 2.0, "{name} does not clip the held current");
     }
 }
 
@@ -271,11 +235,7 @@ fn field_lag_reaches_63_percent_at_one_time_constant() {
     }
     assert!((0.020..=0.025).contains(&t), "95 % reached after {t} s");
     let mut off = FieldLag::new(0.0075, false);
-    assert_eq!(
-        off.step(1.7, 1e-3),
-        1.7,
-        "a lag switched off must follow at once"
-    );
+    assert_eq!(off.step(1.7, 1e-3), 1.7, "a lag switched off must follow at once");
 }
 
 #[test]
@@ -290,10 +250,7 @@ fn bad(text: &str) -> String {
     let e = DamperFile::parse(Path::new("bad.toml"), text).expect_err("a bad file was accepted");
     let s = e.to_string();
     assert!(!s.contains('\n'), "error is not one line: {s}");
-    assert!(
-        s.starts_with("bad.toml: "),
-        "error does not name the file: {s}"
-    );
+    assert!(s.starts_with("bad.toml: "), "error does not name the file: {s}");
     s
 }
 
@@ -309,36 +266,18 @@ fn malformed_damper_files_name_the_file_and_field() {
         good.replace(from, to)
     };
     let cases = [
-        (
-            swap("[0.0, 0.5, 1.0, 1.5, 2.0]", "[0.0, 0.5, 0.5, 1.5, 2.0]"),
-            "current_a[2]",
-        ),
-        (
-            swap("[0.0, 0.5, 1.0, 1.5, 2.0]", "[0.0, 0.5, 1.0, 1.5, 2.5]"),
-            "current_a[4]",
-        ),
+        (swap("[0.0, 0.5, 1.0, 1.5, 2.0]", "[0.0, 0.5, 0.5, 1.5, 2.0]"), "current_a[2]"),
+        (swap("[0.0, 0.5, 1.0, 1.5, 2.0]", "[0.0, 0.5, 1.0, 1.5, 2.5]"), "current_a[4]"),
         (swap("[300.0, 800.0", "[-300.0, 800.0"), "t0_rebound_n[0]"),
         (swap("1250.0, 1600.0", "1250.0, 1200.0"), "t0_rebound_n[3]"),
-        (
-            swap("[3500.0, 3800.0", "[3500.0, 3400.0"),
-            "c_rebound_nspm[1]",
-        ),
-        (
-            swap("[-60.0, -160.0", "[60.0, -160.0"),
-            "t0_compression_n[0]",
-        ),
+        (swap("[3500.0, 3800.0", "[3500.0, 3400.0"), "c_rebound_nspm[1]"),
+        (swap("[-60.0, -160.0", "[60.0, -160.0"), "t0_compression_n[0]"),
         (swap("c0_nspm = 60000.0", "c0_nspm = 4000.0"), "c0_nspm"),
-        (
-            swap("c0_nspm = 60000.0", "c0_nspm = 60000.0\nspring_npm = 3.0"),
-            "spring_npm",
-        ),
+        (swap("c0_nspm = 60000.0", "c0_nspm = 60000.0\nspring_npm = 3.0"), "spring_npm"),
         (swap("c0_nspm = 60000.0", ""), "c0_nspm"),
         (swap("type = \"two-parameter\"", "type = \"magic\""), "type"),
         (
-            swap(
-                "[700.0, 760.0, 820.0, 870.0, 900.0]",
-                "[700.0, 760.0, 820.0, 870.0]",
-            ),
+            swap("[700.0, 760.0, 820.0, 870.0, 900.0]", "[700.0, 760.0, 820.0, 870.0]"),
             "c_compression_nspm",
         ),
         (swap("lag_tau_s = 0.0075", "lag_tau_s = -1.0"), "lag_tau_s"),
@@ -346,10 +285,7 @@ fn malformed_damper_files_name_the_file_and_field() {
     ];
     for (text, field) in cases {
         let msg = bad(&text);
-        assert!(
-            msg.contains(&format!("`{field}`")),
-            "expected field {field} in: {msg}"
-        );
+        assert!(msg.contains(&format!("`{field}`")), "expected field {field} in: {msg}");
     }
     let msg = bad("name = [");
     assert!(msg.contains("not valid TOML"), "{msg}");
@@ -375,10 +311,7 @@ fn current_ranges_and_substeps_out_of_range_are_refused() {
         let e = bad(&text);
         assert!(e.contains("max_current_a"), "{bad_line}: {e}");
     }
-    let text = format!(
-        "{}\nmax_substep_s = 1e-12\n",
-        strip_key(&bw, "max_substep_s")
-    );
+    let text = format!("{}\nmax_substep_s = 1e-12\n", strip_key(&bw, "max_substep_s"));
     assert!(bad(&text).contains("max_substep_s"));
     // Numbers beyond any damper's (1e9) and coil time constants beyond a second.
     let hw = std::fs::read_to_string(format!("{dir}/hardware-like.toml")).unwrap();

@@ -13,12 +13,8 @@ fn w_of_a_hand_computed_series() {
     let states = [[1200.0, -1600.0, 0.0, 0.0], [600.0, 0.0, 0.0, -800.0]];
     let mut t = 0.0;
     for k in 0..6 {
-        let s = RideSample {
-            t_s: t,
-            dn_n: states[k % 2],
-            dn_hat_n: [0.0; 4],
-            ..Default::default()
-        };
+        let s =
+            RideSample { t_s: t, dn_n: states[k % 2], dn_hat_n: [0.0; 4], ..Default::default() };
         m.push(&s);
         t += 0.5;
     }
@@ -33,11 +29,7 @@ fn w_of_a_hand_computed_series() {
     );
     assert!((s.w_peak - w0).abs() < 1e-12, "peak W {} vs {w0}", s.w_peak);
     let dlc0 = ((1200.0f64.powi(2) + 600.0f64.powi(2)) / 2.0).sqrt() / 6000.0;
-    assert!(
-        (s.dlc[0] - dlc0).abs() < 1e-12,
-        "DLC FL {} vs {dlc0}",
-        s.dlc[0]
-    );
+    assert!((s.dlc[0] - dlc0).abs() < 1e-12, "DLC FL {} vs {dlc0}", s.dlc[0]);
     assert_eq!(s.w_hat_mean, 0.0);
 }
 
@@ -64,11 +56,7 @@ fn an_empty_window_reads_zero_and_a_nan_window_reads_nan() {
     );
     let mut m = RideMetrics::new(25_016.0, [6000.0; 4], 0.0, 0.5);
     for k in 0..3 {
-        m.push(&RideSample {
-            t_s: 0.5 * k as f64,
-            dn_n: [f64::NAN; 4],
-            ..Default::default()
-        });
+        m.push(&RideSample { t_s: 0.5 * k as f64, dn_n: [f64::NAN; 4], ..Default::default() });
     }
     let s = m.summary();
     assert!(
@@ -83,10 +71,7 @@ fn an_empty_window_reads_zero_and_a_nan_window_reads_nan() {
 fn wk_magnitude_matches_the_standard_table() {
     for (f, want) in [(1.0, 0.482), (6.3, 1.05), (0.5, 0.418), (16.0, 0.768)] {
         let got = wk_magnitude(f);
-        assert!(
-            (got - want).abs() / want < 0.02,
-            "|Wk({f} Hz)| = {got}, table {want}"
-        );
+        assert!((got - want).abs() / want < 0.02, "|Wk({f} Hz)| = {got}, table {want}");
     }
 }
 
@@ -131,10 +116,7 @@ fn a_w_of_a_pure_1_hz_sine_of_known_rms() {
     }
     let a_w = m.summary().a_w_mps2;
     let want = rms * 0.482;
-    assert!(
-        (a_w - want).abs() / want < 0.02,
-        "a_w {a_w} m/s², expected {want} m/s²"
-    );
+    assert!((a_w - want).abs() / want < 0.02, "a_w {a_w} m/s², expected {want} m/s²");
 }
 
 #[test]
@@ -157,14 +139,6 @@ fn travel_and_lift_off_are_counted_after_settling() {
         "travel RMS {}",
         s.travel_rms_m[0]
     );
-    assert!(
-        (s.travel_peak_m[1] - 0.02).abs() < 1e-4,
-        "travel peak {}",
-        s.travel_peak_m[1]
-    );
-    assert!(
-        (s.lift_off_s[0] - 0.5).abs() < 1e-9,
-        "lift-off {} s, expected 0.5 s",
-        s.lift_off_s[0]
-    );
+    assert!((s.travel_peak_m[1] - 0.02).abs() < 1e-4, "travel peak {}", s.travel_peak_m[1]);
+    assert!((s.lift_off_s[0] - 0.5).abs() < 1e-9, "lift-off {} s, expected 0.5 s", s.lift_off_s[0]);
 }

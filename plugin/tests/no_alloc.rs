@@ -58,11 +58,7 @@ fn a_controller_step_does_not_allocate() {
                         body_velocity_mps: 0.2 * x.sin(),
                         axle_velocity_mps: -0.3 * x.cos(),
                     };
-                    let mut s = Sensors {
-                        dt_s: 0.0005,
-                        corners: [c; 4],
-                        road_ahead_m: None,
-                    };
+                    let mut s = Sensors { dt_s: 0.0005, corners: [c; 4], road_ahead_m: None };
                     if k % 100 == 0 {
                         s.corners[2].seat_accel_mps2 = f64::NAN;
                     }

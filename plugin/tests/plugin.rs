@@ -24,13 +24,8 @@ fn app() -> App {
         .add_plugins(RapierPhysicsPlugin::<NoUserData>::default().in_fixed_schedule())
         .insert_resource(Time::<Fixed>::from_hz(HZ))
         .add_plugins(MrdPlugin::default().with_default_damper("hardware-like"))
-        .insert_resource(TimestepMode::Fixed {
-            dt: (1.0 / HZ) as f32,
-            substeps: 1,
-        })
-        .insert_resource(TimeUpdateStrategy::ManualDuration(Duration::from_secs_f64(
-            1.0 / HZ,
-        )));
+        .insert_resource(TimestepMode::Fixed { dt: (1.0 / HZ) as f32, substeps: 1 })
+        .insert_resource(TimeUpdateStrategy::ManualDuration(Duration::from_secs_f64(1.0 / HZ)));
     app.edit_schedule(FixedUpdate, |s| {
         s.set_build_settings(ScheduleBuildSettings {
             ambiguity_detection: LogLevel::Error,
@@ -78,25 +73,13 @@ fn dampers_only_dissipate_and_the_users_force_survives() {
             let ef = *app.world().get::<ExternalForce>(body).unwrap();
             if let Some(share) = app.world().get::<MrdForceShare>(body) {
                 let user = ef.force - share.force();
-                assert!(
-                    (user - USER_FORCE).length() < 1e-3,
-                    "{name}: user force became {user:?}"
-                );
+                assert!((user - USER_FORCE).length() < 1e-3, "{name}: user force became {user:?}");
             }
         });
-        assert!(
-            checked > 1000,
-            "{name}: only {checked} corner-ticks checked"
-        );
+        assert!(checked > 1000, "{name}: only {checked} corner-ticks checked");
         let t = app.world().get::<VehicleTelemetry>(vehicle).unwrap();
-        assert!(
-            t.ticks > 200 && t.w_hat.is_finite(),
-            "{name}: telemetry {t:?}"
-        );
-        assert!(
-            max_current > 0.0,
-            "{name}: no current ever commanded: {t:?}"
-        );
+        assert!(t.ticks > 200 && t.w_hat.is_finite(), "{name}: telemetry {t:?}");
+        assert!(max_current > 0.0, "{name}: no current ever commanded: {t:?}");
     }
 }
 
@@ -106,11 +89,7 @@ fn removing_a_damper_stops_its_force() {
     let (vehicle, _) = spawn_car(app.world_mut(), 0.0, "firm");
     run(&mut app, 200, |_| {});
     let corner = app.world().get::<MrdVehicle>(vehicle).unwrap().corners[0];
-    let wheel = app
-        .world()
-        .get::<SuspensionCorner>(corner)
-        .unwrap()
-        .unsprung;
+    let wheel = app.world().get::<SuspensionCorner>(corner).unwrap().unsprung;
     let before = app.world().get::<ExternalForce>(wheel).unwrap().force;
     app.world_mut().entity_mut(corner).remove::<MrDamper>();
     run(&mut app, 5, |_| {});
@@ -133,12 +112,7 @@ struct Scripted {
 
 fn script(
     time: Res<Time>,
-    mut q: Query<(
-        &Scripted,
-        &mut Transform,
-        &mut GlobalTransform,
-        &mut Velocity,
-    )>,
+    mut q: Query<(&Scripted, &mut Transform, &mut GlobalTransform, &mut Velocity)>,
 ) {
     let t = time.elapsed_secs();
     for (s, mut tr, mut gt, mut v) in &mut q {
@@ -154,9 +128,7 @@ fn scripted_app() -> App {
     app.add_plugins(MinimalPlugins)
         .add_plugins(MrdPlugin::default())
         .insert_resource(Time::<Fixed>::from_hz(HZ))
-        .insert_resource(TimeUpdateStrategy::ManualDuration(Duration::from_secs_f64(
-            1.0 / HZ,
-        )))
+        .insert_resource(TimeUpdateStrategy::ManualDuration(Duration::from_secs_f64(1.0 / HZ)))
         .add_systems(FixedUpdate, script.in_set(mrd::bevy::MrdSet::First));
     app.edit_schedule(FixedUpdate, |s| {
         s.set_build_settings(ScheduleBuildSettings {
@@ -170,10 +142,7 @@ fn scripted_app() -> App {
 fn spawn_scripted(world: &mut World, controller: &str, phase: f32) -> Entity {
     let body = world
         .spawn((
-            Scripted {
-                phase,
-                amplitude: 0.0,
-            },
+            Scripted { phase, amplitude: 0.0 },
             Transform::default(),
             GlobalTransform::default(),
             Velocity::zero(),
@@ -183,10 +152,7 @@ fn spawn_scripted(world: &mut World, controller: &str, phase: f32) -> Entity {
     for (i, c) in corners.iter_mut().enumerate() {
         let wheel = world
             .spawn((
-                Scripted {
-                    phase: phase + i as f32,
-                    amplitude: 0.03,
-                },
+                Scripted { phase: phase + i as f32, amplitude: 0.03 },
                 Transform::default(),
                 GlobalTransform::default(),
                 Velocity::zero(),
@@ -208,12 +174,7 @@ fn spawn_scripted(world: &mut World, controller: &str, phase: f32) -> Entity {
             .id();
     }
     world
-        .spawn(MrdVehicle {
-            corners,
-            q_st_n: 9417.6,
-            controller: controller.into(),
-            up: Vec3::Y,
-        })
+        .spawn(MrdVehicle { corners, q_st_n: 9417.6, controller: controller.into(), up: Vec3::Y })
         .id()
 }
 
@@ -238,21 +199,11 @@ fn two_vehicles_run_side_by_side_without_sharing_state_and_runs_repeat_bit_for_b
     let first = telemetry();
     let second = telemetry();
     let diff = first.iter().zip(&second).position(|(a, b)| a != b);
+    assert!(diff.is_none(), "the same inputs gave different telemetry from tick {diff:?}");
+    let soft_zero = first.iter().all(|(_, _, b)| b.iter().all(|i| f64::from_bits(*i) == 0.0));
+    assert!(soft_zero, "the soft vehicle's currents moved: it shares state with the other");
     assert!(
-        diff.is_none(),
-        "the same inputs gave different telemetry from tick {diff:?}"
-    );
-    let soft_zero = first
-        .iter()
-        .all(|(_, _, b)| b.iter().all(|i| f64::from_bits(*i) == 0.0));
-    assert!(
-        soft_zero,
-        "the soft vehicle's currents moved: it shares state with the other"
-    );
-    assert!(
-        first
-            .iter()
-            .any(|(_, a, _)| a.iter().any(|i| f64::from_bits(*i) > 0.0)),
+        first.iter().any(|(_, a, _)| a.iter().any(|i| f64::from_bits(*i) > 0.0)),
         "wheel-load never commanded current"
     );
 }
@@ -268,19 +219,11 @@ fn nan_in_a_sensor_faults_that_corner_only() {
             }
         }
     }
-    app.add_systems(
-        FixedUpdate,
-        poison.after(mrd::bevy::sense).before(mrd::bevy::control),
-    );
+    app.add_systems(FixedUpdate, poison.after(mrd::bevy::sense).before(mrd::bevy::control));
     run(&mut app, 100, |_| {});
     let t = app.world().get::<VehicleTelemetry>(vehicle).unwrap();
     assert!(t.faults[1] > 90, "FR faults {:?}", t.faults);
-    assert_eq!(
-        t.faults[0] + t.faults[2] + t.faults[3],
-        0,
-        "other corners faulted: {:?}",
-        t.faults
-    );
+    assert_eq!(t.faults[0] + t.faults[2] + t.faults[3], 0, "other corners faulted: {:?}", t.faults);
     assert_eq!(t.currents_a[1], 0.0, "FR current {} A", t.currents_a[1]);
     assert!(t.w_hat.is_finite());
 }
@@ -298,17 +241,13 @@ fn the_ambiguity_check_is_armed() {
         s.0 *= 2;
     }
     let mut app = scripted_app();
-    app.init_resource::<Shared>()
-        .add_systems(FixedUpdate, (a, b));
+    app.init_resource::<Shared>().add_systems(FixedUpdate, (a, b));
     let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
         for _ in 0..3 {
             app.update();
         }
     }));
-    assert!(
-        r.is_err(),
-        "an ambiguous pair was accepted: the check would not catch the plugin's"
-    );
+    assert!(r.is_err(), "an ambiguous pair was accepted: the check would not catch the plugin's");
 }
 
 #[test]
@@ -318,19 +257,14 @@ fn the_csv_recorder_writes_one_row_per_vehicle_and_tick() {
     app.add_plugins(MinimalPlugins)
         .add_plugins(MrdPlugin::default().with_csv(&path))
         .insert_resource(Time::<Fixed>::from_hz(HZ))
-        .insert_resource(TimeUpdateStrategy::ManualDuration(Duration::from_secs_f64(
-            1.0 / HZ,
-        )))
+        .insert_resource(TimeUpdateStrategy::ManualDuration(Duration::from_secs_f64(1.0 / HZ)))
         .add_systems(FixedUpdate, script.in_set(mrd::bevy::MrdSet::First));
     spawn_scripted(app.world_mut(), "wheel-load", 0.0);
     run(&mut app, 50, |_| {});
     drop(app);
     let text = std::fs::read_to_string(&path).unwrap();
     let rows = text.lines().count() - 1;
-    assert!(
-        (45..=50).contains(&rows),
-        "{rows} rows for 50 ticks:\n{text}"
-    );
+    assert!((45..=50).contains(&rows), "{rows} rows for 50 ticks:\n{text}");
     assert!(text.starts_with("tick,vehicle,w,w_hat,"), "{}", &text[..40]);
 }
 
@@ -404,10 +338,7 @@ fn the_plugin_steps_the_cores_suspension() {
         for i in 0..4 {
             assert_eq!(
                 (states[i].force_n.to_bits(), states[i].current_a.to_bits()),
-                (
-                    (out.force_n[i] as f32).to_bits(),
-                    (out.current_a[i] as f32).to_bits()
-                ),
+                ((out.force_n[i] as f32).to_bits(), (out.current_a[i] as f32).to_bits()),
                 "tick {ticks} corner {i}: plugin {} N {} A, core {} N {} A",
                 states[i].force_n,
                 states[i].current_a,
@@ -418,10 +349,7 @@ fn the_plugin_steps_the_cores_suspension() {
         }
         compared += 1;
     }
-    assert!(
-        compared > 250 && moved,
-        "{compared} ticks compared, currents moved: {moved}"
-    );
+    assert!(compared > 250 && moved, "{compared} ticks compared, currents moved: {moved}");
 }
 
 /// A [`mrd::bevy::FloatingOrigin`] keeps a body's travel true far from the origin. Two balls 9 km
@@ -452,10 +380,8 @@ fn the_floating_origin_keeps_travel_true_far_out() {
             app.insert_resource(mrd::bevy::FloatingOrigin::following(a));
         }
         run(&mut app, ticks, |_| {});
-        let moved = app
-            .world()
-            .get_resource::<mrd::bevy::FloatingOrigin>()
-            .map_or(0.0, |o| o.moved_m.x);
+        let moved =
+            app.world().get_resource::<mrd::bevy::FloatingOrigin>().map_or(0.0, |o| o.moved_m.x);
         let x = |e: Entity| app.world().get::<Transform>(e).unwrap().translation.x as f64;
         (x(a) + moved - 9000.0, x(b) - x(a))
     };
@@ -490,10 +416,8 @@ fn a_floating_origin_that_cannot_follow_moves_nothing() {
                 Transform::from_xyz(100.0, 5.0, 0.0),
             ))
             .id();
-        let child = app
-            .world_mut()
-            .spawn((Collider::ball(0.2), Transform::default(), ChildOf(body)))
-            .id();
+        let child =
+            app.world_mut().spawn((Collider::ball(0.2), Transform::default(), ChildOf(body))).id();
         let mut origin = mrd::bevy::FloatingOrigin::following(body);
         match bad {
             0 => origin.follow = child,

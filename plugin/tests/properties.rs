@@ -20,22 +20,13 @@ fn law(name: &str) -> AnyDamper {
 }
 
 fn runner() -> TestRunner {
-    let cases = std::env::var("PROPTEST_CASES")
-        .ok()
-        .and_then(|c| c.parse().ok())
-        .unwrap_or(2000);
-    let seed: u64 = std::env::var("PROPTEST_RNG_SEED")
-        .ok()
-        .and_then(|c| c.parse().ok())
-        .unwrap_or(0);
+    let cases = std::env::var("PROPTEST_CASES").ok().and_then(|c| c.parse().ok()).unwrap_or(2000);
+    let seed: u64 =
+        std::env::var("PROPTEST_RNG_SEED").ok().and_then(|c| c.parse().ok()).unwrap_or(0);
     let mut bytes = [0u8; 32];
     bytes[..8].copy_from_slice(&seed.to_le_bytes());
     TestRunner::new_with_rng(
-        Config {
-            cases,
-            failure_persistence: None,
-            ..Config::default()
-        },
+        Config { cases, failure_persistence: None, ..Config::default() },
         TestRng::from_seed(RngAlgorithm::ChaCha, &bytes),
     )
 }
@@ -48,44 +39,31 @@ fn damper_laws_dissipate_stay_in_omega_and_invert_to_the_projection() {
         let l = law(name);
         let [lo, hi] = l.current_range();
         let mut r = runner();
-        r.run(
-            &(-3.0f64..3.0, 0.0f64..1.0, -2e5f64..2e5),
-            |(v, frac, wanted)| {
-                let i = lo + frac * (hi - lo);
-                let f = l.force(v, i);
-                prop_assert!(f.is_finite() && f * v >= -1e-9, "{name}: F {f} N at v {v} m/s, {i} A");
-                let omega = l.allowed(v);
+        r.run(&(-3.0f64..3.0, 0.0f64..1.0, -2e5f64..2e5), |(v, frac, wanted)| {
+            let i = lo + frac * (hi - lo);
+            let f = l.force(v, i);
+            prop_assert!(f.is_finite() && f * v >= -1e-9, "{name}: F {f} N at v {v} m/s, {i} A");
+            let omega = l.allowed(v);
+            prop_assert!(omega.contains(f), "{name}: F {f} N outside Omega {omega:?} at v {v}");
+            let c = l.current_for(v, wanted, lo);
+            prop_assert!((lo..=hi).contains(&c), "{name}: inverse gave {c} A");
+            if v.abs() > 1e-3 {
+                let got = l.force(v, c);
+                let want = omega.project(wanted);
+                // The inverse interpolates the tabulated currents: 1 N or 1e-6 of the force.
                 prop_assert!(
-                    omega.contains(f),
-                    "{name}: F {f} N outside Omega {omega:?} at v {v}"
+                    (got - want).abs() <= 1.0 + 1e-6 * want.abs(),
+                    "{name}: v {v}, wanted {wanted} N: inverse gives {got} N, projection {want} N"
                 );
-                let c = l.current_for(v, wanted, lo);
-                prop_assert!((lo..=hi).contains(&c), "{name}: inverse gave {c} A");
-                if v.abs() > 1e-3 {
-                    let got = l.force(v, c);
-                    let want = omega.project(wanted);
-                    // The inverse interpolates the tabulated currents: 1 N or 1e-6 of the force.
-                    prop_assert!(
-                        (got - want).abs() <= 1.0 + 1e-6 * want.abs(),
-                        "{name}: v {v}, wanted {wanted} N: inverse gives {got} N, projection {want} N"
-                    );
-                }
-                Ok(())
-            },
-        )
+            }
+            Ok(())
+        })
         .unwrap();
     }
 }
 
 fn corner() -> impl Strategy<Value = CornerSensors> {
-    (
-        -3.0f64..3.0,
-        -0.2f64..0.2,
-        -2e4f64..2e4,
-        -200.0f64..200.0,
-        -3.0f64..3.0,
-        -3.0f64..3.0,
-    )
+    (-3.0f64..3.0, -0.2f64..0.2, -2e4f64..2e4, -200.0f64..200.0, -3.0f64..3.0, -3.0f64..3.0)
         .prop_map(|(v, u, s, a, b, x)| CornerSensors {
             damper_velocity_mps: v,
             spring_deflection_m: u,
@@ -115,18 +93,9 @@ fn controllers_stay_in_omega_and_fail_safe_on_bad_readings() {
         let mut r = runner();
         let bad = prop_oneof![Just(f64::NAN), Just(f64::INFINITY), Just(f64::NEG_INFINITY)];
         r.run(
-            &(
-                [corner(), corner(), corner(), corner()],
-                0usize..5,
-                0usize..6,
-                bad,
-            ),
+            &([corner(), corner(), corner(), corner()], 0usize..5, 0usize..6, bad),
             |(corners, broken, field, value)| {
-                let mut s = Sensors {
-                    dt_s: 5e-4,
-                    corners,
-                    road_ahead_m: None,
-                };
+                let mut s = Sensors { dt_s: 5e-4, corners, road_ahead_m: None };
                 if broken < 4 {
                     let c = &mut s.corners[broken];
                     *[

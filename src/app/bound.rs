@@ -64,11 +64,7 @@ pub struct BoundOptions {
 
 impl Default for BoundOptions {
     fn default() -> Self {
-        Self {
-            block_s: BLOCK_S,
-            iterations: 800,
-            start: None,
-        }
+        Self { block_s: BLOCK_S, iterations: 800, start: None }
     }
 }
 
@@ -204,10 +200,7 @@ pub struct Problem {
 }
 
 fn contact(off: &[bool; 4]) -> usize {
-    off.iter()
-        .enumerate()
-        .map(|(j, &o)| (o as usize) << j)
-        .sum()
+    off.iter().enumerate().map(|(j, &o)| (o as usize) << j).sum()
 }
 
 impl Problem {
@@ -292,14 +285,9 @@ impl Problem {
 
     /// The commands `u` (A, four a block) as a command series.
     pub fn series(&self, u: &[f64]) -> CommandSeries {
-        let c = u
-            .chunks_exact(4)
-            .map(|b| [b[0], b[1], b[2], b[3]])
-            .collect();
+        let c = u.chunks_exact(4).map(|b| [b[0], b[1], b[2], b[3]]).collect();
         CommandSeries {
-            t_s: (0..self.blocks)
-                .map(|j| (j * self.block_steps) as f64 * self.s.dt_s)
-                .collect(),
+            t_s: (0..self.blocks).map(|j| (j * self.block_steps) as f64 * self.s.dt_s).collect(),
             current_a: c,
         }
     }
@@ -416,11 +404,7 @@ impl Problem {
         let mut uc = u.to_vec();
         self.clamp(&mut uc);
         let outside = uc != u;
-        let mut own = if grad.is_none() && outside {
-            vec![0.0; u.len()]
-        } else {
-            Vec::new()
-        };
+        let mut own = if grad.is_none() && outside { vec![0.0; u.len()] } else { Vec::new() };
         let g: Option<&mut [f64]> = match grad {
             Some(g) => Some(g),
             None if outside => Some(&mut own),
@@ -431,11 +415,7 @@ impl Problem {
         if let Some(g) = g {
             self.gradient(&t, g);
             if outside {
-                cost += g
-                    .iter()
-                    .zip(u.iter().zip(&uc))
-                    .map(|(g, (a, b))| g * (a - b))
-                    .sum::<f64>();
+                cost += g.iter().zip(u.iter().zip(&uc)).map(|(g, (a, b))| g * (a - b)).sum::<f64>();
             }
         }
         Ok((cost, t.w_mean, uc))
@@ -554,13 +534,8 @@ impl Problem {
             gradients: usize,
             error: Option<Error>,
         }
-        let best = RefCell::new(Best {
-            w: w0,
-            u: u0.to_vec(),
-            evaluations: 1,
-            gradients: 0,
-            error: None,
-        });
+        let best =
+            RefCell::new(Best { w: w0, u: u0.to_vec(), evaluations: 1, gradients: 0, error: None });
         let progress = RefCell::new(progress);
         let eval = |u: &[f64], g: Option<&mut [f64]>| -> Result<f64, SolverError> {
             let with_gradient = g.is_some();
@@ -623,10 +598,7 @@ impl Problem {
 /// The exact step's columns of `model` for step `dt` (s) with the tyres `off` the road.
 fn step_columns(model: &ReferenceModel, dt: f64, off: &[bool; 4]) -> StepColumns {
     let m = model.linear_step(dt, off);
-    let mut sc = StepColumns {
-        phi: [[0.0; 14]; 14],
-        damper: [[0.0; 14]; 4],
-    };
+    let mut sc = StepColumns { phi: [[0.0; 14]; 14], damper: [[0.0; 14]; 4] };
     for r in 0..14 {
         for k in 0..14 {
             sc.phi[k][r] = m[(r, k)];
@@ -677,15 +649,9 @@ pub fn bound_reporting(
     let (lq, lq_w) = problem.commands_of("clipped-lq")?;
     let (mpc, mpc_w) = problem.commands_of("mpc")?;
     bar.inc(3 * steps);
-    let (best_name, best_ctrl) = if mpc_w < lq_w {
-        ("mpc", mpc)
-    } else {
-        ("clipped-lq", lq)
-    };
-    let mut starts = vec![
-        ("passive-equivalent".to_string(), passive_eq),
-        (best_name.to_string(), best_ctrl),
-    ];
+    let (best_name, best_ctrl) = if mpc_w < lq_w { ("mpc", mpc) } else { ("clipped-lq", lq) };
+    let mut starts =
+        vec![("passive-equivalent".to_string(), passive_eq), (best_name.to_string(), best_ctrl)];
     if let Some((name, series)) = &opts.start {
         starts.push((name.clone(), problem.commands_of_series(series)));
     }
@@ -698,10 +664,8 @@ pub fn bound_reporting(
         })
         .collect::<Result<Vec<_>, Error>>()?;
     // (a search that converged before its last iteration did less than the bar allowed for)
-    let undone: u64 = found
-        .iter()
-        .map(|r| opts.iterations.saturating_sub(r.1.iterations) as u64)
-        .sum();
+    let undone: u64 =
+        found.iter().map(|r| opts.iterations.saturating_sub(r.1.iterations) as u64).sum();
     bar.shorten(undone * steps);
     // the lowest W, the first start on a tie
     let (u, _) = found
@@ -851,12 +815,8 @@ pub fn active(
     lq.vehicle = *p;
     let n = (preview_s / s.dt_s).round() as usize;
     let law = ActiveLq::new(&lq, n).map_err(|e| Error::Failed(e.to_string()))?;
-    let mut metrics = RideMetrics::new(
-        plant_p.q_st_n(),
-        plant_p.static_tyre_load_n(),
-        s.settle_s,
-        s.dt_s,
-    );
+    let mut metrics =
+        RideMetrics::new(plant_p.q_st_n(), plant_p.static_tyre_load_n(), s.settle_s, s.dt_s);
     // the road under the wheels now and over the next n steps
     let mut ahead = RoadAhead::with_increments(&road, p, 0.0, s.dt_s, n, law.a_road());
     let steps = s.steps();
@@ -899,14 +859,11 @@ mod tests {
         let (t0, dt, n, a) = (0.25, 0.0005, 7, 0.987_654_321);
         let mut ahead = RoadAhead::with_increments(&road, &p, t0, dt, n, a);
         for k in 0..30u64 {
-            let z: Vec<[f64; 4]> = (0..=n as u64)
-                .map(|j| road.at(t0 + (k + j) as f64 * dt, &p).0)
-                .collect();
+            let z: Vec<[f64; 4]> =
+                (0..=n as u64).map(|j| road.at(t0 + (k + j) as f64 * dt, &p).0).collect();
             assert_eq!(ahead.window(), &z[..], "after {k} steps");
-            let d: Vec<[f64; 4]> = z
-                .windows(2)
-                .map(|w| [0, 1, 2, 3].map(|i| w[1][i] - a * w[0][i]))
-                .collect();
+            let d: Vec<[f64; 4]> =
+                z.windows(2).map(|w| [0, 1, 2, 3].map(|i| w[1][i] - a * w[0][i])).collect();
             assert_eq!(ahead.increments(), &d[..], "increments after {k} steps");
             ahead.advance(&road, &p);
         }
@@ -920,15 +877,9 @@ mod gradient_tests {
     /// offroad-1 with paper-sim dampers, its keys set as `--set` would.
     fn scenario(sets: &[(&str, toml::Value)]) -> Scenario {
         let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
-        let sets: Vec<(String, toml::Value)> = sets
-            .iter()
-            .map(|(k, v)| (k.to_string(), v.clone()))
-            .collect();
-        Scenario::load_with(
-            root.join("assets/scenarios/offroad-1-paper-sim.toml"),
-            &sets,
-        )
-        .unwrap()
+        let sets: Vec<(String, toml::Value)> =
+            sets.iter().map(|(k, v)| (k.to_string(), v.clone())).collect();
+        Scenario::load_with(root.join("assets/scenarios/offroad-1-paper-sim.toml"), &sets).unwrap()
     }
 
     /// The adjoint's gradient of mean W against central differences of whole runs, on offroad-1
@@ -946,9 +897,7 @@ mod gradient_tests {
         let p = crate::app::jobs::vehicle_params(&s).unwrap();
         let problem = Problem::new(&s, &p, BLOCK_S).unwrap();
         let n = problem.variables();
-        let u: Vec<f64> = (0..n)
-            .map(|k| 0.3 + 1.4 * ((k * 7919) % 97) as f64 / 97.0)
-            .collect();
+        let u: Vec<f64> = (0..n).map(|k| 0.3 + 1.4 * ((k * 7919) % 97) as f64 / 97.0).collect();
         let mut g = vec![0.0; n];
         problem.evaluate(&u, Some(&mut g)).unwrap();
         let big = g.iter().fold(0.0f64, |m, x| m.max(x.abs()));

@@ -125,11 +125,7 @@ fn check_gate(file: &str, key: &str, metric: &str, g: &Gate) -> Result<(), Error
     }
     let all = [g.relative, g.absolute, g.max, g.min];
     if all.iter().all(|v| v.is_none()) {
-        return Err(Error::field(
-            file,
-            key,
-            "needs one of relative, absolute, max, min",
-        ));
+        return Err(Error::field(file, key, "needs one of relative, absolute, max, min"));
     }
     for v in all.into_iter().flatten() {
         if !v.is_finite() {
@@ -175,11 +171,7 @@ pub fn load(path: &Path) -> Result<Vec<Case>, Error> {
         let runs = case_runs(&file, dir, i, c)?;
         for (name, sc, controller, model) in runs {
             if !crate::app::jobs::MODELS.contains(&model.as_str()) {
-                return Err(Error::field(
-                    &file,
-                    &at("model"),
-                    format!("unknown model `{model}`"),
-                ));
+                return Err(Error::field(&file, &at("model"), format!("unknown model `{model}`")));
             }
             let p = crate::app::jobs::vehicle_params(&sc)?;
             crate::app::jobs::make_controller(&controller, &sc, &p)
@@ -199,13 +191,7 @@ pub fn load(path: &Path) -> Result<Vec<Case>, Error> {
                     ),
                 ));
             }
-            cases.push(Case {
-                name,
-                scenario: sc,
-                controller,
-                model,
-                gate: gate.clone(),
-            });
+            cases.push(Case { name, scenario: sc, controller, model, gate: gate.clone() });
         }
     }
     if cases.is_empty() {
@@ -270,13 +256,7 @@ fn case_runs(
 pub fn baseline_file(name: &str) -> String {
     let s: String = name
         .chars()
-        .map(|c| {
-            if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
-                c
-            } else {
-                '_'
-            }
-        })
+        .map(|c| if c.is_ascii_alphanumeric() || c == '-' || c == '_' { c } else { '_' })
         .collect();
     format!("{s}.json")
 }
@@ -326,11 +306,7 @@ fn judge(case: &Case, new: &serde_json::Value, base: Option<&serde_json::Value>)
         let nv = values(new, metric);
         let bv = base.map(|b| values(b, metric));
         for (i, x) in nv.iter().enumerate() {
-            let at = if nv.len() > 1 {
-                format!("{metric}[{i}]")
-            } else {
-                metric.clone()
-            };
+            let at = if nv.len() > 1 { format!("{metric}[{i}]") } else { metric.clone() };
             if let Some(l) = g.max {
                 if *x > l {
                     out.push(format!("{at} = {x:.6} above its limit {l}"));
@@ -422,9 +398,7 @@ pub fn run(cases: &[Case], baseline: &Path, update: bool) -> Result<Vec<Outcome>
             time_s,
             failures: judge(c, &v, base.as_ref()),
             w_mean: values(&v, "w_mean").first().copied().unwrap_or(f64::NAN),
-            base_w_mean: base
-                .as_ref()
-                .and_then(|b| values(b, "w_mean").first().copied()),
+            base_w_mean: base.as_ref().and_then(|b| values(b, "w_mean").first().copied()),
         });
     }
     Ok(out)
@@ -482,11 +456,7 @@ pub fn markdown(outcomes: &[Outcome]) -> String {
         s.push_str(&format!(
             "| {} | {} | {:.4} | {} | {} |\n",
             o.name.replace('|', "\\|"),
-            if o.failures.is_empty() {
-                "pass"
-            } else {
-                "**FAIL**"
-            },
+            if o.failures.is_empty() { "pass" } else { "**FAIL**" },
             o.w_mean,
             o.base_w_mean.map_or("-".into(), |b| format!("{b:.4}")),
             o.failures.join("; ").replace('|', "\\|")

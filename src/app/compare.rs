@@ -33,10 +33,7 @@ pub fn compare(
 ) -> Result<Vec<RunSummary>, Error> {
     let params = vehicle_params(s)?;
     ts.check_every()?;
-    let ts_name = ts
-        .path
-        .clone()
-        .unwrap_or_else(|| PathBuf::from("timeseries.csv"));
+    let ts_name = ts.path.clone().unwrap_or_else(|| PathBuf::from("timeseries.csv"));
     check(s, controllers, &params, ts, &ts_name)?;
     let steps = s.steps();
     let every = ((0.005 / s.dt_s).round() as usize).max(1);
@@ -44,11 +41,7 @@ pub fn compare(
     let with_passive = !controllers.iter().any(|c| c == "passive");
     let opts = crate::app::bound::BoundOptions::default();
     let runs = controllers.len() as u64 + with_passive as u64;
-    let bound_steps = if with_bound {
-        crate::app::bound::most_steps(s, &opts)
-    } else {
-        0
-    };
+    let bound_steps = if with_bound { crate::app::bound::most_steps(s, &opts) } else { 0 };
     let bar = crate::app::progress::Progress::new(
         runs * steps + bound_steps,
         "steps",
@@ -66,10 +59,7 @@ pub fn compare(
                 .map(|c| {
                     let mut mem = MemoryRecorder::new(every);
                     let dir = out.join(c);
-                    let ts = TimeSeriesOptions {
-                        path: Some(dir.join(&ts_name)),
-                        ..*ts
-                    };
+                    let ts = TimeSeriesOptions { path: Some(dir.join(&ts_name)), ..*ts };
                     let mut told = bar.share();
                     let opts = RunOptions {
                         out: Some(&dir),
@@ -91,9 +81,7 @@ pub fn compare(
                         s,
                         "passive",
                         model,
-                        RunOptions::default()
-                            .progress(&mut told)
-                            .exact_steps(&exact_steps),
+                        RunOptions::default().progress(&mut told).exact_steps(&exact_steps),
                     )
                 })
                 .transpose();
@@ -111,15 +99,7 @@ pub fn compare(
     };
     bar.finish();
     print_comparison(&summaries, passive, bound.as_ref());
-    draw(
-        s,
-        controllers,
-        &summaries,
-        &kept,
-        passive,
-        bound.as_ref(),
-        out,
-    )?;
+    draw(s, controllers, &summaries, &kept, passive, bound.as_ref(), out)?;
     write_json(&summaries, passive, bound.as_ref(), out)?;
     Ok(summaries)
 }
@@ -180,14 +160,10 @@ fn print_comparison(summaries: &[RunSummary], passive: f64, bound: Option<&Bound
         println!("(real-time: each run's own, up to {threads} runs at a time)");
     }
     println!();
-    println!(
-        "{:<12} {:>8} {:>10} {:>10}",
-        "controller", "W mean", "x passive", "x bound"
-    );
+    println!("{:<12} {:>8} {:>10} {:>10}", "controller", "W mean", "x passive", "x bound");
     for r in summaries {
-        let xb = bound.map_or("-".to_string(), |b| {
-            format!("{:.3}", r.ride.w_mean / b.optimum_upper_w_mean)
-        });
+        let xb = bound
+            .map_or("-".to_string(), |b| format!("{:.3}", r.ride.w_mean / b.optimum_upper_w_mean));
         println!(
             "{:<12} {:>8.4} {:>10.3} {:>10}",
             r.controller,
@@ -230,25 +206,12 @@ fn draw(
     if let Some(b) = bound {
         marks.push(("bound".to_string(), b.optimum_upper_w_mean));
     }
-    plots::bars(
-        &out.join("w_bars"),
-        [&format!("mean W: {}", s.name), "peak W"],
-        &bars,
-        &marks,
-    )
-    .map_err(Error::Output)?;
-    let w: Vec<Vec<(f64, f64)>> = kept
-        .iter()
-        .map(|r| plots::moving_mean(&plots::w_points(r, s.settle_s), 1.0))
-        .collect();
-    let series: Vec<Series> = controllers
-        .iter()
-        .zip(&w)
-        .map(|(c, p)| Series {
-            label: c.clone(),
-            points: p,
-        })
-        .collect();
+    plots::bars(&out.join("w_bars"), [&format!("mean W: {}", s.name), "peak W"], &bars, &marks)
+        .map_err(Error::Output)?;
+    let w: Vec<Vec<(f64, f64)>> =
+        kept.iter().map(|r| plots::moving_mean(&plots::w_points(r, s.settle_s), 1.0)).collect();
+    let series: Vec<Series> =
+        controllers.iter().zip(&w).map(|(c, p)| Series { label: c.clone(), points: p }).collect();
     plots::line_chart(
         &out.join("w"),
         &format!("W(t), moving mean over 1 s: {}", s.name),
@@ -260,27 +223,17 @@ fn draw(
     .map_err(Error::Output)?;
     let currents: Vec<Vec<Vec<(f64, f64)>>> = kept
         .iter()
-        .map(|r| {
-            (0..4)
-                .map(|i| plots::current_points(r, i, s.settle_s))
-                .collect()
-        })
+        .map(|r| (0..4).map(|i| plots::current_points(r, i, s.settle_s)).collect())
         .collect();
     let groups: Vec<Vec<Series>> = currents
         .iter()
         .map(|per| {
             per.iter()
                 .enumerate()
-                .map(|(i, p)| Series {
-                    label: CORNER_NAMES[i].to_string(),
-                    points: p,
-                })
+                .map(|(i, p)| Series { label: CORNER_NAMES[i].to_string(), points: p })
                 .collect()
         })
         .collect();
-    let titles: Vec<String> = controllers
-        .iter()
-        .map(|c| format!("coil currents: {c}"))
-        .collect();
+    let titles: Vec<String> = controllers.iter().map(|c| format!("coil currents: {c}")).collect();
     plots::panels(&out.join("currents"), &titles, "t [s]", "I [A]", &groups).map_err(Error::Output)
 }

@@ -73,12 +73,7 @@ impl TimeSeriesOptions {
 
 impl Default for TimeSeriesOptions {
     fn default() -> Self {
-        Self {
-            path: None,
-            every: 1,
-            off: false,
-            progress: false,
-        }
+        Self { path: None, every: 1, off: false, progress: false }
     }
 }
 
@@ -147,17 +142,9 @@ pub fn run(
     model: &str,
     opts: RunOptions<'_>,
 ) -> Result<RunSummary, Error> {
-    let RunOptions {
-        out,
-        timeseries: ts,
-        memory,
-        progress: told,
-        exact_steps,
-    } = opts;
+    let RunOptions { out, timeseries: ts, memory, progress: told, exact_steps } = opts;
     let params = vehicle_params(s)?;
-    params
-        .check()
-        .map_err(|e| Error::Usage(format!("vehicle: {e}")))?;
+    params.check().map_err(|e| Error::Usage(format!("vehicle: {e}")))?;
     let ctrl = make_controller(controller, s, &params)
         .map_err(|e| Error::Usage(format!("--controller: {e}")))?;
     check_plant(s, model)?;
@@ -176,11 +163,7 @@ pub fn run(
         sinks.push(m);
     }
     let mut tee = Tee(sinks);
-    let rec: Option<&mut dyn Recorder> = if tee.0.is_empty() {
-        None
-    } else {
-        Some(&mut tee)
-    };
+    let rec: Option<&mut dyn Recorder> = if tee.0.is_empty() { None } else { Some(&mut tee) };
     let bar = crate::app::progress::Progress::new(
         steps,
         "steps",
@@ -225,9 +208,8 @@ pub fn check_total_timeseries(
 ) -> Result<(), Error> {
     let row = crate::app::record::row_bytes(file);
     let every = every.max(1) as u64;
-    let bytes = steps.iter().fold(0u64, |b, &n| {
-        b.saturating_add(n.div_ceil(every).saturating_mul(row))
-    });
+    let bytes =
+        steps.iter().fold(0u64, |b, &n| b.saturating_add(n.div_ceil(every).saturating_mul(row)));
     if bytes > MAX_TIMESERIES_BYTES {
         return Err(Error::Usage(format!(
             "{what}: {} runs would write about {:.1} GB of time series (limit {} GB in all): \
@@ -254,11 +236,7 @@ fn timeseries_file(
 ) -> Result<Option<(TimeSeriesFile, PathBuf)>, Error> {
     ts.check_every()?;
     let ts_path = match (out, ts.off) {
-        (Some(dir), false) => Some(
-            ts.path
-                .clone()
-                .unwrap_or_else(|| dir.join("timeseries.csv")),
-        ),
+        (Some(dir), false) => Some(ts.path.clone().unwrap_or_else(|| dir.join("timeseries.csv"))),
         _ => None,
     };
     if let Some(p) = &ts_path {
@@ -317,10 +295,7 @@ fn check_plant(s: &Scenario, model: &str) -> Result<(), Error> {
 /// A vehicle model built for a scenario with its controller, ready to run.
 enum Built {
     Reference(Box<ReferenceModel>, Box<dyn Controller>),
-    Rapier(
-        Box<crate::model::rapier_model::RapierHonker>,
-        Box<dyn Controller>,
-    ),
+    Rapier(Box<crate::model::rapier_model::RapierHonker>, Box<dyn Controller>),
     /// The bevy App with the vehicle on its ground, its controller inside it (the plugin runs
     /// it).
     Bevy(Box<crate::model::bevy_model::BevyHonker>),
@@ -382,26 +357,12 @@ fn simulate(
     progress: &mut dyn FnMut(u64),
 ) -> Result<RunSummary, Error> {
     match plant {
-        Built::Reference(mut plant, mut ctrl) => Ok(sim::run(
-            plant.as_mut(),
-            params,
-            s,
-            ctrl.as_mut(),
-            "reference",
-            rec,
-            progress,
-        )?
-        .0),
-        Built::Rapier(mut plant, mut ctrl) => Ok(sim::run(
-            plant.as_mut(),
-            params,
-            s,
-            ctrl.as_mut(),
-            "rapier",
-            rec,
-            progress,
-        )?
-        .0),
+        Built::Reference(mut plant, mut ctrl) => {
+            Ok(sim::run(plant.as_mut(), params, s, ctrl.as_mut(), "reference", rec, progress)?.0)
+        }
+        Built::Rapier(mut plant, mut ctrl) => {
+            Ok(sim::run(plant.as_mut(), params, s, ctrl.as_mut(), "rapier", rec, progress)?.0)
+        }
         Built::Bevy(m) => crate::model::bevy_model::run(s, *m, rec, progress),
     }
 }
@@ -440,9 +401,7 @@ pub fn bound(
     out: &Path,
 ) -> Result<(), Error> {
     let params = vehicle_params(s)?;
-    params
-        .check()
-        .map_err(|e| Error::Usage(format!("vehicle: {e}")))?;
+    params.check().map_err(|e| Error::Usage(format!("vehicle: {e}")))?;
     // bad options, a bad window or damper are refused before any output
     opts.check()?;
     crate::app::bound::Problem::new(s, &params, opts.block_s)?;
@@ -453,12 +412,7 @@ pub fn bound(
         format!("bound {}", s.name),
     );
     let mut told = bar.share();
-    let passive = run(
-        s,
-        "passive",
-        "reference",
-        RunOptions::default().progress(&mut told),
-    )?;
+    let passive = run(s, "passive", "reference", RunOptions::default().progress(&mut told))?;
     let b = crate::app::bound::bound_reporting(s, &params, opts, &bar)?;
     bar.finish();
     let p = passive.ride.w_mean;

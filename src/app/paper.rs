@@ -35,27 +35,14 @@ pub fn paper_case(out: &Path) -> Result<(RunSummary, RunSummary), Error> {
         run(&s, controller, "reference", opts)
     };
     // The two runs side by side on the thread pool (each the run `honker run` makes).
-    let (passive, control) = rayon::join(
-        || case("passive", &mut m_p),
-        || case("wheel-load", &mut m_c),
-    );
+    let (passive, control) =
+        rayon::join(|| case("passive", &mut m_p), || case("wheel-load", &mut m_c));
     let (passive, control) = (passive?, control?);
     println!("Honker 2000: {} (reference 7-DOF model)", s.description);
-    println!(
-        "{:<28} {:>10} {:>10} {:>10} {:>10}",
-        "", "W mean", "paper", "W peak", "paper"
-    );
+    println!("{:<28} {:>10} {:>10} {:>10} {:>10}", "", "W mean", "paper", "W peak", "paper");
     for (label, r, paper) in [
-        (
-            "stock dampers (passive)",
-            &passive,
-            [W_MEAN_STOCK, W_PEAK_STOCK],
-        ),
-        (
-            "controlled MRD (wheel-load)",
-            &control,
-            [W_MEAN_CONTROLLED, W_PEAK_CONTROLLED],
-        ),
+        ("stock dampers (passive)", &passive, [W_MEAN_STOCK, W_PEAK_STOCK]),
+        ("controlled MRD (wheel-load)", &control, [W_MEAN_CONTROLLED, W_PEAK_CONTROLLED]),
     ] {
         println!(
             "{label:<28} {:>10.4} {:>10.4} {:>10.4} {:>10.4}",
@@ -70,17 +57,10 @@ pub fn paper_case(out: &Path) -> Result<(RunSummary, RunSummary), Error> {
         passive.real_time_factor,
         control.real_time_factor,
         // (two loops at once share the machine: each alone runs faster, `honker run`)
-        if rayon::current_num_threads() > 1 {
-            " (the two runs side by side)"
-        } else {
-            ""
-        }
+        if rayon::current_num_threads() > 1 { " (the two runs side by side)" } else { "" }
     );
     draw(&s, &m_p.rows, &m_c.rows, out)?;
-    println!(
-        "figures: {0}/fig6_w.png, {0}/fig7_currents.png (and .svg)",
-        out.display()
-    );
+    println!("figures: {0}/fig6_w.png, {0}/fig7_currents.png (and .svg)", out.display());
     Ok((passive, control))
 }
 
@@ -95,30 +75,20 @@ fn draw(s: &Scenario, passive: &[Row], control: &[Row], out: &Path) -> Result<()
         "t [s]",
         "W [-]",
         &[
-            Series {
-                label: "stock dampers".into(),
-                points: &wp,
-            },
-            Series {
-                label: "controlled MRD (wheel-load)".into(),
-                points: &wc,
-            },
+            Series { label: "stock dampers".into(), points: &wp },
+            Series { label: "controlled MRD (wheel-load)".into(), points: &wc },
         ],
         false,
     )
     .map_err(Error::Output)?;
     // The last two seconds, so that the four currents can be told apart.
     let from = (s.duration_s - 2.0).max(s.settle_s);
-    let cur: Vec<Vec<(f64, f64)>> = (0..4)
-        .map(|i| plots::current_points(control, i, from))
-        .collect();
+    let cur: Vec<Vec<(f64, f64)>> =
+        (0..4).map(|i| plots::current_points(control, i, from)).collect();
     let series: Vec<Series> = cur
         .iter()
         .enumerate()
-        .map(|(i, p)| Series {
-            label: CORNER_NAMES[i].into(),
-            points: p,
-        })
+        .map(|(i, p)| Series { label: CORNER_NAMES[i].into(), points: p })
         .collect();
     plots::line_chart(
         &out.join("fig7_currents"),

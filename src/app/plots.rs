@@ -20,12 +20,7 @@ static FONT_ONCE: std::sync::Once = std::sync::Once::new();
 pub fn register_font() {
     FONT_ONCE.call_once(|| {
         let font: &'static [u8] = epaint_default_fonts::UBUNTU_LIGHT;
-        for style in [
-            FontStyle::Normal,
-            FontStyle::Bold,
-            FontStyle::Italic,
-            FontStyle::Oblique,
-        ] {
+        for style in [FontStyle::Normal, FontStyle::Bold, FontStyle::Italic, FontStyle::Oblique] {
             let _ = plotters::style::register_font("sans-serif", style, font);
         }
     });
@@ -48,10 +43,7 @@ const COLORS: [RGBColor; 10] = [
 /// A series' colour: a controller always gets its own (by its place in the list of names), any
 /// other series the `i`-th.
 fn color_for(label: &str, i: usize) -> RGBColor {
-    match mrd::control::CONTROLLER_NAMES
-        .iter()
-        .position(|c| *c == label)
-    {
+    match mrd::control::CONTROLLER_NAMES.iter().position(|c| *c == label) {
         Some(k) => COLORS[k % COLORS.len()],
         None => COLORS[i % COLORS.len()],
     }
@@ -77,12 +69,8 @@ where
 {
     root.fill(&WHITE).map_err(|e| e.to_string())?;
     let pts = series.iter().flat_map(|s| s.points.iter());
-    let (mut x0, mut x1, mut y0, mut y1) = (
-        f64::INFINITY,
-        f64::NEG_INFINITY,
-        f64::INFINITY,
-        f64::NEG_INFINITY,
-    );
+    let (mut x0, mut x1, mut y0, mut y1) =
+        (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
     for &(x, y) in pts {
         if x.is_finite() && y.is_finite() && (!log || (x > 0.0 && y > 0.0)) {
             x0 = x0.min(x);
@@ -126,12 +114,7 @@ where
         let mut chart = builder
             .build_cartesian_2d(x0..x1, (y0 - pad)..(y1 + pad))
             .map_err(|e| e.to_string())?;
-        chart
-            .configure_mesh()
-            .x_desc(x_label)
-            .y_desc(y_label)
-            .draw()
-            .map_err(|e| e.to_string())?;
+        chart.configure_mesh().x_desc(x_label).y_desc(y_label).draw().map_err(|e| e.to_string())?;
         lines_and_legend(&mut chart, series, |_| true)?;
     }
     root.present().map_err(|e| e.to_string())?;
@@ -153,10 +136,7 @@ where
     for (i, s) in series.iter().enumerate() {
         let c = color_for(&s.label, i);
         chart
-            .draw_series(LineSeries::new(
-                s.points.iter().copied().filter(&keep),
-                c.stroke_width(2),
-            ))
+            .draw_series(LineSeries::new(s.points.iter().copied().filter(&keep), c.stroke_width(2)))
             .map_err(|e| e.to_string())?
             .label(s.label.clone())
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
@@ -164,11 +144,7 @@ where
             // few points (a sweep): mark each
             chart
                 .draw_series(
-                    s.points
-                        .iter()
-                        .copied()
-                        .filter(&keep)
-                        .map(|p| Circle::new(p, 4, c.filled())),
+                    s.points.iter().copied().filter(&keep).map(|p| Circle::new(p, 4, c.filled())),
                 )
                 .map_err(|e| e.to_string())?;
         }
@@ -229,10 +205,8 @@ pub fn panels(
     let svg = stem.with_extension("svg");
     {
         let root = BitMapBackend::new(&png, (1000, h)).into_drawing_area();
-        for (area, (g, t)) in root
-            .split_evenly((groups.len(), 1))
-            .into_iter()
-            .zip(groups.iter().zip(titles))
+        for (area, (g, t)) in
+            root.split_evenly((groups.len(), 1)).into_iter().zip(groups.iter().zip(titles))
         {
             draw(area, t, x_label, y_label, g, false)
                 .map_err(|e| format!("{}: {e}", png.display()))?;
@@ -240,10 +214,8 @@ pub fn panels(
     }
     {
         let root = SVGBackend::new(&svg, (1000, h)).into_drawing_area();
-        for (area, (g, t)) in root
-            .split_evenly((groups.len(), 1))
-            .into_iter()
-            .zip(groups.iter().zip(titles))
+        for (area, (g, t)) in
+            root.split_evenly((groups.len(), 1)).into_iter().zip(groups.iter().zip(titles))
         {
             draw(area, t, x_label, y_label, g, false)
                 .map_err(|e| format!("{}: {e}", svg.display()))?;
@@ -368,8 +340,7 @@ pub fn bars(
         draw_bars(l, titles[0], bars, false, marks)
             .map_err(|e| format!("{}: {e}", png.display()))?;
         draw_bars(r, titles[1], bars, true, &[]).map_err(|e| format!("{}: {e}", png.display()))?;
-        root.present()
-            .map_err(|e| format!("{}: {e}", png.display()))?;
+        root.present().map_err(|e| format!("{}: {e}", png.display()))?;
     }
     {
         let root = SVGBackend::new(&svg, size).into_drawing_area();
@@ -378,8 +349,7 @@ pub fn bars(
         draw_bars(l, titles[0], bars, false, marks)
             .map_err(|e| format!("{}: {e}", svg.display()))?;
         draw_bars(r, titles[1], bars, true, &[]).map_err(|e| format!("{}: {e}", svg.display()))?;
-        root.present()
-            .map_err(|e| format!("{}: {e}", svg.display()))?;
+        root.present().map_err(|e| format!("{}: {e}", svg.display()))?;
     }
     Ok(())
 }
@@ -404,8 +374,7 @@ pub fn bar_panels(
             draw_bars(area, &titles[k], &groups[k], false, &marks[k])
                 .map_err(|e| format!("{}: {e}", png.display()))?;
         }
-        root.present()
-            .map_err(|e| format!("{}: {e}", png.display()))?;
+        root.present().map_err(|e| format!("{}: {e}", png.display()))?;
     }
     {
         let root = SVGBackend::new(&svg, size).into_drawing_area();
@@ -414,8 +383,7 @@ pub fn bar_panels(
             draw_bars(area, &titles[k], &groups[k], false, &marks[k])
                 .map_err(|e| format!("{}: {e}", svg.display()))?;
         }
-        root.present()
-            .map_err(|e| format!("{}: {e}", svg.display()))?;
+        root.present().map_err(|e| format!("{}: {e}", svg.display()))?;
     }
     Ok(())
 }
@@ -426,11 +394,7 @@ pub fn moving_mean(points: &[(f64, f64)], window: f64) -> Vec<(f64, f64)> {
         return points.to_vec();
     }
     let dx = (points[points.len() - 1].0 - points[0].0) / (points.len() - 1) as f64;
-    let half = if dx > 0.0 {
-        ((0.5 * window / dx).round() as usize).max(1)
-    } else {
-        1
-    };
+    let half = if dx > 0.0 { ((0.5 * window / dx).round() as usize).max(1) } else { 1 };
     let mut prefix = Vec::with_capacity(points.len() + 1);
     prefix.push(0.0);
     for p in points {
@@ -446,16 +410,10 @@ pub fn moving_mean(points: &[(f64, f64)], window: f64) -> Vec<(f64, f64)> {
 
 /// W(t) points of a run (time s, W).
 pub fn w_points(rows: &[Row], from_s: f64) -> Vec<(f64, f64)> {
-    rows.iter()
-        .filter(|r| r.t_s >= from_s)
-        .map(|r| (r.t_s, r.w))
-        .collect()
+    rows.iter().filter(|r| r.t_s >= from_s).map(|r| (r.t_s, r.w)).collect()
 }
 
 /// Current points of one corner (time s, A).
 pub fn current_points(rows: &[Row], corner: usize, from_s: f64) -> Vec<(f64, f64)> {
-    rows.iter()
-        .filter(|r| r.t_s >= from_s)
-        .map(|r| (r.t_s, r.current_a[corner]))
-        .collect()
+    rows.iter().filter(|r| r.t_s >= from_s).map(|r| (r.t_s, r.current_a[corner])).collect()
 }

@@ -37,10 +37,7 @@ pub fn interval_from_env() -> Result<f64, String> {
 /// Seconds between lines from the text of [`ENV`]: a number from 0 (off) to 86 400 (a day).
 fn parse_interval(v: &str) -> Result<f64, String> {
     let x: f64 = v.trim().parse().map_err(|_| {
-        format!(
-            "{ENV} = `{}`: not a number of seconds (0 turns the lines off)",
-            shown(v.trim())
-        )
+        format!("{ENV} = `{}`: not a number of seconds (0 turns the lines off)", shown(v.trim()))
     })?;
     if !(0.0..=86_400.0).contains(&x) {
         return Err(format!(
@@ -53,11 +50,8 @@ fn parse_interval(v: &str) -> Result<f64, String> {
 
 /// At most 40 characters of `v`, control characters (a newline) as `?`: the error stays one line.
 fn shown(v: &str) -> String {
-    let mut out: String = v
-        .chars()
-        .take(40)
-        .map(|c| if c.is_control() { '?' } else { c })
-        .collect();
+    let mut out: String =
+        v.chars().take(40).map(|c| if c.is_control() { '?' } else { c }).collect();
     if v.chars().count() > 40 {
         out.push_str("...");
     }
@@ -141,9 +135,7 @@ impl Progress {
     pub fn shorten(&self, n: u64) {
         let was = self
             .len
-            .fetch_update(Ordering::Relaxed, Ordering::Relaxed, |l| {
-                Some(l.saturating_sub(n))
-            })
+            .fetch_update(Ordering::Relaxed, Ordering::Relaxed, |l| Some(l.saturating_sub(n)))
             .unwrap_or_default();
         let len = was.saturating_sub(n);
         if let Some(bar) = self.bar.get() {
@@ -213,20 +205,13 @@ impl Progress {
             return String::new();
         }
         let frac = pos as f64 / len as f64;
-        format!(
-            ", about {:.0} s left",
-            elapsed * (1.0 - frac).max(0.0) / frac
-        )
+        format!(", about {:.0} s left", elapsed * (1.0 - frac).max(0.0) / frac)
     }
 
     /// The plain line for `pos` pieces done after `elapsed` seconds.
     fn line(&self, pos: u64, elapsed: f64) -> String {
         let len = self.len();
-        let frac = if len == 0 {
-            1.0
-        } else {
-            pos as f64 / len as f64
-        };
+        let frac = if len == 0 { 1.0 } else { pos as f64 / len as f64 };
         let left = self.left(pos, elapsed);
         format!(
             "{}: {pos}/{len} {} ({:.0} %), {elapsed:.0} s elapsed{left}",
@@ -266,10 +251,7 @@ mod tests {
         let long = "9".repeat(5000) + "x\ny";
         for bad in ["ten", "nan", "inf", "-1", "1e9", "", "1\n2", long.as_str()] {
             let e = parse_interval(bad).expect_err(bad);
-            assert!(
-                e.starts_with(ENV) && !e.contains('\n') && e.len() < 200,
-                "{bad}: {e}"
-            );
+            assert!(e.starts_with(ENV) && !e.contains('\n') && e.len() < 200, "{bad}: {e}");
         }
     }
 
@@ -277,10 +259,7 @@ mod tests {
     #[test]
     fn a_line_says_how_far_and_how_long_is_left() {
         let p = Progress::new(1000, "runs", "sweep");
-        assert_eq!(
-            p.line(250, 10.0),
-            "sweep: 250/1000 runs (25 %), 10 s elapsed, about 30 s left"
-        );
+        assert_eq!(p.line(250, 10.0), "sweep: 250/1000 runs (25 %), 10 s elapsed, about 30 s left");
         assert_eq!(p.line(0, 10.0), "sweep: 0/1000 runs (0 %), 10 s elapsed");
     }
 
@@ -298,9 +277,6 @@ mod tests {
         drop((a, b));
         p.shorten(200);
         assert_eq!(p.pos.load(Ordering::Relaxed), 750);
-        assert_eq!(
-            p.line(750, 30.0),
-            ": 750/800 steps (94 %), 30 s elapsed, about 2 s left"
-        );
+        assert_eq!(p.line(750, 30.0), ": 750/800 steps (94 %), 30 s elapsed, about 2 s left");
     }
 }

@@ -75,13 +75,8 @@ const SCALAR_COLUMNS: [fn(&Row) -> f64; 3] = [|r| r.t_s, |r| r.w, |r| r.w_hat];
 
 /// The per-corner columns that follow them, four each (front left, front right, rear left,
 /// rear right), in [`CSV_HEADER`] order.
-const CORNER_COLUMNS: [fn(&Row) -> &[f64; 4]; 5] = [
-    |r| &r.dn_n,
-    |r| &r.dn_hat_n,
-    |r| &r.v_mps,
-    |r| &r.force_n,
-    |r| &r.current_a,
-];
+const CORNER_COLUMNS: [fn(&Row) -> &[f64; 4]; 5] =
+    [|r| &r.dn_n, |r| &r.dn_hat_n, |r| &r.v_mps, |r| &r.force_n, |r| &r.current_a];
 
 /// The 23 floating-point columns of a row, in [`CSV_HEADER`] order.
 fn floats(r: &Row) -> [f64; 23] {
@@ -134,11 +129,7 @@ impl CsvRecorder {
         use rayon::prelude::*;
         let rows = &self.pending;
         // (on one thread: one block holds them all)
-        let n = if self.parallel {
-            rows.len().div_ceil(CSV_BLOCK_ROWS)
-        } else {
-            1
-        };
+        let n = if self.parallel { rows.len().div_ceil(CSV_BLOCK_ROWS) } else { 1 };
         if self.blocks.len() < n {
             self.blocks.resize_with(n, Vec::new);
         }
@@ -149,15 +140,12 @@ impl CsvRecorder {
                 csv_line(r, &mut blocks[0]);
             }
         } else {
-            blocks
-                .par_iter_mut()
-                .zip(rows.par_chunks(CSV_BLOCK_ROWS))
-                .for_each(|(text, rows)| {
-                    text.clear();
-                    for r in rows {
-                        csv_line(r, text);
-                    }
-                });
+            blocks.par_iter_mut().zip(rows.par_chunks(CSV_BLOCK_ROWS)).for_each(|(text, rows)| {
+                text.clear();
+                for r in rows {
+                    csv_line(r, text);
+                }
+            });
         }
         for text in blocks.iter() {
             self.w.write_all(text)?;
@@ -283,8 +271,7 @@ impl ParquetRecorder {
                     c.write_batch(&self.floats[k], None, None).map_err(io)?;
                 }
                 ColumnWriter::BoolColumnWriter(c) => {
-                    c.write_batch(&self.faults[k - 23], None, None)
-                        .map_err(io)?;
+                    c.write_batch(&self.faults[k - 23], None, None).map_err(io)?;
                 }
                 ColumnWriter::Int32ColumnWriter(c) => {
                     c.write_batch(&self.count, None, None).map_err(io)?;
@@ -328,10 +315,7 @@ impl Recorder for ParquetRecorder {
             for (j, c) in self.faults.iter_mut().enumerate() {
                 c.extend(now.iter().map(|r| r.fault[j]));
             }
-            self.count.extend(
-                now.iter()
-                    .map(|r| r.fault.iter().filter(|&&f| f).count() as i32),
-            );
+            self.count.extend(now.iter().map(|r| r.fault.iter().filter(|&&f| f).count() as i32));
             if self.count.len() >= ROW_GROUP {
                 self.flush_group()?;
             }
@@ -392,11 +376,7 @@ pub struct Decimate<R> {
 impl<R> Decimate<R> {
     /// Keep one row in `every` (at least 1).
     pub fn new(every: usize, inner: R) -> Self {
-        Self {
-            every: every.max(1),
-            inner,
-            seen: 0,
-        }
+        Self { every: every.max(1), inner, seen: 0 }
     }
 }
 
@@ -416,12 +396,7 @@ impl<R: Recorder> Recorder for Decimate<R> {
         }
         // The first row of the batch that is kept: the one whose count is a multiple of `every`.
         let first = (self.every - self.seen % self.every) % self.every;
-        let kept: Vec<Row> = rows
-            .iter()
-            .skip(first)
-            .step_by(self.every)
-            .copied()
-            .collect();
+        let kept: Vec<Row> = rows.iter().skip(first).step_by(self.every).copied().collect();
         self.seen += rows.len();
         self.inner.record_batch(&kept)
     }
@@ -461,11 +436,7 @@ pub struct MemoryRecorder {
 impl MemoryRecorder {
     /// Keep one row in `every`.
     pub fn new(every: usize) -> Self {
-        Self {
-            every: every.max(1),
-            rows: Vec::new(),
-            seen: 0,
-        }
+        Self { every: every.max(1), rows: Vec::new(), seen: 0 }
     }
 }
 
@@ -591,20 +562,12 @@ mod tests {
                 c.record_batch(chunk).unwrap();
             }
             c.finish().unwrap();
-            let (ta, tb) = (
-                std::fs::read(&one).unwrap(),
-                std::fs::read(&batched).unwrap(),
-            );
+            let (ta, tb) = (std::fs::read(&one).unwrap(), std::fs::read(&batched).unwrap());
             assert!(
                 std::fs::read(&serial).unwrap() == ta,
                 "every {every}: formatted on one thread, other bytes"
             );
-            assert!(
-                ta == tb,
-                "every {every}: {} against {} bytes",
-                ta.len(),
-                tb.len()
-            );
+            assert!(ta == tb, "every {every}: {} against {} bytes", ta.len(), tb.len());
             let lines = ta.iter().filter(|&&c| c == b'\n').count();
             assert_eq!(lines, 1 + all.len().div_ceil(every), "every {every}: lines");
             let kept: Vec<f64> = mem_batched.inner.rows.iter().map(|r| r.t_s).collect();
@@ -660,30 +623,14 @@ mod tests {
             .take(23)
             .map(|c| c.parse().unwrap())
             .collect();
-        assert!(
-            cells.iter().all(|c| c.to_bits() == x.to_bits()),
-            "{cells:?}"
-        );
+        assert!(cells.iter().all(|c| c.to_bits() == x.to_bits()), "{cells:?}");
         assert_eq!(line, want.as_bytes(), "std writes {x:e}");
         // powers of ten (`1.0` to `1e16`), then fractions and exponents
         let mut numbers: Vec<f64> = (0..17).map(|k| 10f64.powi(k)).collect();
-        numbers.extend([
-            0.5,
-            -0.25,
-            1.0 / 3.0,
-            -2.0 / 3.0,
-            1e-7,
-            -1.5e-300,
-            123.456,
-            x,
-        ]);
+        numbers.extend([0.5, -0.25, 1.0 / 3.0, -2.0 / 3.0, 1e-7, -1.5e-300, 123.456, x]);
         let mut seen = std::collections::BTreeSet::new();
         for &n in &numbers {
-            let r = Row {
-                w: n,
-                dn_n: [n, -n, n * 7.0, n / 7.0],
-                ..Default::default()
-            };
+            let r = Row { w: n, dn_n: [n, -n, n * 7.0, n / 7.0], ..Default::default() };
             let mut line = Vec::new();
             csv_line(&r, &mut line);
             let text = String::from_utf8(line).unwrap();
@@ -696,9 +643,6 @@ mod tests {
             }
         }
         // (zmij writes no number shorter than 3 characters: `1.0`, `0.0`)
-        assert!(
-            (3..=24).all(|n| seen.contains(&n)),
-            "number lengths met: {seen:?}"
-        );
+        assert!((3..=24).all(|n| seen.contains(&n)), "number lengths met: {seen:?}");
     }
 }

@@ -55,31 +55,18 @@ pub fn terrain(a: &TerrainArgs) -> Result<(), Error> {
     let crg_format = match a.crg_format.to_ascii_lowercase().as_str() {
         "lrfi" => terrain::crg::CrgFormat::Lrfi,
         "krbi" => terrain::crg::CrgFormat::Krbi,
-        other => {
-            return Err(Error::Usage(format!(
-                "--crg-format: unknown `{other}` (lrfi, krbi)"
-            )))
-        }
+        other => return Err(Error::Usage(format!("--crg-format: unknown `{other}` (lrfi, krbi)"))),
     };
-    let ext = a
-        .out
-        .extension()
-        .and_then(|e| e.to_str())
-        .unwrap_or("")
-        .to_ascii_lowercase();
+    let ext = a.out.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
     if !["csv", "crg", "png"].contains(&ext.as_str()) {
-        return Err(Error::Usage(format!(
-            "--out: unknown extension `{ext}` (csv, crg or png)"
-        )));
+        return Err(Error::Usage(format!("--out: unknown extension `{ext}` (csv, crg or png)")));
     }
     let spec = spec(a)?;
     let origin = match &a.features {
         Some(f) => format!("{}: ", f.display()),
         None => String::new(),
     };
-    let profile = spec
-        .profile()
-        .map_err(|e| Error::Usage(format!("{origin}{e}")))?;
+    let profile = spec.profile().map_err(|e| Error::Usage(format!("{origin}{e}")))?;
     if let Some(dir) = a.out.parent() {
         if !dir.as_os_str().is_empty() {
             std::fs::create_dir_all(dir)?;
@@ -112,11 +99,7 @@ fn spec(a: &TerrainArgs) -> Result<TerrainSpec, Error> {
     if let Some(f) = &a.features {
         let text = fieldcheck::read_text(f)?;
         let base = f.parent().unwrap_or(Path::new("."));
-        return Ok(TerrainSpec::from_toml(
-            &f.display().to_string(),
-            &text,
-            base,
-        )?);
+        return Ok(TerrainSpec::from_toml(&f.display().to_string(), &text, base)?);
     }
     let mut t = toml::Table::new();
     match (&a.class, &a.preset) {
@@ -128,9 +111,7 @@ fn spec(a: &TerrainArgs) -> Result<TerrainSpec, Error> {
             t.insert("preset".into(), toml::Value::String(p.clone()));
         }
         (None, None) => {
-            return Err(Error::Usage(
-                "honker terrain: give --class, --preset or --features".into(),
-            ))
+            return Err(Error::Usage("honker terrain: give --class, --preset or --features".into()))
         }
     }
     t.insert("dx_m".into(), toml::Value::Float(a.dx_m));
@@ -169,9 +150,7 @@ fn plot_psd(profile: &Profile, spec: &TerrainSpec, out: &Path) -> Result<(), Err
         .iter()
         .copied()
         .min_by(|x, y| {
-            (x.gd_n0_m3().ln() - fit.ln())
-                .abs()
-                .total_cmp(&(y.gd_n0_m3().ln() - fit.ln()).abs())
+            (x.gd_n0_m3().ln() - fit.ln()).abs().total_cmp(&(y.gd_n0_m3().ln() - fit.ln()).abs())
         })
         .expect("there are road classes");
     let (lo, hi) = class.limits_m3();
@@ -186,9 +165,7 @@ fn plot_psd(profile: &Profile, spec: &TerrainSpec, out: &Path) -> Result<(), Err
     let (l_lo, l_hi) = (line(lo), line(hi));
     let stem = out.with_file_name(format!(
         "{}_psd",
-        out.file_stem()
-            .and_then(|s| s.to_str())
-            .unwrap_or("terrain")
+        out.file_stem().and_then(|s| s.to_str()).unwrap_or("terrain")
     ));
     plots::line_chart(
         &stem,
@@ -199,22 +176,10 @@ fn plot_psd(profile: &Profile, spec: &TerrainSpec, out: &Path) -> Result<(), Err
         "n [cycle/m]",
         "Gd [m³]",
         &[
-            Series {
-                label: "left track".into(),
-                points: &left,
-            },
-            Series {
-                label: "right track".into(),
-                points: &right,
-            },
-            Series {
-                label: format!("class {class:?} lower limit"),
-                points: &l_lo,
-            },
-            Series {
-                label: format!("class {class:?} upper limit"),
-                points: &l_hi,
-            },
+            Series { label: "left track".into(), points: &left },
+            Series { label: "right track".into(), points: &right },
+            Series { label: format!("class {class:?} lower limit"), points: &l_lo },
+            Series { label: format!("class {class:?} upper limit"), points: &l_hi },
         ],
         true,
     )

@@ -88,19 +88,12 @@ pub struct Objective {
 impl Objective {
     /// `w` or `w+aw=L`.
     pub fn parse(s: &str) -> Result<Self, Error> {
-        let bad = || {
-            Error::Usage(format!(
-                "--objective: `{s}` (expected `w`, or `w+aw=L` with L >= 0)"
-            ))
-        };
+        let bad =
+            || Error::Usage(format!("--objective: `{s}` (expected `w`, or `w+aw=L` with L >= 0)"));
         if s == "w" {
             return Ok(Self { comfort: 0.0 });
         }
-        let l: f64 = s
-            .strip_prefix("w+aw=")
-            .ok_or_else(bad)?
-            .parse()
-            .map_err(|_| bad())?;
+        let l: f64 = s.strip_prefix("w+aw=").ok_or_else(bad)?.parse().map_err(|_| bad())?;
         if !(l.is_finite() && l >= 0.0) {
             return Err(bad());
         }
@@ -143,11 +136,7 @@ impl Tune {
             parameters.push((k.clone(), r));
         }
         if parameters.is_empty() {
-            return Err(Error::field(
-                &file,
-                "parameters",
-                "needs at least one parameter",
-            ));
+            return Err(Error::field(&file, "parameters", "needs at least one parameter"));
         }
         let max_evaluations = raw.max_evaluations.unwrap_or(30);
         if !(2..=10_000).contains(&max_evaluations) {
@@ -193,11 +182,7 @@ impl Tune {
             }
         }
         if !crate::app::jobs::MODELS.contains(&t.model.as_str()) {
-            return Err(Error::field(
-                &file,
-                "model",
-                format!("unknown model `{}`", t.model),
-            ));
+            return Err(Error::field(&file, "model", format!("unknown model `{}`", t.model)));
         }
         Ok(t)
     }
@@ -255,10 +240,7 @@ fn evaluate(
         })
         .collect::<Result<_, Error>>()?;
     let n = r.len().max(1) as f64;
-    Ok((
-        r.iter().map(|x| x.0).sum::<f64>() / n,
-        r.iter().map(|x| x.1).sum::<f64>() / n,
-    ))
+    Ok((r.iter().map(|x| x.0).sum::<f64>() / n, r.iter().map(|x| x.1).sum::<f64>() / n))
 }
 
 /// Every evaluation: parameter values, mean W / passive, a_w / passive, objective.
@@ -277,11 +259,7 @@ struct Problem<'a> {
 
 /// The parameter values of a point of the search (log scale), clamped to their ranges.
 fn values(tune: &Tune, x: &[f64]) -> Vec<f64> {
-    tune.parameters
-        .iter()
-        .zip(x)
-        .map(|((_, r), l)| l.exp().clamp(r.min, r.max))
-        .collect()
+    tune.parameters.iter().zip(x).map(|((_, r), l)| l.exp().clamp(r.min, r.max)).collect()
 }
 
 impl CostFunction for Problem<'_> {
@@ -349,11 +327,7 @@ pub fn run(tune: &Tune, objective: Objective, out: &Path) -> Result<TuneResult, 
     let solver = NelderMead::new(simplex)
         .with_sd_tolerance(1e-4)
         .map_err(|e| Error::Failed(format!("tune: {e}")))?;
-    let iters = tune
-        .max_evaluations
-        .saturating_sub(x0.len() as u64 + 1)
-        .max(1)
-        / 2;
+    let iters = tune.max_evaluations.saturating_sub(x0.len() as u64 + 1).max(1) / 2;
     let res = Executor::new(problem, solver)
         .configure(|state| state.max_iters(iters.max(1)))
         .run()
@@ -398,11 +372,7 @@ fn first_simplex(tune: &Tune) -> Vec<Vec<f64>> {
     let mut simplex = vec![x0.clone()];
     for (i, (_, r)) in tune.parameters.iter().enumerate() {
         let mut x = x0.clone();
-        x[i] += if r.start * 3.0 <= r.max {
-            3f64.ln()
-        } else {
-            -(3f64.ln())
-        };
+        x[i] += if r.start * 3.0 <= r.max { 3f64.ln() } else { -(3f64.ln()) };
         simplex.push(x);
     }
     simplex
@@ -486,16 +456,11 @@ mod tests {
         let mut t = Tune::load(&file).unwrap();
         t.controller = "clairvoyant".into();
         let out = dir.join("out");
-        let e = run(&t, Objective::parse("w").unwrap(), &out)
-            .unwrap_err()
-            .to_string();
+        let e = run(&t, Objective::parse("w").unwrap(), &out).unwrap_err().to_string();
         assert!(
             e.contains("an evaluation failed") && e.contains("clairvoyant") && !e.contains('\n'),
             "{e}"
         );
-        assert!(
-            !out.join("tuned.toml").exists(),
-            "a tuned table was written: {e}"
-        );
+        assert!(!out.join("tuned.toml").exists(), "a tuned table was written: {e}");
     }
 }

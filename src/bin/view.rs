@@ -93,10 +93,8 @@ fn main() {
         .iter()
         .all(|v| std::env::var_os(v).is_none_or(|x| x.is_empty()))
     {
-        die(
-            "no display to draw on (DISPLAY and WAYLAND_DISPLAY are unset): run under \
-             `xvfb-run -a` for screenshots, or headless with `honker run`",
-        );
+        die("no display to draw on (DISPLAY and WAYLAND_DISPLAY are unset): run under \
+             `xvfb-run -a` for screenshots, or headless with `honker run`");
     }
     let dt = scenario.dt_s;
     let mut app = App::new();
@@ -124,16 +122,7 @@ fn main() {
         .add_systems(Startup, (setup_scene, setup_hud))
         .add_systems(
             Update,
-            (
-                populate_lanes,
-                keys,
-                sample,
-                follow_posts,
-                camera,
-                hud,
-                capture,
-            )
-                .chain(),
+            (populate_lanes, keys, sample, follow_posts, camera, hud, capture).chain(),
         );
     let check = {
         let v = app.world().resource::<View>();
@@ -166,10 +155,7 @@ fn same_headless(s: &Scenario, u: &HonkerUrdf, names: &[String], rendered: &[(u6
     }
     let mut same = rendered.len() == lanes.len();
     for (k, lane) in lanes.iter().enumerate() {
-        let r = app
-            .world()
-            .get::<RunRecord>(lane.vehicle.vehicle)
-            .expect("record");
+        let r = app.world().get::<RunRecord>(lane.vehicle.vehicle).expect("record");
         let (n, w) = rendered.get(k).copied().unwrap_or((0, f64::NAN));
         println!(
             "{}: {n} steps, mean W rendered {w:.17e}, headless {:.17e} ({} steps)",
@@ -223,10 +209,8 @@ fn populate_lanes(world: &mut World) {
             world.despawn(e);
         }
     }
-    let visuals: Vec<Entity> = world
-        .query_filtered::<Entity, With<LaneVisual>>()
-        .iter(world)
-        .collect();
+    let visuals: Vec<Entity> =
+        world.query_filtered::<Entity, With<LaneVisual>>().iter(world).collect();
     for e in visuals {
         world.despawn(e);
     }
@@ -257,10 +241,9 @@ fn spawn_visuals(world: &mut World, u: &HonkerUrdf, s: &Scenario, lane: &Lane, o
         let (mesh, turn): (Mesh, Quat) = match vis.geometry {
             // The link's local frame is the URDF's: boxes keep their sizes, bevy's cylinders run
             // along y where URDF's run along z.
-            Geometry::Box(d) => (
-                Cuboid::new(d[0] as f32, d[1] as f32, d[2] as f32).into(),
-                Quat::IDENTITY,
-            ),
+            Geometry::Box(d) => {
+                (Cuboid::new(d[0] as f32, d[1] as f32, d[2] as f32).into(), Quat::IDENTITY)
+            }
             Geometry::Cylinder(rad, len) => (
                 Cylinder::new(rad as f32, len as f32).into(),
                 Quat::from_rotation_x(std::f32::consts::FRAC_PI_2),
@@ -277,15 +260,10 @@ fn spawn_visuals(world: &mut World, u: &HonkerUrdf, s: &Scenario, lane: &Lane, o
         // A post: its top is the collider's top face; drawn 1 m deep so that it reads as a post.
         // The drawing follows the post (`follow_posts`) rather than hanging from it: a child
         // under a kinematic body was seen to change bevy_rapier's steps of the rig.
-        let mesh = world
-            .resource_mut::<Assets<Mesh>>()
-            .add(Cuboid::new(0.8, 1.0, 0.6));
+        let mesh = world.resource_mut::<Assets<Mesh>>().add(Cuboid::new(0.8, 1.0, 0.6));
         let mat = world
             .resource_mut::<Assets<StandardMaterial>>()
-            .add(StandardMaterial {
-                base_color: Color::srgb(0.75, 0.55, 0.15),
-                ..default()
-            });
+            .add(StandardMaterial { base_color: Color::srgb(0.75, 0.55, 0.15), ..default() });
         for p in posts {
             world.spawn((
                 Mesh3d(mesh.clone()),
@@ -301,10 +279,7 @@ fn spawn_visuals(world: &mut World, u: &HonkerUrdf, s: &Scenario, lane: &Lane, o
         let mesh = world.resource_mut::<Assets<Mesh>>().add(mesh);
         let mat = world
             .resource_mut::<Assets<StandardMaterial>>()
-            .add(StandardMaterial {
-                base_color: color,
-                ..default()
-            });
+            .add(StandardMaterial { base_color: color, ..default() });
         world.spawn((Mesh3d(mesh), MeshMaterial3d(mat), tf, ChildOf(parent)));
     }
     spawn_ground_visual(world, s, lane, offset);
@@ -312,19 +287,14 @@ fn spawn_visuals(world: &mut World, u: &HonkerUrdf, s: &Scenario, lane: &Lane, o
 
 /// The ground's drawing: the terrain's mesh on its collider, or a plane under the rig's posts.
 fn spawn_ground_visual(world: &mut World, s: &Scenario, lane: &Lane, offset: Vec3) {
-    let ground_mat = world
-        .resource_mut::<Assets<StandardMaterial>>()
-        .add(StandardMaterial {
-            base_color: Color::WHITE,
-            perceptual_roughness: 0.95,
-            ..default()
-        });
+    let ground_mat = world.resource_mut::<Assets<StandardMaterial>>().add(StandardMaterial {
+        base_color: Color::WHITE,
+        perceptual_roughness: 0.95,
+        ..default()
+    });
     match &s.excitation {
         Excitation::Road { terrain, .. } => {
-            let hf = terrain
-                .profile()
-                .ok()
-                .and_then(|p| terrain.heightfield(&p).ok());
+            let hf = terrain.profile().ok().and_then(|p| terrain.heightfield(&p).ok());
             if let Some(hf) = hf {
                 let mesh = world.resource_mut::<Assets<Mesh>>().add(terrain_mesh(&hf));
                 // On the terrain's collider, so that it moves with it when the world's origin
@@ -344,15 +314,11 @@ fn spawn_ground_visual(world: &mut World, s: &Scenario, lane: &Lane, offset: Vec
             }
         }
         _ => {
-            let plane = world
-                .resource_mut::<Assets<Mesh>>()
-                .add(Plane3d::default().mesh().size(12.0, 6.0));
+            let plane =
+                world.resource_mut::<Assets<Mesh>>().add(Plane3d::default().mesh().size(12.0, 6.0));
             let m = world
                 .resource_mut::<Assets<StandardMaterial>>()
-                .add(StandardMaterial {
-                    base_color: Color::srgb(0.45, 0.45, 0.42),
-                    ..default()
-                });
+                .add(StandardMaterial { base_color: Color::srgb(0.45, 0.45, 0.42), ..default() });
             world.spawn((
                 Mesh3d(plane),
                 MeshMaterial3d(m),
@@ -401,15 +367,9 @@ fn terrain_mesh(hf: &terrain::HeightField) -> Mesh {
     z.sort_by(f32::total_cmp);
     let lo = z[z.len() / 50];
     let hi = z[z.len() - 1 - z.len() / 50];
-    let col: Vec<[f32; 4]> = m
-        .positions
-        .iter()
-        .map(|p| height_colour((p[2] - lo) / (hi - lo).max(1e-6)))
-        .collect();
-    let mut mesh = Mesh::new(
-        PrimitiveTopology::TriangleList,
-        RenderAssetUsages::default(),
-    );
+    let col: Vec<[f32; 4]> =
+        m.positions.iter().map(|p| height_colour((p[2] - lo) / (hi - lo).max(1e-6))).collect();
+    let mut mesh = Mesh::new(PrimitiveTopology::TriangleList, RenderAssetUsages::default());
     mesh.insert_attribute(Mesh::ATTRIBUTE_POSITION, pos);
     mesh.insert_attribute(Mesh::ATTRIBUTE_NORMAL, nor);
     mesh.insert_attribute(Mesh::ATTRIBUTE_COLOR, col);
@@ -426,22 +386,14 @@ struct ChaseCamera {
 
 fn setup_scene(mut commands: Commands) {
     commands.spawn((
-        DirectionalLight {
-            illuminance: 12_000.0,
-            shadow_maps_enabled: true,
-            ..default()
-        },
+        DirectionalLight { illuminance: 12_000.0, shadow_maps_enabled: true, ..default() },
         // Low sun from the side: the relief casts shade.
         Transform::from_xyz(-10.0, 12.0, 30.0).looking_at(Vec3::ZERO, Vec3::Y),
     ));
     commands.spawn((
         Camera3d::default(),
         Transform::from_xyz(-8.0, 4.0, 8.0).looking_at(Vec3::ZERO, Vec3::Y),
-        ChaseCamera {
-            yaw: -0.6,
-            pitch: 0.35,
-            distance: 14.0,
-        },
+        ChaseCamera { yaw: -0.6, pitch: 0.35, distance: 14.0 },
     ));
 }
 
@@ -466,14 +418,7 @@ fn rgb(label: &str, i: usize) -> Color {
 }
 
 fn text(s: &str, size: f32) -> (Text, TextFont, TextColor) {
-    (
-        Text::new(s),
-        TextFont {
-            font_size: size.into(),
-            ..default()
-        },
-        TextColor(Color::BLACK),
-    )
+    (Text::new(s), TextFont { font_size: size.into(), ..default() }, TextColor(Color::BLACK))
 }
 
 fn abs_node(left: f32, bottom: f32, w: f32, h: f32) -> Node {
@@ -531,14 +476,8 @@ fn setup_hud(mut commands: Commands, view: Res<View>) {
     for (v, name) in view.names.iter().enumerate() {
         let c = rgb(name, v);
         let lx = x0 + 220.0 + 100.0 * v as f32;
-        commands.spawn((
-            abs_node(lx, y0 + PLOT_H + 9.0, 12.0, 10.0),
-            BackgroundColor(c),
-        ));
-        commands.spawn((
-            text(name, 13.0),
-            abs_node(lx + 16.0, y0 + PLOT_H + 6.0, 90.0, 16.0),
-        ));
+        commands.spawn((abs_node(lx, y0 + PLOT_H + 9.0, 12.0, 10.0), BackgroundColor(c)));
+        commands.spawn((text(name, 13.0), abs_node(lx + 16.0, y0 + PLOT_H + 6.0, 90.0, 16.0)));
         for k in 0..PLOT_SAMPLES {
             commands.spawn((
                 abs_node(x0 + PLOT_W * k as f32 / PLOT_SAMPLES as f32, y0, 4.0, 4.0),
@@ -567,17 +506,10 @@ fn setup_hud(mut commands: Commands, view: Res<View>) {
                 abs_node(left - 24.0, y0 + f * BAR_H - 7.0, 20.0, 14.0),
             ));
         }
-        commands.spawn((
-            abs_node(left - 2.0, y0, 2.0, BAR_H),
-            BackgroundColor(Color::BLACK),
-        ));
+        commands.spawn((abs_node(left - 2.0, y0, 2.0, BAR_H), BackgroundColor(Color::BLACK)));
         for (i, corner) in CORNER_NAMES.iter().enumerate() {
             let x = left + 4.0 + 28.0 * i as f32;
-            commands.spawn((
-                abs_node(x, y0, 18.0, 1.0),
-                BackgroundColor(rgb(name, v)),
-                Bar(v, i),
-            ));
+            commands.spawn((abs_node(x, y0, 18.0, 1.0), BackgroundColor(rgb(name, v)), Bar(v, i)));
             commands.spawn((text(corner, 12.0), abs_node(x - 1.0, y0 - 18.0, 24.0, 14.0)));
         }
     }
@@ -588,10 +520,7 @@ fn sample(mut view: ResMut<View>, records: Query<&RunRecord>) {
     let dt = view.scenario.dt_s;
     let every = ((0.1 / dt).round() as u64).max(1);
     let lanes = view.lanes.clone();
-    let Some(first) = lanes
-        .first()
-        .and_then(|l| records.get(l.vehicle.vehicle).ok())
-    else {
+    let Some(first) = lanes.first().and_then(|l| records.get(l.vehicle.vehicle).ok()) else {
         return;
     };
     if first.ticks() < view.next_sample_tick {
@@ -646,11 +575,7 @@ fn camera(
     };
     let n = view.lanes.len() as f32;
     let target = body.translation + Vec3::Z * 0.5 * (n - 1.0) * LANE_GAP_M;
-    let dir = Vec3::new(
-        -c.yaw.cos() * c.pitch.cos(),
-        c.pitch.sin(),
-        c.yaw.sin() * c.pitch.cos(),
-    );
+    let dir = Vec3::new(-c.yaw.cos() * c.pitch.cos(), c.pitch.sin(), c.yaw.sin() * c.pitch.cos());
     *t = Transform::from_translation(target + dir * c.distance).looking_at(target, Vec3::Y);
 }
 
@@ -674,10 +599,7 @@ fn keys(keys: Res<ButtonInput<KeyCode>>, mut view: ResMut<View>, mut time: ResMu
     }
     if keys.just_pressed(KeyCode::KeyC) && view.names.len() > 1 {
         let last = view.names.len() - 1;
-        let k = CONTROLLER_NAMES
-            .iter()
-            .position(|c| *c == view.names[last])
-            .unwrap_or(0);
+        let k = CONTROLLER_NAMES.iter().position(|c| *c == view.names[last]).unwrap_or(0);
         view.names[last] = CONTROLLER_NAMES[(k + 1) % CONTROLLER_NAMES.len()].to_string();
         view.rebuild = true;
     }
@@ -739,11 +661,7 @@ fn hud(
         t.0 = line;
     }
     // The plot's scale: the next 0.05 above the largest W shown.
-    let top = view
-        .history
-        .iter()
-        .flatten()
-        .fold(0.05f32, |a, b| a.max(*b));
+    let top = view.history.iter().flatten().fold(0.05f32, |a, b| a.max(*b));
     let scale = (top / 0.05).ceil() * 0.05;
     for (l, mut t) in &mut ylabels {
         t.0 = format!("{:.3}", l.0 * scale);
@@ -787,9 +705,7 @@ fn capture(
     }
     if let Some(path) = view.args.screenshot.clone() {
         if f == view.args.frames {
-            commands
-                .spawn(Screenshot::primary_window())
-                .observe(save_to_disk(path));
+            commands.spawn(Screenshot::primary_window()).observe(save_to_disk(path));
         }
     }
     let done = view.args.screenshot.is_some() || view.args.record.is_some();

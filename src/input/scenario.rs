@@ -196,11 +196,7 @@ impl DamperFaultsToml {
                     _ => mrd::monitor::DamperFailure::Oil,
                 };
                 let from_s = f.within("inject_from_s", t, 0.0, duration_s, "s")?;
-                Some(mrd::monitor::InjectedFailure {
-                    corner,
-                    kind,
-                    from_s,
-                })
+                Some(mrd::monitor::InjectedFailure { corner, kind, from_s })
             }
             _ => {
                 return Err(f.err(
@@ -264,12 +260,7 @@ fn yes() -> bool {
 
 impl Default for DampersToml {
     fn default() -> Self {
-        Self {
-            front: paper_sim(),
-            rear: paper_sim(),
-            lag: true,
-            lag_tau_s: None,
-        }
+        Self { front: paper_sim(), rear: paper_sim(), lag: true, lag_tau_s: None }
     }
 }
 
@@ -458,9 +449,7 @@ fn include_controller(
         }
         ctrl.entry(k.clone()).or_insert_with(|| v.clone());
     }
-    toml::to_string(&table)
-        .map(Some)
-        .map_err(|e| FieldError::new(file, key, e.to_string()))
+    toml::to_string(&table).map(Some).map_err(|e| FieldError::new(file, key, e.to_string()))
 }
 
 /// Set a dotted key (`dampers.lag`) in a TOML table, making the tables on the way.
@@ -481,9 +470,7 @@ pub fn set_path(t: &mut toml::Table, path: &str, v: toml::Value) -> Result<(), S
 /// A command line's `--set KEY=VALUE`: the key dotted, the value a TOML value (a bare word is
 /// taken as a string).
 pub fn parse_set(s: &str) -> Result<(String, toml::Value), String> {
-    let (k, v) = s
-        .split_once('=')
-        .ok_or_else(|| format!("--set `{s}`: expected KEY=VALUE"))?;
+    let (k, v) = s.split_once('=').ok_or_else(|| format!("--set `{s}`: expected KEY=VALUE"))?;
     let (k, v) = (k.trim(), v.trim());
     if k.is_empty() || k.split('.').any(|p| p.is_empty()) {
         return Err(format!("--set `{s}`: empty key"));
@@ -564,14 +551,8 @@ struct Timing {
 
 impl ScenarioToml {
     fn validate(self, f: &Fields, base: &Path) -> Result<Scenario, ScenarioError> {
-        let Timing {
-            duration_s,
-            settle_s,
-            dt_s,
-        } = self.timing(f)?;
-        let excitation = self
-            .excitation
-            .validate(&f.table("excitation"), dt_s, base)?;
+        let Timing { duration_s, settle_s, dt_s } = self.timing(f)?;
+        let excitation = self.excitation.validate(&f.table("excitation"), dt_s, base)?;
         let d = &self.dampers;
         let front = load_damper(&d.front, base).map_err(|e| f.err("dampers.front", e))?;
         let rear = load_damper(&d.rear, base).map_err(|e| f.err("dampers.rear", e))?;
@@ -581,9 +562,8 @@ impl ScenarioToml {
         };
         let noise = self.sensors.validate(&f.table("sensors"), &excitation)?;
         let (seat_x_m, seat_y_m) = self.metrics.validate(&f.table("metrics"))?;
-        let (damper_monitor, injected_failure) = self
-            .damper_faults
-            .validate(&f.table("damper_faults"), duration_s)?;
+        let (damper_monitor, injected_failure) =
+            self.damper_faults.validate(&f.table("damper_faults"), duration_s)?;
         let mut controller = self.controller.validate(&f.table("controller"))?;
         // clipped-lq: designed for this scenario's step, lag, speed, seat and sensors (the
         // vehicle is filled in when the controller is built, from the URDF).
@@ -677,38 +657,23 @@ impl ScenarioToml {
         if dt_s > 0.01 {
             return Err(f.err(
                 "dt_s",
-                format!(
-                    "{} s is too coarse for the tyre mode (at most 0.01 s)",
-                    num(dt_s)
-                ),
+                format!("{} s is too coarse for the tyre mode (at most 0.01 s)", num(dt_s)),
             ));
         }
         if dt_s >= duration_s {
             return Err(f.err(
                 "dt_s",
-                format!(
-                    "{} s is not below duration_s = {} s",
-                    num(dt_s),
-                    num(duration_s)
-                ),
+                format!("{} s is not below duration_s = {} s", num(dt_s), num(duration_s)),
             ));
         }
         let settle_s = f.non_negative("settle_s", self.settle_s)?;
         if settle_s >= duration_s {
             return Err(f.err(
                 "settle_s",
-                format!(
-                    "{} s is not before duration_s = {} s",
-                    num(settle_s),
-                    num(duration_s)
-                ),
+                format!("{} s is not before duration_s = {} s", num(settle_s), num(duration_s)),
             ));
         }
-        Ok(Timing {
-            duration_s,
-            settle_s,
-            dt_s,
-        })
+        Ok(Timing { duration_s, settle_s, dt_s })
     }
 }
 
@@ -717,26 +682,18 @@ const KINDS: [&str; 2] = ["sine", "road"];
 
 impl ExcitationToml {
     fn validate(&self, f: &Fields, dt_s: f64, base: &Path) -> Result<Excitation, ScenarioError> {
-        let road_only = [
-            ("speed_mps", self.speed_mps.is_some()),
-            ("terrain", self.terrain.is_some()),
-        ];
+        let road_only =
+            [("speed_mps", self.speed_mps.is_some()), ("terrain", self.terrain.is_some())];
         let sine_only = [
             ("amplitude_m", self.amplitude_m.is_some()),
             ("frequency_hz", self.frequency_hz.is_some()),
             ("phase_rad", self.phase_rad.is_some()),
         ];
         let kind = f.one_of("kind", "kind", &self.kind, &KINDS)?;
-        let (other, foreign) = if kind == 0 {
-            ("road", &road_only[..])
-        } else {
-            ("sine", &sine_only[..])
-        };
+        let (other, foreign) =
+            if kind == 0 { ("road", &road_only[..]) } else { ("sine", &sine_only[..]) };
         if let Some((key, _)) = foreign.iter().find(|(_, present)| *present) {
-            return Err(f.err(
-                key,
-                format!("belongs to kind = \"{other}\", not \"{}\"", self.kind),
-            ));
+            return Err(f.err(key, format!("belongs to kind = \"{other}\", not \"{}\"", self.kind)));
         }
         if kind == 1 {
             let speed_mps = f.positive("speed_mps", f.required("speed_mps", self.speed_mps)?)?;
@@ -751,10 +708,8 @@ impl ExcitationToml {
         let amplitude_m =
             f.non_negative("amplitude_m", f.required("amplitude_m", self.amplitude_m)?)?;
         let amplitude_m = f.at_most("amplitude_m", amplitude_m, 1.0, "a rig's stroke, m")?;
-        let frequency_hz = f.positive(
-            "frequency_hz",
-            f.required("frequency_hz", self.frequency_hz)?,
-        )?;
+        let frequency_hz =
+            f.positive("frequency_hz", f.required("frequency_hz", self.frequency_hz)?)?;
         if frequency_hz > 0.25 / dt_s {
             return Err(f.err(
                 "frequency_hz",
@@ -767,10 +722,7 @@ impl ExcitationToml {
         }
         let phase = self.phase_rad.clone().unwrap_or(vec![0.0; 4]);
         let phase_rad: [f64; 4] = phase.as_slice().try_into().map_err(|_| {
-            f.err(
-                "phase_rad",
-                format!("needs 4 phases (FL, FR, RL, RR), found {}", phase.len()),
-            )
+            f.err("phase_rad", format!("needs 4 phases (FL, FR, RL, RR), found {}", phase.len()))
         })?;
         for p in phase_rad {
             f.finite("phase_rad", p)?;
@@ -805,11 +757,7 @@ impl ControllerToml {
         for (key, val, slot) in [
             ("passive_c_nspm", self.passive_c_nspm, &mut c.passive_c_nspm),
             ("skyhook_c_nspm", self.skyhook_c_nspm, &mut c.skyhook_c_nspm),
-            (
-                "groundhook_c_nspm",
-                self.groundhook_c_nspm,
-                &mut c.groundhook_c_nspm,
-            ),
+            ("groundhook_c_nspm", self.groundhook_c_nspm, &mut c.groundhook_c_nspm),
             ("hybrid_c_nspm", self.hybrid_c_nspm, &mut c.hybrid_c_nspm),
         ] {
             if let Some(v) = val {
@@ -840,21 +788,9 @@ impl ControllerToml {
             lq.rear_preview = v;
         }
         for (key, val, slot) in [
-            (
-                "lq_force_weight",
-                self.lq_force_weight,
-                &mut lq.force_weight,
-            ),
-            (
-                "lq_road_gd_n0_m3",
-                self.lq_road_gd_n0_m3,
-                &mut lq.noise.road_gd_n0_m3,
-            ),
-            (
-                "lq_road_cutoff_cpm",
-                self.lq_road_cutoff_cpm,
-                &mut lq.road_cutoff_cpm,
-            ),
+            ("lq_force_weight", self.lq_force_weight, &mut lq.force_weight),
+            ("lq_road_gd_n0_m3", self.lq_road_gd_n0_m3, &mut lq.noise.road_gd_n0_m3),
+            ("lq_road_cutoff_cpm", self.lq_road_cutoff_cpm, &mut lq.road_cutoff_cpm),
         ] {
             if let Some(v) = val {
                 *slot = f.positive(key, v)?;
@@ -867,27 +803,11 @@ impl ControllerToml {
             lq.preview_s = f.non_negative("lq_preview_s", v)?;
         }
         for (key, val, slot) in [
-            (
-                "mpc_block_steps",
-                self.mpc_block_steps,
-                &mut c.mpc_block_steps,
-            ),
+            ("mpc_block_steps", self.mpc_block_steps, &mut c.mpc_block_steps),
             ("mpc_horizon", self.mpc_horizon, &mut c.mpc_horizon),
-            (
-                "mpc_constrained_blocks",
-                self.mpc_constrained_blocks,
-                &mut c.mpc_constrained_blocks,
-            ),
-            (
-                "nmpc_step_steps",
-                self.nmpc_step_steps,
-                &mut c.nmpc_step_steps,
-            ),
-            (
-                "nmpc_iterations",
-                self.nmpc_iterations,
-                &mut c.nmpc_iterations,
-            ),
+            ("mpc_constrained_blocks", self.mpc_constrained_blocks, &mut c.mpc_constrained_blocks),
+            ("nmpc_step_steps", self.nmpc_step_steps, &mut c.nmpc_step_steps),
+            ("nmpc_iterations", self.nmpc_iterations, &mut c.nmpc_iterations),
         ] {
             if let Some(v) = val {
                 if !(1..=1000).contains(&v) {

@@ -89,25 +89,15 @@ impl RangeToml {
         let (from, to) = (f.finite(key, self.from)?, f.finite(key, self.to)?);
         let step = f.positive(&format!("{key}.step"), self.step)?;
         if to < from {
-            return Err(f.err(
-                key,
-                format!(
-                    "empty range: to = {} is below from = {}",
-                    num(to),
-                    num(from)
-                ),
-            ));
+            return Err(
+                f.err(key, format!("empty range: to = {} is below from = {}", num(to), num(from)))
+            );
         }
         let n = ((to - from) / step + 1e-9).floor() + 1.0;
         if n > MAX_RUNS as f64 {
-            return Err(f.err(
-                key,
-                format!("{n:.3e} values, above the limit of {MAX_RUNS} runs"),
-            ));
+            return Err(f.err(key, format!("{n:.3e} values, above the limit of {MAX_RUNS} runs")));
         }
-        Ok((0..n as usize)
-            .map(|i| toml::Value::Float(from + step * i as f64))
-            .collect())
+        Ok((0..n as usize).map(|i| toml::Value::Float(from + step * i as f64)).collect())
     }
 }
 
@@ -125,9 +115,7 @@ impl Sweep {
         let base_text: toml::Table =
             fieldcheck::from_toml(&base_path.display().to_string(), &base_src)?;
         if raw.controllers.is_empty() {
-            return Err(f
-                .err("controllers", "needs a non-empty list of controller names")
-                .into());
+            return Err(f.err("controllers", "needs a non-empty list of controller names").into());
         }
         let model = raw.model.unwrap_or_else(|| "reference".into());
         f.one_of("model", "model", &model, &crate::app::jobs::MODELS)?;
@@ -148,10 +136,7 @@ impl Sweep {
             runs = runs.saturating_mul(values.len());
             if runs > MAX_RUNS {
                 return Err(f
-                    .err(
-                        &key,
-                        format!("the sweep would have more than {MAX_RUNS} runs"),
-                    )
+                    .err(&key, format!("the sweep would have more than {MAX_RUNS} runs"))
                     .into());
             }
             vary.push((k.clone(), values));
@@ -195,26 +180,17 @@ impl Sweep {
             Error::field(
                 file,
                 &format!("vary.{}", self.vary[key].0),
-                format!(
-                    "value {} does not make a valid scenario: {e}",
-                    value_text(value)
-                ),
+                format!("value {} does not make a valid scenario: {e}", value_text(value)),
             )
         };
         if self.vary.len() == 1 {
-            if let Some((j, e)) = alone[0]
-                .iter()
-                .enumerate()
-                .find_map(|(j, e)| e.as_ref().map(|e| (j, e)))
+            if let Some((j, e)) =
+                alone[0].iter().enumerate().find_map(|(j, e)| e.as_ref().map(|e| (j, e)))
             {
                 return Err(value_error(0, &self.vary[0].1[j], e));
             }
         } else {
-            for r in self
-                .runs()
-                .iter()
-                .filter(|r| r.controller == self.controllers[0])
-            {
+            for r in self.runs().iter().filter(|r| r.controller == self.controllers[0]) {
                 let Err(e) = self.scenario(r) else { continue };
                 let e = e.to_string();
                 // The run's value index for each key: the product's digits, first key slowest.
@@ -232,11 +208,7 @@ impl Sweep {
                 return Err(Error::field(
                     file,
                     "vary",
-                    format!(
-                        "run {} ({}) is not a valid scenario: {e}",
-                        r.index,
-                        self.label(r)
-                    ),
+                    format!("run {} ({}) is not a valid scenario: {e}", r.index, self.label(r)),
                 ));
             }
         }
@@ -277,11 +249,7 @@ impl Sweep {
         let mut out = Vec::new();
         for c in combos {
             for ctrl in &self.controllers {
-                out.push(RunSpec {
-                    index: out.len(),
-                    values: c.clone(),
-                    controller: ctrl.clone(),
-                });
+                out.push(RunSpec { index: out.len(), values: c.clone(), controller: ctrl.clone() });
             }
         }
         out
@@ -344,10 +312,9 @@ fn value_text(v: &toml::Value) -> String {
     match v {
         toml::Value::String(s) => s.clone(),
         toml::Value::Float(f) => num(*f).to_string(),
-        toml::Value::Array(a) => format!(
-            "[{}]",
-            a.iter().map(value_text).collect::<Vec<_>>().join(", ")
-        ),
+        toml::Value::Array(a) => {
+            format!("[{}]", a.iter().map(value_text).collect::<Vec<_>>().join(", "))
+        }
         toml::Value::Table(t) => format!(
             "{{ {} }}",
             t.iter()
@@ -364,12 +331,7 @@ fn row(spec: &RunSpec, s: &RunSummary) -> Vec<String> {
     let mut r = vec![spec.index.to_string()];
     r.extend(spec.values.iter().map(value_text));
     r.push(spec.controller.clone());
-    r.extend([
-        f(s.ride.w_mean),
-        f(s.ride.w_peak),
-        f(s.ride.w_hat_mean),
-        f(s.ride.w_hat_peak),
-    ]);
+    r.extend([f(s.ride.w_mean), f(s.ride.w_peak), f(s.ride.w_hat_mean), f(s.ride.w_hat_peak)]);
     r.extend(s.ride.dlc.iter().map(|x| f(*x)));
     r.push(f(s.ride.a_w_mps2));
     r.extend(s.ride.travel_rms_m.iter().map(|x| f(*x)));
@@ -442,16 +404,14 @@ pub fn run(
         csv::Writer::from_path(out.join("runs.csv")).map_err(|e| Error::Output(e.to_string()))?;
     let mut timing =
         csv::Writer::from_path(out.join("timing.csv")).map_err(|e| Error::Output(e.to_string()))?;
-    w.write_record(sweep.header())
-        .map_err(|e| Error::Output(e.to_string()))?;
+    w.write_record(sweep.header()).map_err(|e| Error::Output(e.to_string()))?;
     timing
         .write_record(["run", "wall_s", "real_time_factor"])
         .map_err(|e| Error::Output(e.to_string()))?;
     let mut ok = Vec::new();
     for r in results {
         let (spec, s) = r?;
-        w.write_record(row(&spec, &s))
-            .map_err(|e| Error::Output(e.to_string()))?;
+        w.write_record(row(&spec, &s)).map_err(|e| Error::Output(e.to_string()))?;
         timing
             .write_record([
                 spec.index.to_string(),
@@ -488,9 +448,7 @@ fn plot(sweep: &Sweep, runs: &[(RunSpec, RunSummary)], out: &Path) -> Result<(),
     let key = &sweep.vary[0].0;
     let mut curves: BTreeMap<String, Vec<(f64, f64)>> = BTreeMap::new();
     for (spec, s) in runs {
-        let x = spec.values[0]
-            .as_float()
-            .or(spec.values[0].as_integer().map(|i| i as f64));
+        let x = spec.values[0].as_float().or(spec.values[0].as_integer().map(|i| i as f64));
         let Some(x) = x else { continue };
         let label = curve_label(sweep, spec);
         curves.entry(label).or_default().push((x, s.ride.w_mean));
@@ -499,19 +457,10 @@ fn plot(sweep: &Sweep, runs: &[(RunSpec, RunSummary)], out: &Path) -> Result<(),
     let mut tradeoff: BTreeMap<String, Vec<(f64, f64)>> = BTreeMap::new();
     for (spec, s) in runs {
         let label = curve_label(sweep, spec);
-        tradeoff
-            .entry(label)
-            .or_default()
-            .push((s.ride.w_mean, s.ride.a_w_mps2));
+        tradeoff.entry(label).or_default().push((s.ride.w_mean, s.ride.a_w_mps2));
     }
     let charts = [
-        (
-            &curves,
-            "sweep_w",
-            format!("mean W against {key}"),
-            key.as_str(),
-            "mean W [-]",
-        ),
+        (&curves, "sweep_w", format!("mean W against {key}"), key.as_str(), "mean W [-]"),
         (
             &tradeoff,
             "sweep_aw_w",
@@ -523,10 +472,7 @@ fn plot(sweep: &Sweep, runs: &[(RunSpec, RunSummary)], out: &Path) -> Result<(),
     for (data, stem, title, x_label, y_label) in charts {
         let series: Vec<crate::app::plots::Series> = data
             .iter()
-            .map(|(l, p)| crate::app::plots::Series {
-                label: l.clone(),
-                points: p,
-            })
+            .map(|(l, p)| crate::app::plots::Series { label: l.clone(), points: p })
             .collect();
         crate::app::plots::line_chart(&out.join(stem), &title, x_label, y_label, &series, false)
             .map_err(Error::Output)?;
@@ -542,10 +488,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<usize, Error> {
         let f = d.join("runs.csv");
         let mut r = csv::Reader::from_path(&f)
             .map_err(|e| Error::Usage(format!("{}: {e}", f.display())))?;
-        let h = r
-            .headers()
-            .map_err(|e| Error::Usage(format!("{}: {e}", f.display())))?
-            .clone();
+        let h = r.headers().map_err(|e| Error::Usage(format!("{}: {e}", f.display())))?.clone();
         match &header {
             None => header = Some(h),
             Some(h0) if *h0 != h => {
@@ -579,12 +522,10 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<usize, Error> {
     let mut w =
         csv::Writer::from_path(out.join("runs.csv")).map_err(|e| Error::Output(e.to_string()))?;
     if let Some(h) = header {
-        w.write_record(&h)
-            .map_err(|e| Error::Output(e.to_string()))?;
+        w.write_record(&h).map_err(|e| Error::Output(e.to_string()))?;
     }
     for (_, r) in &rows {
-        w.write_record(r)
-            .map_err(|e| Error::Output(e.to_string()))?;
+        w.write_record(r).map_err(|e| Error::Output(e.to_string()))?;
     }
     w.flush()?;
     Ok(rows.len())
@@ -602,9 +543,6 @@ mod tests {
             toml::from_str::<toml::Table>("v = [0.01, { from = 5, to = 1e-300, step = 0.5 }]")
                 .unwrap()["v"]
                 .clone();
-        assert_eq!(
-            value_text(&v),
-            "[0.01, { from = 5, to = 1e-300, step = 0.5 }]"
-        );
+        assert_eq!(value_text(&v), "[0.01, { from = 5, to = 1e-300, step = 0.5 }]");
     }
 }

@@ -171,10 +171,7 @@ pub fn add_physics(app: &mut App, dt: f64) {
         .add_plugins(MrdPlugin::default().with_telemetry(false))
         .add_plugins(BevyModelPlugin)
         .insert_resource(Time::<Fixed>::from_seconds(dt))
-        .insert_resource(TimestepMode::Fixed {
-            dt: dt as f32,
-            substeps: 1,
-        });
+        .insert_resource(TimestepMode::Fixed { dt: dt as f32, substeps: 1 });
 }
 
 /// Once the app has been updated (its physics context exists): gravity (m/s², along -y) and
@@ -197,9 +194,7 @@ pub fn headless_app(dt: f64, gravity: f64, solver_iterations: usize) -> App {
     let mut app = App::new();
     app.add_plugins(MinimalPlugins)
         .add_plugins(TransformPlugin)
-        .insert_resource(TimeUpdateStrategy::ManualDuration(Duration::from_secs_f64(
-            dt,
-        )));
+        .insert_resource(TimeUpdateStrategy::ManualDuration(Duration::from_secs_f64(dt)));
     add_physics(&mut app, dt);
     app.finish();
     app.cleanup();
@@ -309,11 +304,7 @@ pub fn populate(
         to_bevy(body_x, 0.0, ground_z + spec.static_ride_height_m() as f64) + offset,
     );
     let vehicle = world.spawn_urdf_vehicle(&spec, pose)?;
-    let body = vehicle
-        .links
-        .get(&spec.urdf.body_link)
-        .copied()
-        .unwrap_or(Entity::PLACEHOLDER);
+    let body = vehicle.links.get(&spec.urdf.body_link).copied().unwrap_or(Entity::PLACEHOLDER);
     if posts.is_none() {
         // On a road the world's origin follows the vehicle (the last spawned, of several lanes
         // driving together): f32 positions 10 km out would round its travel (see
@@ -343,21 +334,9 @@ pub fn populate(
         },
     ));
     if let Some(posts) = posts {
-        e.insert(Rig {
-            road,
-            params: p,
-            posts,
-            xy,
-            offset,
-            dt,
-            tick: 0,
-        });
+        e.insert(Rig { road, params: p, posts, xy, offset, dt, tick: 0 });
     }
-    Ok(Lane {
-        vehicle,
-        posts,
-        terrain,
-    })
+    Ok(Lane { vehicle, posts, terrain })
 }
 
 /// One lane per controller, `gap_m` apart along bevy's z (the vehicle's right), each with its own
@@ -397,11 +376,7 @@ impl BevyHonker {
         let g = crate::app::jobs::vehicle_params(s)?.gravity_mps2;
         let mut app = headless_app(s.dt_s, g, s.rapier_solver_iterations);
         let lane = populate(app.world_mut(), s, controller, Vec3::ZERO, keep_rows)?;
-        Ok(Self {
-            app,
-            vehicle: lane.vehicle,
-            steps: 0,
-        })
+        Ok(Self { app, vehicle: lane.vehicle, steps: 0 })
     }
 
     /// One physics step (one app update).
@@ -419,8 +394,7 @@ impl BevyHonker {
         let mut left = n;
         while left > 0 {
             let k = left.min(per_update);
-            self.app
-                .insert_resource(TimeUpdateStrategy::ManualDuration(dt * k as u32));
+            self.app.insert_resource(TimeUpdateStrategy::ManualDuration(dt * k as u32));
             self.app.update();
             left -= k;
         }
@@ -435,11 +409,7 @@ impl BevyHonker {
     /// Keep every step's row in the vehicle's [`RunRecord`] from now on (for a time series), or
     /// stop keeping them.
     pub fn keep_rows(&mut self, keep: bool) {
-        if let Some(mut rec) = self
-            .app
-            .world_mut()
-            .get_mut::<RunRecord>(self.vehicle.vehicle)
-        {
+        if let Some(mut rec) = self.app.world_mut().get_mut::<RunRecord>(self.vehicle.vehicle) {
             rec.keep_rows = keep;
         }
     }
@@ -455,10 +425,7 @@ impl BevyHonker {
 
     /// The vehicle's record so far.
     pub fn record(&self) -> &RunRecord {
-        self.app
-            .world()
-            .get::<RunRecord>(self.vehicle.vehicle)
-            .expect("the vehicle has its record")
+        self.app.world().get::<RunRecord>(self.vehicle.vehicle).expect("the vehicle has its record")
     }
 }
 
@@ -514,10 +481,7 @@ pub fn run(
     let wall_s = (start.elapsed().as_secs_f64() - recording_s).max(1e-9);
     let world = m.app.world();
     let rec = m.record();
-    let tele = world
-        .get::<VehicleTelemetry>(m.vehicle.vehicle)
-        .cloned()
-        .unwrap_or_default();
+    let tele = world.get::<VehicleTelemetry>(m.vehicle.vehicle).cloned().unwrap_or_default();
     let faults = tele.faults.map(|f| f as u64);
     let sim_s = steps as f64 * s.dt_s;
     Ok(RunSummary {

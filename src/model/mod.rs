@@ -30,17 +30,9 @@ pub fn road_and_ground(
 ) -> Result<(Road, Option<terrain::HeightField>), Error> {
     let mut ground = None;
     let road = match &s.excitation {
-        Excitation::Sine {
-            amplitude_m,
-            frequency_hz,
-            phase_rad,
-            ramp_s,
-        } => Road::sine(
-            *amplitude_m,
-            2.0 * std::f64::consts::PI * frequency_hz,
-            *phase_rad,
-            *ramp_s,
-        ),
+        Excitation::Sine { amplitude_m, frequency_hz, phase_rad, ramp_s } => {
+            Road::sine(*amplitude_m, 2.0 * std::f64::consts::PI * frequency_hz, *phase_rad, *ramp_s)
+        }
         Excitation::Road { speed_mps, terrain } => {
             let profile = profile_of(terrain)
                 .map_err(|e| Error::Terrain(format!("{}: excitation.terrain.{e}", s.source)))?;
@@ -59,11 +51,7 @@ pub fn road_and_ground(
                     Error::Terrain(format!("{}: excitation.terrain.{e}", s.source))
                 })?);
             }
-            Road::Profile {
-                profile,
-                speed_mps: *speed_mps,
-                start_m: 0.0,
-            }
+            Road::Profile { profile, speed_mps: *speed_mps, start_m: 0.0 }
         }
     };
     Ok((road, ground))
@@ -146,10 +134,7 @@ mod tests {
         let a = terrain(70_001);
         let first = profile_of(&a).unwrap();
         let again = profile_of(&a).unwrap();
-        assert!(
-            Arc::ptr_eq(&first, &again),
-            "the same terrain generated twice"
-        );
+        assert!(Arc::ptr_eq(&first, &again), "the same terrain generated twice");
         let fresh = a.profile().unwrap();
         assert!(
             first.left_m == fresh.left_m && first.right_m == fresh.right_m,
@@ -160,10 +145,7 @@ mod tests {
             (fresh.dx_m, fresh.x0_m, fresh.track_width_m)
         );
         let other = profile_of(&terrain(70_002)).unwrap();
-        assert!(
-            other.left_m != first.left_m,
-            "another seed gave the same road"
-        );
+        assert!(other.left_m != first.left_m, "another seed gave the same road");
         // `a` used last, then PROFILES_KEPT others: `a` is the one let go.
         for k in 0..PROFILES_KEPT as u64 {
             profile_of(&terrain(70_100 + k)).unwrap();

@@ -43,10 +43,7 @@ impl PlantTruth {
 
     /// What ideal sensors read of this state, for a controller stepping at `dt_s` (s).
     pub fn sensors_at(&self, dt_s: f64) -> mrd::control::Sensors {
-        mrd::control::Sensors {
-            dt_s,
-            ..self.sensors
-        }
+        mrd::control::Sensors { dt_s, ..self.sensors }
     }
 
     /// One reading of the four corners, picked by `read` (FL FR RL RR).
@@ -143,9 +140,7 @@ impl Road {
     /// rig.
     pub fn speed_and_start(&self) -> (f64, f64) {
         match self {
-            Road::Profile {
-                speed_mps, start_m, ..
-            } => (*speed_mps, *start_m),
+            Road::Profile { speed_mps, start_m, .. } => (*speed_mps, *start_m),
             _ => (0.0, 0.0),
         }
     }
@@ -159,11 +154,7 @@ impl Road {
                 let (s0, c0) = (omega_rps * t).sin_cos();
                 self.sine_at(t, s0, c0)
             }
-            Road::Profile {
-                profile,
-                speed_mps,
-                start_m,
-            } => {
+            Road::Profile { profile, speed_mps, start_m } => {
                 let xr = start_m + speed_mps * t;
                 let xf = xr + p.wheelbase_m();
                 let mut z = [0.0; 4];
@@ -184,14 +175,7 @@ impl Road {
     /// The sine road at `t` (s) given `sin` and `cos` of `omega t`.
     #[inline]
     fn sine_at(&self, t: f64, s0: f64, c0: f64) -> ([f64; 4], [f64; 4]) {
-        let Road::Sine {
-            amplitude_m,
-            omega_rps,
-            ramp_s,
-            phase_sin_cos,
-            ..
-        } = self
-        else {
+        let Road::Sine { amplitude_m, omega_rps, ramp_s, phase_sin_cos, .. } = self else {
             unreachable!("sine_at on a sine road only")
         };
         let (r, rd) = if *ramp_s > 0.0 && t < *ramp_s {

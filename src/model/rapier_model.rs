@@ -64,13 +64,7 @@ const HEADING_TOLERANCE_RAD: f32 = 1e-4;
 /// +90 deg about x (its local y is world z, its local z world -y).
 fn terrain_shape(hf: &terrain::HeightField) -> (SharedShape, Pose) {
     let (shape, c) = hf.shape();
-    (
-        shape,
-        Pose::from_parts(
-            Vector::new(c[0], -c[2], c[1]),
-            Rotation::from_rotation_x(FRAC_PI_2),
-        ),
-    )
+    (shape, Pose::from_parts(Vector::new(c[0], -c[2], c[1]), Rotation::from_rotation_x(FRAC_PI_2)))
 }
 
 /// Where a ray straight down from `origin` (world, m) meets a rig post standing upright with its
@@ -94,10 +88,7 @@ fn post_top_hit(centre: Vector, half: Vector, origin: Vector, max_toi: f32) -> O
 /// rotation well inside the tolerance is told without the arc tangent (the factor 0.999 keeps the
 /// rounding of the product and of `atan2` on the same side): the same answer as `atan2` alone.
 fn yaw_beyond_tolerance(q: Rotation) -> Option<f32> {
-    let (sin_part, cos_part) = (
-        2.0 * (q.w * q.z + q.x * q.y),
-        1.0 - 2.0 * (q.y * q.y + q.z * q.z),
-    );
+    let (sin_part, cos_part) = (2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z));
     if cos_part > 0.0 && sin_part.abs() < 0.999 * HEADING_TOLERANCE_RAD * cos_part {
         return None;
     }
@@ -121,10 +112,7 @@ pub struct RapierOptions {
 
 impl Default for RapierOptions {
     fn default() -> Self {
-        Self {
-            solver_iterations: 1,
-            stabilization_iterations: 0,
-        }
+        Self { solver_iterations: 1, stabilization_iterations: 0 }
     }
 }
 
@@ -142,11 +130,7 @@ enum Ground {
     },
     /// A fixed heightfield at a pose (in the world as it is now, see
     /// [`RapierHonker::recentre`]), its centre at `centre_x_m` along the road (m).
-    Terrain {
-        shape: SharedShape,
-        pose: Pose,
-        centre_x_m: f64,
-    },
+    Terrain { shape: SharedShape, pose: Pose, centre_x_m: f64 },
 }
 
 /// Half height of a rig post, m.
@@ -221,14 +205,8 @@ fn point_vz(k: &BodyKin, local: Vector) -> (Vector, f64) {
 
 /// What a tyre of this model meets: its rig post (closed form) or the terrain's heightfield.
 enum GroundView<'a> {
-    Post {
-        centre: Vector,
-        half: Vector,
-    },
-    Terrain {
-        shape: &'a SharedShape,
-        pose: &'a Pose,
-    },
+    Post { centre: Vector, half: Vector },
+    Terrain { shape: &'a SharedShape, pose: &'a Pose },
 }
 
 impl GroundCast for GroundView<'_> {
@@ -279,9 +257,8 @@ fn empty_world(p: &VehicleParams, dt_s: f64, opts: RapierOptions) -> PhysicsWorl
     world.gravity = Vector::new(0.0, 0.0, -p.gravity_mps2 as f32);
     world.integration_parameters.dt = dt_s as f32;
     world.integration_parameters.num_solver_iterations = opts.solver_iterations;
-    world
-        .integration_parameters
-        .num_internal_stabilization_iterations = opts.stabilization_iterations;
+    world.integration_parameters.num_internal_stabilization_iterations =
+        opts.stabilization_iterations;
     // No continuous collision detection: the world holds no colliders (the tyres cast rays
     // against the ground outside it).
     world.integration_parameters.max_ccd_substeps = 0;
@@ -328,11 +305,7 @@ fn ground_for(
         Road::Profile { .. } => {
             let hf = heightfield.expect("a profile road comes with its heightfield");
             let (shape, pose) = terrain_shape(hf);
-            Ground::Terrain {
-                shape,
-                pose,
-                centre_x_m: hf.centre_m()[0],
-            }
+            Ground::Terrain { shape, pose, centre_x_m: hf.centre_m()[0] }
         }
         other => {
             let xy = p.wheel_xy_m(rear_x_m).map(|[x, y]| [x as f32, y as f32]);
@@ -447,12 +420,7 @@ fn insert_axle(
         .local_frame2(Pose::IDENTITY)
         .build();
     let joint = world.insert_impulse_joint(body, h, joint);
-    let mut stops = Stops {
-        joint,
-        anchor,
-        limits_m: [lim[0] as f32, lim[1] as f32],
-        on: false,
-    };
+    let mut stops = Stops { joint, anchor, limits_m: [lim[0] as f32, lim[1] as f32], on: false };
     let (pb, pa) = (*world.bodies[body].position(), *world.bodies[h].position());
     stops.update(&mut world.impulse_joints, &pb, &pa);
     (h, stops)
@@ -489,29 +457,18 @@ impl RapierHonker {
         let body_z = 0.5 * ((axle_z[0] - u.axle_z_m[0]) + (axle_z[1] - u.axle_z_m[1]));
         let body_x = start - origin_x_m + p.rear_axle_offset_m;
         let linvel = Vector::new(speed as f32, 0.0, 0.0);
-        let body = insert_body(
-            &mut world,
-            u,
-            Vector::new(body_x as f32, 0.0, body_z as f32),
-            linvel,
-        );
+        let body =
+            insert_body(&mut world, u, Vector::new(body_x as f32, 0.0, body_z as f32), linvel);
         // Static spring loads (compression), N.
         let sag = p.static_spring_load_n();
         let axles = [0, 1].map(|a| {
             let roll0 = (z0[2 * a] - z0[2 * a + 1]) / (2.0 * p.half_track_m);
-            let at = AxleAt {
-                x_m: axle_x[a],
-                z_m: axle_z[a],
-                roll_rad: roll0,
-            };
+            let at = AxleAt { x_m: axle_x[a], z_m: axle_z[a], roll_rad: roll0 };
             insert_axle(&mut world, u, a, body, [body_x, body_z], at, linvel)
         });
         let (axles, stops) = ([axles[0].0, axles[1].0], [axles[0].1, axles[1].1]);
         let mut ground = ground_for(&road, heightfield, &p, start - origin_x_m);
-        if let Ground::Terrain {
-            pose, centre_x_m, ..
-        } = &mut ground
-        {
+        if let Ground::Terrain { pose, centre_x_m, .. } = &mut ground {
             pose.translation.x = (*centre_x_m - origin_x_m) as f32;
         }
         let b = p.seat_half_spacing_m;
@@ -563,10 +520,7 @@ impl RapierHonker {
     /// The body's and the two axles' kinematics now.
     fn kinematics(&self) -> (BodyKin, [BodyKin; 2]) {
         let b = &self.world.bodies;
-        (
-            body_kin(&b[self.body]),
-            [body_kin(&b[self.axles[0]]), body_kin(&b[self.axles[1]])],
-        )
+        (body_kin(&b[self.body]), [body_kin(&b[self.axles[0]]), body_kin(&b[self.axles[1]])])
     }
 
     /// Tyre forces and every measured quantity at the current state; `dt` for the accelerations.
@@ -580,11 +534,7 @@ impl RapierHonker {
         let (body, axles) = (&self.kin.0, &self.kin.1);
         for i in 0..4 {
             let a = i / 2;
-            let y = if i % 2 == 0 {
-                p.half_track_m
-            } else {
-                -p.half_track_m
-            };
+            let y = if i % 2 == 0 { p.half_track_m } else { -p.half_track_m };
             let (centre, v_centre) = axles[a].point_and_velocity(Vector::new(0.0, y as f32, 0.0));
             let (view, v_ground) = match &self.ground {
                 Ground::Rig { post, xy, .. } => (
@@ -626,33 +576,21 @@ impl RapierHonker {
             let (pa, va) = point_vz(&axles[a], self.axle_seat[i]);
             let (mb, vmb) = point_vz(body, self.body_mount[i]);
             let (ma, vma) = point_vz(&axles[a], self.axle_mount[i]);
-            self.at_w[i] = ForcePoints {
-                body_mount: mb,
-                axle_mount: ma,
-                body_seat: pb,
-                axle_seat: pa,
-            };
+            self.at_w[i] =
+                ForcePoints { body_mount: mb, axle_mount: ma, body_seat: pb, axle_seat: pa };
             let c = &mut t.sensors.corners[i];
             c.spring_deflection_m = (pb.z - pa.z) as f64 - self.seat_gap[i];
             c.spring_force_n = p.spring_rate_npm[i] * c.spring_deflection_m;
             c.damper_velocity_mps = vmb - vma;
             c.body_velocity_mps = vb;
             c.axle_velocity_mps = va;
-            c.seat_accel_mps2 = if dt > 0.0 {
-                (va - self.prev_seat_v[i]) / dt
-            } else {
-                0.0
-            };
+            c.seat_accel_mps2 = if dt > 0.0 { (va - self.prev_seat_v[i]) / dt } else { 0.0 };
             self.prev_seat_v[i] = va;
             t.dn_n[i] = self.tyre_force[i] - self.n_static[i];
             t.airborne[i] = self.tyre_force[i] <= 0.0;
         }
         let (_, vs) = point_vz(body, self.seat_point);
-        t.seat_point_accel_mps2 = if dt > 0.0 {
-            (vs - self.prev_seat_point_v) / dt
-        } else {
-            0.0
-        };
+        t.seat_point_accel_mps2 = if dt > 0.0 { (vs - self.prev_seat_point_v) / dt } else { 0.0 };
         self.prev_seat_point_v = vs;
     }
 
@@ -676,11 +614,7 @@ impl RapierHonker {
             // The axles' own rotations are left: their yaw is locked and stays nought; turned
             // with the body's they took on its yaw at every turn and kept it (the wheels then
             // off square, mean W 11 % low over an hour of class D).
-            let rotation = if h == self.body {
-                undo * pose.rotation
-            } else {
-                pose.rotation
-            };
+            let rotation = if h == self.body { undo * pose.rotation } else { pose.rotation };
             rb.set_position(
                 Pose::from_parts(centre + undo * (pose.translation - centre), rotation),
                 false,
@@ -695,10 +629,7 @@ impl RapierHonker {
     /// millimetre, it was thrown off the road in the first steps. A rig, which does not travel,
     /// is left as it is.
     fn recentre(&mut self) {
-        let Ground::Terrain {
-            pose, centre_x_m, ..
-        } = &mut self.ground
-        else {
+        let Ground::Terrain { pose, centre_x_m, .. } = &mut self.ground else {
             return;
         };
         let x = self.world.bodies[self.body].translation().x;
@@ -720,13 +651,8 @@ impl RapierHonker {
     pub fn body_pose(&self) -> ([f64; 3], [f64; 3]) {
         let rb = &self.world.bodies[self.body];
         let t = rb.translation();
-        let (r, pch, y) = rb
-            .rotation()
-            .to_euler(bevy_rapier3d::rapier::math::glamx::EulerRot::XYZ);
-        (
-            [t.x as f64 + self.origin_x_m, t.y as f64, t.z as f64],
-            [r as f64, pch as f64, y as f64],
-        )
+        let (r, pch, y) = rb.rotation().to_euler(bevy_rapier3d::rapier::math::glamx::EulerRot::XYZ);
+        ([t.x as f64 + self.origin_x_m, t.y as f64, t.z as f64], [r as f64, pch as f64, y as f64])
     }
 
     /// Each axle's heave travel from its static place along the body's vertical (m, up, towards
@@ -807,11 +733,9 @@ impl Plant for RapierHonker {
             let tyre = self.tyre_force[i] as f32 * Vector::Z;
             on_axle[a].add_at(tyre, self.tyre_point[i], axles[a].com);
         }
-        for (h, w) in [
-            (self.body, on_body),
-            (self.axles[0], on_axle[0]),
-            (self.axles[1], on_axle[1]),
-        ] {
+        for (h, w) in
+            [(self.body, on_body), (self.axles[0], on_axle[0]), (self.axles[1], on_axle[1])]
+        {
             let rb = &mut self.world.bodies[h];
             // User forces and torques persist in rapier until cleared, each by its own call.
             rb.reset_forces(false);
@@ -820,11 +744,7 @@ impl Plant for RapierHonker {
             rb.add_torque(w.torque, false);
         }
         for (stops, axle) in self.stops.iter_mut().zip(axles) {
-            stops.update(
-                &mut self.world.impulse_joints,
-                &pose_of(body),
-                &pose_of(axle),
-            );
+            stops.update(&mut self.world.impulse_joints, &pose_of(body), &pose_of(axle));
         }
         self.world.integration_parameters.dt = dt as f32;
         self.world.step();
@@ -864,10 +784,7 @@ mod tests {
                 within += 1;
             }
         }
-        assert!(
-            beyond > 5_000 && within > 5_000,
-            "{beyond} beyond, {within} within"
-        );
+        assert!(beyond > 5_000 && within > 5_000, "{beyond} beyond, {within} within");
     }
 
     /// The rig post's hit against parry's solid ray cast on the same cuboid (the reference it
@@ -923,10 +840,7 @@ mod tests {
                 misses += 1;
             }
         }
-        assert!(
-            hits > 2_000 && misses > 2_000,
-            "{hits} hits, {misses} misses"
-        );
+        assert!(hits > 2_000 && misses > 2_000, "{hits} hits, {misses} misses");
     }
 
     /// Wheels over a 15 km field at its far end, on cell edges and corners and just off them:
@@ -951,18 +865,12 @@ mod tests {
             // on an edge (x a sample), a corner (y a grid line too), or a little off both
             let x = 14_900.0 + 0.05 * k as f64 + if k % 3 == 2 { 1e-4 } else { 0.0 };
             let y = hf.y_of(2 + k % 17) + if k % 3 == 1 { 1e-4 } else { 0.0 };
-            let ray = Ray::new(
-                Vector::new(x as f32, y as f32, 1.0),
-                Vector::new(0.0, 0.0, -1.0),
-            );
+            let ray = Ray::new(Vector::new(x as f32, y as f32, 1.0), Vector::new(0.0, 0.0, -1.0));
             let want = hf.height(x, y);
             if shape.cast_ray(&pose, &ray, 3.0, true).is_none() {
                 parry_misses += 1;
             }
-            let view = GroundView::Terrain {
-                shape: &shape,
-                pose: &pose,
-            };
+            let view = GroundView::Terrain { shape: &shape, pose: &pose };
             let centre = ray.origin - Vector::Z * mrd::rigid::LOOK_FROM_ABOVE_M;
             match ground_under(&view, centre, Vector::Z, 2.0) {
                 Some(((), dist, _)) => {

@@ -251,20 +251,13 @@ pub struct ReferenceModel {
 /// The contact configuration as [`step_of`] takes it: bit `j` set for tyre `j` off the road.
 #[inline]
 fn contact_index(off: &[bool; 4]) -> usize {
-    off.iter()
-        .enumerate()
-        .map(|(j, &o)| (o as usize) << j)
-        .sum()
+    off.iter().enumerate().map(|(j, &o)| (o as usize) << j).sum()
 }
 
 /// Rows of H for the springs/dampers (their nonzero pattern is written out in `forces`).
 #[inline]
 fn spring_rows(p: &VehicleParams, q: &State) -> [f64; 4] {
-    let (b, a1, a2) = (
-        p.seat_half_spacing_m,
-        p.front_axle_offset_m,
-        p.rear_axle_offset_m,
-    );
+    let (b, a1, a2) = (p.seat_half_spacing_m, p.front_axle_offset_m, p.rear_axle_offset_m);
     [
         q[0] + b * q[1] - a1 * q[2] - q[3] - b * q[4],
         q[0] - b * q[1] - a1 * q[2] - q[3] + b * q[4],
@@ -276,12 +269,7 @@ fn spring_rows(p: &VehicleParams, q: &State) -> [f64; 4] {
 #[inline]
 fn tyre_rows(p: &VehicleParams, q: &State) -> [f64; 4] {
     let b0 = p.half_track_m;
-    [
-        q[3] + b0 * q[4],
-        q[3] - b0 * q[4],
-        q[5] + b0 * q[6],
-        q[5] - b0 * q[6],
-    ]
+    [q[3] + b0 * q[4], q[3] - b0 * q[4], q[5] + b0 * q[6], q[5] - b0 * q[6]]
 }
 
 impl ReferenceModel {
@@ -445,12 +433,8 @@ impl ReferenceModel {
         for i in 0..4 {
             s[i] = p.spring_rate_npm[i] * u[i] + damper_n[i];
         }
-        let (b, b0, a1, a2) = (
-            p.seat_half_spacing_m,
-            p.half_track_m,
-            p.front_axle_offset_m,
-            p.rear_axle_offset_m,
-        );
+        let (b, b0, a1, a2) =
+            (p.seat_half_spacing_m, p.half_track_m, p.front_axle_offset_m, p.rear_axle_offset_m);
         let gen = [
             -(s[0] + s[1] + s[2] + s[3]),
             -b * (s[0] - s[1] + s[2] - s[3]),
@@ -544,11 +528,7 @@ impl ReferenceModel {
         per_dt: f64,
     ) -> bool {
         let off = self.tyres_now.1;
-        let c = if off == [false; 4] {
-            0
-        } else {
-            contact_index(&off)
-        };
+        let c = if off == [false; 4] { 0 } else { contact_index(&off) };
         self.ensure_exact(c, &off, dt);
         let (mut ra, mut rb) = ([0.0; 4], [0.0; 4]);
         for j in 0..4 {
@@ -667,10 +647,7 @@ impl ReferenceModel {
         ];
         let (a, b) = self.linear_model(&basis, off);
         let states = |set: &[usize]| -> Vec<usize> {
-            set.iter()
-                .copied()
-                .chain(set.iter().map(|k| k + 7))
-                .collect()
+            set.iter().copied().chain(set.iter().map(|k| k + 7)).collect()
         };
         let (hx, rx) = (states(&HEAVE), states(&ROLL));
         // inputs: T mean (0, 1), T half difference (2, 3), r mean (4, 5), r half difference (6, 7)
@@ -690,11 +667,7 @@ impl ReferenceModel {
                 &b.select_rows(&rx).select_columns(&ru),
                 dt,
             );
-            ExactStep::Split {
-                dt_s: dt,
-                heave: columns(&heave),
-                roll: columns(&roll),
-            }
+            ExactStep::Split { dt_s: dt, heave: columns(&heave), roll: columns(&roll) }
         } else {
             let step = self.linear_step(dt, off);
             // Rows and state columns into block order: physical state k = q[k] (k < 7) or
@@ -769,12 +742,8 @@ impl ReferenceModel {
         let u = spring_rows(p, &q);
         let (z, _) = self.road.at(self.t_s, p);
         let ut = tyre_rows(p, &q);
-        let spring: f64 = (0..4)
-            .map(|i| 0.5 * p.spring_rate_npm[i] * u[i] * u[i])
-            .sum();
-        let tyre: f64 = (0..4)
-            .map(|j| 0.5 * p.tyre_rate_npm[j] * (ut[j] - z[j]).powi(2))
-            .sum();
+        let spring: f64 = (0..4).map(|i| 0.5 * p.spring_rate_npm[i] * u[i] * u[i]).sum();
+        let tyre: f64 = (0..4).map(|j| 0.5 * p.tyre_rate_npm[j] * (ut[j] - z[j]).powi(2)).sum();
         kin + spring + tyre
     }
 }
@@ -806,8 +775,7 @@ fn van_loan(
     }
     let e = m.exp();
     let mut out = nalgebra::DMatrix::<f64>::zeros(nx, nx + 3 * half);
-    out.view_mut((0, 0), (nx, nx))
-        .copy_from(&e.view((0, 0), (nx, nx)));
+    out.view_mut((0, 0), (nx, nx)).copy_from(&e.view((0, 0), (nx, nx)));
     for j in 0..half {
         for i in 0..nx {
             // held damper forces: E12 alone
@@ -952,23 +920,14 @@ impl Plant for ReferenceModel {
         let u = spring_rows(p, &q);
         let v = spring_rows(p, &qd);
         let (w, air) = self.tyre_forces_now();
-        let (b, a1, a2) = (
-            p.seat_half_spacing_m,
-            p.front_axle_offset_m,
-            p.rear_axle_offset_m,
-        );
+        let (b, a1, a2) = (p.seat_half_spacing_m, p.front_axle_offset_m, p.rear_axle_offset_m);
         let body_v = [
             qd[0] + b * qd[1] - a1 * qd[2],
             qd[0] - b * qd[1] - a1 * qd[2],
             qd[0] + b * qd[1] + a2 * qd[2],
             qd[0] - b * qd[1] + a2 * qd[2],
         ];
-        let axle_v = [
-            qd[3] + b * qd[4],
-            qd[3] - b * qd[4],
-            qd[5] + b * qd[6],
-            qd[5] - b * qd[6],
-        ];
+        let axle_v = [qd[3] + b * qd[4], qd[3] - b * qd[4], qd[5] + b * qd[6], qd[5] - b * qd[6]];
         let ba = &self.body_accel;
         let (sx, sy) = (self.seat_point[0], self.seat_point[1]);
         // (A loop, not `array::map`: on this hot path `map` compiled to an out-of-line call.)
@@ -983,12 +942,7 @@ impl Plant for ReferenceModel {
                 axle_velocity_mps: axle_v[i],
             };
         }
-        PlantTruth::new(
-            corners,
-            [-w[0], -w[1], -w[2], -w[3]],
-            air,
-            ba[0] + sy * ba[1] - sx * ba[2],
-        )
+        PlantTruth::new(corners, [-w[0], -w[1], -w[2], -w[3]], air, ba[0] + sy * ba[1] - sx * ba[2])
     }
 
     fn step(&mut self, damper_n: &[f64; 4], dt: f64) {
@@ -1020,12 +974,8 @@ impl Plant for ReferenceModel {
         for i in 0..7 {
             acc[i] = (v1[i] - v0[i]) * per_dt;
         }
-        self.seat_accel = [
-            acc[3] + b * acc[4],
-            acc[3] - b * acc[4],
-            acc[5] + b * acc[6],
-            acc[5] - b * acc[6],
-        ];
+        self.seat_accel =
+            [acc[3] + b * acc[4], acc[3] - b * acc[4], acc[5] + b * acc[6], acc[5] - b * acc[6]];
         self.body_accel = acc;
     }
 }
@@ -1045,10 +995,9 @@ mod tests {
                 .chain(roll.iter().flatten())
                 .map(|x| x.to_bits())
                 .collect(),
-            ExactStep::Dense { dt_s, cols } => std::iter::once(dt_s)
-                .chain(cols.iter().flatten())
-                .map(|x| x.to_bits())
-                .collect(),
+            ExactStep::Dense { dt_s, cols } => {
+                std::iter::once(dt_s).chain(cols.iter().flatten()).map(|x| x.to_bits()).collect()
+            }
         }
     }
 
@@ -1059,12 +1008,7 @@ mod tests {
     fn models_holding_one_table_share_their_exact_steps() {
         let p = VehicleParams::default();
         let dt = 0.0005;
-        let road = Road::sine(
-            0.05,
-            2.0 * std::f64::consts::PI * 8.0,
-            [0.0, 3.1, -1.6, 1.6],
-            0.0,
-        );
+        let road = Road::sine(0.05, 2.0 * std::f64::consts::PI * 8.0, [0.0, 3.1, -1.6, 1.6], 0.0);
         let table = ExactSteps::shared();
         let run = |m: ReferenceModel| {
             let mut m = m;
@@ -1081,17 +1025,11 @@ mod tests {
         assert!(kept >= 2, "{kept} steps kept: no lift-off met");
         let second = run(model().with_exact_steps(table.clone()));
         assert_eq!(table.len(), kept, "the second model built steps of its own");
-        assert!(
-            alone == first && first == second,
-            "the shared steps step other bits"
-        );
+        assert!(alone == first && first == second, "the shared steps step other bits");
         let own = model().discretise(dt, &[true, false, false, false]);
         let shared = table.get_or_build(&p, dt, 1, || unreachable!("kept"));
         assert!(bits(&own) == bits(&shared), "the shared dense step differs");
-        let heavier = VehicleParams {
-            body_mass_kg: p.body_mass_kg + 1.0,
-            ..p
-        };
+        let heavier = VehicleParams { body_mass_kg: p.body_mass_kg + 1.0, ..p };
         let mut built = 0;
         table.get_or_build(&heavier, dt, 0, || {
             built += 1;
@@ -1113,12 +1051,7 @@ mod tests {
         use super::Integrator;
         let p = VehicleParams::default();
         let dt = 0.0005;
-        let road = Road::sine(
-            0.05,
-            2.0 * std::f64::consts::PI * 6.0,
-            [0.0, 3.1, -1.6, 1.6],
-            0.0,
-        );
+        let road = Road::sine(0.05, 2.0 * std::f64::consts::PI * 6.0, [0.0, 3.1, -1.6, 1.6], 0.0);
         for integrator in [Integrator::Exact, Integrator::Rk4] {
             let mut m =
                 ReferenceModel::new(p, road.clone(), [0.3, 0.35]).with_integrator(integrator);
@@ -1126,12 +1059,7 @@ mod tests {
             let b = p.seat_half_spacing_m;
             let seat_rates = |m: &ReferenceModel| {
                 let v = m.qd();
-                [
-                    v[3] + b * v[4],
-                    v[3] - b * v[4],
-                    v[5] + b * v[6],
-                    v[5] - b * v[6],
-                ]
+                [v[3] + b * v[4], v[3] - b * v[4], v[5] + b * v[6], v[5] - b * v[6]]
             };
             for k in 0..4000 {
                 let before = seat_rates(&m);
@@ -1151,10 +1079,7 @@ mod tests {
                 }
             }
             if integrator == Integrator::Exact {
-                assert!(
-                    m.rk4_steps() > 0,
-                    "no wheel left the road: no RK4 step checked"
-                );
+                assert!(m.rk4_steps() > 0, "no wheel left the road: no RK4 step checked");
             }
         }
     }
@@ -1166,11 +1091,8 @@ mod tests {
     #[test]
     fn a_scalar_lag_matches_its_closed_form() {
         let (a, b, dt) = (-3.0, 2.0, 0.1);
-        let m = van_loan(
-            &DMatrix::from_element(1, 1, a),
-            &DMatrix::from_row_slice(1, 2, &[b, b]),
-            dt,
-        );
+        let m =
+            van_loan(&DMatrix::from_element(1, 1, a), &DMatrix::from_row_slice(1, 2, &[b, b]), dt);
         let e = f64::exp(a * dt);
         let g_t = b * (e - 1.0) / a;
         let g_r1 = b * (e - 1.0 - a * dt) / (a * a * dt);
@@ -1206,10 +1128,6 @@ mod tests {
             }
         }
         // A force held over the step moves the mass by (1 - cos w dt) / w^2.
-        assert!(
-            (m[(0, 2)] - (1.0 - c) / (w * w)).abs() < 1e-15,
-            "{}",
-            m[(0, 2)]
-        );
+        assert!((m[(0, 2)] - (1.0 - c) / (w * w)).abs() < 1e-15, "{}", m[(0, 2)]);
     }
 }

@@ -135,11 +135,8 @@ impl<P: Plant, C: std::ops::DerefMut<Target = dyn Controller>> Runner<P, C> {
         .with_injected_failure(scenario.injected_failure)
         .with_command_delay(scenario.plant.delay_steps(dt))
         .with_force_scale(scenario.plant.damper_force_scale);
-        let suspension = if scenario.damper_monitor {
-            suspension.with_monitor(params, dt)
-        } else {
-            suspension
-        };
+        let suspension =
+            if scenario.damper_monitor { suspension.with_monitor(params, dt) } else { suspension };
         Self {
             plant,
             dt,
@@ -188,9 +185,7 @@ impl<P: Plant, C: std::ops::DerefMut<Target = dyn Controller>> Runner<P, C> {
             let (z, _) = road.at(t + ahead_s, p);
             truth.sensors.road_ahead_m = Some([z[0], z[1]]);
         }
-        let out = self
-            .suspension
-            .step(&mut *self.controller, t, &truth.sensors);
+        let out = self.suspension.step(&mut *self.controller, t, &truth.sensors);
         // The plant stepped before the metrics, which nothing in the step waits for: their
         // square roots then come after the next state's work in the core's queue, not before it.
         self.plant.step(&out.force_n, dt);
@@ -389,9 +384,7 @@ pub(crate) fn record_beside(
     // Every batch there is fits in the channel back, so the recorder never waits on it.
     let (empty_tx, empty_rx) = sync_channel::<Vec<Row>>(IN_FLIGHT + 1);
     for _ in 0..=IN_FLIGHT {
-        empty_tx
-            .send(Vec::with_capacity(BATCH))
-            .expect("the channel holds every batch");
+        empty_tx.send(Vec::with_capacity(BATCH)).expect("the channel holds every batch");
     }
     std::thread::scope(|scope| {
         let recorder = scope.spawn(move || -> std::io::Result<()> {
@@ -489,10 +482,7 @@ mod tests {
     fn a_recorder_that_fails_beside_the_loop_stops_it_with_its_error() {
         let steps = 100 * BATCH as u64;
         let mut r = runner();
-        let mut rec = FillsUp {
-            room: 2 * BATCH,
-            finished: false,
-        };
+        let mut rec = FillsUp { room: 2 * BATCH, finished: false };
         let e = record_alongside(&mut r, steps, 0, &mut rec, &mut |_| {}).unwrap_err();
         assert_eq!(e.to_string(), "disk full");
         assert!(!rec.finished);

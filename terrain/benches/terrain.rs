@@ -8,11 +8,7 @@ fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("terrain");
     g.sample_size(10);
     g.bench_function("two-track ISO class D profile, 10 km at 5 cm", |b| {
-        b.iter(|| {
-            IsoProfile::class(RoadClass::D, 10_000.0, 0.05, 1)
-                .generate()
-                .unwrap()
-        })
+        b.iter(|| IsoProfile::class(RoadClass::D, 10_000.0, 0.05, 1).generate().unwrap())
     });
     g.bench_function("ISO class D heightfield, 1 km x 20 m at 5 cm", |b| {
         let iso = IsoProfile::class(RoadClass::D, 1000.0, 0.05, 1);

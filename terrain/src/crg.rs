@@ -167,11 +167,7 @@ struct Header {
 
 impl Header {
     fn road(&self, key: &str) -> Option<f64> {
-        self.road
-            .iter()
-            .rev()
-            .find(|(k, _)| k == key)
-            .map(|(_, v)| *v)
+        self.road.iter().rev().find(|(k, _)| k == key).map(|(_, v)| *v)
     }
 }
 
@@ -185,19 +181,13 @@ fn strip(line: &str) -> &str {
 }
 
 fn number(path: &Path, block: &str, key: &str, s: &str) -> Result<f64, TerrainError> {
-    let v: f64 = s.trim().replace(['d', 'D'], "e").parse().map_err(|_| {
-        err(
-            path,
-            block,
-            format!("`{key}`: not a number: `{}`", s.trim()),
-        )
-    })?;
+    let v: f64 = s
+        .trim()
+        .replace(['d', 'D'], "e")
+        .parse()
+        .map_err(|_| err(path, block, format!("`{key}`: not a number: `{}`", s.trim())))?;
     if !v.is_finite() {
-        return Err(err(
-            path,
-            block,
-            format!("`{key}`: not a finite number: {v}"),
-        ));
+        return Err(err(path, block, format!("`{key}`: not a finite number: {v}")));
     }
     Ok(v)
 }
@@ -319,11 +309,7 @@ fn read_header(path: &Path, bytes: &[u8]) -> Result<(Header, usize), TerrainErro
         match block.as_str() {
             "ROAD_CRG" | "ROAD_CRG_OPTS" | "ROAD_CRG_MODS" => {
                 let (k, v) = content.split_once('=').ok_or_else(|| {
-                    err(
-                        path,
-                        &bname,
-                        format!("line {line_no}: expected KEY = VALUE"),
-                    )
+                    err(path, &bname, format!("line {line_no}: expected KEY = VALUE"))
                 })?;
                 let key = k.trim().to_ascii_lowercase();
                 if block == "ROAD_CRG" {
@@ -347,32 +333,17 @@ fn long_sections(path: &Path, h: &Header) -> Result<Vec<(usize, f64)>, TerrainEr
     let inc = h.road("long_section_v_increment");
     let right = h.road("long_section_v_right");
     let left = h.road("long_section_v_left");
-    let n_long = h
-        .channels
-        .iter()
-        .filter(|c| matches!(c, Channel::Long(_) | Channel::LongIndex(_)))
-        .count();
+    let n_long =
+        h.channels.iter().filter(|c| matches!(c, Channel::Long(_) | Channel::LongIndex(_))).count();
     if n_long == 0 {
-        return Err(err(
-            path,
-            "$KD_DEFINITION",
-            "no long section (`D:long section ...`)",
-        ));
+        return Err(err(path, "$KD_DEFINITION", "no long section (`D:long section ...`)"));
     }
     let grid_v = |i: f64| -> Result<f64, TerrainError> {
         let inc = inc.ok_or_else(|| {
-            err(
-                path,
-                "$ROAD_CRG",
-                "`long_section_v_increment` missing for numbered long sections",
-            )
+            err(path, "$ROAD_CRG", "`long_section_v_increment` missing for numbered long sections")
         })?;
         if !(inc > 0.0) {
-            return Err(err(
-                path,
-                "$ROAD_CRG",
-                format!("`long_section_v_increment` {inc}"),
-            ));
+            return Err(err(path, "$ROAD_CRG", format!("`long_section_v_increment` {inc}")));
         }
         let start = match (right, left) {
             (Some(r), _) => r,
@@ -392,11 +363,7 @@ fn long_sections(path: &Path, h: &Header) -> Result<Vec<(usize, f64)>, TerrainEr
     }
     v_of.sort_by(|a, b| a.1.total_cmp(&b.1));
     if v_of.windows(2).any(|w| w[1].1 <= w[0].1) {
-        return Err(err(
-            path,
-            "$KD_DEFINITION",
-            "two long sections at the same v",
-        ));
+        return Err(err(path, "$KD_DEFINITION", "two long sections at the same v"));
     }
     Ok(v_of)
 }
@@ -408,11 +375,7 @@ fn u_grid(path: &Path, h: &Header) -> Result<(f64, f64), TerrainError> {
         None => (
             h.road("reference_line_start_u").unwrap_or(0.0),
             h.road("reference_line_increment").ok_or_else(|| {
-                err(
-                    path,
-                    "$ROAD_CRG",
-                    "`reference_line_increment` missing (and no `U:` channel)",
-                )
+                err(path, "$ROAD_CRG", "`reference_line_increment` missing (and no `U:` channel)")
             })?,
         ),
     };
@@ -460,9 +423,7 @@ fn text_records(
             }
             let t = field.trim();
             let v = if t.chars().all(|c| "0123456789+-.eEdD".contains(c)) && !t.is_empty() {
-                t.replace(['d', 'D'], "e")
-                    .parse::<f64>()
-                    .unwrap_or(f64::NAN)
+                t.replace(['d', 'D'], "e").parse::<f64>().unwrap_or(f64::NAN)
             } else if t == "**unused**" {
                 0.0
             } else {
@@ -503,10 +464,7 @@ fn binary_records(
     if n_rec > MAX_CROSS_SECTIONS {
         return Err(err(path, "data", "more than 10 million cross sections"));
     }
-    if let (Some(s), Some(e)) = (
-        h.road("reference_line_start_u"),
-        h.road("reference_line_end_u"),
-    ) {
+    if let (Some(s), Some(e)) = (h.road("reference_line_start_u"), h.road("reference_line_end_u")) {
         let want = ((e - s) / du + 0.5) as usize + 1;
         if data.len() < want * rec {
             return Err(err(
@@ -536,10 +494,7 @@ fn binary_records(
         }
     }
     // the library reads as many records as the u range asks for
-    if let (Some(s), Some(e)) = (
-        h.road("reference_line_start_u"),
-        h.road("reference_line_end_u"),
-    ) {
+    if let (Some(s), Some(e)) = (h.road("reference_line_start_u"), h.road("reference_line_end_u")) {
         let want = ((e - s) / du + 0.5) as usize + 1;
         values.truncate(want * nch);
     }
@@ -576,10 +531,9 @@ fn read_records(
     // line channels): the reference library takes the records as the sections after the first,
     // which is all zero. So do we.
     if text {
-        if let (Some(s0), Some(e)) = (
-            h.road("reference_line_start_u"),
-            h.road("reference_line_end_u"),
-        ) {
+        if let (Some(s0), Some(e)) =
+            (h.road("reference_line_start_u"), h.road("reference_line_end_u"))
+        {
             let want = ((e - s0) / du + 0.5) as usize + 1;
             let have = values.len() / nch;
             if have + 1 == want {
@@ -630,11 +584,7 @@ fn heights(
     for k in 0..n {
         let row = &mut z[k * nv..(k + 1) * nv];
         if row.iter().any(|x| x.is_infinite() || x.abs() > 1e4) {
-            return Err(err(
-                path,
-                "data",
-                format!("cross section {k}: a height beyond 10 km"),
-            ));
+            return Err(err(path, "data", format!("cross section {k}: a height beyond 10 km")));
         }
         let Some(first) = row.iter().position(|x| x.is_finite()) else {
             return Err(err(path, "data", format!("cross section {k}: no height")));
@@ -672,10 +622,7 @@ fn reference_line(h: &Header, values: &[f64], n: usize, du: f64) -> (Vec<f64>, V
         }
     }
     let bank = match channel(Channel::Bank) {
-        Some(c) => col(c)
-            .into_iter()
-            .map(|b| if b.is_finite() { b } else { 0.0 })
-            .collect(),
+        Some(c) => col(c).into_iter().map(|b| if b.is_finite() { b } else { 0.0 }).collect(),
         None => vec![0.0; n],
     };
     let curved = match channel(Channel::Phi) {
@@ -683,10 +630,7 @@ fn reference_line(h: &Header, values: &[f64], n: usize, du: f64) -> (Vec<f64>, V
             let p = col(c);
             p.iter().any(|x| (x - p[0]).abs() > 1e-9)
         }
-        None => match (
-            h.road("reference_line_start_phi"),
-            h.road("reference_line_end_phi"),
-        ) {
+        None => match (h.road("reference_line_start_phi"), h.road("reference_line_end_phi")) {
             (Some(a), Some(b)) => (a - b).abs() > 1e-9,
             _ => false,
         },
@@ -697,9 +641,8 @@ fn reference_line(h: &Header, values: &[f64], n: usize, du: f64) -> (Vec<f64>, V
 /// Parse an OpenCRG file's bytes; `path` names it in errors.
 pub fn parse(path: &Path, bytes: &[u8]) -> Result<Crg, TerrainError> {
     let (h, data_start) = read_header(path, bytes)?;
-    let format = h
-        .format
-        .ok_or_else(|| err(path, "$KD_DEFINITION", "block missing, or no `#:` format"))?;
+    let format =
+        h.format.ok_or_else(|| err(path, "$KD_DEFINITION", "block missing, or no `#:` format"))?;
     let nch = h.channels.len();
     if nch == 0 || nch > MAX_LONG_SECTIONS {
         return Err(err(path, "$KD_DEFINITION", format!("{nch} data channels")));
@@ -709,11 +652,7 @@ pub fn parse(path: &Path, bytes: &[u8]) -> Result<Crg, TerrainError> {
     let values = read_records(path, &h, &bytes[data_start..], format, du)?;
     let n = values.len() / nch;
     if n < 2 {
-        return Err(err(
-            path,
-            "data",
-            format!("{n} cross sections: at least two are needed"),
-        ));
+        return Err(err(path, "data", format!("{n} cross sections: at least two are needed")));
     }
     let z = heights(path, &h, &values, &v_of, n)?;
     let (ref_z, bank, curved) = reference_line(&h, &values, n, du);
@@ -734,10 +673,7 @@ pub fn parse(path: &Path, bytes: &[u8]) -> Result<Crg, TerrainError> {
             .find(|(key, _)| key == k)
             .and_then(|(_, v)| v.replace(['d', 'D'], "e").parse().ok())
     };
-    let (ur, vr) = (
-        m("refpoint_u").unwrap_or(u0),
-        m("refpoint_v").unwrap_or(0.0),
-    );
+    let (ur, vr) = (m("refpoint_u").unwrap_or(u0), m("refpoint_v").unwrap_or(0.0));
     let shift = m("refpoint_z").unwrap_or(0.0) - road.height_uv(ur, vr);
     road.z_m.iter_mut().for_each(|x| *x += shift);
     Ok(road)
@@ -788,11 +724,7 @@ pub fn to_bytes(p: &Profile, format: CrgFormat, comment: &str) -> Result<Vec<u8>
     // is: it stays at the profile's height there
     if !p.is_empty() {
         let _ = writeln!(s, "$ROAD_CRG_MODS");
-        let _ = writeln!(
-            s,
-            "REFPOINT_Z = {:.12e}",
-            0.5 * (p.left_m[0] + p.right_m[0])
-        );
+        let _ = writeln!(s, "REFPOINT_Z = {:.12e}", 0.5 * (p.left_m[0] + p.right_m[0]));
         let _ = writeln!(s, "$");
     }
     let _ = writeln!(s, "$KD_DEFINITION");

@@ -80,11 +80,7 @@ impl Shape {
     pub fn height(&self, s: f64) -> f64 {
         use std::f64::consts::PI;
         match *self {
-            Shape::Sine {
-                amplitude_m,
-                wavelength_m,
-                length_m,
-            } => {
+            Shape::Sine { amplitude_m, wavelength_m, length_m } => {
                 if (0.0..=length_m).contains(&s) {
                     amplitude_m * (2.0 * PI * s / wavelength_m).sin()
                 } else {
@@ -121,11 +117,7 @@ impl Shape {
                     height_m * s / length_m
                 }
             }
-            Shape::Washboard {
-                amplitude_m,
-                wavelength_m,
-                length_m,
-            } => {
+            Shape::Washboard { amplitude_m, wavelength_m, length_m } => {
                 if (0.0..=length_m).contains(&s) {
                     0.5 * amplitude_m * (1.0 - (2.0 * PI * s / wavelength_m).cos())
                 } else {
@@ -157,23 +149,12 @@ impl Shape {
             if v <= MAX_FEATURE_LENGTH_M {
                 Ok(())
             } else {
-                Err(TerrainError::new(
-                    f,
-                    format!("{v:?} m is above {MAX_FEATURE_LENGTH_M:?} m"),
-                ))
+                Err(TerrainError::new(f, format!("{v:?} m is above {MAX_FEATURE_LENGTH_M:?} m")))
             }
         };
         match *self {
-            Shape::Sine {
-                amplitude_m,
-                wavelength_m,
-                length_m,
-            }
-            | Shape::Washboard {
-                amplitude_m,
-                wavelength_m,
-                length_m,
-            } => {
+            Shape::Sine { amplitude_m, wavelength_m, length_m }
+            | Shape::Washboard { amplitude_m, wavelength_m, length_m } => {
                 height("amplitude_m", amplitude_m)?;
                 length("wavelength_m", wavelength_m)?;
                 length("length_m", length_m)
@@ -228,10 +209,7 @@ pub struct Roughness {
 impl Roughness {
     /// A class's roughness.
     pub fn class(c: RoadClass) -> Self {
-        Self {
-            gd_n0_m3: c.gd_n0_m3(),
-            coherence: c.coherence_shape(),
-        }
+        Self { gd_n0_m3: c.gd_n0_m3(), coherence: c.coherence_shape() }
     }
 }
 
@@ -266,10 +244,7 @@ pub struct RouteGrid {
 /// Build a route's profile: a flat run-in, then each section's roughness and features.
 pub fn build_route(sections: &[Section], grid: &RouteGrid) -> Result<Profile, TerrainError> {
     if sections.is_empty() {
-        return Err(TerrainError::new(
-            "section",
-            "a route needs at least one section",
-        ));
+        return Err(TerrainError::new("section", "a route needs at least one section"));
     }
     let total: f64 = grid.run_in_m + sections.iter().map(|s| s.length_m).sum::<f64>();
     let n = route_samples(total, grid.dx_m, "length_m")?;
@@ -279,11 +254,7 @@ pub fn build_route(sections: &[Section], grid: &RouteGrid) -> Result<Profile, Te
         if !(sec.length_m.is_finite() && sec.length_m > grid.dx_m) {
             return Err(TerrainError::new(
                 format!("section[{i}].length_m"),
-                format!(
-                    "must exceed dx_m = {} m, found {}",
-                    num(grid.dx_m),
-                    num(sec.length_m)
-                ),
+                format!("must exceed dx_m = {} m, found {}", num(grid.dx_m), num(sec.length_m)),
             ));
         }
         let k0 = (start / grid.dx_m).round() as usize;

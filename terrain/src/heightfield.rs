@@ -55,11 +55,7 @@ impl HeightField {
     /// [`HeightField::shape`] puts the shape's origin.
     pub fn centre_m(&self) -> [f64; 3] {
         let len_x = (self.nx.max(1) - 1) as f64 * self.dx_m;
-        [
-            self.x0_m + 0.5 * len_x,
-            self.y_of(0) + 0.5 * self.width_m(),
-            0.0,
-        ]
+        [self.x0_m + 0.5 * len_x, self.y_of(0) + 0.5 * self.width_m(), 0.0]
     }
 
     /// y of row `iy`, m.
@@ -76,10 +72,8 @@ impl HeightField {
     pub fn height(&self, x: f64, y: f64) -> f64 {
         let sx = ((x - self.x0_m) / self.dx_m).clamp(0.0, (self.nx - 1) as f64);
         let sy = ((y + 0.5 * self.width_m()) / self.dy_m).clamp(0.0, (self.ny - 1) as f64);
-        let (ix, iy) = (
-            (sx.floor() as usize).min(self.nx - 2),
-            (sy.floor() as usize).min(self.ny - 2),
-        );
+        let (ix, iy) =
+            ((sx.floor() as usize).min(self.nx - 2), (sy.floor() as usize).min(self.ny - 2));
         let (fx, fy) = (sx - ix as f64, sy - iy as f64);
         let h00 = self.at(ix, iy);
         let h10 = self.at(ix + 1, iy);
@@ -93,9 +87,7 @@ impl HeightField {
 
     /// The line along x at lateral position `y_m` (interpolated between rows), m.
     pub fn line(&self, y_m: f64) -> Vec<f64> {
-        (0..self.nx)
-            .map(|ix| self.height(self.x0_m + ix as f64 * self.dx_m, y_m))
-            .collect()
+        (0..self.nx).map(|ix| self.height(self.x0_m + ix as f64 * self.dx_m, y_m)).collect()
     }
 
     /// The two wheel tracks at `y = ±track_width/2` as a profile (left is +y).
@@ -139,14 +131,7 @@ impl HeightField {
                 h[ix * ny + iy] = p.right_m[ix] * (1.0 - t) + p.left_m[ix] * t;
             }
         }
-        Ok(Self {
-            nx,
-            ny,
-            dx_m: p.dx_m,
-            dy_m: dy,
-            x0_m: p.x0_m,
-            heights_m: h,
-        })
+        Ok(Self { nx, ny, dx_m: p.dx_m, dy_m: dy, x0_m: p.x0_m, heights_m: h })
     }
 
     /// A random heightfield whose lines along x have the one-sided PSD `Gd(n)` of `iso`.
@@ -161,10 +146,8 @@ impl HeightField {
     pub fn iso(iso: &IsoProfile, width_m: f64, dy_m: f64) -> Result<Self, TerrainError> {
         iso.check()?;
         check_grid(width_m, dy_m)?;
-        let (nx_f, ny_f) = (
-            (iso.length_m / iso.dx_m).round() + 1.0,
-            (width_m / dy_m).round() + 1.0,
-        );
+        let (nx_f, ny_f) =
+            ((iso.length_m / iso.dx_m).round() + 1.0, (width_m / dy_m).round() + 1.0);
         // Complex 16-byte cells for the spectrum: half the points of a profile's heightfield.
         if !(nx_f * ny_f <= (MAX_POINTS / 2) as f64) {
             return Err(TerrainError::new(
@@ -180,14 +163,12 @@ impl HeightField {
         let (dnx, dny) = (1.0 / (nx as f64 * iso.dx_m), 1.0 / (ny as f64 * dy_m));
         let mut rng = ChaCha8Rng::seed_from_u64(iso.seed);
         let mut grid = vec![Complex::new(0.0, 0.0); nx * ny];
-        let fys: Vec<f64> = (0..ny).map(|iy| if iy <= ny / 2 { iy as f64 } else { iy as f64 - ny as f64 } * dny).collect();
+        let fys: Vec<f64> = (0..ny)
+            .map(|iy| if iy <= ny / 2 { iy as f64 } else { iy as f64 - ny as f64 } * dny)
+            .collect();
         let mut w = vec![0.0; ny];
         for ix in 0..nx {
-            let fx = if ix <= nx / 2 {
-                ix as f64
-            } else {
-                ix as f64 - nx as f64
-            } * dnx;
+            let fx = if ix <= nx / 2 { ix as f64 } else { ix as f64 - nx as f64 } * dnx;
             let phases: Vec<f64> = (0..ny).map(|_| rng.random::<f64>() * 2.0 * PI).collect();
             let a = fx.abs();
             if a < iso.n_min_cpm || a > iso.n_max_cpm {
@@ -242,16 +223,14 @@ impl HeightField {
             for &iy in &ys {
                 let x = self.x0_m + ix as f64 * self.dx_m;
                 let y = self.y_of(iy);
-                m.positions
-                    .push([x as f32, y as f32, self.at(ix, iy) as f32]);
+                m.positions.push([x as f32, y as f32, self.at(ix, iy) as f32]);
                 // Central differences for the normal (-dh/dx, -dh/dy, 1).
                 let (a, b) = (ix.saturating_sub(1), (ix + 1).min(self.nx - 1));
                 let (c, d) = (iy.saturating_sub(1), (iy + 1).min(self.ny - 1));
                 let dhdx = (self.at(b, iy) - self.at(a, iy)) / ((b - a).max(1) as f64 * self.dx_m);
                 let dhdy = (self.at(ix, d) - self.at(ix, c)) / ((d - c).max(1) as f64 * self.dy_m);
                 let n = (dhdx * dhdx + dhdy * dhdy + 1.0).sqrt();
-                m.normals
-                    .push([(-dhdx / n) as f32, (-dhdy / n) as f32, (1.0 / n) as f32]);
+                m.normals.push([(-dhdx / n) as f32, (-dhdy / n) as f32, (1.0 / n) as f32]);
             }
         }
         let w = ys.len() as u32;
@@ -277,11 +256,7 @@ fn check_grid(width_m: f64, dy_m: f64) -> Result<(), TerrainError> {
     if !(width_m.is_finite() && width_m >= dy_m) {
         return Err(TerrainError::new(
             "width_m",
-            format!(
-                "must be at least dy_m = {} m, found {}",
-                num(dy_m),
-                num(width_m)
-            ),
+            format!("must be at least dy_m = {} m, found {}", num(dy_m), num(width_m)),
         ));
     }
     Ok(())
@@ -301,10 +276,7 @@ impl HeightField {
         let heights = Array2::from_fn(ny, nx, |i, j| self.at(j, ny - 1 - i) as f32);
         let len_x = (nx - 1) as f64 * self.dx_m;
         let scale = Vector::new(len_x as f32, 1.0, self.width_m() as f32);
-        (
-            SharedShape::heightfield(heights, scale),
-            self.collider_translation(),
-        )
+        (SharedShape::heightfield(heights, scale), self.collider_translation())
     }
 
     /// Where [`HeightField::shape`]'s collider goes in bevy's y-up world (x forward, y up, z

@@ -20,16 +20,11 @@ fn file_err(path: &Path, field: &str, msg: impl Into<String>) -> TerrainError {
 pub fn write_csv(p: &Profile, path: &Path) -> Result<(), TerrainError> {
     let mut w = csv::Writer::from_path(path).map_err(|e| file_err(path, "-", e.to_string()))?;
     let io = |e: csv::Error| file_err(path, "-", e.to_string());
-    w.write_record(["x_m", "z_left_m", "z_right_m"])
-        .map_err(io)?;
+    w.write_record(["x_m", "z_left_m", "z_right_m"]).map_err(io)?;
     for k in 0..p.len() {
         let x = p.x0_m + k as f64 * p.dx_m;
-        w.write_record([
-            format!("{x}"),
-            format!("{}", p.left_m[k]),
-            format!("{}", p.right_m[k]),
-        ])
-        .map_err(io)?;
+        w.write_record([format!("{x}"), format!("{}", p.left_m[k]), format!("{}", p.right_m[k])])
+            .map_err(io)?;
     }
     w.flush().map_err(|e| file_err(path, "-", e.to_string()))
 }
@@ -37,10 +32,7 @@ pub fn write_csv(p: &Profile, path: &Path) -> Result<(), TerrainError> {
 /// Read a CSV profile (`x_m,z_left_m,z_right_m`, evenly spaced).
 pub fn read_csv(path: &Path, track_width_m: f64) -> Result<Profile, TerrainError> {
     let mut r = csv::Reader::from_path(path).map_err(|e| file_err(path, "-", e.to_string()))?;
-    let headers = r
-        .headers()
-        .map_err(|e| file_err(path, "header", e.to_string()))?
-        .clone();
+    let headers = r.headers().map_err(|e| file_err(path, "header", e.to_string()))?.clone();
     let want = ["x_m", "z_left_m", "z_right_m"];
     if headers.len() != 3 || headers.iter().zip(want).any(|(h, w)| h.trim() != w) {
         return Err(file_err(
@@ -73,11 +65,7 @@ pub fn read_csv(path: &Path, track_width_m: f64) -> Result<Profile, TerrainError
                     format!("a height beyond 10 km: {v:?}"),
                 ))
             } else {
-                Err(file_err(
-                    path,
-                    &format!("row {} `{}`", i + 2, want[c]),
-                    "not finite",
-                ))
+                Err(file_err(path, &format!("row {} `{}`", i + 2, want[c]), "not finite"))
             }
         };
         xs.push(num(0)?);
@@ -100,13 +88,7 @@ pub fn read_csv(path: &Path, track_width_m: f64) -> Result<Profile, TerrainError
             ));
         }
     }
-    Ok(Profile {
-        dx_m: dx,
-        x0_m: xs[0],
-        track_width_m,
-        left_m: l,
-        right_m: rt,
-    })
+    Ok(Profile { dx_m: dx, x0_m: xs[0], track_width_m, left_m: l, right_m: rt })
 }
 
 /// Write a heightfield as a 16-bit PNG with its scale in text chunks.
@@ -114,9 +96,7 @@ pub fn write_png(h: &HeightField, path: &Path) -> Result<(), TerrainError> {
     let (zmin, zmax) = h
         .heights_m
         .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &z| {
-            (a.min(z), b.max(z))
-        });
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &z| (a.min(z), b.max(z)));
     let span = if zmax > zmin { zmax - zmin } else { 1.0 };
     let f = std::fs::File::create(path).map_err(|e| file_err(path, "-", e.to_string()))?;
     let mut enc = png::Encoder::new(std::io::BufWriter::new(f), h.nx as u32, h.ny as u32);
@@ -130,17 +110,14 @@ pub fn write_png(h: &HeightField, path: &Path) -> Result<(), TerrainError> {
         ("z_min_m", zmin),
         ("z_max_m", zmin + span),
     ] {
-        enc.add_text_chunk(k.to_string(), format!("{v:.12e}"))
-            .map_err(e)?;
+        enc.add_text_chunk(k.to_string(), format!("{v:.12e}")).map_err(e)?;
     }
     let mut w = enc.write_header().map_err(e)?;
     let mut data = Vec::with_capacity(h.nx * h.ny * 2);
     for r in 0..h.ny {
         let iy = h.ny - 1 - r;
         for ix in 0..h.nx {
-            let p = (((h.at(ix, iy) - zmin) / span) * 65535.0)
-                .round()
-                .clamp(0.0, 65535.0) as u16;
+            let p = (((h.at(ix, iy) - zmin) / span) * 65535.0).round().clamp(0.0, 65535.0) as u16;
             data.extend_from_slice(&p.to_be_bytes());
         }
     }
@@ -152,9 +129,7 @@ pub fn write_png(h: &HeightField, path: &Path) -> Result<(), TerrainError> {
 pub fn read_png(path: &Path) -> Result<HeightField, TerrainError> {
     let f = std::fs::File::open(path).map_err(|e| file_err(path, "-", e.to_string()))?;
     let dec = png::Decoder::new(std::io::BufReader::new(f));
-    let mut reader = dec
-        .read_info()
-        .map_err(|e| file_err(path, "-", e.to_string()))?;
+    let mut reader = dec.read_info().map_err(|e| file_err(path, "-", e.to_string()))?;
     let info = reader.info().clone();
     if info.bit_depth != png::BitDepth::Sixteen || info.color_type != png::ColorType::Grayscale {
         return Err(file_err(path, "format", "expected a 16-bit greyscale PNG"));
@@ -169,13 +144,8 @@ pub fn read_png(path: &Path) -> Result<HeightField, TerrainError> {
             .parse()
             .map_err(|_| file_err(path, k, "not a number"))
     };
-    let (x0, dx, dy, zmin, zmax) = (
-        text("x0_m")?,
-        text("dx_m")?,
-        text("dy_m")?,
-        text("z_min_m")?,
-        text("z_max_m")?,
-    );
+    let (x0, dx, dy, zmin, zmax) =
+        (text("x0_m")?, text("dx_m")?, text("dy_m")?, text("z_min_m")?, text("z_max_m")?);
     for (k, v) in [("x0_m", x0), ("z_min_m", zmin), ("z_max_m", zmax)] {
         if !(v.is_finite() && v.abs() <= 1e6) {
             return Err(file_err(
@@ -205,10 +175,7 @@ pub fn read_png(path: &Path) -> Result<HeightField, TerrainError> {
         return Err(file_err(
             path,
             "size",
-            format!(
-                "{} x {} pixels: at least 2 x 2 are needed",
-                info.width, info.height
-            ),
+            format!("{} x {} pixels: at least 2 x 2 are needed", info.width, info.height),
         ));
     }
     if (info.width as u64) * (info.height as u64) > crate::heightfield::MAX_POINTS as u64 {
@@ -224,9 +191,7 @@ pub fn read_png(path: &Path) -> Result<HeightField, TerrainError> {
         ));
     }
     let mut buf = vec![0; reader.output_buffer_size()];
-    reader
-        .next_frame(&mut buf)
-        .map_err(|e| file_err(path, "-", e.to_string()))?;
+    reader.next_frame(&mut buf).map_err(|e| file_err(path, "-", e.to_string()))?;
     let (nx, ny) = (info.width as usize, info.height as usize);
     let mut heights = vec![0.0; nx * ny];
     for r in 0..ny {
@@ -237,12 +202,5 @@ pub fn read_png(path: &Path) -> Result<HeightField, TerrainError> {
             heights[ix * ny + iy] = zmin + p / 65535.0 * (zmax - zmin);
         }
     }
-    Ok(HeightField {
-        nx,
-        ny,
-        dx_m: dx,
-        dy_m: dy,
-        x0_m: x0,
-        heights_m: heights,
-    })
+    Ok(HeightField { nx, ny, dx_m: dx, dy_m: dy, x0_m: x0, heights_m: heights })
 }

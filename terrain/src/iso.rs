@@ -152,20 +152,13 @@ impl IsoProfile {
         if self.dx_m >= self.length_m {
             return Err(TerrainError::new(
                 "dx_m",
-                format!(
-                    "{} m is not below length_m = {} m",
-                    num(self.dx_m),
-                    num(self.length_m)
-                ),
+                format!("{} m is not below length_m = {} m", num(self.dx_m), num(self.length_m)),
             ));
         }
         if self.n_max_cpm <= self.n_min_cpm {
             return Err(TerrainError::new(
                 "band_cpm",
-                format!(
-                    "upper limit {} is not above lower {}",
-                    self.n_max_cpm, self.n_min_cpm
-                ),
+                format!("upper limit {} is not above lower {}", self.n_max_cpm, self.n_min_cpm),
             ));
         }
         let nyquist = 0.5 / self.dx_m;

@@ -46,16 +46,11 @@ pub struct TerrainError {
 impl TerrainError {
     /// A new error about `field`.
     pub fn new(field: impl Into<String>, message: impl Into<String>) -> Self {
-        Self {
-            field: field.into(),
-            message: message.into(),
-        }
+        Self { field: field.into(), message: message.into() }
     }
 
     /// `Ok` when `v` is a finite positive number, else an error naming `field`.
     pub fn check_positive(field: &str, v: f64) -> Result<(), TerrainError> {
-        fieldcheck::check::positive(v)
-            .map(|_| ())
-            .map_err(|m| TerrainError::new(field, m))
+        fieldcheck::check::positive(v).map(|_| ()).map_err(|m| TerrainError::new(field, m))
     }
 }

@@ -15,14 +15,8 @@ use crate::TerrainError;
 
 /// The presets: name and the text of their terrain file.
 pub const PRESET_FILES: [(&str, &str); 2] = [
-    (
-        "offroad-1",
-        include_str!("../../assets/terrain/offroad-1.toml"),
-    ),
-    (
-        "offroad-2",
-        include_str!("../../assets/terrain/offroad-2.toml"),
-    ),
+    ("offroad-1", include_str!("../../assets/terrain/offroad-1.toml")),
+    ("offroad-2", include_str!("../../assets/terrain/offroad-2.toml")),
 ];
 
 /// Names of the presets.
@@ -30,24 +24,18 @@ pub const PRESETS: [&str; 2] = [PRESET_FILES[0].0, PRESET_FILES[1].0];
 
 /// Sections of a preset, read from its terrain file.
 pub fn preset(name: &str) -> Result<Vec<Section>, TerrainError> {
-    let (_, text) = PRESET_FILES
-        .iter()
-        .find(|(n, _)| *n == name)
-        .ok_or_else(|| {
-            TerrainError::new(
-                "preset",
-                format!("unknown preset `{name}` (known: {})", PRESETS.join(", ")),
-            )
-        })?;
+    let (_, text) = PRESET_FILES.iter().find(|(n, _)| *n == name).ok_or_else(|| {
+        TerrainError::new(
+            "preset",
+            format!("unknown preset `{name}` (known: {})", PRESETS.join(", ")),
+        )
+    })?;
     let file = format!("assets/terrain/{name}.toml");
     let spec = TerrainSpec::from_toml(&file, text, Path::new("."))
         .map_err(|e| TerrainError::new("preset", e.to_string()))?;
     match spec.source {
         TerrainSource::Sections(s) => Ok(s),
-        _ => Err(TerrainError::new(
-            "preset",
-            format!("{file}: a preset is made of sections"),
-        )),
+        _ => Err(TerrainError::new("preset", format!("{file}: a preset is made of sections"))),
     }
 }
 

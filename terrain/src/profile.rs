@@ -18,13 +18,7 @@ pub struct Profile {
 impl Profile {
     /// A flat profile of `n` samples.
     pub fn flat(n: usize, dx_m: f64, track_width_m: f64) -> Self {
-        Self {
-            dx_m,
-            x0_m: 0.0,
-            track_width_m,
-            left_m: vec![0.0; n],
-            right_m: vec![0.0; n],
-        }
+        Self { dx_m, x0_m: 0.0, track_width_m, left_m: vec![0.0; n], right_m: vec![0.0; n] }
     }
 
     /// Number of samples per track.

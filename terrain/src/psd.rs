@@ -29,12 +29,10 @@ pub fn welch2(
     while start + seg <= n {
         let mx = x[start..start + seg].iter().sum::<f64>() / seg as f64;
         let my = y[start..start + seg].iter().sum::<f64>() / seg as f64;
-        let mut a: Vec<Complex<f64>> = (0..seg)
-            .map(|k| Complex::new((x[start + k] - mx) * win[k], 0.0))
-            .collect();
-        let mut b: Vec<Complex<f64>> = (0..seg)
-            .map(|k| Complex::new((y[start + k] - my) * win[k], 0.0))
-            .collect();
+        let mut a: Vec<Complex<f64>> =
+            (0..seg).map(|k| Complex::new((x[start + k] - mx) * win[k], 0.0)).collect();
+        let mut b: Vec<Complex<f64>> =
+            (0..seg).map(|k| Complex::new((y[start + k] - my) * win[k], 0.0)).collect();
         fft.process(&mut a);
         fft.process(&mut b);
         for k in 0..=half {

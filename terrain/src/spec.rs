@@ -137,16 +137,12 @@ fn roughness(
         (Some(c), None) => {
             Roughness::class(RoadClass::parse(c).map_err(|e| f.err("class", e.message))?)
         }
-        (None, Some(g)) => Roughness {
-            gd_n0_m3: f.positive("gd_n0_m3", g)?,
-            coherence: None,
-        },
+        (None, Some(g)) => Roughness { gd_n0_m3: f.positive("gd_n0_m3", g)?, coherence: None },
         (None, None) => {
             if coherence.iter().any(Option::is_some) {
-                return Err(f.err(
-                    "coherence_p",
-                    "a coherence needs a roughness (class or gd_n0_m3)",
-                ));
+                return Err(
+                    f.err("coherence_p", "a coherence needs a roughness (class or gd_n0_m3)")
+                );
             }
             return Ok(None);
         }
@@ -191,21 +187,10 @@ impl FeatureToml {
                 wavelength_m: wavelength()?,
                 length_m: length()?,
             },
-            1 => Shape::CosineBump {
-                height_m: height()?,
-                length_m: length()?,
-            },
-            2 => Shape::Pothole {
-                depth_m: need("depth_m", self.depth_m)?,
-                length_m: length()?,
-            },
-            3 => Shape::Step {
-                height_m: height()?,
-            },
-            4 => Shape::Ramp {
-                height_m: height()?,
-                length_m: length()?,
-            },
+            1 => Shape::CosineBump { height_m: height()?, length_m: length()? },
+            2 => Shape::Pothole { depth_m: need("depth_m", self.depth_m)?, length_m: length()? },
+            3 => Shape::Step { height_m: height()? },
+            4 => Shape::Ramp { height_m: height()?, length_m: length()? },
             _ => Shape::Washboard {
                 amplitude_m: amplitude()?,
                 wavelength_m: wavelength()?,
@@ -213,19 +198,12 @@ impl FeatureToml {
             },
         };
         shape.check().map_err(|e| terrain_err(f, e))?;
-        Ok(Feature {
-            shape,
-            at_m: f.finite("at_m", self.at_m)?,
-            track,
-        })
+        Ok(Feature { shape, at_m: f.finite("at_m", self.at_m)?, track })
     }
 }
 
 fn features(f: &Fields, list: &[FeatureToml]) -> Result<Vec<Feature>, FieldError> {
-    list.iter()
-        .enumerate()
-        .map(|(i, t)| t.validate(&f.table(&format!("feature[{i}]"))))
-        .collect()
+    list.iter().enumerate().map(|(i, t)| t.validate(&f.table(&format!("feature[{i}]")))).collect()
 }
 
 impl SectionToml {
@@ -233,11 +211,7 @@ impl SectionToml {
         if !(self.length_m > dx_m) {
             return Err(f.err(
                 "length_m",
-                format!(
-                    "must exceed dx_m = {} m, found {}",
-                    num(dx_m),
-                    num(self.length_m)
-                ),
+                format!("must exceed dx_m = {} m, found {}", num(dx_m), num(self.length_m)),
             ));
         }
         Ok(Section {
@@ -283,12 +257,8 @@ impl TerrainToml {
         base: &Path,
     ) -> Result<TerrainSource, FieldError> {
         let one_section = self.class.is_some() || self.gd_n0_m3.is_some() || self.feature.is_some();
-        let chosen = [
-            self.preset.is_some(),
-            self.file.is_some(),
-            one_section,
-            self.section.is_some(),
-        ];
+        let chosen =
+            [self.preset.is_some(), self.file.is_some(), one_section, self.section.is_some()];
         match chosen.iter().filter(|b| **b).count() {
             0 => {
                 return Err(f.err(
@@ -308,10 +278,7 @@ impl TerrainToml {
             // Keys of a one-section terrain would be silently ignored beside the other sources.
             let given = [
                 ("length_m", self.length_m.is_some()),
-                (
-                    "coherence_omega_p_radpm",
-                    self.coherence_omega_p_radpm.is_some(),
-                ),
+                ("coherence_omega_p_radpm", self.coherence_omega_p_radpm.is_some()),
                 ("coherence_p", self.coherence_p.is_some()),
             ];
             if let Some((key, _)) = given.iter().find(|(_, g)| *g) {
@@ -345,11 +312,7 @@ impl TerrainToml {
         if grid.dx_m >= length_m {
             return Err(f.err(
                 "dx_m",
-                format!(
-                    "{} m is not below length_m = {} m",
-                    num(grid.dx_m),
-                    num(length_m)
-                ),
+                format!("{} m is not below length_m = {} m", num(grid.dx_m), num(length_m)),
             ));
         }
         Ok(TerrainSource::Sections(vec![Section {
@@ -374,11 +337,7 @@ impl TerrainSpec {
         // The route's size, before any of it is generated.
         if let TerrainSource::Sections(sections) = &source {
             let total = grid.run_in_m + sections.iter().map(|s| s.length_m).sum::<f64>();
-            let field = if raw.section.is_some() {
-                "section"
-            } else {
-                "length_m"
-            };
+            let field = if raw.section.is_some() { "section" } else { "length_m" };
             route_samples(total, grid.dx_m, field).map_err(|e| terrain_err(f, e))?;
         }
         let nyquist = 0.5 / grid.dx_m;
@@ -420,11 +379,7 @@ impl TerrainSpec {
             TerrainSource::Preset(p) => build_route(&presets::preset(p)?, &self.grid),
             TerrainSource::Sections(s) => build_route(s, &self.grid),
             TerrainSource::File(f) => {
-                let ext = f
-                    .extension()
-                    .and_then(|e| e.to_str())
-                    .unwrap_or("")
-                    .to_ascii_lowercase();
+                let ext = f.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
                 match ext.as_str() {
                     "csv" => crate::io::read_csv(f, self.grid.track_width_m),
                     "crg" => Ok(crate::crg::read(f)?.tracks(self.grid.track_width_m)),
@@ -442,9 +397,7 @@ impl TerrainSpec {
     /// wheel tracks carry exactly the profile's heights), or the PNG's own grid.
     pub fn heightfield(&self, profile: &Profile) -> Result<HeightField, TerrainError> {
         if let TerrainSource::File(f) = &self.source {
-            if f.extension()
-                .and_then(|e| e.to_str())
-                .map(|e| e.eq_ignore_ascii_case("png"))
+            if f.extension().and_then(|e| e.to_str()).map(|e| e.eq_ignore_ascii_case("png"))
                 == Some(true)
             {
                 return crate::io::read_png(f);

@@ -24,50 +24,28 @@ fn sample_and_reference_written_files_give_the_reference_heights() {
     let mut n = 0;
     for line in text.lines().skip(1) {
         let f: Vec<&str> = line.split(',').collect();
-        let (file, u, v, z): (&str, f64, f64, f64) = (
-            f[0],
-            f[1].parse().unwrap(),
-            f[2].parse().unwrap(),
-            f[3].parse().unwrap(),
-        );
+        let (file, u, v, z): (&str, f64, f64, f64) =
+            (f[0], f[1].parse().unwrap(), f[2].parse().unwrap(), f[3].parse().unwrap());
         let road = roads.entry(file.to_string()).or_insert_with(|| {
             crg::read(&data().join(file)).unwrap_or_else(|e| panic!("{file}: {e}"))
         });
         let ours = road.height_uv(u, v);
         let d = (ours - z).abs();
         if d > worst.0 {
-            worst = (
-                d,
-                format!("{file} at u {u}, v {v}: ours {ours}, reference {z}"),
-            );
+            worst = (d, format!("{file} at u {u}, v {v}: ours {ours}, reference {z}"));
         }
         n += 1;
     }
-    assert!(
-        n >= 350 && roads.len() >= 11,
-        "{n} points in {} files",
-        roads.len()
-    );
-    assert!(
-        worst.0 <= 1e-6,
-        "worst difference {} m: {}",
-        worst.0,
-        worst.1
-    );
-    for f in [
-        "reference_lrfi.crg",
-        "reference_ldfi.crg",
-        "reference_krbi.crg",
-        "reference_kdbi.crg",
-    ] {
+    assert!(n >= 350 && roads.len() >= 11, "{n} points in {} files", roads.len());
+    assert!(worst.0 <= 1e-6, "worst difference {} m: {}", worst.0, worst.1);
+    for f in
+        ["reference_lrfi.crg", "reference_ldfi.crg", "reference_krbi.crg", "reference_kdbi.crg"]
+    {
         let r = &roads[f];
         assert_eq!(r.v_m, vec![-0.815, 0.815], "{f}: long sections");
         assert_eq!(r.len(), 2401, "{f}: cross sections");
     }
-    assert!(
-        roads["handmade_curved.crg"].curved,
-        "handmade_curved's reference line curves"
-    );
+    assert!(roads["handmade_curved.crg"].curved, "handmade_curved's reference line curves");
 }
 
 /// `belgian_block.crg` as the OpenCRG repository holds it is damaged: its binary data section has
@@ -76,9 +54,7 @@ fn sample_and_reference_written_files_give_the_reference_heights() {
 /// with a one-line error naming the file and the cross section.
 #[test]
 fn the_damaged_sample_is_refused() {
-    let e = crg::read(&data().join("belgian_block.crg"))
-        .unwrap_err()
-        .to_string();
+    let e = crg::read(&data().join("belgian_block.crg")).unwrap_err().to_string();
     assert!(
         e.contains("belgian_block.crg: data")
             && e.contains("beyond 10 km")
@@ -89,9 +65,7 @@ fn the_damaged_sample_is_refused() {
 
 #[test]
 fn what_is_written_reads_back() {
-    let p = IsoProfile::class(RoadClass::D, 100.0, 0.05, 2)
-        .generate()
-        .unwrap();
+    let p = IsoProfile::class(RoadClass::D, 100.0, 0.05, 2).generate().unwrap();
     let d = std::env::temp_dir().join(format!("terrain-crg-{}", std::process::id()));
     std::fs::create_dir_all(&d).unwrap();
     for (fmt, tol) in [(CrgFormat::Lrfi, 1e-7), (CrgFormat::Krbi, 1e-7)] {
@@ -119,29 +93,13 @@ fn hand_written_and_broken_files() {
     let road = crg::parse(Path::new("hand.crg"), text.as_bytes()).unwrap();
     assert_eq!(road.len(), 4);
     assert_eq!(road.v_m, vec![-1.0, 0.0, 1.0]);
-    assert!(
-        (road.height(2, -1.0) - 0.02).abs() < 1e-12,
-        "missing value: {}",
-        road.height(2, -1.0)
-    );
+    assert!((road.height(2, -1.0) - 0.02).abs() < 1e-12, "missing value: {}", road.height(2, -1.0));
     let tr = road.tracks(1.0);
-    assert!(
-        (tr.left_m[1] - 0.025).abs() < 1e-9,
-        "left track at v = 0.5: {}",
-        tr.left_m[1]
-    );
+    assert!((tr.left_m[1] - 0.025).abs() < 1e-9, "left track at v = 0.5: {}", tr.left_m[1]);
     for (tag, broken, needle) in [
-        (
-            "no definition",
-            text.replace("$kd_definition\n#:LRFI\n", ""),
-            "$KD_DEFINITION",
-        ),
+        ("no definition", text.replace("$kd_definition\n#:LRFI\n", ""), "$KD_DEFINITION"),
         ("unknown block", text.replace("$road_crg", "$ROAD"), "$ROAD"),
-        (
-            "no increment",
-            text.replace("reference_line_increment = 1.0\n", ""),
-            "$ROAD_CRG",
-        ),
+        ("no increment", text.replace("reference_line_increment = 1.0\n", ""), "$ROAD_CRG"),
         (
             "bad number",
             text.replace("long_section_v_left = 1.0", "long_section_v_left = x"),
@@ -149,25 +107,14 @@ fn hand_written_and_broken_files() {
         ),
         ("cut short", format!("{text} 0.0100000"), "data"),
         ("no data", text.replace("$$$$", "$"), "$$$$"),
-        (
-            "one section",
-            text[..text.find(" 0.0100000").unwrap()].to_string(),
-            "data",
-        ),
+        ("one section", text[..text.find(" 0.0100000").unwrap()].to_string(), "data"),
     ] {
-        let e = crg::parse(Path::new("broken.crg"), broken.as_bytes())
-            .unwrap_err()
-            .to_string();
+        let e = crg::parse(Path::new("broken.crg"), broken.as_bytes()).unwrap_err().to_string();
         assert!(e.contains("broken.crg") && e.contains(needle), "{tag}: {e}");
         assert_eq!(e.lines().count(), 1, "{tag}: {e}");
     }
     // truncated binary data
     let bin = std::fs::read(data().join("reference_krbi.crg")).unwrap();
-    let e = crg::parse(Path::new("short.crg"), &bin[..bin.len() - 100])
-        .unwrap_err()
-        .to_string();
-    assert!(
-        e.contains("short.crg: data") && e.contains("truncated"),
-        "{e}"
-    );
+    let e = crg::parse(Path::new("short.crg"), &bin[..bin.len() - 100]).unwrap_err().to_string();
+    assert!(e.contains("short.crg: data") && e.contains("truncated"), "{e}");
 }

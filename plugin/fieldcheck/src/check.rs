@@ -57,17 +57,8 @@ pub fn within(v: f64, lo: f64, hi: f64, unit: &str) -> Result<f64, String> {
     if lo <= v && v <= hi {
         Ok(v)
     } else {
-        let unit = if unit.is_empty() {
-            String::new()
-        } else {
-            format!(" {unit}")
-        };
-        Err(format!(
-            "must be inside [{}, {}]{unit}, found {}",
-            num(lo),
-            num(hi),
-            num(v)
-        ))
+        let unit = if unit.is_empty() { String::new() } else { format!(" {unit}") };
+        Err(format!("must be inside [{}, {}]{unit}, found {}", num(lo), num(hi), num(v)))
     }
 }
 
@@ -86,11 +77,7 @@ pub fn increasing(values: &[f64]) -> Result<(), (usize, String)> {
         if !(w[1] > w[0]) {
             return Err((
                 i + 1,
-                format!(
-                    "values must be strictly increasing ({} after {})",
-                    num(w[1]),
-                    num(w[0])
-                ),
+                format!("values must be strictly increasing ({} after {})", num(w[1]), num(w[0])),
             ));
         }
     }

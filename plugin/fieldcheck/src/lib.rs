@@ -47,11 +47,7 @@ impl FieldError {
         field: impl Into<String>,
         message: impl Into<String>,
     ) -> Self {
-        Self {
-            file: file.into(),
-            field: field.into(),
-            message: message.into(),
-        }
+        Self { file: file.into(), field: field.into(), message: message.into() }
     }
 
     /// An error about `file` as a whole.
@@ -122,14 +118,8 @@ pub fn toml_error(file: &str, text: &str, e: &toml::de::Error) -> FieldError {
     if !field.is_empty() {
         err.field = field;
     }
-    let header_name = |l: &str| {
-        l.trim_start_matches('[')
-            .split(']')
-            .next()
-            .unwrap_or("")
-            .trim()
-            .to_string()
-    };
+    let header_name =
+        |l: &str| l.trim_start_matches('[').split(']').next().unwrap_or("").trim().to_string();
     let table = if line.trim_start().starts_with('[') {
         // The error's line is a table's own header (`[a.b]` where `b` is unknown): the key under
         // the header's parent, not under the table before it.
@@ -171,9 +161,7 @@ fn short_numbers(message: &str) -> String {
     let mut out = String::with_capacity(message.len());
     let mut rest = message;
     while let Some(start) = rest.find(|c: char| c.is_ascii_digit() || c == '-') {
-        let len = rest[start..]
-            .find(|c: char| !is_part(c))
-            .unwrap_or(rest.len() - start);
+        let len = rest[start..].find(|c: char| !is_part(c)).unwrap_or(rest.len() - start);
         let token = &rest[start..start + len];
         out.push_str(&rest[..start]);
         match token.parse::<f64>() {
@@ -197,10 +185,7 @@ pub struct Fields<'a> {
 impl<'a> Fields<'a> {
     /// The top level of `file`.
     pub fn new(file: &'a str) -> Self {
-        Self {
-            file,
-            prefix: String::new(),
-        }
+        Self { file, prefix: String::new() }
     }
 
     /// The file these fields are in.
@@ -210,10 +195,7 @@ impl<'a> Fields<'a> {
 
     /// The table `name` inside this one (`section[2]`, `excitation.terrain`).
     pub fn table(&self, name: &str) -> Fields<'a> {
-        Fields {
-            file: self.file,
-            prefix: self.key(name),
-        }
+        Fields { file: self.file, prefix: self.key(name) }
     }
 
     /// The full dotted key of `key` here.
@@ -317,11 +299,7 @@ mod tests {
         let text = "name = \"a\"\nc_nspm = \"fast\"\n";
         let e = from_toml::<Raw>("d.toml", text).unwrap_err();
         assert_eq!(e.field, "c_nspm", "{e}");
-        assert!(
-            e.to_string()
-                .starts_with("d.toml: field `c_nspm`: line 2: "),
-            "{e}"
-        );
+        assert!(e.to_string().starts_with("d.toml: field `c_nspm`: line 2: "), "{e}");
     }
 
     /// The line taken off, the key and the message kept; a message that only starts with
@@ -332,11 +310,7 @@ mod tests {
         let with = from_toml::<Raw>("d.toml", text).unwrap_err();
         let e = without_line(with.clone());
         assert_eq!(e.field, "c_nspm", "{e}");
-        assert_eq!(
-            format!("line 2: {}", e.message),
-            with.message,
-            "{with} / {e}"
-        );
+        assert_eq!(format!("line 2: {}", e.message), with.message, "{with} / {e}");
         let kept = without_line(FieldError::new("d.toml", "x", "line up: the posts"));
         assert_eq!(kept.message, "line up: the posts");
     }
@@ -348,17 +322,9 @@ mod tests {
         let e = from_toml::<Raw>("d.toml", "name = \"a\"\n").unwrap_err();
         assert!(e.to_string().contains("`c_nspm`"), "{e}");
         let e = from_toml::<Raw>("d.toml", "name = [").unwrap_err();
-        assert!(
-            e.to_string()
-                .starts_with("d.toml: field `name`: not valid TOML: line 1: "),
-            "{e}"
-        );
+        assert!(e.to_string().starts_with("d.toml: field `name`: not valid TOML: line 1: "), "{e}");
         let e = from_toml::<Raw>("d.toml", "[[[").unwrap_err();
-        assert!(
-            e.to_string()
-                .starts_with("d.toml: not valid TOML: line 1: "),
-            "{e}"
-        );
+        assert!(e.to_string().starts_with("d.toml: not valid TOML: line 1: "), "{e}");
     }
 
     #[test]
@@ -366,10 +332,7 @@ mod tests {
         let text = "dt_s = 0.001\n[dampers]\nname = \"a\"\nc_nspm = 1\ncolour = 3\n";
         let e = from_toml::<Outer>("s.toml", text).unwrap_err();
         assert_eq!(e.field, "dampers.colour", "{e}");
-        assert!(
-            e.message.starts_with("line 5: unknown field `colour`"),
-            "{e}"
-        );
+        assert!(e.message.starts_with("line 5: unknown field `colour`"), "{e}");
     }
 
     /// A float where an integer belongs is refused in a short line: serde writes `1e300` out in
@@ -384,15 +347,8 @@ mod tests {
         let e = from_toml::<Seeded>("s.toml", "seed = -1e300\n").unwrap_err();
         assert_eq!(e.field, "seed", "{e}");
         assert!(e.message.contains("`-1e300`"), "{e}");
-        assert!(
-            e.to_string().len() < 100,
-            "{} characters: {e}",
-            e.to_string().len()
-        );
-        assert_eq!(
-            short_numbers("at 2026-12-15, 12.5 m"),
-            "at 2026-12-15, 12.5 m"
-        );
+        assert!(e.to_string().len() < 100, "{} characters: {e}", e.to_string().len());
+        assert_eq!(short_numbers("at 2026-12-15, 12.5 m"), "at 2026-12-15, 12.5 m");
     }
 
     /// An unknown table is named from its own header, not under the table before it.
@@ -406,9 +362,7 @@ mod tests {
 
     #[test]
     fn nested_tables_give_dotted_keys() {
-        let f = Fields::new("s.toml")
-            .table("excitation")
-            .table("section[1]");
+        let f = Fields::new("s.toml").table("excitation").table("section[1]");
         let e = f.positive("length_m", -1.0).unwrap_err();
         assert_eq!(
             e.to_string(),

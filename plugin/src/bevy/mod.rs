@@ -190,43 +190,22 @@ impl Plugin for MrdPlugin {
         .add_observer(load_damper)
         .configure_sets(
             s,
-            (
-                MrdSet::First,
-                MrdSet::Sense,
-                MrdSet::Control,
-                MrdSet::Apply,
-                MrdSet::Last,
-            )
+            (MrdSet::First, MrdSet::Sense, MrdSet::Control, MrdSet::Apply, MrdSet::Last)
                 .chain()
                 .before(PhysicsSet::SyncBackend),
         )
-        .add_systems(
-            s,
-            (systems::check_timestep, sense)
-                .chain()
-                .in_set(MrdSet::Sense),
-        )
+        .add_systems(s, (systems::check_timestep, sense).chain().in_set(MrdSet::Sense))
         .add_systems(s, control.in_set(MrdSet::Control))
-        .add_systems(
-            s,
-            (apply, release_orphan_shares).chain().in_set(MrdSet::Apply),
-        )
-        .add_systems(
-            s,
-            keep_origin_near
-                .after(MrdSet::Last)
-                .before(PhysicsSet::SyncBackend),
-        );
+        .add_systems(s, (apply, release_orphan_shares).chain().in_set(MrdSet::Apply))
+        .add_systems(s, keep_origin_near.after(MrdSet::Last).before(PhysicsSet::SyncBackend));
         if let Some(path) = &self.csv {
             match TelemetryCsv::create(path) {
                 Ok(rec) => {
-                    app.insert_resource(rec)
-                        .add_systems(s, record_csv.in_set(MrdSet::Last));
+                    app.insert_resource(rec).add_systems(s, record_csv.in_set(MrdSet::Last));
                 }
-                Err(e) => log::error!(
-                    "mrd: {}: cannot create the telemetry CSV: {e}",
-                    path.display()
-                ),
+                Err(e) => {
+                    log::error!("mrd: {}: cannot create the telemetry CSV: {e}", path.display())
+                }
             }
         }
     }

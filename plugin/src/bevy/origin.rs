@@ -40,11 +40,7 @@ pub struct FloatingOrigin {
 impl FloatingOrigin {
     /// Follow `body`, moving the world back [`crate::origin::ORIGIN_STEP_M`] at a time.
     pub fn following(body: Entity) -> Self {
-        Self {
-            follow: body,
-            step_m: crate::origin::ORIGIN_STEP_M,
-            moved_m: DVec3::ZERO,
-        }
+        Self { follow: body, step_m: crate::origin::ORIGIN_STEP_M, moved_m: DVec3::ZERO }
     }
 }
 

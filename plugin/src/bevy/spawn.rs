@@ -194,21 +194,13 @@ fn origin_pose(o: &urdf_rs::Pose) -> Pose {
 }
 
 fn joint_child<'a>(robot: &'a urdf_rs::Robot, joint: &str) -> &'a str {
-    robot
-        .joints
-        .iter()
-        .find(|j| j.name == joint)
-        .map(|j| j.child.link.as_str())
-        .unwrap_or("")
+    robot.joints.iter().find(|j| j.name == joint).map(|j| j.child.link.as_str()).unwrap_or("")
 }
 
 /// Every link's pose in the root link's frame at zero joint positions.
 fn link_poses(robot: &urdf_rs::Robot) -> BTreeMap<&str, Pose> {
     let mut poses = BTreeMap::new();
-    let root = robot
-        .links
-        .iter()
-        .find(|l| !robot.joints.iter().any(|j| j.child.link == l.name));
+    let root = robot.links.iter().find(|l| !robot.joints.iter().any(|j| j.child.link == l.name));
     let Some(root) = root else {
         return poses;
     };
@@ -288,11 +280,7 @@ fn free_axes(file: &str, j: &urdf_rs::Joint) -> Result<Vec<FreeAxis>, UrdfError>
         .iter()
         .position(|c| c.abs() > 0.5)
         .filter(|&k| (0..3).all(|m| m == k || a[m].abs() < 1e-9))
-        .ok_or_else(|| {
-            err(format!(
-                "axis {a:?} is not along x, y or z of the joint frame"
-            ))
-        })?;
+        .ok_or_else(|| err(format!("axis {a:?} is not along x, y or z of the joint frame")))?;
     let sign = a[k].signum() as f32;
     let lim = |lo: f64, hi: f64| {
         let (lo, hi) = (lo as f32 * sign, hi as f32 * sign);
@@ -329,29 +317,15 @@ fn plan(v: &UrdfVehicle) -> Result<Plan, UrdfError> {
     let robot = &v.urdf.robot;
     let file = v.urdf.file.as_str();
     let poses = link_poses(robot);
-    let tyre_links: Vec<&str> = v
-        .urdf
-        .tyre_joint
-        .iter()
-        .map(|j| joint_child(robot, j))
-        .collect();
+    let tyre_links: Vec<&str> = v.urdf.tyre_joint.iter().map(|j| joint_child(robot, j)).collect();
     let mut bodies = Vec::new();
     let mut index = BTreeMap::new();
     for l in robot.links.iter().filter(|l| is_massive(l)) {
         let pose = *poses.get(l.name.as_str()).ok_or_else(|| {
-            urdf_err(
-                file,
-                format!("<link name=\"{}\">", l.name),
-                "not connected to the root link",
-            )
+            urdf_err(file, format!("<link name=\"{}\">", l.name), "not connected to the root link")
         })?;
         index.insert(l.name.as_str(), bodies.len());
-        bodies.push(body_plan(
-            file,
-            l,
-            pose,
-            tyre_links.contains(&l.name.as_str()),
-        )?);
+        bodies.push(body_plan(file, l, pose, tyre_links.contains(&l.name.as_str()))?);
     }
     let mut joints = Vec::new();
     for j0 in &robot.joints {
@@ -363,11 +337,7 @@ fn plan(v: &UrdfVehicle) -> Result<Plan, UrdfError> {
 }
 
 fn urdf_err(file: &str, element: String, message: impl Into<String>) -> UrdfError {
-    UrdfError {
-        file: file.into(),
-        element,
-        message: message.into(),
-    }
+    UrdfError { file: file.into(), element, message: message.into() }
 }
 
 /// A massive link as a rigid body: its inertial (in its principal frame) and, unless it is a
@@ -403,12 +373,7 @@ fn body_plan(
             .filter_map(|c| shape(&c.geometry).map(|s| (s, origin_pose(&c.origin))))
             .collect()
     };
-    Ok(BodyPlan {
-        link: l.name.clone(),
-        pose,
-        mass,
-        colliders,
-    })
+    Ok(BodyPlan { link: l.name.clone(), pose, mass, colliders })
 }
 
 /// The joint from the massive link `j0` leaves to the next massive link, through massless
@@ -426,11 +391,8 @@ fn joint_plan(
     let mut chain = vec![j0];
     let mut link = j0.child.link.as_str();
     while !index.contains_key(link) {
-        let next: Vec<&urdf_rs::Joint> = robot
-            .joints
-            .iter()
-            .filter(|j| j.parent.link == link)
-            .collect();
+        let next: Vec<&urdf_rs::Joint> =
+            robot.joints.iter().filter(|j| j.parent.link == link).collect();
         match next.as_slice() {
             [] => break, // a massless leaf frame: nothing to simulate
             [j] => {
@@ -481,11 +443,7 @@ fn joint_plan(
     for (axis, l) in limits {
         b = b.limits(axis, l);
     }
-    Ok(Some(JointPlan {
-        parent,
-        child,
-        joint: b.build(),
-    }))
+    Ok(Some(JointPlan { parent, child, joint: b.build() }))
 }
 
 /// The plan's bodies, colliders and joints as entities at `world`; the entities in plan order
@@ -525,10 +483,9 @@ fn spawn_bodies(
         entities.push(e);
     }
     for j in &plan.joints {
-        commands.entity(entities[j.child]).insert(ImpulseJoint::new(
-            entities[j.parent],
-            TypedJoint::GenericJoint(j.joint),
-        ));
+        commands
+            .entity(entities[j.child])
+            .insert(ImpulseJoint::new(entities[j.parent], TypedJoint::GenericJoint(j.joint)));
     }
     (entities, links)
 }
@@ -541,13 +498,7 @@ fn massive_link(plan: &Plan, robot: &urdf_rs::Robot, joint: &str, parent: bool) 
         .joints
         .iter()
         .find(|j| j.name == joint)
-        .map(|j| {
-            if parent {
-                j.parent.link.clone()
-            } else {
-                j.child.link.clone()
-            }
-        })
+        .map(|j| if parent { j.parent.link.clone() } else { j.child.link.clone() })
         .unwrap_or_default();
     for _ in 0..robot.joints.len() {
         if pose_of(&link).is_some() {
@@ -578,12 +529,8 @@ fn spawn_plan(
 ) -> SpawnedVehicle {
     let u = &v.urdf;
     let p = u.params;
-    let (_, links) = spawn_bodies(
-        commands,
-        v,
-        plan,
-        (pose.translation, pose.rotation * URDF_TO_BEVY),
-    );
+    let (_, links) =
+        spawn_bodies(commands, v, plan, (pose.translation, pose.rotation * URDF_TO_BEVY));
     let mut corners = [Entity::PLACEHOLDER; 4];
     for (i, corner) in corners.iter_mut().enumerate() {
         *corner = commands.spawn(corner_bundle(v, plan, &links, i)).id();
@@ -592,20 +539,11 @@ fn spawn_plan(
     let vehicle = commands
         .spawn((
             Name::new(u.robot.name.clone()),
-            MrdVehicle {
-                corners,
-                q_st_n: p.q_st_n() as f32,
-                controller: v.controller.clone(),
-                up,
-            },
+            MrdVehicle { corners, q_st_n: p.q_st_n() as f32, controller: v.controller.clone(), up },
             VehicleModel(p),
         ))
         .id();
-    SpawnedVehicle {
-        vehicle,
-        corners,
-        links,
-    }
+    SpawnedVehicle { vehicle, corners, links }
 }
 
 /// Corner `i` of the extension: the suspension corner, its leaf spring preloaded for the URDF's

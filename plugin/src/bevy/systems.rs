@@ -43,9 +43,7 @@ pub(crate) fn kin(bodies: &BodyQuery, e: Entity) -> Option<BodyKin> {
             (tr, r)
         }
     };
-    let local_com = mass
-        .map(|m| m.get().local_center_of_mass)
-        .unwrap_or(Vec3::ZERO);
+    let local_com = mass.map(|m| m.get().local_center_of_mass).unwrap_or(Vec3::ZERO);
     Some(BodyKin {
         translation,
         rotation,
@@ -75,10 +73,7 @@ pub fn load_damper(
     damper.law = Some(match DamperFile::named_or_file(&spec) {
         Ok(f) => f.law,
         Err(e) => {
-            log::error!(
-                "mrd: MrDamper {:?}: {e}; the stock damper is used",
-                add.entity
-            );
+            log::error!("mrd: MrDamper {:?}: {e}; the stock damper is used", add.entity);
             AnyDamper::stock()
         }
     });
@@ -141,18 +136,14 @@ pub fn sense(
             };
             let (Some(ks), Some(ku)) = (kin(&bodies, corner.sprung), kin(&bodies, corner.unsprung))
             else {
-                st.sensors = CornerSensors {
-                    damper_velocity_mps: f64::NAN,
-                    ..Default::default()
-                };
+                st.sensors = CornerSensors { damper_velocity_mps: f64::NAN, ..Default::default() };
                 continue;
             };
             let ps = ks.point(corner.sprung_seat);
             let pu = ku.point(corner.unsprung_seat);
             let gap = (ps - pu).dot(up);
-            let rest = *st
-                .rest_gap
-                .get_or_insert(spring.and_then(|s| s.static_gap_m).unwrap_or(gap));
+            let rest =
+                *st.rest_gap.get_or_insert(spring.and_then(|s| s.static_gap_m).unwrap_or(gap));
             let ms = ks.point(damper.sprung_mount);
             let mu = ku.point(damper.unsprung_mount);
             let v_damper = (ks.velocity_at(ms) - ku.velocity_at(mu)).dot(up);
@@ -201,9 +192,7 @@ impl<F: Fn(Entity) -> bool> GroundCast for World<'_, F> {
     type Hit = Entity;
     fn ray(&self, origin: Vec3, dir: Vec3, max_toi: f32) -> Option<GroundHit<Entity>> {
         let filter = QueryFilter::default().predicate(&self.keep);
-        let (hit, x) = self
-            .ctx
-            .cast_ray_and_get_normal(origin, dir, max_toi, true, filter)?;
+        let (hit, x) = self.ctx.cast_ray_and_get_normal(origin, dir, max_toi, true, filter)?;
         Some((hit, x.time_of_impact, x.normal))
     }
     fn ball(
@@ -219,9 +208,7 @@ impl<F: Fn(Entity) -> bool> GroundCast for World<'_, F> {
             compute_impact_geometry_on_penetration: true,
             ..bevy_rapier3d::prelude::ShapeCastOptions::with_max_time_of_impact(reach)
         };
-        let (hit, x) = self
-            .ctx
-            .cast_shape(origin, Quat::IDENTITY, dir, &ball, options, filter)?;
+        let (hit, x) = self.ctx.cast_shape(origin, Quat::IDENTITY, dir, &ball, options, filter)?;
         Some((hit, x.time_of_impact, x.details?.normal1))
     }
 }
@@ -239,10 +226,7 @@ fn tyre_contact(
 ) -> (f32, Vec3) {
     let (centre, v_centre) = wheel.point_and_velocity(tyre.centre);
     // (the predicate keeps the colliders it returns true for)
-    let world = World {
-        ctx,
-        keep: |e: Entity| !exclude(e),
-    };
+    let world = World { ctx, keep: |e: Entity| !exclude(e) };
     let Some((hit, dist, n)) = ground_under(&world, centre, up, tyre.radius_m + 1.0) else {
         return (0.0, centre);
     };
@@ -401,11 +385,7 @@ fn write_outputs(
     }
     let q = v.q_st_n as f64;
     tele.w_hat = wheel_load_variation(&out.dn_hat_n, q);
-    tele.w = if all_loads {
-        wheel_load_variation(&tele.dn_n, q)
-    } else {
-        f64::NAN
-    };
+    tele.w = if all_loads { wheel_load_variation(&tele.dn_n, q) } else { f64::NAN };
 }
 
 /// [`super::MrdSet::Control`]: the shared suspension step per vehicle (controller, coil lag,
@@ -435,12 +415,7 @@ pub fn control(
         if rt.failed {
             continue;
         }
-        let Some(CornerInputs {
-            sensors,
-            laws,
-            unsprung,
-            tau,
-        }) = corner_inputs(v, dt, &corners)
+        let Some(CornerInputs { sensors, laws, unsprung, tau }) = corner_inputs(v, dt, &corners)
         else {
             continue;
         };
@@ -478,10 +453,7 @@ pub fn control(
         write_outputs(v, out, &sensors, &mut corners, &mut tele);
         tele.ticks += 1;
         if settings.telemetry {
-            messages.write(super::TelemetryMessage {
-                vehicle: entity,
-                telemetry: tele.clone(),
-            });
+            messages.write(super::TelemetryMessage { vehicle: entity, telemetry: tele.clone() });
         }
     }
 }
@@ -530,23 +502,16 @@ pub fn apply(
             let Ok((corner, damper, st, spring, tyre)) = corners.get(c) else {
                 continue;
             };
-            let (Some(ks), Some(ku)) = (
-                kin(&kinematics, corner.sprung),
-                kin(&kinematics, corner.unsprung),
-            ) else {
+            let (Some(ks), Some(ku)) =
+                (kin(&kinematics, corner.sprung), kin(&kinematics, corner.unsprung))
+            else {
                 continue;
             };
             // Tension pulls the sprung mount down and the unsprung mount up.
             let mut pair = |tension: f32, on_sprung: Vec3, on_unsprung: Vec3| {
                 let f = up * tension;
-                shares
-                    .entry(corner.sprung)
-                    .or_default()
-                    .add_at(-f, ks.point(on_sprung), ks.com);
-                shares
-                    .entry(corner.unsprung)
-                    .or_default()
-                    .add_at(f, ku.point(on_unsprung), ku.com);
+                shares.entry(corner.sprung).or_default().add_at(-f, ks.point(on_sprung), ks.com);
+                shares.entry(corner.unsprung).or_default().add_at(f, ku.point(on_unsprung), ku.com);
             };
             pair(st.force_n, damper.sprung_mount, damper.unsprung_mount);
             if spring.is_some() {
@@ -554,10 +519,7 @@ pub fn apply(
             }
             if let (Some(tyre), Some((force, point))) = (tyre, st.tyre) {
                 if let Some(kw) = kin(&kinematics, tyre.wheel) {
-                    shares
-                        .entry(tyre.wheel)
-                        .or_default()
-                        .add_at(up * force, point, kw.com);
+                    shares.entry(tyre.wheel).or_default().add_at(up * force, point, kw.com);
                 }
             }
         }
@@ -580,10 +542,7 @@ pub fn apply(
             Err(_) => {
                 // First tick for this body: insert the components; the force starts next tick.
                 commands.entity(*entity).insert((MrdForceShare::default(),));
-                commands
-                    .entity(*entity)
-                    .entry::<ExternalForce>()
-                    .or_default();
+                commands.entity(*entity).entry::<ExternalForce>().or_default();
             }
         }
     }

@@ -52,12 +52,8 @@ impl TelemetryCsv {
 /// Write each vehicle's telemetry to the CSV recorder.
 pub fn record_csv(mut rec: ResMut<TelemetryCsv>, vehicles: Query<(Entity, &VehicleTelemetry)>) {
     for (e, t) in &vehicles {
-        let mut row = vec![
-            t.ticks.to_string(),
-            format!("{e:?}"),
-            t.w.to_string(),
-            t.w_hat.to_string(),
-        ];
+        let mut row =
+            vec![t.ticks.to_string(), format!("{e:?}"), t.w.to_string(), t.w_hat.to_string()];
         row.extend(t.currents_a.iter().map(|x| x.to_string()));
         row.extend(t.forces_n.iter().map(|x| x.to_string()));
         row.extend(t.faults.iter().map(|x| x.to_string()));

@@ -42,24 +42,15 @@ pub struct ConstantCurrent {
 impl ConstantCurrent {
     /// 0 A: the MR damper's fail-safe state.
     pub fn soft() -> Self {
-        Self {
-            current_a: 0.0,
-            name: "soft",
-        }
+        Self { current_a: 0.0, name: "soft" }
     }
     /// 2 A: the MR damper at its largest current.
     pub fn firm() -> Self {
-        Self {
-            current_a: 2.0,
-            name: "firm",
-        }
+        Self { current_a: 2.0, name: "firm" }
     }
     /// Any constant current, A.
     pub fn new(current_a: f64) -> Self {
-        Self {
-            current_a,
-            name: "constant",
-        }
+        Self { current_a, name: "constant" }
     }
 }
 
@@ -174,10 +165,7 @@ pub struct Hybrid {
 impl Hybrid {
     /// A hybrid controller.
     pub fn new(gain_nspm: f64, alpha: f64) -> Self {
-        Self {
-            gain_nspm,
-            alpha: alpha.clamp(0.0, 1.0),
-        }
+        Self { gain_nspm, alpha: alpha.clamp(0.0, 1.0) }
     }
 }
 

@@ -242,17 +242,8 @@ fn project<L: DamperLaw>(
         let cmd = &mut out.corners[i];
         if !healthy[i] {
             let safe = law.fail_safe_current();
-            let f = if v.is_finite() {
-                law.force(v, safe)
-            } else {
-                0.0
-            };
-            *cmd = CornerCommand {
-                wanted_n: 0.0,
-                force_n: f,
-                current_a: safe,
-                fault: true,
-            };
+            let f = if v.is_finite() { law.force(v, safe) } else { 0.0 };
+            *cmd = CornerCommand { wanted_n: 0.0, force_n: f, current_a: safe, fault: true };
             out.faults += 1;
             continue;
         }
@@ -279,11 +270,7 @@ fn project<L: DamperLaw>(
             }
             Demand::Current(c) => {
                 let [lo, hi] = law.current_range();
-                let c = if c.is_finite() {
-                    c.clamp(lo, hi)
-                } else {
-                    law.fail_safe_current()
-                };
+                let c = if c.is_finite() { c.clamp(lo, hi) } else { law.fail_safe_current() };
                 let f = law.force(v, c);
                 (f, f, c)
             }
@@ -298,12 +285,7 @@ fn project<L: DamperLaw>(
                 (f, f, lo)
             }
         };
-        *cmd = CornerCommand {
-            wanted_n: wanted,
-            force_n: force,
-            current_a: current,
-            fault: false,
-        };
+        *cmd = CornerCommand { wanted_n: wanted, force_n: force, current_a: current, fault: false };
     }
 }
 
@@ -434,11 +416,7 @@ mod tests {
             body_velocity_mps: v[4],
             axle_velocity_mps: v[5],
         };
-        assert_eq!(
-            c.readings().map(f64::to_bits),
-            v.map(f64::to_bits),
-            "field order"
-        );
+        assert_eq!(c.readings().map(f64::to_bits), v.map(f64::to_bits), "field order");
         c
     }
 
@@ -448,15 +426,7 @@ mod tests {
     /// readings in different corners, and infinities of both signs whose sum is a NaN.
     #[test]
     fn a_corner_is_healthy_when_its_own_readings_are_finite() {
-        let odd = [
-            f64::INFINITY,
-            f64::NEG_INFINITY,
-            f64::NAN,
-            f64::MAX,
-            f64::MIN,
-            1e300,
-            0.0,
-        ];
+        let odd = [f64::INFINITY, f64::NEG_INFINITY, f64::NAN, f64::MAX, f64::MIN, 1e300, 0.0];
         for a in 0..24 {
             for b in 0..24 {
                 for &x in &odd {
@@ -466,10 +436,7 @@ mod tests {
                         if b != a {
                             v[b / 6][b % 6] = y;
                         }
-                        let s = Sensors {
-                            corners: v.map(corner),
-                            ..Sensors::default()
-                        };
+                        let s = Sensors { corners: v.map(corner), ..Sensors::default() };
                         let want = v.map(|c| c.iter().all(|r| r.is_finite()));
                         assert_eq!(healthy_corners(&s), want, "readings {v:?}");
                     }

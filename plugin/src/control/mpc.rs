@@ -175,10 +175,8 @@ impl Condensed {
             let mut gw = DMatrix::<f64>::zeros(NS, nw);
             for j in 0..bk {
                 let m = &powers[bk - 1 - j];
-                gu.view_mut((0, CORNERS * j), (NS, CORNERS))
-                    .copy_from(&(m * b));
-                gw.view_mut((0, wheels * j), (NS, wheels))
-                    .copy_from(&(m * &e));
+                gu.view_mut((0, CORNERS * j), (NS, CORNERS)).copy_from(&(m * b));
+                gw.view_mut((0, wheels * j), (NS, wheels)).copy_from(&(m * &e));
             }
             let guq = gu.transpose() * qb;
             hm += &guq * &gu;
@@ -198,10 +196,7 @@ impl Condensed {
             blk += r;
         }
         let hm = symmetric(hm);
-        let h_inv = hm
-            .clone()
-            .try_inverse()
-            .ok_or("mpc: singular condensed Hessian")?;
+        let h_inv = hm.clone().try_inverse().ok_or("mpc: singular condensed Hessian")?;
         let flat = |m: &DMatrix<f64>| -> Vec<f64> {
             (0..m.nrows())
                 .flat_map(|i| (0..m.ncols()).map(move |j| (i, j)))
@@ -247,11 +242,7 @@ impl Condensed {
     pub fn first_free_move(&self, f: &[f64]) -> [f64; CORNERS] {
         let nu = self.nu;
         [0, 1, 2, 3].map(|o| {
-            self.first_free[o * nu..(o + 1) * nu]
-                .iter()
-                .zip(f.iter())
-                .map(|(a, b)| a * b)
-                .sum()
+            self.first_free[o * nu..(o + 1) * nu].iter().zip(f.iter()).map(|(a, b)| a * b).sum()
         })
     }
 }
@@ -670,13 +661,8 @@ impl Mpc {
         let delay = rear_delay_steps(lq);
         let preview = lq.rear_preview && delay >= cfg.block_steps * cfg.horizon;
         let wheels = if preview { 2 } else { 0 };
-        let planner = Planner::new(
-            lq,
-            cfg.block_steps,
-            cfg.horizon,
-            wheels,
-            cfg.constrained_blocks,
-        )?;
+        let planner =
+            Planner::new(lq, cfg.block_steps, cfg.horizon, wheels, cfg.constrained_blocks)?;
         let front = ModelFront::new(lq, &Regulator::new(lq, lq.dt_s).model)?;
         Ok(Self {
             line: preview.then(|| FrontRoadLine::new(delay)),
@@ -779,15 +765,11 @@ mod tests {
             phi.view_mut((NS * (bk - 1), 0), (NS, NS)).copy_from(&ak);
             for j in 0..bk {
                 let m = &powers[bk - 1 - j];
-                gamma
-                    .view_mut((NS * (bk - 1), CORNERS * j), (NS, CORNERS))
-                    .copy_from(&(m * b));
-                psi.view_mut((NS * (bk - 1), wheels * j), (NS, wheels))
-                    .copy_from(&(m * &e));
+                gamma.view_mut((NS * (bk - 1), CORNERS * j), (NS, CORNERS)).copy_from(&(m * b));
+                psi.view_mut((NS * (bk - 1), wheels * j), (NS, wheels)).copy_from(&(m * &e));
             }
             let qb = if bk == n { &p_f } else { q };
-            qbar.view_mut((NS * (bk - 1), NS * (bk - 1)), (NS, NS))
-                .copy_from(qb);
+            qbar.view_mut((NS * (bk - 1), NS * (bk - 1)), (NS, NS)).copy_from(qb);
             rbar.view_mut((CORNERS * (bk - 1), CORNERS * (bk - 1)), (CORNERS, CORNERS))
                 .copy_from(r);
         }
@@ -799,11 +781,7 @@ mod tests {
             return (hm, fs, fw);
         }
         let nf = nu - nc;
-        let hff_inv = hm
-            .view((nc, nc), (nf, nf))
-            .into_owned()
-            .try_inverse()
-            .unwrap();
+        let hff_inv = hm.view((nc, nc), (nf, nf)).into_owned().try_inverse().unwrap();
         let k = hm.view((0, nc), (nc, nf)) * hff_inv;
         (
             hm.view((0, 0), (nc, nc)) - &k * hm.view((nc, 0), (nf, nc)),
@@ -814,14 +792,10 @@ mod tests {
 
     fn worst(got: &[f64], want: &DMatrix<f64>) -> (f64, f64) {
         let scale = want.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-        let want_rows: Vec<f64> = (0..want.nrows())
-            .flat_map(|i| (0..want.ncols()).map(move |j| want[(i, j)]))
-            .collect();
+        let want_rows: Vec<f64> =
+            (0..want.nrows()).flat_map(|i| (0..want.ncols()).map(move |j| want[(i, j)])).collect();
         assert_eq!(got.len(), want_rows.len());
-        let err = got
-            .iter()
-            .zip(want_rows.iter())
-            .fold(0.0f64, |m, (g, w)| m.max((g - w).abs()));
+        let err = got.iter().zip(want_rows.iter()).fold(0.0f64, |m, (g, w)| m.max((g - w).abs()));
         (err, scale)
     }
 

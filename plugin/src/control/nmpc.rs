@@ -36,12 +36,7 @@ pub struct NmpcConfig {
 
 impl Default for NmpcConfig {
     fn default() -> Self {
-        Self {
-            lq: LqConfig::default(),
-            step_steps: 20,
-            horizon_s: 0.3,
-            iterations: 2,
-        }
+        Self { lq: LqConfig::default(), step_steps: 20, horizon_s: 0.3, iterations: 2 }
     }
 }
 
@@ -137,11 +132,7 @@ impl Nmpc {
             .unwrap_or(1);
         let per = cfg.step_steps / model_steps;
         let h = lq.dt_s * model_steps as f64;
-        let look_s = if lq.look_ahead_m > 0.0 {
-            lq.look_ahead_m / lq.speed_mps
-        } else {
-            0.0
-        };
+        let look_s = if lq.look_ahead_m > 0.0 { lq.look_ahead_m / lq.speed_mps } else { 0.0 };
         let horizon_s = cfg.horizon_s.max(look_s.min(1.5));
         let blocks = ((horizon_s / (h * per as f64)).round() as usize).max(1);
         let n = blocks * per;
@@ -165,11 +156,7 @@ impl Nmpc {
             }
         }
         let hd = lq.vehicle.linear().spring_rows;
-        let alpha = if lq.lag_tau_s > 0.0 {
-            1.0 - (-h / lq.lag_tau_s).exp()
-        } else {
-            1.0
-        };
+        let alpha = if lq.lag_tau_s > 0.0 { 1.0 - (-h / lq.lag_tau_s).exp() } else { 1.0 };
         let rear_delay = super::lq::rear_delay_steps(lq);
         let ahead_steps = if lq.look_ahead_m > 0.0 {
             (lq.look_ahead_m / (lq.speed_mps * lq.dt_s)).round() as usize
@@ -359,12 +346,7 @@ impl Nmpc {
         let n = self.plan.len();
         if self.since != usize::MAX && n >= 8 {
             self.plan.rotate_left(4);
-            let last = [
-                self.plan[n - 8],
-                self.plan[n - 7],
-                self.plan[n - 6],
-                self.plan[n - 5],
-            ];
+            let last = [self.plan[n - 8], self.plan[n - 7], self.plan[n - 6], self.plan[n - 5]];
             self.plan[n - 4..].copy_from_slice(&last);
         } else if self.since == usize::MAX {
             for (k, u) in self.plan.iter_mut().enumerate() {
@@ -466,11 +448,7 @@ mod tests {
     /// An `nmpc` of `horizon_s` with paper-sim dampers, its prediction set up from a state
     /// heaving and pitching at 0.2 m/s and 0.1 rad/s over a road 1 cm up at the front wheels.
     fn case(horizon_s: f64, iterations: usize) -> (Nmpc, [AnyDamper; CORNERS]) {
-        let cfg = NmpcConfig {
-            horizon_s,
-            iterations,
-            ..NmpcConfig::default()
-        };
+        let cfg = NmpcConfig { horizon_s, iterations, ..NmpcConfig::default() };
         let mut c = Nmpc::new(cfg).unwrap();
         let law = DamperFile::named_or_file("paper-sim").unwrap().law;
         let dampers = [0; CORNERS].map(|_| law.clone());
@@ -500,9 +478,7 @@ mod tests {
     fn the_plans_gradient_is_its_cost_derivative() {
         let (c, _) = case(0.1, 2);
         let n = c.plan.len();
-        let u: Vec<f64> = (0..n)
-            .map(|k| 0.2 + 1.6 * ((k * 37) % 11) as f64 / 11.0)
-            .collect();
+        let u: Vec<f64> = (0..n).map(|k| 0.2 + 1.6 * ((k * 37) % 11) as f64 / 11.0).collect();
         let mut g = vec![0.0; n];
         let mut sc = lock(&c.scratch);
         Nmpc::evaluate(&c.pred, &mut sc, &u, Some(&mut g));

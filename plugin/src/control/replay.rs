@@ -54,10 +54,7 @@ impl CommandSeries {
     }
 
     fn parse_text(name: &str, text: &str) -> Result<Self, String> {
-        let mut lines = text
-            .lines()
-            .enumerate()
-            .filter(|(_, l)| !l.trim().is_empty());
+        let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty());
         match lines.next() {
             Some((_, h)) if h.trim() == COMMANDS_HEADER => {}
             Some((i, h)) => {
@@ -145,11 +142,7 @@ pub struct Replay {
 impl Replay {
     /// Play `series` from t = 0.
     pub fn new(series: CommandSeries) -> Self {
-        Self {
-            series,
-            steps: 0,
-            row: 0,
-        }
+        Self { series, steps: 0, row: 0 }
     }
 }
 
@@ -201,23 +194,14 @@ mod tests {
                 &format!("{COMMANDS_HEADER}\n0,0,0,0,0\n0,1,1,1,1\n")[..],
                 "line 3: `t_s` 0 does not follow",
             ),
-            (
-                &format!("{COMMANDS_HEADER}\n0,0,NaN,0,0\n")[..],
-                "line 2: `current_fr_a` is `NaN`",
-            ),
-            (
-                &format!("{COMMANDS_HEADER}\n0,0,0,0\n")[..],
-                "line 2: 4 fields",
-            ),
+            (&format!("{COMMANDS_HEADER}\n0,0,NaN,0,0\n")[..], "line 2: `current_fr_a` is `NaN`"),
+            (&format!("{COMMANDS_HEADER}\n0,0,0,0\n")[..], "line 2: 4 fields"),
             (COMMANDS_HEADER, "no commands"),
         ] {
             let e = CommandSeries::parse("c.csv", text).unwrap_err();
             assert!(matches!(e, crate::Error::CommandFile(_)), "{e:?}");
             let e = e.to_string();
-            assert!(
-                e.starts_with("c.csv: ") && e.contains(want) && !e.contains('\n'),
-                "{e}"
-            );
+            assert!(e.starts_with("c.csv: ") && e.contains(want) && !e.contains('\n'), "{e}");
         }
     }
 
@@ -229,13 +213,8 @@ mod tests {
             current_a: vec![[0.0; 4], [1.0; 4], [2.0; 4]],
         };
         let mut r = Replay::new(series);
-        let s = Sensors {
-            dt_s: 0.0005,
-            ..Sensors::default()
-        };
-        let law = crate::damper::DamperFile::named_or_file("paper-sim")
-            .unwrap()
-            .law;
+        let s = Sensors { dt_s: 0.0005, ..Sensors::default() };
+        let law = crate::damper::DamperFile::named_or_file("paper-sim").unwrap().law;
         let dampers = [0; 4].map(|_| law.clone());
         let mut got = Vec::new();
         for _ in 0..8 {

@@ -62,11 +62,7 @@ pub struct WheelLoad {
 impl WheelLoad {
     /// A wheel-load controller with these options.
     pub fn new(cfg: WheelLoadConfig) -> Self {
-        Self {
-            cfg,
-            filtered: [0.0; CORNERS],
-            primed: false,
-        }
+        Self { cfg, filtered: [0.0; CORNERS], primed: false }
     }
 
     /// Its options.

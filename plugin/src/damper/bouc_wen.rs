@@ -99,12 +99,7 @@ pub struct BoucWen {
 impl BoucWen {
     /// A damper at rest at its reference stroke.
     pub fn new(params: BoucWenParams) -> Self {
-        Self {
-            params,
-            x_m: 0.0,
-            y_m: 0.0,
-            z_m: 0.0,
-        }
+        Self { params, x_m: 0.0, y_m: 0.0, z_m: 0.0 }
     }
 
     #[inline]

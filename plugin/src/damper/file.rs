@@ -140,12 +140,7 @@ fn numbers_in_range(f: &Fields, table: &toml::Table) -> Result<(), FieldError> {
         match v {
             toml::Value::Float(x) => {
                 f.finite(key, *x)?;
-                f.at_most(
-                    key,
-                    x.abs(),
-                    MAX_MAGNITUDE,
-                    "no damper's number is that large",
-                )?;
+                f.at_most(key, x.abs(), MAX_MAGNITUDE, "no damper's number is that large")?;
             }
             toml::Value::Integer(i) => {
                 f.at_most(
@@ -171,10 +166,9 @@ fn numbers_in_range(f: &Fields, table: &toml::Table) -> Result<(), FieldError> {
 fn current_range(f: &Fields, v: Option<f64>, default: f64) -> Result<f64, FieldError> {
     let x = v.unwrap_or(default);
     if !(x > 0.0 && x <= 100.0) {
-        return Err(f.err(
-            "max_current_a",
-            format!("must be above 0 and at most 100 A, found {}", num(x)),
-        ));
+        return Err(
+            f.err("max_current_a", format!("must be above 0 and at most 100 A, found {}", num(x)))
+        );
     }
     Ok(x)
 }
@@ -189,10 +183,7 @@ impl RawTwoParameter {
         if current.len() < 2 || current.len() > MAX_TABLE_POINTS {
             return Err(f.err(
                 "current_a",
-                format!(
-                    "needs 2 to {MAX_TABLE_POINTS} currents, found {}",
-                    current.len()
-                ),
+                format!("needs 2 to {MAX_TABLE_POINTS} currents, found {}", current.len()),
             ));
         }
         f.increasing("current_a", current)?;
@@ -215,17 +206,12 @@ impl RawTwoParameter {
             // Compression friction is a negative force; every magnitude grows with current.
             let compression_friction = key == "t0_compression_n";
             for (i, &x) in col.iter().enumerate() {
-                let bad_sign = if compression_friction {
-                    x > 0.0
-                } else {
-                    x < 0.0
-                };
+                let bad_sign = if compression_friction { x > 0.0 } else { x < 0.0 };
                 if bad_sign {
                     let want = if compression_friction { "<= 0" } else { ">= 0" };
-                    return Err(f.err(
-                        &format!("{key}[{i}]"),
-                        format!("must be {want}, found {}", num(x)),
-                    ));
+                    return Err(
+                        f.err(&format!("{key}[{i}]"), format!("must be {want}, found {}", num(x)))
+                    );
                 }
                 if i > 0 && x.abs() < col[i - 1].abs() {
                     return Err(f.err(
@@ -319,10 +305,7 @@ impl RawBoucWen {
         if !(1e-6..=1e-2).contains(&p.max_substep_s) {
             return Err(f.err(
                 "max_substep_s",
-                format!(
-                    "must be between 1e-6 and 0.01 s, found {}",
-                    num(p.max_substep_s)
-                ),
+                format!("must be between 1e-6 and 0.01 s, found {}", num(p.max_substep_s)),
             ));
         }
         Ok(AnyDamper::BoucWen(BoucWen::new(p)))
@@ -354,13 +337,8 @@ impl DamperFile {
                     ),
                 ));
             }
-            let fail_safe = f.within(
-                "fail_safe_current_a",
-                fail_safe.unwrap_or(0.0),
-                0.0,
-                2.0,
-                "A",
-            )?;
+            let fail_safe =
+                f.within("fail_safe_current_a", fail_safe.unwrap_or(0.0), 0.0, 2.0, "A")?;
             Ok((name.to_string(), fail_safe, lag_tau_s))
         };
         let ((name, _, lag_tau_s), law) =
@@ -382,17 +360,10 @@ impl DamperFile {
                 _ => {
                     let raw: RawLinear = fieldcheck::from_toml(&file, text)?;
                     let c = common(raw.common())?;
-                    (
-                        c,
-                        AnyDamper::Linear(LinearDamper::new(f.non_negative("c_nspm", raw.c_nspm)?)),
-                    )
+                    (c, AnyDamper::Linear(LinearDamper::new(f.non_negative("c_nspm", raw.c_nspm)?)))
                 }
             };
-        Ok(DamperFile {
-            name,
-            law,
-            lag_tau_s,
-        })
+        Ok(DamperFile { name, law, lag_tau_s })
     }
 }
 
@@ -401,23 +372,11 @@ pub const MAX_MAGNITUDE: f64 = 1e9;
 
 /// Damper files shipped with the project (`assets/dampers/`), by name.
 pub const SHIPPED: [(&str, &str); 5] = [
-    (
-        "paper-sim",
-        include_str!("../../../assets/dampers/paper-sim.toml"),
-    ),
-    (
-        "hardware-like",
-        include_str!("../../../assets/dampers/hardware-like.toml"),
-    ),
+    ("paper-sim", include_str!("../../../assets/dampers/paper-sim.toml")),
+    ("hardware-like", include_str!("../../../assets/dampers/hardware-like.toml")),
     ("stock", include_str!("../../../assets/dampers/stock.toml")),
-    (
-        "bingham",
-        include_str!("../../../assets/dampers/bingham.toml"),
-    ),
-    (
-        "spencer-bouc-wen",
-        include_str!("../../../assets/dampers/spencer-bouc-wen.toml"),
-    ),
+    ("bingham", include_str!("../../../assets/dampers/bingham.toml")),
+    ("spencer-bouc-wen", include_str!("../../../assets/dampers/spencer-bouc-wen.toml")),
 ];
 
 impl DamperFile {

@@ -18,24 +18,14 @@ pub struct FieldLag {
 
 impl Default for FieldLag {
     fn default() -> Self {
-        Self {
-            tau_s: 0.0075,
-            enabled: true,
-            current_a: 0.0,
-            cached: (0.0, 0.0),
-        }
+        Self { tau_s: 0.0075, enabled: true, current_a: 0.0, cached: (0.0, 0.0) }
     }
 }
 
 impl FieldLag {
     /// A lag of time constant `tau_s` (s); `tau_s <= 0` switches it off.
     pub fn new(tau_s: f64, enabled: bool) -> Self {
-        Self {
-            tau_s,
-            enabled: enabled && tau_s > 0.0,
-            current_a: 0.0,
-            cached: (0.0, 0.0),
-        }
+        Self { tau_s, enabled: enabled && tau_s > 0.0, current_a: 0.0, cached: (0.0, 0.0) }
     }
 
     /// Advance by `dt_s` (s) towards `commanded_a` (A), returning the effective current (A).

@@ -81,10 +81,7 @@ pub trait DamperLaw: Send + Sync {
         let [lo, hi] = self.current_range();
         let a = self.force(v_mps, lo);
         let b = self.force(v_mps, hi);
-        AllowedSet {
-            min_n: a.min(b),
-            max_n: a.max(b),
-        }
+        AllowedSet { min_n: a.min(b), max_n: a.max(b) }
     }
 
     /// The current (A) that gives `wanted_n` (N) at `v_mps` (m/s): the inverse characteristic,
@@ -146,11 +143,7 @@ pub trait DamperLaw: Send + Sync {
         let [lo, hi] = self.current_range();
         let hi_ = 1e-7 * (hi - lo).max(1e-9);
         let (a, b) = ((current_a - hi_).max(lo), (current_a + hi_).min(hi));
-        let di = if b > a {
-            (self.force(v_mps, b) - self.force(v_mps, a)) / (b - a)
-        } else {
-            0.0
-        };
+        let di = if b > a { (self.force(v_mps, b) - self.force(v_mps, a)) / (b - a) } else { 0.0 };
         (dv, di)
     }
 

@@ -128,10 +128,7 @@ impl CurrentTable {
             return (t0[n - 1], c[n - 1]);
         }
         let (k, s) = self.locate(current_a);
-        (
-            t0[k] + s * (t0[k + 1] - t0[k]),
-            c[k] + s * (c[k + 1] - c[k]),
-        )
+        (t0[k] + s * (t0[k + 1] - t0[k]), c[k] + s * (c[k + 1] - c[k]))
     }
 }
 
@@ -200,11 +197,7 @@ impl DamperLaw for TwoParameterLaw {
         let (t0, c) = self.table.branch(v_mps, current_a);
         let steep = self.c0_nspm * v_mps;
         let outer = t0 + c * v_mps;
-        let on_steep = if v_mps >= 0.0 {
-            steep < outer
-        } else {
-            steep > outer
-        };
+        let on_steep = if v_mps >= 0.0 { steep < outer } else { steep > outer };
         if on_steep {
             (self.c0_nspm, 0.0)
         } else {
@@ -314,11 +307,8 @@ mod tests {
     #[test]
     fn the_inverse_gives_the_projection_and_the_force_of_its_current() {
         use crate::damper::DamperLaw;
-        let law = super::TwoParameterLaw {
-            table: table(),
-            c0_nspm: 20_000.0,
-            fail_safe_current_a: 0.0,
-        };
+        let law =
+            super::TwoParameterLaw { table: table(), c0_nspm: 20_000.0, fail_safe_current_a: 0.0 };
         for v in [-0.8, -0.2, -0.004, 0.003, 0.05, 0.4, 1.2] {
             let omega = law.allowed(v);
             let span = omega.max_n - omega.min_n;
@@ -356,10 +346,7 @@ mod tests {
             // segment for i = 2)
             let seg = currents[..4].iter().rposition(|&x| x <= i).unwrap();
             let s = (i - currents[seg]) / 0.5;
-            let want = (
-                t0[seg] + s * (t0[seg + 1] - t0[seg]),
-                c[seg] + s * (c[seg + 1] - c[seg]),
-            );
+            let want = (t0[seg] + s * (t0[seg + 1] - t0[seg]), c[seg] + s * (c[seg + 1] - c[seg]));
             let got = t.branch(0.1, i);
             assert!(
                 (got.0 - want.0).abs() <= 1e-12 * 500.0 && (got.1 - want.1).abs() <= 1e-12 * 8000.0,

@@ -19,30 +19,14 @@ fn wk_sections() -> [Analog; 4] {
     let (q4, q5, q6) = (0.63, 0.91, 0.91);
     [
         // Hh = s² / (s² + w1 s / Q1 + w1²)
-        Analog {
-            b: [0.0, 0.0, 1.0],
-            a: [w1 * w1, w1 / q1, 1.0],
-            w_warp: w1,
-        },
+        Analog { b: [0.0, 0.0, 1.0], a: [w1 * w1, w1 / q1, 1.0], w_warp: w1 },
         // Hl = w2² / (s² + w2 s / Q1 + w2²)
-        Analog {
-            b: [w2 * w2, 0.0, 0.0],
-            a: [w2 * w2, w2 / q1, 1.0],
-            w_warp: w2,
-        },
+        Analog { b: [w2 * w2, 0.0, 0.0], a: [w2 * w2, w2 / q1, 1.0], w_warp: w2 },
         // Ht = (1 + s / w3) / (1 + s / (Q4 w4) + s² / w4²)
-        Analog {
-            b: [1.0, 1.0 / w3, 0.0],
-            a: [1.0, 1.0 / (q4 * w4), 1.0 / (w4 * w4)],
-            w_warp: w4,
-        },
+        Analog { b: [1.0, 1.0 / w3, 0.0], a: [1.0, 1.0 / (q4 * w4), 1.0 / (w4 * w4)], w_warp: w4 },
         // Hs = (1 + s/(Q5 w5) + s²/w5²) / (1 + s/(Q6 w6) + s²/w6²) * (w5/w6)²
         Analog {
-            b: [
-                (w5 / w6).powi(2),
-                (w5 / w6).powi(2) / (q5 * w5),
-                (w5 / w6).powi(2) / (w5 * w5),
-            ],
+            b: [(w5 / w6).powi(2), (w5 / w6).powi(2) / (q5 * w5), (w5 / w6).powi(2) / (w5 * w5)],
             a: [1.0, 1.0 / (q6 * w6), 1.0 / (w6 * w6)],
             w_warp: w6,
         },
@@ -99,15 +83,9 @@ impl WkFilter {
             let a0 = a[0] + a[1] * k + a[2] * k2;
             let a1 = 2.0 * a[0] - 2.0 * a[2] * k2;
             let a2 = a[0] - a[1] * k + a[2] * k2;
-            *st = Section {
-                b: [b0 / a0, b1 / a0, b2 / a0],
-                a: [a1 / a0, a2 / a0],
-            };
+            *st = Section { b: [b0 / a0, b1 / a0, b2 / a0], a: [a1 / a0, a2 / a0] };
         }
-        Self {
-            sections,
-            history: [[0.0; 2]; 5],
-        }
+        Self { sections, history: [[0.0; 2]; 5] }
     }
 
     /// Filter one sample (m/s²), returning the weighted sample (m/s²).

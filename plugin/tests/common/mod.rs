@@ -17,17 +17,12 @@ pub fn spawn_car(world: &mut World, z: f32, controller: &str) -> (Entity, Entity
             Collider::cuboid(1.2, 0.25, 0.6),
             ColliderMassProperties::Mass(800.0),
             Velocity::zero(),
-            ExternalForce {
-                force: USER_FORCE,
-                torque: Vec3::ZERO,
-            },
+            ExternalForce { force: USER_FORCE, torque: Vec3::ZERO },
             Transform::from_xyz(0.0, 0.9, z),
         ))
         .id();
     let mut corners = [Entity::PLACEHOLDER; 4];
-    for (i, (x, zz)) in [(1.0, -0.6), (1.0, 0.6), (-1.0, -0.6), (-1.0, 0.6)]
-        .into_iter()
-        .enumerate()
+    for (i, (x, zz)) in [(1.0, -0.6), (1.0, 0.6), (-1.0, -0.6), (-1.0, 0.6)].into_iter().enumerate()
     {
         let joint = PrismaticJointBuilder::new(Vec3::Y)
             .local_anchor1(Vec3::new(x, -0.45, zz))
@@ -63,12 +58,7 @@ pub fn spawn_car(world: &mut World, z: f32, controller: &str) -> (Entity, Entity
             .id();
     }
     let vehicle = world
-        .spawn(MrdVehicle {
-            corners,
-            q_st_n: 9417.6,
-            controller: controller.into(),
-            up: Vec3::Y,
-        })
+        .spawn(MrdVehicle { corners, q_st_n: 9417.6, controller: controller.into(), up: Vec3::Y })
         .id();
     (vehicle, body)
 }

@@ -48,13 +48,7 @@ impl DesignModel {
     /// `cutoff_cpm` (cycle/m).
     pub fn new(vehicle: &VehicleParams, dt_s: f64, speed_mps: f64, cutoff_cpm: f64) -> Self {
         let lin = vehicle.linear();
-        let crate::vehicle::AccelMaps {
-            aq,
-            aqd,
-            bt,
-            bz,
-            bzd,
-        } = lin.accel_maps();
+        let crate::vehicle::AccelMaps { aq, aqd, bt, bz, bzd } = lin.accel_maps();
         let omega_c = 2.0 * std::f64::consts::PI * cutoff_cpm * speed_mps;
         let mut a = DMatrix::zeros(NX, NX);
         let mut b = DMatrix::zeros(NX, 4);
@@ -65,8 +59,7 @@ impl DesignModel {
         a.view_mut((7, 0), (7, 7)).copy_from(&aq);
         a.view_mut((7, 7), (7, 7)).copy_from(&aqd);
         // zeta' = -omega_c zeta + w feeds the tyre damping.
-        a.view_mut((7, ZETA), (7, 4))
-            .copy_from(&(&bz - &bzd * omega_c));
+        a.view_mut((7, ZETA), (7, 4)).copy_from(&(&bz - &bzd * omega_c));
         b.view_mut((7, 0), (7, 4)).copy_from(&bt);
         e.view_mut((7, 0), (7, 4)).copy_from(&bzd);
         for j in 0..4 {
@@ -90,17 +83,7 @@ impl DesignModel {
             c_dn[(j, ZETA + j)] = kt - ct * omega_c;
         }
         let acc_x = a.view((7, 0), (7, NX)).into_owned();
-        Self {
-            a,
-            b,
-            e,
-            phi,
-            gamma,
-            c_dn,
-            acc_x,
-            acc_t: bt,
-            omega_c_rps: omega_c,
-        }
+        Self { a, b, e, phi, gamma, c_dn, acc_x, acc_t: bt, omega_c_rps: omega_c }
     }
 
     /// Intensity of the road-velocity white noise `w` for an ISO 8608 road of `gd_n0_m3` (m³) at

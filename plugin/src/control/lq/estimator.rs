@@ -111,14 +111,11 @@ impl Estimator {
             }
             // seat acceleration Hs q'' = Hs (acc_x x + acc_t T)
             for col in 0..NX {
-                c[(12 + i, col)] = (0..7)
-                    .map(|k| lin.seat_rows[i][k] * model.acc_x[(k, col)])
-                    .sum();
+                c[(12 + i, col)] =
+                    (0..7).map(|k| lin.seat_rows[i][k] * model.acc_x[(k, col)]).sum();
             }
             for j in 0..4 {
-                d[(12 + i, j)] = (0..7)
-                    .map(|k| lin.seat_rows[i][k] * model.acc_t[(k, j)])
-                    .sum();
+                d[(12 + i, j)] = (0..7).map(|k| lin.seat_rows[i][k] * model.acc_t[(k, j)]).sum();
             }
         }
         let mut rv = DMatrix::zeros(NY, NY);
@@ -135,9 +132,7 @@ impl Estimator {
         let p = dare(&model.phi.transpose(), &c.transpose(), &qd, &rv)
             .map_err(|e| format!("estimator: {e}"))?;
         let s = &c * &p * c.transpose() + &rv;
-        let s_inv = s
-            .try_inverse()
-            .ok_or("estimator: singular innovation covariance")?;
+        let s_inv = s.try_inverse().ok_or("estimator: singular innovation covariance")?;
         let l = &p * c.transpose() * s_inv;
         let i_lc = DMatrix::<f64>::identity(NX, NX) - &l * &c;
         let m1 = &i_lc * &model.phi;

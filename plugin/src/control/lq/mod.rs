@@ -116,10 +116,7 @@ impl LqConfig {
             named(k, check::non_negative(v))?;
         }
         if self.dt_s > 0.01 {
-            return Err(format!(
-                "`dt_s` must be at most 0.01 s, found {}",
-                check::num(self.dt_s)
-            ));
+            return Err(format!("`dt_s` must be at most 0.01 s, found {}", check::num(self.dt_s)));
         }
         self.vehicle.check().map_err(|e| e.to_string())
     }
@@ -158,11 +155,7 @@ impl FrontRoadLine {
     /// A line that keeps the increments `z_{k+1} - a z_k` of its heights too
     /// ([`Self::rear_increments`]), `a` the road filter's factor over one step.
     pub fn with_increments(delay: usize, a_road: f64) -> Self {
-        Self {
-            increments: vec![[0.0; 2]; 2 * (delay + 1)],
-            a_road,
-            ..Self::new(delay)
-        }
+        Self { increments: vec![[0.0; 2]; 2 * (delay + 1)], a_road, ..Self::new(delay) }
     }
 
     pub fn push(&mut self, z: [f64; 2]) {
@@ -277,26 +270,20 @@ impl Regulator {
     pub fn new(cfg: &LqConfig, h: f64) -> Self {
         let model = DesignModel::new(&cfg.vehicle, h, cfg.speed_mps, cfg.road_cutoff_cpm);
         let q_st = cfg.vehicle.q_st_n();
-        let a_lag = if cfg.lag_tau_s > 0.0 {
-            (-h / cfg.lag_tau_s).exp()
-        } else {
-            0.0
-        };
+        let a_lag = if cfg.lag_tau_s > 0.0 { (-h / cfg.lag_tau_s).exp() } else { 0.0 };
         let gs = &model.gamma * q_st;
         let mut a = DMatrix::zeros(NS, NS);
         let mut b = DMatrix::zeros(NS, CORNERS);
         a.view_mut((0, 0), (NX, NX)).copy_from(&model.phi);
         a.view_mut((0, NX), (NX, CORNERS)).copy_from(&(&gs * a_lag));
-        b.view_mut((0, 0), (NX, CORNERS))
-            .copy_from(&(&gs * (1.0 - a_lag)));
+        b.view_mut((0, 0), (NX, CORNERS)).copy_from(&(&gs * (1.0 - a_lag)));
         for i in 0..CORNERS {
             a[(NX + i, NX + i)] = a_lag;
             b[(NX + i, i)] = 1.0 - a_lag;
         }
         let c = &model.c_dn / q_st;
         let mut q = DMatrix::zeros(NS, NS);
-        q.view_mut((0, 0), (NX, NX))
-            .copy_from(&(c.transpose() * &c));
+        q.view_mut((0, 0), (NX, NX)).copy_from(&(c.transpose() * &c));
         if cfg.comfort_weight > 0.0 {
             // (a_seat / g)², the body's vertical acceleration at the seat point from the state and
             // the forces applied last step (this step's change of force left out)
@@ -331,10 +318,7 @@ pub struct AppliedForces {
 impl AppliedForces {
     /// With the coil lag of time constant `lag_tau_s` (s; 0 for none), at 0 A.
     pub fn new(lag_tau_s: f64) -> Self {
-        Self {
-            lag: [FieldLag::new(lag_tau_s, lag_tau_s > 0.0); CORNERS],
-            force_n: [0.0; CORNERS],
-        }
+        Self { lag: [FieldLag::new(lag_tau_s, lag_tau_s > 0.0); CORNERS], force_n: [0.0; CORNERS] }
     }
 
     /// After the currents of this step are chosen (`out`): the force each damper gives over it.
@@ -343,11 +327,7 @@ impl AppliedForces {
         for i in 0..CORNERS {
             let current = self.lag[i].step(out.corners[i].current_a, s.dt_s);
             let v = s.corners[i].damper_velocity_mps;
-            self.force_n[i] = if v.is_finite() {
-                dampers[i].force(v, current)
-            } else {
-                0.0
-            };
+            self.force_n[i] = if v.is_finite() { dampers[i].force(v, current) } else { 0.0 };
         }
     }
 
@@ -441,9 +421,7 @@ pub(crate) fn preview_gains(
     steps: usize,
 ) -> Result<Vec<Vec<f64>>, String> {
     let (a, b, r) = (&reg.a, &reg.b, &reg.r);
-    let s_inv = (r + b.transpose() * p * b)
-        .try_inverse()
-        .ok_or("R + B'PB is singular")?;
+    let s_inv = (r + b.transpose() * p * b).try_inverse().ok_or("R + B'PB is singular")?;
     let acl_t = (a - b * k).transpose();
     let mut m = p.columns(ZETA + first_wheel, wheels).into_owned(); // P D
     let lead = s_inv * b.transpose();
@@ -578,26 +556,13 @@ impl ClippedLq {
                 gains,
             }))
         };
-        let preview = if cfg.rear_preview {
-            preview_of(2, rear_delay_steps(&cfg))?
-        } else {
-            None
-        };
+        let preview = if cfg.rear_preview { preview_of(2, rear_delay_steps(&cfg))? } else { None };
         let front_preview = if cfg.look_ahead_m > 0.0 {
-            preview_of(
-                0,
-                (cfg.look_ahead_m / (cfg.speed_mps * dt)).round() as usize,
-            )?
+            preview_of(0, (cfg.look_ahead_m / (cfg.speed_mps * dt)).round() as usize)?
         } else {
             None
         };
-        Ok(Self {
-            cfg,
-            front,
-            gain,
-            preview,
-            front_preview,
-        })
+        Ok(Self { cfg, front, gain, preview, front_preview })
     }
 
     /// Its options.
@@ -656,10 +621,7 @@ impl Controller for ClippedLq {
 
     fn reset(&mut self) {
         self.front.reset();
-        for p in [self.preview.as_mut(), self.front_preview.as_mut()]
-            .into_iter()
-            .flatten()
-        {
+        for p in [self.preview.as_mut(), self.front_preview.as_mut()].into_iter().flatten() {
             p.line.reset();
         }
     }
@@ -680,10 +642,7 @@ mod tests {
         let mut z = [0.01, -0.02];
         for round in 0..2 {
             for k in 0..60 {
-                z = [
-                    z[0] * 0.9 + 0.003 * (k as f64).sin(),
-                    z[1] * 0.8 - 0.001 * k as f64,
-                ];
+                z = [z[0] * 0.9 + 0.003 * (k as f64).sin(), z[1] * 0.8 - 0.001 * k as f64];
                 line.push(z);
                 let (Some(h), Some(d)) = (line.rear_ahead(n), line.rear_increments(n)) else {
                     assert!(k < delay, "round {round}, step {k}: the line is full");

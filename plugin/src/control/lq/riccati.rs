@@ -16,19 +16,13 @@ pub fn dare(
     r: &DMatrix<f64>,
 ) -> Result<DMatrix<f64>, String> {
     let n = a.nrows();
-    let r_inv = r
-        .clone()
-        .try_inverse()
-        .ok_or("the input weight R is singular")?;
+    let r_inv = r.clone().try_inverse().ok_or("the input weight R is singular")?;
     let mut ak = a.clone();
     let mut gk = b * r_inv * b.transpose();
     let mut hk = q.clone();
     let eye = DMatrix::<f64>::identity(n, n);
     for _ in 0..200 {
-        let w = (&eye + &gk * &hk)
-            .lu()
-            .try_inverse()
-            .ok_or("doubling met a singular I + G H")?;
+        let w = (&eye + &gk * &hk).lu().try_inverse().ok_or("doubling met a singular I + G H")?;
         let wa = &w * &ak;
         let a_next = &ak * &wa;
         let g_next = &gk + &ak * &w * &gk * ak.transpose();
@@ -69,11 +63,7 @@ mod tests {
     /// `b² p² + (r (1 - a²) - q b²) p - q r = 0`.
     #[test]
     fn scalar_matches_the_closed_form() {
-        for (a, b, q, r) in [
-            (0.9, 1.0, 1.0, 1.0),
-            (1.2, 0.5, 2.0, 0.1),
-            (0.999, 1e-3, 1.0, 1e-6),
-        ] {
+        for (a, b, q, r) in [(0.9, 1.0, 1.0, 1.0), (1.2, 0.5, 2.0, 0.1), (0.999, 1e-3, 1.0, 1e-6)] {
             let m = |x: f64| DMatrix::from_element(1, 1, x);
             let p = dare(&m(a), &m(b), &m(q), &m(r)).unwrap()[(0, 0)];
             let (qa, qb, qc) = (b * b, r * (1.0 - a * a) - q * b * b, -q * r);
@@ -99,11 +89,7 @@ mod tests {
         let res = a.transpose() * &p * &a - &p + &q - a.transpose() * &p * &b * &k;
         assert!(res.norm() <= 1e-9 * p.norm(), "residual {}", res.norm());
         let cl = &a - &b * &k;
-        let rho = cl
-            .complex_eigenvalues()
-            .iter()
-            .map(|l| l.norm())
-            .fold(0.0, f64::max);
+        let rho = cl.complex_eigenvalues().iter().map(|l| l.norm()).fold(0.0, f64::max);
         assert!(rho < 1.0, "closed-loop spectral radius {rho}");
     }
 }
