@@ -36,56 +36,22 @@ fn expect_error(dir: &Path, name: &str, text: &str, args: &[&str], needles: &[&s
 #[test]
 fn bad_scenarios_get_one_line_errors_naming_file_and_key() {
     let d = tmp("bad");
-    expect_error(
-        &d,
-        "unknown.toml",
-        &GOOD.replace("settle_s", "gravel = 1\nsettle_s"),
-        &[],
-        &["unknown.toml", "gravel"],
-    );
-    expect_error(
-        &d,
-        "negdt.toml",
-        &GOOD.replace("dt_s = 0.0005", "dt_s = -0.001"),
-        &[],
-        &["negdt.toml", "`dt_s`"],
-    );
-    expect_error(
-        &d,
-        "settle.toml",
-        &GOOD.replace("settle_s = 1.0", "settle_s = 9.0"),
-        &[],
-        &["settle.toml", "`settle_s`"],
-    );
-    expect_error(
-        &d,
-        "phase.toml",
-        &GOOD.replace("[0.0, 3.14159265, -1.5707963, 1.5707963]", "[0.0, 3.14, 1.57]"),
-        &[],
-        &["phase.toml", "`excitation.phase_rad`", "found 3"],
-    );
-    expect_error(
-        &d,
-        "ctrl.toml",
-        GOOD,
-        &["--controller", "clairvoyant"],
-        &["--controller", "clairvoyant", "wheel-load"],
-    );
+    // a file `name`, the good scenario with `from` made `to`: its error names the file and `needles`
+    let edited = |name: &str, from: &str, to: &str, needles: &[&str]| {
+        expect_error(&d, name, &GOOD.replace(from, to), &[], &[&[name], needles].concat())
+    };
+    edited("unknown.toml", "settle_s", "gravel = 1\nsettle_s", &["gravel"]);
+    edited("negdt.toml", "dt_s = 0.0005", "dt_s = -0.001", &["`dt_s`"]);
+    edited("settle.toml", "settle_s = 1.0", "settle_s = 9.0", &["`settle_s`"]);
+    let phase = "[0.0, 3.14159265, -1.5707963, 1.5707963]";
+    edited("phase.toml", phase, "[0.0, 3.14, 1.57]", &["`excitation.phase_rad`", "found 3"]);
+    let (bad, needles) =
+        (["--controller", "clairvoyant"], ["--controller", "clairvoyant", "wheel-load"]);
+    expect_error(&d, "ctrl.toml", GOOD, &bad, &needles);
     expect_error(&d, "model.toml", GOOD, &["--model", "abacus"], &["--model", "abacus"]);
-    expect_error(
-        &d,
-        "damper.toml",
-        &GOOD.replace("front = \"paper-sim\"", "front = \"nope.toml\""),
-        &[],
-        &["damper.toml", "`dampers.front`", "nope.toml"],
-    );
-    expect_error(
-        &d,
-        "kind.toml",
-        &GOOD.replace("kind = \"sine\"", "kind = \"earthquake\""),
-        &[],
-        &["kind.toml", "`excitation.kind`"],
-    );
+    let damper = ["`dampers.front`", "nope.toml"];
+    edited("damper.toml", "front = \"paper-sim\"", "front = \"nope.toml\"", &damper);
+    edited("kind.toml", "kind = \"sine\"", "kind = \"earthquake\"", &["`excitation.kind`"]);
     expect_error(&d, "syntax.toml", "duration_s = = 3", &[], &["syntax.toml", "line 1"]);
     let out = honker().args(["run", "--scenario", "/no/such/scenario.toml"]).output().unwrap();
     assert!(!out.status.success());
@@ -98,41 +64,25 @@ fn run_writes_summary_and_time_series() {
     let file = d.join("s.toml");
     std::fs::write(&file, GOOD).unwrap();
     let out_dir = d.join("out");
+    let (f, o) = (file.to_str().unwrap(), out_dir.to_str().unwrap());
     let (ok, err) = honker_cli(&[
         "run",
         "--scenario",
-        file.to_str().unwrap(),
+        f,
         "--controller",
         "wheel-load",
         "--model",
         "reference",
         "--out",
-        out_dir.to_str().unwrap(),
+        o,
     ]);
     assert!(ok, "{err}");
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out_dir.join("summary.json")).unwrap())
             .unwrap();
-    for key in [
-        "w_mean",
-        "w_peak",
-        "w_hat_mean",
-        "w_hat_peak",
-        "dlc",
-        "a_w_mps2",
-        "travel_rms_m",
-        "travel_peak_m",
-        "lift_off_s",
-        "faults",
-        "solver_failures",
-        "sim_s",
-        "wall_s",
-        "steps",
-        "scenario",
-        "controller",
-        "model",
-        "version",
-    ] {
+    // every field `honker ci` may gate, and what says which run it was
+    let more = ["solver_failures", "sim_s", "wall_s", "steps", "scenario", "controller"];
+    for key in honker::app::ci::GATED.iter().chain(&more).chain(&["model", "version"]) {
         assert!(summary.get(key).is_some(), "summary.json lacks {key}: {summary}");
     }
     assert_eq!(summary["steps"], 6000, "{summary}");
@@ -155,15 +105,10 @@ fn compare_draws_every_controller() {
     let file = d.join("s.toml");
     std::fs::write(&file, GOOD).unwrap();
     let out_dir = d.join("out");
+    let (f, o) = (file.to_str().unwrap(), out_dir.to_str().unwrap());
     let out = honker()
-        .args([
-            "compare",
-            "--scenario",
-            file.to_str().unwrap(),
-            "--controllers",
-            "passive,skyhook,wheel-load",
-        ])
-        .args(["--out", out_dir.to_str().unwrap()])
+        .args(["compare", "--scenario", f, "--controllers", "passive,skyhook,wheel-load"])
+        .args(["--out", o])
         .output()
         .unwrap();
     let stdout = String::from_utf8_lossy(&out.stdout);
@@ -289,15 +234,17 @@ fn bound_on_two_threads_writes_what_one_writes() {
 fn out_of_range_numbers_exit_2_before_any_output() {
     let d = tmp("ranges");
     let paper = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/scenarios/paper.toml");
-    for (set, key) in [
-        ("duration_s=1e12", "duration_s"),
-        ("dt_s=1e-300", "dt_s"),
-        ("excitation.amplitude_m=1e300", "excitation.amplitude_m"),
-        ("controller.passive_c_nspm=1e300", "controller.passive_c_nspm"),
-        ("sensors.noise_accel_mps2=1e300", "sensors.noise_accel_mps2"),
-        ("sensors.noise_velocity_mps=inf", "sensors.noise_velocity_mps"),
-        ("rapier.solver_iterations=1000000000", "rapier.solver_iterations"),
+    for set in [
+        "duration_s=1e12",
+        "dt_s=1e-300",
+        "excitation.amplitude_m=1e300",
+        "controller.passive_c_nspm=1e300",
+        "sensors.noise_accel_mps2=1e300",
+        "sensors.noise_velocity_mps=inf",
+        "rapier.solver_iterations=1000000000",
     ] {
+        // the error names the key set
+        let key = set.split('=').next().unwrap();
         let out = d.join("o");
         let args = ["run", "--scenario", paper, "--out", out.to_str().unwrap(), "--set", set];
         expect_one_line_error(set, &args, &["paper.toml", key]);

@@ -133,10 +133,11 @@ fn an_hour_off_road_on_rapier() {
             let r = run("reference", 3600.0, c, "reference");
             let (w, w_ref) = (s["w_mean"].as_f64().unwrap(), r["w_mean"].as_f64().unwrap());
             // (within 0.5 % in every five minutes: held at three times that)
-            let rel = (w - w_ref).abs() / w_ref;
-            assert!(
-                rel < 0.015,
-                "{c}: mean W {w:.4} on rapier against {w_ref:.4} on the reference model"
+            common::assert_within(
+                w,
+                w_ref,
+                0.015,
+                &format!("{c}: mean W, rapier against reference"),
             );
         }
     }

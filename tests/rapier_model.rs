@@ -124,12 +124,11 @@ fn paper_case_agrees_with_the_reference_model() {
     for (ctrl, tolerance) in [("passive", 0.009), ("wheel-load", 0.0015)] {
         let a = run(&s, ctrl, "reference", None).ride.w_mean;
         let b = run(&s, ctrl, "rapier", None).ride.w_mean;
-        let rel = (a - b).abs() / a;
-        eprintln!("{ctrl}: reference {a:.6}, rapier {b:.6} ({:.3} %)", rel * 100.0);
-        assert!(
-            rel < tolerance,
-            "{ctrl}: mean W reference {a:.4}, rapier {b:.4} ({:.2} %)",
-            rel * 100.0
+        common::assert_within(
+            b,
+            a,
+            tolerance,
+            &format!("{ctrl}: mean W, rapier against reference"),
         );
     }
 }
@@ -141,12 +140,7 @@ fn halving_the_physics_step_moves_passive_w_less_than_one_percent() {
     let a = run(&s, "passive", "rapier", None).ride.w_mean;
     s.dt_s = 0.0005;
     let b = run(&s, "passive", "rapier", None).ride.w_mean;
-    let rel = (a - b).abs() / b;
-    assert!(
-        rel < 0.01,
-        "rapier passive mean W {a:.5} at 1 ms, {b:.5} at 0.5 ms ({:.3} %)",
-        rel * 100.0
-    );
+    common::assert_within(a, b, 0.01, "rapier passive mean W at 1 ms against 0.5 ms");
 }
 
 #[test]
@@ -174,13 +168,8 @@ fn offroad_section_for_a_minute_stays_finite_and_on_the_ground_where_the_referen
         }
     }
     // (measured 0.036 %: held at 0.15 %, as the paper case's wheel-load)
-    let rel = (r.ride.w_mean - reference.ride.w_mean).abs() / reference.ride.w_mean;
-    assert!(
-        rel < 0.0015,
-        "offroad-1 mean W rapier {:.4}, reference {:.4}",
-        r.ride.w_mean,
-        reference.ride.w_mean
-    );
+    let (w, w_ref) = (r.ride.w_mean, reference.ride.w_mean);
+    common::assert_within(w, w_ref, 0.0015, "offroad-1 mean W, rapier against reference");
 }
 
 /// A class D road of `length_m` (m) at 15 km/h for `duration_s` (s): the scenario, its road and

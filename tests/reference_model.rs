@@ -5,6 +5,8 @@
 use std::f64::consts::PI;
 use std::path::Path;
 
+mod common;
+
 use honker::input::scenario::Scenario;
 use honker::model::params::VehicleParams;
 use honker::model::plant::{Plant, PlantTruth, Road};
@@ -75,11 +77,11 @@ fn in_phase_excitation_matches_the_quarter_car_frequency_response() {
         let s = sine(a, f, [0.0; 4], 10.0, 6.0, 0.0005, "stock");
         let got = run(&s, "passive", None).ride.w_peak;
         let want = 4.0f64.sqrt() * quarter_car_dn(&p, 6645.0, f, a) / p.q_st_n();
-        let err = (got - want).abs() / want;
-        assert!(
-            err < 0.01,
-            "{f} Hz: model peak W {got:.6}, quarter car {want:.6} ({:.2} %)",
-            err * 100.0
+        common::assert_within(
+            got,
+            want,
+            0.01,
+            &format!("{f} Hz: model peak W against quarter car"),
         );
     }
 }
@@ -92,8 +94,7 @@ fn halving_dt_moves_mean_w_little() {
     for (ctrl, tol) in [("passive", 0.005), ("wheel-load", 0.02)] {
         let a = run(&base, ctrl, None).ride.w_mean;
         let b = run(&fine, ctrl, None).ride.w_mean;
-        let rel = (a - b).abs() / b;
-        assert!(rel < tol, "{ctrl}: mean W {a:.5} at dt, {b:.5} at dt/2 ({:.3} %)", rel * 100.0);
+        common::assert_within(a, b, tol, &format!("{ctrl}: mean W at dt against dt/2"));
     }
 }
 

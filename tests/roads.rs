@@ -17,12 +17,11 @@ fn offroad_presets_give_the_paper_field_w_with_stock_dampers() {
         let s = scenario(name);
         assert_eq!(s.damper_names[1], "stock", "{name}: the rear axle keeps its stock dampers");
         let r = honker::app::jobs::summary(&s, "passive", "reference").unwrap();
-        let rel = (r.ride.w_mean - paper).abs() / paper;
-        assert!(
-            rel < 0.05,
-            "{name}: stock mean W {:.4}, paper field {paper} ({:.1} %)",
+        common::assert_within(
             r.ride.w_mean,
-            rel * 100.0
+            paper,
+            0.05,
+            &format!("{name}: stock mean W, paper field"),
         );
         assert!(
             r.ride.lift_off_s.iter().all(|t| *t == 0.0),
@@ -169,12 +168,8 @@ fn reference_written_opencrg_files_drive_runs_like_their_csv() {
         let base = w(&csv, controller);
         for f in ["lrfi", "ldfi", "krbi", "kdbi"] {
             let x = w(&data.join(format!("reference_{f}.crg")), controller);
-            let rel = (x - base).abs() / base;
-            assert!(
-                rel < 0.005,
-                "{controller}, {f}: mean W {x:.5} against the CSV's {base:.5} ({:.3} %)",
-                rel * 100.0
-            );
+            let what = format!("{controller}, {f}: mean W against the CSV's");
+            common::assert_within(x, base, 0.005, &what);
         }
     }
 }

@@ -179,12 +179,17 @@ struct StepColumns {
 
 /// The optimal-control problem of one scenario.
 pub struct Problem {
+    /// The scenario whose run is optimised.
     s: Scenario,
+    /// The vehicle simulated (the scenario's `[plant]` departures applied).
     p: VehicleParams,
+    /// The road under the wheels.
     road: Road,
+    /// Each corner's damper law (FL FR RL RR).
     laws: [AnyDamper; 4],
     /// The lag's factor `1 - exp(-dt / tau)` per corner (1 without a lag).
     alpha: [f64; 4],
+    /// Each corner's coil current range, A (lowest, highest).
     range: [[f64; 2]; 4],
     /// The dampers' forces against their laws (`plant.damper_force_scale`).
     force_scale: f64,

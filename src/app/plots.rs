@@ -2,6 +2,7 @@
 
 use std::path::Path;
 
+use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use crate::model::sim::Row;
@@ -57,7 +58,7 @@ pub fn series_rgb(label: &str, i: usize) -> [u8; 3] {
 }
 
 fn draw<DB: DrawingBackend>(
-    root: DrawingArea<DB, plotters::coord::Shift>,
+    root: DrawingArea<DB, Shift>,
     title: &str,
     x_label: &str,
     y_label: &str,
@@ -158,6 +159,57 @@ where
     Ok(())
 }
 
+/// A figure that draws on any plotters backend: [`write`] draws it once as PNG and once as SVG.
+trait Figure {
+    /// Width and height, px.
+    fn size(&self) -> (u32, u32);
+    fn draw<DB: DrawingBackend>(&self, root: DrawingArea<DB, Shift>) -> Result<(), String>
+    where
+        DB::ErrorType: 'static;
+}
+
+/// `figure` to `stem.png` and `stem.svg`; an error names the file.
+fn write(stem: &Path, figure: &impl Figure) -> Result<(), String> {
+    register_font();
+    let png = stem.with_extension("png");
+    let size = figure.size();
+    figure
+        .draw(BitMapBackend::new(&png, size).into_drawing_area())
+        .map_err(|e| format!("{}: {e}", png.display()))?;
+    let svg = stem.with_extension("svg");
+    figure
+        .draw(SVGBackend::new(&svg, size).into_drawing_area())
+        .map_err(|e| format!("{}: {e}", svg.display()))
+}
+
+/// Stacked panels of line series, one per group, each titled.
+struct Panels<'a> {
+    /// Width and height, px.
+    size: (u32, u32),
+    titles: &'a [String],
+    x_label: &'a str,
+    y_label: &'a str,
+    groups: &'a [Vec<Series<'a>>],
+    log: bool,
+}
+
+impl Figure for Panels<'_> {
+    fn size(&self) -> (u32, u32) {
+        self.size
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: DrawingArea<DB, Shift>) -> Result<(), String>
+    where
+        DB::ErrorType: 'static,
+    {
+        let areas = root.split_evenly((self.groups.len(), 1));
+        for (area, (g, t)) in areas.into_iter().zip(self.groups.iter().zip(self.titles)) {
+            draw(area, t, self.x_label, self.y_label, g, self.log)?;
+        }
+        Ok(())
+    }
+}
+
 /// Draw line series to `stem.png` and `stem.svg`.
 pub fn line_chart(
     stem: &Path,
@@ -167,28 +219,13 @@ pub fn line_chart(
     series: &[Series],
     log: bool,
 ) -> Result<(), String> {
-    register_font();
-    let png = stem.with_extension("png");
-    let svg = stem.with_extension("svg");
-    draw(
-        BitMapBackend::new(&png, (1000, 560)).into_drawing_area(),
-        title,
-        x_label,
-        y_label,
-        series,
-        log,
+    let titles = [title.to_string()];
+    let groups =
+        [series.iter().map(|s| Series { label: s.label.clone(), points: s.points }).collect()];
+    write(
+        stem,
+        &Panels { size: (1000, 560), titles: &titles, x_label, y_label, groups: &groups, log },
     )
-    .map_err(|e| format!("{}: {e}", png.display()))?;
-    draw(
-        SVGBackend::new(&svg, (1000, 560)).into_drawing_area(),
-        title,
-        x_label,
-        y_label,
-        series,
-        log,
-    )
-    .map_err(|e| format!("{}: {e}", svg.display()))?;
-    Ok(())
 }
 
 /// Draw several stacked panels (one per group of series) to `stem.png` and `stem.svg`.
@@ -199,29 +236,8 @@ pub fn panels(
     y_label: &str,
     groups: &[Vec<Series>],
 ) -> Result<(), String> {
-    register_font();
-    let h = 260 * groups.len() as u32;
-    let png = stem.with_extension("png");
-    let svg = stem.with_extension("svg");
-    {
-        let root = BitMapBackend::new(&png, (1000, h)).into_drawing_area();
-        for (area, (g, t)) in
-            root.split_evenly((groups.len(), 1)).into_iter().zip(groups.iter().zip(titles))
-        {
-            draw(area, t, x_label, y_label, g, false)
-                .map_err(|e| format!("{}: {e}", png.display()))?;
-        }
-    }
-    {
-        let root = SVGBackend::new(&svg, (1000, h)).into_drawing_area();
-        for (area, (g, t)) in
-            root.split_evenly((groups.len(), 1)).into_iter().zip(groups.iter().zip(titles))
-        {
-            draw(area, t, x_label, y_label, g, false)
-                .map_err(|e| format!("{}: {e}", svg.display()))?;
-        }
-    }
-    Ok(())
+    let size = (1000, 260 * groups.len() as u32);
+    write(stem, &Panels { size, titles, x_label, y_label, groups, log: false })
 }
 
 /// One bar of [`bars`]: a name and its two values (drawn in two panels).
@@ -235,7 +251,7 @@ pub struct Bar {
 }
 
 fn draw_bars<DB: DrawingBackend>(
-    root: DrawingArea<DB, plotters::coord::Shift>,
+    root: DrawingArea<DB, Shift>,
     title: &str,
     bars: &[Bar],
     right: bool,
@@ -320,6 +336,34 @@ where
     Ok(())
 }
 
+/// Bar panels side by side, each with its own dashed marks; `right` draws each bar's `right`
+/// value instead of its `left`.
+struct BarPanels<'a> {
+    /// Width and height, px.
+    size: (u32, u32),
+    titles: Vec<&'a str>,
+    groups: Vec<&'a [Bar]>,
+    right: Vec<bool>,
+    marks: Vec<&'a [(String, f64)]>,
+}
+
+impl Figure for BarPanels<'_> {
+    fn size(&self) -> (u32, u32) {
+        self.size
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: DrawingArea<DB, Shift>) -> Result<(), String>
+    where
+        DB::ErrorType: 'static,
+    {
+        root.fill(&WHITE).map_err(|e| e.to_string())?;
+        for (k, area) in root.split_evenly((1, self.groups.len())).into_iter().enumerate() {
+            draw_bars(area, self.titles[k], self.groups[k], self.right[k], self.marks[k])?;
+        }
+        root.present().map_err(|e| e.to_string())
+    }
+}
+
 /// Two bar panels side by side (each bar's `left` and `right` values, titled `titles`), with
 /// dashed lines across the left panel at `marks` (for example passive and the bound), to
 /// `stem.png` and `stem.svg`.
@@ -329,29 +373,14 @@ pub fn bars(
     bars: &[Bar],
     marks: &[(String, f64)],
 ) -> Result<(), String> {
-    register_font();
-    let png = stem.with_extension("png");
-    let svg = stem.with_extension("svg");
-    let size = (1500, 520);
-    {
-        let root = BitMapBackend::new(&png, size).into_drawing_area();
-        root.fill(&WHITE).map_err(|e| e.to_string())?;
-        let (l, r) = root.split_horizontally(750);
-        draw_bars(l, titles[0], bars, false, marks)
-            .map_err(|e| format!("{}: {e}", png.display()))?;
-        draw_bars(r, titles[1], bars, true, &[]).map_err(|e| format!("{}: {e}", png.display()))?;
-        root.present().map_err(|e| format!("{}: {e}", png.display()))?;
-    }
-    {
-        let root = SVGBackend::new(&svg, size).into_drawing_area();
-        root.fill(&WHITE).map_err(|e| e.to_string())?;
-        let (l, r) = root.split_horizontally(750);
-        draw_bars(l, titles[0], bars, false, marks)
-            .map_err(|e| format!("{}: {e}", svg.display()))?;
-        draw_bars(r, titles[1], bars, true, &[]).map_err(|e| format!("{}: {e}", svg.display()))?;
-        root.present().map_err(|e| format!("{}: {e}", svg.display()))?;
-    }
-    Ok(())
+    let figure = BarPanels {
+        size: (1500, 520),
+        titles: titles.to_vec(),
+        groups: vec![bars, bars],
+        right: vec![false, true],
+        marks: vec![marks, &[]],
+    };
+    write(stem, &figure)
 }
 
 /// Bar panels side by side, one per group (each bar's `left` value), each with its own dashed
@@ -362,30 +391,14 @@ pub fn bar_panels(
     groups: &[Vec<Bar>],
     marks: &[Vec<(String, f64)>],
 ) -> Result<(), String> {
-    register_font();
-    let n = groups.len().max(1) as u32;
-    let size = (560 * n, 520);
-    let png = stem.with_extension("png");
-    let svg = stem.with_extension("svg");
-    {
-        let root = BitMapBackend::new(&png, size).into_drawing_area();
-        root.fill(&WHITE).map_err(|e| e.to_string())?;
-        for (k, area) in root.split_evenly((1, n as usize)).into_iter().enumerate() {
-            draw_bars(area, &titles[k], &groups[k], false, &marks[k])
-                .map_err(|e| format!("{}: {e}", png.display()))?;
-        }
-        root.present().map_err(|e| format!("{}: {e}", png.display()))?;
-    }
-    {
-        let root = SVGBackend::new(&svg, size).into_drawing_area();
-        root.fill(&WHITE).map_err(|e| e.to_string())?;
-        for (k, area) in root.split_evenly((1, n as usize)).into_iter().enumerate() {
-            draw_bars(area, &titles[k], &groups[k], false, &marks[k])
-                .map_err(|e| format!("{}: {e}", svg.display()))?;
-        }
-        root.present().map_err(|e| format!("{}: {e}", svg.display()))?;
-    }
-    Ok(())
+    let figure = BarPanels {
+        size: (560 * groups.len().max(1) as u32, 520),
+        titles: titles.iter().map(String::as_str).collect(),
+        groups: groups.iter().map(Vec::as_slice).collect(),
+        right: vec![false; groups.len()],
+        marks: marks.iter().map(Vec::as_slice).collect(),
+    };
+    write(stem, &figure)
 }
 
 /// The moving mean of `points` (evenly spaced in x) over `window` (in x units), centred.

@@ -145,22 +145,36 @@ pub struct RapierHonker {
     /// The axles' travel stops.
     stops: [Stops; 2],
     ground: Ground,
-    /// Seat points in the body frame and the axle frames, m.
+    /// Each corner's spring seat on the body, in the body frame, m.
     body_seat: [Vector; 4],
+    /// Each corner's spring seat on its axle, in the axle frame, m.
     axle_seat: [Vector; 4],
+    /// Each corner's damper mount on the body, in the body frame, m.
     body_mount: [Vector; 4],
+    /// Each corner's damper mount on its axle, in the axle frame, m.
     axle_mount: [Vector; 4],
+    /// Each wheel's rolling radius, m.
     radius: [f64; 4],
+    /// Each leaf spring's static force (the sag it carries at rest), N.
     spring_preload: [f64; 4],
     /// Static height of the body seat above the axle seat, m.
     seat_gap: [f64; 4],
+    /// Each wheel's static load, N.
     n_static: [f64; 4],
+    /// The seat's point in the body frame, m.
     seat_point: Vector,
+    /// Time simulated, s.
     t_s: f64,
+    /// What the plant tells the suspension and the recorder at `t_s`.
     truth: PlantTruth,
+    /// Each tyre's vertical force on its wheel as the last ground cast found it, N.
     tyre_force: [f64; 4],
+    /// Where each tyre's force acts, in the world, m.
     tyre_point: [Vector; 4],
+    /// Each axle seat's vertical velocity at the step before, m/s (its acceleration's
+    /// difference).
     prev_seat_v: [f64; 4],
+    /// The seat point's vertical velocity at the step before, m/s.
     prev_seat_point_v: f64,
     /// The body's and the axles' kinematics as `refresh` read them, for the next step's forces.
     kin: (BodyKin, [BodyKin; 2]),
@@ -778,11 +792,8 @@ mod tests {
             let want = (2.0 * (q.w * q.z + q.x * q.y)).atan2(1.0 - 2.0 * (q.y * q.y + q.z * q.z));
             let want = (want.abs() >= HEADING_TOLERANCE_RAD).then_some(want);
             assert_eq!(yaw_beyond_tolerance(q), want, "yaw {yaw} rad, rotation {q}");
-            if want.is_some() {
-                beyond += 1;
-            } else {
-                within += 1;
-            }
+            beyond += want.is_some() as u32;
+            within += want.is_none() as u32;
         }
         assert!(beyond > 5_000 && within > 5_000, "{beyond} beyond, {within} within");
     }
@@ -834,11 +845,8 @@ mod tests {
                 "ray from {origin:?} over a post at {c:?}, longest cast {max_toi}: \
                  post_top_hit {got:?}, parry {want:?}"
             );
-            if got.is_some() {
-                hits += 1;
-            } else {
-                misses += 1;
-            }
+            hits += got.is_some() as u32;
+            misses += got.is_none() as u32;
         }
         assert!(hits > 2_000 && misses > 2_000, "{hits} hits, {misses} misses");
     }

@@ -225,11 +225,17 @@ pub struct ReferenceModel {
     on_road: Option<ExactStep>,
     /// Which of `xs` is the present state (0 or 1).
     now: usize,
+    /// Time simulated, s.
     t_s: f64,
+    /// The inverse of each coordinate's mass or inertia, 1/kg or 1/(kg m²).
     inv_mass: State,
+    /// Each wheel's static load, N.
     n_static: [f64; 4],
+    /// Each axle seat's vertical acceleration over the last step, m/s².
     seat_accel: [f64; 4],
+    /// Each coordinate's acceleration over the last step, m/s² or rad/s².
     body_accel: State,
+    /// The seat's point (x forward, y left of the centre of mass), m.
     seat_point: [f64; 2],
     /// The road's tyre forces `k_t zeta + c_t zeta'` under the wheels at `t_s` (N).
     road_now: [f64; 4],

@@ -1,4 +1,4 @@
-//! What the integration tests share: running the `honker` binary.
+//! What the integration tests share: running the `honker` binary, comparing figures.
 #![allow(dead_code)]
 
 use std::process::Command;
@@ -54,4 +54,16 @@ rear = "paper-sim"
 pub fn scenario_of(text: &str) -> honker::input::scenario::Scenario {
     let base = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenarios");
     honker::input::scenario::Scenario::parse("route.toml", text, &base).expect("the scenario reads")
+}
+
+/// `got` within a fraction `tol` of `want`; the message names `what`, both values and the gap.
+#[track_caller]
+pub fn assert_within(got: f64, want: f64, tol: f64, what: &str) {
+    let rel = (got - want).abs() / want.abs();
+    assert!(
+        rel < tol,
+        "{what}: {got:.6} against {want:.6} ({:.3} %; at most {:.3} %)",
+        100.0 * rel,
+        100.0 * tol
+    );
 }
