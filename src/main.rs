@@ -60,6 +60,11 @@ enum Command {
         #[arg(long)]
         no_timeseries: bool,
     },
+    /// Bring a real damper: synthetic bench records, a law fitted to bench records, its plots.
+    Damper {
+        #[command(subcommand)]
+        command: DamperCommand,
+    },
     /// Generate a road and write it as CSV, OpenCRG or 16-bit PNG (by the output's extension).
     Terrain(terrain_cmd::TerrainArgs),
     /// Run a sweep file in parallel (`honker sweep FILE --out DIR`), or merge shards
@@ -174,6 +179,67 @@ enum Command {
         /// Write no time series (the summaries, compare.json and the figures only).
         #[arg(long)]
         no_timeseries: bool,
+    },
+}
+
+#[derive(Subcommand)]
+enum DamperCommand {
+    /// Synthetic bench records from a damper file: sinusoidal strokes of every amplitude and
+    /// frequency at every current, CSV `t_s,x_m,current_a,force_n,v_mps`.
+    Bench {
+        /// Damper file, or a shipped damper's name (paper-sim, hardware-like, bingham, ...).
+        damper: String,
+        /// The bench file to write.
+        #[arg(long)]
+        out: PathBuf,
+        /// Currents, A (comma-separated).
+        #[arg(long, value_delimiter = ',', default_value = "0,0.5,1,1.5,2")]
+        currents: Vec<f64>,
+        /// Stroke amplitudes, mm (comma-separated).
+        #[arg(long, value_delimiter = ',', default_value = "10,25")]
+        amplitudes_mm: Vec<f64>,
+        /// Stroke frequencies, Hz (comma-separated).
+        #[arg(long, value_delimiter = ',', default_value = "0.5,1.5,3")]
+        frequencies_hz: Vec<f64>,
+        /// Whole cycles per stroke.
+        #[arg(long, default_value_t = 2)]
+        cycles: usize,
+        /// Sample interval, ms.
+        #[arg(long, default_value_t = 1.0)]
+        dt_ms: f64,
+        /// Force noise, a fraction of each stroke's RMS force (0.01 is 1 %).
+        #[arg(long, default_value_t = 0.0)]
+        noise: f64,
+        /// Seed of the noise.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+    },
+    /// Fit a damper law to bench records (CSV `t_s,x_m,current_a,force_n`, optional `v_mps`);
+    /// write the damper file, and `fit.json` beside it with the force errors.
+    Fit {
+        /// Bench records.
+        bench: PathBuf,
+        /// The law: two-parameter, bingham or map.
+        #[arg(long)]
+        law: String,
+        /// Bench records left out of the fit, to measure the fitted law on.
+        #[arg(long)]
+        hold_out: Option<PathBuf>,
+        /// The damper file to write (a map's CSV goes beside it).
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Draw a damper's force against velocity and displacement per current, over bench records
+    /// when given (PNG and SVG).
+    Plot {
+        /// Damper file, or a shipped damper's name.
+        damper: String,
+        /// Bench records to draw beside the law.
+        #[arg(long)]
+        bench: Option<PathBuf>,
+        /// Output folder.
+        #[arg(long, default_value = "out/damper")]
+        out: PathBuf,
     },
 }
 
@@ -357,6 +423,7 @@ fn dispatch(command: Command) -> Result<(), honker::Error> {
             };
             run(&scenario, &set, &controller, commands.as_deref(), &model, &out, &ts)
         }
+        Command::Damper { command } => damper(command),
         Command::Terrain(args) => terrain_cmd::terrain(&args),
         Command::Sweep { merge: Some(SweepCommand::Merge { dirs, out }), .. } => {
             honker::input::sweep::merge(&dirs, &out)
@@ -393,6 +460,62 @@ fn dispatch(command: Command) -> Result<(), honker::Error> {
                 "wrote {0}/w_bars.png, {0}/w.png, {0}/currents.png and per-controller runs",
                 out.display()
             );
+            Ok(())
+        }
+    }
+}
+
+/// `honker damper`: bench records, a fit, plots.
+fn damper(command: DamperCommand) -> Result<(), honker::Error> {
+    use honker::app::{damper_cmd, damper_fit};
+    match command {
+        DamperCommand::Bench {
+            damper,
+            out,
+            currents,
+            amplitudes_mm,
+            frequencies_hz,
+            cycles,
+            dt_ms,
+            noise,
+            seed,
+        } => {
+            let (_, law) = damper_cmd::load_law(&damper)?;
+            let o = damper_cmd::BenchOptions {
+                currents_a: currents,
+                amplitudes_m: amplitudes_mm.iter().map(|a| a * 1e-3).collect(),
+                frequencies_hz,
+                cycles,
+                dt_s: dt_ms * 1e-3,
+                noise,
+                seed,
+            };
+            let rows = damper_cmd::bench(&law, &o)?;
+            std::fs::write(&out, damper_cmd::bench_csv(&rows))
+                .map_err(|e| honker::Error::Output(format!("{}: {e}", out.display())))?;
+            println!("wrote {} ({} rows)", out.display(), rows.len());
+            Ok(())
+        }
+        DamperCommand::Fit { bench, law, hold_out, out } => {
+            if !damper_fit::FIT_LAWS.contains(&law.as_str()) {
+                return Err(honker::Error::Usage(format!(
+                    "--law: `{law}` is not one of {}",
+                    damper_fit::FIT_LAWS.join(", ")
+                )));
+            }
+            let rows = damper_cmd::read_bench(&bench)?;
+            let held = hold_out.as_deref().map(damper_cmd::read_bench).transpose()?;
+            let report = damper_fit::fit(&rows, &law, held.as_deref(), &out)?;
+            damper_fit::print_report(&report);
+            println!("wrote {} and fit.json beside it", out.display());
+            Ok(())
+        }
+        DamperCommand::Plot { damper, bench, out } => {
+            let (name, law) = damper_cmd::load_law(&damper)?;
+            let rows = bench.as_deref().map(damper_cmd::read_bench).transpose()?;
+            let files = damper_cmd::plot(&law, &name, rows.as_deref(), &out)?;
+            let names: Vec<String> = files.iter().map(|f| f.display().to_string()).collect();
+            println!("wrote {} (and SVG beside each)", names.join(", "));
             Ok(())
         }
     }

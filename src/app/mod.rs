@@ -4,6 +4,8 @@
 pub mod bound;
 pub mod ci;
 pub mod compare;
+pub mod damper_cmd;
+pub mod damper_fit;
 pub mod jobs;
 pub mod paper;
 pub mod plots;

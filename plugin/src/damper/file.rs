@@ -2,7 +2,7 @@
 //!
 //! ```toml
 //! name = "paper-sim"
-//! type = "two-parameter"        # or "bingham", "bouc-wen", "linear"
+//! type = "two-parameter"        # or "bingham", "bouc-wen", "linear", "map"
 //! fail_safe_current_a = 0.0
 //! lag_tau_s = 0.0075
 //! c0_nspm = 200000.0
@@ -16,6 +16,12 @@
 //! Loading checks the file: tabulated currents strictly increasing inside [0, 2] A, coefficients
 //! non-negative and monotone in current (friction magnitudes too), `C0` above every `C`, every
 //! value finite, no unknown key. A bad file is one [`DamperFileError`] naming the file and field.
+//!
+//! A `type = "map"` file names a CSV beside it, `table_csv = "my-damper.csv"` (a path relative to
+//! the damper file's folder), with the header `velocity_mps,current_a,force_n` and one row per
+//! point of a regular grid: every tabulated velocity at every tabulated current, rows in any
+//! order (a scattered set is refused: resample it onto a grid first). See [`ForceMap`] for how it
+//! is interpolated and checked; a bad row is named by its line. A map has no hysteresis.
 
 use std::path::Path;
 
@@ -24,7 +30,8 @@ use serde::Deserialize;
 
 use super::two_parameter::MAX_TABLE_POINTS;
 use super::{
-    AnyDamper, Bingham, BoucWen, BoucWenParams, CurrentTable, LinearDamper, TwoParameterLaw,
+    AnyDamper, Bingham, BoucWen, BoucWenParams, CurrentTable, ForceMap, LinearDamper,
+    TwoParameterLaw,
 };
 use fieldcheck::check::num;
 
@@ -44,7 +51,7 @@ pub struct DamperFile {
 }
 
 /// The damper types a file may name in `type`.
-pub const DAMPER_TYPES: [&str; 4] = ["two-parameter", "bingham", "bouc-wen", "linear"];
+pub const DAMPER_TYPES: [&str; 5] = ["two-parameter", "bingham", "bouc-wen", "linear", "map"];
 
 /// The first pass: which law the file describes.
 #[derive(Deserialize)]
@@ -131,6 +138,91 @@ raw_damper!(
     /// `type = "linear"`: a passive damper.
     RawLinear { c_nspm: f64 }
 );
+
+raw_damper!(
+    /// `type = "map"`: a force map in a CSV beside the file.
+    RawMap { table_csv: String }
+);
+
+/// The header of a force map's CSV.
+pub const MAP_HEADER: &str = "velocity_mps,current_a,force_n";
+
+/// The force map in the CSV `csv` (named by `file` in errors) on its regular grid; every bad row
+/// named by its line.
+pub fn map_from_csv(file: &str, csv: &str, fail_safe_a: f64) -> Result<ForceMap, FieldError> {
+    let line_err = |n: usize, m: String| FieldError::whole(file, format!("line {n}: {m}"));
+    let mut lines = csv.lines().enumerate().filter(|(_, l)| !l.trim().is_empty());
+    match lines.next() {
+        Some((_, h)) if h.trim() == MAP_HEADER => {}
+        Some((n, h)) => {
+            return Err(line_err(
+                n + 1,
+                format!("the header must be `{MAP_HEADER}`, found `{}`", h.trim()),
+            ))
+        }
+        None => return Err(FieldError::whole(file, format!("empty: no header `{MAP_HEADER}`"))),
+    }
+    let mut rows = Vec::new();
+    for (n, line) in lines {
+        let cols: Vec<&str> = line.split(',').map(str::trim).collect();
+        if cols.len() != 3 {
+            return Err(line_err(n + 1, format!("{} fields, want 3 ({MAP_HEADER})", cols.len())));
+        }
+        let mut x = [0.0; 3];
+        for (k, c) in cols.iter().enumerate() {
+            x[k] = match c.parse::<f64>() {
+                Ok(v) if v.is_finite() && v.abs() <= MAX_MAGNITUDE => v,
+                _ => {
+                    let name = MAP_HEADER.split(',').nth(k).unwrap_or_default();
+                    return Err(line_err(
+                        n + 1,
+                        format!("`{name}` is `{c}`, not a finite number of reason"),
+                    ));
+                }
+            };
+        }
+        rows.push((n + 1, x));
+        if rows.len() > super::MAX_MAP_CURRENTS * super::MAX_MAP_VELOCITIES {
+            return Err(line_err(n + 1, "more points than a map holds".into()));
+        }
+    }
+    let axis = |c: usize| {
+        let mut a: Vec<f64> = rows.iter().map(|(_, x)| x[c]).collect();
+        a.sort_by(f64::total_cmp);
+        a.dedup();
+        a
+    };
+    let (v, i) = (axis(0), axis(1));
+    let mut line_of = vec![vec![0usize; v.len()]; i.len()];
+    let mut force = vec![vec![0.0; v.len()]; i.len()];
+    for (n, x) in &rows {
+        let j = v.partition_point(|&a| a < x[0]);
+        let k = i.partition_point(|&a| a < x[1]);
+        if line_of[k][j] != 0 {
+            return Err(line_err(
+                *n,
+                format!(
+                    "velocity_mps {} at current_a {} again (first on line {})",
+                    x[0], x[1], line_of[k][j]
+                ),
+            ));
+        }
+        line_of[k][j] = *n;
+        force[k][j] = x[2];
+    }
+    for (k, row) in line_of.iter().enumerate() {
+        if let Some(j) = row.iter().position(|&n| n == 0) {
+            return Err(FieldError::whole(
+                file,
+                format!("no row for velocity_mps {} at current_a {}: a map is a full grid, every velocity at every current", v[j], i[k]),
+            ));
+        }
+    }
+    ForceMap::new(v, i, force, fail_safe_a).map_err(|e| match e.at {
+        Some((k, j)) => line_err(line_of[k][j], e.message),
+        None => FieldError::whole(file, e.message),
+    })
+}
 
 /// Every number in the file finite and at most [`MAX_MAGNITUDE`]: one check for every law, since
 /// forces (N), coefficients (N s/m, N/m) and Bouc-Wen's shape constants (1/m²) of real dampers
@@ -356,6 +448,14 @@ impl DamperFile {
                 2 => {
                     let raw: RawBoucWen = fieldcheck::from_toml(&file, text)?;
                     (common(raw.common())?, raw.validate(&f)?)
+                }
+                4 => {
+                    let raw: RawMap = fieldcheck::from_toml(&file, text)?;
+                    let c = common(raw.common())?;
+                    let csv_path = path.parent().unwrap_or(Path::new(".")).join(&raw.table_csv);
+                    let csv = fieldcheck::read_text(&csv_path)?;
+                    let map = map_from_csv(&csv_path.display().to_string(), &csv, c.1)?;
+                    (c, AnyDamper::Map(map))
                 }
                 _ => {
                     let raw: RawLinear = fieldcheck::from_toml(&file, text)?;

@@ -10,7 +10,8 @@
 //!   current, with a steep branch `C0` around zero velocity;
 //! - [`Bingham`]: Coulomb friction plus viscous, both linear in current;
 //! - [`BoucWen`]: the modified Bouc-Wen model of Spencer et al. (1997), with internal state;
-//! - [`LinearDamper`]: a passive (stock hydraulic) damper, current ignored.
+//! - [`LinearDamper`]: a passive (stock hydraulic) damper, current ignored;
+//! - [`ForceMap`]: a measured force map over velocity and current (a datasheet's curves).
 //!
 //! [`AnyDamper`] holds any of them and is what data files load into ([`DamperFile`]).
 //! [`FieldLag`] models the coil's magnetic field build-up as a first-order lag on the current.
@@ -20,13 +21,15 @@ mod bouc_wen;
 mod file;
 mod lag;
 mod linear;
+mod map;
 mod two_parameter;
 
 pub use bingham::Bingham;
 pub use bouc_wen::{BoucWen, BoucWenParams};
-pub use file::{DamperFile, DamperFileError, DAMPER_TYPES, SHIPPED};
+pub use file::{map_from_csv, DamperFile, DamperFileError, DAMPER_TYPES, MAP_HEADER, SHIPPED};
 pub use lag::FieldLag;
 pub use linear::LinearDamper;
+pub use map::{ForceMap, MapError, MAX_MAP_CURRENTS, MAX_MAP_VELOCITIES};
 pub use two_parameter::{CurrentTable, TwoParameterLaw, MAX_TABLE_POINTS};
 
 /// Velocities below this magnitude (m/s) are "too small to tell": the inverse characteristic holds
@@ -170,6 +173,8 @@ pub enum AnyDamper {
     BoucWen(BoucWen),
     /// Stock passive damper.
     Linear(LinearDamper),
+    /// A measured force map.
+    Map(ForceMap),
 }
 
 macro_rules! dispatch {
@@ -179,6 +184,7 @@ macro_rules! dispatch {
             AnyDamper::Bingham($d) => $e,
             AnyDamper::BoucWen($d) => $e,
             AnyDamper::Linear($d) => $e,
+            AnyDamper::Map($d) => $e,
         }
     };
 }
