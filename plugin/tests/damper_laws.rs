@@ -56,7 +56,7 @@ fn two_parameter_law_is_continuous_at_the_boundary_velocity() {
 
 #[test]
 fn force_lies_in_the_allowed_set_and_grows_with_current() {
-    for name in ["paper-sim", "hardware-like", "bingham"] {
+    for name in ["paper-sim", "hardware-like", "bingham", "paper-sim-map"] {
         let law = load(name);
         for &v in &velocities() {
             let omega = law.allowed(v);
@@ -84,7 +84,7 @@ fn force_lies_in_the_allowed_set_and_grows_with_current() {
 
 #[test]
 fn memoryless_laws_only_dissipate() {
-    for name in ["paper-sim", "hardware-like", "bingham", "stock"] {
+    for name in ["paper-sim", "hardware-like", "bingham", "stock", "paper-sim-map"] {
         let law = load(name);
         for &v in &velocities() {
             for &i in &currents() {
@@ -181,7 +181,7 @@ fn bouc_wen_cycle_energy_converges_as_the_step_halves() {
 
 #[test]
 fn inverse_round_trips_inside_omega_and_gives_the_nearer_bound_outside() {
-    for name in ["paper-sim", "hardware-like", "bingham"] {
+    for name in ["paper-sim", "hardware-like", "bingham", "paper-sim-map"] {
         let law = load(name);
         for &v in &velocities() {
             if v.abs() < 0.01 {
@@ -335,4 +335,42 @@ fn strip_key(text: &str, key: &str) -> String {
         })
         .collect::<Vec<_>>()
         .join("\n")
+}
+
+/// `paper-sim-map` samples `paper-sim` (linear in velocity and in current): at its nodes it is
+/// its table exactly, and between them and between its currents it is paper-sim's force to
+/// rounding, monotone in velocity and in current.
+#[test]
+fn a_force_map_is_its_table_at_the_nodes_and_the_law_it_samples_between() {
+    let (map, law) = (load("paper-sim-map"), load("paper-sim"));
+    let AnyDamper::Map(m) = &map else { panic!("paper-sim-map is not a map: {map:?}") };
+    let (v, i, f) = m.table();
+    for (k, row) in f.iter().enumerate() {
+        for (j, &x) in row.iter().enumerate() {
+            assert_eq!(map.force(v[j], i[k]), x, "node {} m/s, {} A", v[j], i[k]);
+        }
+    }
+    let mut last_v = f64::NEG_INFINITY;
+    for s in -400..=400 {
+        let vv = s as f64 * 0.0044;
+        let mut last_i = None;
+        for c in 0..=40 {
+            let ii = c as f64 * 0.05;
+            let (got, want) = (map.force(vv, ii), law.force(vv, ii));
+            assert!(
+                (got - want).abs() <= 1e-9 * want.abs().max(1.0),
+                "{vv} m/s, {ii} A: map {got} N, law {want} N"
+            );
+            if let Some(p) = last_i {
+                assert!(
+                    if vv >= 0.0 { got >= p } else { got <= p },
+                    "falls with current at {vv} m/s"
+                );
+            }
+            last_i = Some(got);
+        }
+        let at_1a = map.force(vv, 1.0);
+        assert!(at_1a >= last_v, "falls with velocity at {vv} m/s");
+        last_v = at_1a;
+    }
 }

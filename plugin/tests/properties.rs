@@ -13,7 +13,11 @@ use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
 
 /// The memoryless shipped laws (Bouc-Wen's force depends on its history: its dissipation is
 /// checked per cycle in `damper_laws.rs`).
-const LAWS: [&str; 4] = ["paper-sim", "hardware-like", "bingham", "stock"];
+const LAWS: [&str; 5] = ["paper-sim", "hardware-like", "bingham", "stock", PAPER_SIM_MAP];
+
+/// `paper-sim` as a force map (`type = "map"`).
+const PAPER_SIM_MAP: &str =
+    concat!(env!("CARGO_MANIFEST_DIR"), "/../assets/dampers/paper-sim-map.toml");
 
 fn law(name: &str) -> AnyDamper {
     DamperFile::named_or_file(name).unwrap().law
@@ -80,8 +84,9 @@ fn corner() -> impl Strategy<Value = CornerSensors> {
 #[test]
 fn controllers_stay_in_omega_and_fail_safe_on_bad_readings() {
     let cfg = ControllerConfig::default();
-    let l = law("paper-sim");
-    let dampers = [l.clone(), l.clone(), l.clone(), l.clone()];
+    // the paper's law at the front, the same as a force map at the rear
+    let (l, m) = (law("paper-sim"), law(PAPER_SIM_MAP));
+    let dampers = [l.clone(), l.clone(), m.clone(), m];
     for name in CONTROLLER_NAMES {
         if name == "mpc" {
             continue; // a quadratic program per step: covered by its own tests, too slow here
@@ -111,18 +116,18 @@ fn controllers_stay_in_omega_and_fail_safe_on_bad_readings() {
                 ctrl.borrow_mut().step(&s, &dampers, &mut out);
                 for i in 0..4 {
                     let c = out.corners[i];
-                    let [lo, hi] = l.current_range();
+                    let [lo, hi] = dampers[i].current_range();
                     prop_assert!((lo..=hi).contains(&c.current_a), "{name}: {c:?}");
                     if i == broken {
                         prop_assert!(
-                            c.fault && c.current_a == l.fail_safe_current(),
+                            c.fault && c.current_a == dampers[i].fail_safe_current(),
                             "{name}: corner {i} with a bad reading: {c:?}"
                         );
                     } else {
                         prop_assert!(!c.fault, "{name}: healthy corner {i} faulted: {c:?}");
                         let v = s.corners[i].damper_velocity_mps;
                         prop_assert!(
-                            l.allowed(v).contains(c.force_n),
+                            dampers[i].allowed(v).contains(c.force_n),
                             "{name}: corner {i} force {} N outside Omega at v {v}",
                             c.force_n
                         );
