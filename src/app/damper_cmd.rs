@@ -258,6 +258,16 @@ pub fn force_error(law: &AnyDamper, rows: &[BenchRow]) -> ForceError {
     ForceError { rms_rel, peak_n, per_current }
 }
 
+type Lines = Vec<Vec<(String, Vec<(f64, f64)>)>>;
+
+/// Named point lists, a panel each, as plotters series.
+fn series(groups: &Lines) -> Vec<Vec<Series<'_>>> {
+    groups
+        .iter()
+        .map(|g| g.iter().map(|(l, p)| Series { label: l.clone(), points: p }).collect())
+        .collect()
+}
+
 /// Draw `law`'s force against velocity and against displacement per current, over the records
 /// `bench` when given (else over a 25 mm, 1.5 Hz stroke at the damper's tabulated range), to
 /// `out/force_velocity` and `out/force_displacement` (PNG and SVG).
@@ -287,32 +297,30 @@ pub fn plot(
         }
     };
     let model = forces_along(law, rows);
-    let mut points: Vec<(String, Vec<(f64, f64)>, Vec<(f64, f64)>)> = Vec::new();
+    // one panel per current: the measured records (when given) and the law along them
+    let (mut titles, mut by_v, mut by_x): (Vec<String>, Lines, Lines) = Default::default();
     for i in currents_of(rows) {
         let at: Vec<usize> =
             (0..rows.len()).filter(|&k| (rows[k].current_a - i).abs() < 1e-6).collect();
-        let pick = |x: &dyn Fn(usize) -> f64, y: &dyn Fn(usize) -> f64| {
-            at.iter().map(|&k| (x(k), y(k))).collect()
+        let pick = |x: &dyn Fn(&BenchRow) -> f64, y: &dyn Fn(usize) -> f64| -> Vec<(f64, f64)> {
+            at.iter().map(|&k| (x(&rows[k]), y(k))).collect()
         };
+        let (mut v, mut x) = (Vec::new(), Vec::new());
         if bench.is_some() {
-            let v = pick(&|k| rows[k].v_mps, &|k| rows[k].force_n);
-            let x = pick(&|k| rows[k].x_m * 1e3, &|k| rows[k].force_n);
-            points.push((format!("measured {i} A"), v, x));
+            v.push(("measured".to_string(), pick(&|r| r.v_mps, &|k| rows[k].force_n)));
+            x.push(("measured".to_string(), pick(&|r| r.x_m * 1e3, &|k| rows[k].force_n)));
         }
-        let v = pick(&|k| rows[k].v_mps, &|k| model[k]);
-        let x = pick(&|k| rows[k].x_m * 1e3, &|k| model[k]);
-        points.push((format!("{name} {i} A"), v, x));
+        v.push((name.to_string(), pick(&|r| r.v_mps, &|k| model[k])));
+        x.push((name.to_string(), pick(&|r| r.x_m * 1e3, &|k| model[k])));
+        titles.push(format!("{name} at {i} A"));
+        by_v.push(v);
+        by_x.push(x);
     }
-    let by = |f: fn(&(String, Vec<(f64, f64)>, Vec<(f64, f64)>)) -> &Vec<(f64, f64)>| {
-        points.iter().map(|p| Series { label: p.0.clone(), points: f(p) }).collect::<Vec<_>>()
-    };
     let fv = out.join("force_velocity");
     let fx = out.join("force_displacement");
-    let title = format!("{name}: force against velocity");
-    plots::line_chart(&fv, &title, "damper velocity, m/s", "force, N", &by(|p| &p.1), false)
+    plots::panels(&fv, &titles, "damper velocity, m/s", "force, N", &series(&by_v))
         .map_err(Error::Output)?;
-    let title = format!("{name}: force against displacement");
-    plots::line_chart(&fx, &title, "damper stroke, mm", "force, N", &by(|p| &p.2), false)
+    plots::panels(&fx, &titles, "damper stroke, mm", "force, N", &series(&by_x))
         .map_err(Error::Output)?;
     Ok(vec![fv.with_extension("png"), fx.with_extension("png")])
 }
