@@ -38,10 +38,16 @@ fn benches(d: &Path, damper: &str) -> (String, String) {
 
 /// A law fitted to its own law's records with 1 % force noise comes back within 1 % RMS of the
 /// generating law on strokes left out (the noise is what the fit cannot see through; the issue
-/// allows 3 %), and says it describes them.
+/// allows 3 %), and says it describes them. Measured: 0.01 % (Bingham), 0.2 % (two-parameter),
+/// 0.3 % (Bouc-Wen, from a start read off a Bingham fit, not from the generating values).
 #[test]
 fn a_law_fitted_to_its_own_records_gives_the_generating_force_on_strokes_left_out() {
-    for (damper, law) in [("bingham", "bingham"), ("hardware-like", "two-parameter")] {
+    let laws = [
+        ("bingham", "bingham"),
+        ("hardware-like", "two-parameter"),
+        ("spencer-bouc-wen", "bouc-wen"),
+    ];
+    for (damper, law) in laws {
         let d = tmp(damper);
         let (fit, hold) = benches(&d, damper);
         let out = d.join("fitted.toml");

@@ -6,6 +6,11 @@
 //!   `F = C0 v` on the steep branch around rest; the branches are told apart by the fitted law
 //!   itself, three passes from a first split at a tenth of the largest velocity.
 //! - `bingham`: `F = (fc_a + fc_b I) sgn(v) + (c_a + c_b I) v` over every sample at once.
+//! - `bouc-wen`: Spencer et al.'s modified Bouc-Wen, not linear in its parameters: Levenberg-
+//!   Marquardt (the `levenberg-marquardt` crate) on the force along the records, simulated with
+//!   the law's own integration, from a start read off a Bingham fit of the same records; `A = 1`
+//!   and `n = 2` are held (`A` only scales `z`, which `alpha`, `gamma` and `beta` absorb), the
+//!   gains are per ampere (`volts_per_amp = 1`).
 //! - `map`: per current, the force at 21 velocities evenly spread over the range every current
 //!   reaches, each a local linear fit over the samples within one node spacing.
 //!
@@ -21,7 +26,7 @@ use crate::app::damper_cmd::{currents_of, force_error, BenchRow, ForceError};
 use crate::Error;
 
 /// The laws `fit` identifies.
-pub const FIT_LAWS: [&str; 3] = ["two-parameter", "bingham", "map"];
+pub const FIT_LAWS: [&str; 4] = ["two-parameter", "bingham", "bouc-wen", "map"];
 
 /// A fitted damper: its file's text (and a map's CSV), the values held at a rule's limit.
 pub struct Fitted {
@@ -103,10 +108,10 @@ fn fit_two_parameter(name: &str, rows: &[BenchRow], currents: &[f64]) -> Fitted 
     if c0 <= c_max {
         c0 = 10.0 * c_max.max(1.0);
     }
-    let list = |v: &[f64]| v.iter().map(|x| format!("{x}")).collect::<Vec<_>>().join(", ");
+    let list = |v: &[f64]| v.iter().map(|x| format!("{x:?}")).collect::<Vec<_>>().join(", ");
     let toml = format!(
         "name = \"{name}\"\ntype = \"two-parameter\"\n\
-         description = \"fitted by honker damper fit\"\nc0_nspm = {c0}\n\
+         description = \"fitted by honker damper fit\"\nc0_nspm = {c0:?}\n\
          current_a = [{}]\nt0_rebound_n = [{}]\nc_rebound_nspm = [{}]\n\
          t0_compression_n = [{}]\nc_compression_nspm = [{}]\n",
         list(currents),
@@ -130,8 +135,8 @@ fn hold_non_decreasing_magnitude(col: &mut [f64]) -> usize {
     held
 }
 
-/// `bingham` from every record at once.
-fn fit_bingham(name: &str, rows: &[BenchRow], currents: &[f64]) -> Fitted {
+/// Bingham's `(fc_a N, fc_b N/A, c_a N s/m, c_b N s/m/A)` by least squares over every record.
+pub(crate) fn bingham_coefficients(rows: &[BenchRow]) -> [f64; 4] {
     let (a, b): (Vec<Vec<f64>>, Vec<f64>) = rows
         .iter()
         .filter(|r| r.v_mps.abs() > 1e-4)
@@ -141,12 +146,18 @@ fn fit_bingham(name: &str, rows: &[BenchRow], currents: &[f64]) -> Fitted {
         })
         .collect();
     let x = solve(&a, &b);
+    [x[0], x[1], x[2], x[3]]
+}
+
+/// `bingham` from every record at once.
+fn fit_bingham(name: &str, rows: &[BenchRow], currents: &[f64]) -> Fitted {
+    let x = bingham_coefficients(rows);
     let held = x.iter().filter(|v| **v < 0.0).count();
-    let x: Vec<f64> = x.iter().map(|v| v.max(0.0)).collect();
+    let x = x.map(|v| v.max(0.0));
     let max_i = currents.last().copied().unwrap_or(2.0).max(1e-3);
     let toml = format!(
         "name = \"{name}\"\ntype = \"bingham\"\ndescription = \"fitted by honker damper fit\"\n\
-         fc_a_n = {}\nfc_b_n_per_a = {}\nc_a_nspm = {}\nc_b_nspm_per_a = {}\nmax_current_a = {max_i}\n",
+         fc_a_n = {:?}\nfc_b_n_per_a = {:?}\nc_a_nspm = {:?}\nc_b_nspm_per_a = {:?}\nmax_current_a = {max_i:?}\n",
         x[0], x[1], x[2], x[3]
     );
     Fitted { toml, csv: None, held }
@@ -198,7 +209,7 @@ fn fit_map(name: &str, csv_name: &str, rows: &[BenchRow], currents: &[f64]) -> F
     let mut csv = format!("{MAP_HEADER}\n");
     for (k, &i) in currents.iter().enumerate() {
         for (j, &v) in nodes.iter().enumerate() {
-            csv.push_str(&format!("{v},{i},{}\n", table[k][j]));
+            csv.push_str(&format!("{v:?},{i:?},{:?}\n", table[k][j]));
         }
     }
     let toml = format!(
@@ -260,6 +271,7 @@ pub fn fit(
     let fitted = match law {
         "two-parameter" => fit_two_parameter(&stem, rows, &currents),
         "bingham" => fit_bingham(&stem, rows, &currents),
+        "bouc-wen" => crate::app::damper_bouc_wen::fit(&stem, rows, &currents)?,
         "map" => fit_map(&stem, &csv_name, rows, &currents),
         other => {
             return Err(Error::Usage(format!(

@@ -4,6 +4,7 @@
 pub mod bound;
 pub mod ci;
 pub mod compare;
+pub mod damper_bouc_wen;
 pub mod damper_cmd;
 pub mod damper_fit;
 pub mod jobs;
