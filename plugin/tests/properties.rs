@@ -114,20 +114,20 @@ fn controllers_stay_in_omega_and_fail_safe_on_bad_readings() {
                 }
                 let mut out = out.borrow_mut();
                 ctrl.borrow_mut().step(&s, &dampers, &mut out);
-                for i in 0..4 {
+                for (i, law) in dampers.iter().enumerate() {
                     let c = out.corners[i];
-                    let [lo, hi] = dampers[i].current_range();
+                    let [lo, hi] = law.current_range();
                     prop_assert!((lo..=hi).contains(&c.current_a), "{name}: {c:?}");
                     if i == broken {
                         prop_assert!(
-                            c.fault && c.current_a == dampers[i].fail_safe_current(),
+                            c.fault && c.current_a == law.fail_safe_current(),
                             "{name}: corner {i} with a bad reading: {c:?}"
                         );
                     } else {
                         prop_assert!(!c.fault, "{name}: healthy corner {i} faulted: {c:?}");
                         let v = s.corners[i].damper_velocity_mps;
                         prop_assert!(
-                            dampers[i].allowed(v).contains(c.force_n),
+                            law.allowed(v).contains(c.force_n),
                             "{name}: corner {i} force {} N outside Omega at v {v}",
                             c.force_n
                         );

@@ -153,7 +153,7 @@ fn start(rows: &[BenchRow]) -> DVector<f64> {
 /// Fit the modified Bouc-Wen law to `rows`; its file's text.
 pub fn fit(name: &str, rows: &[BenchRow], currents: &[f64]) -> Result<Fitted, Error> {
     let rms_n = (rows.iter().map(|r| r.force_n.powi(2)).sum::<f64>() / rows.len() as f64).sqrt();
-    if !(rms_n > 0.0) {
+    if rms_n.is_nan() || rms_n <= 0.0 {
         return Err(Error::Usage("the bench records carry no force: nothing to fit".into()));
     }
     let evaluations = AtomicUsize::new(0);
