@@ -119,7 +119,9 @@ impl BoucWen {
     fn z_rate(&self, z: f64, w: f64, dw_dz: f64) -> (f64, f64) {
         let p = &self.params;
         let az = z.abs();
-        let zn1 = az.powf(p.n - 1.0);
+        // (n = 2, Spencer's and the fit's: a power of 1 is the value itself, and `powf` is most
+        // of a step's time)
+        let zn1 = if p.n == 2.0 { az } else { az.powf(p.n - 1.0) };
         let zn = zn1 * az;
         let f = -p.gamma_per_m2 * w.abs() * z * zn1 - p.beta_per_m2 * w * zn + p.a * w;
         let sw = w.signum();
