@@ -103,9 +103,9 @@ fn a_law_fitted_to_another_laws_records_says_so_with_the_files_own_error() {
     );
 }
 
-/// A map fitted to noiseless records of `paper-sim` (linear in velocity) is paper-sim: in a run
-/// on offroad-1 on all four corners it gives paper-sim's mean W, and `clipped-lq` beats passive
-/// with it.
+/// A map of `paper-sim` (linear in velocity) is paper-sim: in a run on offroad-1 on all four
+/// corners it gives paper-sim's mean W, and `clipped-lq` beats passive with it; so does a
+/// two-parameter law fitted to paper-sim's bench records.
 #[test]
 fn a_map_of_paper_sim_runs_as_paper_sim_and_clipped_lq_beats_passive_with_it() {
     let scenario =
@@ -139,6 +139,18 @@ fn a_map_of_paper_sim_runs_as_paper_sim_and_clipped_lq_beats_passive_with_it() {
     assert!(clipped < 0.9 * passive, "clipped-lq {clipped} against passive {passive} with the map");
     let own = w("clipped-lq", "paper-sim");
     assert!((clipped - own).abs() <= 1e-6 * own, "map {clipped}, paper-sim {own}");
+    // a fitted file runs as it is written: paper-sim fitted as a two-parameter law from its
+    // bench records gives paper-sim's W (1e-3: the fit's own error on noiseless records)
+    let (fit, _) = benches(&d, "paper-sim");
+    let fitted = d.join("paper-sim-fitted.toml");
+    ok(&["damper", "fit", &fit, "--law", "two-parameter", "--out", fitted.to_str().unwrap()]);
+    let f = fitted.to_str().unwrap();
+    let (passive_fit, clipped_fit) = (w("passive", f), w("clipped-lq", f));
+    assert!(
+        clipped_fit < 0.9 * passive_fit,
+        "fitted: clipped-lq {clipped_fit}, passive {passive_fit}"
+    );
+    assert!((clipped_fit - own).abs() <= 1e-3 * own, "fitted {clipped_fit}, paper-sim {own}");
 }
 
 /// `damper plot` draws force against velocity and displacement, over bench records when given.

@@ -38,10 +38,12 @@ pub struct Fitted {
     pub held: usize,
 }
 
-/// Least squares `a x = b`.
-fn solve(a: &[Vec<f64>], b: &[f64]) -> Vec<f64> {
-    let (n, m) = (a.len(), a.first().map_or(0, Vec::len));
-    if n < m {
+/// Least squares `a x = b` for `m` unknowns; zeros where the rows cannot tell them (fewer rows
+/// than unknowns, or a number that is not finite).
+fn solve(a: &[Vec<f64>], b: &[f64], m: usize) -> Vec<f64> {
+    let n = a.len();
+    let finite = a.iter().flatten().chain(b).all(|x| x.is_finite());
+    if n < m || m == 0 || !finite {
         return vec![0.0; m];
     }
     let am = DMatrix::from_fn(n, m, |r, c| a[r][c]);
@@ -64,7 +66,7 @@ fn two_parameter_at(rows: &[BenchRow], i: f64) -> [f64; 5] {
                 .filter(|r| sign * r.v_mps > sign * split[side])
                 .map(|r| (vec![1.0, r.v_mps], r.force_n))
                 .unzip();
-            let x = solve(&a, &b);
+            let x = solve(&a, &b, 2);
             p[2 * side] = x[0];
             p[2 * side + 1] = x[1];
         }
@@ -72,7 +74,7 @@ fn two_parameter_at(rows: &[BenchRow], i: f64) -> [f64; 5] {
             .filter(|r| r.v_mps < split[0] && r.v_mps > split[1] && r.v_mps != 0.0)
             .map(|r| (vec![r.v_mps], r.force_n))
             .unzip();
-        p[4] = solve(&a, &b)[0];
+        p[4] = solve(&a, &b, 1)[0];
         // where the branches meet: T0 + C v = C0 v
         for (side, k) in [(0, 0), (1, 2)] {
             let gap = p[4] - p[k + 1];
@@ -145,7 +147,7 @@ pub(crate) fn bingham_coefficients(rows: &[BenchRow]) -> [f64; 4] {
             (vec![s, r.current_a * s, r.v_mps, r.current_a * r.v_mps], r.force_n)
         })
         .collect();
-    let x = solve(&a, &b);
+    let x = solve(&a, &b, 4);
     [x[0], x[1], x[2], x[3]]
 }
 
@@ -189,7 +191,7 @@ fn fit_map(name: &str, csv_name: &str, rows: &[BenchRow], currents: &[f64]) -> F
                     .filter(|r| (r.v_mps - v).abs() <= h && r.v_mps * v > 0.0)
                     .map(|r| (vec![1.0, r.v_mps - v], r.force_n))
                     .unzip();
-                let f = solve(&a, &b)[0];
+                let f = solve(&a, &b, 2)[0];
                 // a damper cannot push: a force against its velocity is held at none
                 if f * v < 0.0 {
                     held += 1;
