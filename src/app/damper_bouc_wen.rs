@@ -150,8 +150,19 @@ fn start(rows: &[BenchRow]) -> DVector<f64> {
     DVector::from_vec(theta)
 }
 
+/// The most bench rows the Bouc-Wen fit takes: it simulates the records some 600 times, about a
+/// minute for this many on two cores.
+pub const MAX_ROWS: usize = 200_000;
+
 /// Fit the modified Bouc-Wen law to `rows`; its file's text.
 pub fn fit(name: &str, rows: &[BenchRow], currents: &[f64]) -> Result<Fitted, Error> {
+    if rows.len() > MAX_ROWS {
+        return Err(Error::Usage(format!(
+            "--law bouc-wen: {} bench rows, at most {MAX_ROWS} (the fit simulates them some 600 \
+             times): fewer strokes, or every other sample",
+            rows.len()
+        )));
+    }
     let rms_n = (rows.iter().map(|r| r.force_n.powi(2)).sum::<f64>() / rows.len() as f64).sqrt();
     if rms_n.is_nan() || rms_n <= 0.0 {
         return Err(Error::Usage("the bench records carry no force: nothing to fit".into()));
