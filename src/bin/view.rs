@@ -1,6 +1,6 @@
 //! `view`: the Honker on its ground, rendered, driven by `MrdPlugin`: the very path a bevy
-//! developer embeds. Two Honkers (by default the stock dampers on the left lane, `wheel-load` on
-//! the right) are spawned from the URDF into one bevy_rapier world, each over its own copy of the
+//! developer embeds. Two Honkers (by default the stock dampers on the left lane, `clipped-lq`,
+//! the controller that beats them on roads, on the right) are spawned from the URDF into one bevy_rapier world, each over its own copy of the
 //! scenario's ground, and a HUD draws W against time and the coil currents of every corner.
 //!
 //!     cargo run --release --features render --bin view -- --scenario assets/scenarios/offroad-1.toml
@@ -36,7 +36,7 @@ struct Args {
     #[arg(long, default_value = "assets/scenarios/offroad-1.toml")]
     scenario: PathBuf,
     /// Controllers of the lanes, left to right.
-    #[arg(long, value_delimiter = ',', default_value = "passive,wheel-load")]
+    #[arg(long, value_delimiter = ',', default_value = "passive,clipped-lq")]
     controllers: Vec<String>,
     /// Write a screenshot after --frames frames, then exit.
     #[arg(long)]
@@ -55,6 +55,10 @@ const LANE_GAP_M: f32 = 8.5;
 const PLOT_SAMPLES: usize = 100;
 const PLOT_W: f32 = 420.0;
 const PLOT_H: f32 = 140.0;
+/// The plot's line width, px.
+const LINE_W: f32 = 2.0;
+/// Each sample's width on the plot, px (a step reaches the next).
+const STEP_W: f32 = PLOT_W / PLOT_SAMPLES as f32 + 0.5;
 
 #[derive(Resource)]
 struct View {
@@ -399,7 +403,8 @@ fn setup_scene(mut commands: Commands) {
 
 #[derive(Component)]
 struct HudText;
-/// A dot of lane `.0`'s W plot, sample `.1`.
+/// A step of lane `.0`'s W plot, sample `.1`: from the sample before to this one, so that the
+/// steps join into one line.
 #[derive(Component)]
 struct Dot(usize, usize);
 /// The W plot's y-axis label at fraction `.0` of the scale.
@@ -443,7 +448,7 @@ fn setup_hud(mut commands: Commands, view: Res<View>) {
         },
         HudText,
     ));
-    // The W plot: a panel with axes, tick labels, a legend and one dotted line per lane.
+    // The W plot: a panel with axes, tick labels, a legend and one line per lane.
     let (x0, y0) = (60.0, 40.0);
     commands.spawn((
         abs_node(x0 - 50.0, y0 - 32.0, PLOT_W + 70.0, PLOT_H + 60.0),
@@ -480,7 +485,7 @@ fn setup_hud(mut commands: Commands, view: Res<View>) {
         commands.spawn((text(name, 13.0), abs_node(lx + 16.0, y0 + PLOT_H + 6.0, 90.0, 16.0)));
         for k in 0..PLOT_SAMPLES {
             commands.spawn((
-                abs_node(x0 + PLOT_W * k as f32 / PLOT_SAMPLES as f32, y0, 4.0, 4.0),
+                abs_node(x0 + PLOT_W * k as f32 / PLOT_SAMPLES as f32, y0, STEP_W, LINE_W),
                 BackgroundColor(c),
                 Visibility::Hidden,
                 Dot(v, k),
@@ -666,13 +671,19 @@ fn hud(
     for (l, mut t) in &mut ylabels {
         t.0 = format!("{:.3}", l.0 * scale);
     }
+    let y = |w: f32| PLOT_H * (w / scale).min(1.0);
     for (d, mut node, mut vis) in &mut dots {
-        match view.history.get(d.0).and_then(|h| {
-            let offset = PLOT_SAMPLES - h.len();
-            d.1.checked_sub(offset).and_then(|k| h.get(k))
-        }) {
+        let at = |k: usize| {
+            let h = view.history.get(d.0)?;
+            k.checked_sub(PLOT_SAMPLES - h.len()).and_then(|k| h.get(k)).copied()
+        };
+        match at(d.1) {
             Some(w) => {
-                node.bottom = Val::Px(40.0 + PLOT_H * (w / scale).min(1.0) - 2.0);
+                // a vertical run from the sample before to this one, then along to the next
+                let before = d.1.checked_sub(1).and_then(at).unwrap_or(w);
+                let (lo, hi) = (y(w).min(y(before)), y(w).max(y(before)));
+                node.bottom = Val::Px(40.0 + lo - LINE_W / 2.0);
+                node.height = Val::Px(hi - lo + LINE_W);
                 *vis = Visibility::Inherited;
             }
             None => *vis = Visibility::Hidden,
