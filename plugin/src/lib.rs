@@ -4,8 +4,10 @@
 //! off-road vehicle equipped with magnetorheological dampers", Advances in Mechanical Engineering
 //! (2018):
 //!
-//! - [`damper`]: damper laws (the paper's two-parameter law, Bingham, modified Bouc-Wen, linear),
-//!   the allowed set Omega(v), the inverse characteristic, the coil field lag, data files;
+//! - [`damper`]: damper laws (the paper's two-parameter law, Bingham, modified Bouc-Wen, linear,
+//!   measured force maps), the allowed set Omega(v), the inverse characteristic, the coil field
+//!   lag, data files;
+//! - [`leaf_spring`]: a multi-leaf spring's interleaf friction (Fancher et al.'s envelopes);
 //! - [`control`]: controllers behind one trait: the paper's wheel-load controller, the
 //!   baselines (passive, soft, firm, skyhook, groundhook, hybrid), and the model-based
 //!   `clipped-lq` (Kalman estimator, the coil lag in the design, rear preview) and `mpc`;
@@ -31,6 +33,7 @@ pub mod control;
 mod error;
 pub use error::Error;
 pub mod damper;
+pub mod leaf_spring;
 pub mod metrics;
 pub mod monitor;
 pub mod origin;
