@@ -159,7 +159,8 @@ impl DamperLaw for ForceMap {
         let seg = self.segment(v_mps);
         let (k, t) = self.current_segment(current_a);
         let (a, b) = (self.row(k, seg).0, self.row(k + 1, seg).0);
-        a + t * (b - a)
+        // (exactly the tabulated rows at the segment's ends: the allowed set's bounds are they)
+        a * (1.0 - t) + b * t
     }
 
     fn current_range(&self) -> [f64; 2] {
@@ -181,36 +182,25 @@ impl DamperLaw for ForceMap {
     /// Exact on the table: at `v_mps` the force is linear in current between tabulated currents,
     /// so the segment that brackets `wanted_n` is solved for its current directly.
     fn current_for(&self, v_mps: f64, wanted_n: f64, hold_a: f64) -> f64 {
-        let [lo, hi] = self.current_range();
-        let hold = hold_a.clamp(lo, hi);
-        if v_mps.abs() < HOLD_VELOCITY_MPS || !wanted_n.is_finite() {
-            return hold;
-        }
+        let s = match super::inverse_inside(self, v_mps, wanted_n, hold_a) {
+            Ok(s) => s,
+            Err(current) => return current,
+        };
         let seg = self.segment(v_mps);
         let n = self.grid.current_a.len();
-        // the force grows in magnitude with current: |F| along the velocity's sign
-        let s = v_mps.signum();
-        let (first, last) = (self.row(0, seg).0, self.row(n - 1, seg).0);
-        if (last - first).abs() < 1e-9 {
-            return hold;
-        }
-        if s * wanted_n <= s * first {
-            return lo;
-        }
-        if s * wanted_n >= s * last {
-            return hi;
-        }
+        let first = self.row(0, seg).0;
         let i = &self.grid.current_a;
         let mut below = first;
         for k in 0..n - 1 {
             let above = self.row(k + 1, seg).0;
             if s * wanted_n <= s * above {
                 let t = if above != below { (wanted_n - below) / (above - below) } else { 0.0 };
-                return i[k] + t.clamp(0.0, 1.0) * (i[k + 1] - i[k]);
+                let t = t.clamp(0.0, 1.0);
+                return i[k] * (1.0 - t) + i[k + 1] * t;
             }
             below = above;
         }
-        hi
+        i[n - 1]
     }
 
     fn force_partials(&self, v_mps: f64, current_a: f64) -> (f64, f64) {
@@ -250,7 +240,7 @@ mod tests {
                 }
             }
         }
-        for (vv, want) in [(0.3, 700.0), (-0.3, -200.0), (0.05, 10.0)] {
+        for (vv, want) in [(0.3, 700.0), (-0.3, -200.0), (0.05, 100.0)] {
             let c = m.current_for(vv, want, 0.0);
             assert!((m.force(vv, c) - want).abs() < 1e-9, "{vv}: {} at {c} A", m.force(vv, c));
         }

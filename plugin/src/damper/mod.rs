@@ -94,25 +94,12 @@ pub trait DamperLaw: Send + Sync {
     ///
     /// The default implementation bisects on the current (the law must be monotone in current).
     fn current_for(&self, v_mps: f64, wanted_n: f64, hold_a: f64) -> f64 {
-        let [lo, hi] = self.current_range();
-        let hold = hold_a.clamp(lo, hi);
-        if v_mps.abs() < HOLD_VELOCITY_MPS || !wanted_n.is_finite() {
-            return hold;
-        }
-        let f_lo = self.force(v_mps, lo);
-        let f_hi = self.force(v_mps, hi);
-        if (f_hi - f_lo).abs() < 1e-9 {
-            return hold;
-        }
-        // Map to an increasing function of current.
-        let s = (f_hi - f_lo).signum();
+        let s = match inverse_inside(self, v_mps, wanted_n, hold_a) {
+            Ok(s) => s,
+            Err(current) => return current,
+        };
         let target = s * wanted_n;
-        if target <= s * f_lo {
-            return lo;
-        }
-        if target >= s * f_hi {
-            return hi;
-        }
+        let [lo, hi] = self.current_range();
         let (mut a, mut b) = (lo, hi);
         for _ in 0..48 {
             let m = 0.5 * (a + b);
@@ -158,6 +145,35 @@ pub trait DamperLaw: Send + Sync {
     fn is_passive(&self) -> bool {
         false
     }
+}
+
+/// Where the inverse characteristic needs no search: `Err(current)` with the held current
+/// (`hold_a` clipped to the range, A) where `|v_mps| < HOLD_VELOCITY_MPS`, the wanted force is not
+/// a number or no current changes the force, and the range's nearer end where `wanted_n` (N) lies
+/// outside Omega(v); else `Ok(s)`, the sign that makes `s F` grow with current.
+pub(crate) fn inverse_inside<L: DamperLaw + ?Sized>(
+    law: &L,
+    v_mps: f64,
+    wanted_n: f64,
+    hold_a: f64,
+) -> Result<f64, f64> {
+    let [lo, hi] = law.current_range();
+    let hold = hold_a.clamp(lo, hi);
+    if v_mps.abs() < HOLD_VELOCITY_MPS || !wanted_n.is_finite() {
+        return Err(hold);
+    }
+    let (f_lo, f_hi) = (law.force(v_mps, lo), law.force(v_mps, hi));
+    if (f_hi - f_lo).abs() < 1e-9 {
+        return Err(hold);
+    }
+    let s = (f_hi - f_lo).signum();
+    if s * wanted_n <= s * f_lo {
+        return Err(lo);
+    }
+    if s * wanted_n >= s * f_hi {
+        return Err(hi);
+    }
+    Ok(s)
 }
 
 /// Any of the shipped damper laws, as loaded from a damper data file.
