@@ -1,6 +1,6 @@
 use std::sync::Arc;
 
-use super::{AllowedSet, DamperLaw, HOLD_VELOCITY_MPS};
+use super::{AllowedSet, DamperLaw};
 
 /// Most currents a [`ForceMap`] tabulates.
 pub const MAX_MAP_CURRENTS: usize = 16;
@@ -215,6 +215,7 @@ impl DamperLaw for ForceMap {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::damper::HOLD_VELOCITY_MPS;
 
     fn map() -> ForceMap {
         let v = vec![-0.5, -0.1, 0.1, 0.5];
