@@ -283,6 +283,13 @@ pub fn fit(
         }
     };
     let dir = out.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    // a fit that breaks its file's rules fails here, before anything is written (a map's file
+    // reads its table from disk: the table is checked on its own)
+    let failed = |e: fieldcheck::FieldError| Error::Failed(format!("the fitted {law} law: {e}"));
+    match &fitted.csv {
+        Some(csv) => drop(mrd::damper::map_from_csv(&csv_name, csv, 0.0).map_err(failed)?),
+        None => drop(DamperFile::parse(out, &fitted.toml).map_err(failed)?),
+    }
     std::fs::create_dir_all(dir).map_err(|e| Error::Output(format!("{}: {e}", dir.display())))?;
     let write = |p: &Path, text: &str| {
         std::fs::write(p, text).map_err(|e| Error::Output(format!("{}: {e}", p.display())))
@@ -324,10 +331,10 @@ pub fn fit(
 /// error, fitted and held out.
 pub fn print_report(r: &FitReport) {
     println!("current A   fit RMS %  fit peak N   hold-out RMS %  hold-out peak N");
-    for (k, (i, rel, peak)) in r.fit.per_current.iter().enumerate() {
-        let hold = r.holdout.as_ref().and_then(|h| {
-            h.per_current.iter().find(|p| (p.0 - i).abs() < 1e-6).or(h.per_current.get(k))
-        });
+    for (i, rel, peak) in &r.fit.per_current {
+        // (a current the held-out records lack shows none)
+        let hold =
+            r.holdout.as_ref().and_then(|h| h.per_current.iter().find(|p| (p.0 - i).abs() < 1e-6));
         let (hr, hp) = hold.map_or(("-".into(), "-".into()), |h| {
             (format!("{:.2}", 100.0 * h.1), format!("{:.1}", h.2))
         });
