@@ -277,7 +277,6 @@ pub fn plot(
     bench: Option<&[BenchRow]>,
     out: &Path,
 ) -> Result<Vec<PathBuf>, Error> {
-    std::fs::create_dir_all(out).map_err(|e| Error::Output(format!("{}: {e}", out.display())))?;
     let own;
     let rows = match bench {
         Some(b) => b,
@@ -296,10 +295,19 @@ pub fn plot(
             &own
         }
     };
+    let currents = currents_of(rows);
+    if currents.len() > mrd::damper::MAX_TABLE_POINTS {
+        return Err(Error::Usage(format!(
+            "--bench: the records hold {} currents; a plot draws at most {} (a panel each)",
+            currents.len(),
+            mrd::damper::MAX_TABLE_POINTS
+        )));
+    }
+    std::fs::create_dir_all(out).map_err(|e| Error::Output(format!("{}: {e}", out.display())))?;
     let model = forces_along(law, rows);
     // one panel per current: the measured records (when given) and the law along them
     let (mut titles, mut by_v, mut by_x): (Vec<String>, Lines, Lines) = Default::default();
-    for i in currents_of(rows) {
+    for i in currents {
         let at: Vec<usize> =
             (0..rows.len()).filter(|&k| (rows[k].current_a - i).abs() < 1e-6).collect();
         let pick = |x: &dyn Fn(&BenchRow) -> f64, y: &dyn Fn(usize) -> f64| -> Vec<(f64, f64)> {
