@@ -219,6 +219,26 @@ fn bad_bench_files_and_maps_are_refused_in_one_line() {
         );
         assert!(!out.exists(), "{tag}: wrote {o}");
     }
+    // a current that changes every row: a panel each would be hundreds of panels
+    let drifting: String = (0..200)
+        .map(|k| {
+            format!("{},{},{},{}\n", k as f64 * 0.01, 0.01 * (k as f64).sin(), k as f64 * 0.01, 1.0)
+        })
+        .collect();
+    let f = d.join("drifting.csv");
+    std::fs::write(&f, format!("{header}{drifting}")).unwrap();
+    let plot_out = d.join("plot");
+    let plot = [
+        "damper",
+        "plot",
+        "bingham",
+        "--bench",
+        f.to_str().unwrap(),
+        "--out",
+        plot_out.to_str().unwrap(),
+    ];
+    expect_one_line_error("drifting", &plot, &["200 currents", "at most 16"]);
+    assert!(!plot_out.exists(), "the plot wrote its folder before refusing");
     let map_toml = d.join("m.toml");
     std::fs::write(&map_toml, "name = \"m\"\ntype = \"map\"\ntable_csv = \"m.csv\"\n").unwrap();
     let scenario = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/scenarios/paper.toml");
