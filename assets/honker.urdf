@@ -21,11 +21,27 @@
         line between them (vertical here).
     <honker:tyre corner joint radius_m rate_npm damping_nspm/>
         the tyre of the wheel on `joint` (its spin joint): free radius (m), vertical rate (N/m) and
-        damping (N s/m); a point contact under the wheel centre that cannot pull.
+        damping (N s/m); a point contact under the wheel centre that cannot pull. Its grip on the
+        ground, each attribute optional: slip_stiffness_n (N per unit slip), cornering_stiffness_nprad
+        (N/rad), mu (on grounds that give none), relaxation_length_m (m), rolling_resistance (-).
+        The law is the brush model with a relaxation length (plugin/src/tyre.rs).
+
+  and one for the vehicle:
+
+    <honker:drive driven steered drive_torque_nm brake_torque_nm brake_front_share max_steer_rad/>
+        the driven and the steered wheels (corner names), drive torque at full throttle and brake
+        torque at full brake (N m at the wheels, all together; the drive split equally, as open
+        differentials split it), the front brakes' share, the largest steering angle (rad). The
+        steered wheels turn by Ackermann's geometry; URDF has no steering joint here, so the
+        steering turns the tyre's frame on the wheel (its force and slip), not the wheel body.
 
   The loader (src/urdf.rs) reads the standard part with urdf-rs and the extension with an XML
   parser on the same file, and checks both against each other (every joint an extension names
   exists, every corner has one spring, one damper and one tyre).
+
+  The drive figures are the Honker 2000's: the 2.4 l diesel's 195 N m through first gear (4.07),
+  the transfer box (1.0) and the axles (4.3) give some 3400 N m at the wheels; rear-wheel drive
+  with the front axle engaged off road; brakes that lock the wheels on dry ground.
 -->
 <robot name="honker2000" xmlns:honker="urn:honker:suspension:1">
   <material name="body_green"><color rgba="0.30 0.36 0.22 1"/></material>
@@ -211,14 +227,15 @@
 
   <honker:leaf_spring corner="FL" joint="front_suspension_heave" rate_npm="52000" seat_y_m="0.515"/>
   <honker:damper corner="FL" joint="front_suspension_heave" file="dampers/paper-sim.toml" stock="dampers/stock.toml" body_mount="1.45 0.515 -0.272" axle_mount="0 0.515 0"/>
-  <honker:tyre corner="FL" joint="wheel_fl_spin" radius_m="0.40" rate_npm="284000" damping_nspm="240"/>
+  <honker:tyre corner="FL" joint="wheel_fl_spin" radius_m="0.40" rate_npm="284000" damping_nspm="240" slip_stiffness_n="100000" cornering_stiffness_nprad="70000" mu="0.9" relaxation_length_m="0.4" rolling_resistance="0.015"/>
   <honker:leaf_spring corner="FR" joint="front_suspension_heave" rate_npm="52000" seat_y_m="-0.515"/>
   <honker:damper corner="FR" joint="front_suspension_heave" file="dampers/paper-sim.toml" stock="dampers/stock.toml" body_mount="1.45 -0.515 -0.272" axle_mount="0 -0.515 0"/>
-  <honker:tyre corner="FR" joint="wheel_fr_spin" radius_m="0.40" rate_npm="284000" damping_nspm="240"/>
+  <honker:tyre corner="FR" joint="wheel_fr_spin" radius_m="0.40" rate_npm="284000" damping_nspm="240" slip_stiffness_n="100000" cornering_stiffness_nprad="70000" mu="0.9" relaxation_length_m="0.4" rolling_resistance="0.015"/>
   <honker:leaf_spring corner="RL" joint="rear_suspension_heave" rate_npm="52000" seat_y_m="0.515"/>
   <honker:damper corner="RL" joint="rear_suspension_heave" file="dampers/paper-sim.toml" stock="dampers/stock.toml" body_mount="-1.45 0.515 -0.272" axle_mount="0 0.515 0"/>
-  <honker:tyre corner="RL" joint="wheel_rl_spin" radius_m="0.40" rate_npm="284000" damping_nspm="240"/>
+  <honker:tyre corner="RL" joint="wheel_rl_spin" radius_m="0.40" rate_npm="284000" damping_nspm="240" slip_stiffness_n="100000" cornering_stiffness_nprad="70000" mu="0.9" relaxation_length_m="0.4" rolling_resistance="0.015"/>
   <honker:leaf_spring corner="RR" joint="rear_suspension_heave" rate_npm="52000" seat_y_m="-0.515"/>
   <honker:damper corner="RR" joint="rear_suspension_heave" file="dampers/paper-sim.toml" stock="dampers/stock.toml" body_mount="-1.45 -0.515 -0.272" axle_mount="0 -0.515 0"/>
-  <honker:tyre corner="RR" joint="wheel_rr_spin" radius_m="0.40" rate_npm="284000" damping_nspm="240"/>
+  <honker:tyre corner="RR" joint="wheel_rr_spin" radius_m="0.40" rate_npm="284000" damping_nspm="240" slip_stiffness_n="100000" cornering_stiffness_nprad="70000" mu="0.9" relaxation_length_m="0.4" rolling_resistance="0.015"/>
+  <honker:drive driven="FL FR RL RR" steered="FL FR" drive_torque_nm="3400" brake_torque_nm="14000" brake_front_share="0.6" max_steer_rad="0.6"/>
 </robot>

@@ -149,6 +149,9 @@ fn car(mut commands: Commands, choice: Res<ControllerChoice>) {
                     radius_m: RADIUS_M,
                     rate_npm: TYRE_NPM,
                     damping_nspm: TYRE_NSPM,
+                    grip: None,
+                    axle: Entity::PLACEHOLDER,
+                    spin_axis: Vec3::Z,
                 },
             ))
             .id();

@@ -16,6 +16,8 @@
 //!   field, a damper without oil), and failures to inject;
 //! - [`suspension`]: one suspension step (sensor model, controller, coil lag, damper law,
 //!   wheel-load estimate), called by every vehicle model and by the plugin;
+//! - [`tyre`]: the tyre in the ground plane (brush model, relaxation length, rolling
+//!   resistance) for vehicles that drive;
 //! - [`urdf`]: vehicles from URDF with the `honker:` suspension extension;
 //! - [`vehicle`]: the 7-DOF vehicle's parameters and linear model (the model-based controllers'
 //!   design model).
@@ -40,6 +42,7 @@ pub mod origin;
 pub mod rigid;
 mod select;
 pub mod suspension;
+pub mod tyre;
 pub mod urdf;
 pub mod vehicle;
 

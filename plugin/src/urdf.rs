@@ -5,10 +5,14 @@
 //! ```text
 //! <honker:leaf_spring corner joint rate_npm seat_y_m/>
 //! <honker:damper corner joint [file] stock body_mount="x y z" axle_mount="x y z"/>
-//! <honker:tyre corner joint radius_m rate_npm damping_nspm/>
+//! <honker:tyre corner joint radius_m rate_npm damping_nspm
+//!     [slip_stiffness_n cornering_stiffness_nprad mu relaxation_length_m rolling_resistance]/>
+//! <honker:drive [driven steered drive_torque_nm brake_torque_nm brake_front_share max_steer_rad]/>
 //! ```
 //!
-//! One of each per corner (FL FR RL RR). `joint` names the axle's heave joint (springs, dampers)
+//! One of each per corner (FL FR RL RR), and at most one `drive` for the vehicle. A tyre's grip
+//! ([`crate::tyre::TyreGrip`]) takes [`TyreGrip::default`]'s value for each attribute left out;
+//! without a `drive` element the vehicle has no drive, brakes or steering. `joint` names the axle's heave joint (springs, dampers)
 //! or the wheel's spin joint (tyres); damper files are relative to the URDF. The links follow from
 //! those joints, whatever their names: the body is the heave joints' parent (one prismatic joint
 //! per axle along z, its limits the rebound and bump stops), each axle is the parent of its two
@@ -20,6 +24,7 @@
 
 use std::path::{Path, PathBuf};
 
+use crate::tyre::{Drivetrain, TyreGrip};
 use crate::vehicle::VehicleParams;
 use fieldcheck::check::num;
 
@@ -111,6 +116,10 @@ pub struct HonkerUrdf {
     pub base_dir: Option<PathBuf>,
     /// The body's link name (the heave joints' parent).
     pub body_link: String,
+    /// Each tyre's grip on the ground, FL FR RL RR.
+    pub grip: [TyreGrip; 4],
+    /// The drive, brakes and steering.
+    pub drive: Drivetrain,
 }
 
 /// A damper element: MR file, stock file, body mount (m), axle mount (m).
@@ -251,7 +260,8 @@ impl HonkerUrdf {
         };
         let (m01, j01) = lump(front_axle, [0, 1]);
         let (m02, j02) = lump(rear_axle, [2, 3]);
-        let (spring, tyre, damper) = (ext.spring, ext.tyre, ext.damper);
+        let (spring, tyre, damper) = (ext.spring, ext.tyre.map(|t| t.0), ext.damper);
+        let grip = ext.tyre.map(|t| t.1);
         let b = spring[0].1.abs();
         if spring.iter().any(|s| (s.1.abs() - b).abs() > 1e-9) {
             return Err(ctx.err(
@@ -300,6 +310,8 @@ impl HonkerUrdf {
             seat_y_m: spring.map(|s| s.1),
             base_dir: None,
             body_link,
+            grip,
+            drive: ext.drive,
         })
     }
 
@@ -331,7 +343,8 @@ struct Extension {
     joint_of: [[String; 2]; 4],
     spring: [(f64, f64); 4],
     damper: [DamperEntry; 4],
-    tyre: [(f64, f64, f64); 4],
+    tyre: [((f64, f64, f64), TyreGrip); 4],
+    drive: Drivetrain,
 }
 
 impl Extension {
@@ -341,11 +354,18 @@ impl Extension {
         let mut joint_of: [[String; 2]; 4] = Default::default();
         let mut spring = [None::<(f64, f64)>; 4];
         let mut damper: [Option<DamperEntry>; 4] = Default::default();
-        let mut tyre = [None::<(f64, f64, f64)>; 4];
+        let mut tyre = [None::<((f64, f64, f64), TyreGrip)>; 4];
+        let mut drive = None;
         let ext =
             root.children().filter(|n| n.is_element() && n.tag_name().namespace() == Some(NS));
         for n in ext {
             let tag = n.tag_name().name();
+            if tag == "drive" {
+                if drive.replace(drive_entry(ctx, n)?).is_some() {
+                    return Err(ctx.err("<honker:drive>", "given twice"));
+                }
+                continue;
+            }
             let corner = n.attribute("corner").unwrap_or("");
             let el = format!("<honker:{tag} corner=\"{corner}\">");
             let i = CORNERS
@@ -368,7 +388,9 @@ impl Extension {
             let taken = match tag {
                 "leaf_spring" => spring[i].replace(leaf_spring(ctx, n, &el)?).is_some(),
                 "damper" => damper[i].replace(damper_entry(ctx, n, &el)?).is_some(),
-                "tyre" => tyre[i].replace(tyre_entry(ctx, n, &el)?).is_some(),
+                "tyre" => {
+                    tyre[i].replace((tyre_entry(ctx, n, &el)?, grip_entry(ctx, n, &el)?)).is_some()
+                }
                 other => {
                     return Err(ctx.err(&el, format!("unknown extension element `honker:{other}`")))
                 }
@@ -395,6 +417,7 @@ impl Extension {
             spring: spring.map(|s| s.expect("checked above")),
             damper: damper.map(|d| d.expect("checked above")),
             tyre: tyre.map(|t| t.expect("checked above")),
+            drive: drive.unwrap_or_default(),
         })
     }
 }
@@ -448,6 +471,63 @@ fn tyre_entry(ctx: &Ctx, n: roxmltree::Node, el: &str) -> Result<(f64, f64, f64)
         return Err(ctx.err(el, format!("radius_m at most 3 m, rate_npm at most {MAX_RATE_NPM:?} N/m, damping_nspm at most 1e7 N s/m (found {r:?}, {k:?}, {c:?})")));
     }
     Ok((r, k, c))
+}
+
+/// A number attribute that may be left out.
+fn attr_opt(ctx: &Ctx, n: roxmltree::Node, el: &str, name: &str) -> Result<Option<f64>, UrdfError> {
+    n.attribute(name).map(|_| attr_num(ctx, n, el, name)).transpose()
+}
+
+/// The grip attributes of `<honker:tyre>`, each defaulting to [`TyreGrip::default`]'s.
+fn grip_entry(ctx: &Ctx, n: roxmltree::Node, el: &str) -> Result<TyreGrip, UrdfError> {
+    let mut g = TyreGrip::default();
+    for (name, slot) in [
+        ("slip_stiffness_n", &mut g.slip_stiffness_n),
+        ("cornering_stiffness_nprad", &mut g.cornering_stiffness_nprad),
+        ("mu", &mut g.mu),
+        ("relaxation_length_m", &mut g.relaxation_length_m),
+        ("rolling_resistance", &mut g.rolling_resistance),
+    ] {
+        if let Some(v) = attr_opt(ctx, n, el, name)? {
+            *slot = v as f32;
+        }
+    }
+    g.check().map_err(|m| ctx.err(el, m))?;
+    Ok(g)
+}
+
+/// `<honker:drive>`: which corners are driven and steered (corner names, space separated), the
+/// drive and brake torques (N m, all wheels together), the front brakes' share and the largest
+/// steering angle (rad).
+fn drive_entry(ctx: &Ctx, n: roxmltree::Node) -> Result<Drivetrain, UrdfError> {
+    let el = "<honker:drive>";
+    let corners = |name: &str| -> Result<[bool; 4], UrdfError> {
+        let mut set = [false; 4];
+        for c in n.attribute(name).unwrap_or("").split_whitespace() {
+            let i = CORNERS.iter().position(|k| *k == c).ok_or_else(|| {
+                ctx.err(el, format!("`{name}`: `{c}` is not a corner (FL, FR, RL, RR)"))
+            })?;
+            set[i] = true;
+        }
+        Ok(set)
+    };
+    let mut d = Drivetrain {
+        driven: corners("driven")?,
+        steered: corners("steered")?,
+        ..Default::default()
+    };
+    for (name, slot) in [
+        ("drive_torque_nm", &mut d.drive_torque_nm),
+        ("brake_torque_nm", &mut d.brake_torque_nm),
+        ("brake_front_share", &mut d.brake_front_share),
+        ("max_steer_rad", &mut d.max_steer_rad),
+    ] {
+        if let Some(v) = attr_opt(ctx, n, el, name)? {
+            *slot = v as f32;
+        }
+    }
+    d.check().map_err(|m| ctx.err(el, m))?;
+    Ok(d)
 }
 
 /// The vehicle's links, found from the extension's joints: the body is the heave joints'

@@ -298,7 +298,8 @@ pub fn populate(
         .with_controller(controller.name().to_string())
         .with_dampers([f.clone(), f.clone(), r.clone(), r.clone()])
         .with_lag_tau_s(if s.lag { s.lag_tau_s as f32 } else { 0.0 })
-        .with_velocity(to_bevy(speed, 0.0, 0.0));
+        .with_velocity(to_bevy(speed, 0.0, 0.0))
+        .with_grip(false);
     let ground_z = z0.iter().sum::<f64>() / 4.0;
     let pose = Transform::from_translation(
         to_bevy(body_x, 0.0, ground_z + spec.static_ride_height_m() as f64) + offset,

@@ -78,7 +78,9 @@ impl Default for MrDamper {
 /// A tyre the plugin models: a ray cast from the wheel centre along the vehicle's down axis
 /// against every collider of the world but the vehicle's own, and a radial spring-damper that
 /// cannot pull (it lifts off). Its load goes to the corner's [`TyreLoad`], and its force to the
-/// wheel body at the contact point. Longitudinal and lateral tyre forces are not modelled.
+/// wheel body at the contact point. With a `grip` it also drives, brakes and steers (see
+/// [`super::drive`]: the forces along the ground from the wheel's slip, the corner's
+/// [`super::WheelDrive`] torques); without one it carries the vertical load only.
 #[derive(Component, Reflect, Clone, Copy, Debug)]
 #[reflect(Component)]
 #[require(TyreLoad)]
@@ -93,6 +95,13 @@ pub struct Tyre {
     pub rate_npm: f32,
     /// Radial damping, N s/m.
     pub damping_nspm: f32,
+    /// Grip on the ground (`None`: vertical load only).
+    pub grip: Option<crate::tyre::TyreGrip>,
+    /// The body the wheel spins on (its axle), which takes the drive's and the brake's reaction.
+    pub axle: Entity,
+    /// The wheel's spin axis in the wheel body's frame (unit; forward rolling is positive about
+    /// it, so it points to the vehicle's left).
+    pub spin_axis: Vec3,
 }
 
 /// A vehicle: its four corners (FL, FR, RL, RR), its weight and its controller.
@@ -150,6 +159,7 @@ pub struct CornerState {
     pub spring_n: f32,
     /// Tyre force and its world contact point (N, m), when the corner has a [`Tyre`].
     pub tyre: Option<(f32, Vec3)>,
+    pub(crate) traction: Option<super::drive::Traction>,
     pub(crate) rest_gap: Option<f32>,
     pub(crate) prev_seat_v: Option<f32>,
 }

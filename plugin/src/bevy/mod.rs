@@ -28,7 +28,10 @@
 //!    along the vehicle's up axis, spring deflection from the static position, seat acceleration
 //!    from the velocity change over the last tick (one tick old, as on a vehicle); a corner with a
 //!    [`SuspensionSpring`] gets its spring force, one with a [`Tyre`] its tyre load (a ray cast
-//!    against the world's colliders, the vehicle's own excluded) in its [`TyreLoad`].
+//!    against the world's colliders, the vehicle's own excluded) in its [`TyreLoad`]; a vehicle
+//!    with a [`VehicleDrive`] turns its [`DriveInput`] (or [`SpeedHold`]) into each corner's
+//!    [`WheelDrive`], and a tyre with a grip its slip into forces along the ground
+//!    ([`drive`]).
 //! 2. [`MrdSet::Control`] runs the one suspension step of the core
 //!    ([`crate::suspension::Suspension`], the same the command line's vehicle models call):
 //!    sensor noise if the vehicle has [`VehicleSensorNoise`], the vehicle's controller
@@ -36,8 +39,9 @@
 //!    [`MrdVehicle::controller`] with [`ControllerOptions`] and [`VehicleModel`] on the first
 //!    tick, which it also controls), the coil lag, the damper law (its hysteresis advanced), the
 //!    wheel-load estimate; it writes [`VehicleTelemetry`] and a [`TelemetryMessage`].
-//! 3. [`MrdSet::Apply`] adds each damper's, spring's and tyre's forces to the bodies'
-//!    `ExternalForce` (inserted if missing).
+//! 3. [`MrdSet::Apply`] adds each damper's, spring's and tyre's forces, and the wheels' drive,
+//!    brake and rolling-resistance torques, to the bodies' `ExternalForce` (inserted if
+//!    missing).
 //!
 //! Damper laws are loaded when the [`MrDamper`] is added; problems are logged through the `log`
 //! facade (bevy's `LogPlugin` shows them) and never stop the app.
@@ -82,6 +86,7 @@ use bevy::prelude::*;
 use bevy_rapier3d::prelude::PhysicsSet;
 
 mod components;
+pub mod drive;
 mod origin;
 pub mod spawn;
 mod systems;
@@ -91,6 +96,10 @@ pub use components::{
     ControllerOptions, CornerState, DamperMonitoring, MrDamper, MrdVehicle, SuspensionCorner,
     SuspensionSpring, Tyre, TyreLoad, VehicleController, VehicleModel, VehicleRuntime,
     VehicleSensorNoise, VehicleTelemetry,
+};
+pub use drive::{
+    drive_wheels, hold_speed, DriveInput, GroundFriction, SpeedHold, TyreGripState, VehicleDrive,
+    WheelDrive,
 };
 pub use origin::{keep_origin_near, FloatingOrigin};
 pub use spawn::{SpawnUrdfVehicle, SpawnedVehicle, UrdfVehicle, URDF_TO_BEVY};
@@ -187,6 +196,12 @@ impl Plugin for MrdPlugin {
         .register_type::<MrdVehicle>()
         .register_type::<VehicleTelemetry>()
         .register_type::<TyreLoad>()
+        .register_type::<DriveInput>()
+        .register_type::<VehicleDrive>()
+        .register_type::<SpeedHold>()
+        .register_type::<GroundFriction>()
+        .register_type::<WheelDrive>()
+        .register_type::<TyreGripState>()
         .add_observer(load_damper)
         .configure_sets(
             s,
@@ -194,7 +209,12 @@ impl Plugin for MrdPlugin {
                 .chain()
                 .before(PhysicsSet::SyncBackend),
         )
-        .add_systems(s, (systems::check_timestep, sense).chain().in_set(MrdSet::Sense))
+        .add_systems(
+            s,
+            (systems::check_timestep, hold_speed, drive_wheels, sense)
+                .chain()
+                .in_set(MrdSet::Sense),
+        )
         .add_systems(s, control.in_set(MrdSet::Control))
         .add_systems(s, (apply, release_orphan_shares).chain().in_set(MrdSet::Apply))
         .add_systems(s, keep_origin_near.after(MrdSet::Last).before(PhysicsSet::SyncBackend));

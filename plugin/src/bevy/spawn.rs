@@ -43,6 +43,7 @@ use bevy_rapier3d::prelude::{
 };
 
 use super::components::*;
+use super::drive::{TyreGripState, VehicleDrive, WheelDrive};
 use super::systems::MrdForceShare;
 use crate::damper::AnyDamper;
 use crate::urdf::{HonkerUrdf, UrdfError};
@@ -61,8 +62,10 @@ pub struct UrdfVehicle {
     pub dampers: Option<[AnyDamper; 4]>,
     /// Coil field lag time constant, s (0: none).
     pub lag_tau_s: f32,
-    /// Initial velocity of every body, m/s, in the world.
+    /// Initial velocity of every body, m/s, in the world (the wheels roll at it).
     pub velocity: Vec3,
+    /// Whether the tyres grip the ground (the URDF's grip and drive; else vertical load only).
+    pub grip: bool,
 }
 
 impl UrdfVehicle {
@@ -74,6 +77,7 @@ impl UrdfVehicle {
             dampers: None,
             lag_tau_s: 0.0075,
             velocity: Vec3::ZERO,
+            grip: true,
         }
     }
 
@@ -108,6 +112,13 @@ impl UrdfVehicle {
     /// With every body moving at this world velocity, m/s.
     pub fn with_velocity(mut self, v: Vec3) -> Self {
         self.velocity = v;
+        self
+    }
+
+    /// With tyres that grip and drive (the default), or that carry the vertical load only
+    /// (`false`: the 7-DOF model's tyres, which neither drive nor steer).
+    pub fn with_grip(mut self, grip: bool) -> Self {
+        self.grip = grip;
         self
     }
 
@@ -456,15 +467,22 @@ fn spawn_bodies(
 ) -> (Vec<Entity>, BTreeMap<String, Entity>) {
     let mut entities = Vec::with_capacity(plan.bodies.len());
     let mut links = BTreeMap::new();
+    let up = world.1 * Vec3::Z;
     for b in &plan.bodies {
         let (t, r) = compose(world, b.pose);
+        // Wheels that grip start rolling at the vehicle's speed.
+        let spin =
+            match v.urdf.tyre_joint.iter().position(|j| joint_child(&v.urdf.robot, j) == b.link) {
+                Some(i) if v.grip => up.cross(v.velocity) / v.urdf.wheel_radius_m[i] as f32,
+                _ => Vec3::ZERO,
+            };
         let e = commands
             .spawn((
                 Name::new(b.link.clone()),
                 RigidBody::Dynamic,
                 Transform::from_translation(t).with_rotation(r),
                 AdditionalMassProperties::MassProperties(b.mass),
-                Velocity::linear(v.velocity),
+                Velocity { linear: v.velocity, angular: spin },
                 ReadMassProperties::default(),
                 ExternalForce::default(),
                 MrdForceShare::default(),
@@ -543,6 +561,16 @@ fn spawn_plan(
             VehicleModel(p),
         ))
         .id();
+    if v.grip {
+        commands.entity(vehicle).insert(VehicleDrive {
+            train: u.drive,
+            wheelbase_m: p.wheelbase_m() as f32,
+            track_m: 2.0 * p.half_track_m as f32,
+        });
+        for c in corners {
+            commands.entity(c).insert((WheelDrive::default(), TyreGripState::default()));
+        }
+    }
     SpawnedVehicle { vehicle, corners, links }
 }
 
@@ -559,6 +587,14 @@ fn corner_bundle(
     let (sprung, sp) = massive_link(plan, &u.robot, &u.suspension_joint[i], true);
     let (unsprung, up) = massive_link(plan, &u.robot, &u.suspension_joint[i], false);
     let (wheel, _) = massive_link(plan, &u.robot, &u.tyre_joint[i], false);
+    let (axle, _) = massive_link(plan, &u.robot, &u.tyre_joint[i], true);
+    let spin_axis = u
+        .robot
+        .joints
+        .iter()
+        .find(|j| j.name == u.tyre_joint[i])
+        .map(|j| Vec3::new(j.axis.xyz.0[0] as f32, j.axis.xyz.0[1] as f32, j.axis.xyz.0[2] as f32))
+        .unwrap_or(Vec3::Y);
     // The spring seats: on the axle at y = seat_y; on the body above it at the body's
     // centre-of-mass height (the 7-DOF model's attachment).
     let unsprung_seat = Vec3::new(0.0, u.seat_y_m[i] as f32, 0.0);
@@ -602,6 +638,9 @@ fn corner_bundle(
             radius_m: u.wheel_radius_m[i] as f32,
             rate_npm: p.tyre_rate_npm[i] as f32,
             damping_nspm: p.tyre_damping_nspm[i] as f32,
+            grip: v.grip.then_some(u.grip[i]),
+            axle: links[&axle],
+            spin_axis,
         },
     )
 }

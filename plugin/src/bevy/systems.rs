@@ -10,6 +10,7 @@ use bevy_rapier3d::prelude::{
 };
 
 use super::components::*;
+use super::drive::{self, GroundFriction, TyreGripState, WheelDrive};
 use super::MrdSettings;
 use crate::control::{try_controller_by_name, ControllerConfig, CornerSensors, Sensors, CORNERS};
 use crate::damper::{AnyDamper, DamperFile};
@@ -103,7 +104,7 @@ pub fn check_timestep(time: Res<Time>, mode: Option<Res<TimestepMode>>, mut done
 
 /// [`super::MrdSet::Sense`]: every corner's sensors from its bodies, its spring's force and its
 /// tyre's load.
-#[allow(clippy::type_complexity)]
+#[allow(clippy::type_complexity, clippy::too_many_arguments)]
 pub fn sense(
     time: Res<Time>,
     vehicles: Query<&MrdVehicle>,
@@ -114,9 +115,13 @@ pub fn sense(
         Option<&SuspensionSpring>,
         Option<&Tyre>,
         Option<&mut TyreLoad>,
+        Option<&WheelDrive>,
+        Option<&mut TyreGripState>,
     )>,
     bodies: BodyQuery,
     parents: Query<&ChildOf>,
+    masses: Query<&ReadMassProperties>,
+    frictions: Query<&GroundFriction>,
     rapier: ReadRapierContext,
 ) {
     let dt = time.delta_secs();
@@ -127,11 +132,12 @@ pub fn sense(
             .corners
             .iter()
             .filter_map(|c| corners.get(*c).ok())
-            .flat_map(|(c, _, _, _, t, _)| [Some(c.sprung), Some(c.unsprung), t.map(|t| t.wheel)])
+            .flat_map(|(c, _, _, _, t, ..)| [Some(c.sprung), Some(c.unsprung), t.map(|t| t.wheel)])
             .flatten()
             .collect();
         for &c in &v.corners {
-            let Ok((corner, damper, mut st, spring, tyre, load)) = corners.get_mut(c) else {
+            let Ok((corner, damper, mut st, spring, tyre, load, ask, grip)) = corners.get_mut(c)
+            else {
                 continue;
             };
             let (Some(ks), Some(ku)) = (kin(&bodies, corner.sprung), kin(&bodies, corner.unsprung))
@@ -165,6 +171,7 @@ pub fn sense(
             };
             st.spring_n = spring.map(|s| s.rate_npm * u - s.preload_n).unwrap_or(0.0);
             st.tyre = None;
+            st.traction = None;
             if let (Some(tyre), Some(ctx)) = (tyre, context.as_ref()) {
                 let Some(kw) = kin(&bodies, tyre.wheel) else {
                     continue;
@@ -172,10 +179,31 @@ pub fn sense(
                 let exclude = |e: Entity| {
                     own.contains(&e) || parents.get(e).is_ok_and(|p| own.contains(&p.parent()))
                 };
-                let (force, point) = tyre_contact(ctx, &bodies, &parents, tyre, &kw, up, &exclude);
-                st.tyre = Some((force, point));
+                let contact = tyre_contact(ctx, &bodies, &parents, tyre, &kw, up, &exclude);
+                st.tyre = Some((contact.load, contact.point));
                 if let Some(mut l) = load {
-                    l.0 = force;
+                    l.0 = contact.load;
+                }
+                if let (Some(_), Some(mut grip)) = (tyre.grip, grip) {
+                    let mu = contact
+                        .hit
+                        .and_then(|h| {
+                            frictions.get(h).ok().or_else(|| {
+                                parents.get(h).ok().and_then(|p| frictions.get(p.parent()).ok())
+                            })
+                        })
+                        .map_or(f32::NAN, |f| f.0);
+                    let ground = (contact.load, contact.normal, contact.v_ground, contact.dist, mu);
+                    st.traction = Some(drive::traction(
+                        tyre,
+                        &kw,
+                        kin(&bodies, tyre.axle).as_ref(),
+                        masses.get(tyre.wheel).ok(),
+                        ask.copied().unwrap_or_default(),
+                        &mut grip,
+                        ground,
+                        dt,
+                    ));
                 }
             }
         }
@@ -213,8 +241,23 @@ impl<F: Fn(Entity) -> bool> GroundCast for World<'_, F> {
     }
 }
 
-/// One tyre's radial force (N) and world contact point (m), the ground found by
-/// [`ground_under`] among the world's colliders.
+/// Where a tyre meets the ground.
+struct Contact {
+    /// Radial force, N.
+    load: f32,
+    /// Contact point, m (the wheel centre when off the ground).
+    point: Vec3,
+    /// The ground's unit normal.
+    normal: Vec3,
+    /// The ground's velocity at the contact, m/s.
+    v_ground: Vec3,
+    /// The ground's distance below the wheel centre, m.
+    dist: f32,
+    /// The collider hit.
+    hit: Option<Entity>,
+}
+
+/// One tyre's contact, the ground found by [`ground_under`] among the world's colliders.
 fn tyre_contact(
     ctx: &bevy_rapier3d::plugin::context::systemparams::RapierContext,
     bodies: &BodyQuery,
@@ -223,12 +266,13 @@ fn tyre_contact(
     wheel: &BodyKin,
     up: Vec3,
     exclude: &impl Fn(Entity) -> bool,
-) -> (f32, Vec3) {
+) -> Contact {
     let (centre, v_centre) = wheel.point_and_velocity(tyre.centre);
     // (the predicate keeps the colliders it returns true for)
     let world = World { ctx, keep: |e: Entity| !exclude(e) };
     let Some((hit, dist, n)) = ground_under(&world, centre, up, tyre.radius_m + 1.0) else {
-        return (0.0, centre);
+        let (normal, v_ground, dist, hit) = (up, Vec3::ZERO, f32::INFINITY, None);
+        return Contact { load: 0.0, point: centre, normal, v_ground, dist, hit };
     };
     let point = centre - up * dist;
     // The ground's velocity at the contact: the hit body's, if it moves.
@@ -243,7 +287,7 @@ fn tyre_contact(
         damping_nspm: tyre.damping_nspm,
     };
     let load = spring.load_n(dist, closing_rate_mps(v_centre, v_ground, n, up));
-    (load, point)
+    Contact { load, point, normal: n, v_ground, dist, hit: Some(hit) }
 }
 
 /// The controller the plugin builds for a vehicle from its name and options.
@@ -519,7 +563,13 @@ pub fn apply(
             }
             if let (Some(tyre), Some((force, point))) = (tyre, st.tyre) {
                 if let Some(kw) = kin(&kinematics, tyre.wheel) {
-                    shares.entry(tyre.wheel).or_default().add_at(up * force, point, kw.com);
+                    let wheel = shares.entry(tyre.wheel).or_default();
+                    wheel.add_at(up * force, point, kw.com);
+                    if let Some(t) = st.traction {
+                        wheel.add_at(t.force, point, kw.com);
+                        wheel.torque += t.wheel_torque;
+                        shares.entry(tyre.axle).or_default().torque += t.axle_torque;
+                    }
                 }
             }
         }
