@@ -125,6 +125,33 @@ fn out_of_range_urdf_numbers_name_the_element() {
         &["<honker:tyre corner=\"FL\">", "rate_npm"],
     );
     cli_error(
+        "negmu",
+        &good.replacen("mu=\"0.9\"", "mu=\"-0.9\"", 1),
+        &["<honker:tyre corner=\"FL\">", "`mu`", "-0.9"],
+    );
+    cli_error(
+        "nanslip",
+        &good.replacen("slip_stiffness_n=\"100000\"", "slip_stiffness_n=\"NaN\"", 1),
+        &["<honker:tyre corner=\"FL\">", "slip_stiffness_n"],
+    );
+    cli_error(
+        "baddrive",
+        &good.replacen("driven=\"FL FR RL RR\"", "driven=\"FL XX\"", 1),
+        &["<honker:drive>", "`driven`", "XX"],
+    );
+    cli_error(
+        "hugesteer",
+        &good.replacen("max_steer_rad=\"0.6\"", "max_steer_rad=\"3\"", 1),
+        &["<honker:drive>", "max_steer_rad", "1.2"],
+    );
+    let drive = good.rfind("<honker:drive").unwrap();
+    let line = &good[drive..drive + good[drive..].find('\n').unwrap()];
+    cli_error(
+        "twodrives",
+        &good.replacen(line, &format!("{line}\n{line}"), 1),
+        &["<honker:drive>", "twice"],
+    );
+    cli_error(
         "limits",
         &good.replacen(
             "<limit lower=\"-0.10\" upper=\"0.08\"",
