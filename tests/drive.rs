@@ -7,6 +7,8 @@
 //! The vehicle: 2550 kg (body 2350, axles 2 x 40, wheels 4 x 30), wheels of 1.6 kg m² spin
 //! inertia on a 0.40 m free radius, 22 mm of static tyre sag (6250 N on 284 kN/m).
 
+mod common;
+
 use bevy::prelude::*;
 use bevy_rapier3d::prelude::*;
 use honker::model::bevy_model::headless_app;
@@ -251,4 +253,111 @@ fn cornering_never_exceeds_mu_g() {
     eprintln!("peak lateral acceleration {peak:.4} m/s², mu g {:.4}", mu * G);
     assert!(peak <= 1.03 * mu * G, "{peak} m/s² beyond mu g = {}", mu * G);
     assert!(peak >= 0.85 * mu * G, "{peak} m/s²: never near mu g = {}", mu * G);
+}
+
+/// The shipped slalom, its road made flat (`gd_n0_m3` = 1e-12), on the bevy model, passive.
+fn flat_slalom() -> honker::model::bevy_model::BevyHonker {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("assets/scenarios/slalom-class-c.toml");
+    let mut table: toml::Table = toml::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    let terrain = table["excitation"]["terrain"].as_table_mut().unwrap();
+    terrain.remove("class");
+    terrain.insert("gd_n0_m3".into(), toml::Value::from(1e-12));
+    let s = honker::input::scenario::Scenario::parse_edited(
+        "slalom-class-c.toml (flat)",
+        &table,
+        path.parent().unwrap(),
+    )
+    .unwrap();
+    let passive = mrd::control::try_controller_by_name("passive", &s.controller).unwrap();
+    honker::model::bevy_model::BevyHonker::new(&s, passive, false).unwrap()
+}
+
+/// Through the slalom on a flat road, the load the turns move from the inner tyres to the
+/// outer ones is the quasi-static lateral load transfer, sum(m_i h_i) a_y / t (Gillespie,
+/// *Fundamentals of Vehicle Dynamics*, ch. 8): 2350 kg at the body's 0.950 m and the axles' 200
+/// kg at the wheel centres' 0.378 m over the 1.63 m track, 1416 kg. Fitted against a_y = V r over
+/// 12 s of cones at 0.22 Hz, below the body's roll mode, whose inertia adds a few per cent
+/// (measured 5 %); 10 %. And the driver keeps the rear axle within 0.3 m of the path (measured
+/// 0.16 m at most).
+#[test]
+fn a_slalom_moves_the_quasi_static_lateral_load_transfer() {
+    let mut run = flat_slalom();
+    let body = run.vehicle.links["body"];
+    run.step_many(6000);
+    let (mut sxy, mut sxx, mut y_min, mut y_max, mut worst) =
+        (0.0f64, 0.0f64, 0.0f32, 0.0f32, 0.0f32);
+    for _ in 0..12_000 {
+        run.step();
+        let w = run.app.world();
+        let v = w.get::<Velocity>(body).unwrap();
+        let a_y = (v.linear.length() * v.angular.y) as f64;
+        let dn = w.get::<mrd::bevy::VehicleTelemetry>(run.vehicle.vehicle).unwrap().dn_n;
+        let transfer = 0.5 * ((dn[1] + dn[3]) - (dn[0] + dn[2]));
+        sxy += a_y * transfer;
+        sxx += a_y * a_y;
+        // The rear axle's centre against the path, in the road's frame.
+        let t = w.get::<Transform>(body).unwrap();
+        let driver = w.get::<honker::model::bevy_model::Driver>(run.vehicle.vehicle).unwrap();
+        let moved = w.resource::<mrd::bevy::FloatingOrigin>().moved_m.as_vec3();
+        let p = t.translation + moved - driver.origin - t.rotation * Vec3::X * 1.45;
+        let (x, y) = (p.x as f64, -p.z as f64);
+        let off = (y - driver.manoeuvre.point_m(x)[1]).abs() as f32;
+        y_min = y_min.min(-p.z);
+        y_max = y_max.max(-p.z);
+        worst = worst.max(off);
+    }
+    let slope = sxy / sxx;
+    let expected = (2350.0 * 0.950 + 200.0 * loaded_radius_m() as f64) / 1.63;
+    eprintln!(
+        "load transfer {slope:.1} N per m/s² (quasi-static {expected:.1}); a_y rms {:.3} m/s²; rear axle y {y_min:.3}..{y_max:.3} m, off the path {worst:.3} m at most",
+        (sxx / 12_000.0).sqrt()
+    );
+    assert!((slope / expected - 1.0).abs() < 0.10, "{slope} N/(m/s²) against {expected}");
+    assert!(worst < 0.3, "the rear axle strays {worst} m from the path ({y_min}..{y_max} m)");
+}
+
+/// The slalom at 29 km/h holds its speed to 2 % with throttle and brake.
+#[test]
+fn the_driver_holds_the_slaloms_speed() {
+    let mut run = flat_slalom();
+    let body = run.vehicle.links["body"];
+    run.step_many(4000);
+    for _ in 0..14 {
+        run.step_many(1000);
+        let v = run.app.world().get::<Velocity>(body).unwrap().linear;
+        assert!((v.length() / 8.0 - 1.0).abs() < 0.02, "{} m/s", v.length());
+    }
+}
+
+/// A manoeuvre the model cannot drive, or one the road cannot hold, is refused in one line
+/// naming the file and key, before anything runs.
+#[test]
+fn bad_manoeuvres_are_refused_naming_the_key() {
+    let slalom = "assets/scenarios/slalom-class-c.toml";
+    let run = |extra: &[&str]| {
+        let mut args =
+            vec!["run", "--scenario", slalom, "--no-timeseries", "--out", "/nonexistent/x"];
+        args.extend_from_slice(extra);
+        args.iter().map(|a| a.to_string()).collect::<Vec<_>>()
+    };
+    for (tag, extra, needles) in [
+        ("reference", vec!["--model", "reference"], vec!["[drive]", "--model bevy"]),
+        (
+            "name",
+            vec!["--model", "bevy", "--set", "drive.manoeuvre=\"zigzag\""],
+            vec!["drive.manoeuvre", "zigzag"],
+        ),
+        (
+            "wide",
+            vec!["--model", "bevy", "--set", "drive.amplitude_m=3.5"],
+            vec!["drive.amplitude_m", "width_m"],
+        ),
+        ("fast", vec!["--model", "bevy", "--set", "drive.speed_mps=90"], vec!["drive.speed_mps"]),
+        ("nan", vec!["--model", "bevy", "--set", "drive.spacing_m=nan"], vec!["drive.spacing_m"]),
+    ] {
+        let args = run(&extra);
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        common::expect_one_line_error(tag, &args, &needles);
+    }
 }

@@ -274,6 +274,12 @@ fn timeseries_file(
 /// parameters on the reference model only, and none on the bevy model (whose suspension step
 /// runs inside the plugin).
 fn check_plant(s: &Scenario, model: &str) -> Result<(), Error> {
+    if s.drive.is_some() && model != "bevy" {
+        return Err(Error::Usage(format!(
+            "{}: `[drive]`: only the bevy model steers and holds a speed (use --model bevy)",
+            s.source
+        )));
+    }
     let d = &s.plant;
     if model == "bevy" && *d != crate::input::scenario::PlantDeparture::default() {
         return Err(Error::Usage(format!(

@@ -34,6 +34,8 @@
 //! inject_corner = "FL"   # and make one fail: "coil" (no field) or "oil" (no force)
 //! inject_kind = "coil"
 //! inject_from_s = 20.0
+//! [drive]                # a manoeuvre on a road, steered (bevy model only; see
+//! manoeuvre = "slalom"   # honker::model::manoeuvre for its keys)
 //! ```
 //!
 //! A road run has `kind = "road"`, `speed_mps` and an `[excitation.terrain]` table (see
@@ -78,6 +80,77 @@ struct ScenarioToml {
     damper_faults: DamperFaultsToml,
     #[serde(default)]
     plant: PlantToml,
+    drive: Option<DriveToml>,
+}
+
+#[derive(Deserialize, Debug, Clone, Default)]
+#[serde(deny_unknown_fields)]
+struct DriveToml {
+    manoeuvre: String,
+    speed_mps: Option<f64>,
+    start_m: Option<f64>,
+    amplitude_m: Option<f64>,
+    spacing_m: Option<f64>,
+    length_m: Option<f64>,
+    radius_m: Option<f64>,
+}
+
+impl DriveToml {
+    /// A manoeuvre on a road, inside the road's heightfield (the path and the half track with
+    /// half a metre to spare), at 0.5 to 40 m/s.
+    fn validate(
+        &self,
+        f: &Fields,
+        excitation: &Excitation,
+        duration_s: f64,
+    ) -> Result<crate::model::manoeuvre::Drive, ScenarioError> {
+        use crate::model::manoeuvre::{Drive, Manoeuvre};
+        let Excitation::Road { speed_mps, terrain } = excitation else {
+            return Err(f.err("", "a manoeuvre needs a road (`excitation.kind = \"road\"`)"));
+        };
+        let speed_mps =
+            f.within("speed_mps", self.speed_mps.unwrap_or(*speed_mps), 0.5, 40.0, "m/s")?;
+        let start_m = f.within("start_m", self.start_m.unwrap_or(20.0), 0.0, 1e6, "m")?;
+        let length = |key: &str, v: Option<f64>, default: f64| {
+            f.within(key, v.unwrap_or(default), 1.0, 1e4, "m")
+        };
+        let amplitude =
+            || f.within("amplitude_m", self.amplitude_m.unwrap_or(1.0), -50.0, 50.0, "m");
+        let i = f.one_of("manoeuvre", "manoeuvre", &self.manoeuvre, &Manoeuvre::NAMES)?;
+        let manoeuvre = match Manoeuvre::NAMES[i] {
+            "straight" => Manoeuvre::Straight,
+            "slalom" => Manoeuvre::Slalom {
+                start_m,
+                amplitude_m: amplitude()?,
+                spacing_m: length("spacing_m", self.spacing_m, 18.0)?,
+            },
+            "lane-change" => Manoeuvre::LaneChange {
+                start_m,
+                amplitude_m: amplitude()?,
+                length_m: length("length_m", self.length_m, 25.0)?,
+            },
+            _ => Manoeuvre::Circle { start_m, radius_m: length("radius_m", self.radius_m, 30.0)? },
+        };
+        let (lateral, _) = manoeuvre.extent_m(speed_mps * duration_s);
+        // Half a track and half a metre beside the path (the Honker's track is 1.63 m).
+        let need = 2.0 * (lateral + 0.815 + 0.5);
+        if terrain.width_m < need {
+            let key = if matches!(manoeuvre, Manoeuvre::Circle { .. }) {
+                "radius_m"
+            } else {
+                "amplitude_m"
+            };
+            return Err(f.err(
+                key,
+                format!(
+                    "the path needs a heightfield {} m wide, but `excitation.terrain.width_m` is {} m",
+                    num((need * 10.0).ceil() / 10.0),
+                    num(terrain.width_m)
+                ),
+            ));
+        }
+        Ok(Drive { manoeuvre, speed_mps })
+    }
 }
 
 #[derive(Deserialize, Debug, Clone, Default)]
@@ -392,6 +465,8 @@ pub struct Scenario {
     /// The command series `--controller replay` plays (`--commands FILE`); none from a
     /// scenario file.
     pub commands: Option<std::sync::Arc<mrd::control::CommandSeries>>,
+    /// A manoeuvre driven with steering and a held speed (`[drive]`; the bevy model only).
+    pub drive: Option<crate::model::manoeuvre::Drive>,
 }
 
 /// The paper's case, embedded so that the main job needs no file.
@@ -580,6 +655,10 @@ impl ScenarioToml {
         lq.noise.velocity_mps = lq.noise.velocity_mps.max(noise.velocity_mps);
         lq.noise.accel_mps2 = lq.noise.accel_mps2.max(noise.accel_mps2);
         lq.seat_m = [seat_x_m, seat_y_m];
+        let drive = match &self.drive {
+            Some(d) => Some(d.validate(&f.table("drive"), &excitation, duration_s)?),
+            None => None,
+        };
         Ok(Scenario {
             source: f.file().to_string(),
             name: self.name.unwrap_or_else(|| {
@@ -605,6 +684,7 @@ impl ScenarioToml {
             damper_monitor,
             injected_failure,
             commands: None,
+            drive,
             plant: self.plant.validate(&f.table("plant"))?,
             // One iteration matches the reference model as well as more (tests/rapier_model.rs);
             // a hundred already makes the rapier step a hundred times dearer.

@@ -49,6 +49,55 @@ pub struct Rig {
     tick: u64,
 }
 
+/// A scenario's driver (`[drive]`): [`crate::model::manoeuvre::steering_rad`] along the manoeuvre's path, on the vehicle
+/// entity beside its [`mrd::bevy::SpeedHold`].
+#[derive(Component)]
+pub struct Driver {
+    /// The path, from the vehicle's start.
+    pub manoeuvre: crate::model::manoeuvre::Manoeuvre,
+    /// The vehicle's body.
+    pub body: Entity,
+    /// Where the path's origin is in bevy's world as spawned, m (the rear axle's centre at the
+    /// start).
+    pub origin: Vec3,
+    /// The body's centre of mass ahead of the rear axle, m.
+    pub rear_axle_offset_m: f64,
+    /// Wheelbase, m.
+    pub wheelbase_m: f64,
+}
+
+/// Steer each [`Driver`]'s vehicle along its path.
+fn steer(
+    drivers: Query<(&Driver, &mut mrd::bevy::DriveInput)>,
+    bodies: Query<(&Transform, &Velocity)>,
+    origin: Option<Res<mrd::bevy::FloatingOrigin>>,
+) {
+    let moved = origin.map_or(Vec3::ZERO, |o| o.moved_m.as_vec3());
+    for (d, mut input) in drivers {
+        let Ok((t, v)) = bodies.get(d.body) else {
+            continue;
+        };
+        // The road's frame: URDF axes from the path's origin.
+        let to_road = URDF_TO_BEVY.inverse();
+        let heading = to_road * (t.rotation * Vec3::X);
+        let h = [heading.x as f64, heading.y as f64];
+        let n = h[0].hypot(h[1]).max(1e-9);
+        let body = to_road * (t.translation + moved - d.origin);
+        let rear = [
+            body.x as f64 - d.rear_axle_offset_m * h[0] / n,
+            body.y as f64 - d.rear_axle_offset_m * h[1] / n,
+        ];
+        let speed = v.linear.length() as f64;
+        input.steering_rad = crate::model::manoeuvre::steering_rad(
+            &d.manoeuvre,
+            rear,
+            h[1].atan2(h[0]),
+            speed,
+            d.wheelbase_m,
+        ) as f32;
+    }
+}
+
 /// Send each post to the road height at the end of this tick's step.
 fn move_posts(mut rigs: Query<&mut Rig>, mut posts: Query<&mut Transform>) {
     for mut rig in &mut rigs {
@@ -159,7 +208,7 @@ pub struct BevyModelPlugin;
 
 impl Plugin for BevyModelPlugin {
     fn build(&self, app: &mut App) {
-        app.add_systems(FixedUpdate, move_posts.in_set(MrdSet::First))
+        app.add_systems(FixedUpdate, (move_posts, steer).in_set(MrdSet::First))
             .add_systems(FixedUpdate, record.in_set(MrdSet::Last));
     }
 }
@@ -298,8 +347,8 @@ pub fn populate(
         .with_controller(controller.name().to_string())
         .with_dampers([f.clone(), f.clone(), r.clone(), r.clone()])
         .with_lag_tau_s(if s.lag { s.lag_tau_s as f32 } else { 0.0 })
-        .with_velocity(to_bevy(speed, 0.0, 0.0))
-        .with_grip(false);
+        .with_velocity(to_bevy(s.drive.map_or(speed, |d| d.speed_mps), 0.0, 0.0))
+        .with_grip(s.drive.is_some());
     let ground_z = z0.iter().sum::<f64>() / 4.0;
     let pose = Transform::from_translation(
         to_bevy(body_x, 0.0, ground_z + spec.static_ride_height_m() as f64) + offset,
@@ -336,6 +385,18 @@ pub fn populate(
     ));
     if let Some(posts) = posts {
         e.insert(Rig { road, params: p, posts, xy, offset, dt, tick: 0 });
+    }
+    if let Some(d) = s.drive {
+        e.insert((
+            mrd::bevy::SpeedHold::new(d.speed_mps as f32),
+            Driver {
+                manoeuvre: d.manoeuvre,
+                body,
+                origin: to_bevy(start, 0.0, ground_z) + offset,
+                rear_axle_offset_m: p.rear_axle_offset_m,
+                wheelbase_m: p.wheelbase_m(),
+            },
+        ));
     }
     Ok(Lane { vehicle, posts, terrain })
 }

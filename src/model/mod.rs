@@ -3,6 +3,7 @@
 //! the road a scenario drives on.
 
 pub mod bevy_model;
+pub mod manoeuvre;
 pub mod params;
 pub mod plant;
 pub mod rapier_model;
@@ -36,7 +37,10 @@ pub fn road_and_ground(
         Excitation::Road { speed_mps, terrain } => {
             let profile = profile_of(terrain)
                 .map_err(|e| Error::Terrain(format!("{}: excitation.terrain.{e}", s.source)))?;
-            let driven = speed_mps * s.duration_s + p.wheelbase_m();
+            let travel = speed_mps * s.duration_s;
+            let reach =
+                s.drive.map_or(travel, |d| d.manoeuvre.extent_m(d.speed_mps * s.duration_s).1);
+            let driven = reach + p.wheelbase_m();
             let end = profile.x0_m + profile.length_m();
             if driven > end {
                 return Err(Error::Terrain(format!(
