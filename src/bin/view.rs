@@ -9,6 +9,12 @@
 //! Keys: Space pause, R reset, C next controller on the right lane, +/- speed, P next off-road
 //! preset, arrows orbit the chase camera, PageUp/PageDown zoom.
 //!
+//! With `--drive` you drive (a road scenario): Up throttle, Down brake, Left and Right steer, the
+//! camera behind the first lane's Honker. Every lane gets the same inputs, on its own copy of the
+//! road (made 24 m wide), so the controllers are compared on one drive.
+//!
+//!     cargo run --release --features render --bin view -- --drive --scenario assets/scenarios/class-c-60kmh.toml
+//!
 //! With `--screenshot` or `--record` the program exits after the frames and then builds the same
 //! world headless (no renderer), steps it as many physics steps, and checks that every lane's
 //! mean W is the same to the last bit (exit code 3 if not).
@@ -47,10 +53,18 @@ struct Args {
     /// Write every frame to DIR/frame_NNNNN.png.
     #[arg(long)]
     record: Option<PathBuf>,
+    /// Drive with the keyboard (arrows), tyres that grip and steer, a chase camera.
+    #[arg(long)]
+    drive: bool,
 }
 
 /// Lateral distance between the lanes, m (the terrain strip is 8 m wide).
 const LANE_GAP_M: f32 = 8.5;
+/// The road's width when driving, m (the lanes are this and half a metre apart).
+const DRIVE_WIDTH_M: f64 = 24.0;
+/// The steering angle the arrows reach (rad) and how fast (rad/s).
+const STEER_MAX_RAD: f32 = 0.45;
+const STEER_RATE_RADPS: f32 = 0.8;
 /// Samples of the W plot, one every 100 ms: the last 10 s.
 const PLOT_SAMPLES: usize = 100;
 const PLOT_W: f32 = 420.0;
@@ -71,6 +85,10 @@ struct View {
     next_sample_tick: u64,
     frames: u32,
     rebuild: bool,
+    /// Lateral distance between the lanes, m.
+    gap_m: f32,
+    /// The driver's steering angle, rad (with `--drive`).
+    steer_rad: f32,
 }
 
 /// What the rendered run measured per lane (physics steps, mean W over them), handed from the
@@ -85,7 +103,8 @@ fn die(e: impl std::fmt::Display) -> ! {
 fn main() {
     sigpipe::reset();
     let args = Args::parse();
-    let scenario = Scenario::load(&args.scenario).unwrap_or_else(|e| die(e));
+    let mut scenario = Scenario::load(&args.scenario).unwrap_or_else(|e| die(e));
+    let gap_m = if args.drive { take_the_road(&mut scenario) } else { LANE_GAP_M };
     let urdf = HonkerUrdf::for_scenario(scenario.urdf.as_ref()).unwrap_or_else(|e| die(e));
     for c in &args.controllers {
         honker::app::jobs::make_controller(c, &scenario, &urdf.params)
@@ -122,24 +141,26 @@ fn main() {
             next_sample_tick: 0,
             frames: 0,
             rebuild: true,
+            gap_m,
+            steer_rad: 0.0,
         })
         .add_systems(Startup, (setup_scene, setup_hud))
         .add_systems(
             Update,
-            (populate_lanes, keys, sample, follow_posts, camera, hud, capture).chain(),
+            (populate_lanes, keys, drive_keys, sample, follow_posts, camera, hud, capture).chain(),
         );
     let check = {
         let v = app.world().resource::<View>();
         v.args.screenshot.is_some() || v.args.record.is_some()
     };
-    let (s, urdf, names) = {
+    let (s, urdf, names, gap) = {
         let v = app.world().resource::<View>();
-        (v.scenario.clone(), v.urdf.clone(), v.names.clone())
+        (v.scenario.clone(), v.urdf.clone(), v.names.clone(), v.gap_m)
     };
     app.run();
     if check {
         let rendered = RENDERED.lock().map(|r| r.clone()).unwrap_or_default();
-        if !same_headless(&s, &urdf, &names, &rendered) {
+        if !same_headless(&s, &urdf, &names, gap, &rendered) {
             eprintln!("error: the rendered run's W differs from the headless run's");
             std::process::exit(3);
         }
@@ -148,11 +169,18 @@ fn main() {
 
 /// Rendering must not change the physics: the same world without the renderer, the same number
 /// of physics steps, the same mean W to the last bit.
-fn same_headless(s: &Scenario, u: &HonkerUrdf, names: &[String], rendered: &[(u64, f64)]) -> bool {
+fn same_headless(
+    s: &Scenario,
+    u: &HonkerUrdf,
+    names: &[String],
+    gap_m: f32,
+    rendered: &[(u64, f64)],
+) -> bool {
     let mut app =
         bevy_model::headless_app(s.dt_s, u.params.gravity_mps2, s.rapier_solver_iterations);
-    let lanes = bevy_model::populate_lanes(app.world_mut(), s, names, LANE_GAP_M)
-        .unwrap_or_else(|e| die(e));
+    let lanes =
+        bevy_model::populate_lanes(app.world_mut(), s, names, gap_m).unwrap_or_else(|e| die(e));
+    hand_over(app.world_mut(), &lanes);
     let steps = rendered.first().map(|r| r.0).unwrap_or(0);
     for _ in 0..steps {
         app.update();
@@ -170,6 +198,58 @@ fn same_headless(s: &Scenario, u: &HonkerUrdf, names: &[String], rendered: &[(u6
         same &= n == r.ticks() && w.to_bits() == r.mean_w_all().to_bits();
     }
     same
+}
+
+/// Make the scenario one to drive on: tyres that grip and steer (a straight `[drive]` at the
+/// road's speed, whose driver [`hand_over`] then removes), on a road 24 m wide; the lanes' gap,
+/// m.
+fn take_the_road(s: &mut Scenario) -> f32 {
+    let Excitation::Road { speed_mps, terrain } = &mut s.excitation else {
+        die("--drive: the scenario is a rig, not a road (`excitation.kind = \"road\"`)");
+    };
+    terrain.width_m = terrain.width_m.max(DRIVE_WIDTH_M);
+    s.drive = Some(honker::model::manoeuvre::Drive {
+        manoeuvre: honker::model::manoeuvre::Manoeuvre::Straight,
+        speed_mps: *speed_mps,
+    });
+    terrain.width_m as f32 + 0.5
+}
+
+/// The lanes' vehicles from the scripted driver to the keyboard's: no path, no held speed.
+fn hand_over(world: &mut World, lanes: &[Lane]) {
+    for lane in lanes {
+        world
+            .entity_mut(lane.vehicle.vehicle)
+            .remove::<(bevy_model::Driver, mrd::bevy::SpeedHold)>();
+    }
+}
+
+/// `--drive`: the arrows' throttle, brake and steering to every lane's vehicle.
+fn drive_keys(
+    keys: Res<ButtonInput<KeyCode>>,
+    time: Res<Time>,
+    mut view: ResMut<View>,
+    mut inputs: Query<&mut mrd::bevy::DriveInput>,
+) {
+    if !view.args.drive {
+        return;
+    }
+    let key = |k| keys.pressed(k) as i32 as f32;
+    let turn = key(KeyCode::ArrowLeft) - key(KeyCode::ArrowRight);
+    let step = STEER_RATE_RADPS * time.delta_secs();
+    // The wheel turns at a steady rate, and returns when let go.
+    let target = turn * STEER_MAX_RAD;
+    view.steer_rad += (target - view.steer_rad).clamp(-step, step);
+    let input = mrd::bevy::DriveInput {
+        throttle: key(KeyCode::ArrowUp),
+        brake: key(KeyCode::ArrowDown),
+        steering_rad: view.steer_rad,
+    };
+    for lane in &view.lanes {
+        if let Ok(mut d) = inputs.get_mut(lane.vehicle.vehicle) {
+            *d = input;
+        }
+    }
 }
 
 /// Everything a lane spawned, for a reset.
@@ -222,10 +302,11 @@ fn populate_lanes(world: &mut World) {
         let v = world.resource::<View>();
         (v.scenario.clone(), v.urdf.clone(), v.names.clone())
     };
-    let lanes =
-        bevy_model::populate_lanes(world, &s, &names, LANE_GAP_M).unwrap_or_else(|e| die(e));
+    let gap = world.resource::<View>().gap_m;
+    let lanes = bevy_model::populate_lanes(world, &s, &names, gap).unwrap_or_else(|e| die(e));
+    hand_over(world, &lanes);
     for (k, lane) in lanes.iter().enumerate() {
-        spawn_visuals(world, &u, &s, lane, Vec3::Z * k as f32 * LANE_GAP_M);
+        spawn_visuals(world, &u, &s, lane, Vec3::Z * k as f32 * gap);
     }
     let mut v = world.resource_mut::<View>();
     v.history = vec![Vec::new(); lanes.len()];
@@ -552,6 +633,23 @@ fn camera(
     let Ok((mut c, mut t)) = cam.single_mut() else {
         return;
     };
+    let first_body = view
+        .lanes
+        .first()
+        .and_then(|l| l.vehicle.links.get(&view.urdf.body_link))
+        .and_then(|b| bodies.get(*b).ok());
+    if view.args.drive {
+        // Behind the first lane's Honker, along its heading on the ground.
+        let Some(body) = first_body else {
+            return;
+        };
+        let heading = (body.rotation * Vec3::X).reject_from(Vec3::Y).normalize_or(Vec3::X);
+        let dir = -heading * c.pitch.cos() + Vec3::Y * c.pitch.sin();
+        let target = body.translation;
+        *t = Transform::from_translation(target + dir * c.distance.min(12.0))
+            .looking_at(target, Vec3::Y);
+        return;
+    }
     if keys.pressed(KeyCode::ArrowLeft) {
         c.yaw -= 0.03;
     }
@@ -570,16 +668,11 @@ fn camera(
     if keys.pressed(KeyCode::PageDown) {
         c.distance = (c.distance * 1.02).min(80.0);
     }
-    let Some(body) = view
-        .lanes
-        .first()
-        .and_then(|l| l.vehicle.links.get(&view.urdf.body_link))
-        .and_then(|b| bodies.get(*b).ok())
-    else {
+    let Some(body) = first_body else {
         return;
     };
     let n = view.lanes.len() as f32;
-    let target = body.translation + Vec3::Z * 0.5 * (n - 1.0) * LANE_GAP_M;
+    let target = body.translation + Vec3::Z * 0.5 * (n - 1.0) * view.gap_m;
     let dir = Vec3::new(-c.yaw.cos() * c.pitch.cos(), c.pitch.sin(), c.yaw.sin() * c.pitch.cos());
     *t = Transform::from_translation(target + dir * c.distance).looking_at(target, Vec3::Y);
 }
@@ -629,8 +722,15 @@ fn hud(
     mut ylabels: Query<(&YLabel, &mut Text), Without<HudText>>,
     mut dots: Query<(&Dot, &mut Node, &mut Visibility), Without<Bar>>,
     mut bars: Query<(&Bar, &mut Node), Without<Dot>>,
+    velocities: Query<&bevy_rapier3d::prelude::Velocity>,
 ) {
     let s = &view.scenario;
+    let speed_kmh = view
+        .lanes
+        .first()
+        .and_then(|l| l.vehicle.links.get(&view.urdf.body_link))
+        .and_then(|b| velocities.get(*b).ok())
+        .map_or(0.0, |v| 3.6 * v.linear.length());
     let mut line = format!(
         "{}   t = {:.2} s   speed x{:.2}{}\n",
         s.name,
@@ -639,6 +739,10 @@ fn hud(
         if time.is_paused() { "   PAUSED" } else { "" }
     );
     line += &match &s.excitation {
+        Excitation::Road { .. } if view.args.drive => format!(
+            "{speed_kmh:.1} km/h, steering {:+.2} rad (Up throttle, Down brake, Left/Right)\n",
+            view.steer_rad
+        ),
         Excitation::Road { speed_mps, .. } => format!("{:.1} km/h on the road\n", speed_mps * 3.6),
         Excitation::Sine { frequency_hz, .. } => format!("four-post rig at {frequency_hz} Hz\n"),
     };
