@@ -713,7 +713,7 @@ fn keys(keys: Res<ButtonInput<KeyCode>>, mut view: ResMut<View>, mut time: ResMu
     }
 }
 
-#[allow(clippy::type_complexity)]
+#[allow(clippy::type_complexity, clippy::too_many_arguments)]
 fn hud(
     view: Res<View>,
     time: Res<Time<Virtual>>,
