@@ -11,9 +11,12 @@
   What URDF cannot say is in the `honker:` namespace (urn:honker:suspension:1), one element per
   corner (FL, FR, RL, RR):
 
-    <honker:leaf_spring corner joint rate_npm seat_y_m/>
+    <honker:leaf_spring corner joint rate_npm seat_y_m [friction_n friction_decay_m]/>
         a leaf spring between body and axle acting vertically at the seat y = seat_y_m (m, in the
-        axle frame), rate in N/m; `joint` names the axle's heave joint.
+        axle frame), rate in N/m; `joint` names the axle's heave joint. A multi-leaf spring's
+        interleaf friction, optional: the friction force (N) and the deflection over which it
+        builds up (m) of Fancher et al.'s model (docs/MODEL.md §10); without them the spring is
+        linear, as here.
     <honker:damper corner joint file stock body_mount axle_mount/>
         the corner's damper: `file` is its MR damper data file (omit it for a corner that keeps its
         stock damper), `stock` the stock damper's file (both relative to this file); mounts are

@@ -141,6 +141,8 @@ fn car(mut commands: Commands, choice: Res<ControllerChoice>) {
                     rate_npm: SPRING_NPM,
                     preload_n: BODY_KG * G / 4.0,
                     static_gap_m: Some(body_y - wheel_y),
+                    friction_n: 0.0,
+                    friction_decay_m: 0.0,
                 },
                 MrDamper { sprung_mount: Vec3::new(x, -0.3, z), ..default() },
                 Tyre {

@@ -293,3 +293,34 @@ fn many_steps_at_once_are_all_taken() {
     );
     assert_eq!(m.steps(), 10_000);
 }
+
+/// With interleaf friction in the leaf springs (400 N over 5 mm, `mrd::leaf_spring`, through the
+/// one suspension step), the rapier and bevy Honkers agree with the reference model as they do
+/// without it: 30 s of offroad-1, measured 0.11-0.12 % passive and 0.05 % wheel-load (without
+/// friction: 0.11 % passive on the bevy path); held at about three times that. The friction changes W itself by more than that
+/// (passive 0.0630 to 0.0644), so the agreement is not the linear spring's.
+#[test]
+fn the_three_models_agree_with_leaf_spring_friction() {
+    let mut s = scenario("offroad-1.toml");
+    s.duration_s = 30.0;
+    let mut rough = s.clone();
+    rough.leaf_friction = Some((400.0, 0.005));
+    for c in ["passive", "wheel-load"] {
+        let linear = run(&s, c, "reference", None);
+        let reference = run(&rough, c, "reference", None);
+        for model in ["rapier", "bevy"] {
+            let tolerance = 0.0035;
+            let w = run(&rough, c, model, None);
+            let gap = (w / reference - 1.0).abs();
+            eprintln!(
+                "{c}: {model} {w:.6}, reference {reference:.6} ({:.3} %); linear {linear:.6}",
+                100.0 * gap
+            );
+            assert!(gap < tolerance, "{c}: {model} {w:.5} against reference {reference:.5}");
+        }
+        assert!(
+            (reference / linear - 1.0).abs() > 0.005,
+            "{c}: friction changed nothing: {reference} {linear}"
+        );
+    }
+}

@@ -52,6 +52,10 @@ fn bad_scenarios_get_one_line_errors_naming_file_and_key() {
     let damper = ["`dampers.front`", "nope.toml"];
     edited("damper.toml", "front = \"paper-sim\"", "front = \"nope.toml\"", &damper);
     edited("kind.toml", "kind = \"sine\"", "kind = \"earthquake\"", &["`excitation.kind`"]);
+    let friction = "[vehicle]\nleaf_friction_n = 400.0\n[excitation]";
+    edited("halffriction.toml", "[excitation]", friction, &["`vehicle.leaf_friction_decay_m`"]);
+    let friction = "[vehicle]\nleaf_friction_n = -1.0\nleaf_friction_decay_m = 0.005\n[excitation]";
+    edited("negfriction.toml", "[excitation]", friction, &["`vehicle.leaf_friction_n`"]);
     expect_error(&d, "syntax.toml", "duration_s = = 3", &[], &["syntax.toml", "line 1"]);
     let out = honker().args(["run", "--scenario", "/no/such/scenario.toml"]).output().unwrap();
     assert!(!out.status.success());

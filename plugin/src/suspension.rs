@@ -126,6 +126,18 @@ pub struct StepOutput {
     /// A damper failure the monitor has declared per corner (that corner then sits at its
     /// fail-safe current and counts as faulted).
     pub damper_failure: [Option<DamperFailure>; CORNERS],
+    /// The leaf springs' interleaf friction force to apply with the damper's, N, tension
+    /// positive (0 without [`Suspension::with_leaf_friction`]).
+    pub friction_n: [f64; CORNERS],
+}
+
+impl StepOutput {
+    /// The force to apply at each corner, N, tension positive: the damper's and the leaf
+    /// spring's friction.
+    #[inline]
+    pub fn applied_n(&self) -> [f64; CORNERS] {
+        [0, 1, 2, 3].map(|i| self.force_n[i] + self.friction_n[i])
+    }
 }
 
 /// The four corners' dampers, coil lags and wheel-load estimate of one vehicle, stepped with its
@@ -146,6 +158,8 @@ pub struct Suspension {
     force_scale: f64,
     /// The last step's result, written in place by [`Self::step`].
     out: StepOutput,
+    /// The leaf springs' interleaf friction, per corner, when they have it.
+    friction: Option<[crate::leaf_spring::InterleafFriction; CORNERS]>,
 }
 
 impl Suspension {
@@ -180,7 +194,23 @@ impl Suspension {
             delayed: Default::default(),
             force_scale: 1.0,
             out: StepOutput::default(),
+            friction: None,
         }
+    }
+
+    /// With interleaf friction in the leaf springs (`[friction N, decay length m]` per corner;
+    /// `None` at every corner: linear springs): the friction element of
+    /// [`crate::leaf_spring`], stepped on the true spring deflection, its force added to the
+    /// damper's in [`StepOutput::applied_n`]. The wheel-load estimate does not see it: the spring
+    /// force it reads is the rate times the deflection.
+    pub fn with_leaf_friction(mut self, friction: [Option<(f64, f64)>; CORNERS]) -> Self {
+        self.friction = friction.iter().any(Option::is_some).then(|| {
+            friction.map(|f| {
+                let (fc, beta) = f.unwrap_or((0.0, 1.0));
+                crate::leaf_spring::InterleafFriction::new(fc, beta)
+            })
+        });
+        self
     }
 
     /// With a pure delay of `steps` physics steps from sensing to command: each step's commanded
@@ -314,6 +344,11 @@ impl Suspension {
                      current, the other corners keep control",
                     crate::control::CORNER_NAMES[i]
                 );
+            }
+        }
+        if let Some(f) = self.friction.as_mut() {
+            for i in 0..CORNERS {
+                self.out.friction_n[i] = f[i].step(truth.corners[i].spring_deflection_m);
             }
         }
         self.out.dn_hat_n = match ctrl.tyre_load_estimate_n() {

@@ -3,7 +3,7 @@
 //! other. The extension is documented in the file's own comments:
 //!
 //! ```text
-//! <honker:leaf_spring corner joint rate_npm seat_y_m/>
+//! <honker:leaf_spring corner joint rate_npm seat_y_m [friction_n friction_decay_m]/>
 //! <honker:damper corner joint [file] stock body_mount="x y z" axle_mount="x y z"/>
 //! <honker:tyre corner joint radius_m rate_npm damping_nspm
 //!     [slip_stiffness_n cornering_stiffness_nprad mu relaxation_length_m rolling_resistance]/>
@@ -116,6 +116,9 @@ pub struct HonkerUrdf {
     pub base_dir: Option<PathBuf>,
     /// The body's link name (the heave joints' parent).
     pub body_link: String,
+    /// Each leaf spring's interleaf friction, `[friction N, decay length m]`
+    /// ([`crate::leaf_spring`]), FL FR RL RR; `None`: a linear spring.
+    pub leaf_friction: [Option<(f64, f64)>; 4],
     /// Each tyre's grip on the ground, FL FR RL RR.
     pub grip: [TyreGrip; 4],
     /// The drive, brakes and steering.
@@ -312,6 +315,7 @@ impl HonkerUrdf {
             body_link,
             grip,
             drive: ext.drive,
+            leaf_friction: ext.friction,
         })
     }
 
@@ -342,6 +346,7 @@ impl HonkerUrdf {
 struct Extension {
     joint_of: [[String; 2]; 4],
     spring: [(f64, f64); 4],
+    friction: [Option<(f64, f64)>; 4],
     damper: [DamperEntry; 4],
     tyre: [((f64, f64, f64), TyreGrip); 4],
     drive: Drivetrain,
@@ -353,6 +358,7 @@ impl Extension {
     fn read(ctx: &Ctx, root: roxmltree::Node, robot: &urdf_rs::Robot) -> Result<Self, UrdfError> {
         let mut joint_of: [[String; 2]; 4] = Default::default();
         let mut spring = [None::<(f64, f64)>; 4];
+        let mut friction = [None::<(f64, f64)>; 4];
         let mut damper: [Option<DamperEntry>; 4] = Default::default();
         let mut tyre = [None::<((f64, f64, f64), TyreGrip)>; 4];
         let mut drive = None;
@@ -386,7 +392,10 @@ impl Extension {
             }
             *slot = jn.to_string();
             let taken = match tag {
-                "leaf_spring" => spring[i].replace(leaf_spring(ctx, n, &el)?).is_some(),
+                "leaf_spring" => {
+                    friction[i] = leaf_friction(ctx, n, &el)?;
+                    spring[i].replace(leaf_spring(ctx, n, &el)?).is_some()
+                }
                 "damper" => damper[i].replace(damper_entry(ctx, n, &el)?).is_some(),
                 "tyre" => {
                     tyre[i].replace((tyre_entry(ctx, n, &el)?, grip_entry(ctx, n, &el)?)).is_some()
@@ -415,6 +424,7 @@ impl Extension {
         Ok(Self {
             joint_of,
             spring: spring.map(|s| s.expect("checked above")),
+            friction,
             damper: damper.map(|d| d.expect("checked above")),
             tyre: tyre.map(|t| t.expect("checked above")),
             drive: drive.unwrap_or_default(),
@@ -437,6 +447,32 @@ fn leaf_spring(ctx: &Ctx, n: roxmltree::Node, el: &str) -> Result<(f64, f64), Ur
         return Err(ctx.err(el, format!("`seat_y_m` {y:?} is more than 5 m off the axle's centre")));
     }
     Ok((k, y))
+}
+
+/// The interleaf friction of `<honker:leaf_spring>`: `friction_n` (N, 0 to 1e5) and
+/// `friction_decay_m` (m, above 0 and at most 0.5), both or neither.
+fn leaf_friction(ctx: &Ctx, n: roxmltree::Node, el: &str) -> Result<Option<(f64, f64)>, UrdfError> {
+    match (attr_opt(ctx, n, el, "friction_n")?, attr_opt(ctx, n, el, "friction_decay_m")?) {
+        (None, None) => Ok(None),
+        (Some(fc), Some(beta)) => {
+            if !(0.0..=1e5).contains(&fc) {
+                return Err(
+                    ctx.err(el, format!("`friction_n` must be in [0, 1e5] N, found {}", num(fc)))
+                );
+            }
+            if !(beta > 0.0 && beta <= 0.5) {
+                return Err(ctx.err(
+                    el,
+                    format!(
+                        "`friction_decay_m` must be above 0 and at most 0.5 m, found {}",
+                        num(beta)
+                    ),
+                ));
+            }
+            Ok(Some((fc, beta)))
+        }
+        _ => Err(ctx.err(el, "give `friction_n` and `friction_decay_m` together")),
+    }
 }
 
 /// `<honker:damper [file] stock body_mount axle_mount>`.

@@ -34,6 +34,10 @@
 //! inject_corner = "FL"   # and make one fail: "coil" (no field) or "oil" (no force)
 //! inject_kind = "coil"
 //! inject_from_s = 20.0
+//! [vehicle]
+//! urdf = "my.urdf"       # the vehicle (default: the shipped Honker)
+//! leaf_friction_n = 400.0      # interleaf friction of all four leaf springs (default: the
+//! leaf_friction_decay_m = 0.005 # URDF's, none in the shipped one; mrd::leaf_spring)
 //! [drive]                # a manoeuvre on a road, steered (bevy model only; see
 //! manoeuvre = "slalom"   # honker::model::manoeuvre for its keys)
 //! ```
@@ -310,6 +314,8 @@ struct ExcitationToml {
 #[serde(deny_unknown_fields)]
 struct VehicleToml {
     urdf: Option<String>,
+    leaf_friction_n: Option<f64>,
+    leaf_friction_decay_m: Option<f64>,
 }
 
 #[derive(Deserialize, Debug, Clone)]
@@ -465,6 +471,9 @@ pub struct Scenario {
     /// The command series `--controller replay` plays (`--commands FILE`); none from a
     /// scenario file.
     pub commands: Option<std::sync::Arc<mrd::control::CommandSeries>>,
+    /// Interleaf friction in all four leaf springs, `[friction N, decay length m]`
+    /// (`[vehicle] leaf_friction_n`, `leaf_friction_decay_m`; `None`: the URDF's).
+    pub leaf_friction: Option<(f64, f64)>,
     /// A manoeuvre driven with steering and a held speed (`[drive]`; the bevy model only).
     pub drive: Option<crate::model::manoeuvre::Drive>,
 }
@@ -659,7 +668,23 @@ impl ScenarioToml {
             Some(d) => Some(d.validate(&f.table("drive"), &excitation, duration_s)?),
             None => None,
         };
+        let v = f.table("vehicle");
+        let leaf_friction = match (self.vehicle.leaf_friction_n, self.vehicle.leaf_friction_decay_m)
+        {
+            (None, None) => None,
+            (Some(fc), Some(beta)) => Some((
+                v.within("leaf_friction_n", fc, 0.0, 1e5, "N")?,
+                v.within("leaf_friction_decay_m", beta, 1e-6, 0.5, "m")?,
+            )),
+            (Some(_), None) => {
+                return Err(v.err("leaf_friction_decay_m", "missing (give it with leaf_friction_n)"))
+            }
+            (None, Some(_)) => {
+                return Err(v.err("leaf_friction_n", "missing (give it with leaf_friction_decay_m)"))
+            }
+        };
         Ok(Scenario {
+            leaf_friction,
             source: f.file().to_string(),
             name: self.name.unwrap_or_else(|| {
                 Path::new(f.file())

@@ -333,7 +333,10 @@ pub fn populate(
     keep_rows: bool,
 ) -> Result<Lane, Error> {
     refuse_what_bevy_lacks(s)?;
-    let urdf = HonkerUrdf::for_scenario(s.urdf.as_ref())?;
+    let mut urdf = HonkerUrdf::for_scenario(s.urdf.as_ref())?;
+    if let Some(f) = s.leaf_friction {
+        urdf.leaf_friction = [Some(f); 4];
+    }
     let p = urdf.params;
     let (road, hf) = crate::model::road_and_ground(s, &p, true)?;
     let dt = s.dt_s;

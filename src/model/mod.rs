@@ -61,6 +61,17 @@ pub fn road_and_ground(
     Ok((road, ground))
 }
 
+/// The leaf springs' interleaf friction per corner (`[friction N, decay length m]`): the
+/// scenario's `[vehicle]` keys on all four corners, else the URDF's `honker:leaf_spring`
+/// attributes (a URDF that does not load gives none: the run has already refused it).
+pub fn leaf_friction(s: &Scenario) -> [Option<(f64, f64)>; 4] {
+    match s.leaf_friction {
+        Some(f) => [Some(f); 4],
+        None => crate::input::urdf::HonkerUrdf::for_scenario(s.urdf.as_ref())
+            .map_or([None; 4], |u| u.leaf_friction),
+    }
+}
+
 /// The profiles generated so far in this process, the most recently used last, with the
 /// terrains they were generated from.
 static PROFILES: Mutex<Vec<(terrain::TerrainSpec, Arc<terrain::Profile>)>> = Mutex::new(Vec::new());

@@ -134,7 +134,8 @@ impl<P: Plant, C: std::ops::DerefMut<Target = dyn Controller>> Runner<P, C> {
         .with_noise(scenario.noise)
         .with_injected_failure(scenario.injected_failure)
         .with_command_delay(scenario.plant.delay_steps(dt))
-        .with_force_scale(scenario.plant.damper_force_scale);
+        .with_force_scale(scenario.plant.damper_force_scale)
+        .with_leaf_friction(crate::model::leaf_friction(scenario));
         let suspension =
             if scenario.damper_monitor { suspension.with_monitor(params, dt) } else { suspension };
         Self {
@@ -188,7 +189,7 @@ impl<P: Plant, C: std::ops::DerefMut<Target = dyn Controller>> Runner<P, C> {
         let out = self.suspension.step(&mut *self.controller, t, &truth.sensors);
         // The plant stepped before the metrics, which nothing in the step waits for: their
         // square roots then come after the next state's work in the core's queue, not before it.
-        self.plant.step(&out.force_n, dt);
+        self.plant.step(&out.applied_n(), dt);
         let (w, w_hat) = self.metrics.push(&RideSample {
             t_s: t,
             dn_n: truth.dn_n,

@@ -40,6 +40,11 @@ pub struct SuspensionSpring {
     /// Static separation of the seats along the vehicle's up axis, m (the first tick's when
     /// `None`).
     pub static_gap_m: Option<f32>,
+    /// Interleaf friction of a multi-leaf spring ([`crate::leaf_spring`]): the friction force,
+    /// N (0: a linear spring) ...
+    pub friction_n: f32,
+    /// ... and the deflection over which it builds up, m.
+    pub friction_decay_m: f32,
 }
 
 /// A magnetorheological damper between the corner's sprung and unsprung bodies. Its law is loaded
@@ -157,6 +162,8 @@ pub struct CornerState {
     pub current_a: f32,
     /// Spring force to apply, N (tension positive), when the corner has a [`SuspensionSpring`].
     pub spring_n: f32,
+    /// The leaf spring's interleaf friction force to apply, N (tension positive).
+    pub friction_n: f32,
     /// Tyre force and its world contact point (N, m), when the corner has a [`Tyre`].
     pub tyre: Option<(f32, Vec3)>,
     pub(crate) traction: Option<super::drive::Traction>,

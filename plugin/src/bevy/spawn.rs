@@ -624,6 +624,8 @@ fn corner_bundle(
             rate_npm: p.spring_rate_npm[i] as f32,
             preload_n: p.static_spring_load_n()[i] as f32,
             static_gap_m: Some(gap),
+            friction_n: u.leaf_friction[i].map_or(0.0, |f| f.0 as f32),
+            friction_decay_m: u.leaf_friction[i].map_or(0.0, |f| f.1 as f32),
         },
         MrDamper {
             sprung_mount: vec3(u.body_mount_m[i]),

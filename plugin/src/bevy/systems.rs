@@ -325,6 +325,8 @@ struct CornerInputs {
     laws: [AnyDamper; CORNERS],
     unsprung: [f32; CORNERS],
     tau: f64,
+    /// The leaf springs' interleaf friction, `[N, m]` per corner.
+    friction: [Option<(f64, f64)>; CORNERS],
 }
 
 type CornerQuery<'w, 's> = Query<
@@ -335,6 +337,7 @@ type CornerQuery<'w, 's> = Query<
         &'static MrDamper,
         &'static mut CornerState,
         Option<&'static TyreLoad>,
+        Option<&'static SuspensionSpring>,
     ),
 >;
 
@@ -348,9 +351,13 @@ fn corner_inputs(v: &MrdVehicle, dt: f64, corners: &CornerQuery) -> Option<Corne
         laws: [0; CORNERS].map(|_| AnyDamper::stock()),
         unsprung: [0.0; CORNERS],
         tau: 0.0,
+        friction: [None; CORNERS],
     };
     for (i, &c) in v.corners.iter().enumerate() {
-        let (corner, damper, st, _) = corners.get(c).ok()?;
+        let (corner, damper, st, _, spring) = corners.get(c).ok()?;
+        inputs.friction[i] = spring
+            .filter(|s| s.friction_n > 0.0 && s.friction_decay_m > 0.0)
+            .map(|s| (s.friction_n as f64, s.friction_decay_m as f64));
         inputs.sensors.corners[i] = st.sensors;
         inputs.unsprung[i] = corner.unsprung_mass_kg;
         if let Some(l) = &damper.law {
@@ -401,10 +408,11 @@ fn write_outputs(
 ) {
     let mut all_loads = true;
     for (i, &c) in v.corners.iter().enumerate() {
-        let Ok((corner, _, mut st, load)) = corners.get_mut(c) else {
+        let Ok((corner, _, mut st, load, _)) = corners.get_mut(c) else {
             continue;
         };
         st.force_n = out.force_n[i] as f32;
+        st.friction_n = out.friction_n[i] as f32;
         st.current_a = out.current_a[i] as f32;
         tele.fault[i] = out.fault[i];
         if out.fault[i] {
@@ -459,7 +467,8 @@ pub fn control(
         if rt.failed {
             continue;
         }
-        let Some(CornerInputs { sensors, laws, unsprung, tau }) = corner_inputs(v, dt, &corners)
+        let Some(CornerInputs { sensors, laws, unsprung, tau, friction }) =
+            corner_inputs(v, dt, &corners)
         else {
             continue;
         };
@@ -479,7 +488,8 @@ pub fn control(
             None => rt.controller.as_deref_mut().expect("built above"),
         };
         let suspension = rt.suspension.get_or_insert_with(|| {
-            let s = new_suspension(options, noise, unsprung, &laws, tau, &*ctrl);
+            let s = new_suspension(options, noise, unsprung, &laws, tau, &*ctrl)
+                .with_leaf_friction(friction);
             match (monitored, model) {
                 (true, Some(m)) => s.with_monitor(&m.0, dt),
                 (true, None) => {
@@ -557,9 +567,13 @@ pub fn apply(
                 shares.entry(corner.sprung).or_default().add_at(-f, ks.point(on_sprung), ks.com);
                 shares.entry(corner.unsprung).or_default().add_at(f, ku.point(on_unsprung), ku.com);
             };
-            pair(st.force_n, damper.sprung_mount, damper.unsprung_mount);
+            // The leaf spring's friction acts with the spring, at its seats (or with the damper
+            // where the plugin applies no spring).
             if spring.is_some() {
-                pair(st.spring_n, corner.sprung_seat, corner.unsprung_seat);
+                pair(st.force_n, damper.sprung_mount, damper.unsprung_mount);
+                pair(st.spring_n + st.friction_n, corner.sprung_seat, corner.unsprung_seat);
+            } else {
+                pair(st.force_n + st.friction_n, damper.sprung_mount, damper.unsprung_mount);
             }
             if let (Some(tyre), Some((force, point))) = (tyre, st.tyre) {
                 if let Some(kw) = kin(&kinematics, tyre.wheel) {
