@@ -208,7 +208,7 @@ pub struct BevyModelPlugin;
 
 impl Plugin for BevyModelPlugin {
     fn build(&self, app: &mut App) {
-        app.add_systems(FixedUpdate, (move_posts, steer).in_set(MrdSet::First))
+        app.add_systems(FixedUpdate, (move_posts, steer).chain().in_set(MrdSet::First))
             .add_systems(FixedUpdate, record.in_set(MrdSet::Last));
     }
 }
