@@ -26,6 +26,16 @@ enum Command {
         #[arg(long, default_value = "out")]
         out: PathBuf,
     },
+    /// The paper's field tests predicted: the off-road sections calibrated on the stock
+    /// vehicle, the front-only MR dampers run on them, printed beside the paper's figures.
+    Field {
+        /// The folder holding field-1.toml, field-1-leaf.toml, field-2.toml, field-2-leaf.toml.
+        #[arg(long, default_value = "assets/scenarios")]
+        scenarios: PathBuf,
+        /// Output folder for field-tests.png and .svg.
+        #[arg(long, default_value = "out/field")]
+        out: PathBuf,
+    },
     /// Run one scenario with one controller.
     Run {
         /// Scenario file (TOML).
@@ -404,6 +414,7 @@ fn main() -> ExitCode {
 fn dispatch(command: Command) -> Result<(), honker::Error> {
     match command {
         Command::Paper { out } => paper::paper_case(&out).map(|_| ()),
+        Command::Field { scenarios, out } => honker::app::field::main(&scenarios, &out).map(|_| ()),
         Command::Run {
             scenario,
             controller,

@@ -597,3 +597,27 @@ fn plant_departures_out_of_range_or_unsimulated_are_refused() {
     }
     assert!(!Path::new(out).exists(), "an output folder was made");
 }
+
+/// `honker field` runs the four calibrated sections with the stock vehicle and the two MR-damper
+/// predictions, prints each beside the paper's figures and draws the figure.
+#[test]
+fn field_predicts_the_four_sections_and_draws_them() {
+    let d = tmp("field");
+    let out = honker().args(["field", "--out", d.to_str().unwrap()]).output().unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    for name in ["field-1 ", "field-1-leaf", "field-2 ", "field-2-leaf"] {
+        for c in ["passive", "wheel-load", "clipped-lq"] {
+            assert!(
+                text.lines().any(|l| l.starts_with(name) && l.contains(c)),
+                "no {name} {c} row in:\n{text}"
+            );
+        }
+    }
+    assert!(text.contains("-21.5 %") && text.contains("0.45 -> 0.22"), "{text}");
+    for ext in ["png", "svg"] {
+        let f = d.join(format!("field-tests.{ext}"));
+        let n = std::fs::metadata(&f).map(|m| m.len()).unwrap_or(0);
+        assert!(n > 10_000, "{}: {n} bytes", f.display());
+    }
+}

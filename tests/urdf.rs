@@ -144,7 +144,8 @@ fn out_of_range_urdf_numbers_name_the_element() {
         &good.replacen("max_steer_rad=\"0.6\"", "max_steer_rad=\"3\"", 1),
         &["<honker:drive>", "max_steer_rad", "1.2"],
     );
-    let spring = "<honker:leaf_spring corner=\"FL\" joint=\"front_suspension_heave\" rate_npm=\"52000\"";
+    let spring =
+        "<honker:leaf_spring corner=\"FL\" joint=\"front_suspension_heave\" rate_npm=\"52000\"";
     cli_error(
         "halffriction",
         &good.replacen(spring, &format!("{spring} friction_n=\"400\""), 1),
@@ -152,7 +153,11 @@ fn out_of_range_urdf_numbers_name_the_element() {
     );
     cli_error(
         "negfriction",
-        &good.replacen(spring, &format!("{spring} friction_n=\"-4\" friction_decay_m=\"0.005\""), 1),
+        &good.replacen(
+            spring,
+            &format!("{spring} friction_n=\"-4\" friction_decay_m=\"0.005\""),
+            1,
+        ),
         &["<honker:leaf_spring corner=\"FL\">", "friction_n", "-4"],
     );
     let drive = good.rfind("<honker:drive").unwrap();

@@ -7,6 +7,7 @@ pub mod compare;
 pub mod damper_bouc_wen;
 pub mod damper_cmd;
 pub mod damper_fit;
+pub mod field;
 pub mod jobs;
 pub mod paper;
 pub mod plots;

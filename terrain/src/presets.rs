@@ -4,6 +4,11 @@
 //! chosen so that the 7-DOF reference model with the stock dampers at 15 km/h gives mean W near
 //! those values. Section 1 is rougher and has bumps and potholes; section 2 is milder.
 //!
+//! `field-1` and `field-2` go further: each is calibrated on the stock vehicle alone to the paper's
+//! stock figures (mean and peak W for section 1, mean W and the window of Fig. 14 for section 2),
+//! over the 20 s the scenarios `assets/scenarios/field-*.toml` drive; the `-leaf` ones for the
+//! Honker with interleaf friction in its leaf springs. The MR-damper figures are then predicted.
+//!
 //! Each preset is a terrain file in the format of [`crate::spec`] (`assets/terrain/NAME.toml`),
 //! embedded so that runs need no file.
 
@@ -14,13 +19,24 @@ use crate::spec::{TerrainSource, TerrainSpec};
 use crate::TerrainError;
 
 /// The presets: name and the text of their terrain file.
-pub const PRESET_FILES: [(&str, &str); 2] = [
+pub const PRESET_FILES: [(&str, &str); 6] = [
     ("offroad-1", include_str!("../../assets/terrain/offroad-1.toml")),
     ("offroad-2", include_str!("../../assets/terrain/offroad-2.toml")),
+    ("field-1", include_str!("../../assets/terrain/field-1.toml")),
+    ("field-1-leaf", include_str!("../../assets/terrain/field-1-leaf.toml")),
+    ("field-2", include_str!("../../assets/terrain/field-2.toml")),
+    ("field-2-leaf", include_str!("../../assets/terrain/field-2-leaf.toml")),
 ];
 
 /// Names of the presets.
-pub const PRESETS: [&str; 2] = [PRESET_FILES[0].0, PRESET_FILES[1].0];
+pub const PRESETS: [&str; 6] = [
+    PRESET_FILES[0].0,
+    PRESET_FILES[1].0,
+    PRESET_FILES[2].0,
+    PRESET_FILES[3].0,
+    PRESET_FILES[4].0,
+    PRESET_FILES[5].0,
+];
 
 /// Sections of a preset, read from its terrain file.
 pub fn preset(name: &str) -> Result<Vec<Section>, TerrainError> {
