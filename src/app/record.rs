@@ -90,6 +90,18 @@ fn floats(r: &Row) -> [f64; 23] {
     v
 }
 
+/// A row's 28 columns in [`CSV_HEADER`] order as numbers (`fault_*` 0 or 1, `faults` their
+/// count), as the CSV writes them.
+pub fn row_values(r: &Row) -> [f64; 28] {
+    let mut v = [0.0; 28];
+    v[..23].copy_from_slice(&floats(r));
+    for (k, f) in r.fault.iter().enumerate() {
+        v[23 + k] = f64::from(u8::from(*f));
+    }
+    v[27] = r.fault.iter().filter(|&&f| f).count() as f64;
+    v
+}
+
 /// Streams rows to a CSV file: each number in the shortest decimal that reads back to the same
 /// `f64` (`zmij`: the digits ryu gives), no per-row allocation. Rows are gathered until 4 096 are waiting (the run loop hands
 /// over small batches, which stay in its core's cache), then formatted in blocks of rows on the

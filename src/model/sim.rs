@@ -96,6 +96,34 @@ pub fn corner_dampers(s: &Scenario, ctrl: &dyn Controller) -> [AnyDamper; 4] {
     mrd::suspension::corner_laws(f, r, ctrl)
 }
 
+/// The suspension step a scenario's runs take with `controller` on the vehicle `params`: its
+/// dampers, coil lag, wheel-load estimate, sensor noise and faults, command delay, damper force
+/// scale, leaf-spring friction and damper monitor (the run loop's, and the Python package's
+/// `Controller`).
+pub fn suspension_for(
+    scenario: &Scenario,
+    params: &VehicleParams,
+    controller: &dyn Controller,
+) -> Suspension {
+    let dt = scenario.dt_s;
+    let suspension = Suspension::new(
+        corner_dampers(scenario, controller),
+        scenario.lag_tau_s,
+        scenario.lag,
+        scenario.controller.wheel_load,
+    )
+    .with_noise(scenario.noise)
+    .with_injected_failure(scenario.injected_failure)
+    .with_command_delay(scenario.plant.delay_steps(dt))
+    .with_force_scale(scenario.plant.damper_force_scale)
+    .with_leaf_friction(crate::model::leaf_friction(scenario));
+    if scenario.damper_monitor {
+        suspension.with_monitor(params, dt)
+    } else {
+        suspension
+    }
+}
+
 /// The run loop's state: one scenario, one controller, one plant, stepped one physics step at a
 /// time through the shared [`Suspension`] step. [`run`] drives it to the end.
 pub struct Runner<P: Plant, C: std::ops::DerefMut<Target = dyn Controller>> {
@@ -125,19 +153,7 @@ impl<P: Plant, C: std::ops::DerefMut<Target = dyn Controller>> Runner<P, C> {
     ) -> Self {
         let dt = scenario.dt_s;
         plant.prepare(dt);
-        let suspension = Suspension::new(
-            corner_dampers(scenario, &*controller),
-            scenario.lag_tau_s,
-            scenario.lag,
-            scenario.controller.wheel_load,
-        )
-        .with_noise(scenario.noise)
-        .with_injected_failure(scenario.injected_failure)
-        .with_command_delay(scenario.plant.delay_steps(dt))
-        .with_force_scale(scenario.plant.damper_force_scale)
-        .with_leaf_friction(crate::model::leaf_friction(scenario));
-        let suspension =
-            if scenario.damper_monitor { suspension.with_monitor(params, dt) } else { suspension };
+        let suspension = suspension_for(scenario, params, &*controller);
         Self {
             plant,
             dt,
