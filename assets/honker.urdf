@@ -44,7 +44,8 @@
 
   The drive figures are the Honker 2000's: the 2.4 l diesel's 195 N m through first gear (4.07),
   the transfer box (1.0) and the axles (4.3) give some 3400 N m at the wheels; rear-wheel drive
-  with the front axle engaged off road; brakes that lock the wheels on dry ground.
+  and the front axle engaged, as off road (all four driven); brakes that lock the wheels on dry
+  ground.
 -->
 <robot name="honker2000" xmlns:honker="urn:honker:suspension:1">
   <material name="body_green"><color rgba="0.30 0.36 0.22 1"/></material>

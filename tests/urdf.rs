@@ -124,42 +124,40 @@ fn out_of_range_urdf_numbers_name_the_element() {
         &good.replacen("rate_npm=\"284000\"", "rate_npm=\"1e300\"", 1),
         &["<honker:tyre corner=\"FL\">", "rate_npm"],
     );
-    cli_error(
-        "negmu",
-        &good.replacen("mu=\"0.9\"", "mu=\"-0.9\"", 1),
-        &["<honker:tyre corner=\"FL\">", "`mu`", "-0.9"],
-    );
-    cli_error(
-        "nanslip",
-        &good.replacen("slip_stiffness_n=\"100000\"", "slip_stiffness_n=\"NaN\"", 1),
-        &["<honker:tyre corner=\"FL\">", "slip_stiffness_n"],
-    );
-    cli_error(
-        "baddrive",
-        &good.replacen("driven=\"FL FR RL RR\"", "driven=\"FL XX\"", 1),
-        &["<honker:drive>", "`driven`", "XX"],
-    );
-    cli_error(
-        "hugesteer",
-        &good.replacen("max_steer_rad=\"0.6\"", "max_steer_rad=\"3\"", 1),
-        &["<honker:drive>", "max_steer_rad", "1.2"],
-    );
     let spring =
         "<honker:leaf_spring corner=\"FL\" joint=\"front_suspension_heave\" rate_npm=\"52000\"";
-    cli_error(
-        "halffriction",
-        &good.replacen(spring, &format!("{spring} friction_n=\"400\""), 1),
-        &["<honker:leaf_spring corner=\"FL\">", "friction_decay_m", "together"],
+    let (half, neg) = (
+        format!("{spring} friction_n=\"400\""),
+        format!("{spring} friction_n=\"-4\" friction_decay_m=\"0.005\""),
     );
-    cli_error(
-        "negfriction",
-        &good.replacen(
-            spring,
-            &format!("{spring} friction_n=\"-4\" friction_decay_m=\"0.005\""),
-            1,
+    let tyre = "<honker:tyre corner=\"FL\">";
+    let leaf = "<honker:leaf_spring corner=\"FL\">";
+    // (file, text replaced, by what, what the error names)
+    for (name, from, to, needles) in [
+        ("negmu", "mu=\"0.9\"", "mu=\"-0.9\"", vec![tyre, "`mu`", "-0.9"]),
+        (
+            "nanslip",
+            "slip_stiffness_n=\"100000\"",
+            "slip_stiffness_n=\"NaN\"",
+            vec![tyre, "slip_stiffness_n"],
         ),
-        &["<honker:leaf_spring corner=\"FL\">", "friction_n", "-4"],
-    );
+        (
+            "baddrive",
+            "driven=\"FL FR RL RR\"",
+            "driven=\"FL XX\"",
+            vec!["<honker:drive>", "`driven`", "XX"],
+        ),
+        (
+            "hugesteer",
+            "max_steer_rad=\"0.6\"",
+            "max_steer_rad=\"3\"",
+            vec!["<honker:drive>", "max_steer_rad", "1.2"],
+        ),
+        ("halffriction", spring, half.as_str(), vec![leaf, "friction_decay_m", "together"]),
+        ("negfriction", spring, neg.as_str(), vec![leaf, "friction_n", "-4"]),
+    ] {
+        cli_error(name, &good.replacen(from, to, 1), &needles);
+    }
     let drive = good.rfind("<honker:drive").unwrap();
     let line = &good[drive..drive + good[drive..].find('\n').unwrap()];
     cli_error(

@@ -514,20 +514,36 @@ fn attr_opt(ctx: &Ctx, n: roxmltree::Node, el: &str, name: &str) -> Result<Optio
     n.attribute(name).map(|_| attr_num(ctx, n, el, name)).transpose()
 }
 
-/// The grip attributes of `<honker:tyre>`, each defaulting to [`TyreGrip::default`]'s.
-fn grip_entry(ctx: &Ctx, n: roxmltree::Node, el: &str) -> Result<TyreGrip, UrdfError> {
-    let mut g = TyreGrip::default();
-    for (name, slot) in [
-        ("slip_stiffness_n", &mut g.slip_stiffness_n),
-        ("cornering_stiffness_nprad", &mut g.cornering_stiffness_nprad),
-        ("mu", &mut g.mu),
-        ("relaxation_length_m", &mut g.relaxation_length_m),
-        ("rolling_resistance", &mut g.rolling_resistance),
-    ] {
+/// Each named attribute that is given into its slot; the others keep theirs.
+fn attrs_into<const N: usize>(
+    ctx: &Ctx,
+    n: roxmltree::Node,
+    el: &str,
+    slots: [(&str, &mut f32); N],
+) -> Result<(), UrdfError> {
+    for (name, slot) in slots {
         if let Some(v) = attr_opt(ctx, n, el, name)? {
             *slot = v as f32;
         }
     }
+    Ok(())
+}
+
+/// The grip attributes of `<honker:tyre>`, each defaulting to [`TyreGrip::default`]'s.
+fn grip_entry(ctx: &Ctx, n: roxmltree::Node, el: &str) -> Result<TyreGrip, UrdfError> {
+    let mut g = TyreGrip::default();
+    attrs_into(
+        ctx,
+        n,
+        el,
+        [
+            ("slip_stiffness_n", &mut g.slip_stiffness_n),
+            ("cornering_stiffness_nprad", &mut g.cornering_stiffness_nprad),
+            ("mu", &mut g.mu),
+            ("relaxation_length_m", &mut g.relaxation_length_m),
+            ("rolling_resistance", &mut g.rolling_resistance),
+        ],
+    )?;
     g.check().map_err(|m| ctx.err(el, m))?;
     Ok(g)
 }
@@ -552,16 +568,17 @@ fn drive_entry(ctx: &Ctx, n: roxmltree::Node) -> Result<Drivetrain, UrdfError> {
         steered: corners("steered")?,
         ..Default::default()
     };
-    for (name, slot) in [
-        ("drive_torque_nm", &mut d.drive_torque_nm),
-        ("brake_torque_nm", &mut d.brake_torque_nm),
-        ("brake_front_share", &mut d.brake_front_share),
-        ("max_steer_rad", &mut d.max_steer_rad),
-    ] {
-        if let Some(v) = attr_opt(ctx, n, el, name)? {
-            *slot = v as f32;
-        }
-    }
+    attrs_into(
+        ctx,
+        n,
+        el,
+        [
+            ("drive_torque_nm", &mut d.drive_torque_nm),
+            ("brake_torque_nm", &mut d.brake_torque_nm),
+            ("brake_front_share", &mut d.brake_front_share),
+            ("max_steer_rad", &mut d.max_steer_rad),
+        ],
+    )?;
     d.check().map_err(|m| ctx.err(el, m))?;
     Ok(d)
 }

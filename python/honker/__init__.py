@@ -25,7 +25,7 @@ import pandas as pd
 from . import _honker
 from ._honker import HonkerError
 
-__all__ = ["run", "Run", "Damper", "Controller", "ReferenceVehicle", "HonkerError", "CORNERS"]
+__all__ = ["run", "Run", "sweep", "compare", "Damper", "Controller", "ReferenceVehicle", "HonkerError", "CORNERS"]
 
 #: The corners, in the order of every per-corner array.
 CORNERS = ("FL", "FR", "RL", "RR")
@@ -72,6 +72,32 @@ def run(
         if c.startswith("fault"):
             frame[c] = frame[c].astype(np.int64)
     return Run(json.loads(summary), frame)
+
+
+def sweep(path: str, out: Optional[str] = None) -> pd.DataFrame:
+    """Run a sweep file (``honker sweep``) in parallel with the GIL released: its runs table
+    (``runs.csv``, one row per run) as a DataFrame; the table stays in ``out`` when given."""
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as tmp:
+        where = str(out) if out is not None else tmp
+        _honker.sweep(str(path), where)
+        return pd.read_csv(f"{where}/runs.csv")
+
+
+def compare(
+    scenario: str,
+    controllers: Sequence[str] = ("passive", "wheel-load", "clipped-lq"),
+    model: str = "reference",
+    set: Optional[Mapping[str, Any]] = None,
+    out: str = "out/compare",
+    bound: bool = False,
+) -> pd.DataFrame:
+    """``honker compare``: the controllers on one scenario (with ``bound``, the semi-active
+    bound beside them), its figures drawn to ``out``; one row per run, the keys of
+    ``summary.json``."""
+    runs = _honker.compare(str(scenario), list(controllers), model, _sets(set), str(out), bool(bound))
+    return pd.DataFrame([json.loads(r) for r in runs])
 
 
 class Damper:

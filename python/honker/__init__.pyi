@@ -19,6 +19,16 @@ def run(
     record_every: int = ...,
 ) -> Run: ...
 
+def sweep(path: str, out: Optional[str] = ...) -> pd.DataFrame: ...
+def compare(
+    scenario: str,
+    controllers: Sequence[str] = ...,
+    model: str = ...,
+    set: Optional[Mapping[str, Any]] = ...,
+    out: str = ...,
+    bound: bool = ...,
+) -> pd.DataFrame: ...
+
 class Damper:
     @classmethod
     def load(cls, spec: str) -> Damper: ...

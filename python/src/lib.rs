@@ -66,6 +66,45 @@ fn run(
     .map_err(|e: String| fail(e))
 }
 
+/// A sweep file's runs on the thread pool (the GIL released), their table written to
+/// `out/runs.csv`; the number of runs.
+#[pyfunction]
+fn sweep(py: Python<'_>, path: &str, out: &str) -> PyResult<usize> {
+    let s = honker::input::sweep::Sweep::load(std::path::Path::new(path)).map_err(fail)?;
+    py.allow_threads(|| honker::input::sweep::run(&s, std::path::Path::new(out), None, false))
+        .map_err(fail)
+}
+
+/// `honker compare`: the controllers on one scenario, figures and time series to `out`; each
+/// run's `summary.json` text.
+#[pyfunction]
+#[pyo3(signature = (scenario_path, controllers, model, sets, out, with_bound))]
+fn compare(
+    py: Python<'_>,
+    scenario_path: &str,
+    controllers: Vec<String>,
+    model: &str,
+    sets: Vec<(String, String)>,
+    out: &str,
+    with_bound: bool,
+) -> PyResult<Vec<String>> {
+    let s = scenario(scenario_path, &sets)?;
+    let ts = jobs::TimeSeriesOptions { off: true, ..Default::default() };
+    let runs = py
+        .allow_threads(|| {
+            honker::app::compare::compare(
+                &s,
+                &controllers,
+                model,
+                std::path::Path::new(out),
+                with_bound,
+                &ts,
+            )
+        })
+        .map_err(fail)?;
+    runs.iter().map(|r| serde_json::to_string(r).map_err(fail)).collect()
+}
+
 /// A damper law from a shipped name or a damper file.
 #[pyclass(module = "honker._honker")]
 struct Damper {
@@ -248,6 +287,8 @@ fn _honker(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("HonkerError", m.py().get_type::<HonkerError>())?;
     m.add("CSV_HEADER", CSV_HEADER.to_vec())?;
     m.add_function(wrap_pyfunction!(run, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep, m)?)?;
+    m.add_function(wrap_pyfunction!(compare, m)?)?;
     m.add_class::<Damper>()?;
     m.add_class::<Controller>()?;
     m.add_class::<ReferenceVehicle>()?;

@@ -121,3 +121,28 @@ def test_a_bad_sensor_value_sends_its_corner_to_the_fail_safe_current():
         i, f = ctrl.step(s)
     assert np.all(np.isfinite(i)) and np.all(np.isfinite(f))
     assert i[0] == honker.Damper.load("paper-sim").current_range[0]
+
+
+def test_sweep_returns_the_runs_table_the_cli_writes(tmp_path):
+    sweep = tmp_path / "sweep.toml"
+    sweep.write_text(
+        f"""scenario = "{PAPER}"
+controllers = ["passive", "wheel-load"]
+[vary]
+duration_s = [5.0, 6.0]
+"""
+    )
+    table = honker.sweep(str(sweep))
+    assert len(table) == 4, table
+    mine = cli("sweep", str(sweep), "--out", str(tmp_path / "cli"))
+    assert mine.returncode == 0, mine.stderr
+    import pandas as pd
+
+    theirs = pd.read_csv(tmp_path / "cli" / "runs.csv")
+    assert list(table["w_mean"]) == list(theirs["w_mean"])
+
+
+def test_compare_gives_one_row_per_controller(tmp_path):
+    t = honker.compare(PAPER, ["passive", "wheel-load"], set={"duration_s": 5.0}, out=str(tmp_path))
+    assert list(t["controller"]) == ["passive", "wheel-load"]
+    assert (tmp_path / "w_bars.png").exists() or any(tmp_path.glob("*.png"))
