@@ -1,5 +1,6 @@
 //! The Honker 2000 spawned from its URDF into a user's bevy_rapier3d world, in one call, and driven
-//! at 5 m/s over the user's own obstacles (a flat ground with two rows of low ramps), headless:
+//! at 5 m/s (`SpeedHold`: throttle and brake on its tyres) over the user's own obstacles (a flat
+//! ground with two rows of low ramps), headless:
 //!
 //!     cargo run --release --example spawn_honker
 //!
@@ -11,7 +12,7 @@ use std::time::Duration;
 use bevy::prelude::*;
 use bevy::time::TimeUpdateStrategy;
 use bevy_rapier3d::prelude::*;
-use mrd::bevy::{MrdPlugin, SpawnUrdfVehicle, UrdfVehicle, VehicleTelemetry};
+use mrd::bevy::{MrdPlugin, SpawnUrdfVehicle, SpeedHold, UrdfVehicle, VehicleTelemetry};
 
 const HZ: f64 = 1000.0;
 
@@ -35,6 +36,8 @@ fn world(mut commands: Commands) {
     let honker = UrdfVehicle::honker().with_controller("wheel-load").with_velocity(Vec3::X * 5.0);
     let pose = Transform::from_xyz(0.0, honker.static_ride_height_m(), 0.0);
     let spawned = commands.spawn_urdf_vehicle(&honker, pose).expect("the shipped URDF spawns");
+    // Hold the speed against rolling resistance and the ramps (a `DriveInput` drives it by hand).
+    commands.entity(spawned.vehicle).insert(SpeedHold::new(5.0));
     commands.insert_resource(Honker(spawned.vehicle));
 }
 
