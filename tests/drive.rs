@@ -206,8 +206,11 @@ fn a_braked_honker_stands_below_the_friction_angle_and_slides_above_it() {
 /// kN/rad and the rear 90 kN/rad: the steering is the Ackermann angle L/R plus the understeer
 /// gradient K times a_y/g, K = W_f / C_f - W_r / C_r of the axles' static loads and cornering
 /// stiffnesses (Gillespie, *Fundamentals of Vehicle Dynamics*, eq. 6-16), a linear model. 3 %:
-/// measured 0.8 % here; K grows with a_y as the tyres leave their linear range (7 % at 0.04 g,
-/// 9 % at 0.08 g).
+/// measured 0.8 % here. At higher a_y two things outside the bicycle model add to K (7 % at 0.04
+/// g): rapier's joints at 4 solver iterations give a little under the axles' side forces (20
+/// iterations: 3.4 %), and the drive thrust that holds the speed against rolling resistance takes
+/// its share of the friction circle (no rolling resistance: 3.0 %); without either, 2.3 % at
+/// 0.08 g, the brush curve's own softening.
 #[test]
 fn steady_cornering_has_the_bicycle_models_understeer_gradient() {
     let (c_f, c_r, speed, delta) = (50_000.0f32, 90_000.0f32, 8.0f32, 0.01f32);
