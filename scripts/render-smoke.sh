@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Rendered-mode smoke test: build the `view` binary, run it under Xvfb with Mesa's software
-# Vulkan driver (no GPU needed), write a screenshot, and fail when the run does not exit by
+# Vulkan driver (no GPU needed), write a screenshot (and one with `--drive`), and fail when the run does not exit by
 # itself, when the picture is missing, blank or one colour, or when the rendered W differs from
 # the headless W (the example checks that itself and exits 3).
 #   bash scripts/render-smoke.sh [OUT.png]
@@ -75,4 +75,10 @@ for y in range(h):
 print(f'render-smoke: {w}x{h}, {len(colours)} distinct sampled colours')
 sys.exit(0 if len(colours) > 50 else 1)
 PY
-echo "render-smoke: ok ($out)"
+echo "== driving (--drive) under Xvfb: tyres that grip and steer, the same W headless"
+drive_out="${out%.png}-drive.png"
+rm -f "$drive_out"
+timeout 600 xvfb-run -a -s "-screen 0 1280x720x24" "$bin" \
+  --drive --scenario assets/scenarios/class-c-60kmh.toml --screenshot "$drive_out" --frames 60
+[ -s "$drive_out" ] || { echo "render-smoke: no screenshot at $drive_out" >&2; exit 1; }
+echo "render-smoke: ok ($out, $drive_out)"

@@ -25,7 +25,7 @@ import pandas as pd
 from . import _honker
 from ._honker import HonkerError
 
-__all__ = ["run", "Run", "sweep", "compare", "Damper", "Controller", "ReferenceVehicle", "HonkerError", "CORNERS"]
+__all__ = ["run", "Run", "sweep", "compare", "bound", "Damper", "Controller", "ReferenceVehicle", "HonkerError", "CORNERS"]
 
 #: The corners, in the order of every per-corner array.
 CORNERS = ("FL", "FR", "RL", "RR")
@@ -52,6 +52,12 @@ class Run:
 
     summary: Dict[str, Any]
     timeseries: pd.DataFrame
+
+    def timeseries_polars(self):
+        """The time series as a polars DataFrame (polars must be installed)."""
+        import polars as pl
+
+        return pl.from_pandas(self.timeseries)
 
 
 def run(
@@ -98,6 +104,22 @@ def compare(
     ``summary.json``."""
     runs = _honker.compare(str(scenario), list(controllers), model, _sets(set), str(out), bool(bound))
     return pd.DataFrame([json.loads(r) for r in runs])
+
+
+def bound(
+    scenario: str,
+    set: Optional[Mapping[str, Any]] = None,
+    block_ms: float = 5.0,
+    iterations: int = 800,
+    out: str = "out/bound",
+) -> Dict[str, Any]:
+    """``honker bound``: the best admissible command found with the whole road known (an upper
+    bound on what any controller can do with these dampers), searched with the GIL released;
+    ``bound.json`` as a dict. Its commands stay in ``out/commands.csv``, for
+    ``honker run --controller replay --commands``."""
+    _honker.bound(str(scenario), _sets(set), float(block_ms), int(iterations), str(out))
+    with open(f"{out}/bound.json") as f:
+        return json.load(f)
 
 
 class Damper:

@@ -10,6 +10,7 @@ class HonkerError(ValueError): ...
 class Run:
     summary: Dict[str, Any]
     timeseries: pd.DataFrame
+    def timeseries_polars(self) -> Any: ...
 
 def run(
     scenario: str,
@@ -28,6 +29,14 @@ def compare(
     out: str = ...,
     bound: bool = ...,
 ) -> pd.DataFrame: ...
+
+def bound(
+    scenario: str,
+    set: Optional[Mapping[str, Any]] = ...,
+    block_ms: float = ...,
+    iterations: int = ...,
+    out: str = ...,
+) -> Dict[str, Any]: ...
 
 class Damper:
     @classmethod

@@ -105,6 +105,24 @@ fn compare(
     runs.iter().map(|r| serde_json::to_string(r).map_err(fail)).collect()
 }
 
+/// `honker bound`: the best admissible command found with the whole road known, written to
+/// `out` (`bound.json`, `commands.csv`) with the GIL released.
+#[pyfunction]
+#[pyo3(signature = (scenario_path, sets, block_ms, iterations, out))]
+fn bound(
+    py: Python<'_>,
+    scenario_path: &str,
+    sets: Vec<(String, String)>,
+    block_ms: f64,
+    iterations: usize,
+    out: &str,
+) -> PyResult<()> {
+    let s = scenario(scenario_path, &sets)?;
+    let opts =
+        honker::app::bound::BoundOptions { block_s: block_ms * 1e-3, iterations, start: None };
+    py.allow_threads(|| jobs::bound(&s, &opts, std::path::Path::new(out))).map_err(fail)
+}
+
 /// A damper law from a shipped name or a damper file.
 #[pyclass(module = "honker._honker")]
 struct Damper {
@@ -289,6 +307,7 @@ fn _honker(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(run, m)?)?;
     m.add_function(wrap_pyfunction!(sweep, m)?)?;
     m.add_function(wrap_pyfunction!(compare, m)?)?;
+    m.add_function(wrap_pyfunction!(bound, m)?)?;
     m.add_class::<Damper>()?;
     m.add_class::<Controller>()?;
     m.add_class::<ReferenceVehicle>()?;

@@ -146,3 +146,15 @@ def test_compare_gives_one_row_per_controller(tmp_path):
     t = honker.compare(PAPER, ["passive", "wheel-load"], set={"duration_s": 5.0}, out=str(tmp_path))
     assert list(t["controller"]) == ["passive", "wheel-load"]
     assert (tmp_path / "w_bars.png").exists() or any(tmp_path.glob("*.png"))
+
+
+def test_bound_is_admissible_and_replays_to_its_figure(tmp_path):
+    """The bound's commands replayed through `honker run` give the bound's own mean W, and it
+    is no worse than the passive-equivalent start it searched from."""
+    b = honker.bound(PAPER, set={"duration_s": 6.0}, iterations=30, out=str(tmp_path))
+    replay = cli_summary(
+        "--scenario", PAPER, "--set", "duration_s=6.0", "--controller", "replay",
+        "--commands", str(tmp_path / "commands.csv"),
+    )
+    assert replay["w_mean"] == pytest.approx(b["optimum_upper_w_mean"], rel=1e-9), (replay, b)
+    assert b["optimum_upper_w_mean"] <= b["passive_w_mean"]
