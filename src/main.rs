@@ -98,6 +98,11 @@ enum Command {
         #[arg(long)]
         timeseries: bool,
     },
+    /// An FMI 3.0 co-simulation FMU of a scenario's controller (`fmu controller`).
+    Fmu {
+        #[command(subcommand)]
+        what: FmuCommand,
+    },
     /// The best admissible damper command found with the whole road known (an upper bound on
     /// the lowest mean W these dampers allow), by whole-run optimisation with exact gradients;
     /// to --out/bound.json and --out/commands.csv.
@@ -249,6 +254,23 @@ enum DamperCommand {
         bench: Option<PathBuf>,
         /// Output folder.
         #[arg(long, default_value = "out/damper")]
+        out: PathBuf,
+    },
+}
+
+#[derive(Subcommand)]
+enum FmuCommand {
+    /// The controller with the scenario's dampers, coil lag and sensors: sensors in, coil
+    /// currents and damper forces out, one communication step per controller step.
+    Controller {
+        /// Scenario file (TOML); its dampers and URDF by shipped name or absolute path.
+        #[arg(long)]
+        scenario: PathBuf,
+        /// Controller name.
+        #[arg(long, default_value = "clipped-lq")]
+        controller: String,
+        /// The FMU to write (`.fmu`).
+        #[arg(long, default_value = "out/mrd.fmu")]
         out: PathBuf,
     },
 }
@@ -415,6 +437,9 @@ fn dispatch(command: Command) -> Result<(), honker::Error> {
     match command {
         Command::Paper { out } => paper::paper_case(&out).map(|_| ()),
         Command::Field { scenarios, out } => honker::app::field::main(&scenarios, &out).map(|_| ()),
+        Command::Fmu { what: FmuCommand::Controller { scenario, controller, out } } => {
+            honker::app::fmu::controller_fmu(&scenario, &controller, &out)
+        }
         Command::Run {
             scenario,
             controller,

@@ -621,3 +621,39 @@ fn field_predicts_the_four_sections_and_draws_them() {
         assert!(n > 10_000, "{}: {n} bytes", f.display());
     }
 }
+
+/// `honker fmu controller` refuses an output that is not an FMU and a controller it does not
+/// know, in one line, before writing.
+#[test]
+fn fmu_refuses_a_bad_output_or_controller() {
+    let d = tmp("fmu");
+    let zip = d.join("mrd.zip");
+    common::expect_one_line_error(
+        "zip",
+        &[
+            "fmu",
+            "controller",
+            "--scenario",
+            "assets/scenarios/paper.toml",
+            "--out",
+            zip.to_str().unwrap(),
+        ],
+        &["mrd.zip", ".fmu"],
+    );
+    let fmu = d.join("mrd.fmu");
+    common::expect_one_line_error(
+        "controller",
+        &[
+            "fmu",
+            "controller",
+            "--scenario",
+            "assets/scenarios/paper.toml",
+            "--controller",
+            "oracle",
+            "--out",
+            fmu.to_str().unwrap(),
+        ],
+        &["--controller", "oracle"],
+    );
+    assert!(!zip.exists() && !fmu.exists(), "a refused FMU was written");
+}

@@ -3,6 +3,7 @@
 //! command line: a run is `honker::app::jobs::run`, a controller steps through the one
 //! suspension step the run loop uses, the reference model is the command line's.
 
+use honker::app::fmu::SENSOR_FIELDS;
 use honker::app::jobs::{self, RunOptions};
 use honker::input::scenario::Scenario;
 use honker::model::plant::Plant;
@@ -182,16 +183,6 @@ struct Controller {
     #[pyo3(get)]
     t_s: f64,
 }
-
-/// The sensor fields a step reads, in [`CornerSensors`] order.
-const SENSOR_FIELDS: [&str; 6] = [
-    "damper_velocity_mps",
-    "spring_deflection_m",
-    "spring_force_n",
-    "seat_accel_mps2",
-    "body_velocity_mps",
-    "axle_velocity_mps",
-];
 
 fn corner_sensors(values: &[[f64; CORNERS]; 6]) -> [CornerSensors; CORNERS] {
     std::array::from_fn(|i| CornerSensors {

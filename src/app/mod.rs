@@ -8,6 +8,7 @@ pub mod damper_bouc_wen;
 pub mod damper_cmd;
 pub mod damper_fit;
 pub mod field;
+pub mod fmu;
 pub mod jobs;
 pub mod paper;
 pub mod plots;
