@@ -16,7 +16,7 @@ use std::ffi::{c_char, c_void, CStr, CString};
 use std::path::PathBuf;
 
 use honker::app::fmu::{VR_CURRENTS, VR_FORCES, VR_SENSORS, VR_TIME};
-use mrd::control::{CornerSensors, Sensors, CORNERS};
+use mrd::control::{Sensors, CORNERS};
 
 type Status = i32;
 const OK: Status = 0;
@@ -29,7 +29,8 @@ struct Instance {
     suspension: mrd::suspension::Suspension,
     dt_s: f64,
     t_s: f64,
-    sensors: [f64; 24],
+    /// The sensor inputs, six rows of four corners ([`honker::app::fmu::SENSOR_FIELDS`]).
+    sensors: [[f64; CORNERS]; 6],
     currents: [f64; CORNERS],
     forces: [f64; CORNERS],
     env: *mut c_void,
@@ -47,15 +48,7 @@ impl Instance {
     }
 
     fn step(&mut self) {
-        let s = &self.sensors;
-        let corners: [CornerSensors; CORNERS] = std::array::from_fn(|i| CornerSensors {
-            damper_velocity_mps: s[i],
-            spring_deflection_m: s[4 + i],
-            spring_force_n: s[8 + i],
-            seat_accel_mps2: s[12 + i],
-            body_velocity_mps: s[16 + i],
-            axle_velocity_mps: s[20 + i],
-        });
+        let corners = honker::app::fmu::corner_sensors(&self.sensors);
         let sensors = Sensors { dt_s: self.dt_s, corners, road_ahead_m: None };
         let out = self.suspension.step(&mut *self.controller, self.t_s, &sensors);
         self.currents = out.current_a;
@@ -134,7 +127,7 @@ pub unsafe extern "C" fn fmi3InstantiateCoSimulation(
             suspension,
             dt_s,
             t_s: 0.0,
-            sensors: [0.0; 24],
+            sensors: [[0.0; CORNERS]; 6],
             currents: [0.0; CORNERS],
             forces: [0.0; CORNERS],
             env,
@@ -204,6 +197,28 @@ pub unsafe extern "C" fn fmi3Reset(p: *mut c_void) -> Status {
     ERROR
 }
 
+/// A get's or set's instance and value references: `None` for a null instance, lengths that
+/// differ or null arrays.
+unsafe fn call<'a>(
+    p: *mut c_void,
+    vrs: *const u32,
+    n: usize,
+    values_null: bool,
+    n_values: usize,
+) -> Option<(&'a mut Instance, &'a [u32])> {
+    let i = instance(p)?;
+    if n != n_values || (n > 0 && (vrs.is_null() || values_null)) {
+        return None;
+    }
+    Some((i, if n == 0 { &[] } else { std::slice::from_raw_parts(vrs, n) }))
+}
+
+/// The sensor slot of an input's value reference.
+fn sensor(i: &mut Instance, vr: usize) -> &mut f64 {
+    let k = vr - VR_SENSORS.start;
+    &mut i.sensors[k / CORNERS][k % CORNERS]
+}
+
 #[no_mangle]
 pub unsafe extern "C" fn fmi3GetFloat64(
     p: *mut c_void,
@@ -212,17 +227,14 @@ pub unsafe extern "C" fn fmi3GetFloat64(
     values: *mut f64,
     n_values: usize,
 ) -> Status {
-    let Some(i) = instance(p) else {
+    let Some((i, vrs)) = call(p, vrs, n, values.is_null(), n_values) else {
         return ERROR;
     };
-    if n != n_values || (n > 0 && (vrs.is_null() || values.is_null())) {
-        return ERROR;
-    }
-    for k in 0..n {
-        let vr = *vrs.add(k) as usize;
+    for (k, &vr) in vrs.iter().enumerate() {
+        let vr = vr as usize;
         let v = match vr {
             VR_TIME => i.t_s,
-            _ if VR_SENSORS.contains(&vr) => i.sensors[vr - VR_SENSORS.start],
+            _ if VR_SENSORS.contains(&vr) => *sensor(i, vr),
             _ if VR_CURRENTS.contains(&vr) => i.currents[vr - VR_CURRENTS.start],
             _ if VR_FORCES.contains(&vr) => i.forces[vr - VR_FORCES.start],
             _ => {
@@ -243,19 +255,16 @@ pub unsafe extern "C" fn fmi3SetFloat64(
     values: *const f64,
     n_values: usize,
 ) -> Status {
-    let Some(i) = instance(p) else {
+    let Some((i, vrs)) = call(p, vrs, n, values.is_null(), n_values) else {
         return ERROR;
     };
-    if n != n_values || (n > 0 && (vrs.is_null() || values.is_null())) {
-        return ERROR;
-    }
-    for k in 0..n {
-        let vr = *vrs.add(k) as usize;
+    for (k, &vr) in vrs.iter().enumerate() {
+        let vr = vr as usize;
         if !VR_SENSORS.contains(&vr) {
             i.log(ERROR, &format!("fmi3SetFloat64: value reference {vr} is not an input"));
             return ERROR;
         }
-        i.sensors[vr - VR_SENSORS.start] = *values.add(k);
+        *sensor(i, vr) = *values.add(k);
     }
     OK
 }

@@ -3,7 +3,7 @@
 //! command line: a run is `honker::app::jobs::run`, a controller steps through the one
 //! suspension step the run loop uses, the reference model is the command line's.
 
-use honker::app::fmu::SENSOR_FIELDS;
+use honker::app::fmu::{corner_sensors, SENSOR_FIELDS};
 use honker::app::jobs::{self, RunOptions};
 use honker::input::scenario::Scenario;
 use honker::model::plant::Plant;
@@ -182,17 +182,6 @@ struct Controller {
     dt_s: f64,
     #[pyo3(get)]
     t_s: f64,
-}
-
-fn corner_sensors(values: &[[f64; CORNERS]; 6]) -> [CornerSensors; CORNERS] {
-    std::array::from_fn(|i| CornerSensors {
-        damper_velocity_mps: values[0][i],
-        spring_deflection_m: values[1][i],
-        spring_force_n: values[2][i],
-        seat_accel_mps2: values[3][i],
-        body_velocity_mps: values[4][i],
-        axle_velocity_mps: values[5][i],
-    })
 }
 
 fn sensor_values(c: &[CornerSensors; CORNERS]) -> [[f64; CORNERS]; 6] {

@@ -23,6 +23,18 @@ pub const SENSOR_FIELDS: [&str; 6] = [
     "body_velocity_mps",
     "axle_velocity_mps",
 ];
+/// The six sensor rows (in [`SENSOR_FIELDS`] order, each FL FR RL RR) as the corners' sensors.
+pub fn corner_sensors(rows: &[[f64; 4]; 6]) -> [mrd::control::CornerSensors; 4] {
+    std::array::from_fn(|i| mrd::control::CornerSensors {
+        damper_velocity_mps: rows[0][i],
+        spring_deflection_m: rows[1][i],
+        spring_force_n: rows[2][i],
+        seat_accel_mps2: rows[3][i],
+        body_velocity_mps: rows[4][i],
+        axle_velocity_mps: rows[5][i],
+    })
+}
+
 /// The value reference of time.
 pub const VR_TIME: usize = 0;
 /// The sensors' value references (field by field, four corners each).
